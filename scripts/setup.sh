@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# Installs everything simgrasp needs on a fresh Debian 12 machine, idempotently.
+#
+#   - Debian packages the build needs (a C++ compiler for the libtorch wrapper);
+#   - libtorch 2.11.0, taken from the PyPI wheel `torch==2.11.0` (tch 0.24 needs exactly 2.11.0), into
+#     .deps/torch-2.11.0 inside the project, and the stable link `.libtorch` that .cargo/config.toml
+#     points LIBTORCH at.
+#
+# The CPU install (default) takes the torch wheel and the two CUDA runtime libraries libtorch_cpu links
+# against (~1.3 GB). SIMGRASP_TORCH=cuda takes the full wheel with all its nvidia-* packages (~4.7 GB) so
+# the same binary runs on a GPU. A second run finds the stamp file and returns at once.
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+
+torch_version="2.11.0"
+flavour="${SIMGRASP_TORCH:-cpu}"
+case "$flavour" in
+  cpu | cuda) ;;
+  *) echo "setup: SIMGRASP_TORCH must be 'cpu' or 'cuda', not '$flavour'" >&2; exit 2 ;;
+esac
+deps_dir="$root/.deps/torch-$torch_version-$flavour"
+stamp="$deps_dir/.installed"
+
+say() { echo "setup: $*" >&2; }
+
+# --- Debian packages -------------------------------------------------------------------------------
+apt_packages=(g++ python3 python3-pip ca-certificates)
+missing=()
+for pkg in "${apt_packages[@]}"; do
+  # python3/pip may come from elsewhere (pyenv); only what cannot be found is installed.
+  case "$pkg" in
+    python3) command -v python3 >/dev/null 2>&1 && continue ;;
+    python3-pip) python3 -m pip --version >/dev/null 2>&1 && continue ;;
+    g++) command -v g++ >/dev/null 2>&1 && continue ;;
+  esac
+  dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  say "installing Debian packages: ${missing[*]}"
+  sudo_cmd=()
+  [ "$(id -u)" -ne 0 ] && sudo_cmd=(sudo)
+  "${sudo_cmd[@]}" apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+# --- libtorch from the PyPI wheel ------------------------------------------------------------------
+if [ ! -f "$stamp" ]; then
+  say "installing libtorch $torch_version ($flavour) from the PyPI torch wheel into ${deps_dir#"$root"/}"
+  rm -rf "$deps_dir"
+  mkdir -p "$deps_dir"
+  pip_args=(install --quiet --disable-pip-version-check --no-warn-script-location --root-user-action=ignore --target "$deps_dir")
+  # pip refuses --target with PEP 668 "externally managed" system Pythons unless told otherwise.
+  if python3 -m pip install --help 2>/dev/null | grep -q -- '--break-system-packages'; then
+    pip_args+=(--break-system-packages)
+  fi
+  if [ "$flavour" = cpu ]; then
+    # libtorch_cpu.so needs only libcudart.so.13 and libcupti.so.13 (found through the wheel's RPATH).
+    python3 -m pip "${pip_args[@]}" --no-deps \
+      "torch==$torch_version" nvidia-cuda-runtime==13.0.96 nvidia-cuda-cupti==13.0.85
+  else
+    python3 -m pip "${pip_args[@]}" "torch==$torch_version"
+  fi
+  test -f "$deps_dir/torch/lib/libtorch_cpu.so" || { say "libtorch_cpu.so missing after install"; exit 1; }
+  touch "$stamp"
+fi
+
+# The stable path .cargo/config.toml names; relinked only when it points elsewhere.
+target="$deps_dir/torch"
+if [ "$(readlink .libtorch 2>/dev/null || true)" != "$target" ]; then
+  ln -sfn "$target" .libtorch
+fi
