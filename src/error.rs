@@ -1,0 +1,138 @@
+//! The library's error type: every failure a user can cause names the file, and where it helps the
+//! line, and says what was expected.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in simgrasp's library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file or folder could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// What the operating system said.
+        source: std::io::Error,
+    },
+    /// A text file has a line that is not what its format expects.
+    #[error("{}:{line}: {message}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What was expected and what was found.
+        message: String,
+    },
+    /// An image could not be decoded or encoded.
+    #[error("{}: {message}", path.display())]
+    Image {
+        /// The image file.
+        path: PathBuf,
+        /// What the decoder or encoder said.
+        message: String,
+    },
+    /// A dataset folder is laid out in a way simgrasp cannot read.
+    #[error("{}: {message}", path.display())]
+    Dataset {
+        /// The folder or file concerned.
+        path: PathBuf,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+    /// A colour image and its depth image disagree in size.
+    #[error(
+        "{} is {rgb_width}x{rgb_height} but its depth image {} is {depth_width}x{depth_height}: they must be the same size",
+        rgb_path.display(),
+        depth_path.display()
+    )]
+    SizeMismatch {
+        /// The colour image.
+        rgb_path: PathBuf,
+        /// Its width, pixels.
+        rgb_width: u32,
+        /// Its height, pixels.
+        rgb_height: u32,
+        /// The depth image.
+        depth_path: PathBuf,
+        /// Its width, pixels.
+        depth_width: u32,
+        /// Its height, pixels.
+        depth_height: u32,
+    },
+    /// A setting given by the caller is out of range.
+    #[error("{name}: {message}")]
+    InvalidArgument {
+        /// The setting (a flag or config field).
+        name: String,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+    /// A predictor could not produce grasps for an image.
+    #[error("predictor {predictor} on {image}: {message}")]
+    Predictor {
+        /// The predictor's name.
+        predictor: String,
+        /// The image's id.
+        image: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// libtorch reported an error.
+    #[cfg(feature = "torch")]
+    #[error("libtorch: {0}")]
+    Torch(#[from] tch::TchError),
+}
+
+impl Error {
+    /// True when the error comes from what the user gave (files, flags): the CLI exits 2 for these.
+    pub fn is_user_input(&self) -> bool {
+        match self {
+            Error::Io { .. }
+            | Error::Parse { .. }
+            | Error::Image { .. }
+            | Error::Dataset { .. }
+            | Error::SizeMismatch { .. }
+            | Error::InvalidArgument { .. } => true,
+            Error::Predictor { .. } => false,
+            #[cfg(feature = "torch")]
+            Error::Torch(_) => false,
+        }
+    }
+
+    /// An `Io` error for `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+
+    /// A `Parse` error at `line` (1-based) of `path`.
+    pub fn parse(path: impl Into<PathBuf>, line: usize, message: impl Into<String>) -> Self {
+        Error::Parse {
+            path: path.into(),
+            line,
+            message: message.into(),
+        }
+    }
+
+    /// A `Dataset` error about `path`.
+    pub fn dataset(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
+        Error::Dataset {
+            path: path.into(),
+            message: message.into(),
+        }
+    }
+
+    /// An `InvalidArgument` error for the setting `name`.
+    pub fn invalid(name: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::InvalidArgument {
+            name: name.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// The library's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

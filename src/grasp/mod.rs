@@ -1,0 +1,13 @@
+//! Grasp geometry: the 5-D image rectangle (`Grasp5`), the Cornell rectangle metric, and the 7-D
+//! gripper pose (`Pose7`).
+
+mod metric;
+mod pose;
+mod rect;
+
+pub use metric::{
+    ANGLE_TOLERANCE_DEG, JACCARD_THRESHOLD, Match, angle_difference_rad, best_match, is_hit,
+    jaccard,
+};
+pub use pose::Pose7;
+pub use rect::{Grasp5, PointPx, wrap_half_turn};

@@ -1,0 +1,118 @@
+//! `Pose7`, the 7-D gripper pose of Jiang et al. and Lenz et al.: a 3-D position, a 3-D orientation
+//! and the opening width.
+//!
+//! The pose is that of the gripper's tool frame in the world (Z up, metres): origin midway between
+//! the fingertips, +Z the approach direction (from the palm towards the fingertips), +X the direction
+//! the fingers close along, Y = Z x X along the plates.
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// A gripper pose: where the tool frame is, how it is turned, and how wide the fingers open.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(from = "Pose7Repr", into = "Pose7Repr")]
+pub struct Pose7 {
+    /// Tool-frame origin in the world frame, metres.
+    pub position_m: Vector3<f64>,
+    /// World-from-tool rotation.
+    pub orientation: UnitQuaternion<f64>,
+    /// Distance between the fingertips, metres.
+    pub opening_m: f64,
+}
+
+/// How a `Pose7` is written in files: plain arrays, quaternion as [x, y, z, w].
+#[derive(Serialize, Deserialize)]
+struct Pose7Repr {
+    position_m: [f64; 3],
+    orientation_xyzw: [f64; 4],
+    opening_m: f64,
+}
+
+impl From<Pose7Repr> for Pose7 {
+    fn from(r: Pose7Repr) -> Self {
+        let [x, y, z, w] = r.orientation_xyzw;
+        Self {
+            position_m: Vector3::from(r.position_m),
+            orientation: UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z)),
+            opening_m: r.opening_m,
+        }
+    }
+}
+
+impl From<Pose7> for Pose7Repr {
+    fn from(p: Pose7) -> Self {
+        let q = p.orientation.quaternion();
+        Self {
+            position_m: p.position_m.into(),
+            orientation_xyzw: [q.i, q.j, q.k, q.w],
+            opening_m: p.opening_m,
+        }
+    }
+}
+
+impl Pose7 {
+    /// A pose from its parts.
+    pub fn new(position_m: Vector3<f64>, orientation: UnitQuaternion<f64>, opening_m: f64) -> Self {
+        Self {
+            position_m,
+            orientation,
+            opening_m,
+        }
+    }
+
+    /// The rigid transform world_from_tool (the opening left out).
+    pub fn world_from_tool(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(Translation3::from(self.position_m), self.orientation)
+    }
+
+    /// The approach direction (tool +Z) in the world frame, unit length.
+    pub fn approach_world(&self) -> Vector3<f64> {
+        self.orientation * Vector3::z()
+    }
+
+    /// The closing direction (tool +X) in the world frame, unit length.
+    pub fn closing_world(&self) -> Vector3<f64> {
+        self.orientation * Vector3::x()
+    }
+
+    /// The pose moved back along its approach axis by `distance_m` (a pre-grasp pose).
+    pub fn backed_off(&self, distance_m: f64) -> Self {
+        Self {
+            position_m: self.position_m - self.approach_world() * distance_m,
+            ..*self
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::FRAC_PI_2;
+
+    #[test]
+    fn axes_follow_the_orientation() {
+        // Approaching straight down (tool Z = world -Z), closing along world Y.
+        let down = UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, FRAC_PI_2);
+        let pose = Pose7::new(Vector3::new(0.1, 0.2, 0.3), down, 0.05);
+        assert!((pose.approach_world() - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-12);
+        assert!(pose.closing_world().x.abs() < 1e-12);
+        assert!((pose.closing_world().y.abs() - 1.0).abs() < 1e-12);
+        let pre = pose.backed_off(0.1);
+        assert!((pre.position_m - Vector3::new(0.1, 0.2, 0.4)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn serde_round_trip() {
+        let pose = Pose7::new(
+            Vector3::new(0.5, -0.25, 0.125),
+            UnitQuaternion::from_euler_angles(0.1, 0.2, 0.3),
+            0.08,
+        );
+        let text = serde_json::to_string(&pose).unwrap();
+        assert!(text.contains("orientation_xyzw"), "{text}");
+        let back: Pose7 = serde_json::from_str(&text).unwrap();
+        assert!((back.position_m - pose.position_m).norm() < 1e-15);
+        assert!(back.orientation.angle_to(&pose.orientation) < 1e-12);
+        assert_eq!(back.opening_m, pose.opening_m);
+    }
+}
