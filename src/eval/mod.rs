@@ -1,0 +1,12 @@
+//! `cornell-eval`: scoring grasp predictions on a Cornell-layout dataset with the rectangle metric,
+//! per cross-validation fold, with overlay pictures and a JSON report.
+
+mod overlay;
+mod report;
+mod run;
+mod score;
+
+pub use overlay::{contact_sheet, draw_rectangle, overlay};
+pub use report::{FoldReport, Report, fold_reports, mean_std};
+pub use run::{CornellEvalConfig, PredictionSource, cornell_eval};
+pub use score::{ImageScore, score_image};

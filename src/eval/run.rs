@@ -1,0 +1,249 @@
+//! Running cornell-eval: predict (or read predictions) for every image, score each with the
+//! rectangle metric, group by fold, and write predictions and overlay pictures.
+//!
+//! A non-learned predictor or a folder of predictions scores every image once; the folds then only
+//! group the report. Images are processed in parallel (rayon) and scored in id order, so the result
+//! does not depend on the thread count. Predictions are written as each image finishes, so work
+//! already done survives a failure later in the run.
+
+use super::overlay::{contact_sheet, overlay};
+use super::report::{Report, fold_reports, mean_std};
+use super::score::{ImageScore, score_image};
+use crate::cornell::{Dataset, Entry, SplitKind, assign_folds, write_rectangles};
+use crate::error::{Error, Result};
+use crate::fsutil::create_dir_all;
+use crate::grasp::Grasp5;
+use crate::predictor::{PredictionFiles, Predictor};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Where the predictions come from.
+pub enum PredictionSource<'a> {
+    /// Run this predictor on every image.
+    Predictor(&'a dyn Predictor),
+    /// Rectangles read from `pcdNNNNpred.txt` files; `label` names them in the report.
+    Files {
+        /// The files, read.
+        files: PredictionFiles,
+        /// How the report names them (e.g. `predictions:DIR`).
+        label: String,
+    },
+}
+
+/// Settings of a cornell-eval run.
+#[derive(Debug, Clone)]
+pub struct CornellEvalConfig {
+    /// Image-wise or object-wise folds (default image-wise).
+    pub split: SplitKind,
+    /// Number of folds (default 5).
+    pub folds: usize,
+    /// Seed of the fold shuffle (default 0).
+    pub seed: u64,
+    /// Predictions per image that may hit (default 1).
+    pub top_k: usize,
+    /// Where to write `pcdNNNNpred.txt` files and overlays (default none).
+    pub out_dir: Option<PathBuf>,
+    /// How many overlay pictures to write: half hits, half misses where there are enough (default 6).
+    pub overlays: usize,
+}
+
+impl Default for CornellEvalConfig {
+    fn default() -> Self {
+        Self {
+            split: SplitKind::Image,
+            folds: 5,
+            seed: 0,
+            top_k: 1,
+            out_dir: None,
+            overlays: 6,
+        }
+    }
+}
+
+fn predict_one(
+    predictor: &dyn Predictor,
+    entry: &Entry,
+    out_dir: Option<&Path>,
+) -> Result<(Vec<Grasp5>, f64)> {
+    let rgbd = Dataset::load_rgbd(entry)?;
+    let start = Instant::now();
+    let grasps = predictor.predict(&rgbd).map_err(|e| match e {
+        Error::Predictor {
+            predictor, message, ..
+        } => Error::Predictor {
+            predictor,
+            image: entry.name.clone(),
+            message,
+        },
+        other => other,
+    })?;
+    let seconds = start.elapsed().as_secs_f64();
+    if let Some(dir) = out_dir {
+        write_rectangles(&dir.join(format!("{}pred.txt", entry.name)), &grasps)?;
+    }
+    Ok((grasps, seconds))
+}
+
+/// Images to draw: the first hits and the first misses in id order, half and half where possible.
+fn pick_overlays(scores: &[ImageScore], count: usize) -> Vec<usize> {
+    let hits: Vec<usize> = (0..scores.len()).filter(|&i| scores[i].hit).collect();
+    let misses: Vec<usize> = (0..scores.len()).filter(|&i| !scores[i].hit).collect();
+    let want_misses = (count / 2)
+        .max(count.saturating_sub(hits.len()))
+        .min(misses.len());
+    let want_hits = count.saturating_sub(want_misses).min(hits.len());
+    let mut picked: Vec<usize> = hits[..want_hits]
+        .iter()
+        .chain(&misses[..want_misses])
+        .copied()
+        .collect();
+    picked.sort_unstable();
+    picked
+}
+
+fn write_png(path: &Path, image: &image::RgbImage) -> Result<()> {
+    image.save(path).map_err(|e| Error::Image {
+        path: path.to_path_buf(),
+        message: format!("could not write PNG: {e}"),
+    })
+}
+
+/// Evaluates `source` on `dataset`; `on_image` is called once per image as it finishes (for
+/// progress display).
+pub fn cornell_eval(
+    dataset: &Dataset,
+    source: &PredictionSource<'_>,
+    config: &CornellEvalConfig,
+    on_image: &(dyn Fn() + Sync),
+) -> Result<Report> {
+    if config.top_k == 0 {
+        return Err(Error::invalid("top", "must be at least 1"));
+    }
+    let start = Instant::now();
+    let entries = dataset.entries();
+    let ids: Vec<u32> = entries.iter().map(|e| e.id).collect();
+    let folds = assign_folds(
+        &ids,
+        dataset.objects(),
+        config.split,
+        config.folds,
+        config.seed,
+    )?;
+    if let Some(dir) = &config.out_dir {
+        create_dir_all(dir)?;
+    }
+    let out_dir = match source {
+        PredictionSource::Predictor(_) => config.out_dir.as_deref(),
+        PredictionSource::Files { .. } => None,
+    };
+    let results: Vec<(Vec<Grasp5>, f64)> = entries
+        .par_iter()
+        .map(|entry| {
+            let result = match source {
+                PredictionSource::Predictor(p) => predict_one(*p, entry, out_dir),
+                PredictionSource::Files { files, .. } => Ok((
+                    files
+                        .get(entry.id)
+                        .map(<[Grasp5]>::to_vec)
+                        .unwrap_or_default(),
+                    0.0,
+                )),
+            };
+            on_image();
+            result
+        })
+        .collect::<Result<_>>()?;
+    let scores: Vec<ImageScore> = entries
+        .iter()
+        .zip(&results)
+        .zip(&folds.fold_of)
+        .map(|((entry, (grasps, _)), &fold)| {
+            score_image(&entry.name, fold, grasps, &entry.positives, config.top_k)
+        })
+        .collect();
+    if let Some(dir) = &config.out_dir {
+        let mut pictures = Vec::new();
+        for i in pick_overlays(&scores, config.overlays) {
+            let entry = &entries[i];
+            let rgb = image::open(&entry.rgb_path)
+                .map_err(|e| Error::Image {
+                    path: entry.rgb_path.clone(),
+                    message: format!("not a readable PNG: {e}"),
+                })?
+                .to_rgb8();
+            let picture = overlay(
+                &rgb,
+                &entry.positives,
+                &entry.negatives,
+                &results[i].0,
+                config.top_k,
+            );
+            write_png(&dir.join(format!("{}overlay.png", entry.name)), &picture)?;
+            pictures.push(picture);
+        }
+        if let Some(sheet) = contact_sheet(&pictures, 3, 320) {
+            write_png(&dir.join("overlays.png"), &sheet)?;
+        }
+    }
+    let fold_list = fold_reports(&scores, folds.count);
+    let fold_accuracies: Vec<f64> = fold_list.iter().filter_map(|f| f.accuracy).collect();
+    let spread = mean_std(&fold_accuracies);
+    let hits = scores.iter().filter(|s| s.hit).count();
+    let predictor_seconds: f64 = results.iter().map(|(_, s)| s).sum();
+    let (predictor, fps) = match source {
+        PredictionSource::Predictor(p) => (
+            p.name().to_string(),
+            (predictor_seconds > 0.0).then(|| entries.len() as f64 / predictor_seconds),
+        ),
+        PredictionSource::Files { label, .. } => (label.clone(), None),
+    };
+    Ok(Report {
+        predictor,
+        dataset: dataset.root().display().to_string(),
+        split: config.split,
+        object_grouping: folds.grouping,
+        fold_count: folds.count,
+        seed: config.seed,
+        top_k: config.top_k,
+        labels: dataset.label_counts(),
+        accuracy: (!scores.is_empty()).then(|| hits as f64 / scores.len() as f64),
+        images_scored: scores.len(),
+        hits,
+        images_without_prediction: scores.iter().filter(|s| s.predictions == 0).count(),
+        folds: fold_list,
+        fold_accuracy_mean: spread.map(|(m, _)| m),
+        fold_accuracy_std: spread.map(|(_, s)| s),
+        fps,
+        wall_s: start.elapsed().as_secs_f64(),
+        images: scores,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scores(hits: &[bool]) -> Vec<ImageScore> {
+        hits.iter()
+            .map(|&hit| ImageScore {
+                id: String::new(),
+                fold: 0,
+                hit,
+                iou: None,
+                angle_diff_deg: None,
+                predictions: 1,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn overlay_pick_balances_hits_and_misses() {
+        let s = scores(&[true, true, true, true, false, false, false, false]);
+        assert_eq!(pick_overlays(&s, 4), vec![0, 1, 4, 5]);
+        let s = scores(&[false, true, false, false, false]);
+        assert_eq!(pick_overlays(&s, 4), vec![0, 1, 2, 3]);
+        assert!(pick_overlays(&s, 0).is_empty());
+        assert_eq!(pick_overlays(&scores(&[true, true]), 6), vec![0, 1]);
+    }
+}

@@ -1,0 +1,35 @@
+//! simgrasp: learned robotic grasp detection in the loop with physics.
+//!
+//! The crate answers two questions about a grasp predictor: does it score on the standard Cornell
+//! benchmark (the rectangle metric), and do its grasps lift things (physics)? This part holds the
+//! foundation both rest on:
+//!
+//! - [`grasp`]: the 5-D image rectangle [`Grasp5`], the exact rectangle metric, the 7-D gripper
+//!   pose [`Pose7`];
+//! - [`camera`] and [`rgbd`]: pinhole cameras and the RGB-D image every stage passes on;
+//! - [`cornell`]: the dataset's real on-disk layout, point clouds, object ids and splits;
+//! - [`predictor`]: the [`Predictor`] trait and the non-learned baselines;
+//! - [`eval`]: `cornell-eval`, scoring predictions with the rectangle metric per fold;
+//! - [`torch`] (feature `torch`, on by default): libtorch start-up and device selection.
+//!
+//! Conventions: image x = column, y = row, y down; world Z up, metres; every random choice takes a
+//! seed.
+
+pub mod camera;
+pub mod cornell;
+pub mod depth_tiff;
+pub mod error;
+pub mod eval;
+pub mod fsutil;
+pub mod grasp;
+pub mod predictor;
+pub mod rgbd;
+pub mod rng;
+#[cfg(feature = "torch")]
+pub mod torch;
+
+pub use camera::{Camera, Intrinsics};
+pub use error::{Error, Result};
+pub use grasp::{Grasp5, Pose7};
+pub use predictor::Predictor;
+pub use rgbd::{DepthImage, DepthKind, Rgbd};

@@ -1,0 +1,25 @@
+//! Grasp predictors: the [`Predictor`] trait every stage downstream takes, and the non-learned
+//! baselines (`center`, the chance row; `analytic`, a depth-geometry baseline). Scored predictions
+//! made elsewhere are read by [`PredictionFiles`]. The learned tch models implement the same trait.
+
+mod analytic;
+mod center;
+mod files;
+
+pub use analytic::{AnalyticConfig, AnalyticPredictor};
+pub use center::CenterPredictor;
+pub use files::PredictionFiles;
+
+use crate::error::Result;
+use crate::grasp::Grasp5;
+use crate::rgbd::Rgbd;
+
+/// Something that proposes grasp rectangles for an RGB-D image.
+pub trait Predictor: Send + Sync {
+    /// A short name for reports (`center`, `analytic`, ...).
+    fn name(&self) -> &str;
+
+    /// Grasp rectangles in the image's pixel frame, best first. An empty list means the predictor
+    /// found nothing to grasp. It must not look at ground truth.
+    fn predict(&self, rgbd: &Rgbd) -> Result<Vec<Grasp5>>;
+}
