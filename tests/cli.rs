@@ -1,0 +1,273 @@
+//! The command line as a user meets it: help, the main job on the bundled samples, its files, and
+//! exit code 2 with a message naming the file and line for bad input.
+
+mod common;
+
+use common::{bundled_samples, write_png, write_sample};
+use simgrasp::Grasp5;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn simgrasp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_simgrasp"))
+        .args(args)
+        .env("RUST_LOG", "warn")
+        .output()
+        .expect("the simgrasp binary runs")
+}
+
+fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+fn path(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn help_explains_the_commands() {
+    let top = simgrasp(&["--help"]);
+    assert!(top.status.success());
+    let text = String::from_utf8_lossy(&top.stdout);
+    assert!(
+        text.contains("cornell-eval") && text.contains("info"),
+        "{text}"
+    );
+    let sub = simgrasp(&["cornell-eval", "--help"]);
+    let text = String::from_utf8_lossy(&sub.stdout);
+    for flag in [
+        "--dataset",
+        "--split",
+        "--folds",
+        "--seed",
+        "--predictor",
+        "--predictions",
+        "--top",
+        "--out",
+        "--json",
+    ] {
+        assert!(text.contains(flag), "{flag} missing from:\n{text}");
+    }
+    assert!(text.contains("30 degrees"), "{text}");
+}
+
+#[test]
+fn info_reports_libtorch() {
+    let out = simgrasp(&["info"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("simgrasp ") && text.contains("libtorch"),
+        "{text}"
+    );
+}
+
+#[test]
+fn cornell_eval_writes_predictions_overlays_and_json() {
+    let out_dir = tempfile::tempdir().unwrap();
+    let json = out_dir.path().join("report-copy.json");
+    let samples = bundled_samples();
+    let out = simgrasp(&[
+        "cornell-eval",
+        "--dataset",
+        path(&samples),
+        "--out",
+        path(out_dir.path()),
+        "--json",
+        path(&json),
+        "--top",
+        "2",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("fold accuracy") && table.contains("analytic"),
+        "{table}"
+    );
+    for id in ["pcd0100", "pcd0132", "pcd0154", "pcd0165"] {
+        let pred = out_dir.path().join(format!("{id}pred.txt"));
+        let text = std::fs::read_to_string(&pred).unwrap();
+        assert!(
+            !text.is_empty(),
+            "{id}: the analytic predictor found nothing"
+        );
+        assert_eq!(text.lines().count() % 4, 0);
+    }
+    let overlays = std::fs::read_dir(out_dir.path())
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .ends_with("overlay.png")
+        })
+        .count();
+    assert_eq!(overlays, 4);
+    let sheet = image::open(out_dir.path().join("overlays.png")).unwrap();
+    assert!(sheet.width() > 640);
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let same: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.path().join("report.json")).unwrap())
+            .unwrap();
+    assert_eq!(report["accuracy"], same["accuracy"]);
+    assert_eq!(report["images_scored"], 4);
+    assert_eq!(report["top_k"], 2);
+    assert_eq!(report["labels"]["dropped_non_finite"], 1);
+    assert!(report["fps"].as_f64().unwrap() > 0.0);
+    assert_eq!(report["folds"].as_array().unwrap().len(), 5);
+    let images = report["images"].as_array().unwrap();
+    assert_eq!(images.len(), 4);
+    assert_eq!(images[0]["id"], "pcd0100");
+    for image in images {
+        assert!(image["hit"].is_boolean());
+        let iou = image["iou"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&iou));
+        assert!(image["angle_diff_deg"].as_f64().unwrap() <= 90.0);
+    }
+
+    // The run's own predictions, scored back, give the same hits.
+    let again = simgrasp(&[
+        "cornell-eval",
+        "--dataset",
+        path(&samples),
+        "--predictions",
+        path(out_dir.path()),
+        "--top",
+        "2",
+        "--json",
+        path(&json),
+    ]);
+    assert!(again.status.success(), "{}", stderr(&again));
+    let rescored: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(rescored["accuracy"], report["accuracy"]);
+    assert!(rescored["fps"].is_null());
+}
+
+#[test]
+fn center_predictor_and_object_split_run() {
+    let samples = bundled_samples();
+    let out = simgrasp(&[
+        "cornell-eval",
+        "--dataset",
+        path(&samples),
+        "--predictor",
+        "center",
+        "--split",
+        "object",
+        "--folds",
+        "2",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("center") && table.contains("contiguous id blocks"),
+        "{table}"
+    );
+}
+
+fn assert_bad_input(args: &[&str], needles: &[&str]) {
+    let out = simgrasp(args);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+    let message = stderr(&out);
+    assert!(!message.contains("panicked"), "{message}");
+    for needle in needles {
+        assert!(message.contains(needle), "{needle:?} not in: {message}");
+    }
+}
+
+#[test]
+fn bad_input_exits_2_naming_the_file_and_line() {
+    assert_bad_input(
+        &["cornell-eval", "--dataset", "/nonexistent/cornell"],
+        &["/nonexistent/cornell", "no such folder"],
+    );
+
+    let empty = tempfile::tempdir().unwrap();
+    assert_bad_input(
+        &["cornell-eval", "--dataset", path(empty.path())],
+        &["no images found"],
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    write_sample(
+        dir.path(),
+        100,
+        40,
+        30,
+        &[Grasp5::new(20.0, 15.0, 0.0, 10.0, 5.0)],
+    );
+    std::fs::write(
+        dir.path().join("pcd0100cpos.txt"),
+        "10 10\n20 ten\n20 20\n10 20\n",
+    )
+    .unwrap();
+    assert_bad_input(
+        &["cornell-eval", "--dataset", path(dir.path())],
+        &["pcd0100cpos.txt:2:", "`ten`", "not a number"],
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    write_sample(dir.path(), 100, 40, 30, &[]);
+    write_png(&dir.path().join("pcd0100r.png"), 40, 31);
+    assert_bad_input(
+        &["cornell-eval", "--dataset", path(dir.path())],
+        &["pcd0100r.png is 40x31", "pcd0100d.tiff is 40x30"],
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    write_png(&dir.path().join("pcd0100r.png"), 8, 6);
+    std::fs::write(dir.path().join("pcd0100cpos.txt"), "").unwrap();
+    std::fs::write(
+        dir.path().join("pcd0100.txt"),
+        "this is not a point cloud\n",
+    )
+    .unwrap();
+    assert_bad_input(
+        &["cornell-eval", "--dataset", path(dir.path())],
+        &["pcd0100.txt:1:", "PCD"],
+    );
+
+    let samples = bundled_samples();
+    assert_bad_input(
+        &["cornell-eval", "--dataset", path(&samples), "--top", "0"],
+        &["--top"],
+    );
+    assert_bad_input(
+        &[
+            "cornell-eval",
+            "--dataset",
+            path(&samples),
+            "--predictor",
+            "center",
+            "--predictions",
+            "x",
+        ],
+        &["cannot be used with"],
+    );
+    assert_bad_input(
+        &[
+            "cornell-eval",
+            "--dataset",
+            path(&samples),
+            "--predictions",
+            "/nonexistent/preds",
+        ],
+        &["/nonexistent/preds"],
+    );
+
+    let preds = tempfile::tempdir().unwrap();
+    std::fs::write(preds.path().join("pcd0100pred.txt"), "1 1\n2 2\n3 3\n").unwrap();
+    assert_bad_input(
+        &[
+            "cornell-eval",
+            "--dataset",
+            path(&samples),
+            "--predictions",
+            path(preds.path()),
+        ],
+        &["pcd0100pred.txt:1:", "3 vertex line"],
+    );
+}

@@ -1,0 +1,188 @@
+//! The Cornell loader on real files (tests/data/cornell, copied from the shared samples) and on
+//! synthetic layouts: quirks, point clouds, symbolic links, and errors that name the file.
+
+mod common;
+
+use common::{bundled_samples, write_png, write_sample};
+use simgrasp::cornell::{Dataset, DepthSource};
+use simgrasp::{DepthKind, Grasp5};
+
+#[test]
+fn reads_the_real_samples_with_their_quirks() {
+    let dataset = Dataset::open(&bundled_samples()).unwrap();
+    let names: Vec<&str> = dataset.entries().iter().map(|e| e.name.as_str()).collect();
+    assert_eq!(names, ["pcd0100", "pcd0132", "pcd0154", "pcd0165"]);
+    let by_name = |n: &str| dataset.entries().iter().find(|e| e.name == n).unwrap();
+    // pcd0154cneg.txt is empty.
+    assert!(by_name("pcd0154").negatives.is_empty());
+    assert!(!by_name("pcd0154").positives.is_empty());
+    // pcd0165cpos.txt has a NaN rectangle (its third): dropped and counted.
+    let e165 = by_name("pcd0165");
+    assert_eq!(e165.dropped_non_finite, 1);
+    let raw_lines = std::fs::read_to_string(e165.rgb_path.with_file_name("pcd0165cpos.txt"))
+        .unwrap()
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .count();
+    assert_eq!(e165.positives.len(), raw_lines / 4 - 1);
+    // The first rectangle of pcd0165 read by hand: p0 (310, 269.716), p1 (313, 301).
+    let first = e165.positives[0];
+    assert!((first.opening_px - 3f64.hypot(31.284)).abs() < 1e-9);
+    assert!((first.angle_rad - (-31.284f64).atan2(3.0)).abs() < 1e-12);
+    let counts = dataset.label_counts();
+    assert_eq!(counts.images, 4);
+    assert_eq!(counts.dropped_non_finite, 1);
+    for entry in dataset.entries() {
+        assert_eq!(entry.size_px, (640, 480));
+        assert!(matches!(entry.depth, DepthSource::Tiff(_)));
+        let rgbd = Dataset::load_rgbd(entry).unwrap();
+        assert_eq!((rgbd.width(), rgbd.height()), (640, 480));
+        assert_eq!(rgbd.depth_kind, DepthKind::RangeFromBase);
+        // The derived d.tiff is inpainted: every pixel has a reading, about a metre away.
+        assert_eq!(rgbd.depth.valid_count(), 640 * 480);
+        let centre = rgbd.depth.get(320, 240);
+        assert!((0.5..2.0).contains(&centre), "{centre}");
+    }
+}
+
+#[test]
+fn flat_folder_and_numbered_subfolders_both_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = [Grasp5::new(20.0, 20.0, 0.0, 10.0, 5.0)];
+    write_sample(dir.path(), 100, 40, 30, &g);
+    let sub = dir.path().join("02");
+    std::fs::create_dir(&sub).unwrap();
+    write_sample(&sub, 205, 40, 30, &g);
+    let dataset = Dataset::open(dir.path()).unwrap();
+    let ids: Vec<u32> = dataset.entries().iter().map(|e| e.id).collect();
+    assert_eq!(ids, [100, 205]);
+}
+
+/// A 8x6 image whose cloud covers all pixels but (3, 2), each point at range (100 + index) mm.
+fn pcd_text() -> String {
+    let mut text = String::from(
+        "# .PCD v.7 - Point Cloud Data file format\r\nFIELDS x y z rgb index\r\nSIZE 4 4 4 4 4\r\nTYPE F F F F U\r\nCOUNT 1 1 1 1 1\r\nWIDTH 47\r\nHEIGHT 1\r\nPOINTS 47\r\nDATA ascii\r\n",
+    );
+    for index in 0..48u32 {
+        if index == 2 * 8 + 3 {
+            continue;
+        }
+        // A point along (3, 4, 12)/13 at range 100 + index mm, written with mixed formats.
+        let range = 100.0 + f64::from(index);
+        let (x, y, z) = (range * 3.0 / 13.0, range * 4.0 / 13.0, range * 12.0 / 13.0);
+        text += &format!("{x} {y:.6} {z:e} 4.2108e+06 {index}\r\n");
+    }
+    text
+}
+
+#[test]
+fn depth_from_a_point_cloud_follows_the_tiff_definition() {
+    let dir = tempfile::tempdir().unwrap();
+    write_png(&dir.path().join("pcd0300r.png"), 8, 6);
+    std::fs::write(dir.path().join("pcd0300cpos.txt"), "1 1\n5 1\n5 3\n1 3\n").unwrap();
+    std::fs::write(dir.path().join("pcd0300.txt"), pcd_text()).unwrap();
+    let dataset = Dataset::open(dir.path()).unwrap();
+    let entry = &dataset.entries()[0];
+    assert!(matches!(entry.depth, DepthSource::PointCloud(_)));
+    // No cneg file: no negatives.
+    assert!(entry.negatives.is_empty());
+    let rgbd = Dataset::load_rgbd(entry).unwrap();
+    let depth = &rgbd.depth;
+    // |xyz| / 1000 at pixel (col 5, row 1) = index 13.
+    assert!((depth.get(5, 1) - 0.113).abs() < 1e-6);
+    assert!((depth.get(0, 0) - 0.100).abs() < 1e-6);
+    // The hole at (3, 2) is filled with the mean of its 8 neighbours.
+    let neighbours = [10, 11, 12, 18, 20, 26, 27, 28];
+    let mean = neighbours
+        .iter()
+        .map(|i| 0.1 + 0.001 * f64::from(*i))
+        .sum::<f64>()
+        / 8.0;
+    assert!((f64::from(depth.get(3, 2)) - mean).abs() < 1e-6);
+    assert_eq!(depth.valid_count(), 48);
+}
+
+#[test]
+fn symbolic_links_are_followed() {
+    let real = tempfile::tempdir().unwrap();
+    let g = [Grasp5::new(20.0, 20.0, 0.0, 10.0, 5.0)];
+    write_sample(real.path(), 101, 40, 30, &g);
+    let linked = tempfile::tempdir().unwrap();
+    let folder = linked.path().join("01");
+    std::os::unix::fs::symlink(real.path(), &folder).unwrap();
+    let files = tempfile::tempdir().unwrap();
+    for name in [
+        "pcd0101r.png",
+        "pcd0101cpos.txt",
+        "pcd0101cneg.txt",
+        "pcd0101d.tiff",
+    ] {
+        std::os::unix::fs::symlink(real.path().join(name), files.path().join(name)).unwrap();
+    }
+    for root in [linked.path(), files.path()] {
+        let dataset = Dataset::open(root).unwrap();
+        assert_eq!(dataset.entries().len(), 1);
+        assert_eq!(dataset.entries()[0].positives.len(), 1);
+        Dataset::load_rgbd(&dataset.entries()[0]).unwrap();
+    }
+}
+
+#[test]
+fn errors_name_the_file_and_what_was_expected() {
+    let missing = std::path::Path::new("/nonexistent/cornell");
+    let err = Dataset::open(missing).unwrap_err().to_string();
+    assert!(
+        err.contains("/nonexistent/cornell") && err.contains("no such folder"),
+        "{err}"
+    );
+
+    let empty = tempfile::tempdir().unwrap();
+    let err = Dataset::open(empty.path()).unwrap_err().to_string();
+    assert!(err.contains("no images found"), "{err}");
+
+    let dir = tempfile::tempdir().unwrap();
+    write_sample(
+        dir.path(),
+        100,
+        40,
+        30,
+        &[Grasp5::new(20.0, 20.0, 0.0, 10.0, 5.0)],
+    );
+    std::fs::write(dir.path().join("pcd0100cneg.txt"), "1 2\r\n3 4x\r\n").unwrap();
+    let err = Dataset::open(dir.path()).unwrap_err().to_string();
+    assert!(
+        err.contains("pcd0100cneg.txt:2:") && err.contains("`4x`"),
+        "{err}"
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    write_sample(dir.path(), 100, 40, 30, &[]);
+    write_png(&dir.path().join("pcd0100r.png"), 41, 30);
+    let err = Dataset::open(dir.path()).unwrap_err().to_string();
+    assert!(
+        err.contains("pcd0100r.png is 41x30") && err.contains("pcd0100d.tiff is 40x30"),
+        "{err}"
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    write_png(&dir.path().join("pcd0100r.png"), 8, 6);
+    std::fs::write(dir.path().join("pcd0100cpos.txt"), "").unwrap();
+    std::fs::write(
+        dir.path().join("pcd0100.txt"),
+        "FIELDS x y z index\nDATA ascii\n1 2 oops 0\n",
+    )
+    .unwrap();
+    let dataset = Dataset::open(dir.path()).unwrap();
+    let err = Dataset::load_rgbd(&dataset.entries()[0])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("pcd0100.txt:3:") && err.contains("oops"),
+        "{err}"
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("pcd0100cpos.txt"), "").unwrap();
+    let err = Dataset::open(dir.path()).unwrap_err().to_string();
+    assert!(err.contains("pcd0100r.png"), "{err}");
+}
