@@ -81,7 +81,8 @@ struct CornellEvalArgs {
     /// An image hits when any of its first K predictions hits.
     #[arg(long = "top", value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
     top_k: u32,
-    /// Write this run's predictions (pcdNNNNpred.txt), overlay pictures and report.json here.
+    /// Write this run's predictions (pcdNNNNpred.txt; not with --predictions), overlay pictures
+    /// (pcdNNNNoverlay.png and the sheet overlays.png) and report.json here.
     #[arg(long, value_name = "OUT_DIR")]
     out: Option<PathBuf>,
     /// Write the report as JSON to this file.
@@ -172,8 +173,8 @@ fn info_command() -> Result<()> {
 }
 
 fn main() -> ExitCode {
-    #[cfg(feature = "torch")]
-    simgrasp::torch::init();
+    // libtorch's CUDA part is loaded by simgrasp::torch on first use, not here: commands that never
+    // touch a tensor start without it.
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)
         .with_env_filter(
