@@ -24,6 +24,44 @@ pub enum Error {
         /// What was expected and what was found.
         message: String,
     },
+    /// A structured file (a scene) does not parse at a line and column.
+    #[error("{}:{line}:{column}: {message}", path.display())]
+    Syntax {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What the parser expected.
+        message: String,
+    },
+    /// A field of a file parses but its value is not allowed.
+    #[error("{}: {field}: {message}", path.display())]
+    Field {
+        /// The file.
+        path: PathBuf,
+        /// The field, as a path (`objects[1].mass_kg`).
+        field: String,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+    /// A robot description (URDF) cannot be used.
+    #[error("{}: {message}", path.display())]
+    Urdf {
+        /// The URDF file.
+        path: PathBuf,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+    /// A mesh file cannot be read or used.
+    #[error("{}: {message}", path.display())]
+    Mesh {
+        /// The mesh file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// An image could not be decoded or encoded.
     #[error("{}: {message}", path.display())]
     Image {
@@ -91,6 +129,10 @@ impl Error {
             Error::Io { .. }
             | Error::Parse { .. }
             | Error::Image { .. }
+            | Error::Syntax { .. }
+            | Error::Field { .. }
+            | Error::Urdf { .. }
+            | Error::Mesh { .. }
             | Error::Dataset { .. }
             | Error::SizeMismatch { .. }
             | Error::InvalidArgument { .. } => true,
@@ -121,6 +163,19 @@ impl Error {
     pub fn dataset(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
         Error::Dataset {
             path: path.into(),
+            message: message.into(),
+        }
+    }
+
+    /// A `Field` error for `field` of `path`.
+    pub fn field(
+        path: impl Into<PathBuf>,
+        field: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
+        Error::Field {
+            path: path.into(),
+            field: field.into(),
             message: message.into(),
         }
     }

@@ -20,11 +20,16 @@ pub mod cornell;
 pub mod depth_tiff;
 pub mod error;
 pub mod eval;
+pub mod frames;
 pub mod fsutil;
 pub mod grasp;
+pub mod mesh;
+pub mod outcome;
 pub mod predictor;
 pub mod rgbd;
 pub mod rng;
+pub mod scene;
+pub mod sim;
 #[cfg(feature = "torch")]
 pub mod torch;
 

@@ -1,0 +1,161 @@
+//! Triangle meshes from OBJ and STL files (object shapes in scenes, collision meshes in URDFs).
+
+use crate::error::{Error, Result};
+use std::path::Path;
+
+/// An indexed triangle mesh, metres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TriangleMesh {
+    /// Vertex positions.
+    pub vertices: Vec<[f64; 3]>,
+    /// Triangles as indices into `vertices`.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl TriangleMesh {
+    /// The axis-aligned bounds (min, max); `None` for a mesh without vertices.
+    pub fn bounds(&self) -> Option<([f64; 3], [f64; 3])> {
+        let mut it = self.vertices.iter();
+        let first = *it.next()?;
+        Some(it.fold((first, first), |(mut lo, mut hi), v| {
+            for k in 0..3 {
+                lo[k] = lo[k].min(v[k]);
+                hi[k] = hi[k].max(v[k]);
+            }
+            (lo, hi)
+        }))
+    }
+}
+
+fn mesh_error(path: &Path, message: impl Into<String>) -> Error {
+    Error::Mesh {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
+}
+
+/// Loads an OBJ (`.obj`) or STL (`.stl`, ASCII or binary) file, scaling every coordinate by
+/// `scale` (per axis). All objects of an OBJ file are merged into one mesh.
+pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<TriangleMesh> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    let mut mesh = match ext.as_str() {
+        "obj" => {
+            let options = tobj::LoadOptions {
+                triangulate: true,
+                single_index: true,
+                ..Default::default()
+            };
+            let (models, _materials) = tobj::load_obj(path, &options)
+                .map_err(|e| mesh_error(path, format!("not a readable OBJ file: {e}")))?;
+            let mut mesh = TriangleMesh {
+                vertices: Vec::new(),
+                triangles: Vec::new(),
+            };
+            for model in models {
+                let base = mesh.vertices.len() as u32;
+                let p = &model.mesh.positions;
+                mesh.vertices.extend(
+                    p.chunks_exact(3)
+                        .map(|c| [f64::from(c[0]), f64::from(c[1]), f64::from(c[2])]),
+                );
+                mesh.triangles.extend(
+                    model
+                        .mesh
+                        .indices
+                        .chunks_exact(3)
+                        .map(|t| [base + t[0], base + t[1], base + t[2]]),
+                );
+            }
+            mesh
+        }
+        "stl" => {
+            let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+            let stl = stl_io::read_stl(&mut file)
+                .map_err(|e| mesh_error(path, format!("not a readable STL file: {e}")))?;
+            TriangleMesh {
+                vertices: stl
+                    .vertices
+                    .iter()
+                    .map(|v| [f64::from(v.0[0]), f64::from(v.0[1]), f64::from(v.0[2])])
+                    .collect(),
+                triangles: stl
+                    .faces
+                    .iter()
+                    .map(|f| {
+                        [
+                            f.vertices[0] as u32,
+                            f.vertices[1] as u32,
+                            f.vertices[2] as u32,
+                        ]
+                    })
+                    .collect(),
+            }
+        }
+        _ => {
+            return Err(mesh_error(
+                path,
+                format!("unsupported mesh format `.{ext}`: expected .obj or .stl"),
+            ));
+        }
+    };
+    if mesh.triangles.is_empty() {
+        return Err(mesh_error(path, "the mesh has no triangles"));
+    }
+    let n = mesh.vertices.len() as u32;
+    if mesh.triangles.iter().flatten().any(|&i| i >= n) {
+        return Err(mesh_error(
+            path,
+            "a triangle refers to a vertex that does not exist",
+        ));
+    }
+    for v in &mut mesh.vertices {
+        for k in 0..3 {
+            v[k] *= scale[k];
+        }
+        if !v.iter().all(|c| c.is_finite()) {
+            return Err(mesh_error(path, "a vertex is not finite"));
+        }
+    }
+    Ok(mesh)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_obj_and_stl_and_refuses_others() {
+        let dir = tempfile::tempdir().unwrap();
+        let obj = dir.path().join("t.obj");
+        std::fs::write(
+            &obj,
+            "v 0 0 0\nv 1 0 0\nv 0 2 0\nv 0 0 3\nf 1 2 3\nf 1 2 4\n",
+        )
+        .unwrap();
+        let mesh = load_mesh(&obj, [0.5, 0.5, 0.5]).unwrap();
+        assert_eq!(mesh.triangles.len(), 2);
+        assert_eq!(mesh.bounds().unwrap(), ([0.0; 3], [0.5, 1.0, 1.5]));
+        let stl = dir.path().join("t.stl");
+        std::fs::write(
+            &stl,
+            "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n",
+        )
+        .unwrap();
+        assert_eq!(load_mesh(&stl, [1.0; 3]).unwrap().triangles.len(), 1);
+        let ply = dir.path().join("t.ply");
+        std::fs::write(&ply, "ply\n").unwrap();
+        assert!(
+            load_mesh(&ply, [1.0; 3])
+                .unwrap_err()
+                .to_string()
+                .contains(".ply")
+        );
+        let empty = dir.path().join("e.obj");
+        std::fs::write(&empty, "# nothing\n").unwrap();
+        assert!(load_mesh(&empty, [1.0; 3]).is_err());
+    }
+}

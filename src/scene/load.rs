@@ -1,0 +1,429 @@
+//! Reading a scene file and checking it: a syntax error names the line and column; a value that
+//! parses but cannot be right names the field and the reason (mass <= 0, a mesh file missing, the
+//! camera looking away from the table, two reference grasps with one name...).
+
+use super::schema::{CameraPose, Object, Scene, Shape};
+use crate::camera::{Camera, Intrinsics};
+use crate::error::{Error, Result};
+use crate::frames::look_at;
+use crate::outcome::OutcomeKind;
+use nalgebra::{
+    Isometry3, Matrix3, Matrix4, Point3, Rotation3, Translation3, UnitQuaternion, Vector3,
+};
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+/// A scene read from a file and checked, with its paths resolved.
+#[derive(Debug, Clone)]
+pub struct LoadedScene {
+    /// The scene file.
+    pub path: PathBuf,
+    /// What the file says.
+    pub scene: Scene,
+    /// The camera, built from the scene's pose and intrinsics.
+    pub camera: Camera,
+    /// The gripper URDF, resolved against the scene file's folder.
+    pub gripper_urdf: PathBuf,
+    /// Each object's mesh file, resolved (None for primitives), parallel to `scene.objects`.
+    pub mesh_paths: Vec<Option<PathBuf>>,
+}
+
+fn v3(t: (f64, f64, f64)) -> Vector3<f64> {
+    Vector3::new(t.0, t.1, t.2)
+}
+
+/// True for non-empty names of lower-case ASCII letters, digits and underscores, starting with a letter.
+pub fn is_snake_case(name: &str) -> bool {
+    let mut chars = name.chars();
+    chars.next().is_some_and(|c| c.is_ascii_lowercase())
+        && chars.all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+}
+
+fn camera_pose(path: &Path, pose: &CameraPose) -> Result<Isometry3<f64>> {
+    match pose {
+        CameraPose::LookAt {
+            eye_m,
+            target_m,
+            up,
+        } => look_at(v3(*eye_m), v3(*target_m), v3(*up)).ok_or_else(|| {
+            Error::field(
+                path,
+                "camera.pose",
+                "eye and target must differ and `up` must not lie along the view direction",
+            )
+        }),
+        CameraPose::Transform { world_from_camera } => {
+            let m = Matrix4::from_fn(|r, c| world_from_camera[r][c]);
+            let rot = Matrix3::from_fn(|r, c| m[(r, c)]);
+            let orthonormal = (rot.transpose() * rot - Matrix3::identity()).norm() < 1e-6
+                && (rot.determinant() - 1.0).abs() < 1e-6;
+            let bottom = [m[(3, 0)], m[(3, 1)], m[(3, 2)], m[(3, 3)]];
+            if !orthonormal || bottom != [0.0, 0.0, 0.0, 1.0] {
+                return Err(Error::field(
+                    path,
+                    "camera.pose.world_from_camera",
+                    "must be a rigid transform: an orthonormal rotation with determinant 1 and a last row of (0, 0, 0, 1)",
+                ));
+            }
+            let rotation =
+                UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(rot));
+            Ok(Isometry3::from_parts(
+                Translation3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]),
+                rotation,
+            ))
+        }
+    }
+}
+
+fn check_object(path: &Path, dir: &Path, index: usize, object: &Object) -> Result<Option<PathBuf>> {
+    let field = |name: &str| format!("objects[{index}].{name}");
+    let positive = |value: f64, name: &str| {
+        if value.is_finite() && value > 0.0 {
+            Ok(())
+        } else {
+            Err(Error::field(
+                path,
+                field(name),
+                format!("must be > 0, found {value}"),
+            ))
+        }
+    };
+    positive(object.mass_kg, "mass_kg")?;
+    if !(object.friction.is_finite() && object.friction >= 0.0) {
+        return Err(Error::field(
+            path,
+            field("friction"),
+            format!("must be >= 0, found {}", object.friction),
+        ));
+    }
+    if !(0.0..=1.0).contains(&object.restitution) {
+        return Err(Error::field(
+            path,
+            field("restitution"),
+            format!("must be in [0, 1], found {}", object.restitution),
+        ));
+    }
+    let (r, g, b) = object.colour;
+    if ![r, g, b].iter().all(|c| (0.0..=1.0).contains(c)) {
+        return Err(Error::field(
+            path,
+            field("colour"),
+            "each channel must be in [0, 1]",
+        ));
+    }
+    let (x, y, z) = object.pose.position_m;
+    let (ro, pi, ya) = object.pose.rpy_rad;
+    if ![x, y, z, ro, pi, ya].iter().all(|v| v.is_finite()) {
+        return Err(Error::field(
+            path,
+            field("pose"),
+            "all numbers must be finite",
+        ));
+    }
+    match &object.shape {
+        Shape::Box { size_m } => {
+            positive(size_m.0, "shape.size_m.0")?;
+            positive(size_m.1, "shape.size_m.1")?;
+            positive(size_m.2, "shape.size_m.2")?;
+        }
+        Shape::Cylinder { radius_m, height_m } => {
+            positive(*radius_m, "shape.radius_m")?;
+            positive(*height_m, "shape.height_m")?;
+        }
+        Shape::Sphere { radius_m } => positive(*radius_m, "shape.radius_m")?,
+        Shape::Capsule { radius_m, length_m } => {
+            positive(*radius_m, "shape.radius_m")?;
+            positive(*length_m, "shape.length_m")?;
+        }
+        Shape::Mesh { path: mesh, scale } => {
+            positive(*scale, "shape.scale")?;
+            let resolved = dir.join(mesh);
+            if !resolved.is_file() {
+                return Err(Error::field(
+                    path,
+                    field("shape.path"),
+                    format!(
+                        "the mesh file {} does not exist (paths are relative to the scene file's folder)",
+                        resolved.display()
+                    ),
+                ));
+            }
+            return Ok(Some(resolved));
+        }
+    }
+    Ok(None)
+}
+
+/// Checks a parsed scene; `path` names errors and anchors relative paths.
+pub fn check_scene(path: &Path, scene: Scene) -> Result<LoadedScene> {
+    let dir = path
+        .parent()
+        .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    let t = &scene.table;
+    for (value, name) in [
+        (t.size_m.0, "table.size_m.0"),
+        (t.size_m.1, "table.size_m.1"),
+        (t.thickness_m, "table.thickness_m"),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(Error::field(
+                path,
+                name,
+                format!("must be > 0, found {value}"),
+            ));
+        }
+    }
+    if !(t.friction.is_finite() && t.friction >= 0.0) {
+        return Err(Error::field(
+            path,
+            "table.friction",
+            format!("must be >= 0, found {}", t.friction),
+        ));
+    }
+    if scene.objects.is_empty() {
+        return Err(Error::field(
+            path,
+            "objects",
+            "a scene needs at least one object",
+        ));
+    }
+    let mut names = HashSet::new();
+    let mut mesh_paths = Vec::new();
+    for (i, object) in scene.objects.iter().enumerate() {
+        if !names.insert(object.name.as_str()) {
+            return Err(Error::field(
+                path,
+                format!("objects[{i}].name"),
+                format!("`{}` is used twice", object.name),
+            ));
+        }
+        mesh_paths.push(check_object(path, &dir, i, object)?);
+        if object.pose.position_m.2 < t.height_m - 1e-6 {
+            return Err(Error::field(
+                path,
+                format!("objects[{i}].pose.position_m"),
+                format!(
+                    "z = {} is below the table top at {}",
+                    object.pose.position_m.2, t.height_m
+                ),
+            ));
+        }
+    }
+    let c = &scene.camera;
+    if !(c.fx > 0.0 && c.fy > 0.0 && c.width > 0 && c.height > 0) {
+        return Err(Error::field(
+            path,
+            "camera",
+            "fx, fy, width and height must be > 0",
+        ));
+    }
+    if !(c.near_m > 0.0 && c.far_m > c.near_m) {
+        return Err(Error::field(
+            path,
+            "camera",
+            format!(
+                "need 0 < near_m < far_m, found near {} far {}",
+                c.near_m, c.far_m
+            ),
+        ));
+    }
+    let camera = Camera {
+        intrinsics: Intrinsics {
+            fx: c.fx,
+            fy: c.fy,
+            cx: c.cx,
+            cy: c.cy,
+            width: c.width,
+            height: c.height,
+        },
+        world_from_camera: camera_pose(path, &c.pose)?,
+    };
+    let table_centre = Point3::new(0.0, 0.0, t.height_m);
+    let in_view = camera
+        .project_world(&table_centre)
+        .is_some_and(|(u, v)| camera.intrinsics.contains(u, v));
+    if !in_view {
+        return Err(Error::field(
+            path,
+            "camera.pose",
+            "the camera does not see the table: the centre of the table top must project into the image, in front of the camera",
+        ));
+    }
+    let gripper_urdf = dir.join(&scene.gripper.urdf);
+    if !gripper_urdf.is_file() {
+        return Err(Error::field(
+            path,
+            "gripper.urdf",
+            format!(
+                "the URDF {} does not exist (paths are relative to the scene file's folder)",
+                gripper_urdf.display()
+            ),
+        ));
+    }
+    let trial = &scene.trial;
+    let positive_trial = [
+        (trial.approach_speed_m_s, "trial.approach_speed_m_s"),
+        (trial.close_speed_m_s, "trial.close_speed_m_s"),
+        (trial.close_time_s, "trial.close_time_s"),
+        (trial.lift_height_m, "trial.lift_height_m"),
+        (trial.lift_speed_m_s, "trial.lift_speed_m_s"),
+        (trial.dt_s, "trial.dt_s"),
+        (trial.runaway_speed_m_s, "trial.runaway_speed_m_s"),
+    ];
+    for (value, name) in positive_trial {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(Error::field(
+                path,
+                name,
+                format!("must be > 0, found {value}"),
+            ));
+        }
+    }
+    for (value, name) in [
+        (trial.settle_s, "trial.settle_s"),
+        (trial.hold_s, "trial.hold_s"),
+        (trial.approach_distance_m, "trial.approach_distance_m"),
+        (trial.slip_threshold_m, "trial.slip_threshold_m"),
+    ] {
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(Error::field(
+                path,
+                name,
+                format!("must be >= 0, found {value}"),
+            ));
+        }
+    }
+    if trial.solver_iterations == 0 {
+        return Err(Error::field(
+            path,
+            "trial.solver_iterations",
+            "must be at least 1",
+        ));
+    }
+    if !(trial.success_lift_fraction > 0.0 && trial.success_lift_fraction <= 1.0) {
+        return Err(Error::field(
+            path,
+            "trial.success_lift_fraction",
+            "must be in (0, 1]",
+        ));
+    }
+    if let Some(effort) = trial.closing_effort_n
+        && !(effort.is_finite() && effort > 0.0)
+    {
+        return Err(Error::field(
+            path,
+            "trial.closing_effort_n",
+            format!("must be > 0, found {effort}"),
+        ));
+    }
+    let mut grasp_names = HashSet::new();
+    for (i, g) in scene.reference_grasps.iter().enumerate() {
+        if !is_snake_case(&g.name) {
+            return Err(Error::field(
+                path,
+                format!("reference_grasps[{i}].name"),
+                format!(
+                    "`{}` must be snake_case (a-z, 0-9, _; starting with a letter)",
+                    g.name
+                ),
+            ));
+        }
+        if !grasp_names.insert(g.name.as_str()) {
+            return Err(Error::field(
+                path,
+                format!("reference_grasps[{i}].name"),
+                format!("`{}` is used twice", g.name),
+            ));
+        }
+        let (x, y, z) = g.pose.position_m;
+        let (r, p, w) = g.pose.rpy_rad;
+        if ![x, y, z, r, p, w, g.pose.opening_m]
+            .iter()
+            .all(|v| v.is_finite())
+            || g.pose.opening_m < 0.0
+        {
+            return Err(Error::field(
+                path,
+                format!("reference_grasps[{i}].pose"),
+                "numbers must be finite and opening_m >= 0",
+            ));
+        }
+    }
+    let expects = |want_success: bool| {
+        scene
+            .reference_grasps
+            .iter()
+            .any(|g| (g.expected == OutcomeKind::Success) == want_success)
+    };
+    if !expects(true) || !expects(false) {
+        return Err(Error::field(
+            path,
+            "reference_grasps",
+            "need at least one grasp expected to succeed (`expected: Success`) and one expected to fail",
+        ));
+    }
+    Ok(LoadedScene {
+        path: path.to_path_buf(),
+        scene,
+        camera,
+        gripper_urdf,
+        mesh_paths,
+    })
+}
+
+/// Parses scene text; `path` names errors and anchors relative paths.
+pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene> {
+    let scene: Scene = ron::from_str(text).map_err(|e| Error::Syntax {
+        path: path.to_path_buf(),
+        line: e.span.start.line,
+        column: e.span.start.col,
+        message: e.code.to_string(),
+    })?;
+    check_scene(path, scene)
+}
+
+/// Reads and checks a scene file.
+pub fn load_scene(path: &Path) -> Result<LoadedScene> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_scene(&text, path)
+}
+
+impl LoadedScene {
+    /// A reference grasp by name, or an error listing the names there are.
+    pub fn reference(&self, name: &str) -> Result<&super::schema::ReferenceGrasp> {
+        self.scene
+            .reference_grasps
+            .iter()
+            .find(|g| g.name == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = self
+                    .scene
+                    .reference_grasps
+                    .iter()
+                    .map(|g| g.name.as_str())
+                    .collect();
+                Error::invalid(
+                    "reference",
+                    format!(
+                        "{} has no reference grasp `{name}`; it has: {}",
+                        self.path.display(),
+                        names.join(", ")
+                    ),
+                )
+            })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn snake_case_names() {
+        assert!(is_snake_case("top_down_2"));
+        assert!(!is_snake_case("TopDown"));
+        assert!(!is_snake_case("2_fingers"));
+        assert!(!is_snake_case(""));
+        assert!(!is_snake_case("with-dash"));
+    }
+}

@@ -1,0 +1,11 @@
+//! Scenes: the serde types of `scenes/*.ron`, and loading them with checks that name the line,
+//! column or field.
+
+mod load;
+mod schema;
+
+pub use load::{LoadedScene, check_scene, is_snake_case, load_scene, parse_scene};
+pub use schema::{
+    CameraPose, CameraSpec, GraspSpec, GripperSpec, Object, PoseSpec, ReferenceGrasp, Scene, Shape,
+    Table, TrialConfig,
+};

@@ -1,0 +1,265 @@
+//! The serde types of a scene file (`scenes/*.ron`). World frame: Z up, metres, kilograms, seconds;
+//! orientations as URDF `rpy` (fixed axes: roll about X, then pitch about Y, then yaw about Z).
+//!
+//! Paths in a scene (meshes, the gripper URDF) are relative to the scene file's folder.
+
+use crate::outcome::OutcomeKind;
+use serde::{Deserialize, Serialize};
+
+/// A whole scene: a table, objects on it, a camera, a gripper, trial settings and reference grasps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// A short name (used in reports).
+    pub name: String,
+    /// What the scene is for (free text).
+    #[serde(default)]
+    pub description: String,
+    /// The support everything stands on.
+    pub table: Table,
+    /// The objects, at least one; the first is the one a trial tries to lift.
+    pub objects: Vec<Object>,
+    /// The camera that renders the RGB-D input.
+    pub camera: CameraSpec,
+    /// The gripper used for trials.
+    pub gripper: GripperSpec,
+    /// Trial parameters; every field has a documented default.
+    #[serde(default)]
+    pub trial: TrialConfig,
+    /// Hand-written 7-D grasps with their expected outcomes: the physics regression suite.
+    pub reference_grasps: Vec<ReferenceGrasp>,
+}
+
+/// A fixed box whose top face is the support plane.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Table {
+    /// Size of the top face along world X and Y, metres.
+    pub size_m: (f64, f64),
+    /// Height of the top face above the world origin, metres.
+    pub height_m: f64,
+    /// Thickness of the table top, metres (default 0.04).
+    #[serde(default = "default_table_thickness")]
+    pub thickness_m: f64,
+    /// Coulomb friction coefficient of the top.
+    pub friction: f64,
+    /// Linear RGB colour in [0, 1] (default light grey).
+    #[serde(default = "default_table_colour")]
+    pub colour: (f64, f64, f64),
+}
+
+fn default_table_thickness() -> f64 {
+    0.04
+}
+
+fn default_table_colour() -> (f64, f64, f64) {
+    (0.85, 0.85, 0.82)
+}
+
+/// The geometry of an object, in its own frame (origin at its centre of volume for primitives).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Shape {
+    /// A box of full side lengths along the object's X, Y, Z.
+    Box {
+        /// Side lengths, metres.
+        size_m: (f64, f64, f64),
+    },
+    /// A cylinder along the object's Z.
+    Cylinder {
+        /// Radius, metres.
+        radius_m: f64,
+        /// Full height, metres.
+        height_m: f64,
+    },
+    /// A sphere.
+    Sphere {
+        /// Radius, metres.
+        radius_m: f64,
+    },
+    /// A capsule along the object's Z: a cylinder of `length_m` between two hemispheres.
+    Capsule {
+        /// Radius, metres.
+        radius_m: f64,
+        /// Distance between the hemisphere centres, metres.
+        length_m: f64,
+    },
+    /// A triangle mesh from an OBJ file, made dynamic by convex decomposition (cached).
+    Mesh {
+        /// The OBJ file, relative to the scene file's folder.
+        path: String,
+        /// Uniform scale from file units to metres (default 1).
+        #[serde(default = "one")]
+        scale: f64,
+    },
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// A position and an orientation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    /// Position, metres.
+    pub position_m: (f64, f64, f64),
+    /// Orientation as URDF rpy, radians (default none).
+    #[serde(default)]
+    pub rpy_rad: (f64, f64, f64),
+}
+
+/// One dynamic object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Object {
+    /// Unique name.
+    pub name: String,
+    /// Geometry.
+    pub shape: Shape,
+    /// Initial pose of the object's frame in the world.
+    pub pose: PoseSpec,
+    /// Mass, kilograms (> 0).
+    pub mass_kg: f64,
+    /// Coulomb friction coefficient (>= 0).
+    pub friction: f64,
+    /// Restitution in [0, 1] (default 0).
+    #[serde(default)]
+    pub restitution: f64,
+    /// Linear RGB colour in [0, 1].
+    pub colour: (f64, f64, f64),
+}
+
+/// Where the camera is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum CameraPose {
+    /// Looking from `eye_m` at `target_m`, with `up` roughly up in the image.
+    LookAt {
+        /// Camera centre, metres.
+        eye_m: (f64, f64, f64),
+        /// A point on the optical axis, metres.
+        target_m: (f64, f64, f64),
+        /// The world direction that points up in the image (default +Z).
+        #[serde(default = "default_up")]
+        up: (f64, f64, f64),
+    },
+    /// world_from_camera as a 4x4 row-major matrix (camera axes as in OpenCV).
+    Transform {
+        /// The rigid transform, rows.
+        world_from_camera: [[f64; 4]; 4],
+    },
+}
+
+fn default_up() -> (f64, f64, f64) {
+    (0.0, 0.0, 1.0)
+}
+
+/// The camera: pose and pinhole intrinsics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSpec {
+    /// Where it is and where it looks.
+    pub pose: CameraPose,
+    /// Focal length along x, pixels.
+    pub fx: f64,
+    /// Focal length along y, pixels.
+    pub fy: f64,
+    /// Principal point column, pixels.
+    pub cx: f64,
+    /// Principal point row, pixels.
+    pub cy: f64,
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// Near clipping distance, metres.
+    pub near_m: f64,
+    /// Far clipping distance, metres.
+    pub far_m: f64,
+}
+
+/// The gripper.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GripperSpec {
+    /// The URDF file, relative to the scene file's folder.
+    pub urdf: String,
+}
+
+/// Trial parameters. Every field is optional in a scene file; the defaults are on each field.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrialConfig {
+    /// Simulated time for the objects to settle before the gripper appears, s (default 0.5).
+    pub settle_s: f64,
+    /// How far back along the approach axis the pre-grasp pose is, m (default 0.06).
+    pub approach_distance_m: f64,
+    /// Palm speed during the approach, m/s (default 0.15).
+    pub approach_speed_m_s: f64,
+    /// Finger speed while closing, m/s per finger (default 0.08).
+    pub close_speed_m_s: f64,
+    /// Longest closing phase, s (default 0.5); it ends earlier once the fingers stop.
+    pub close_time_s: f64,
+    /// Force limit of each finger while closing, N; `None` takes the URDF joint's effort (default).
+    pub closing_effort_n: Option<f64>,
+    /// How high the palm lifts, m (default 0.20).
+    pub lift_height_m: f64,
+    /// Palm speed during the lift, m/s (default 0.25).
+    pub lift_speed_m_s: f64,
+    /// Time held at the top, s (default 1.0).
+    pub hold_s: f64,
+    /// Physics step, s (default 1/240).
+    pub dt_s: f64,
+    /// Solver iterations per step (default 4).
+    pub solver_iterations: usize,
+    /// Fraction of the lift height the object must rise for success (default 0.75).
+    pub success_lift_fraction: f64,
+    /// In-hand movement above which a held object counts as slipped, m (default 0.02).
+    pub slip_threshold_m: f64,
+    /// A speed above which the simulation counts as unstable, m/s (default 20).
+    pub runaway_speed_m_s: f64,
+}
+
+impl Default for TrialConfig {
+    fn default() -> Self {
+        Self {
+            settle_s: 0.5,
+            approach_distance_m: 0.06,
+            approach_speed_m_s: 0.15,
+            close_speed_m_s: 0.08,
+            close_time_s: 0.5,
+            closing_effort_n: None,
+            lift_height_m: 0.20,
+            lift_speed_m_s: 0.25,
+            hold_s: 1.0,
+            dt_s: 1.0 / 240.0,
+            solver_iterations: 4,
+            success_lift_fraction: 0.75,
+            slip_threshold_m: 0.02,
+            runaway_speed_m_s: 20.0,
+        }
+    }
+}
+
+/// A 7-D grasp as written in scene files and on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspSpec {
+    /// Tool-frame origin (midway between the fingertips), world, metres.
+    pub position_m: (f64, f64, f64),
+    /// Tool-frame orientation as URDF rpy, radians; roll = pi points the approach straight down.
+    pub rpy_rad: (f64, f64, f64),
+    /// Distance between the fingertips at the start, metres.
+    pub opening_m: f64,
+}
+
+/// A reference grasp and what it must do.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceGrasp {
+    /// Unique snake_case name.
+    pub name: String,
+    /// The outcome it must produce.
+    pub expected: OutcomeKind,
+    /// The grasp.
+    pub pose: GraspSpec,
+}

@@ -1,0 +1,597 @@
+//! A parallel-plate gripper read from URDF (urdf-rs), independent of any physics engine: a palm and
+//! two fingers on prismatic joints (limits, effort, velocity, optional `<mimic>`), their inertial
+//! and collision geometry, and the tool frame.
+//!
+//! Accepted structure: exactly two prismatic joints sharing a parent link (the palm); other links
+//! may hang off the palm or a finger by fixed joints (their collision geometry joins that link).
+//! Meshes (OBJ or STL) are resolved against the URDF's folder: `package://PKG/rest` as `rest` in the
+//! URDF's folder, then in its parent, then `PKG/rest` in the parent; `file://` and plain paths
+//! relative to the URDF's folder.
+//!
+//! The tool frame (the `Pose7` frame): a fixed link named `tool`, `tcp`, `tool0` or
+//! `tool_frame` defines it when present. Otherwise it is derived from the geometry with the
+//! fingers at their zero positions: X from finger 0's centre towards finger 1's (the closing axis,
+//! up to sign); Z from the palm's collision centre towards the fingers, made perpendicular to X;
+//! origin midway between the fingers' inner faces, at the fingertips (the furthest collision point
+//! of the fingers along Z).
+
+use crate::error::{Error, Result};
+use crate::frames::rotation_from_rpy;
+use crate::mesh::{TriangleMesh, load_mesh};
+use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// One collision shape in its link's frame.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CollisionShape {
+    /// Half extents along the shape frame's axes, metres.
+    Box {
+        /// Half extents.
+        half_m: Vector3<f64>,
+    },
+    /// Along the shape frame's Z (URDF's convention).
+    Cylinder {
+        /// Radius.
+        radius_m: f64,
+        /// Full length.
+        length_m: f64,
+    },
+    /// A sphere.
+    Sphere {
+        /// Radius.
+        radius_m: f64,
+    },
+    /// Along the shape frame's Z: `length_m` between the hemisphere centres.
+    Capsule {
+        /// Radius.
+        radius_m: f64,
+        /// Cylinder length.
+        length_m: f64,
+    },
+    /// A triangle mesh (used as its convex hull by the simulator).
+    Mesh(TriangleMesh),
+}
+
+/// A rigid link: mass, inertia and collision shapes, in the link frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkModel {
+    /// URDF link name.
+    pub name: String,
+    /// Mass, kg (URDF inertial; a small default when absent).
+    pub mass_kg: f64,
+    /// Centre of mass in the link frame.
+    pub centre_of_mass: Point3<f64>,
+    /// Principal inertia diagonal (the URDF diagonal; off-diagonal terms ignored), kg m^2.
+    pub inertia_diag: Vector3<f64>,
+    /// Collision shapes with their poses in the link frame.
+    pub shapes: Vec<(Isometry3<f64>, CollisionShape)>,
+}
+
+/// A finger on a prismatic joint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FingerModel {
+    /// The finger link.
+    pub link: LinkModel,
+    /// The joint's name.
+    pub joint_name: String,
+    /// The joint frame in the palm frame (URDF joint origin).
+    pub palm_from_joint: Isometry3<f64>,
+    /// The joint axis in the joint frame, unit.
+    pub axis: Unit<Vector3<f64>>,
+    /// Joint limits, m.
+    pub lower_m: f64,
+    /// Upper limit, m.
+    pub upper_m: f64,
+    /// Force limit, N.
+    pub effort_n: f64,
+    /// Speed limit, m/s.
+    pub velocity_m_s: f64,
+    /// How much the opening grows per metre of joint motion (+1 or -1 times the axis' share along
+    /// the tool X axis).
+    pub opening_per_m: f64,
+    /// `<mimic>` of the other finger: (multiplier, offset).
+    pub mimic: Option<(f64, f64)>,
+}
+
+/// A parallel-plate gripper.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GripperModel {
+    /// The URDF file.
+    pub path: PathBuf,
+    /// URDF robot name.
+    pub name: String,
+    /// The palm (root) link.
+    pub palm: LinkModel,
+    /// The two fingers; finger 0 is on the tool frame's -X side.
+    pub fingers: [FingerModel; 2],
+    /// The tool frame in the palm frame.
+    pub palm_from_tool: Isometry3<f64>,
+    /// Opening between the inner faces with both joints at 0, m.
+    pub opening_at_zero_m: f64,
+}
+
+fn urdf_error(path: &Path, message: impl Into<String>) -> Error {
+    Error::Urdf {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
+}
+
+fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(p.xyz.0[0], p.xyz.0[1], p.xyz.0[2]),
+        rotation_from_rpy(p.rpy.0[0], p.rpy.0[1], p.rpy.0[2]),
+    )
+}
+
+/// Resolves a URDF mesh file name against the URDF's folder.
+pub fn resolve_mesh_path(urdf_dir: &Path, filename: &str) -> Option<PathBuf> {
+    let candidates: Vec<PathBuf> = if let Some(rest) = filename.strip_prefix("package://") {
+        let (package, inner) = rest.split_once('/').unwrap_or((rest, ""));
+        let parent = urdf_dir.parent().unwrap_or(urdf_dir);
+        vec![
+            urdf_dir.join(inner),
+            parent.join(inner),
+            parent.join(package).join(inner),
+        ]
+    } else if let Some(rest) = filename.strip_prefix("file://") {
+        vec![PathBuf::from(rest)]
+    } else {
+        vec![urdf_dir.join(filename)]
+    };
+    candidates.into_iter().find(|c| c.is_file())
+}
+
+fn shape_of(path: &Path, link: &str, geometry: &urdf_rs::Geometry) -> Result<CollisionShape> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let positive = |v: f64, what: &str| {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(urdf_error(
+                path,
+                format!("link `{link}`: collision {what} must be > 0, found {v}"),
+            ))
+        }
+    };
+    Ok(match geometry {
+        urdf_rs::Geometry::Box { size } => CollisionShape::Box {
+            half_m: Vector3::new(
+                positive(size.0[0], "box size")? / 2.0,
+                positive(size.0[1], "box size")? / 2.0,
+                positive(size.0[2], "box size")? / 2.0,
+            ),
+        },
+        urdf_rs::Geometry::Cylinder { radius, length } => CollisionShape::Cylinder {
+            radius_m: positive(*radius, "cylinder radius")?,
+            length_m: positive(*length, "cylinder length")?,
+        },
+        urdf_rs::Geometry::Sphere { radius } => CollisionShape::Sphere {
+            radius_m: positive(*radius, "sphere radius")?,
+        },
+        urdf_rs::Geometry::Capsule { radius, length } => CollisionShape::Capsule {
+            radius_m: positive(*radius, "capsule radius")?,
+            length_m: positive(*length, "capsule length")?,
+        },
+        urdf_rs::Geometry::Mesh { filename, scale } => {
+            let resolved = resolve_mesh_path(dir, filename).ok_or_else(|| {
+                urdf_error(
+                    path,
+                    format!(
+                        "link `{link}`: mesh `{filename}` not found (resolved against {})",
+                        dir.display()
+                    ),
+                )
+            })?;
+            let scale = scale.as_ref().map_or([1.0; 3], |s| s.0);
+            CollisionShape::Mesh(load_mesh(&resolved, scale)?)
+        }
+    })
+}
+
+fn link_model(path: &Path, link: &urdf_rs::Link) -> Result<LinkModel> {
+    let shapes = link
+        .collision
+        .iter()
+        .map(|c| Ok((pose(&c.origin), shape_of(path, &link.name, &c.geometry)?)))
+        .collect::<Result<Vec<_>>>()?;
+    let i = &link.inertial;
+    let mass_kg = if i.mass.value > 0.0 {
+        i.mass.value
+    } else {
+        0.01
+    };
+    let diag = Vector3::new(i.inertia.ixx, i.inertia.iyy, i.inertia.izz);
+    let inertia_diag = if diag.iter().all(|v| *v > 0.0) {
+        diag
+    } else {
+        Vector3::repeat(1e-6)
+    };
+    Ok(LinkModel {
+        name: link.name.clone(),
+        mass_kg,
+        centre_of_mass: Point3::from(pose(&i.origin).translation.vector),
+        inertia_diag,
+        shapes,
+    })
+}
+
+impl CollisionShape {
+    /// Points whose hull bounds the shape (box corners, or the corners of a bounding box).
+    fn hull_points(&self) -> Vec<Point3<f64>> {
+        let corners = |h: Vector3<f64>| {
+            let mut v = Vec::with_capacity(8);
+            for sx in [-1.0, 1.0] {
+                for sy in [-1.0, 1.0] {
+                    for sz in [-1.0, 1.0] {
+                        v.push(Point3::new(sx * h.x, sy * h.y, sz * h.z));
+                    }
+                }
+            }
+            v
+        };
+        match self {
+            CollisionShape::Box { half_m } => corners(*half_m),
+            CollisionShape::Cylinder { radius_m, length_m } => {
+                corners(Vector3::new(*radius_m, *radius_m, length_m / 2.0))
+            }
+            CollisionShape::Sphere { radius_m } => corners(Vector3::repeat(*radius_m)),
+            CollisionShape::Capsule { radius_m, length_m } => corners(Vector3::new(
+                *radius_m,
+                *radius_m,
+                length_m / 2.0 + radius_m,
+            )),
+            CollisionShape::Mesh(mesh) => mesh
+                .vertices
+                .iter()
+                .map(|v| Point3::new(v[0], v[1], v[2]))
+                .collect(),
+        }
+    }
+}
+
+impl LinkModel {
+    /// Bounding points of all collision shapes, transformed by `frame_from_link`.
+    fn points_in(&self, frame_from_link: &Isometry3<f64>) -> Vec<Point3<f64>> {
+        self.shapes
+            .iter()
+            .flat_map(|(link_from_shape, shape)| {
+                let t = frame_from_link * link_from_shape;
+                shape.hull_points().into_iter().map(move |p| t * p)
+            })
+            .collect()
+    }
+
+    fn merge_fixed(&mut self, link_from_child: Isometry3<f64>, child: LinkModel) {
+        for (pose, shape) in child.shapes {
+            self.shapes.push((link_from_child * pose, shape));
+        }
+        self.mass_kg += child.mass_kg;
+    }
+}
+
+const TOOL_LINK_NAMES: [&str; 4] = ["tool", "tcp", "tool0", "tool_frame"];
+
+impl GripperModel {
+    /// Reads and checks a URDF file.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses URDF text; `path` names errors and anchors mesh paths.
+    pub fn parse(text: &str, path: &Path) -> Result<Self> {
+        let robot = urdf_rs::read_from_string(text)
+            .map_err(|e| urdf_error(path, format!("not a readable URDF: {e}")))?;
+        let prismatic: Vec<&urdf_rs::Joint> = robot
+            .joints
+            .iter()
+            .filter(|j| matches!(j.joint_type, urdf_rs::JointType::Prismatic))
+            .collect();
+        if prismatic.len() != 2 {
+            return Err(urdf_error(
+                path,
+                format!(
+                    "a parallel-plate gripper needs exactly two prismatic finger joints, found {}{}",
+                    prismatic.len(),
+                    if prismatic.is_empty() {
+                        String::new()
+                    } else {
+                        format!(
+                            " ({})",
+                            prismatic
+                                .iter()
+                                .map(|j| j.name.as_str())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )
+                    }
+                ),
+            ));
+        }
+        if let Some(other) = robot.joints.iter().find(|j| {
+            !matches!(
+                j.joint_type,
+                urdf_rs::JointType::Prismatic | urdf_rs::JointType::Fixed
+            )
+        }) {
+            return Err(urdf_error(
+                path,
+                format!(
+                    "joint `{}` is {:?}: only the two prismatic finger joints and fixed joints are supported",
+                    other.name, other.joint_type
+                ),
+            ));
+        }
+        let palm_name = &prismatic[0].parent.link;
+        if &prismatic[1].parent.link != palm_name {
+            return Err(urdf_error(
+                path,
+                format!(
+                    "the finger joints `{}` and `{}` must share a parent link (the palm)",
+                    prismatic[0].name, prismatic[1].name
+                ),
+            ));
+        }
+        let links: HashMap<&str, &urdf_rs::Link> =
+            robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
+        let find = |name: &str| {
+            links.get(name).copied().ok_or_else(|| {
+                urdf_error(
+                    path,
+                    format!("link `{name}` is named by a joint but not defined"),
+                )
+            })
+        };
+        let mut palm = link_model(path, find(palm_name)?)?;
+        let mut finger_links = [
+            link_model(path, find(&prismatic[0].child.link)?)?,
+            link_model(path, find(&prismatic[1].child.link)?)?,
+        ];
+        // Fixed children of the palm or a finger join that link; a tool link defines the tool frame.
+        let mut palm_from_tool_link = None;
+        for joint in robot
+            .joints
+            .iter()
+            .filter(|j| matches!(j.joint_type, urdf_rs::JointType::Fixed))
+        {
+            let child = link_model(path, find(&joint.child.link)?)?;
+            let parent_from_child = pose(&joint.origin);
+            if joint.parent.link == *palm_name {
+                if TOOL_LINK_NAMES.contains(&child.name.as_str()) {
+                    palm_from_tool_link = Some(parent_from_child);
+                }
+                palm.merge_fixed(parent_from_child, child);
+            } else if let Some(i) = (0..2).find(|&i| joint.parent.link == prismatic[i].child.link) {
+                finger_links[i].merge_fixed(parent_from_child, child);
+            } else {
+                return Err(urdf_error(
+                    path,
+                    format!(
+                        "fixed joint `{}` hangs `{}` off `{}`, which is neither the palm nor a finger",
+                        joint.name, joint.child.link, joint.parent.link
+                    ),
+                ));
+            }
+        }
+        for (joint, link) in prismatic.iter().zip(&finger_links) {
+            if link.shapes.is_empty() {
+                return Err(urdf_error(
+                    path,
+                    format!("finger link `{}` has no collision geometry", link.name),
+                ));
+            }
+            let l = &joint.limit;
+            if !(l.lower.is_finite() && l.upper.is_finite() && l.upper > l.lower) {
+                return Err(urdf_error(
+                    path,
+                    format!("joint `{}` needs a <limit> with lower < upper", joint.name),
+                ));
+            }
+            if !(l.effort > 0.0 && l.velocity > 0.0) {
+                return Err(urdf_error(
+                    path,
+                    format!(
+                        "joint `{}` needs a <limit> with effort > 0 and velocity > 0",
+                        joint.name
+                    ),
+                ));
+            }
+        }
+        let axes: Vec<Unit<Vector3<f64>>> = prismatic
+            .iter()
+            .map(|j| {
+                Unit::try_new(Vector3::from(j.axis.xyz.0), 1e-9)
+                    .ok_or_else(|| urdf_error(path, format!("joint `{}` has a zero axis", j.name)))
+            })
+            .collect::<Result<_>>()?;
+        let origins: Vec<Isometry3<f64>> = prismatic.iter().map(|j| pose(&j.origin)).collect();
+        // Geometry with the joints at zero, in the palm frame.
+        let finger_points: Vec<Vec<Point3<f64>>> = (0..2)
+            .map(|i| finger_links[i].points_in(&origins[i]))
+            .collect();
+        let centroid = |pts: &[Point3<f64>]| {
+            let n = pts.len().max(1) as f64;
+            Point3::from(pts.iter().fold(Vector3::zeros(), |acc, p| acc + p.coords) / n)
+        };
+        let c0 = centroid(&finger_points[0]);
+        let c1 = centroid(&finger_points[1]);
+        let palm_points = palm.points_in(&Isometry3::identity());
+        let palm_centre = if palm_points.is_empty() {
+            Point3::origin()
+        } else {
+            centroid(&palm_points)
+        };
+        let palm_from_tool = match palm_from_tool_link {
+            Some(t) => t,
+            None => {
+                let x = Unit::try_new(c1 - c0, 1e-9).ok_or_else(|| urdf_error(path, "the two fingers are at the same place at zero joint positions: cannot tell the closing axis"))?;
+                let mid = Point3::from((c0.coords + c1.coords) / 2.0);
+                let towards = mid - palm_centre;
+                let z = Unit::try_new(towards - x.into_inner() * towards.dot(&x), 1e-9).ok_or_else(|| urdf_error(path, "the fingers do not stand out from the palm: cannot tell the approach axis (add a fixed `tool` link)"))?;
+                let tip = finger_points
+                    .iter()
+                    .flatten()
+                    .map(|p| (p - mid).dot(&z))
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let origin = mid + z.into_inner() * tip;
+                let y = z.cross(&x);
+                let rotation = UnitQuaternion::from_rotation_matrix(
+                    &nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(
+                        &[x.into_inner(), y, z.into_inner()],
+                    )),
+                );
+                Isometry3::from_parts(Translation3::from(origin.coords), rotation)
+            }
+        };
+        let tool_x = palm_from_tool.rotation * Vector3::x();
+        // Inner faces along tool X: finger 0 must be on the -X side.
+        let along = |pts: &[Point3<f64>]| {
+            pts.iter()
+                .map(|p| p.coords.dot(&tool_x))
+                .collect::<Vec<f64>>()
+        };
+        let (a0, a1) = (along(&finger_points[0]), along(&finger_points[1]));
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+        let (first, second) = if mean(&a0) <= mean(&a1) {
+            (0, 1)
+        } else {
+            (1, 0)
+        };
+        let (lo_side, hi_side) = if first == 0 { (&a0, &a1) } else { (&a1, &a0) };
+        let inner_lo = lo_side.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let inner_hi = hi_side.iter().copied().fold(f64::INFINITY, f64::min);
+        let opening_at_zero_m = inner_hi - inner_lo;
+        let names: Vec<&str> = prismatic.iter().map(|j| j.name.as_str()).collect();
+        let make = |i: usize, outward_sign: f64| -> Result<FingerModel> {
+            let j = prismatic[i];
+            let axis_palm = origins[i].rotation * axes[i].into_inner();
+            let mimic = match &j.mimic {
+                Some(m) if m.joint == names[1 - i] => {
+                    Some((m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0)))
+                }
+                Some(m) => {
+                    return Err(urdf_error(
+                        path,
+                        format!(
+                            "joint `{}` mimics `{}`, which is not the other finger joint",
+                            j.name, m.joint
+                        ),
+                    ));
+                }
+                None => None,
+            };
+            Ok(FingerModel {
+                link: finger_links[i].clone(),
+                joint_name: j.name.clone(),
+                palm_from_joint: origins[i],
+                axis: axes[i],
+                lower_m: j.limit.lower,
+                upper_m: j.limit.upper,
+                effort_n: j.limit.effort,
+                velocity_m_s: j.limit.velocity,
+                opening_per_m: outward_sign * axis_palm.dot(&tool_x),
+                mimic,
+            })
+        };
+        let fingers = [make(first, -1.0)?, make(second, 1.0)?];
+        if fingers.iter().any(|f| f.opening_per_m.abs() < 1e-6) {
+            return Err(urdf_error(
+                path,
+                "a finger joint moves perpendicular to the closing axis: the fingers cannot open and close",
+            ));
+        }
+        if fingers[0].mimic.is_some() && fingers[1].mimic.is_some() {
+            return Err(urdf_error(
+                path,
+                "both finger joints mimic each other: one must be the driven joint",
+            ));
+        }
+        let model = GripperModel {
+            path: path.to_path_buf(),
+            name: robot.name.clone(),
+            palm,
+            fingers,
+            palm_from_tool,
+            opening_at_zero_m,
+        };
+        if model.max_opening_m() <= model.min_opening_m() {
+            return Err(urdf_error(
+                path,
+                "the joint limits leave no range of openings",
+            ));
+        }
+        Ok(model)
+    }
+
+    /// Opening between the inner faces for joint positions `q`, m.
+    pub fn opening_at(&self, q: [f64; 2]) -> f64 {
+        self.opening_at_zero_m
+            + self.fingers[0].opening_per_m * q[0]
+            + self.fingers[1].opening_per_m * q[1]
+    }
+
+    /// Index of the driven finger (the one that does not mimic).
+    pub fn driven(&self) -> usize {
+        usize::from(self.fingers[0].mimic.is_some())
+    }
+
+    /// Joint positions for an opening (the mimic relation when there is one, else an equal share),
+    /// clamped to the limits.
+    pub fn joints_for_opening(&self, opening_m: f64) -> [f64; 2] {
+        let d = self.driven();
+        let other = 1 - d;
+        // Without <mimic>, each finger takes an equal share: k_d q_d = k_o q_o.
+        let (mult, offset) = self.fingers[other].mimic.unwrap_or((
+            self.fingers[d].opening_per_m / self.fingers[other].opening_per_m,
+            0.0,
+        ));
+        // opening = zero + k_d q + k_o (mult q + offset)
+        let k = self.fingers[d].opening_per_m + self.fingers[other].opening_per_m * mult;
+        let qd =
+            (opening_m - self.opening_at_zero_m - self.fingers[other].opening_per_m * offset) / k;
+        let qd = qd.clamp(self.fingers[d].lower_m, self.fingers[d].upper_m);
+        let qo =
+            (mult * qd + offset).clamp(self.fingers[other].lower_m, self.fingers[other].upper_m);
+        let mut q = [0.0; 2];
+        q[d] = qd;
+        q[other] = qo;
+        q
+    }
+
+    /// The widest opening the limits allow, m.
+    pub fn max_opening_m(&self) -> f64 {
+        self.extreme_opening(true)
+    }
+
+    /// The narrowest opening the limits allow, m.
+    pub fn min_opening_m(&self) -> f64 {
+        self.extreme_opening(false)
+    }
+
+    fn extreme_opening(&self, widest: bool) -> f64 {
+        let d = self.driven();
+        let candidates = [self.fingers[d].lower_m, self.fingers[d].upper_m].map(|qd| {
+            let mut q = [0.0; 2];
+            q[d] = qd;
+            let o = 1 - d;
+            q[o] = match self.fingers[o].mimic {
+                Some((m, off)) => {
+                    (m * qd + off).clamp(self.fingers[o].lower_m, self.fingers[o].upper_m)
+                }
+                None => {
+                    let f = &self.fingers[o];
+                    let open = f.opening_per_m > 0.0;
+                    if open == widest { f.upper_m } else { f.lower_m }
+                }
+            };
+            self.opening_at(q)
+        });
+        if widest {
+            candidates[0].max(candidates[1])
+        } else {
+            candidates[0].min(candidates[1])
+        }
+    }
+}

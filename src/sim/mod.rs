@@ -1,0 +1,14 @@
+//! Physics: the scene in rapier3d, the URDF parallel-plate gripper, and the lift trial.
+
+pub mod convert;
+mod gripper;
+mod gripper_model;
+mod shapes;
+mod trial;
+mod world;
+
+pub use gripper::{GripperBodies, MOTOR_GAIN, PAD_FRICTION};
+pub use gripper_model::{CollisionShape, FingerModel, GripperModel, LinkModel, resolve_mesh_path};
+pub use shapes::{DECOMPOSITION_RESOLUTION, decompose, decomposed_mesh};
+pub use trial::{Trial, TrialResult, TrialSample, classify};
+pub use world::{ObjectBody, SimWorld, pose_of};
