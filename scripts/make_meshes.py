@@ -112,13 +112,14 @@ def main():
         a = math.radians(90.0 * i / 8)
         inner.append((0.035 + 0.039 * math.sin(a), 0.006 + 0.054 * (1 - math.cos(a))))
     write_obj(os.path.join(out, "bowl.obj"), revolve(outer + inner + [(0.0, 0.006)]), "bowl: 160 mm rim, 60 mm deep")
-    # Tape roll: 90 mm across, 50 mm core hole, 48 mm wide (a thick torus-like ring).
-    write_obj(os.path.join(out, "tape_roll.obj"), revolve([(0.025, 0.0), (0.045, 0.0), (0.045, 0.048), (0.025, 0.048)]),
-              "tape roll: 90 mm outer, 50 mm inner, 48 mm wide")
-    # Screwdriver: 28 mm handle 100 mm long, 6 mm shaft 100 mm long, along +Z.
+    # Tape roll: 100 mm across, on a 76 mm (3 inch) core, 25 mm wide (a torus-like ring).
+    write_obj(os.path.join(out, "tape_roll.obj"), revolve([(0.038, 0.0), (0.050, 0.0), (0.050, 0.025), (0.038, 0.025)], 48),
+              "tape roll: 100 mm outer, 76 mm inner, 25 mm wide")
+    # Screwdriver: a hexagonal handle 28 mm across the corners and 100 mm long (so it does not roll),
+    # a hexagonal 6 mm shaft 100 mm long, along +Z.
     write_obj(os.path.join(out, "screwdriver.obj"),
-              revolve([(0.0, 0.0), (0.014, 0.0), (0.014, 0.100), (0.003, 0.100), (0.003, 0.200), (0.0, 0.200)]),
-              "screwdriver: handle 28 x 100 mm, shaft 6 x 100 mm, along +Z")
+              revolve([(0.0, 0.0), (0.014, 0.0), (0.014, 0.100), (0.003, 0.100), (0.003, 0.200), (0.0, 0.200)], 6),
+              "screwdriver: hexagonal handle 28 x 100 mm, shaft 6 x 100 mm, along +Z")
 
 
 if __name__ == "__main__":

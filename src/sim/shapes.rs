@@ -13,6 +13,10 @@ use std::sync::{Mutex, OnceLock};
 
 /// Voxel resolution of the convex decomposition (parry's default is 64).
 pub const DECOMPOSITION_RESOLUTION: u32 = 64;
+/// Largest concavity a convex part may hide, as a fraction of the mesh size (parry's default is
+/// 0.01, which let the parts of a tape roll bulge 5 mm into its 50 mm hole; 0.002 keeps holes and
+/// mug interiors open at about the same cost).
+pub const DECOMPOSITION_CONCAVITY: f32 = 0.002;
 
 type CacheKey = (PathBuf, [u64; 3]);
 
@@ -36,6 +40,7 @@ pub fn decompose(mesh: &TriangleMesh) -> SharedShape {
     let (vertices, indices) = mesh_arrays(mesh);
     let params = VHACDParameters {
         resolution: DECOMPOSITION_RESOLUTION,
+        concavity: DECOMPOSITION_CONCAVITY,
         ..Default::default()
     };
     SharedShape::convex_decomposition_with_params(&vertices, &indices, &params)
