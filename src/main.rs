@@ -31,6 +31,14 @@ enum Command {
     /// a non-learned predictor or --predictions scores every image once, and the folds group the
     /// report. Prints a table per fold with mean +- std.
     CornellEval(CornellEvalArgs),
+    /// Run one physics trial: place the gripper at a 7-D grasp, close, lift and hold.
+    ///
+    /// The scene settles; the open gripper appears back along the approach axis, approaches,
+    /// closes under its force limit, lifts by the scene's lift height and holds. Prints the
+    /// outcome (success, dropped, slipped, missed, collision_on_approach, unreachable,
+    /// physics_unstable) and the measured figures. Exits 0 whenever the trial ran, whatever its
+    /// outcome; 2 on bad input.
+    Trial(TrialArgs),
     /// Show the build, libtorch and device information.
     Info,
 }
@@ -88,6 +96,155 @@ struct CornellEvalArgs {
     /// Write the report as JSON to this file.
     #[arg(long, value_name = "FILE")]
     json: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+#[command(group(clap::ArgGroup::new("which").required(true).args(["grasp", "grasp_quat", "reference"])))]
+struct TrialArgs {
+    /// The scene file (RON), e.g. scenes/mug.ron.
+    #[arg(long, value_name = "FILE")]
+    scene: PathBuf,
+    /// The tool-frame pose and opening: "x,y,z,roll,pitch,yaw,opening_m" (world frame, metres,
+    /// radians; rpy as in URDF, fixed axes X then Y then Z: roll = pi points the approach straight
+    /// down). The tool frame: midway between the fingertips, +Z approach, +X closing.
+    #[arg(long, value_name = "POSE", allow_hyphen_values = true)]
+    grasp: Option<String>,
+    /// The same with a quaternion: "x,y,z,qx,qy,qz,qw,opening_m".
+    #[arg(long, value_name = "POSE", allow_hyphen_values = true)]
+    grasp_quat: Option<String>,
+    /// Run the scene's reference grasp of this name (and report whether it did what it expects).
+    #[arg(long, value_name = "NAME")]
+    reference: Option<String>,
+    /// Write the outcome and figures as JSON (inputs and results only: two runs write the same bytes).
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+    /// Write one JSON line per 1/60 s of simulated time: time, phase, tool pose and opening, object poses.
+    #[arg(long, value_name = "FILE")]
+    record: Option<PathBuf>,
+}
+
+#[derive(serde::Serialize)]
+struct TrialReport<'a> {
+    scene: &'a str,
+    reference: Option<&'a str>,
+    expected: Option<simgrasp::outcome::OutcomeKind>,
+    grasp: simgrasp::Pose7,
+    #[serde(flatten)]
+    result: &'a simgrasp::sim::TrialResult,
+}
+
+fn trial_command(args: TrialArgs) -> Result<()> {
+    use simgrasp::scene::load_scene;
+    use simgrasp::sim::{GripperModel, Trial};
+    use std::io::Write as _;
+    let scene = load_scene(&args.scene)?;
+    let gripper = GripperModel::load(&scene.gripper_urdf)?;
+    let (grasp, reference) = if let Some(text) = &args.grasp {
+        (simgrasp::Pose7::parse_rpy(text, "--grasp")?, None)
+    } else if let Some(text) = &args.grasp_quat {
+        (simgrasp::Pose7::parse_quat(text, "--grasp-quat")?, None)
+    } else {
+        let name = args.reference.as_deref().unwrap_or_default();
+        let r = scene.reference(name)?;
+        let p = r.pose;
+        let pose = simgrasp::Pose7::new(
+            nalgebra::Vector3::new(p.position_m.0, p.position_m.1, p.position_m.2),
+            simgrasp::frames::rotation_from_rpy(p.rpy_rad.0, p.rpy_rad.1, p.rpy_rad.2),
+            p.opening_m,
+        );
+        (pose, Some(r))
+    };
+    let mut recorder = match &args.record {
+        Some(path) => Some(std::io::BufWriter::new(
+            std::fs::File::create(path).map_err(|e| simgrasp::Error::io(path, e))?,
+        )),
+        None => None,
+    };
+    let mut record_error: Option<std::io::Error> = None;
+    let mut sink = |sample: simgrasp::sim::TrialSample| {
+        if let Some(out) = recorder.as_mut()
+            && record_error.is_none()
+        {
+            let line = serde_json::to_string(&sample).expect("samples serialise");
+            if let Err(e) = writeln!(out, "{line}") {
+                record_error = Some(e);
+            }
+        }
+    };
+    let trial = Trial::new(&scene, &gripper);
+    let result = if args.record.is_some() {
+        trial.run(&grasp, Some(&mut sink))?
+    } else {
+        trial.run(&grasp, None)?
+    };
+    if let (Some(path), Some(mut out)) = (&args.record, recorder) {
+        if let Some(e) = record_error {
+            return Err(simgrasp::Error::io(path, e).into());
+        }
+        out.flush().map_err(|e| simgrasp::Error::io(path, e))?;
+    }
+    let position = grasp.position_m;
+    let (roll, pitch, yaw) = grasp.orientation.euler_angles();
+    println!(
+        "scene: {} ({}), gripper: {}",
+        scene.scene.name,
+        args.scene.display(),
+        gripper.name
+    );
+    println!(
+        "grasp: position ({:.4}, {:.4}, {:.4}) m, rpy ({:.4}, {:.4}, {:.4}) rad, opening {:.4} m{}",
+        position.x,
+        position.y,
+        position.z,
+        roll,
+        pitch,
+        yaw,
+        grasp.opening_m,
+        reference
+            .map(|r| format!(
+                " (reference `{}`, expected {})",
+                r.name,
+                r.expected.as_str()
+            ))
+            .unwrap_or_default()
+    );
+    println!("outcome: {}", result.outcome);
+    println!(
+        "  object rose {:.4} m, slipped {:.4} m in the hand; grip force peak {:.2} N, final {:.2} N; {} finger(s) in contact; closed at {:.4} m; {} steps ({:.2} s simulated)",
+        result.lift_height_m,
+        result.slip_m,
+        result.peak_grip_force_n,
+        result.final_grip_force_n,
+        result.fingers_in_contact,
+        result.closed_opening_m,
+        result.steps,
+        result.steps as f64 * scene.scene.trial.dt_s
+    );
+    if let Some(r) = reference {
+        let verdict = if r.expected == result.outcome {
+            "as expected"
+        } else {
+            "NOT as expected"
+        };
+        println!(
+            "reference `{}`: expected {}, got {}: {verdict}",
+            r.name,
+            r.expected.as_str(),
+            result.outcome
+        );
+    }
+    if let Some(path) = &args.json {
+        let report = TrialReport {
+            scene: &scene.scene.name,
+            reference: reference.map(|r| r.name.as_str()),
+            expected: reference.map(|r| r.expected),
+            grasp,
+            result: &result,
+        };
+        let json = serde_json::to_string_pretty(&report).context("serialising the trial")?;
+        write_atomic(path, json.as_bytes())?;
+    }
+    Ok(())
 }
 
 fn progress_bar(len: usize, what: &str) -> ProgressBar {
@@ -187,6 +344,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::CornellEval(args) => cornell_eval_command(args),
+        Command::Trial(args) => trial_command(args),
         Command::Info => info_command(),
     };
     match result {

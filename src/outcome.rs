@@ -4,7 +4,10 @@
 use serde::{Deserialize, Serialize};
 
 /// The kind of a trial's outcome, in the order the trial checks them.
+/// Scene files name the variants as they are (`expected: Success`); JSON writes them in
+/// snake_case (`"outcome": "success"`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all(serialize = "snake_case"))]
 pub enum OutcomeKind {
     /// The object rose with the gripper to at least the success fraction of the lift height and
     /// both fingers still touch it at the end of the hold.

@@ -271,3 +271,131 @@ fn bad_input_exits_2_naming_the_file_and_line() {
         &["pcd0100pred.txt:1:", "3 vertex line"],
     );
 }
+
+fn scene(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+#[test]
+fn trial_runs_a_reference_and_writes_identical_json_twice() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.json"), dir.path().join("b.json"));
+    let record = dir.path().join("record.jsonl");
+    let mug = scene("mug.ron");
+    let out = simgrasp(&[
+        "trial",
+        "--scene",
+        &mug,
+        "--reference",
+        "around_the_body",
+        "--json",
+        path(&a),
+        "--record",
+        path(&record),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("outcome: success") && text.contains("as expected"),
+        "{text}"
+    );
+    let out = simgrasp(&[
+        "trial",
+        "--scene",
+        &mug,
+        "--reference",
+        "around_the_body",
+        "--json",
+        path(&b),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (ja, jb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert_eq!(ja, jb, "two runs must write the same bytes");
+    let json: serde_json::Value = serde_json::from_slice(&ja).unwrap();
+    assert_eq!(json["scene"], "mug");
+    assert_eq!(json["outcome"], "success");
+    assert_eq!(json["success"], true);
+    assert!(json["lift_height_m"].as_f64().unwrap() > 0.15);
+    for key in ["slip_m", "peak_grip_force_n", "final_grip_force_n", "steps"] {
+        assert!(json[key].is_number(), "{key}");
+    }
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&record)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert!(lines.len() > 100, "{}", lines.len());
+    let phases: std::collections::BTreeSet<&str> =
+        lines.iter().map(|l| l["phase"].as_str().unwrap()).collect();
+    assert_eq!(phases, ["approach", "close", "hold", "lift"].into());
+    let last = lines.last().unwrap();
+    assert!(last["objects"][0]["position_m"][2].as_f64().unwrap() > 0.85);
+}
+
+#[test]
+fn trial_takes_grasps_in_both_forms_and_exits_0_whatever_the_outcome() {
+    let bx = scene("box.ron");
+    let rpy = simgrasp(&[
+        "trial",
+        "--scene",
+        &bx,
+        "--grasp",
+        "0,0,0.79,3.141592653589793,0,0,0.08",
+    ]);
+    assert!(rpy.status.success(), "{}", stderr(&rpy));
+    assert!(String::from_utf8_lossy(&rpy.stdout).contains("outcome: success"));
+    // The same pose as a quaternion (a half turn about X: qx = 1).
+    let quat = simgrasp(&[
+        "trial",
+        "--scene",
+        &bx,
+        "--grasp-quat",
+        "0,0,0.79,1,0,0,0,0.08",
+    ]);
+    assert!(quat.status.success(), "{}", stderr(&quat));
+    assert!(String::from_utf8_lossy(&quat.stdout).contains("outcome: success"));
+    let missed = simgrasp(&[
+        "trial",
+        "--scene",
+        &bx,
+        "--grasp",
+        "-0.2,0,0.79,3.14159,0,0,0.08",
+    ]);
+    assert_eq!(missed.status.code(), Some(0), "{}", stderr(&missed));
+    assert!(String::from_utf8_lossy(&missed.stdout).contains("outcome: missed"));
+}
+
+#[test]
+fn trial_bad_input_exits_2() {
+    let bx = scene("box.ron");
+    assert_bad_input(
+        &["trial", "--scene", &bx, "--grasp", "0,0,0.79"],
+        &["--grasp", "expected 7 numbers"],
+    );
+    assert_bad_input(
+        &["trial", "--scene", &bx, "--reference", "nope"],
+        &["no reference grasp `nope`", "top_down_centre"],
+    );
+    assert_bad_input(&["trial", "--scene", &bx], &["--grasp"]);
+    assert_bad_input(
+        &[
+            "trial",
+            "--scene",
+            "/nonexistent/scene.ron",
+            "--reference",
+            "x",
+        ],
+        &["/nonexistent/scene.ron"],
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let broken = dir.path().join("broken.ron");
+    std::fs::write(&broken, "Scene(\n  name: 3,\n)\n").unwrap();
+    assert_bad_input(
+        &["trial", "--scene", path(&broken), "--reference", "x"],
+        &["broken.ron:2:"],
+    );
+}

@@ -84,10 +84,104 @@ impl Pose7 {
     }
 }
 
+fn numbers<const N: usize>(text: &str, flag: &str, layout: &str) -> crate::Result<[f64; N]> {
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|t| t.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| {
+            crate::Error::invalid(
+                flag,
+                format!("`{text}` is not {N} comma-separated numbers ({layout})"),
+            )
+        })?;
+    let array: [f64; N] = values.try_into().map_err(|v: Vec<f64>| {
+        crate::Error::invalid(
+            flag,
+            format!("expected {N} numbers ({layout}), found {}", v.len()),
+        )
+    })?;
+    if array.iter().any(|v| !v.is_finite()) {
+        return Err(crate::Error::invalid(
+            flag,
+            format!("every number must be finite ({layout})"),
+        ));
+    }
+    Ok(array)
+}
+
+impl Pose7 {
+    /// Parses `x,y,z,roll,pitch,yaw,opening_m` (metres, radians; rpy as in URDF: fixed axes X, Y,
+    /// Z, so roll = pi points the approach straight down). `flag` names errors.
+    pub fn parse_rpy(text: &str, flag: &str) -> crate::Result<Self> {
+        let [x, y, z, roll, pitch, yaw, opening] =
+            numbers::<7>(text, flag, "x,y,z,roll,pitch,yaw,opening_m")?;
+        Self::checked(
+            x,
+            y,
+            z,
+            crate::frames::rotation_from_rpy(roll, pitch, yaw),
+            opening,
+            flag,
+        )
+    }
+
+    /// Parses `x,y,z,qx,qy,qz,qw,opening_m`; the quaternion is normalised (it must not be zero).
+    pub fn parse_quat(text: &str, flag: &str) -> crate::Result<Self> {
+        let [x, y, z, qx, qy, qz, qw, opening] =
+            numbers::<8>(text, flag, "x,y,z,qx,qy,qz,qw,opening_m")?;
+        let q = nalgebra::Quaternion::new(qw, qx, qy, qz);
+        if q.norm() < 1e-9 {
+            return Err(crate::Error::invalid(flag, "the quaternion is zero"));
+        }
+        Self::checked(x, y, z, UnitQuaternion::from_quaternion(q), opening, flag)
+    }
+
+    fn checked(
+        x: f64,
+        y: f64,
+        z: f64,
+        q: UnitQuaternion<f64>,
+        opening_m: f64,
+        flag: &str,
+    ) -> crate::Result<Self> {
+        if opening_m < 0.0 {
+            return Err(crate::Error::invalid(
+                flag,
+                format!("opening_m must be >= 0, found {opening_m}"),
+            ));
+        }
+        Ok(Self::new(Vector3::new(x, y, z), q, opening_m))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::f64::consts::FRAC_PI_2;
+
+    #[test]
+    fn parses_command_line_grasps() {
+        let down =
+            Pose7::parse_rpy("0.1, 0.2, 0.3, 3.141592653589793, 0, 0, 0.08", "--grasp").unwrap();
+        assert!((down.approach_world() + Vector3::z()).norm() < 1e-12);
+        assert_eq!(down.opening_m, 0.08);
+        let q = Pose7::parse_quat("0,0,1, 1,0,0,0, 0.05", "--grasp-quat").unwrap();
+        assert!((q.approach_world() + Vector3::z()).norm() < 1e-12);
+        let err = Pose7::parse_rpy("1,2,3", "--grasp")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("--grasp") && err.contains("expected 7 numbers"),
+            "{err}"
+        );
+        let err = Pose7::parse_rpy("1,2,x,4,5,6,7", "--grasp")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("not 7 comma-separated numbers"), "{err}");
+        assert!(Pose7::parse_quat("0,0,0,0,0,0,0,0.1", "--grasp-quat").is_err());
+        assert!(Pose7::parse_rpy("0,0,0,0,0,0,-1", "--grasp").is_err());
+    }
 
     #[test]
     fn axes_follow_the_orientation() {

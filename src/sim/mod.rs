@@ -10,5 +10,5 @@ mod world;
 pub use gripper::{GripperBodies, MOTOR_GAIN, PAD_FRICTION};
 pub use gripper_model::{CollisionShape, FingerModel, GripperModel, LinkModel, resolve_mesh_path};
 pub use shapes::{DECOMPOSITION_CONCAVITY, DECOMPOSITION_RESOLUTION, decompose, decomposed_mesh};
-pub use trial::{Trial, TrialResult, TrialSample, classify};
+pub use trial::{ObjectSample, Trial, TrialResult, TrialSample, classify};
 pub use world::{ObjectBody, SimWorld, pose_of};

@@ -58,8 +58,19 @@ pub struct TrialSample {
     pub phase: &'static str,
     /// The tool frame (7-D pose with the current opening), world.
     pub tool: Pose7,
-    /// Every object's pose: name, position (m), orientation [x, y, z, w].
-    pub objects: Vec<(String, [f64; 3], [f64; 4])>,
+    /// Every object's pose.
+    pub objects: Vec<ObjectSample>,
+}
+
+/// One object's pose in a recorded instant.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObjectSample {
+    /// The scene's name for it.
+    pub name: String,
+    /// Position, world, m.
+    pub position_m: [f64; 3],
+    /// Orientation quaternion, [x, y, z, w].
+    pub orientation_xyzw: [f64; 4],
 }
 
 /// A trial of one scene with one gripper; reusable for many grasps.
@@ -117,11 +128,11 @@ impl Run<'_, '_> {
                 .map(|i| {
                     let p = self.world.object_pose(i);
                     let q = p.rotation.quaternion();
-                    (
-                        self.world.objects[i].name.clone(),
-                        p.translation.vector.into(),
-                        [q.i, q.j, q.k, q.w],
-                    )
+                    ObjectSample {
+                        name: self.world.objects[i].name.clone(),
+                        position_m: p.translation.vector.into(),
+                        orientation_xyzw: [q.i, q.j, q.k, q.w],
+                    }
                 })
                 .collect();
             record(TrialSample {

@@ -33,3 +33,62 @@ pub fn write_sample(dir: &Path, id: u32, width: u32, height: u32, positives: &[G
         .unwrap();
     simgrasp::depth_tiff::write_depth_tiff(&dir.join(format!("pcd{id:04}d.tiff")), &depth).unwrap();
 }
+
+/// The project's scene folder.
+pub fn scenes_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")
+}
+
+/// The project's gripper URDF.
+pub fn gripper_urdf() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/parallel_gripper.urdf")
+}
+
+/// The second, smaller test gripper.
+pub fn small_gripper_urdf() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/grippers/small_gripper/small_gripper.urdf")
+}
+
+/// Writes a scene with one box of side `size_m` (cube) standing on a table whose top is at
+/// 0.72 m, and returns its path. `trial` is RON for the trial field's body (may be empty).
+pub fn write_box_scene(
+    dir: &Path,
+    size_m: f64,
+    mass_kg: f64,
+    friction: f64,
+    urdf: &Path,
+    trial: &str,
+) -> PathBuf {
+    let text = format!(
+        r#"Scene(
+    name: "test_box",
+    table: (size_m: (0.8, 0.8), height_m: 0.72, friction: 0.6),
+    objects: [(name: "box", shape: Box(size_m: ({s}, {s}, {s})), pose: (position_m: (0.0, 0.0, {z})),
+               mass_kg: {mass_kg}, friction: {friction}, colour: (0.8, 0.4, 0.2))],
+    camera: (pose: LookAt(eye_m: (0.0, -0.45, 1.35), target_m: (0.0, 0.0, 0.72)),
+             fx: 525.0, fy: 525.0, cx: 319.5, cy: 239.5, width: 640, height: 480, near_m: 0.1, far_m: 3.0),
+    gripper: (urdf: "{urdf}"),
+    trial: ({trial}),
+    reference_grasps: [
+        (name: "good", expected: Success, pose: (position_m: (0.0, 0.0, 0.75), rpy_rad: (3.141592653589793, 0.0, 0.0), opening_m: 0.08)),
+        (name: "bad", expected: Missed, pose: (position_m: (0.2, 0.0, 0.75), rpy_rad: (3.141592653589793, 0.0, 0.0), opening_m: 0.08)),
+    ],
+)"#,
+        s = size_m,
+        z = 0.72 + size_m / 2.0,
+        urdf = urdf.display(),
+    );
+    let path = dir.join("scene.ron");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// A top-down grasp (approach straight down, closing along world X) with the fingertips at `z`.
+pub fn top_down(x: f64, y: f64, z: f64, opening_m: f64) -> simgrasp::Pose7 {
+    simgrasp::Pose7::new(
+        nalgebra::Vector3::new(x, y, z),
+        simgrasp::frames::rotation_from_rpy(std::f64::consts::PI, 0.0, 0.0),
+        opening_m,
+    )
+}

@@ -1,0 +1,291 @@
+//! Physical sanity of the lift trial against hand calculation, the reference grasps of every scene
+//! (the physics regression suite), the second gripper, and determinism across thread counts.
+
+mod common;
+
+use common::{gripper_urdf, scenes_dir, small_gripper_urdf, top_down, write_box_scene};
+use rayon::prelude::*;
+use simgrasp::outcome::OutcomeKind;
+use simgrasp::scene::load_scene;
+use simgrasp::sim::{GripperModel, Trial, TrialResult};
+
+fn run(scene: &std::path::Path, grasp: &simgrasp::Pose7) -> TrialResult {
+    let scene = load_scene(scene).unwrap();
+    let gripper = GripperModel::load(&scene.gripper_urdf).unwrap();
+    Trial::new(&scene, &gripper).run(grasp, None).unwrap()
+}
+
+fn reference_pose(g: &simgrasp::scene::ReferenceGrasp) -> simgrasp::Pose7 {
+    let p = g.pose;
+    simgrasp::Pose7::new(
+        nalgebra::Vector3::new(p.position_m.0, p.position_m.1, p.position_m.2),
+        simgrasp::frames::rotation_from_rpy(p.rpy_rad.0, p.rpy_rad.1, p.rpy_rad.2),
+        p.opening_m,
+    )
+}
+
+#[test]
+fn every_reference_grasp_does_what_its_scene_expects() {
+    let mut scenes: Vec<_> = std::fs::read_dir(scenes_dir())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .collect();
+    scenes.sort();
+    assert!(scenes.len() >= 10, "{scenes:?}");
+    let names: Vec<String> = scenes
+        .iter()
+        .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+        .collect();
+    for required in [
+        "mug",
+        "box",
+        "bottle",
+        "bowl",
+        "tape_roll",
+        "screwdriver",
+        "ball",
+        "banana",
+        "flat_card",
+        "clutter",
+    ] {
+        assert!(
+            names.iter().any(|n| n == required),
+            "scene {required} missing"
+        );
+    }
+    let failures: Vec<String> = scenes
+        .par_iter()
+        .flat_map(|path| {
+            let scene = load_scene(path).unwrap();
+            let gripper = GripperModel::load(&scene.gripper_urdf).unwrap();
+            let trial = Trial::new(&scene, &gripper);
+            scene
+                .scene
+                .reference_grasps
+                .iter()
+                .filter_map(|g| {
+                    let result = trial.run(&reference_pose(g), None).unwrap();
+                    (result.outcome != g.expected).then(|| {
+                        format!(
+                            "{}: {} expected {} got {:?}",
+                            path.display(),
+                            g.name,
+                            g.expected,
+                            result
+                        )
+                    })
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// A 5 cm cube of 200 g squeezed by two fingers of 2.5 N each. The lift's peak acceleration is
+/// 6 h / T^2 with T = 1.5 h / v (h = 0.2 m, v = 0.25 m/s): 0.833 m/s^2. Coulomb: the grip holds when
+/// 2 mu F >= m (g + a), i.e. mu >= 0.2 x 10.64 / 5 = 0.426. Below (0.32) it must not hold; above
+/// (0.55) it must.
+#[test]
+fn grip_holds_above_and_slips_below_the_coulomb_friction() {
+    let dir = tempfile::tempdir().unwrap();
+    let h: f64 = 0.2;
+    let t = 1.5 * h / 0.25;
+    let a = 6.0 * h / (t * t);
+    let critical = 0.2 * (9.81 + a) / (2.0 * 2.5);
+    assert!((critical - 0.4257).abs() < 1e-3, "{critical}");
+    let grasp = top_down(0.0, 0.0, 0.75, 0.08);
+    let below = write_box_scene(
+        dir.path(),
+        0.05,
+        0.2,
+        critical * 0.75,
+        &gripper_urdf(),
+        "closing_effort_n: Some(2.5)",
+    );
+    let r = run(&below, &grasp);
+    assert!(
+        matches!(r.outcome, OutcomeKind::Dropped | OutcomeKind::Slipped),
+        "{r:?}"
+    );
+    assert!(r.lift_height_m < 0.15, "{r:?}");
+    // It did squeeze at its effort before letting go.
+    assert!(
+        r.peak_grip_force_n > 2.3 && r.peak_grip_force_n < 4.0,
+        "{r:?}"
+    );
+    let above = write_box_scene(
+        dir.path(),
+        0.05,
+        0.2,
+        critical * 1.3,
+        &gripper_urdf(),
+        "closing_effort_n: Some(2.5)",
+    );
+    let r = run(&above, &grasp);
+    assert_eq!(r.outcome, OutcomeKind::Success, "{r:?}");
+    assert!(r.lift_height_m > 0.19 && r.slip_m < 0.005, "{r:?}");
+    assert!((r.final_grip_force_n - 2.5).abs() < 0.2, "{r:?}");
+}
+
+#[test]
+fn misses_wide_grasps_and_fingers_on_top_behave() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_box_scene(dir.path(), 0.05, 0.2, 0.6, &gripper_urdf(), "");
+    // Offset so the fingers close beside the box: nothing is lifted.
+    let r = run(&scene, &top_down(0.15, 0.0, 0.75, 0.08));
+    assert_eq!(r.outcome, OutcomeKind::Missed, "{r:?}");
+    assert!(
+        r.lift_height_m.abs() < 1e-3 && r.fingers_in_contact == 0,
+        "{r:?}"
+    );
+    // Wider than the gripper's 0.10 m.
+    let r = run(&scene, &top_down(0.0, 0.0, 0.75, 0.101));
+    assert_eq!(r.outcome, OutcomeKind::Unreachable, "{r:?}");
+    // Opened to 3 cm over a 5 cm box: a finger lands on top.
+    let r = run(&scene, &top_down(0.0, 0.0, 0.75, 0.03));
+    assert_eq!(r.outcome, OutcomeKind::CollisionOnApproach, "{r:?}");
+    // The same grasp, well placed, succeeds.
+    assert_eq!(
+        run(&scene, &top_down(0.0, 0.0, 0.75, 0.08)).outcome,
+        OutcomeKind::Success
+    );
+}
+
+#[test]
+fn the_second_gripper_loads_with_its_meshes_and_lifts() {
+    let model = GripperModel::load(&small_gripper_urdf()).unwrap();
+    assert_eq!(model.name, "small_test_gripper");
+    assert!(
+        (model.opening_at_zero_m - 0.010).abs() < 1e-9,
+        "{}",
+        model.opening_at_zero_m
+    );
+    assert!(
+        (model.max_opening_m() - 0.070).abs() < 1e-9,
+        "{}",
+        model.max_opening_m()
+    );
+    // Derived tool frame: fingertips at z = 0.01 + 0.04, closing along the palm's Y.
+    let t = model.palm_from_tool;
+    assert!(
+        (t.translation.vector - nalgebra::Vector3::new(0.0, 0.0, 0.05)).norm() < 1e-9,
+        "{t:?}"
+    );
+    assert!(
+        (t.rotation * nalgebra::Vector3::x()).y.abs() > 0.999,
+        "{t:?}"
+    );
+    assert!(model.fingers.iter().all(|f| f.mimic.is_none()));
+    assert!(
+        model
+            .fingers
+            .iter()
+            .all(|f| matches!(f.link.shapes[0].1, simgrasp::sim::CollisionShape::Mesh(_)))
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_box_scene(dir.path(), 0.03, 0.1, 0.6, &small_gripper_urdf(), "");
+    let r = run(&scene, &top_down(0.0, 0.0, 0.735, 0.05));
+    assert_eq!(r.outcome, OutcomeKind::Success, "{r:?}");
+    // Each pad squeezes with at least its 8 N effort. With convex-hull (mesh) pads the contact
+    // impulses read higher than the motor's cap (12.8 N here; box pads of the same size read
+    // 7.9 N): the solver's penetration correction on the hull's five contact points adds to them.
+    assert!(
+        r.final_grip_force_n > 7.0 && r.final_grip_force_n < 16.0,
+        "{r:?}"
+    );
+    assert_eq!(
+        run(&scene, &top_down(0.0, 0.0, 0.735, 0.08)).outcome,
+        OutcomeKind::Unreachable
+    );
+}
+
+#[test]
+fn urdf_errors_are_clear() {
+    let path = std::path::Path::new("broken.urdf");
+    let no_prismatic = r#"<robot name="r"><link name="a"/><link name="b"/>
+        <joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint></robot>"#;
+    let err = GripperModel::parse(no_prismatic, path)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("broken.urdf") && err.contains("exactly two prismatic"),
+        "{err}"
+    );
+    let text = std::fs::read_to_string(gripper_urdf()).unwrap();
+    let revolute = text.replace(
+        r#"name="finger_right_joint" type="prismatic""#,
+        r#"name="finger_right_joint" type="revolute""#,
+    );
+    let err = GripperModel::parse(&revolute, path)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("exactly two prismatic") && err.contains("found 1"),
+        "{err}"
+    );
+    let missing_mesh = std::fs::read_to_string(small_gripper_urdf())
+        .unwrap()
+        .replace("finger.stl", "nothere.stl");
+    let err = GripperModel::parse(&missing_mesh, &small_gripper_urdf())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("nothere.stl") && err.contains("not found"),
+        "{err}"
+    );
+    let err = GripperModel::parse("<robot", path).unwrap_err().to_string();
+    assert!(err.contains("not a readable URDF"), "{err}");
+}
+
+#[test]
+fn outcomes_are_bit_identical_across_runs_and_thread_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene_path = write_box_scene(dir.path(), 0.05, 0.2, 0.6, &gripper_urdf(), "");
+    let mug_path = scenes_dir().join("mug.ron");
+    let grasps: Vec<(std::path::PathBuf, simgrasp::Pose7)> = vec![
+        (scene_path.clone(), top_down(0.0, 0.0, 0.75, 0.08)),
+        (scene_path.clone(), top_down(0.004, -0.003, 0.76, 0.07)),
+        (
+            mug_path.clone(),
+            reference_pose(
+                load_scene(&mug_path)
+                    .unwrap()
+                    .reference("around_the_body")
+                    .unwrap(),
+            ),
+        ),
+    ];
+    let bits = |r: &TrialResult| {
+        (
+            r.outcome,
+            r.steps,
+            r.fingers_in_contact,
+            [
+                r.lift_height_m,
+                r.slip_m,
+                r.peak_grip_force_n,
+                r.final_grip_force_n,
+                r.closed_opening_m,
+            ]
+            .map(f64::to_bits),
+        )
+    };
+    let all = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                grasps
+                    .par_iter()
+                    .map(|(s, g)| bits(&run(s, g)))
+                    .collect::<Vec<_>>()
+            })
+    };
+    let one = all(1);
+    let two = all(2);
+    let again = all(2);
+    assert_eq!(one, two);
+    assert_eq!(two, again);
+}
