@@ -274,15 +274,20 @@ impl Dataset {
         counts
     }
 
-    /// Loads an image's colour and depth. Depth comes from the TIFF, else from the point cloud
-    /// (|xyz| / 1000, holes filled); with neither, an error naming the missing files.
-    pub fn load_rgbd(entry: &Entry) -> Result<Rgbd> {
-        let rgb = image::open(&entry.rgb_path)
+    /// Loads an image's colour only.
+    pub fn load_rgb(entry: &Entry) -> Result<image::RgbImage> {
+        Ok(image::open(&entry.rgb_path)
             .map_err(|e| Error::Image {
                 path: entry.rgb_path.clone(),
                 message: format!("not a readable PNG: {e}"),
             })?
-            .to_rgb8();
+            .to_rgb8())
+    }
+
+    /// Loads an image's colour and depth. Depth comes from the TIFF, else from the point cloud
+    /// (|xyz| / 1000, holes filled); with neither, an error naming the missing files.
+    pub fn load_rgbd(entry: &Entry) -> Result<Rgbd> {
+        let rgb = Self::load_rgb(entry)?;
         let (width, height) = rgb.dimensions();
         let depth = match &entry.depth {
             DepthSource::Tiff(path) => {

@@ -166,12 +166,7 @@ pub fn cornell_eval(
         let mut pictures = Vec::new();
         for i in pick_overlays(&scores, config.overlays) {
             let entry = &entries[i];
-            let rgb = image::open(&entry.rgb_path)
-                .map_err(|e| Error::Image {
-                    path: entry.rgb_path.clone(),
-                    message: format!("not a readable PNG: {e}"),
-                })?
-                .to_rgb8();
+            let rgb = Dataset::load_rgb(entry)?;
             let picture = overlay(
                 &rgb,
                 &entry.positives,

@@ -3,11 +3,12 @@
 //!
 //! 1. **Support.** The background depth around each pixel is estimated locally, so that a tilted
 //!    or curved support, and Cornell's range-from-base depth (not planar in the image), need no
-//!    global model: the image is cut into cells of `cell_px`; each cell's background is the
-//!    value at its centre of a quadric surface fitted by least trimmed squares (four refits, each keeping the
-//!    `background_keep_frac` of the points best explained) to the depths sampled every `sample_step_px`
-//!    in the cells within half of `window_frac` x image width around it; objects covering less than
-//!    the rest of the window do not bias it. It is interpolated bilinearly between cell centres. The height of a pixel is background minus its depth.
+//!    global model. The image is cut into cells of `cell_px`. Each cell's background is the value
+//!    at its centre of a quadric surface fitted by least trimmed squares (four refits, each keeping
+//!    the `background_keep_frac` of the points best explained) to the depths sampled every
+//!    `sample_step_px` in the cells within half of `window_frac` x image width around it, so
+//!    objects covering less than the rest of the window do not bias it. It is interpolated
+//!    bilinearly between cell centres. A pixel's height is background minus its depth.
 //! 2. **Objects.** A pixel is "object" when its height is above `min_height_m` and below
 //!    `max_height_m`. 4-connected blobs smaller than `min_blob_px` are noise; blobs
 //!    larger than `max_blob_frac` of the image or touching its border are background structure
@@ -34,9 +35,9 @@ pub struct AnalyticConfig {
     pub cell_px: u32,
     /// Spacing of the depth samples the background is fitted to, pixels (default 8).
     pub sample_step_px: u32,
-    /// Width of the background window as a fraction of the image width (default 0.3).
+    /// Width of the background window as a fraction of the image width (default 0.4).
     pub window_frac: f64,
-    /// Fraction of a window's samples each trimmed plane refit keeps, in (0, 1] (default 0.6).
+    /// Fraction of a window's samples each trimmed quadric refit keeps, in (0, 1] (default 0.6).
     pub background_keep_frac: f64,
     /// Least height above the background that counts as object, metres (default 0.008).
     pub min_height_m: f64,
