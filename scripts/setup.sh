@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs everything simgrasp needs on a fresh Debian 12 machine, idempotently.
 #
-#   - Debian packages the build needs (a C++ compiler for the libtorch wrapper);
+#   - Debian packages: a C++ compiler for the libtorch wrapper, and Mesa's Vulkan drivers (lavapipe)
+#     so that the renderer works headless on machines without a GPU;
 #   - libtorch 2.11.0, taken from the PyPI wheel `torch==2.11.0` (tch 0.24 needs exactly 2.11.0), into
 #     .deps/torch-2.11.0 inside the project, and the stable link `.libtorch` that .cargo/config.toml
 #     points LIBTORCH at.
@@ -26,7 +27,7 @@ stamp="$deps_dir/.installed"
 say() { echo "setup: $*" >&2; }
 
 # --- Debian packages -------------------------------------------------------------------------------
-apt_packages=(g++ python3 python3-pip ca-certificates)
+apt_packages=(g++ python3 python3-pip ca-certificates mesa-vulkan-drivers)
 missing=()
 for pkg in "${apt_packages[@]}"; do
   # python3/pip may come from elsewhere (pyenv); only what cannot be found is installed.

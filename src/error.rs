@@ -116,6 +116,12 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+    /// The renderer could not start or draw.
+    #[error("render: {message}")]
+    Render {
+        /// What went wrong and, where it helps, what to install.
+        message: String,
+    },
     /// libtorch reported an error.
     #[cfg(feature = "torch")]
     #[error("libtorch: {0}")]
@@ -136,7 +142,7 @@ impl Error {
             | Error::Dataset { .. }
             | Error::SizeMismatch { .. }
             | Error::InvalidArgument { .. } => true,
-            Error::Predictor { .. } => false,
+            Error::Predictor { .. } | Error::Render { .. } => false,
             #[cfg(feature = "torch")]
             Error::Torch(_) => false,
         }

@@ -26,10 +26,12 @@ pub mod grasp;
 pub mod mesh;
 pub mod outcome;
 pub mod predictor;
+pub mod render;
 pub mod rgbd;
 pub mod rng;
 pub mod scene;
 pub mod sim;
+pub mod snapshot;
 #[cfg(feature = "torch")]
 pub mod torch;
 

@@ -39,6 +39,13 @@ enum Command {
     /// physics_unstable) and the measured figures. Exits 0 whenever the trial ran, whatever its
     /// outcome; 2 on bad input.
     Trial(TrialArgs),
+    /// Render a scene's RGB-D image from its camera, after the objects have settled.
+    ///
+    /// Writes rgb.png, depth.tiff (float32 camera-frame Z in metres, NaN = no reading), depth.png
+    /// (16-bit millimetres, for viewing) and camera.json; or, with --cornell-id, pcdNNNNr.png and
+    /// pcdNNNNd.tiff in the layout cornell-eval reads. Headless: Vulkan (Mesa's lavapipe without a
+    /// GPU) or GL.
+    Render(RenderArgs),
     /// Show the build, libtorch and device information.
     Info,
 }
@@ -121,6 +128,76 @@ struct TrialArgs {
     /// Write one JSON line per 1/60 s of simulated time: time, phase, tool pose and opening, object poses.
     #[arg(long, value_name = "FILE")]
     record: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// The scene file (RON), e.g. scenes/mug.ron.
+    #[arg(long, value_name = "FILE")]
+    scene: PathBuf,
+    /// The output folder (created if missing).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Write pcdNNNNr.png and pcdNNNNd.tiff with this id instead of the four files.
+    #[arg(long, value_name = "NNNN")]
+    cornell_id: Option<u32>,
+    /// Add the structured-light sensor model to the depth: Gaussian noise growing with distance,
+    /// readings missing at steep angles and beside edges (see the README).
+    #[arg(long)]
+    depth_noise: bool,
+    /// Seed of the depth noise.
+    #[arg(long, default_value_t = 0, requires = "depth_noise")]
+    seed: u64,
+}
+
+fn render_command(args: RenderArgs, process_start: std::time::Instant) -> Result<()> {
+    use simgrasp::render::{
+        ClipRange, DepthNoise, Renderer, apply_depth_noise, write_cornell_pair, write_render_files,
+    };
+    let scene = simgrasp::scene::load_scene(&args.scene)?;
+    let mut world = simgrasp::sim::SimWorld::build(&scene)?;
+    world.run_for(scene.scene.trial.settle_s);
+    let snapshot = world.snapshot(&scene, &[]);
+    let renderer = Renderer::shared()?;
+    let ready_ms = process_start.elapsed().as_secs_f64() * 1000.0;
+    let clip = ClipRange {
+        near_m: scene.scene.camera.near_m,
+        far_m: scene.scene.camera.far_m,
+    };
+    let frame_start = std::time::Instant::now();
+    let mut rgbd = renderer.render(&snapshot, &scene.camera, clip)?;
+    let frame_ms = frame_start.elapsed().as_secs_f64() * 1000.0;
+    if args.depth_noise {
+        rgbd.depth = apply_depth_noise(
+            &rgbd.depth,
+            &scene.camera.intrinsics,
+            &DepthNoise::with_seed(args.seed),
+        );
+    }
+    match args.cornell_id {
+        Some(id) => write_cornell_pair(&args.out, id, &rgbd)?,
+        None => write_render_files(&args.out, &rgbd, clip)?,
+    }
+    let a = renderer.adapter();
+    println!(
+        "rendered {} ({}x{}, {} triangles) on {} ({}, {}): {:.1} ms for the frame with readback, {:.0} ms from process start to the first frame",
+        scene.scene.name,
+        rgbd.width(),
+        rgbd.height(),
+        snapshot.triangle_count(),
+        a.name,
+        a.backend,
+        a.device_type,
+        frame_ms,
+        ready_ms + frame_ms
+    );
+    println!(
+        "depth: {} of {} pixels hit; written to {}",
+        rgbd.depth.valid_count(),
+        rgbd.width() * rgbd.height(),
+        args.out.display()
+    );
+    Ok(())
 }
 
 #[derive(serde::Serialize)]
@@ -329,7 +406,23 @@ fn info_command() -> Result<()> {
     Ok(())
 }
 
+/// Mesa's lavapipe complains on every start when XDG_RUNTIME_DIR is unset (harmless); give it a
+/// private folder. Called first thing in main, before any thread exists.
+fn quiet_lavapipe() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        let dir = std::env::temp_dir().join(format!("simgrasp-runtime-{}", std::process::id()));
+        if std::fs::create_dir_all(&dir).is_ok() {
+            use std::os::unix::fs::PermissionsExt;
+            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+            // SAFETY: no other thread exists yet.
+            unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
+        }
+    }
+}
+
 fn main() -> ExitCode {
+    let process_start = std::time::Instant::now();
+    quiet_lavapipe();
     // libtorch's CUDA part is loaded by simgrasp::torch on first use, not here: commands that never
     // touch a tensor start without it.
     tracing_subscriber::fmt()
@@ -345,6 +438,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::CornellEval(args) => cornell_eval_command(args),
         Command::Trial(args) => trial_command(args),
+        Command::Render(args) => render_command(args, process_start),
         Command::Info => info_command(),
     };
     match result {

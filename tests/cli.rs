@@ -399,3 +399,152 @@ fn trial_bad_input_exits_2() {
         &["broken.ron:2:"],
     );
 }
+
+#[test]
+fn render_writes_the_four_files_and_the_cornell_pair() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = simgrasp(&[
+        "render",
+        "--scene",
+        &scene("mug.ron"),
+        "--out",
+        path(dir.path()),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let rgb = image::open(dir.path().join("rgb.png")).unwrap();
+    assert_eq!((rgb.width(), rgb.height()), (640, 480));
+    let depth = simgrasp::depth_tiff::read_depth_tiff(&dir.path().join("depth.tiff")).unwrap();
+    assert!(depth.valid_count() > 100_000 && depth.get(0, 0).is_nan());
+    let mm = image::open(dir.path().join("depth.png"))
+        .unwrap()
+        .into_luma16();
+    let (cx, cy) = (320, 300);
+    assert_eq!(
+        i32::from(mm.get_pixel(cx, cy)[0]),
+        (depth.get(cx, cy) * 1000.0).round() as i32
+    );
+    let camera: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("camera.json")).unwrap())
+            .unwrap();
+    for key in ["width", "height", "fx", "fy", "cx", "cy", "near", "far"] {
+        assert!(camera[key].is_number(), "{key}");
+    }
+    assert_eq!(camera["world_from_camera"].as_array().unwrap().len(), 4);
+    assert_eq!(
+        camera["world_from_camera"][3],
+        serde_json::json!([0.0, 0.0, 0.0, 1.0])
+    );
+
+    // The Cornell pair, scored by cornell-eval beside a hand-written label file.
+    let cornell = tempfile::tempdir().unwrap();
+    let out = simgrasp(&[
+        "render",
+        "--scene",
+        &scene("box.ron"),
+        "--out",
+        path(cornell.path()),
+        "--cornell-id",
+        "100",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    std::fs::write(
+        cornell.path().join("pcd0100cpos.txt"),
+        "300 250\n340 250\n340 230\n300 230\n",
+    )
+    .unwrap();
+    let eval = simgrasp(&["cornell-eval", "--dataset", path(cornell.path())]);
+    assert!(eval.status.success(), "{}", stderr(&eval));
+    assert!(
+        String::from_utf8_lossy(&eval.stdout).contains("1 images"),
+        "{}",
+        String::from_utf8_lossy(&eval.stdout)
+    );
+}
+
+#[test]
+fn depth_noise_is_seeded() {
+    let (a, b, c) = (
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+    );
+    for (dir, seed) in [(&a, "1"), (&b, "1"), (&c, "2")] {
+        let out = simgrasp(&[
+            "render",
+            "--scene",
+            &scene("ball.ron"),
+            "--out",
+            path(dir.path()),
+            "--depth-noise",
+            "--seed",
+            seed,
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+    }
+    let read = |d: &tempfile::TempDir| std::fs::read(d.path().join("depth.tiff")).unwrap();
+    assert_eq!(read(&a), read(&b));
+    assert_ne!(read(&a), read(&c));
+    assert_bad_input(
+        &[
+            "render",
+            "--scene",
+            &scene("ball.ron"),
+            "--out",
+            path(a.path()),
+            "--seed",
+            "3",
+        ],
+        &["--depth-noise"],
+    );
+}
+
+#[test]
+fn gl_fallback_renders_the_same_scene_and_no_adapter_says_what_to_install() {
+    let (vk, gl) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let clutter = scene("clutter.ron");
+    let run = |dir: &tempfile::TempDir, backend: &str| {
+        Command::new(env!("CARGO_BIN_EXE_simgrasp"))
+            .args(["render", "--scene", &clutter, "--out", path(dir.path())])
+            .env("SIMGRASP_RENDER_BACKEND", backend)
+            .output()
+            .unwrap()
+    };
+    let out = run(&vk, "vulkan");
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = run(&gl, "gl");
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("(Gl,"),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let read = |d: &tempfile::TempDir| {
+        simgrasp::depth_tiff::read_depth_tiff(&d.path().join("depth.tiff")).unwrap()
+    };
+    let (a, b) = (read(&vk), read(&gl));
+    let differ = a
+        .as_slice()
+        .iter()
+        .zip(b.as_slice())
+        .filter(|(x, y)| {
+            x.is_finite() != y.is_finite() || (x.is_finite() && (*x - *y).abs() > 1e-4)
+        })
+        .count();
+    // Rasterisation rules may differ on a few silhouette pixels, never in the depth of a surface.
+    assert!(differ < 200, "{differ} pixels differ between Vulkan and GL");
+
+    let none = Command::new(env!("CARGO_BIN_EXE_simgrasp"))
+        .args(["render", "--scene", &clutter, "--out", path(vk.path())])
+        .env("SIMGRASP_RENDER_BACKEND", "vulkan")
+        .env("VK_ICD_FILENAMES", "/nonexistent.json")
+        .env("VK_DRIVER_FILES", "/nonexistent.json")
+        .output()
+        .unwrap();
+    assert_eq!(none.status.code(), Some(1));
+    let message = stderr(&none);
+    assert!(
+        message.contains("no graphics adapter") && message.contains("mesa-vulkan-drivers"),
+        "{message}"
+    );
+    assert!(!message.contains("panicked"), "{message}");
+}

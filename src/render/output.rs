@@ -1,0 +1,100 @@
+//! The files `simgrasp render` writes: `rgb.png`, `depth.tiff` (float32 metres, one sample per
+//! pixel, like Cornell's d.tiff; NaN where nothing was hit), `depth.png` (16-bit greyscale
+//! millimetres for viewing, 0 = no reading) and `camera.json`; or, with a Cornell id, the pair
+//! `pcdNNNNr.png` / `pcdNNNNd.tiff` that cornell-eval reads.
+
+use super::renderer::ClipRange;
+use crate::depth_tiff::write_depth_tiff;
+use crate::error::{Error, Result};
+use crate::fsutil::{create_dir_all, write_atomic};
+use crate::rgbd::Rgbd;
+use serde::Serialize;
+use std::path::Path;
+
+/// `camera.json`: intrinsics, clip range and world_from_camera (4x4 row-major; OpenCV axes: x
+/// right, y down, z forward; pixel centres at integer coordinates).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CameraJson {
+    /// Image width, px.
+    pub width: u32,
+    /// Image height, px.
+    pub height: u32,
+    /// Focal length x, px.
+    pub fx: f64,
+    /// Focal length y, px.
+    pub fy: f64,
+    /// Principal point x, px.
+    pub cx: f64,
+    /// Principal point y, px.
+    pub cy: f64,
+    /// Near clip, m.
+    pub near: f64,
+    /// Far clip, m.
+    pub far: f64,
+    /// Camera pose in the world, rows.
+    pub world_from_camera: [[f64; 4]; 4],
+    /// What the depth values are.
+    pub depth: &'static str,
+}
+
+/// The camera description of a rendered image.
+pub fn camera_json(rgbd: &Rgbd, clip: ClipRange) -> Option<CameraJson> {
+    let camera = rgbd.camera?;
+    let k = camera.intrinsics;
+    let m = camera.world_from_camera.to_homogeneous();
+    Some(CameraJson {
+        width: k.width,
+        height: k.height,
+        fx: k.fx,
+        fy: k.fy,
+        cx: k.cx,
+        cy: k.cy,
+        near: clip.near_m,
+        far: clip.far_m,
+        world_from_camera: std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)])),
+        depth: "camera-frame Z, metres, NaN = no reading",
+    })
+}
+
+fn save_png(path: &Path, result: image::ImageResult<()>) -> Result<()> {
+    result.map_err(|e| Error::Image {
+        path: path.to_path_buf(),
+        message: format!("could not write PNG: {e}"),
+    })
+}
+
+/// Writes rgb.png, depth.tiff, depth.png and camera.json into `dir`.
+pub fn write_render_files(dir: &Path, rgbd: &Rgbd, clip: ClipRange) -> Result<()> {
+    create_dir_all(dir)?;
+    let rgb_path = dir.join("rgb.png");
+    save_png(&rgb_path, rgbd.rgb.save(&rgb_path))?;
+    write_depth_tiff(&dir.join("depth.tiff"), &rgbd.depth)?;
+    let mm = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(
+        rgbd.width(),
+        rgbd.height(),
+        |x, y| {
+            let d = rgbd.depth.get(x, y);
+            image::Luma([if d.is_finite() {
+                (d * 1000.0).round().clamp(0.0, 65535.0) as u16
+            } else {
+                0
+            }])
+        },
+    );
+    let depth_png = dir.join("depth.png");
+    save_png(&depth_png, mm.save(&depth_png))?;
+    if let Some(camera) = camera_json(rgbd, clip) {
+        let text = serde_json::to_string_pretty(&camera).expect("the camera serialises");
+        write_atomic(&dir.join("camera.json"), text.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// Writes `pcdNNNNr.png` and `pcdNNNNd.tiff` into `dir` (the layout cornell-eval reads). Depth is
+/// camera-frame Z, not Cornell's range from the robot base.
+pub fn write_cornell_pair(dir: &Path, id: u32, rgbd: &Rgbd) -> Result<()> {
+    create_dir_all(dir)?;
+    let rgb_path = dir.join(format!("pcd{id:04}r.png"));
+    save_png(&rgb_path, rgbd.rgb.save(&rgb_path))?;
+    write_depth_tiff(&dir.join(format!("pcd{id:04}d.tiff")), &rgbd.depth)
+}

@@ -1,0 +1,545 @@
+//! The wgpu renderer: one device per process, shared by every thread; draws a [`Snapshot`] from a
+//! [`Camera`] into an RGBA8 colour target and an R32Uint target holding the bits of each pixel's
+//! camera-frame Z, and reads both back.
+//!
+//! Projection from the intrinsics, OpenCV axes, pixel centres at integers: a camera-frame point
+//! (x, y, z) lands at u = fx x / z + cx, v = fy y / z + cy, so a pixel's depth back-projects to the
+//! point the geometry has there. Depth is camera-frame Z in metres, NaN where nothing was hit.
+//!
+//! Adapters: Vulkan first (Mesa's lavapipe on CPU machines, any GPU), then GL. No adapter at all is
+//! an error that says what to install.
+
+use crate::camera::Camera;
+use crate::error::{Error, Result};
+use crate::rgbd::{DepthImage, DepthKind, Rgbd};
+use crate::snapshot::Snapshot;
+use bytemuck::{Pod, Zeroable};
+use nalgebra::{Matrix4, Point3, Vector3};
+use std::sync::{Mutex, OnceLock};
+use wgpu::util::DeviceExt;
+
+/// Near and far clipping distances along the optical axis, metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClipRange {
+    /// Near plane, m (> 0).
+    pub near_m: f64,
+    /// Far plane, m (> near).
+    pub far_m: f64,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct Vertex {
+    position: [f32; 3],
+    normal: [f32; 3],
+    colour: [f32; 3],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct FrameUniforms {
+    clip_from_camera: [[f32; 4]; 4],
+    camera_from_world: [[f32; 4]; 4],
+    light: [f32; 4],
+}
+
+/// Targets for one image size, kept for reuse.
+struct Targets {
+    size: (u32, u32),
+    colour: wgpu::Texture,
+    z_camera: wgpu::Texture,
+    depth: wgpu::Texture,
+    colour_readback: wgpu::Buffer,
+    z_readback: wgpu::Buffer,
+}
+
+/// What the renderer runs on.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct AdapterSummary {
+    /// The adapter's name (e.g. `llvmpipe (LLVM 15.0.6, 256 bits)`).
+    pub name: String,
+    /// Vulkan, Gl, ...
+    pub backend: String,
+    /// Cpu, DiscreteGpu, ...
+    pub device_type: String,
+}
+
+/// The renderer (see the module docs).
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pipeline: wgpu::RenderPipeline,
+    bind_group_layout: wgpu::BindGroupLayout,
+    adapter: AdapterSummary,
+    targets: Mutex<Vec<Targets>>,
+}
+
+const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+const Z_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// The light: travelling down and away from a camera in front of the table, and 35% ambient.
+const LIGHT: [f32; 4] = [0.30, 0.45, -0.84, 0.35];
+
+fn render_error(message: impl Into<String>) -> Error {
+    Error::Render {
+        message: message.into(),
+    }
+}
+
+fn padded_row(bytes: u32) -> u32 {
+    bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
+}
+
+/// The clip-space matrix of a pinhole camera (see the module docs): NDC x = 2 (u + 0.5) / W - 1,
+/// NDC y = 1 - 2 (v + 0.5) / H, depth = f (z - n) / (z (f - n)) in [0, 1].
+pub fn clip_from_camera(camera: &Camera, clip: ClipRange) -> Matrix4<f64> {
+    let k = &camera.intrinsics;
+    let (w, h) = (f64::from(k.width), f64::from(k.height));
+    let (n, f) = (clip.near_m, clip.far_m);
+    Matrix4::new(
+        2.0 * k.fx / w,
+        0.0,
+        (2.0 * k.cx + 1.0) / w - 1.0,
+        0.0,
+        0.0,
+        -2.0 * k.fy / h,
+        1.0 - (2.0 * k.cy + 1.0) / h,
+        0.0,
+        0.0,
+        0.0,
+        f / (f - n),
+        -f * n / (f - n),
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+    )
+}
+
+fn columns(m: &Matrix4<f64>) -> [[f32; 4]; 4] {
+    let mut out = [[0f32; 4]; 4];
+    for (c, column) in out.iter_mut().enumerate() {
+        for (r, value) in column.iter_mut().enumerate() {
+            *value = m[(r, c)] as f32;
+        }
+    }
+    out
+}
+
+impl Renderer {
+    /// The process's renderer, made on first use.
+    pub fn shared() -> Result<&'static Renderer> {
+        static SHARED: OnceLock<std::result::Result<Renderer, String>> = OnceLock::new();
+        SHARED
+            .get_or_init(|| {
+                Renderer::new().map_err(|e| match e {
+                    Error::Render { message } => message,
+                    other => other.to_string(),
+                })
+            })
+            .as_ref()
+            .map_err(|message| render_error(message.clone()))
+    }
+
+    /// A new renderer on the best adapter there is (Vulkan, then GL). The environment variable
+    /// `SIMGRASP_RENDER_BACKEND` = `vulkan` or `gl` restricts the choice.
+    pub fn new() -> Result<Self> {
+        let backends = match std::env::var("SIMGRASP_RENDER_BACKEND").ok().as_deref() {
+            None | Some("") => wgpu::Backends::VULKAN | wgpu::Backends::GL,
+            Some("vulkan") => wgpu::Backends::VULKAN,
+            Some("gl") => wgpu::Backends::GL,
+            Some(other) => {
+                return Err(Error::invalid(
+                    "SIMGRASP_RENDER_BACKEND",
+                    format!("`{other}` is not `vulkan` or `gl`"),
+                ));
+            }
+        };
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends,
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        });
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| {
+            render_error(format!(
+                "no graphics adapter found ({e}): install Mesa's Vulkan drivers (`apt-get install mesa-vulkan-drivers`, lavapipe, works without a GPU) or a GPU driver"
+            ))
+        })?;
+        let info = adapter.get_info();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("simgrasp"),
+            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            ..Default::default()
+        }))
+        .map_err(|e| render_error(format!("the adapter {} refused a device: {e}", info.name)))?;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("simgrasp scene shader"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
+        });
+        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("frame"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("scene"),
+            bind_group_layouts: &[Some(&bind_group_layout)],
+            immediate_size: 0,
+        });
+        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3];
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("scene"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: std::mem::size_of::<Vertex>() as u64,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &attributes,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[
+                    Some(wgpu::ColorTargetState {
+                        format: COLOUR_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    }),
+                    Some(wgpu::ColorTargetState {
+                        format: Z_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    }),
+                ],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(render_error(format!(
+                "the adapter {} ({:?}) cannot run simgrasp's pipeline: {e}",
+                info.name, info.backend
+            )));
+        }
+        Ok(Self {
+            device,
+            queue,
+            pipeline,
+            bind_group_layout,
+            adapter: AdapterSummary {
+                name: info.name.clone(),
+                backend: format!("{:?}", info.backend),
+                device_type: format!("{:?}", info.device_type),
+            },
+            targets: Mutex::new(Vec::new()),
+        })
+    }
+
+    /// What the renderer runs on.
+    pub fn adapter(&self) -> &AdapterSummary {
+        &self.adapter
+    }
+
+    fn make_targets(&self, size: (u32, u32)) -> Targets {
+        let texture = |format, usage, label| {
+            self.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: size.0,
+                    height: size.1,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
+        let readback = |label| {
+            self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: u64::from(padded_row(size.0 * 4)) * u64::from(size.1),
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            })
+        };
+        Targets {
+            size,
+            colour: texture(COLOUR_FORMAT, attachment, "colour"),
+            z_camera: texture(Z_FORMAT, attachment, "z_camera"),
+            depth: texture(
+                DEPTH_FORMAT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+                "depth",
+            ),
+            colour_readback: readback("colour readback"),
+            z_readback: readback("z readback"),
+        }
+    }
+
+    /// Renders `snapshot` from `camera`.
+    pub fn render(&self, snapshot: &Snapshot, camera: &Camera, clip: ClipRange) -> Result<Rgbd> {
+        let k = &camera.intrinsics;
+        let size = (k.width, k.height);
+        if size.0 == 0 || size.1 == 0 || !(clip.near_m > 0.0 && clip.far_m > clip.near_m) {
+            return Err(Error::invalid(
+                "camera",
+                "width and height must be > 0 and 0 < near < far",
+            ));
+        }
+        let limit = self.device.limits().max_texture_dimension_2d;
+        if size.0 > limit || size.1 > limit {
+            return Err(Error::invalid(
+                "camera",
+                format!(
+                    "{}x{} exceeds the adapter's largest texture, {limit}",
+                    size.0, size.1
+                ),
+            ));
+        }
+        let vertices = flatten(snapshot);
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let uniforms = FrameUniforms {
+            clip_from_camera: columns(&clip_from_camera(camera, clip)),
+            camera_from_world: columns(&camera.world_from_camera.inverse().to_homogeneous()),
+            light: LIGHT,
+        };
+        let uniform_buffer = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("frame"),
+                contents: bytemuck::bytes_of(&uniforms),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        let vertex_bytes: &[u8] = bytemuck::cast_slice(&vertices);
+        let vertex_buffer = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("vertices"),
+                contents: if vertex_bytes.is_empty() {
+                    &[0u8; 36]
+                } else {
+                    vertex_bytes
+                },
+                usage: wgpu::BufferUsages::VERTEX,
+            });
+        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame"),
+            layout: &self.bind_group_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniform_buffer.as_entire_binding(),
+            }],
+        });
+        let mut pool = self.targets.lock().expect("the target pool lock");
+        let index = match pool.iter().position(|t| t.size == size) {
+            Some(i) => i,
+            None => {
+                pool.push(self.make_targets(size));
+                pool.len() - 1
+            }
+        };
+        let targets = &pool[index];
+        let colour_view = targets.colour.create_view(&Default::default());
+        let z_view = targets.z_camera.create_view(&Default::default());
+        let depth_view = targets.depth.create_view(&Default::default());
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("scene"),
+                color_attachments: &[
+                    Some(wgpu::RenderPassColorAttachment {
+                        view: &colour_view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color {
+                                r: 0.0,
+                                g: 0.0,
+                                b: 0.0,
+                                a: 1.0,
+                            }),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    }),
+                    Some(wgpu::RenderPassColorAttachment {
+                        view: &z_view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    }),
+                ],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if !vertices.is_empty() {
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &bind_group, &[]);
+                pass.set_vertex_buffer(0, vertex_buffer.slice(..));
+                pass.draw(0..vertices.len() as u32, 0..1);
+            }
+        }
+        let bytes_per_row = padded_row(size.0 * 4);
+        for (texture, buffer) in [
+            (&targets.colour, &targets.colour_readback),
+            (&targets.z_camera, &targets.z_readback),
+        ] {
+            encoder.copy_texture_to_buffer(
+                wgpu::TexelCopyTextureInfo {
+                    texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::TexelCopyBufferInfo {
+                    buffer,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(bytes_per_row),
+                        rows_per_image: Some(size.1),
+                    },
+                },
+                wgpu::Extent3d {
+                    width: size.0,
+                    height: size.1,
+                    depth_or_array_layers: 1,
+                },
+            );
+        }
+        self.queue.submit([encoder.finish()]);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(render_error(format!("drawing the frame: {e}")));
+        }
+        let colour = self.read(&targets.colour_readback, size, bytes_per_row)?;
+        let z = self.read(&targets.z_readback, size, bytes_per_row)?;
+        drop(pool);
+        let rgb = image::RgbImage::from_fn(size.0, size.1, |x, y| {
+            let i = (y * size.0 + x) as usize * 4;
+            image::Rgb([colour[i], colour[i + 1], colour[i + 2]])
+        });
+        let metres: Vec<f32> = z
+            .chunks_exact(4)
+            .map(|b| {
+                let d = f32::from_bits(u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+                if d > 0.0 { d } else { f32::NAN }
+            })
+            .collect();
+        Ok(Rgbd {
+            rgb,
+            depth: DepthImage::from_vec(size.0, size.1, metres).expect("one value per pixel"),
+            depth_kind: DepthKind::CameraZ,
+            camera: Some(*camera),
+        })
+    }
+
+    /// Maps a readback buffer and returns its rows without the padding.
+    fn read(&self, buffer: &wgpu::Buffer, size: (u32, u32), bytes_per_row: u32) -> Result<Vec<u8>> {
+        let (sender, receiver) = std::sync::mpsc::channel();
+        buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = sender.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
+            .map_err(|e| render_error(format!("waiting for the frame: {e}")))?;
+        receiver
+            .recv()
+            .map_err(|_| render_error("the readback never completed"))?
+            .map_err(|e| render_error(format!("mapping the readback: {e}")))?;
+        let mut out = Vec::with_capacity((size.0 * size.1 * 4) as usize);
+        {
+            let view = buffer
+                .get_mapped_range(..)
+                .map_err(|e| render_error(format!("reading the readback: {e}")))?;
+            for row in 0..size.1 as usize {
+                let start = row * bytes_per_row as usize;
+                out.extend_from_slice(&view[start..start + size.0 as usize * 4]);
+            }
+        }
+        buffer.unmap();
+        Ok(out)
+    }
+}
+
+/// World-space vertices, three per triangle, with the face normal and the colour.
+fn flatten(snapshot: &Snapshot) -> Vec<Vertex> {
+    let mut out = Vec::with_capacity(snapshot.triangle_count() * 3);
+    for instance in &snapshot.instances {
+        let t = &instance.world_from_geometry;
+        let world: Vec<Point3<f64>> = instance
+            .geometry
+            .vertices
+            .iter()
+            .map(|v| t * Point3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2])))
+            .collect();
+        for tri in &instance.geometry.triangles {
+            let [a, b, c] = tri.map(|i| world[i as usize]);
+            let normal = (b - a)
+                .cross(&(c - a))
+                .try_normalize(1e-18)
+                .unwrap_or_else(Vector3::z);
+            let n = [normal.x as f32, normal.y as f32, normal.z as f32];
+            for p in [a, b, c] {
+                out.push(Vertex {
+                    position: [p.x as f32, p.y as f32, p.z as f32],
+                    normal: n,
+                    colour: instance.colour,
+                });
+            }
+        }
+    }
+    out
+}

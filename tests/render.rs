@@ -1,0 +1,257 @@
+//! The renderer against the physics geometry: rendered depth equals a ray cast into the same
+//! colliders within 1 mm away from silhouette edges, pixels back-project to the points the physics
+//! has there, frames are deterministic, and objects are not flat silhouettes.
+
+mod common;
+
+use common::scenes_dir;
+use rapier3d::prelude::{Ray, Vector};
+use simgrasp::Rgbd;
+use simgrasp::render::{ClipRange, Renderer};
+use simgrasp::scene::{LoadedScene, load_scene};
+use simgrasp::sim::SimWorld;
+
+fn settled(name: &str) -> (LoadedScene, SimWorld) {
+    let scene = load_scene(&scenes_dir().join(name)).unwrap();
+    let mut world = SimWorld::build(&scene).unwrap();
+    world.run_for(scene.scene.trial.settle_s);
+    (scene, world)
+}
+
+fn render(scene: &LoadedScene, world: &SimWorld) -> Rgbd {
+    let clip = ClipRange {
+        near_m: scene.scene.camera.near_m,
+        far_m: scene.scene.camera.far_m,
+    };
+    Renderer::shared()
+        .unwrap()
+        .render(&world.snapshot(scene, &[]), &scene.camera, clip)
+        .unwrap()
+}
+
+/// Distance along a local-frame ray to a Y-axis cylinder (caps included), exactly.
+fn cylinder_toi(
+    c: &rapier3d::parry::shape::Cylinder,
+    o: nalgebra::Vector3<f64>,
+    d: nalgebra::Vector3<f64>,
+) -> Option<f64> {
+    let (r, hh) = (f64::from(c.radius), f64::from(c.half_height));
+    let mut best: Option<f64> = None;
+    let mut keep = |t: f64| {
+        if t > 0.0 && best.is_none_or(|b| t < b) {
+            best = Some(t);
+        }
+    };
+    let (a, b, cc) = (
+        d.x * d.x + d.z * d.z,
+        2.0 * (o.x * d.x + o.z * d.z),
+        o.x * o.x + o.z * o.z - r * r,
+    );
+    let disc = b * b - 4.0 * a * cc;
+    if a > 0.0 && disc >= 0.0 {
+        for t in [
+            (-b - disc.sqrt()) / (2.0 * a),
+            (-b + disc.sqrt()) / (2.0 * a),
+        ] {
+            if (o.y + t * d.y).abs() <= hh {
+                keep(t);
+            }
+        }
+    }
+    for cap in [-hh, hh] {
+        if d.y != 0.0 {
+            let t = (cap - o.y) / d.y;
+            let p = o + d * t;
+            if p.x * p.x + p.z * p.z <= r * r {
+                keep(t);
+            }
+        }
+    }
+    best
+}
+
+/// Distance along a world ray to a collider's exact surface: parry's closed-form casts for boxes and
+/// balls, a closed-form cylinder, and the faces of convex parts (exact for polyhedra). parry's own
+/// cast for cylinders and convex hulls goes through GJK and was measured up to 3 mm off near rims,
+/// which would test parry rather than the renderer.
+fn exact_toi(
+    shape: &dyn rapier3d::parry::shape::Shape,
+    world_from_shape: &rapier3d::prelude::Pose,
+    ray: &Ray,
+) -> Option<f64> {
+    use rapier3d::parry::query::RayCast;
+    if let Some(compound) = shape.as_compound() {
+        return compound
+            .shapes()
+            .iter()
+            .filter_map(|(pose, part)| exact_toi(part.as_ref(), &(*world_from_shape * *pose), ray))
+            .min_by(f64::total_cmp);
+    }
+    let local = ray.inverse_transform_by(world_from_shape);
+    if let Some(c) = shape.as_cylinder() {
+        let v = |p: Vector| nalgebra::Vector3::new(f64::from(p.x), f64::from(p.y), f64::from(p.z));
+        return cylinder_toi(c, v(local.origin), v(local.dir));
+    }
+    if let Some(p) = shape.as_convex_polyhedron() {
+        let (v, t) = p.to_trimesh();
+        let mesh = rapier3d::parry::shape::TriMesh::new(v, t).ok()?;
+        return mesh.cast_local_ray(&local, 10.0, true).map(f64::from);
+    }
+    assert!(
+        shape.as_cuboid().is_some() || shape.as_ball().is_some(),
+        "a shape this test cannot cast exactly"
+    );
+    shape.cast_local_ray(&local, 10.0, true).map(f64::from)
+}
+
+/// Camera-frame Z of the first collider hit through pixel (u, v), and that collider.
+fn ray_z(
+    scene: &LoadedScene,
+    world: &SimWorld,
+    u: f64,
+    v: f64,
+) -> Option<(f64, rapier3d::prelude::ColliderHandle)> {
+    let k = &scene.camera.intrinsics;
+    let dir_camera = nalgebra::Vector3::new((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0).normalize();
+    let dir = scene.camera.world_from_camera.rotation * dir_camera;
+    let origin = scene.camera.world_from_camera.translation.vector;
+    let ray = Ray::new(
+        Vector::new(origin.x as f32, origin.y as f32, origin.z as f32),
+        Vector::new(dir.x as f32, dir.y as f32, dir.z as f32),
+    );
+    world
+        .physics
+        .colliders
+        .iter()
+        .filter_map(|(handle, c)| {
+            exact_toi(c.shape(), c.position(), &ray).map(|t| (t * dir_camera.z, handle))
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+}
+
+fn check_depth_against_ray_casts(name: &str) {
+    let (scene, world) = settled(name);
+    let rgbd = render(&scene, &world);
+    let (w, h) = (rgbd.width(), rgbd.height());
+    let (mut compared, mut on_objects, mut worst) = (0, 0, 0.0f64);
+    let objects: Vec<_> = world.objects.iter().map(|o| o.collider).collect();
+    for v in (2..h - 2).step_by(5) {
+        for u in (2..w - 2).step_by(5) {
+            let d = f64::from(rgbd.depth.get(u, v));
+            // Away from silhouette edges: the 5x5 neighbourhood is all hit and smooth.
+            let neighbourhood: Vec<f64> = (v - 2..=v + 2)
+                .flat_map(|y| (u - 2..=u + 2).map(move |x| (x, y)))
+                .map(|(x, y)| f64::from(rgbd.depth.get(x, y)))
+                .collect();
+            if !d.is_finite()
+                || neighbourhood
+                    .iter()
+                    .any(|n| !n.is_finite() || (n - d).abs() > 0.01)
+            {
+                continue;
+            }
+            let (z, collider) =
+                ray_z(&scene, &world, f64::from(u), f64::from(v)).unwrap_or_else(|| {
+                    panic!("{name}: pixel ({u}, {v}) renders {d} but the ray hits nothing")
+                });
+            worst = worst.max((z - d).abs());
+            assert!(
+                (z - d).abs() < 1e-3,
+                "{name}: pixel ({u}, {v}) renders {d} m, ray cast {z} m"
+            );
+            compared += 1;
+            on_objects += usize::from(objects.contains(&collider));
+        }
+    }
+    assert!(
+        compared > 2000 && on_objects > 20,
+        "{name}: {compared} pixels compared, {on_objects} on objects"
+    );
+    eprintln!(
+        "{name}: {compared} pixels ({on_objects} on objects), worst difference {:.4} mm",
+        worst * 1000.0
+    );
+}
+
+#[test]
+fn depth_agrees_with_ray_casts_for_primitives() {
+    check_depth_against_ray_casts("clutter.ron");
+}
+
+#[test]
+fn depth_agrees_with_ray_casts_for_the_mesh_mug() {
+    check_depth_against_ray_casts("mug.ron");
+}
+
+#[test]
+fn pixels_back_project_to_the_physics_points() {
+    let (scene, world) = settled("box.ron");
+    let rgbd = render(&scene, &world);
+    // The box's top face centre, as the physics has it.
+    let top = world.object_pose(0) * nalgebra::Point3::new(0.0, 0.0, 0.05);
+    let (u, v) = scene.camera.project_world(&top).unwrap();
+    let (pu, pv) = (u.round() as u32, v.round() as u32);
+    let d = f64::from(rgbd.depth.get(pu, pv));
+    let back = scene
+        .camera
+        .back_project_world(f64::from(pu), f64::from(pv), d);
+    // The pixel centre is within half a pixel of the projection: about 0.7 mm at this range.
+    assert!((back.z - top.z).abs() < 1e-3, "{back:?} vs {top:?}");
+    assert!((back - top).norm() < 2e-3, "{back:?} vs {top:?}");
+    // And a back-projected point projects to its pixel.
+    let (u2, v2) = scene.camera.project_world(&back).unwrap();
+    assert!((u2 - f64::from(pu)).abs() < 1e-6 && (v2 - f64::from(pv)).abs() < 1e-6);
+}
+
+#[test]
+fn frames_are_deterministic_and_not_blank() {
+    let (scene, world) = settled("clutter.ron");
+    let a = render(&scene, &world);
+    let b = render(&scene, &world);
+    assert_eq!(a.rgb.as_raw(), b.rgb.as_raw());
+    let bits = |r: &Rgbd| {
+        r.depth
+            .as_slice()
+            .iter()
+            .map(|d| d.to_bits())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(bits(&a), bits(&b));
+    // The box's pixels differ from the table's.
+    let top = world.object_pose(0) * nalgebra::Point3::new(0.0, 0.0, 0.05);
+    let (u, v) = scene.camera.project_world(&top).unwrap();
+    let object = *a.rgb.get_pixel(u.round() as u32, v.round() as u32);
+    let table_point = nalgebra::Point3::new(0.0, -0.25, 0.72);
+    let (tu, tv) = scene.camera.project_world(&table_point).unwrap();
+    let table = *a.rgb.get_pixel(tu.round() as u32, tv.round() as u32);
+    let diff: i32 = (0..3)
+        .map(|c| (i32::from(object[c]) - i32::from(table[c])).abs())
+        .sum();
+    assert!(diff > 60, "object {object:?} vs table {table:?}");
+    // Shading: the box's top and its front face differ.
+    let front = world.object_pose(0) * nalgebra::Point3::new(0.0, -0.025, 0.0);
+    let (fu, fv) = scene.camera.project_world(&front).unwrap();
+    assert_ne!(
+        *a.rgb.get_pixel(fu.round() as u32, fv.round() as u32),
+        object
+    );
+    // Beyond the table: no reading.
+    assert!(a.depth.get(5, 5).is_nan());
+}
+
+#[test]
+fn renders_other_sizes_with_the_same_device() {
+    let (mut scene, world) = settled("ball.ron");
+    let k = &mut scene.camera.intrinsics;
+    *k = simgrasp::Intrinsics {
+        fx: k.fx * 224.0 / 640.0,
+        fy: k.fy * 224.0 / 640.0,
+        cx: 111.5,
+        cy: 111.5 * 480.0 / 640.0 + 0.0,
+        width: 224,
+        height: 224,
+    };
+    let rgbd = render(&scene, &world);
+    assert_eq!((rgbd.width(), rgbd.height()), (224, 224));
+    assert!(rgbd.depth.valid_count() > 10_000);
+}
