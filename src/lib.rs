@@ -1,8 +1,7 @@
 //! simgrasp: learned robotic grasp detection in the loop with physics.
 //!
 //! The crate answers two questions about a grasp predictor: does it score on the standard Cornell
-//! benchmark (the rectangle metric), and do its grasps lift things (physics)? This part holds the
-//! foundation both rest on:
+//! benchmark (the rectangle metric), and do its grasps lift things (physics)?
 //!
 //! - [`grasp`]: the 5-D image rectangle [`Grasp5`], the exact rectangle metric, the 7-D gripper
 //!   pose [`Pose7`];
@@ -10,6 +9,11 @@
 //! - [`cornell`]: the dataset's real on-disk layout, point clouds, object ids and splits;
 //! - [`predictor`]: the [`Predictor`] trait and the non-learned baselines;
 //! - [`eval`]: `cornell-eval`, scoring predictions with the rectangle metric per fold;
+//! - [`scene`]: the scene files (`scenes/*.ron`) and their checks;
+//! - [`sim`]: the URDF parallel gripper in rapier3d and the lift trial, with its [`outcome`];
+//! - [`render`]: headless wgpu RGB-D images of a scene state ([`snapshot`]);
+//! - [`mesh`], [`frames`], [`depth_tiff`], [`fsutil`], [`rng`]: file formats, frame conventions,
+//!   atomic writes and the seeded generator;
 //! - [`torch`] (feature `torch`, on by default): libtorch start-up and device selection.
 //!
 //! Conventions: image x = column, y = row, y down; world Z up, metres; every random choice takes a

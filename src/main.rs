@@ -13,8 +13,9 @@ use std::process::ExitCode;
 
 /// simgrasp: learned robotic grasp detection in the loop with physics.
 ///
-/// Scores grasp predictors two ways: the Cornell rectangle metric, and (in later releases)
-/// physical lift success in simulation.
+/// Scores grasp predictors two ways: the Cornell rectangle metric (cornell-eval), and physical
+/// lift success of a URDF gripper in rapier3d (trial), on scenes rendered headless with wgpu
+/// (render).
 #[derive(Parser)]
 #[command(version, about, long_about)]
 struct Cli {
