@@ -12,6 +12,7 @@
 //! - [`scene`]: the scene files (`scenes/*.ron`) and their checks;
 //! - [`sim`]: the URDF parallel gripper in rapier3d and the lift trial, with its [`outcome`];
 //! - [`render`]: headless wgpu RGB-D images of a scene state ([`snapshot`]);
+//! - [`closed_loop`]: render, predict, project and try: the two scores on the same grasps;
 //! - [`mesh`], [`frames`], [`depth_tiff`], [`fsutil`], [`rng`]: file formats, frame conventions,
 //!   atomic writes and the seeded generator;
 //! - [`torch`] (feature `torch`, on by default): libtorch start-up and device selection.
@@ -20,6 +21,7 @@
 //! seed.
 
 pub mod camera;
+pub mod closed_loop;
 pub mod cornell;
 pub mod depth_tiff;
 pub mod error;
@@ -29,6 +31,7 @@ pub mod fsutil;
 pub mod grasp;
 pub mod mesh;
 pub mod outcome;
+pub mod plot;
 pub mod predictor;
 pub mod render;
 pub mod rgbd;

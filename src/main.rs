@@ -67,6 +67,14 @@ enum PredictorArg {
     Analytic,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum ApproachArg {
+    /// Along the camera's optical axis, rotated by the rectangle's angle about it.
+    OpticalAxis,
+    /// Straight down, along the support plane's normal.
+    SupportNormal,
+}
+
 #[derive(clap::Args)]
 struct CornellEvalArgs {
     /// The dataset folder: pcdNNNNr.png, pcdNNNNcpos.txt, pcdNNNNcneg.txt and depth
@@ -107,7 +115,7 @@ struct CornellEvalArgs {
 }
 
 #[derive(clap::Args)]
-#[command(group(clap::ArgGroup::new("which").required(true).args(["grasp", "grasp_quat", "reference"])))]
+#[command(group(clap::ArgGroup::new("which").args(["grasp", "grasp_quat", "reference"])))]
 struct TrialArgs {
     /// The scene file (RON), e.g. scenes/mug.ron.
     #[arg(long, value_name = "FILE")]
@@ -123,6 +131,24 @@ struct TrialArgs {
     /// Run the scene's reference grasp of this name (and report whether it did what it expects).
     #[arg(long, value_name = "NAME")]
     reference: Option<String>,
+    /// Without --grasp, --grasp-quat or --reference: the predictor that looks at the rendered scene.
+    #[arg(long, value_enum, default_value = "analytic", conflicts_with = "which")]
+    predictor: PredictorArg,
+    /// Without a given grasp: try the K best rectangles in turn, each in a fresh copy of the scene.
+    #[arg(long = "top", value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "which")]
+    top_k: u32,
+    /// Without a given grasp: how the gripper approaches the projected grasp.
+    #[arg(
+        long,
+        value_enum,
+        default_value = "optical-axis",
+        conflicts_with = "which"
+    )]
+    approach: ApproachArg,
+    /// Without a given grasp: write the RGB-D input, the predicted rectangles drawn on it, a plot of
+    /// the object's height over each trial and the JSON here.
+    #[arg(long, value_name = "DIR", conflicts_with = "which")]
+    out: Option<PathBuf>,
     /// Write the outcome and figures as JSON (inputs and results only: two runs write the same bytes).
     #[arg(long, value_name = "FILE")]
     json: Option<PathBuf>,
@@ -217,6 +243,9 @@ fn trial_command(args: TrialArgs) -> Result<()> {
     use std::io::Write as _;
     let scene = load_scene(&args.scene)?;
     let gripper = GripperModel::load(&scene.gripper_urdf)?;
+    if args.grasp.is_none() && args.grasp_quat.is_none() && args.reference.is_none() {
+        return closed_loop_command(&args, &scene, &gripper);
+    }
     let (grasp, reference) = if let Some(text) = &args.grasp {
         (simgrasp::Pose7::parse_rpy(text, "--grasp")?, None)
     } else if let Some(text) = &args.grasp_quat {
@@ -321,6 +350,151 @@ fn trial_command(args: TrialArgs) -> Result<()> {
         };
         let json = serde_json::to_string_pretty(&report).context("serialising the trial")?;
         write_atomic(path, json.as_bytes())?;
+    }
+    Ok(())
+}
+
+#[derive(serde::Serialize)]
+struct ClosedLoopReport<'a> {
+    scene: &'a str,
+    predictor: &'a str,
+    lifted: bool,
+    rectangles_proposed: usize,
+    attempts: &'a [simgrasp::closed_loop::Attempt],
+}
+
+fn closed_loop_command(
+    args: &TrialArgs,
+    scene: &simgrasp::scene::LoadedScene,
+    gripper: &simgrasp::sim::GripperModel,
+) -> Result<()> {
+    use simgrasp::closed_loop::{ClosedLoopConfig, run_closed_loop};
+    let center = CenterPredictor::default();
+    let analytic = AnalyticPredictor::default();
+    let predictor: &dyn Predictor = match args.predictor {
+        PredictorArg::Center => &center,
+        PredictorArg::Analytic => &analytic,
+    };
+    let config = ClosedLoopConfig {
+        top_k: args.top_k as usize,
+        projection: simgrasp::grasp::ProjectionConfig {
+            approach: match args.approach {
+                ApproachArg::OpticalAxis => simgrasp::grasp::Approach::OpticalAxis,
+                ApproachArg::SupportNormal => simgrasp::grasp::Approach::SupportNormal,
+            },
+            ..Default::default()
+        },
+    };
+    let result = run_closed_loop(scene, gripper, predictor, &config)?;
+    println!(
+        "scene: {} ({}), gripper: {}, predictor: {}",
+        scene.scene.name,
+        args.scene.display(),
+        gripper.name,
+        predictor.name()
+    );
+    if result.rectangles.is_empty() {
+        println!("the predictor proposed no grasp: nothing was tried");
+    }
+    for a in &result.attempts {
+        let r = &a.rectangle;
+        println!(
+            "#{}: rectangle centre ({:.1}, {:.1}) px, angle {:.1} deg, opening {:.1} px, plate {:.1} px",
+            a.rank,
+            r.x_px,
+            r.y_px,
+            r.angle_rad.to_degrees(),
+            r.opening_px,
+            r.plate_px
+        );
+        match (&a.grasp, &a.trial) {
+            (Some(g), Some(t)) => {
+                let (roll, pitch, yaw) = g.orientation.euler_angles();
+                println!(
+                    "    grasp: position ({:.4}, {:.4}, {:.4}) m, rpy ({:.4}, {:.4}, {:.4}) rad, opening {:.4} m",
+                    g.position_m.x, g.position_m.y, g.position_m.z, roll, pitch, yaw, g.opening_m
+                );
+                println!(
+                    "    outcome: {} (object rose {:.4} m, slipped {:.4} m, final grip {:.2} N)",
+                    t.outcome, t.lift_height_m, t.slip_m, t.final_grip_force_n
+                );
+            }
+            _ => println!(
+                "    not projected: {}",
+                a.projection_error.as_deref().unwrap_or("unknown")
+            ),
+        }
+    }
+    println!("lifted: {}", if result.lifted() { "yes" } else { "no" });
+    let report = ClosedLoopReport {
+        scene: &scene.scene.name,
+        predictor: predictor.name(),
+        lifted: result.lifted(),
+        rectangles_proposed: result.rectangles.len(),
+        attempts: &result.attempts,
+    };
+    let json = serde_json::to_string_pretty(&report).context("serialising the loop")?;
+    if let Some(path) = &args.json {
+        write_atomic(path, json.as_bytes())?;
+    }
+    if let Some(dir) = &args.out {
+        let clip = simgrasp::render::ClipRange {
+            near_m: scene.scene.camera.near_m,
+            far_m: scene.scene.camera.far_m,
+        };
+        simgrasp::render::write_render_files(dir, &result.rgbd, clip)?;
+        let drawn =
+            simgrasp::eval::overlay(&result.rgbd.rgb, &[], &[], &result.rectangles, config.top_k);
+        let overlay_path = dir.join("overlay.png");
+        drawn
+            .save(&overlay_path)
+            .map_err(|e| simgrasp::Error::Image {
+                path: overlay_path.clone(),
+                message: format!("could not write PNG: {e}"),
+            })?;
+        let trial = &scene.scene.trial;
+        let total_s = trial.settle_s + 3.5;
+        for a in &result.attempts {
+            if a.samples.is_empty() {
+                continue;
+            }
+            let start_z = a.samples[0].objects[0].position_m[2];
+            let points: Vec<(f64, f64)> = a
+                .samples
+                .iter()
+                .map(|s| (s.t_s, s.objects[0].position_m[2] - start_z))
+                .collect();
+            let mut marks = Vec::new();
+            for pair in a.samples.windows(2) {
+                if pair[0].phase != pair[1].phase {
+                    marks.push(pair[1].t_s);
+                }
+            }
+            let axes = simgrasp::plot::Axes {
+                x_range: (0.0, total_s.max(points.last().map_or(0.0, |p| p.0))),
+                y_range: (-0.02, trial.lift_height_m * 1.2),
+                x_tick: 0.5,
+                y_tick: 0.05,
+            };
+            let picture = simgrasp::plot::line_plot(
+                &points,
+                &axes,
+                &marks,
+                Some(trial.success_lift_fraction * trial.lift_height_m),
+                640,
+                360,
+            );
+            let path = dir.join(format!("height_{}.png", a.rank));
+            picture.save(&path).map_err(|e| simgrasp::Error::Image {
+                path: path.clone(),
+                message: format!("could not write PNG: {e}"),
+            })?;
+        }
+        write_atomic(&dir.join("trial.json"), json.as_bytes())?;
+        println!(
+            "RGB-D input, overlay.png, height_K.png and trial.json written to {}",
+            dir.display()
+        );
     }
     Ok(())
 }

@@ -380,7 +380,6 @@ fn trial_bad_input_exits_2() {
         &["trial", "--scene", &bx, "--reference", "nope"],
         &["no reference grasp `nope`", "top_down_centre"],
     );
-    assert_bad_input(&["trial", "--scene", &bx], &["--grasp"]);
     assert_bad_input(
         &[
             "trial",
@@ -547,4 +546,90 @@ fn gl_fallback_renders_the_same_scene_and_no_adapter_says_what_to_install() {
         "{message}"
     );
     assert!(!message.contains("panicked"), "{message}");
+}
+
+#[test]
+fn trial_without_a_grasp_runs_the_whole_loop() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("loop.json");
+    let out = simgrasp(&[
+        "trial",
+        "--scene",
+        &scene("box.ron"),
+        "--top",
+        "2",
+        "--out",
+        path(dir.path()),
+        "--json",
+        path(&json),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("#1: rectangle")
+            && text.contains("#2: rectangle")
+            && text.contains("lifted: yes"),
+        "{text}"
+    );
+    for file in [
+        "rgb.png",
+        "depth.tiff",
+        "depth.png",
+        "camera.json",
+        "overlay.png",
+        "height_1.png",
+        "height_2.png",
+        "trial.json",
+    ] {
+        assert!(dir.path().join(file).is_file(), "{file} missing");
+    }
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(report["lifted"], true);
+    assert_eq!(report["predictor"], "analytic");
+    let first = &report["attempts"][0];
+    assert_eq!(first["rank"], 1);
+    assert_eq!(first["trial"]["outcome"], "success");
+    // The projected grasp reruns alone, through --grasp-quat, to the same outcome and figures.
+    let g = &first["grasp"];
+    let p = g["position_m"].as_array().unwrap();
+    let q = g["orientation_xyzw"].as_array().unwrap();
+    let text = format!(
+        "{},{},{},{},{},{},{},{}",
+        p[0], p[1], p[2], q[0], q[1], q[2], q[3], g["opening_m"]
+    );
+    let single = dir.path().join("single.json");
+    let again = simgrasp(&[
+        "trial",
+        "--scene",
+        &scene("box.ron"),
+        "--grasp-quat",
+        &text,
+        "--json",
+        path(&single),
+    ]);
+    assert!(again.status.success(), "{}", stderr(&again));
+    let rerun: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&single).unwrap()).unwrap();
+    for key in [
+        "outcome",
+        "lift_height_m",
+        "slip_m",
+        "final_grip_force_n",
+        "steps",
+    ] {
+        assert_eq!(rerun[key], first["trial"][key], "{key}");
+    }
+    assert_bad_input(
+        &[
+            "trial",
+            "--scene",
+            &scene("box.ron"),
+            "--reference",
+            "top_down_centre",
+            "--top",
+            "2",
+        ],
+        &["cannot be used with"],
+    );
 }

@@ -6,7 +6,7 @@ mod report;
 mod run;
 mod score;
 
-pub use overlay::{contact_sheet, draw_rectangle, overlay};
+pub use overlay::{contact_sheet, draw_line, draw_rectangle, overlay};
 pub use report::{FoldReport, Report, fold_reports, mean_std};
 pub use run::{CornellEvalConfig, PredictionSource, cornell_eval};
 pub use score::{ImageScore, score_image};

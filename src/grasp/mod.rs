@@ -1,8 +1,9 @@
 //! Grasp geometry: the 5-D image rectangle (`Grasp5`), the Cornell rectangle metric, and the 7-D
-//! gripper pose (`Pose7`).
+//! gripper pose (`Pose7`), and the projection from one to the other.
 
 mod metric;
 mod pose;
+mod project;
 mod rect;
 
 pub use metric::{
@@ -10,4 +11,5 @@ pub use metric::{
     jaccard,
 };
 pub use pose::Pose7;
+pub use project::{Approach, ProjectionConfig, project, robust_depth_m};
 pub use rect::{Grasp5, PointPx, wrap_half_turn};
