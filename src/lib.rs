@@ -13,6 +13,7 @@
 //! - [`sim`]: the URDF parallel gripper in rapier3d and the lift trial, with its [`outcome`];
 //! - [`render`]: headless wgpu RGB-D images of a scene state ([`snapshot`]);
 //! - [`closed_loop`]: render, predict, project and try: the two scores on the same grasps;
+//! - [`batch`]: perturbed closed-loop trials over a scene library, resumable, sharded, reported;
 //! - [`mesh`], [`frames`], [`depth_tiff`], [`fsutil`], [`rng`]: file formats, frame conventions,
 //!   atomic writes and the seeded generator;
 //! - [`torch`] (feature `torch`, on by default): libtorch start-up and device selection.
@@ -20,6 +21,7 @@
 //! Conventions: image x = column, y = row, y down; world Z up, metres; every random choice takes a
 //! seed.
 
+pub mod batch;
 pub mod camera;
 pub mod closed_loop;
 pub mod cornell;

@@ -47,6 +47,16 @@ enum Command {
     /// pcdNNNNd.tiff in the layout cornell-eval reads. Headless: Vulkan (Mesa's lavapipe without a
     /// GPU) or GL.
     Render(RenderArgs),
+    /// Run perturbed closed-loop trials over a folder of scenes: a physics-validated regression run.
+    ///
+    /// Each trial perturbs its scene (seeded per trial), renders it, predicts, projects the best
+    /// rectangle and tries it. Each finished trial is appended to the JSONL results file, so a killed
+    /// batch resumes and a finished one adds nothing. Prints a Markdown table; writes JSON, JUnit and
+    /// Markdown reports; with --baseline, exits 1 when a scene's success rate is significantly below
+    /// the baseline's (one-sided two-proportion z-test, p < 0.01).
+    Batch(BatchArgs),
+    /// Combine the results files of several shards into one report.
+    Merge(MergeArgs),
     /// Show the build, libtorch and device information.
     Info,
 }
@@ -155,6 +165,215 @@ struct TrialArgs {
     /// Write one JSON line per 1/60 s of simulated time: time, phase, tool pose and opening, object poses.
     #[arg(long, value_name = "FILE")]
     record: Option<PathBuf>,
+    /// Vary the scene first as a batch does: none or standard (see `batch --help`).
+    #[arg(long, default_value = "none")]
+    perturb: String,
+    /// The perturbation's seed (a batch trial's recorded seed reruns it alone, bit for bit).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+#[derive(clap::Args)]
+struct ReportArgs {
+    /// Write the report as JSON (usable later as --baseline).
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+    /// Write JUnit XML, one test case per scene (failed when the scene regressed).
+    #[arg(long, value_name = "FILE")]
+    junit: Option<PathBuf>,
+    /// Write the Markdown table (for a pull-request comment).
+    #[arg(long, value_name = "FILE")]
+    markdown: Option<PathBuf>,
+    /// A previous --json report: exit 1 when a scene is significantly worse than it.
+    #[arg(long, value_name = "FILE")]
+    baseline: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct BatchArgs {
+    /// The folder of scene files (*.ron).
+    #[arg(long, value_name = "DIR")]
+    scenes: PathBuf,
+    /// Trials per scene.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    trials_per_scene: u32,
+    /// How each trial varies its scene: none, or standard (objects +-1 cm, +-15 deg, friction and
+    /// mass x[0.8, 1.2], camera +-1 cm).
+    #[arg(long, default_value = "standard")]
+    perturb: String,
+    /// The batch seed; each trial's own seed derives from it and is recorded.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "J")]
+    jobs: Option<usize>,
+    /// The predictor.
+    #[arg(long, value_enum, default_value = "analytic")]
+    predictor: PredictorArg,
+    /// How the gripper approaches the projected grasps.
+    #[arg(long, value_enum, default_value = "optical-axis")]
+    approach: ApproachArg,
+    /// The JSONL results file: one line per finished trial, appended; an existing file resumes.
+    #[arg(long, value_name = "FILE")]
+    results: PathBuf,
+    /// Run only shard I of N (0-based): the trials whose position in the batch is I modulo N.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+    #[command(flatten)]
+    report: ReportArgs,
+}
+
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// Results files (JSONL) of the shards.
+    #[arg(required = true, value_name = "RESULTS")]
+    results: Vec<PathBuf>,
+    #[command(flatten)]
+    report: ReportArgs,
+}
+
+fn parse_shard(text: &str) -> Result<(usize, usize)> {
+    let bad =
+        || simgrasp::Error::invalid("--shard", format!("`{text}` is not I/N with 0 <= I < N"));
+    let (i, n) = text.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || i >= n {
+        return Err(bad().into());
+    }
+    Ok((i, n))
+}
+
+fn write_text(path: &std::path::Path, text: &str) -> Result<()> {
+    write_atomic(path, text.as_bytes())?;
+    Ok(())
+}
+
+/// Prints and writes the reports; true when a scene regressed against the baseline.
+fn report_batch(records: &[simgrasp::batch::TrialRecord], args: &ReportArgs) -> Result<bool> {
+    use simgrasp::batch::BatchReport;
+    let report = BatchReport::new(records);
+    let regressions = match &args.baseline {
+        Some(path) => report.regressions(&BatchReport::read(path)?),
+        None => Vec::new(),
+    };
+    let markdown = report.markdown(&regressions);
+    print!("{markdown}");
+    if let Some(path) = &args.json {
+        write_text(
+            path,
+            &serde_json::to_string_pretty(&report).context("serialising the report")?,
+        )?;
+    }
+    if let Some(path) = &args.junit {
+        write_text(path, &report.junit(&regressions))?;
+    }
+    if let Some(path) = &args.markdown {
+        write_text(path, &markdown)?;
+    }
+    for r in &regressions {
+        eprintln!(
+            "regression: {} succeeded {:.1}% of {} trials, the baseline {:.1}% of {} (one-sided p = {:.4} < {})",
+            r.scene,
+            100.0 * r.now.0,
+            r.now.1,
+            100.0 * r.baseline.0,
+            r.baseline.1,
+            r.p_value,
+            simgrasp::batch::REGRESSION_LEVEL
+        );
+    }
+    Ok(!regressions.is_empty())
+}
+
+fn batch_command(args: BatchArgs) -> Result<bool> {
+    use simgrasp::batch::{BatchConfig, PerturbPolicy, plan, run_batch};
+    let policy: PerturbPolicy = args.perturb.parse()?;
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(&args.scenes)
+        .map_err(|e| simgrasp::Error::io(&args.scenes, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+        .collect();
+    paths.sort();
+    if paths.is_empty() {
+        return Err(simgrasp::Error::dataset(
+            &args.scenes,
+            "no scene files (*.ron) in this folder",
+        )
+        .into());
+    }
+    let scenes = paths
+        .iter()
+        .map(|p| simgrasp::scene::load_scene(p))
+        .collect::<simgrasp::Result<Vec<_>>>()?;
+    let grippers = scenes
+        .iter()
+        .map(|s| simgrasp::sim::GripperModel::load(&s.gripper_urdf))
+        .collect::<simgrasp::Result<Vec<_>>>()?;
+    let config = BatchConfig {
+        trials_per_scene: args.trials_per_scene as usize,
+        policy,
+        seed: args.seed,
+        shard: match &args.shard {
+            Some(t) => parse_shard(t)?,
+            None => (0, 1),
+        },
+        loop_config: simgrasp::closed_loop::ClosedLoopConfig {
+            top_k: 1,
+            projection: simgrasp::grasp::ProjectionConfig {
+                approach: match args.approach {
+                    ApproachArg::OpticalAxis => simgrasp::grasp::Approach::OpticalAxis,
+                    ApproachArg::SupportNormal => simgrasp::grasp::Approach::SupportNormal,
+                },
+                ..Default::default()
+            },
+        },
+    };
+    let center = CenterPredictor::default();
+    let analytic = AnalyticPredictor::default();
+    let predictor: &dyn Predictor = match args.predictor {
+        PredictorArg::Center => &center,
+        PredictorArg::Analytic => &analytic,
+    };
+    let bar = progress_bar(plan(&scenes, &config).len(), "batch");
+    let run = || {
+        run_batch(
+            &scenes,
+            &grippers,
+            predictor,
+            &config,
+            &args.results,
+            &|| bar.inc(1),
+        )
+    };
+    let records = match args.jobs {
+        Some(j) => rayon::ThreadPoolBuilder::new()
+            .num_threads(j.max(1))
+            .build()
+            .context("starting the worker threads")?
+            .install(run)?,
+        None => run()?,
+    };
+    bar.finish_and_clear();
+    report_batch(&records, &args.report)
+}
+
+fn merge_command(args: MergeArgs) -> Result<bool> {
+    let mut seen = std::collections::HashSet::new();
+    let mut records = Vec::new();
+    for path in &args.results {
+        if !path.is_file() {
+            return Err(simgrasp::Error::dataset(path, "no such results file").into());
+        }
+        for r in simgrasp::batch::read_results(path)? {
+            if seen.insert(r.key()) {
+                records.push(r);
+            }
+        }
+    }
+    report_batch(&records, &args.report)
 }
 
 #[derive(clap::Args)]
@@ -241,7 +460,8 @@ fn trial_command(args: TrialArgs) -> Result<()> {
     use simgrasp::scene::load_scene;
     use simgrasp::sim::{GripperModel, Trial};
     use std::io::Write as _;
-    let scene = load_scene(&args.scene)?;
+    let policy: simgrasp::batch::PerturbPolicy = args.perturb.parse()?;
+    let scene = simgrasp::batch::perturb(&load_scene(&args.scene)?, policy, args.seed)?;
     let gripper = GripperModel::load(&scene.gripper_urdf)?;
     if args.grasp.is_none() && args.grasp_quat.is_none() && args.reference.is_none() {
         return closed_loop_command(&args, &scene, &gripper);
@@ -611,13 +831,16 @@ fn main() -> ExitCode {
         .init();
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::CornellEval(args) => cornell_eval_command(args),
-        Command::Trial(args) => trial_command(args),
-        Command::Render(args) => render_command(args, process_start),
-        Command::Info => info_command(),
+        Command::CornellEval(args) => cornell_eval_command(args).map(|()| false),
+        Command::Trial(args) => trial_command(args).map(|()| false),
+        Command::Render(args) => render_command(args, process_start).map(|()| false),
+        Command::Batch(args) => batch_command(args),
+        Command::Merge(args) => merge_command(args),
+        Command::Info => info_command().map(|()| false),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::SUCCESS,
+        Ok(true) => ExitCode::from(1),
         Err(error) => {
             eprintln!("error: {error:#}");
             let user_input = error.chain().any(|cause| {

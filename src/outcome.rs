@@ -5,26 +5,36 @@ use serde::{Deserialize, Serialize};
 
 /// The kind of a trial's outcome, in the order the trial checks them.
 /// Scene files name the variants as they are (`expected: Success`); JSON writes them in
-/// snake_case (`"outcome": "success"`).
+/// snake_case (`"outcome": "success"`), and either form reads back.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all(serialize = "snake_case"))]
 pub enum OutcomeKind {
     /// The object rose with the gripper to at least the success fraction of the lift height and
     /// both fingers still touch it at the end of the hold.
+    #[serde(alias = "success")]
     Success,
     /// The fingers closed on the object but it was not held at the end (fell during lift or hold).
+    #[serde(alias = "dropped")]
     Dropped,
     /// Still held by both fingers at the end, but it moved in the hand by more than the slip
     /// threshold (so it did not rise with the gripper).
+    #[serde(alias = "slipped")]
     Slipped,
     /// The fingers closed on nothing: no finger touched the object.
+    #[serde(alias = "missed")]
     Missed,
     /// The gripper touched the object or the table before closing.
+    #[serde(alias = "collision_on_approach")]
     CollisionOnApproach,
     /// The grasp needs a wider opening than the gripper has.
+    #[serde(alias = "unreachable")]
     Unreachable,
     /// The simulation produced non-finite numbers or runaway velocities.
+    #[serde(alias = "physics_unstable")]
     PhysicsUnstable,
+    /// The predictor proposed no grasp that could be projected to a pose (closed loop only).
+    #[serde(alias = "no_grasp")]
+    NoGrasp,
 }
 
 impl OutcomeKind {
@@ -38,11 +48,12 @@ impl OutcomeKind {
             OutcomeKind::CollisionOnApproach => "collision_on_approach",
             OutcomeKind::Unreachable => "unreachable",
             OutcomeKind::PhysicsUnstable => "physics_unstable",
+            OutcomeKind::NoGrasp => "no_grasp",
         }
     }
 
     /// Every kind, in check order.
-    pub const ALL: [OutcomeKind; 7] = [
+    pub const ALL: [OutcomeKind; 8] = [
         OutcomeKind::Success,
         OutcomeKind::Dropped,
         OutcomeKind::Slipped,
@@ -50,6 +61,7 @@ impl OutcomeKind {
         OutcomeKind::CollisionOnApproach,
         OutcomeKind::Unreachable,
         OutcomeKind::PhysicsUnstable,
+        OutcomeKind::NoGrasp,
     ];
 }
 

@@ -1,0 +1,12 @@
+//! Batch regression runs: many perturbed closed-loop trials over a scene library, resumable JSONL
+//! results, shards, and reports with confidence intervals and a baseline check.
+
+mod perturb;
+mod report;
+mod run;
+
+pub use perturb::{PerturbPolicy, perturb, trial_seed};
+pub use report::{
+    BatchReport, REGRESSION_LEVEL, Regression, Summary, normal_upper_tail, p_value_below, wilson_95,
+};
+pub use run::{BatchConfig, PlannedTrial, TrialRecord, plan, read_results, run_batch, run_one};

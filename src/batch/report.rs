@@ -1,0 +1,295 @@
+//! Batch reports: per scene and overall, the success rate with a 95% Wilson score interval, the
+//! outcome counts, mean lift and slip; as JSON (for machines and as a later `--baseline`), JUnit XML
+//! (one test case per scene) and Markdown (a pull-request comment). A baseline comparison flags a
+//! scene whose success rate is significantly below the baseline's: a one-sided two-proportion z-test
+//! at level 0.01 (p < 0.01 with the rate lower), so run-to-run noise does not fail builds.
+
+use super::run::TrialRecord;
+use crate::error::{Error, Result};
+use crate::outcome::OutcomeKind;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The significance level of the regression test.
+pub const REGRESSION_LEVEL: f64 = 0.01;
+
+/// The figures of one scene, or of all.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// The scene's name (`all` for the overall row).
+    pub scene: String,
+    /// Trials.
+    pub trials: usize,
+    /// Successful trials.
+    pub successes: usize,
+    /// successes / trials.
+    pub success_rate: f64,
+    /// 95% Wilson score interval of the success rate, [low, high].
+    pub wilson_95: [f64; 2],
+    /// Trials by outcome.
+    pub outcomes: BTreeMap<String, usize>,
+    /// Mean object rise over the trials, m.
+    pub mean_lift_m: f64,
+    /// Mean in-hand slip over the trials that lifted, m (0 when none did).
+    pub mean_slip_m: f64,
+}
+
+/// A batch report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BatchReport {
+    /// Per scene, in name order.
+    pub scenes: Vec<Summary>,
+    /// All trials together.
+    pub overall: Summary,
+}
+
+/// One scene found significantly worse than the baseline.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Regression {
+    /// The scene.
+    pub scene: String,
+    /// Its success rate now and its trials.
+    pub now: (f64, usize),
+    /// The baseline's rate and trials.
+    pub baseline: (f64, usize),
+    /// The one-sided p-value.
+    pub p_value: f64,
+}
+
+/// The 95% Wilson score interval of `k` successes in `n` trials ([0, 1] for n = 0).
+pub fn wilson_95(k: usize, n: usize) -> [f64; 2] {
+    if n == 0 {
+        return [0.0, 1.0];
+    }
+    let z = 1.959_963_984_540_054;
+    let (n, p) = (n as f64, k as f64 / n as f64);
+    let denom = 1.0 + z * z / n;
+    let centre = (p + z * z / (2.0 * n)) / denom;
+    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / denom;
+    [(centre - half).max(0.0), (centre + half).min(1.0)]
+}
+
+/// The standard normal upper tail, 1 - Phi(z) (Abramowitz and Stegun 26.2.17, error < 7.5e-8).
+pub fn normal_upper_tail(z: f64) -> f64 {
+    if z < 0.0 {
+        return 1.0 - normal_upper_tail(-z);
+    }
+    let t = 1.0 / (1.0 + 0.231_641_9 * z);
+    let poly = t
+        * (0.319_381_530
+            + t * (-0.356_563_782
+                + t * (1.781_477_937 + t * (-1.821_255_978 + t * 1.330_274_429))));
+    (-z * z / 2.0).exp() / (2.0 * std::f64::consts::PI).sqrt() * poly
+}
+
+/// One-sided p-value that the rate `k1/n1` is below `k0/n0` (two-proportion z-test, pooled).
+pub fn p_value_below(k1: usize, n1: usize, k0: usize, n0: usize) -> f64 {
+    if n1 == 0 || n0 == 0 {
+        return 1.0;
+    }
+    let (p1, p0) = (k1 as f64 / n1 as f64, k0 as f64 / n0 as f64);
+    let pooled = (k1 + k0) as f64 / (n1 + n0) as f64;
+    let se = (pooled * (1.0 - pooled) * (1.0 / n1 as f64 + 1.0 / n0 as f64)).sqrt();
+    if se == 0.0 {
+        return if p1 < p0 { 0.0 } else { 1.0 };
+    }
+    normal_upper_tail((p0 - p1) / se)
+}
+
+fn summarise(scene: &str, records: &[&TrialRecord]) -> Summary {
+    let trials = records.len();
+    let successes = records.iter().filter(|r| r.success).count();
+    let mut outcomes = BTreeMap::new();
+    for r in records {
+        *outcomes.entry(r.outcome.as_str().to_string()).or_insert(0) += 1;
+    }
+    let lifted: Vec<&&TrialRecord> = records
+        .iter()
+        .filter(|r| r.outcome == OutcomeKind::Success)
+        .collect();
+    Summary {
+        scene: scene.to_string(),
+        trials,
+        successes,
+        success_rate: if trials == 0 {
+            0.0
+        } else {
+            successes as f64 / trials as f64
+        },
+        wilson_95: wilson_95(successes, trials),
+        outcomes,
+        mean_lift_m: if trials == 0 {
+            0.0
+        } else {
+            records.iter().map(|r| r.lift_height_m).sum::<f64>() / trials as f64
+        },
+        mean_slip_m: if lifted.is_empty() {
+            0.0
+        } else {
+            lifted.iter().map(|r| r.slip_m).sum::<f64>() / lifted.len() as f64
+        },
+    }
+}
+
+impl BatchReport {
+    /// The report of `records`, whatever their order (they are summed in key order, so a merge of
+    /// shards gives the same bytes as the whole batch).
+    pub fn new(records: &[TrialRecord]) -> Self {
+        let mut sorted: Vec<&TrialRecord> = records.iter().collect();
+        sorted.sort_by_key(|r| {
+            (
+                r.scene.clone(),
+                r.index,
+                r.seed,
+                r.policy.as_str(),
+                r.predictor.clone(),
+            )
+        });
+        let mut by_scene: BTreeMap<&str, Vec<&TrialRecord>> = BTreeMap::new();
+        for r in sorted.iter().copied() {
+            by_scene.entry(r.scene.as_str()).or_default().push(r);
+        }
+        Self {
+            scenes: by_scene.iter().map(|(s, rs)| summarise(s, rs)).collect(),
+            overall: summarise("all", &sorted),
+        }
+    }
+
+    /// Reads a report written by `--json`.
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        serde_json::from_str(&text)
+            .map_err(|e| Error::parse(path, e.line(), format!("not a batch report: {e}")))
+    }
+
+    /// Scenes significantly below `baseline` (see the module docs); scenes missing from either side
+    /// are not compared.
+    pub fn regressions(&self, baseline: &BatchReport) -> Vec<Regression> {
+        self.scenes
+            .iter()
+            .filter_map(|now| {
+                let base = baseline.scenes.iter().find(|b| b.scene == now.scene)?;
+                let p = p_value_below(now.successes, now.trials, base.successes, base.trials);
+                (now.success_rate < base.success_rate && p < REGRESSION_LEVEL).then(|| Regression {
+                    scene: now.scene.clone(),
+                    now: (now.success_rate, now.trials),
+                    baseline: (base.success_rate, base.trials),
+                    p_value: p,
+                })
+            })
+            .collect()
+    }
+
+    /// A Markdown table.
+    pub fn markdown(&self, regressions: &[Regression]) -> String {
+        let mut t = String::from(
+            "| scene | trials | success | 95% interval | outcomes | mean lift |\n|---|---|---|---|---|---|\n",
+        );
+        for s in self.scenes.iter().chain(std::iter::once(&self.overall)) {
+            let outcomes: Vec<String> =
+                s.outcomes.iter().map(|(k, v)| format!("{k} {v}")).collect();
+            let flag = if regressions.iter().any(|r| r.scene == s.scene) {
+                " (regressed)"
+            } else {
+                ""
+            };
+            let _ = writeln!(
+                t,
+                "| {}{flag} | {} | {:.1}% | {:.1}-{:.1}% | {} | {:.3} m |",
+                s.scene,
+                s.trials,
+                100.0 * s.success_rate,
+                100.0 * s.wilson_95[0],
+                100.0 * s.wilson_95[1],
+                outcomes.join(", "),
+                s.mean_lift_m
+            );
+        }
+        for r in regressions {
+            let _ = writeln!(
+                t,
+                "\n**Regression** `{}`: {:.1}% of {} trials vs baseline {:.1}% of {} (one-sided p = {:.4} < {REGRESSION_LEVEL})",
+                r.scene,
+                100.0 * r.now.0,
+                r.now.1,
+                100.0 * r.baseline.0,
+                r.baseline.1,
+                r.p_value
+            );
+        }
+        t
+    }
+
+    /// JUnit XML: one test case per scene, failed when the scene regressed.
+    pub fn junit(&self, regressions: &[Regression]) -> String {
+        let esc = |s: &str| {
+            s.replace('&', "&amp;")
+                .replace('<', "&lt;")
+                .replace('>', "&gt;")
+                .replace('"', "&quot;")
+        };
+        let mut x = format!(
+            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"simgrasp batch\" tests=\"{}\" failures=\"{}\">\n",
+            self.scenes.len(),
+            regressions.len()
+        );
+        for s in &self.scenes {
+            let _ = write!(
+                x,
+                "  <testcase classname=\"simgrasp.batch\" name=\"{}\">",
+                esc(&s.scene)
+            );
+            if let Some(r) = regressions.iter().find(|r| r.scene == s.scene) {
+                let _ = write!(
+                    x,
+                    "<failure message=\"success {:.1}% vs baseline {:.1}% (p = {:.4})\"/>",
+                    100.0 * r.now.0,
+                    100.0 * r.baseline.0,
+                    r.p_value
+                );
+            }
+            let _ = writeln!(
+                x,
+                "<system-out>{} of {} succeeded ({:.1}%, 95% interval {:.1}-{:.1}%)</system-out></testcase>",
+                s.successes,
+                s.trials,
+                100.0 * s.success_rate,
+                100.0 * s.wilson_95[0],
+                100.0 * s.wilson_95[1]
+            );
+        }
+        x.push_str("</testsuite>\n");
+        x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wilson_matches_published_values() {
+        // 8 of 10: Wilson 95% interval [0.490, 0.943] (Newcombe 1998).
+        let [lo, hi] = wilson_95(8, 10);
+        assert!(
+            (lo - 0.4902).abs() < 1e-3 && (hi - 0.9433).abs() < 1e-3,
+            "{lo} {hi}"
+        );
+        assert_eq!(wilson_95(0, 0), [0.0, 1.0]);
+        let [lo, hi] = wilson_95(0, 5);
+        assert!(lo == 0.0 && (hi - 0.4345).abs() < 1e-3, "{hi}");
+    }
+
+    #[test]
+    fn normal_tail_and_regression_test() {
+        assert!((normal_upper_tail(1.959964) - 0.025).abs() < 1e-6);
+        assert!((normal_upper_tail(0.0) - 0.5).abs() < 1e-7);
+        // 2 of 10 now vs 9 of 10 before: clearly worse.
+        assert!(p_value_below(2, 10, 9, 10) < 0.01);
+        // 8 of 10 vs 9 of 10: noise.
+        assert!(p_value_below(8, 10, 9, 10) > 0.2);
+        assert!((p_value_below(5, 10, 5, 10) - 0.5).abs() < 1e-7);
+    }
+}

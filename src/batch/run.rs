@@ -1,0 +1,248 @@
+//! Running a batch: every scene x `trials_per_scene` perturbed trials of the closed loop, in
+//! parallel (rayon), each appended to a JSONL results file as it finishes: one line per trial and
+//! nothing else, so a killed batch resumes where it stopped (a half-written last line is cut off and
+//! that trial rerun) and rerunning a finished batch adds nothing. `--shard I/N` takes the trials
+//! whose position in the batch's fixed order is I modulo N.
+
+use super::perturb::{PerturbPolicy, perturb, trial_seed};
+use crate::closed_loop::{ClosedLoopConfig, run_closed_loop};
+use crate::error::{Error, Result};
+use crate::grasp::{Grasp5, Pose7};
+use crate::outcome::OutcomeKind;
+use crate::predictor::Predictor;
+use crate::scene::LoadedScene;
+use crate::sim::GripperModel;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::HashSet;
+use std::io::Write;
+use std::path::Path;
+use std::sync::Mutex;
+
+/// One finished trial: a line of the results file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialRecord {
+    /// The scene's name.
+    pub scene: String,
+    /// The trial's index within its scene (0-based).
+    pub index: usize,
+    /// The trial's own seed (rerun it alone with `trial --perturb POLICY --seed SEED`).
+    pub seed: u64,
+    /// The perturbation policy.
+    pub policy: PerturbPolicy,
+    /// The predictor's name.
+    pub predictor: String,
+    /// What happened.
+    pub outcome: OutcomeKind,
+    /// `outcome == Success`.
+    pub success: bool,
+    /// How far the object rose, m (0 without a trial).
+    pub lift_height_m: f64,
+    /// In-hand slip, m (0 without a trial).
+    pub slip_m: f64,
+    /// The rectangle tried (the best the predictor proposed), if any.
+    pub rectangle: Option<Grasp5>,
+    /// The pose it projected to, if any.
+    pub grasp: Option<Pose7>,
+}
+
+impl TrialRecord {
+    /// What identifies a trial across runs and shards.
+    pub fn key(&self) -> (String, usize, u64, PerturbPolicy, String) {
+        (
+            self.scene.clone(),
+            self.index,
+            self.seed,
+            self.policy,
+            self.predictor.clone(),
+        )
+    }
+}
+
+/// Settings of a batch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BatchConfig {
+    /// Trials per scene (default 5).
+    pub trials_per_scene: usize,
+    /// How each trial varies its scene (default standard).
+    pub policy: PerturbPolicy,
+    /// The batch seed; each trial's seed derives from it (default 0).
+    pub seed: u64,
+    /// This shard and the shard count, (0, 1) for the whole batch.
+    pub shard: (usize, usize),
+    /// The loop's settings.
+    pub loop_config: ClosedLoopConfig,
+}
+
+impl Default for BatchConfig {
+    fn default() -> Self {
+        Self {
+            trials_per_scene: 5,
+            policy: PerturbPolicy::Standard,
+            seed: 0,
+            shard: (0, 1),
+            loop_config: ClosedLoopConfig::default(),
+        }
+    }
+}
+
+/// One planned trial.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PlannedTrial {
+    /// Index into the scenes.
+    pub scene: usize,
+    /// Index within the scene.
+    pub index: usize,
+    /// Its seed.
+    pub seed: u64,
+}
+
+/// The batch's trials in their fixed order (scene by scene), this shard's only.
+pub fn plan(scenes: &[LoadedScene], config: &BatchConfig) -> Vec<PlannedTrial> {
+    let (shard, count) = config.shard;
+    scenes
+        .iter()
+        .enumerate()
+        .flat_map(|(s, scene)| {
+            (0..config.trials_per_scene).map(move |index| PlannedTrial {
+                scene: s,
+                index,
+                seed: trial_seed(config.seed, &scene.scene.name, index),
+            })
+        })
+        .enumerate()
+        .filter(|(position, _)| position % count.max(1) == shard)
+        .map(|(_, t)| t)
+        .collect()
+}
+
+/// Runs one planned trial: perturb, then the closed loop with its best rectangle.
+pub fn run_one(
+    scene: &LoadedScene,
+    gripper: &GripperModel,
+    predictor: &dyn Predictor,
+    policy: PerturbPolicy,
+    seed: u64,
+    index: usize,
+    loop_config: &ClosedLoopConfig,
+) -> Result<TrialRecord> {
+    let varied = perturb(scene, policy, seed)?;
+    let config = ClosedLoopConfig {
+        top_k: 1,
+        ..*loop_config
+    };
+    let result = run_closed_loop(&varied, gripper, predictor, &config)?;
+    let attempt = result.attempts.first();
+    let trial = attempt.and_then(|a| a.trial.as_ref());
+    Ok(TrialRecord {
+        scene: scene.scene.name.clone(),
+        index,
+        seed,
+        policy,
+        predictor: predictor.name().to_string(),
+        outcome: trial.map_or(OutcomeKind::NoGrasp, |t| t.outcome),
+        success: trial.is_some_and(|t| t.success),
+        lift_height_m: trial.map_or(0.0, |t| t.lift_height_m),
+        slip_m: trial.map_or(0.0, |t| t.slip_m),
+        rectangle: attempt.map(|a| a.rectangle),
+        grasp: attempt.and_then(|a| a.grasp),
+    })
+}
+
+/// Reads a results file (missing: empty). A last line without its newline (a batch killed while
+/// writing) is cut from the file, so its trial runs again; any other bad line is an error.
+pub fn read_results(path: &Path) -> Result<Vec<TrialRecord>> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(Error::io(path, e)),
+    };
+    let complete = match text.rfind('\n') {
+        Some(i) => &text[..=i],
+        None => "",
+    };
+    if complete.len() != text.len() {
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(|e| Error::io(path, e))?;
+        file.set_len(complete.len() as u64)
+            .map_err(|e| Error::io(path, e))?;
+    }
+    complete
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| {
+            serde_json::from_str(l)
+                .map_err(|e| Error::parse(path, i + 1, format!("not a trial record: {e}")))
+        })
+        .collect()
+}
+
+/// Runs the planned trials not yet in `results_path`, appending each as it finishes; returns every
+/// record of this plan (old and new), in plan order. `on_done` is called per finished trial.
+pub fn run_batch(
+    scenes: &[LoadedScene],
+    grippers: &[GripperModel],
+    predictor: &dyn Predictor,
+    config: &BatchConfig,
+    results_path: &Path,
+    on_done: &(dyn Fn() + Sync),
+) -> Result<Vec<TrialRecord>> {
+    let existing = read_results(results_path)?;
+    let done: HashSet<_> = existing.iter().map(TrialRecord::key).collect();
+    let planned = plan(scenes, config);
+    let name = predictor.name().to_string();
+    let key_of = |t: &PlannedTrial| {
+        (
+            scenes[t.scene].scene.name.clone(),
+            t.index,
+            t.seed,
+            config.policy,
+            name.clone(),
+        )
+    };
+    let todo: Vec<PlannedTrial> = planned
+        .iter()
+        .filter(|t| !done.contains(&key_of(t)))
+        .copied()
+        .collect();
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(results_path)
+        .map_err(|e| Error::io(results_path, e))?;
+    let file = Mutex::new(file);
+    todo.par_iter()
+        .map(|t| {
+            let record = run_one(
+                &scenes[t.scene],
+                &grippers[t.scene],
+                predictor,
+                config.policy,
+                t.seed,
+                t.index,
+                &config.loop_config,
+            )?;
+            let mut line = serde_json::to_string(&record).expect("records serialise");
+            line.push('\n');
+            {
+                let mut f = file.lock().expect("the results lock");
+                f.write_all(line.as_bytes())
+                    .and_then(|_| f.flush())
+                    .map_err(|e| Error::io(results_path, e))?;
+            }
+            on_done();
+            Ok(())
+        })
+        .collect::<Result<Vec<()>>>()?;
+    let mut all: std::collections::HashMap<_, TrialRecord> = read_results(results_path)?
+        .into_iter()
+        .map(|r| (r.key(), r))
+        .collect();
+    Ok(planned
+        .iter()
+        .filter_map(|t| all.remove(&key_of(t)))
+        .collect())
+}

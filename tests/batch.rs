@@ -1,0 +1,268 @@
+//! Batch runs: resume after an interruption, shards that add up to the whole, a regression check
+//! that fails on a real drop and not on the same numbers, and trials that rerun alone to the bits.
+
+mod common;
+
+use common::scenes_dir;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn simgrasp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_simgrasp"))
+        .args(args)
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap()
+}
+
+/// A folder with two of the library's scenes (copied with their mesh and gripper paths intact).
+fn two_scenes(dir: &Path) -> PathBuf {
+    let scenes = dir.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    for name in ["box.ron", "ball.ron"] {
+        let text = std::fs::read_to_string(scenes_dir().join(name)).unwrap();
+        let urdf = scenes_dir().join("../robots/parallel_gripper.urdf");
+        std::fs::write(
+            scenes.join(name),
+            text.replace("../robots/parallel_gripper.urdf", urdf.to_str().unwrap()),
+        )
+        .unwrap();
+    }
+    scenes
+}
+
+fn batch(scenes: &Path, results: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "batch",
+        "--scenes",
+        scenes.to_str().unwrap(),
+        "--trials-per-scene",
+        "4",
+        "--seed",
+        "11",
+        "--results",
+        results.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    simgrasp(&args)
+}
+
+fn lines(path: &Path) -> Vec<String> {
+    let mut l: Vec<String> = std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(str::to_string)
+        .collect();
+    l.sort();
+    l
+}
+
+#[test]
+fn an_interrupted_batch_resumes_to_the_same_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = two_scenes(dir.path());
+    let full = dir.path().join("full.jsonl");
+    let out = batch(&scenes, &full, &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let complete = lines(&full);
+    assert_eq!(complete.len(), 8);
+    // Killed after three trials, in the middle of writing the fourth.
+    let text = std::fs::read_to_string(&full).unwrap();
+    let kept: Vec<&str> = text.lines().take(3).collect();
+    let partial = dir.path().join("partial.jsonl");
+    std::fs::write(
+        &partial,
+        format!(
+            "{}\n{}",
+            kept.join("\n"),
+            &text.lines().nth(3).unwrap()[..40]
+        ),
+    )
+    .unwrap();
+    let out = batch(&scenes, &partial, &[]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(lines(&partial), complete);
+    // A finished batch adds nothing.
+    let out = batch(&scenes, &partial, &["--jobs", "1"]);
+    assert!(out.status.success());
+    assert_eq!(lines(&partial), complete);
+}
+
+#[test]
+fn shards_add_up_to_the_whole_batch_and_merge() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = two_scenes(dir.path());
+    let full = dir.path().join("full.jsonl");
+    assert!(batch(&scenes, &full, &["--jobs", "2"]).status.success());
+    let mut union = Vec::new();
+    let mut shard_files = Vec::new();
+    for i in 0..3 {
+        let path = dir.path().join(format!("shard{i}.jsonl"));
+        let out = batch(
+            &scenes,
+            &path,
+            &["--shard", &format!("{i}/3"), "--jobs", "1"],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        union.extend(lines(&path));
+        shard_files.push(path);
+    }
+    union.sort();
+    assert_eq!(union, lines(&full), "trial for trial");
+    let (merged, whole) = (
+        dir.path().join("merged.json"),
+        dir.path().join("whole.json"),
+    );
+    let mut args = vec!["merge"];
+    let names: Vec<String> = shard_files
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
+    args.extend(names.iter().map(String::as_str));
+    args.extend(["--json", merged.to_str().unwrap()]);
+    assert!(simgrasp(&args).status.success());
+    assert!(
+        batch(&scenes, &full, &["--json", whole.to_str().unwrap()])
+            .status
+            .success()
+    );
+    assert_eq!(
+        std::fs::read(&merged).unwrap(),
+        std::fs::read(&whole).unwrap()
+    );
+    let err = simgrasp(&[
+        "batch",
+        "--scenes",
+        scenes.to_str().unwrap(),
+        "--results",
+        full.to_str().unwrap(),
+        "--shard",
+        "3/3",
+    ]);
+    assert_eq!(err.status.code(), Some(2));
+}
+
+#[test]
+fn a_regression_against_the_baseline_exits_1_and_the_same_numbers_exit_0() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = two_scenes(dir.path());
+    let results = dir.path().join("r.jsonl");
+    let (report, junit, markdown) = (
+        dir.path().join("report.json"),
+        dir.path().join("j.xml"),
+        dir.path().join("m.md"),
+    );
+    let out = batch(
+        &scenes,
+        &results,
+        &["--json", report.to_str().unwrap(), "--predictor", "center"],
+    );
+    assert!(out.status.success());
+    // The same numbers as the baseline: no regression.
+    let out = batch(
+        &scenes,
+        &results,
+        &[
+            "--baseline",
+            report.to_str().unwrap(),
+            "--predictor",
+            "center",
+        ],
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // A baseline where every scene succeeded 100 of 100 times.
+    let mut base: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    for s in base["scenes"].as_array_mut().unwrap() {
+        s["trials"] = 100.into();
+        s["successes"] = 100.into();
+        s["success_rate"] = 1.0.into();
+    }
+    let high = dir.path().join("high.json");
+    std::fs::write(&high, serde_json::to_string(&base).unwrap()).unwrap();
+    let out = batch(
+        &scenes,
+        &results,
+        &[
+            "--baseline",
+            high.to_str().unwrap(),
+            "--predictor",
+            "center",
+            "--junit",
+            junit.to_str().unwrap(),
+            "--markdown",
+            markdown.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(out.status.code(), Some(1));
+    let message = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        message.contains("regression: ball") && message.contains("regression: box"),
+        "{message}"
+    );
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    assert!(
+        xml.contains("<testsuite name=\"simgrasp batch\" tests=\"2\" failures=\"2\">")
+            && xml.contains("<failure"),
+        "{xml}"
+    );
+    assert!(
+        std::fs::read_to_string(&markdown)
+            .unwrap()
+            .contains("**Regression** `box`")
+    );
+}
+
+#[test]
+fn a_batch_trial_reruns_alone_to_the_same_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = two_scenes(dir.path());
+    let results = dir.path().join("r.jsonl");
+    assert!(batch(&scenes, &results, &[]).status.success());
+    let text = std::fs::read_to_string(&results).unwrap();
+    let record: serde_json::Value =
+        serde_json::from_str(text.lines().find(|l| l.contains("\"box\"")).unwrap()).unwrap();
+    let seed = record["seed"].as_u64().unwrap().to_string();
+    let json = dir.path().join("alone.json");
+    let out = simgrasp(&[
+        "trial",
+        "--scene",
+        scenes.join("box.ron").to_str().unwrap(),
+        "--perturb",
+        "standard",
+        "--seed",
+        &seed,
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let alone: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let attempt = &alone["attempts"][0];
+    assert_eq!(attempt["grasp"], record["grasp"]);
+    assert_eq!(attempt["rectangle"], record["rectangle"]);
+    for key in ["outcome", "lift_height_m", "slip_m"] {
+        assert_eq!(attempt["trial"][key], record[key], "{key}");
+    }
+}
