@@ -6,18 +6,12 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rayon::prelude::*;
 use simgrasp::Pose7;
-use simgrasp::frames::rotation_from_rpy;
 use simgrasp::scene::load_scene;
 use simgrasp::sim::{GripperModel, Trial, decompose};
 use std::path::Path;
 
 fn reference(scene: &simgrasp::scene::LoadedScene, name: &str) -> Pose7 {
-    let p = scene.reference(name).unwrap().pose;
-    Pose7::new(
-        nalgebra::Vector3::new(p.position_m.0, p.position_m.1, p.position_m.2),
-        rotation_from_rpy(p.rpy_rad.0, p.rpy_rad.1, p.rpy_rad.2),
-        p.opening_m,
-    )
+    scene.reference(name).unwrap().pose.pose7()
 }
 
 fn bench_trials(c: &mut Criterion) {

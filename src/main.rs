@@ -85,6 +85,68 @@ enum ApproachArg {
     SupportNormal,
 }
 
+impl PredictorArg {
+    /// The predictor this flag names.
+    fn build(self) -> Box<dyn Predictor> {
+        match self {
+            PredictorArg::Center => Box::new(CenterPredictor::default()),
+            PredictorArg::Analytic => Box::new(AnalyticPredictor::default()),
+        }
+    }
+}
+
+/// The predictor for `--model FILE` (a TorchScript network) or else `--predictor`.
+fn choose_predictor(
+    model: Option<&std::path::Path>,
+    arg: PredictorArg,
+) -> Result<Box<dyn Predictor>> {
+    let Some(path) = model else {
+        return Ok(arg.build());
+    };
+    if path.is_dir() {
+        return Err(simgrasp::Error::dataset(
+            path,
+            "is a folder: checkpoint folders come with `simgrasp train` (the tch predictors); --model takes a TorchScript file here",
+        )
+        .into());
+    }
+    #[cfg(feature = "torch")]
+    {
+        Ok(Box::new(simgrasp::predictor::TorchScriptPredictor::load(
+            path,
+            simgrasp::torch::DeviceRequest::Auto,
+        )?))
+    }
+    #[cfg(not(feature = "torch"))]
+    {
+        Err(simgrasp::Error::invalid(
+            "--model",
+            "this simgrasp was built without libtorch (the `torch` feature)",
+        )
+        .into())
+    }
+}
+
+impl From<ApproachArg> for simgrasp::grasp::Approach {
+    fn from(a: ApproachArg) -> Self {
+        match a {
+            ApproachArg::OpticalAxis => simgrasp::grasp::Approach::OpticalAxis,
+            ApproachArg::SupportNormal => simgrasp::grasp::Approach::SupportNormal,
+        }
+    }
+}
+
+/// The closed loop's settings from the flags.
+fn loop_config(top_k: usize, approach: ApproachArg) -> simgrasp::closed_loop::ClosedLoopConfig {
+    simgrasp::closed_loop::ClosedLoopConfig {
+        top_k,
+        projection: simgrasp::grasp::ProjectionConfig {
+            approach: approach.into(),
+            ..Default::default()
+        },
+    }
+}
+
 #[derive(clap::Args)]
 struct CornellEvalArgs {
     /// The dataset folder: pcdNNNNr.png, pcdNNNNcpos.txt, pcdNNNNcneg.txt and depth
@@ -144,6 +206,10 @@ struct TrialArgs {
     /// Without --grasp, --grasp-quat or --reference: the predictor that looks at the rendered scene.
     #[arg(long, value_enum, default_value = "analytic", conflicts_with = "which")]
     predictor: PredictorArg,
+    /// Without a given grasp: a TorchScript grasp network instead of --predictor (input [1, 4, H, W]:
+    /// RGB in [0, 1] and depth in metres; output [N, 5] rectangles, best first; see the README).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["which", "predictor"])]
+    model: Option<PathBuf>,
     /// Without a given grasp: try the K best rectangles in turn, each in a fresh copy of the scene.
     #[arg(long = "top", value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "which")]
     top_k: u32,
@@ -210,6 +276,9 @@ struct BatchArgs {
     /// The predictor.
     #[arg(long, value_enum, default_value = "analytic")]
     predictor: PredictorArg,
+    /// A TorchScript grasp network instead of --predictor (the contract is in the README).
+    #[arg(long, value_name = "FILE", conflicts_with = "predictor")]
+    model: Option<PathBuf>,
     /// How the gripper approaches the projected grasps.
     #[arg(long, value_enum, default_value = "optical-axis")]
     approach: ApproachArg,
@@ -320,23 +389,10 @@ fn batch_command(args: BatchArgs) -> Result<bool> {
             Some(t) => parse_shard(t)?,
             None => (0, 1),
         },
-        loop_config: simgrasp::closed_loop::ClosedLoopConfig {
-            top_k: 1,
-            projection: simgrasp::grasp::ProjectionConfig {
-                approach: match args.approach {
-                    ApproachArg::OpticalAxis => simgrasp::grasp::Approach::OpticalAxis,
-                    ApproachArg::SupportNormal => simgrasp::grasp::Approach::SupportNormal,
-                },
-                ..Default::default()
-            },
-        },
+        loop_config: loop_config(1, args.approach),
     };
-    let center = CenterPredictor::default();
-    let analytic = AnalyticPredictor::default();
-    let predictor: &dyn Predictor = match args.predictor {
-        PredictorArg::Center => &center,
-        PredictorArg::Analytic => &analytic,
-    };
+    let predictor = choose_predictor(args.model.as_deref(), args.predictor)?;
+    let predictor = predictor.as_ref();
     let bar = progress_bar(plan(&scenes, &config).len(), "batch");
     let run = || {
         run_batch(
@@ -473,12 +529,7 @@ fn trial_command(args: TrialArgs) -> Result<()> {
     } else {
         let name = args.reference.as_deref().unwrap_or_default();
         let r = scene.reference(name)?;
-        let p = r.pose;
-        let pose = simgrasp::Pose7::new(
-            nalgebra::Vector3::new(p.position_m.0, p.position_m.1, p.position_m.2),
-            simgrasp::frames::rotation_from_rpy(p.rpy_rad.0, p.rpy_rad.1, p.rpy_rad.2),
-            p.opening_m,
-        );
+        let pose = r.pose.pose7();
         (pose, Some(r))
     };
     let mut recorder = match &args.record {
@@ -588,23 +639,10 @@ fn closed_loop_command(
     scene: &simgrasp::scene::LoadedScene,
     gripper: &simgrasp::sim::GripperModel,
 ) -> Result<()> {
-    use simgrasp::closed_loop::{ClosedLoopConfig, run_closed_loop};
-    let center = CenterPredictor::default();
-    let analytic = AnalyticPredictor::default();
-    let predictor: &dyn Predictor = match args.predictor {
-        PredictorArg::Center => &center,
-        PredictorArg::Analytic => &analytic,
-    };
-    let config = ClosedLoopConfig {
-        top_k: args.top_k as usize,
-        projection: simgrasp::grasp::ProjectionConfig {
-            approach: match args.approach {
-                ApproachArg::OpticalAxis => simgrasp::grasp::Approach::OpticalAxis,
-                ApproachArg::SupportNormal => simgrasp::grasp::Approach::SupportNormal,
-            },
-            ..Default::default()
-        },
-    };
+    use simgrasp::closed_loop::run_closed_loop;
+    let predictor = choose_predictor(args.model.as_deref(), args.predictor)?;
+    let predictor = predictor.as_ref();
+    let config = loop_config(args.top_k as usize, args.approach);
     let result = run_closed_loop(scene, gripper, predictor, &config)?;
     println!(
         "scene: {} ({}), gripper: {}, predictor: {}",
@@ -740,8 +778,7 @@ fn cornell_eval_command(args: CornellEvalArgs) -> Result<()> {
         dropped_nan = counts.dropped_non_finite,
         "dataset read and checked"
     );
-    let center = CenterPredictor::default();
-    let analytic = AnalyticPredictor::default();
+    let predictor = args.predictor.build();
     let source = match &args.predictions {
         Some(dir) => {
             let files = PredictionFiles::read(dir)?;
@@ -751,10 +788,7 @@ fn cornell_eval_command(args: CornellEvalArgs) -> Result<()> {
                 label: format!("predictions:{}", dir.display()),
             }
         }
-        None => PredictionSource::Predictor(match args.predictor {
-            PredictorArg::Center => &center as &dyn Predictor,
-            PredictorArg::Analytic => &analytic,
-        }),
+        None => PredictionSource::Predictor(predictor.as_ref()),
     };
     let config = CornellEvalConfig {
         split: match args.split {

@@ -16,12 +16,7 @@ fn run(scene: &std::path::Path, grasp: &simgrasp::Pose7) -> TrialResult {
 }
 
 fn reference_pose(g: &simgrasp::scene::ReferenceGrasp) -> simgrasp::Pose7 {
-    let p = g.pose;
-    simgrasp::Pose7::new(
-        nalgebra::Vector3::new(p.position_m.0, p.position_m.1, p.position_m.2),
-        simgrasp::frames::rotation_from_rpy(p.rpy_rad.0, p.rpy_rad.1, p.rpy_rad.2),
-        p.opening_m,
-    )
+    g.pose.pose7()
 }
 
 #[test]

@@ -252,6 +252,19 @@ pub struct GraspSpec {
     pub opening_m: f64,
 }
 
+impl GraspSpec {
+    /// The grasp as a `Pose7`.
+    pub fn pose7(&self) -> crate::grasp::Pose7 {
+        let (x, y, z) = self.position_m;
+        let (r, p, w) = self.rpy_rad;
+        crate::grasp::Pose7::new(
+            nalgebra::Vector3::new(x, y, z),
+            crate::frames::rotation_from_rpy(r, p, w),
+            self.opening_m,
+        )
+    }
+}
+
 /// A reference grasp and what it must do.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
