@@ -343,16 +343,7 @@ fn report_batch(records: &[simgrasp::batch::TrialRecord], args: &ReportArgs) -> 
         write_text(path, &markdown)?;
     }
     for r in &regressions {
-        eprintln!(
-            "regression: {} succeeded {:.1}% of {} trials, the baseline {:.1}% of {} (one-sided p = {:.4} < {})",
-            r.scene,
-            100.0 * r.now.0,
-            r.now.1,
-            100.0 * r.baseline.0,
-            r.baseline.1,
-            r.p_value,
-            simgrasp::batch::REGRESSION_LEVEL
-        );
+        eprintln!("regression: {r}");
     }
     Ok(!regressions.is_empty())
 }

@@ -214,7 +214,7 @@ fn a_regression_against_the_baseline_exits_1_and_the_same_numbers_exit_0() {
     assert_eq!(out.status.code(), Some(1));
     let message = String::from_utf8_lossy(&out.stderr);
     assert!(
-        message.contains("regression: ball") && message.contains("regression: box"),
+        message.contains("regression: `ball`") && message.contains("regression: `box`"),
         "{message}"
     );
     let xml = std::fs::read_to_string(&junit).unwrap();

@@ -58,6 +58,22 @@ pub struct Regression {
     pub p_value: f64,
 }
 
+impl std::fmt::Display for Regression {
+    /// `box: 20.0% of 5 trials vs baseline 100.0% of 5 (one-sided p = 0.0049 < 0.01)`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "`{}`: {:.1}% of {} trials vs baseline {:.1}% of {} (one-sided p = {:.4} < {REGRESSION_LEVEL})",
+            self.scene,
+            100.0 * self.now.0,
+            self.now.1,
+            100.0 * self.baseline.0,
+            self.baseline.1,
+            self.p_value
+        )
+    }
+}
+
 /// The 95% Wilson score interval of `k` successes in `n` trials ([0, 1] for n = 0).
 pub fn wilson_95(k: usize, n: usize) -> [f64; 2] {
     if n == 0 {
@@ -208,16 +224,7 @@ impl BatchReport {
             );
         }
         for r in regressions {
-            let _ = writeln!(
-                t,
-                "\n**Regression** `{}`: {:.1}% of {} trials vs baseline {:.1}% of {} (one-sided p = {:.4} < {REGRESSION_LEVEL})",
-                r.scene,
-                100.0 * r.now.0,
-                r.now.1,
-                100.0 * r.baseline.0,
-                r.baseline.1,
-                r.p_value
-            );
+            let _ = writeln!(t, "\n**Regression** {r}");
         }
         t
     }
