@@ -29,10 +29,11 @@ fn help_explains_the_commands() {
     let top = simgrasp(&["--help"]);
     assert!(top.status.success());
     let text = String::from_utf8_lossy(&top.stdout);
-    assert!(
-        text.contains("cornell-eval") && text.contains("info"),
-        "{text}"
-    );
+    for command in ["cornell-eval", "trial", "render", "batch", "merge", "info"] {
+        assert!(text.contains(command), "{command} missing from:\n{text}");
+        let sub = simgrasp(&[command, "--help"]);
+        assert!(sub.status.success(), "{command} --help");
+    }
     let sub = simgrasp(&["cornell-eval", "--help"]);
     let text = String::from_utf8_lossy(&sub.stdout);
     for flag in [
