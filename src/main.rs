@@ -235,7 +235,7 @@ struct TrialArgs {
     #[arg(long, default_value = "none")]
     perturb: String,
     /// The perturbation's seed (a batch trial's recorded seed reruns it alone, bit for bit).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, requires = "perturb")]
     seed: u64,
 }
 
