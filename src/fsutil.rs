@@ -34,3 +34,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 pub fn create_dir_all(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))
 }
+
+/// Writes an image as PNG, with an error that names the file.
+pub fn write_png<P, C>(path: &Path, image: &image::ImageBuffer<P, C>) -> Result<()>
+where
+    P: image::PixelWithColorType,
+    [P::Subpixel]: image::EncodableLayout,
+    C: std::ops::Deref<Target = [P::Subpixel]>,
+{
+    image.save(path).map_err(|e| Error::Image {
+        path: path.to_path_buf(),
+        message: format!("could not write PNG: {e}"),
+    })
+}

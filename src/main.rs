@@ -694,13 +694,7 @@ fn closed_loop_command(
         simgrasp::render::write_render_files(dir, &result.rgbd, clip)?;
         let drawn =
             simgrasp::eval::overlay(&result.rgbd.rgb, &[], &[], &result.rectangles, config.top_k);
-        let overlay_path = dir.join("overlay.png");
-        drawn
-            .save(&overlay_path)
-            .map_err(|e| simgrasp::Error::Image {
-                path: overlay_path.clone(),
-                message: format!("could not write PNG: {e}"),
-            })?;
+        simgrasp::fsutil::write_png(&dir.join("overlay.png"), &drawn)?;
         let trial = &scene.scene.trial;
         let total_s = trial.settle_s + 3.5;
         for a in &result.attempts {
@@ -733,11 +727,7 @@ fn closed_loop_command(
                 640,
                 360,
             );
-            let path = dir.join(format!("height_{}.png", a.rank));
-            picture.save(&path).map_err(|e| simgrasp::Error::Image {
-                path: path.clone(),
-                message: format!("could not write PNG: {e}"),
-            })?;
+            simgrasp::fsutil::write_png(&dir.join(format!("height_{}.png", a.rank)), &picture)?;
         }
         write_atomic(&dir.join("trial.json"), json.as_bytes())?;
         println!(

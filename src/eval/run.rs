@@ -11,7 +11,7 @@ use super::report::{Report, fold_reports, mean_std};
 use super::score::{ImageScore, score_image};
 use crate::cornell::{Dataset, Entry, SplitKind, assign_folds, write_rectangles};
 use crate::error::{Error, Result};
-use crate::fsutil::create_dir_all;
+use crate::fsutil::{create_dir_all, write_png};
 use crate::grasp::Grasp5;
 use crate::predictor::{PredictionFiles, Predictor};
 use rayon::prelude::*;
@@ -100,13 +100,6 @@ fn pick_overlays(scores: &[ImageScore], count: usize) -> Vec<usize> {
         .collect();
     picked.sort_unstable();
     picked
-}
-
-fn write_png(path: &Path, image: &image::RgbImage) -> Result<()> {
-    image.save(path).map_err(|e| Error::Image {
-        path: path.to_path_buf(),
-        message: format!("could not write PNG: {e}"),
-    })
 }
 
 /// Evaluates `source` on `dataset`; `on_image` is called once per image as it finishes (for

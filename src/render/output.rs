@@ -5,8 +5,8 @@
 
 use super::renderer::ClipRange;
 use crate::depth_tiff::write_depth_tiff;
-use crate::error::{Error, Result};
-use crate::fsutil::{create_dir_all, write_atomic};
+use crate::error::Result;
+use crate::fsutil::{create_dir_all, write_atomic, write_png};
 use crate::rgbd::Rgbd;
 use serde::Serialize;
 use std::path::Path;
@@ -56,18 +56,11 @@ pub fn camera_json(rgbd: &Rgbd, clip: ClipRange) -> Option<CameraJson> {
     })
 }
 
-fn save_png(path: &Path, result: image::ImageResult<()>) -> Result<()> {
-    result.map_err(|e| Error::Image {
-        path: path.to_path_buf(),
-        message: format!("could not write PNG: {e}"),
-    })
-}
-
 /// Writes rgb.png, depth.tiff, depth.png and camera.json into `dir`.
 pub fn write_render_files(dir: &Path, rgbd: &Rgbd, clip: ClipRange) -> Result<()> {
     create_dir_all(dir)?;
     let rgb_path = dir.join("rgb.png");
-    save_png(&rgb_path, rgbd.rgb.save(&rgb_path))?;
+    write_png(&rgb_path, &rgbd.rgb)?;
     write_depth_tiff(&dir.join("depth.tiff"), &rgbd.depth)?;
     let mm = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_fn(
         rgbd.width(),
@@ -82,7 +75,7 @@ pub fn write_render_files(dir: &Path, rgbd: &Rgbd, clip: ClipRange) -> Result<()
         },
     );
     let depth_png = dir.join("depth.png");
-    save_png(&depth_png, mm.save(&depth_png))?;
+    write_png(&depth_png, &mm)?;
     if let Some(camera) = camera_json(rgbd, clip) {
         let text = serde_json::to_string_pretty(&camera).expect("the camera serialises");
         write_atomic(&dir.join("camera.json"), text.as_bytes())?;
@@ -95,6 +88,6 @@ pub fn write_render_files(dir: &Path, rgbd: &Rgbd, clip: ClipRange) -> Result<()
 pub fn write_cornell_pair(dir: &Path, id: u32, rgbd: &Rgbd) -> Result<()> {
     create_dir_all(dir)?;
     let rgb_path = dir.join(format!("pcd{id:04}r.png"));
-    save_png(&rgb_path, rgbd.rgb.save(&rgb_path))?;
+    write_png(&rgb_path, &rgbd.rgb)?;
     write_depth_tiff(&dir.join(format!("pcd{id:04}d.tiff")), &rgbd.depth)
 }
