@@ -32,6 +32,8 @@ pub mod frames;
 pub mod fsutil;
 pub mod grasp;
 pub mod mesh;
+#[cfg(feature = "torch")]
+pub mod model;
 pub mod outcome;
 pub mod plot;
 pub mod predictor;

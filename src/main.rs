@@ -11,6 +11,10 @@ use simgrasp::predictor::{AnalyticPredictor, CenterPredictor, PredictionFiles, P
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+#[cfg(feature = "torch")]
+#[path = "cli/learn.rs"]
+mod learn;
+
 /// simgrasp: learned robotic grasp detection in the loop with physics.
 ///
 /// Scores grasp predictors two ways: the Cornell rectangle metric (cornell-eval), and physical
@@ -55,6 +59,19 @@ enum Command {
     /// Markdown reports; with --baseline, exits 1 when a scene's success rate is significantly below
     /// the baseline's (one-sided two-proportion z-test, p < 0.01).
     Batch(BatchArgs),
+    /// Train a grasp network on a Cornell-layout dataset, one fold held out for validation.
+    ///
+    /// The paper's two-stage recipe: stage 1 (--epochs) trains the head with the backbones frozen
+    /// when --backbone-weights are given (everything trains without them); stage 2
+    /// (--finetune-epochs) fine-tunes everything at a lower rate, halved on plateau. SGD, momentum
+    /// 0.9, weight decay 1e-6. After every epoch: validation loss and accuracy, and the checkpoint
+    /// (written atomically). Run it again on the same --out to resume.
+    #[cfg(feature = "torch")]
+    Train(learn::TrainArgs),
+    /// Run a trained network (or a TorchScript file) on one RGB-D image: print its rectangles and
+    /// draw them.
+    #[cfg(feature = "torch")]
+    Predict(learn::PredictArgs),
     /// Combine the results files of several shards into one report.
     Merge(MergeArgs),
     /// Show the build, libtorch and device information.
@@ -62,11 +79,20 @@ enum Command {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
-enum SplitArg {
+pub(crate) enum SplitArg {
     /// Images shuffled into folds (seeded).
     Image,
     /// All images of an object in one fold (object ids from z.txt; without it, contiguous id blocks).
     Object,
+}
+
+impl From<SplitArg> for SplitKind {
+    fn from(s: SplitArg) -> Self {
+        match s {
+            SplitArg::Image => SplitKind::Image,
+            SplitArg::Object => SplitKind::Object,
+        }
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -95,7 +121,7 @@ impl PredictorArg {
     }
 }
 
-/// The predictor for `--model FILE` (a TorchScript network) or else `--predictor`.
+/// The predictor for `--model` (a checkpoint folder or a TorchScript file) or else `--predictor`.
 fn choose_predictor(
     model: Option<&std::path::Path>,
     arg: PredictorArg,
@@ -103,25 +129,18 @@ fn choose_predictor(
     let Some(path) = model else {
         return Ok(arg.build());
     };
-    if path.is_dir() {
-        return Err(simgrasp::Error::dataset(
-            path,
-            "is a folder: checkpoint folders come with `simgrasp train` (the tch predictors); --model takes a TorchScript file here",
-        )
-        .into());
-    }
     #[cfg(feature = "torch")]
     {
-        Ok(Box::new(simgrasp::predictor::TorchScriptPredictor::load(
-            path,
-            simgrasp::torch::DeviceRequest::Auto,
-        )?))
+        learn::load_model(path, learn::DeviceArg::Auto, false)
     }
     #[cfg(not(feature = "torch"))]
     {
         Err(simgrasp::Error::invalid(
             "--model",
-            "this simgrasp was built without libtorch (the `torch` feature)",
+            format!(
+                "{}: this simgrasp was built without libtorch (the `torch` feature)",
+                path.display()
+            ),
         )
         .into())
     }
@@ -148,7 +167,7 @@ fn loop_config(top_k: usize, approach: ApproachArg) -> simgrasp::closed_loop::Cl
 }
 
 #[derive(clap::Args)]
-struct CornellEvalArgs {
+pub(crate) struct CornellEvalArgs {
     /// The dataset folder: pcdNNNNr.png, pcdNNNNcpos.txt, pcdNNNNcneg.txt and depth
     /// (pcdNNNNd.tiff or the point cloud pcdNNNN.txt), flat or in subfolders 01..10.
     #[arg(long, value_name = "DIR")]
@@ -170,6 +189,34 @@ struct CornellEvalArgs {
         conflicts_with = "predictions"
     )]
     predictor: PredictorArg,
+    /// A checkpoint folder (made by `simgrasp train`): scores the fold it held out, with the split,
+    /// folds and seed recorded in it (those flags are then ignored). Or a TorchScript file (see the
+    /// README's contract): scores every image.
+    #[cfg(feature = "torch")]
+    #[arg(long, value_name = "CKPT_DIR|FILE", conflicts_with_all = ["predictions", "train"])]
+    model: Option<PathBuf>,
+    /// With a checkpoint folder: score every image, not only its held-out fold.
+    #[cfg(feature = "torch")]
+    #[arg(long, requires = "model")]
+    all_images: bool,
+    /// Half precision for --model or --train's networks (CUDA only).
+    #[cfg(feature = "torch")]
+    #[arg(long)]
+    half: bool,
+    /// Cross-validate a network: train one per fold on the other folds (the --arch, --backbone,
+    /// --epochs ... flags), score each on its held-out fold, and report mean +- std accuracy and fps,
+    /// as the paper's Tables I and II.
+    #[cfg(feature = "torch")]
+    #[arg(long, conflicts_with = "predictions")]
+    train: bool,
+    /// With --train: where the per-fold checkpoints go (fold-K/ each; existing ones resume).
+    /// Default: out/checkpoints/ARCH-BACKBONE-SPLIT-sSEED.
+    #[cfg(feature = "torch")]
+    #[arg(long, value_name = "DIR", requires = "train")]
+    checkpoints: Option<PathBuf>,
+    #[cfg(feature = "torch")]
+    #[command(flatten)]
+    recipe: learn::RecipeArgs,
     /// Score rectangles made elsewhere: PRED_DIR/**/pcdNNNNpred.txt, 4 lines of `x y` per
     /// rectangle (the cpos.txt format), best first. An image without a file counts as a miss.
     #[arg(long, value_name = "PRED_DIR")]
@@ -759,6 +806,16 @@ fn cornell_eval_command(args: CornellEvalArgs) -> Result<()> {
         dropped_nan = counts.dropped_non_finite,
         "dataset read and checked"
     );
+    let mut config = CornellEvalConfig {
+        split: args.split.into(),
+        folds: args.folds as usize,
+        seed: args.seed,
+        top_k: args.top_k as usize,
+        out_dir: args.out.clone(),
+        ..Default::default()
+    };
+    #[cfg(feature = "torch")]
+    let networks = learn::eval_networks(&args, &dataset, &mut config)?;
     let predictor = args.predictor.build();
     let source = match &args.predictions {
         Some(dir) => {
@@ -769,18 +826,9 @@ fn cornell_eval_command(args: CornellEvalArgs) -> Result<()> {
                 label: format!("predictions:{}", dir.display()),
             }
         }
+        #[cfg(feature = "torch")]
+        None if networks.is_some() => networks.as_ref().expect("checked").source(),
         None => PredictionSource::Predictor(predictor.as_ref()),
-    };
-    let config = CornellEvalConfig {
-        split: match args.split {
-            SplitArg::Image => SplitKind::Image,
-            SplitArg::Object => SplitKind::Object,
-        },
-        folds: args.folds as usize,
-        seed: args.seed,
-        top_k: args.top_k as usize,
-        out_dir: args.out.clone(),
-        ..Default::default()
     };
     let bar = progress_bar(dataset.entries().len(), "cornell-eval");
     let report = cornell_eval(&dataset, &source, &config, &|| bar.inc(1))?;
@@ -851,6 +899,10 @@ fn main() -> ExitCode {
         Command::Render(args) => render_command(args, process_start).map(|()| false),
         Command::Batch(args) => batch_command(args),
         Command::Merge(args) => merge_command(args),
+        #[cfg(feature = "torch")]
+        Command::Train(args) => learn::train_command(args).map(|()| false),
+        #[cfg(feature = "torch")]
+        Command::Predict(args) => learn::predict_command(args).map(|()| false),
         Command::Info => info_command().map(|()| false),
     };
     match result {

@@ -22,6 +22,14 @@ use std::time::Instant;
 pub enum PredictionSource<'a> {
     /// Run this predictor on every image.
     Predictor(&'a dyn Predictor),
+    /// Fold k's images predicted by the k-th predictor (trained without fold k); a fold with
+    /// `None` is not scored. `label` names them in the report.
+    PerFold {
+        /// One entry per fold.
+        predictors: Vec<Option<&'a dyn Predictor>>,
+        /// How the report names them.
+        label: String,
+    },
     /// Rectangles read from `pcdNNNNpred.txt` files; `label` names them in the report.
     Files {
         /// The files, read.
@@ -61,6 +69,20 @@ impl Default for CornellEvalConfig {
     }
 }
 
+/// Names the image in a predictor's error.
+fn name_image(error: Error, image: &str) -> Error {
+    match error {
+        Error::Predictor {
+            predictor, message, ..
+        } => Error::Predictor {
+            predictor,
+            image: image.to_string(),
+            message,
+        },
+        other => other,
+    }
+}
+
 fn predict_one(
     predictor: &dyn Predictor,
     entry: &Entry,
@@ -68,21 +90,66 @@ fn predict_one(
 ) -> Result<(Vec<Grasp5>, f64)> {
     let rgbd = Dataset::load_rgbd(entry)?;
     let start = Instant::now();
-    let grasps = predictor.predict(&rgbd).map_err(|e| match e {
-        Error::Predictor {
-            predictor, message, ..
-        } => Error::Predictor {
-            predictor,
-            image: entry.name.clone(),
-            message,
-        },
-        other => other,
-    })?;
+    let grasps = predictor
+        .predict(&rgbd)
+        .map_err(|e| name_image(e, &entry.name))?;
     let seconds = start.elapsed().as_secs_f64();
     if let Some(dir) = out_dir {
         write_rectangles(&dir.join(format!("{}pred.txt", entry.name)), &grasps)?;
     }
     Ok((grasps, seconds))
+}
+
+/// Runs a batching predictor on `entries` (images loaded in parallel, batches from this thread);
+/// the time of each batch is shared equally by its images.
+fn predict_batched(
+    predictor: &dyn Predictor,
+    entries: &[&Entry],
+    out_dir: Option<&Path>,
+    on_image: &(dyn Fn() + Sync),
+) -> Result<Vec<(Vec<Grasp5>, f64)>> {
+    let mut results = Vec::with_capacity(entries.len());
+    for chunk in entries.chunks(predictor.batch_size().max(1)) {
+        let images: Vec<_> = chunk
+            .par_iter()
+            .map(|e| Dataset::load_rgbd(e))
+            .collect::<Result<_>>()?;
+        let start = Instant::now();
+        let grasps = predictor
+            .predict_batch(&images)
+            .map_err(|e| name_image(e, &chunk[0].name))?;
+        let seconds = start.elapsed().as_secs_f64() / chunk.len() as f64;
+        for (entry, grasps) in chunk.iter().zip(grasps) {
+            if let Some(dir) = out_dir {
+                write_rectangles(&dir.join(format!("{}pred.txt", entry.name)), &grasps)?;
+            }
+            on_image();
+            results.push((grasps, seconds));
+        }
+    }
+    Ok(results)
+}
+
+/// Predictions for the entries `which` (indices), by `predictor`.
+fn run_predictor(
+    predictor: &dyn Predictor,
+    entries: &[Entry],
+    which: &[usize],
+    out_dir: Option<&Path>,
+    on_image: &(dyn Fn() + Sync),
+) -> Result<Vec<(Vec<Grasp5>, f64)>> {
+    if predictor.batch_size() > 1 {
+        let chosen: Vec<&Entry> = which.iter().map(|&i| &entries[i]).collect();
+        return predict_batched(predictor, &chosen, out_dir, on_image);
+    }
+    which
+        .par_iter()
+        .map(|&i| {
+            let result = predict_one(predictor, &entries[i], out_dir);
+            on_image();
+            result
+        })
+        .collect()
 }
 
 /// Images to draw: the first hits and the first misses in id order, half and half where possible.
@@ -127,44 +194,75 @@ pub fn cornell_eval(
         create_dir_all(dir)?;
     }
     let out_dir = match source {
-        PredictionSource::Predictor(_) => config.out_dir.as_deref(),
         PredictionSource::Files { .. } => None,
+        _ => config.out_dir.as_deref(),
     };
-    let results: Vec<(Vec<Grasp5>, f64)> = entries
-        .par_iter()
-        .map(|entry| {
-            let result = match source {
-                PredictionSource::Predictor(p) => predict_one(*p, entry, out_dir),
-                PredictionSource::Files { files, .. } => Ok((
-                    files
-                        .get(entry.id)
-                        .map(<[Grasp5]>::to_vec)
-                        .unwrap_or_default(),
-                    0.0,
-                )),
-            };
-            on_image();
-            result
-        })
-        .collect::<Result<_>>()?;
-    let scores: Vec<ImageScore> = entries
+    // (entry index, predictions, predictor seconds) for every scored image, in id order.
+    let mut scored: Vec<(usize, Vec<Grasp5>, f64)> = Vec::new();
+    match source {
+        PredictionSource::Predictor(p) => {
+            let all: Vec<usize> = (0..entries.len()).collect();
+            for (i, (g, t)) in run_predictor(*p, entries, &all, out_dir, on_image)?
+                .into_iter()
+                .enumerate()
+            {
+                scored.push((i, g, t));
+            }
+        }
+        PredictionSource::PerFold { predictors, .. } => {
+            if predictors.len() != folds.count {
+                return Err(Error::invalid(
+                    "folds",
+                    format!("{} predictors for {} folds", predictors.len(), folds.count),
+                ));
+            }
+            for (k, p) in predictors.iter().enumerate() {
+                let Some(p) = p else { continue };
+                let members = folds.members(k);
+                for (&i, (g, t)) in members
+                    .iter()
+                    .zip(run_predictor(*p, entries, &members, out_dir, on_image)?)
+                {
+                    scored.push((i, g, t));
+                }
+            }
+            scored.sort_by_key(|s| s.0);
+        }
+        PredictionSource::Files { files, .. } => {
+            for (i, entry) in entries.iter().enumerate() {
+                let g = files
+                    .get(entry.id)
+                    .map(<[Grasp5]>::to_vec)
+                    .unwrap_or_default();
+                on_image();
+                scored.push((i, g, 0.0));
+            }
+        }
+    }
+    let scores: Vec<ImageScore> = scored
         .iter()
-        .zip(&results)
-        .zip(&folds.fold_of)
-        .map(|((entry, (grasps, _)), &fold)| {
-            score_image(&entry.name, fold, grasps, &entry.positives, config.top_k)
+        .map(|(i, grasps, _)| {
+            let entry = &entries[*i];
+            score_image(
+                &entry.name,
+                folds.fold_of[*i],
+                grasps,
+                &entry.positives,
+                config.top_k,
+            )
         })
         .collect();
     if let Some(dir) = &config.out_dir {
         let mut pictures = Vec::new();
-        for i in pick_overlays(&scores, config.overlays) {
-            let entry = &entries[i];
+        for j in pick_overlays(&scores, config.overlays) {
+            let (i, grasps, _) = &scored[j];
+            let entry = &entries[*i];
             let rgb = Dataset::load_rgb(entry)?;
             let picture = overlay(
                 &rgb,
                 &entry.positives,
                 &entry.negatives,
-                &results[i].0,
+                grasps,
                 config.top_k,
             );
             write_png(&dir.join(format!("{}overlay.png", entry.name)), &picture)?;
@@ -178,12 +276,11 @@ pub fn cornell_eval(
     let fold_accuracies: Vec<f64> = fold_list.iter().filter_map(|f| f.accuracy).collect();
     let spread = mean_std(&fold_accuracies);
     let hits = scores.iter().filter(|s| s.hit).count();
-    let predictor_seconds: f64 = results.iter().map(|(_, s)| s).sum();
+    let predictor_seconds: f64 = scored.iter().map(|(_, _, s)| s).sum();
+    let fps = (predictor_seconds > 0.0).then(|| scored.len() as f64 / predictor_seconds);
     let (predictor, fps) = match source {
-        PredictionSource::Predictor(p) => (
-            p.name().to_string(),
-            (predictor_seconds > 0.0).then(|| entries.len() as f64 / predictor_seconds),
-        ),
+        PredictionSource::Predictor(p) => (p.name().to_string(), fps),
+        PredictionSource::PerFold { label, .. } => (label.clone(), fps),
         PredictionSource::Files { label, .. } => (label.clone(), None),
     };
     Ok(Report {

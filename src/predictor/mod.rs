@@ -27,4 +27,16 @@ pub trait Predictor: Send + Sync {
     /// Grasp rectangles in the image's pixel frame, best first. An empty list means the predictor
     /// found nothing to grasp. It must not look at ground truth.
     fn predict(&self, rgbd: &Rgbd) -> Result<Vec<Grasp5>>;
+
+    /// How many images it likes per call of [`Predictor::predict_batch`]: 1 (the default) means
+    /// it is cheap per image and may be called from many threads at once; a network says its
+    /// batch size and is then fed batches from one thread.
+    fn batch_size(&self) -> usize {
+        1
+    }
+
+    /// Predictions for several images, in order. The default calls `predict` on each.
+    fn predict_batch(&self, images: &[Rgbd]) -> Result<Vec<Vec<Grasp5>>> {
+        images.iter().map(|r| self.predict(r)).collect()
+    }
 }

@@ -1,0 +1,518 @@
+//! The learned predictors on the command line: `train`, `predict`, and what `cornell-eval`,
+//! `trial` and `batch` need to load a checkpoint folder or a TorchScript file (`--model`).
+
+use anyhow::Result;
+use clap::ValueEnum;
+use indicatif::{ProgressBar, ProgressStyle};
+use simgrasp::cornell::{Dataset, SplitKind};
+use simgrasp::predictor::Predictor;
+use simgrasp::torch::DeviceRequest;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum DeviceArg {
+    /// CUDA when libtorch sees a GPU, else the CPU.
+    Auto,
+    /// The CPU.
+    Cpu,
+    /// The first CUDA device (an error without one).
+    Cuda,
+}
+
+impl From<DeviceArg> for DeviceRequest {
+    fn from(d: DeviceArg) -> Self {
+        match d {
+            DeviceArg::Auto => DeviceRequest::Auto,
+            DeviceArg::Cpu => DeviceRequest::Cpu,
+            DeviceArg::Cuda => DeviceRequest::Cuda,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum ArchArg {
+    /// RGB and depth backbones, features concatenated, three FC layers (the paper's).
+    Multimodal,
+    /// One backbone on RGB, two FC layers.
+    UnimodalRgb,
+    /// One backbone on RGD (blue replaced by depth), two FC layers.
+    UnimodalRgd,
+    /// The multi-modal network with a 2-way softmax: is this rectangle a good grasp?
+    Graspability,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum BackboneArg {
+    /// ResNet-50 (the paper's).
+    Resnet50,
+    /// ResNet-34.
+    Resnet34,
+    /// ResNet-18.
+    Resnet18,
+    /// A small residual network for CPUs and tests.
+    Tiny,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum EncodingArg {
+    /// (x, y, cos 2θ, sin 2θ, opening, plate): no wrap at ±90°.
+    SinCos,
+    /// (x, y, θ, opening, plate): the paper's.
+    Angle,
+}
+
+/// The network and recipe flags shared by `train` and `cornell-eval --train`.
+#[derive(clap::Args, Clone)]
+pub struct RecipeArgs {
+    /// The kind of network.
+    #[arg(long, value_enum, default_value = "multimodal")]
+    pub arch: ArchArg,
+    /// The backbone of each stream.
+    #[arg(long, value_enum, default_value = "resnet50")]
+    pub backbone: BackboneArg,
+    /// How rectangles are regressed.
+    #[arg(long, value_enum, default_value = "sin-cos")]
+    pub encoding: EncodingArg,
+    /// Stage-1 epochs (backbones frozen when pretrained weights are given). Default: 50
+    /// multi-modal, 30 uni-modal.
+    #[arg(long)]
+    pub epochs: Option<usize>,
+    /// Stage-2 epochs: everything fine-tunes at --finetune-lr, halved on plateau.
+    #[arg(long, default_value_t = 20)]
+    pub finetune_epochs: usize,
+    /// Batch size.
+    #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u32).range(2..))]
+    pub batch: u32,
+    /// Stage-1 learning rate. Default: 6e-4 multi-modal, 1e-3 uni-modal.
+    #[arg(long)]
+    pub lr: Option<f64>,
+    /// Stage-2 starting learning rate. Default: a tenth of --lr.
+    #[arg(long)]
+    pub finetune_lr: Option<f64>,
+    /// ResNet weights in torchvision's layout, saved as safetensors (see the README for the
+    /// one-line conversion). Without it training starts from scratch.
+    #[arg(long, value_name = "FILE")]
+    pub backbone_weights: Option<PathBuf>,
+    /// Training augmentation: the largest rotation of a crop either way, degrees.
+    #[arg(long, default_value_t = 180.0, value_name = "DEG")]
+    pub rotate_deg: f64,
+    /// Training augmentation: the largest shift of a crop, as a fraction of its side.
+    #[arg(long, default_value_t = 0.1, value_name = "FRACTION")]
+    pub shift: f64,
+    /// Where to run.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub device: DeviceArg,
+}
+
+impl RecipeArgs {
+    /// The library's training settings for fold `fold`.
+    pub fn config(
+        &self,
+        split: SplitKind,
+        folds: usize,
+        fold: usize,
+        seed: u64,
+        out_dir: PathBuf,
+    ) -> simgrasp::model::TrainConfig {
+        use simgrasp::model::{Arch, Backbone, Encoding, ModelConfig, TrainConfig};
+        let arch = match self.arch {
+            ArchArg::Multimodal => Arch::Multimodal,
+            ArchArg::UnimodalRgb => Arch::UnimodalRgb,
+            ArchArg::UnimodalRgd => Arch::UnimodalRgd,
+            ArchArg::Graspability => Arch::Graspability,
+        };
+        let backbone = match self.backbone {
+            BackboneArg::Resnet50 => Backbone::Resnet50,
+            BackboneArg::Resnet34 => Backbone::Resnet34,
+            BackboneArg::Resnet18 => Backbone::Resnet18,
+            BackboneArg::Tiny => Backbone::Tiny,
+        };
+        let mut model = ModelConfig::new(arch, backbone);
+        model.encoding = match self.encoding {
+            EncodingArg::SinCos => Encoding::SinCos,
+            EncodingArg::Angle => Encoding::Angle,
+        };
+        let mut config = TrainConfig::paper(model, out_dir);
+        if let Some(e) = self.epochs {
+            config.epochs = e;
+        }
+        if let Some(lr) = self.lr {
+            config.lr = lr;
+            config.finetune_lr = lr / 10.0;
+        }
+        if let Some(lr) = self.finetune_lr {
+            config.finetune_lr = lr;
+        }
+        config.finetune_epochs = self.finetune_epochs;
+        config.batch = self.batch as usize;
+        config.split = split;
+        config.folds = folds;
+        config.fold = fold;
+        config.seed = seed;
+        config.device = self.device.into();
+        config.backbone_weights = self.backbone_weights.clone();
+        config.augment = simgrasp::model::Augment {
+            rotation_deg: self.rotate_deg,
+            shift: self.shift,
+        };
+        config
+    }
+}
+
+#[derive(clap::Args)]
+pub struct TrainArgs {
+    /// The Cornell-layout dataset folder.
+    #[arg(long, value_name = "DIR")]
+    pub dataset: PathBuf,
+    /// The checkpoint folder: written after every epoch; an existing one resumes.
+    #[arg(long, value_name = "CKPT_DIR")]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub recipe: RecipeArgs,
+    /// How images are grouped into folds.
+    #[arg(long, value_enum, default_value = "image")]
+    pub split: super::SplitArg,
+    /// Number of cross-validation folds.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(2..=1000))]
+    pub folds: u32,
+    /// The held-out fold (0-based): training uses the others and validates on it.
+    #[arg(long, default_value_t = 0)]
+    pub fold: u32,
+    /// The seed of the folds, initialisation, augmentation and dropout.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// Trains one checkpoint with a progress bar; returns its record.
+pub fn train_one(
+    dataset: &Dataset,
+    config: &simgrasp::model::TrainConfig,
+    label: &str,
+) -> Result<simgrasp::model::CheckpointMeta> {
+    use simgrasp::model::TrainEvent;
+    let bar = ProgressBar::hidden();
+    let meta = simgrasp::model::train(dataset, config, &mut |event| match event {
+        TrainEvent::Warning(text) => tracing::warn!("{text}"),
+        TrainEvent::Started {
+            first_epoch,
+            epochs_total,
+            steps_per_epoch,
+            device,
+        } => {
+            if first_epoch > 0 {
+                tracing::info!(
+                    "resuming {} after epoch {first_epoch} of {epochs_total}",
+                    config.out_dir.display()
+                );
+            }
+            tracing::info!(device, steps_per_epoch, "training {label}");
+            bar.set_length(
+                ((epochs_total - first_epoch.min(epochs_total)) * steps_per_epoch) as u64,
+            );
+            bar.set_style(
+                ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} steps ({eta})")
+                    .expect("a valid template")
+                    .progress_chars("=> "),
+            );
+            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            bar.set_message(label.to_string());
+        }
+        TrainEvent::Step { loss } => {
+            bar.set_message(format!("{label} loss {loss:.4}"));
+            bar.inc(1);
+        }
+        TrainEvent::Epoch(e) => {
+            let fmt = |v: Option<f64>, pct: bool| match v {
+                Some(v) if pct => format!("{:.1}%", 100.0 * v),
+                Some(v) => format!("{v:.4}"),
+                None => "-".into(),
+            };
+            let line = format!(
+                "{label} epoch {:>3} stage {} lr {:.2e}: train loss {:.4}, val loss {}, val accuracy {} ({:.1} s)",
+                e.epoch + 1,
+                e.stage,
+                e.lr,
+                e.train_loss,
+                fmt(e.val_loss, false),
+                fmt(e.val_accuracy, true),
+                e.seconds
+            );
+            bar.suspend(|| println!("{line}"));
+        }
+    })?;
+    bar.finish_and_clear();
+    Ok(meta)
+}
+
+pub fn train_command(args: TrainArgs) -> Result<()> {
+    let dataset = Dataset::open(&args.dataset)?;
+    let config = args.recipe.config(
+        args.split.into(),
+        args.folds as usize,
+        args.fold as usize,
+        args.seed,
+        args.out.clone(),
+    );
+    let meta = train_one(&dataset, &config, &format!("fold {}", args.fold))?;
+    let last = meta.state.history.last();
+    println!(
+        "checkpoint {} ({} {} after {} epochs): validation accuracy on fold {}: {}",
+        args.out.display(),
+        meta.model.arch.as_str(),
+        meta.model.backbone.as_str(),
+        meta.state.epochs_done,
+        meta.training.fold,
+        last.and_then(|e| e.val_accuracy)
+            .map_or_else(|| "-".into(), |a| format!("{:.2}%", 100.0 * a))
+    );
+    Ok(())
+}
+
+/// A predictor from `--model`: a checkpoint folder (made by `train`) or a TorchScript file.
+pub fn load_model(path: &Path, device: DeviceArg, half: bool) -> Result<Box<dyn Predictor>> {
+    if path.is_dir() {
+        return Ok(Box::new(simgrasp::model::NetPredictor::load(
+            path,
+            device.into(),
+            half,
+        )?));
+    }
+    if half {
+        return Err(simgrasp::Error::invalid(
+            "--half",
+            "applies to checkpoint folders; a TorchScript file runs in the precision it was saved in",
+        )
+        .into());
+    }
+    Ok(Box::new(simgrasp::predictor::TorchScriptPredictor::load(
+        path,
+        device.into(),
+    )?))
+}
+
+#[derive(clap::Args)]
+pub struct PredictArgs {
+    /// A checkpoint folder (made by `simgrasp train`) or a TorchScript file.
+    #[arg(long, value_name = "CKPT_DIR|FILE")]
+    pub model: PathBuf,
+    /// The colour image (PNG).
+    #[arg(long, value_name = "FILE")]
+    pub rgb: PathBuf,
+    /// The depth: a float32 TIFF in metres (pcdNNNNd.tiff, render's depth.tiff), a 16-bit PNG in
+    /// millimetres (render's depth.png), or a Cornell point cloud (pcdNNNN.txt).
+    #[arg(long, value_name = "FILE")]
+    pub depth: PathBuf,
+    /// Where to draw the rectangles (PNG). Default: beside the colour image, STEM_pred.png.
+    #[arg(long, value_name = "FILE")]
+    pub overlay: Option<PathBuf>,
+    /// Where to run.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub device: DeviceArg,
+    /// Half precision (CUDA only).
+    #[arg(long)]
+    pub half: bool,
+}
+
+fn read_depth(path: &Path, width: u32, height: u32) -> Result<simgrasp::rgbd::DepthImage> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    Ok(match ext.as_deref() {
+        Some("tif" | "tiff") => simgrasp::depth_tiff::read_depth_tiff(path)?,
+        Some("txt" | "pcd") => simgrasp::cornell::read_pcd_depth(path, width, height)?,
+        Some("png") => {
+            let img = image::open(path)
+                .map_err(|e| simgrasp::Error::Image {
+                    path: path.to_path_buf(),
+                    message: format!("not a readable PNG: {e}"),
+                })?
+                .to_luma16();
+            let metres = img
+                .pixels()
+                .map(|p| {
+                    if p[0] == 0 {
+                        f32::NAN
+                    } else {
+                        f32::from(p[0]) / 1000.0
+                    }
+                })
+                .collect();
+            simgrasp::rgbd::DepthImage::from_vec(img.width(), img.height(), metres)
+                .expect("sizes agree")
+        }
+        _ => {
+            return Err(simgrasp::Error::dataset(
+                path,
+                "unknown depth format: expected .tiff (float32 metres), .png (16-bit millimetres) or a Cornell point cloud .txt",
+            )
+            .into());
+        }
+    })
+}
+
+pub fn predict_command(args: PredictArgs) -> Result<()> {
+    let predictor = load_model(&args.model, args.device, args.half)?;
+    let rgb = image::open(&args.rgb)
+        .map_err(|e| simgrasp::Error::Image {
+            path: args.rgb.clone(),
+            message: format!("not a readable image: {e}"),
+        })?
+        .to_rgb8();
+    let depth = read_depth(&args.depth, rgb.width(), rgb.height())?;
+    if (depth.width(), depth.height()) != rgb.dimensions() {
+        return Err(simgrasp::Error::SizeMismatch {
+            rgb_path: args.rgb.clone(),
+            rgb_width: rgb.width(),
+            rgb_height: rgb.height(),
+            depth_path: args.depth.clone(),
+            depth_width: depth.width(),
+            depth_height: depth.height(),
+        }
+        .into());
+    }
+    let rgbd = simgrasp::rgbd::Rgbd {
+        rgb,
+        depth,
+        depth_kind: simgrasp::rgbd::DepthKind::CameraZ,
+        camera: None,
+    };
+    let start = std::time::Instant::now();
+    let grasps = predictor.predict(&rgbd)?;
+    let ms = start.elapsed().as_secs_f64() * 1e3;
+    println!(
+        "{} on {} ({ms:.1} ms)",
+        predictor.name(),
+        args.rgb.display()
+    );
+    println!("rank  x_px     y_px     angle_deg  opening_px  plate_px");
+    for (i, g) in grasps.iter().enumerate() {
+        println!(
+            "{:>4}  {:>7.1}  {:>7.1}  {:>9.1}  {:>10.1}  {:>8.1}",
+            i + 1,
+            g.x_px,
+            g.y_px,
+            g.angle_rad.to_degrees(),
+            g.opening_px,
+            g.plate_px
+        );
+    }
+    if grasps.is_empty() {
+        println!("no rectangle");
+    }
+    let overlay_path = args.overlay.clone().unwrap_or_else(|| {
+        let stem = args
+            .rgb
+            .file_stem()
+            .map_or_else(|| "image".into(), |s| s.to_string_lossy().into_owned());
+        args.rgb.with_file_name(format!("{stem}_pred.png"))
+    });
+    let picture = simgrasp::eval::overlay(&rgbd.rgb, &[], &[], &grasps, 1);
+    simgrasp::fsutil::write_png(&overlay_path, &picture)?;
+    println!("overlay written to {}", overlay_path.display());
+    Ok(())
+}
+
+/// The networks `cornell-eval` scores: per fold (`--train`, or a checkpoint's held-out fold) or
+/// one for every image (a TorchScript file, `--all-images`).
+pub struct EvalNetworks {
+    per_fold: Vec<Option<Box<dyn Predictor>>>,
+    everything: Option<Box<dyn Predictor>>,
+    label: String,
+}
+
+impl EvalNetworks {
+    pub fn source(&self) -> simgrasp::eval::PredictionSource<'_> {
+        use simgrasp::eval::PredictionSource;
+        match &self.everything {
+            Some(p) => PredictionSource::Predictor(p.as_ref()),
+            None => PredictionSource::PerFold {
+                predictors: self.per_fold.iter().map(|p| p.as_deref()).collect(),
+                label: self.label.clone(),
+            },
+        }
+    }
+}
+
+/// Loads or trains what `cornell-eval` was asked to score; `None` when it scores no network.
+/// A checkpoint's split, folds and seed replace the flags in `config`.
+pub fn eval_networks(
+    args: &super::CornellEvalArgs,
+    dataset: &Dataset,
+    config: &mut simgrasp::eval::CornellEvalConfig,
+) -> Result<Option<EvalNetworks>> {
+    use simgrasp::model::NetPredictor;
+    if args.train {
+        let recipe = &args.recipe;
+        let probe = recipe.config(config.split, config.folds, 0, config.seed, PathBuf::new());
+        let name = format!(
+            "{}-{}",
+            probe.model.arch.as_str(),
+            probe.model.backbone.as_str()
+        );
+        let root = args.checkpoints.clone().unwrap_or_else(|| {
+            let split = match config.split {
+                SplitKind::Image => "image",
+                SplitKind::Object => "object",
+            };
+            PathBuf::from(format!("out/checkpoints/{name}-{split}-s{}", config.seed))
+        });
+        let mut per_fold = Vec::new();
+        for k in 0..config.folds {
+            let dir = root.join(format!("fold-{k}"));
+            let fold_config =
+                recipe.config(config.split, config.folds, k, config.seed, dir.clone());
+            train_one(dataset, &fold_config, &format!("fold {k}/{}", config.folds))?;
+            per_fold.push(Some(
+                Box::new(NetPredictor::load(&dir, recipe.device.into(), args.half)?)
+                    as Box<dyn Predictor>,
+            ));
+        }
+        tracing::info!("checkpoints in {}", root.display());
+        return Ok(Some(EvalNetworks {
+            per_fold,
+            everything: None,
+            label: format!("{name} (trained per fold)"),
+        }));
+    }
+    let Some(path) = &args.model else {
+        return Ok(None);
+    };
+    if !path.is_dir() || args.all_images {
+        return Ok(Some(EvalNetworks {
+            per_fold: Vec::new(),
+            everything: Some(load_model(path, args.recipe.device, args.half)?),
+            label: String::new(),
+        }));
+    }
+    let network = NetPredictor::load(path, args.recipe.device.into(), args.half)?;
+    let t = network.meta().training.clone();
+    let names: Vec<String> = dataset.entries().iter().map(|e| e.name.clone()).collect();
+    if simgrasp::model::dataset_hash(&names) != t.dataset_hash {
+        tracing::warn!(
+            "{} is not the dataset {} was trained on ({} images there): its fold {} here may hold training images",
+            dataset.root().display(),
+            path.display(),
+            t.dataset_images,
+            t.fold
+        );
+    }
+    tracing::info!(
+        "scoring held-out fold {} of {} ({:?} split, seed {}) as recorded in the checkpoint",
+        t.fold,
+        t.folds,
+        t.split,
+        t.seed
+    );
+    config.split = t.split;
+    config.folds = t.folds;
+    config.seed = t.seed;
+    let label = network.name().to_string();
+    let mut per_fold: Vec<Option<Box<dyn Predictor>>> = (0..t.folds).map(|_| None).collect();
+    per_fold[t.fold] = Some(Box::new(network));
+    Ok(Some(EvalNetworks {
+        per_fold,
+        everything: None,
+        label,
+    }))
+}

@@ -1,0 +1,256 @@
+//! Checkpoint folders: `checkpoint.safetensors` (the network's variables under `model.`, the
+//! optimiser's momentum buffers under `optim.`, and the JSON below as a byte tensor `meta`) and
+//! `checkpoint.json` (the same JSON, for people and scripts: model config, training settings and
+//! the per-epoch history).
+//!
+//! The safetensors file is written to a temporary name and renamed, so a killed run leaves the
+//! previous epoch's checkpoint whole; it alone is trusted on loading (the JSON beside it is a copy).
+
+use super::config::ModelConfig;
+use crate::cornell::SplitKind;
+use crate::error::{Error, Result};
+use crate::fsutil::{create_dir_all, write_atomic};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use tch::{Kind, Tensor, nn::VarStore};
+
+/// The safetensors file's name in a checkpoint folder.
+pub const WEIGHTS_FILE: &str = "checkpoint.safetensors";
+/// The readable copy's name.
+pub const META_FILE: &str = "checkpoint.json";
+
+/// How the network was (or is being) trained.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainingRecord {
+    /// The dataset folder, as given.
+    pub dataset: String,
+    /// Images in the dataset, and a hash of their names (the fold is only meaningful on it).
+    pub dataset_images: usize,
+    /// FNV-1a hash of the sorted image names, hex.
+    pub dataset_hash: String,
+    /// Image-wise or object-wise folds.
+    pub split: SplitKind,
+    /// Number of folds.
+    pub folds: usize,
+    /// The held-out (validation) fold, 0-based.
+    pub fold: usize,
+    /// The seed of the fold shuffle, the initialisation, the augmentation and dropout.
+    pub seed: u64,
+    /// Stage-1 epochs.
+    pub epochs: usize,
+    /// Stage-2 (fine-tuning) epochs.
+    pub finetune_epochs: usize,
+    /// Batch size.
+    pub batch: usize,
+    /// Stage-1 learning rate.
+    pub lr: f64,
+    /// Stage-2 starting learning rate.
+    pub finetune_lr: f64,
+    /// SGD momentum.
+    pub momentum: f64,
+    /// SGD weight decay.
+    pub weight_decay: f64,
+    /// How training crops varied.
+    pub augment: super::input::Augment,
+    /// The backbone-weights file, if one was loaded.
+    pub backbone_weights: Option<String>,
+    /// Whether stage 1 kept the backbones frozen (only with pretrained weights).
+    pub frozen_stage1: bool,
+}
+
+/// One finished epoch.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EpochRecord {
+    /// The epoch, 0-based over both stages.
+    pub epoch: usize,
+    /// 1 (head) or 2 (fine-tuning).
+    pub stage: u8,
+    /// The learning rate used.
+    pub lr: f64,
+    /// Mean training loss.
+    pub train_loss: f64,
+    /// Validation loss, when there is a validation fold.
+    pub val_loss: Option<f64>,
+    /// Validation accuracy (rectangle metric, or classification for graspability).
+    pub val_accuracy: Option<f64>,
+    /// Wall time of the epoch, seconds.
+    pub seconds: f64,
+}
+
+/// Where training stands.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainState {
+    /// Epochs finished.
+    pub epochs_done: usize,
+    /// The learning rate for the next epoch.
+    pub lr: f64,
+    /// The best stage-2 validation loss so far (for the plateau rule).
+    pub best_val_loss: Option<f64>,
+    /// Stage-2 epochs since it improved.
+    pub epochs_since_best: usize,
+    /// Every finished epoch.
+    pub history: Vec<EpochRecord>,
+}
+
+/// The JSON of a checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckpointMeta {
+    /// Format version (1).
+    pub format: u32,
+    /// The network.
+    pub model: ModelConfig,
+    /// The training settings.
+    pub training: TrainingRecord,
+    /// The training state.
+    pub state: TrainState,
+}
+
+/// A checkpoint read from disk.
+pub struct Checkpoint {
+    /// Its JSON.
+    pub meta: CheckpointMeta,
+    /// Network variables by var-store name.
+    pub model: HashMap<String, Tensor>,
+    /// Momentum buffers by parameter name.
+    pub optimizer: HashMap<String, Tensor>,
+}
+
+/// Writes a checkpoint into `dir` (created if needed).
+pub fn save_checkpoint(
+    dir: &Path,
+    meta: &CheckpointMeta,
+    vs: &VarStore,
+    optimizer: &[(String, Tensor)],
+) -> Result<()> {
+    create_dir_all(dir)?;
+    let json = serde_json::to_string_pretty(meta)
+        .map_err(|e| Error::invalid("checkpoint", format!("cannot serialise: {e}")))?;
+    let mut tensors: Vec<(String, Tensor)> = vs
+        .variables()
+        .into_iter()
+        .map(|(n, t)| (format!("model.{n}"), t.to_device(tch::Device::Cpu)))
+        .collect();
+    tensors.extend(
+        optimizer
+            .iter()
+            .map(|(n, t)| (format!("optim.{n}"), t.to_device(tch::Device::Cpu))),
+    );
+    tensors.push(("meta".into(), Tensor::from_slice(json.as_bytes())));
+    tensors.sort_by(|a, b| a.0.cmp(&b.0));
+    let path = dir.join(WEIGHTS_FILE);
+    let temporary = dir.join(format!(".{WEIGHTS_FILE}.partial"));
+    Tensor::write_safetensors(&tensors, &temporary)?;
+    std::fs::rename(&temporary, &path).map_err(|e| Error::io(&path, e))?;
+    write_atomic(&dir.join(META_FILE), json.as_bytes())
+}
+
+/// Reads a checkpoint folder.
+pub fn load_checkpoint(dir: &Path) -> Result<Checkpoint> {
+    let path = checkpoint_file(dir)?;
+    let tensors = Tensor::read_safetensors(&path)
+        .map_err(|e| Error::dataset(&path, format!("not a readable checkpoint: {e}")))?;
+    let mut model = HashMap::new();
+    let mut optimizer = HashMap::new();
+    let mut meta = None;
+    for (name, tensor) in tensors {
+        if name == "meta" {
+            let bytes = Vec::<u8>::try_from(&tensor.to_kind(Kind::Uint8))?;
+            meta = Some(
+                serde_json::from_slice::<CheckpointMeta>(&bytes).map_err(|e| {
+                    Error::dataset(
+                        &path,
+                        format!("its `meta` record is not a checkpoint's: {e}"),
+                    )
+                })?,
+            );
+        } else if let Some(n) = name.strip_prefix("model.") {
+            model.insert(n.to_string(), tensor);
+        } else if let Some(n) = name.strip_prefix("optim.") {
+            optimizer.insert(n.to_string(), tensor);
+        }
+    }
+    let meta = meta
+        .ok_or_else(|| Error::dataset(&path, "has no `meta` record: not a simgrasp checkpoint"))?;
+    if meta.format != 1 {
+        return Err(Error::dataset(
+            &path,
+            format!(
+                "checkpoint format {} (this simgrasp reads format 1)",
+                meta.format
+            ),
+        ));
+    }
+    Ok(Checkpoint {
+        meta,
+        model,
+        optimizer,
+    })
+}
+
+/// The checkpoint file of a folder, or an error saying what the folder lacks.
+pub fn checkpoint_file(dir: &Path) -> Result<PathBuf> {
+    if !dir.is_dir() {
+        return Err(Error::dataset(dir, "no such checkpoint folder"));
+    }
+    let path = dir.join(WEIGHTS_FILE);
+    if !path.is_file() {
+        return Err(Error::dataset(
+            dir,
+            format!(
+                "is not a checkpoint folder: it has no {WEIGHTS_FILE} (made by `simgrasp train`)"
+            ),
+        ));
+    }
+    Ok(path)
+}
+
+/// Copies saved variables into `vs`; every variable must be there with its shape.
+pub fn restore_variables(
+    vs: &VarStore,
+    saved: &HashMap<String, Tensor>,
+    source: &Path,
+) -> Result<()> {
+    let variables = vs.variables();
+    let mut names: Vec<&String> = variables.keys().collect();
+    names.sort();
+    for name in names {
+        let mut var = variables[name].shallow_clone();
+        let src = saved.get(name).ok_or_else(|| {
+            Error::dataset(
+                source,
+                format!("has no variable `{name}`: it was made for another network"),
+            )
+        })?;
+        if src.size() != var.size() {
+            return Err(Error::dataset(
+                source,
+                format!(
+                    "variable `{name}` is {:?}, the network's is {:?}",
+                    src.size(),
+                    var.size()
+                ),
+            ));
+        }
+        tch::no_grad(|| var.copy_(&src.to_kind(var.kind()).to_device(var.device())));
+    }
+    Ok(())
+}
+
+/// The dataset fingerprint stored in a checkpoint: FNV-1a over the sorted image names.
+pub fn dataset_hash(names: &[String]) -> String {
+    let mut sorted: Vec<&String> = names.iter().collect();
+    sorted.sort();
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for name in sorted {
+        for b in name.bytes().chain(std::iter::once(b'\n')) {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    format!("{h:016x}")
+}

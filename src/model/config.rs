@@ -1,0 +1,137 @@
+//! What a network is: its kind, backbone, output encoding and input geometry. Stored in every
+//! checkpoint, so a checkpoint folder rebuilds its own network.
+
+use serde::{Deserialize, Serialize};
+
+/// The kind of network (`--arch`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Arch {
+    /// Two backbones, RGB and depth (as 3 channels); L2-normalised features concatenated; three
+    /// fully connected layers (ReLU, dropout after the first two). The paper's model.
+    Multimodal,
+    /// One backbone on RGB; two fully connected layers (ReLU, dropout after the first).
+    UnimodalRgb,
+    /// One backbone on RGD (blue replaced by depth); two fully connected layers.
+    UnimodalRgd,
+    /// The multi-modal network with a 2-way softmax head: is this rectangle a good grasp?
+    Graspability,
+}
+
+impl Arch {
+    /// The name used on the command line and in reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Arch::Multimodal => "multimodal",
+            Arch::UnimodalRgb => "unimodal-rgb",
+            Arch::UnimodalRgd => "unimodal-rgd",
+            Arch::Graspability => "graspability",
+        }
+    }
+
+    /// Whether the network has an RGB and a depth backbone.
+    pub fn is_two_stream(self) -> bool {
+        matches!(self, Arch::Multimodal | Arch::Graspability)
+    }
+
+    /// The paper's stage-1 learning rate and epochs: 6e-4 and 50 for the multi-modal networks,
+    /// 1e-3 and 30 for the uni-modal ones.
+    pub fn paper_stage1(self) -> (f64, usize) {
+        if self.is_two_stream() {
+            (6e-4, 50)
+        } else {
+            (1e-3, 30)
+        }
+    }
+}
+
+/// The feature extractor (`--backbone`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Backbone {
+    /// ResNet-50 (bottleneck blocks 3-4-6-3, 2048-d features): the paper's.
+    Resnet50,
+    /// ResNet-34 (basic blocks 3-4-6-3, 512-d).
+    Resnet34,
+    /// ResNet-18 (basic blocks 2-2-2-2, 512-d).
+    Resnet18,
+    /// A small residual network (basic blocks 1-1-1-1, widths 16-32-64-128, 128-d) that trains in
+    /// minutes on 2 CPU cores.
+    Tiny,
+}
+
+impl Backbone {
+    /// The name used on the command line and in reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Backbone::Resnet50 => "resnet50",
+            Backbone::Resnet34 => "resnet34",
+            Backbone::Resnet18 => "resnet18",
+            Backbone::Tiny => "tiny",
+        }
+    }
+}
+
+/// How a rectangle is written as the regression target (in the 224 x 224 crop's frame).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Encoding {
+    /// `(x/224, y/224, cos 2θ, sin 2θ, opening/224, plate/224)`: no wrap at ±90°.
+    SinCos,
+    /// `(x/224, y/224, θ/(π/2), opening/224, plate/224)`: the paper's, wrapping at ±90°.
+    Angle,
+}
+
+impl Encoding {
+    /// Outputs of the regression head.
+    pub fn outputs(self) -> i64 {
+        match self {
+            Encoding::SinCos => 6,
+            Encoding::Angle => 5,
+        }
+    }
+}
+
+/// Everything needed to rebuild a network.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelConfig {
+    /// The kind of network.
+    pub arch: Arch,
+    /// The backbone (both streams use the same one).
+    pub backbone: Backbone,
+    /// The rectangle encoding (ignored by `graspability`).
+    pub encoding: Encoding,
+    /// Side of the square network input, pixels (224).
+    pub input_px: u32,
+    /// Side of the fixed centre crop as a fraction of the image's shorter side (2/3: 320 px of
+    /// Cornell's 640 x 480), resized to `input_px`.
+    pub crop_fraction: f64,
+    /// Width of the hidden fully connected layers (512).
+    pub hidden: i64,
+    /// Dropout probability after the hidden layers (0.5).
+    pub dropout: f64,
+}
+
+impl ModelConfig {
+    /// The defaults for an architecture and backbone.
+    pub fn new(arch: Arch, backbone: Backbone) -> Self {
+        Self {
+            arch,
+            backbone,
+            encoding: Encoding::SinCos,
+            input_px: 224,
+            crop_fraction: 2.0 / 3.0,
+            hidden: 512,
+            dropout: 0.5,
+        }
+    }
+
+    /// Outputs of the head: 2 logits for graspability, else the encoding's size.
+    pub fn outputs(&self) -> i64 {
+        match self.arch {
+            Arch::Graspability => 2,
+            _ => self.encoding.outputs(),
+        }
+    }
+}

@@ -1,0 +1,646 @@
+//! `simgrasp train`: the paper's two-stage recipe on a Cornell-layout dataset, one fold held out.
+//!
+//! - **Stage 1** (`epochs`): with pretrained backbone weights, the backbones are frozen (batch
+//!   norm in inference mode, no gradients) and only the head trains; without them there is nothing
+//!   pretrained to protect, so everything trains (the run says so). SGD, momentum 0.9, weight
+//!   decay 1e-6, batch 32, MSE loss (cross-entropy for graspability).
+//! - **Stage 2** (`finetune_epochs`): everything trains, starting at `finetune_lr` (default a
+//!   tenth of stage 1's); the rate halves when the validation loss (the training loss when there
+//!   is no validation fold) has not improved for 2 epochs.
+//! - Each epoch shuffles the training images; each image gets a fresh random crop and one
+//!   positive (see [`super::input`]); a last batch of one image is skipped (batch norm needs two).
+//!   Graspability trains on one positive and one negative patch per image per epoch.
+//! - After every epoch: the validation loss and accuracy on the held-out fold (top-1 rectangle
+//!   metric on the fixed centre crop; for graspability, patch classification accuracy over every
+//!   labelled rectangle), then the checkpoint (see [`super::checkpoint`]). A run started again on
+//!   the same folder resumes after the last saved epoch and ends bit-identical to one never
+//!   stopped (same machine and thread count).
+//! - Randomness: the fold shuffle, initialisation, augmentation and dropout all derive from the
+//!   seed, per epoch and per image, so the data a step sees does not depend on the thread count.
+
+use super::checkpoint::{
+    CheckpointMeta, EpochRecord, TrainState, TrainingRecord, WEIGHTS_FILE, dataset_hash,
+    load_checkpoint, restore_variables, save_checkpoint,
+};
+use super::config::{Arch, ModelConfig};
+use super::input::{Augment, CropFrame, choose_positive, decode, encode, input_planes};
+use super::net::GraspNet;
+use super::sgd::Sgd;
+use super::weights::load_backbone_weights;
+use crate::cornell::{Dataset, SplitKind, assign_folds};
+use crate::error::{Error, Result};
+use crate::grasp::{Grasp5, best_match};
+use crate::rgbd::DepthImage;
+use crate::rng::SplitMix64;
+use crate::torch::{DeviceRequest, device};
+use image::RgbImage;
+use rayon::prelude::*;
+use std::path::PathBuf;
+use std::time::Instant;
+use tch::nn::{ModuleT, VarStore};
+use tch::{Device, Kind, Reduction, Tensor};
+
+/// Settings of a training run.
+#[derive(Debug, Clone)]
+pub struct TrainConfig {
+    /// The network.
+    pub model: ModelConfig,
+    /// Image-wise or object-wise folds.
+    pub split: SplitKind,
+    /// Number of folds (at least 2).
+    pub folds: usize,
+    /// The held-out fold, 0-based.
+    pub fold: usize,
+    /// Stage-1 epochs.
+    pub epochs: usize,
+    /// Stage-2 epochs.
+    pub finetune_epochs: usize,
+    /// Batch size.
+    pub batch: usize,
+    /// Stage-1 learning rate.
+    pub lr: f64,
+    /// Stage-2 starting learning rate.
+    pub finetune_lr: f64,
+    /// The seed of everything random.
+    pub seed: u64,
+    /// Where to train.
+    pub device: DeviceRequest,
+    /// How training crops vary.
+    pub augment: Augment,
+    /// Pretrained backbone weights (torchvision layout, safetensors).
+    pub backbone_weights: Option<PathBuf>,
+    /// The checkpoint folder.
+    pub out_dir: PathBuf,
+}
+
+impl TrainConfig {
+    /// The paper's recipe for a network: stage-1 rate and epochs by architecture, 20 fine-tuning
+    /// epochs at a tenth of the rate, batch 32, image-wise 5 folds, fold 0, seed 0, CPU or CUDA.
+    pub fn paper(model: ModelConfig, out_dir: PathBuf) -> Self {
+        let (lr, epochs) = model.arch.paper_stage1();
+        Self {
+            model,
+            split: SplitKind::Image,
+            folds: 5,
+            fold: 0,
+            epochs,
+            finetune_epochs: 20,
+            batch: 32,
+            lr,
+            finetune_lr: lr / 10.0,
+            seed: 0,
+            device: DeviceRequest::Auto,
+            augment: Augment::default(),
+            backbone_weights: None,
+            out_dir,
+        }
+    }
+}
+
+/// What training reports as it goes.
+#[derive(Debug)]
+pub enum TrainEvent<'a> {
+    /// Something the user should know (training from scratch, no validation fold, ...).
+    Warning(String),
+    /// Training starts (or resumes) at `first_epoch` of `epochs_total`.
+    Started {
+        /// The first epoch to run.
+        first_epoch: usize,
+        /// Epochs over both stages.
+        epochs_total: usize,
+        /// Optimiser steps per epoch.
+        steps_per_epoch: usize,
+        /// The device used.
+        device: String,
+    },
+    /// One optimiser step finished.
+    Step {
+        /// Its loss.
+        loss: f64,
+    },
+    /// One epoch finished and was saved.
+    Epoch(&'a EpochRecord),
+}
+
+/// One image held in memory for training.
+struct Sample {
+    rgb: RgbImage,
+    depth: DepthImage,
+    positives: Vec<Grasp5>,
+    negatives: Vec<Grasp5>,
+}
+
+/// A seed for one (epoch, item) pair.
+fn derive(seed: u64, epoch: u64, item: u64) -> u64 {
+    let mut rng = SplitMix64::new(
+        seed ^ epoch.wrapping_add(1).wrapping_mul(0xA24B_AED4_963E_E407)
+            ^ item.wrapping_add(1).wrapping_mul(0x9FB2_1C65_1E98_DF25),
+    );
+    rng.next_u64()
+}
+
+/// Stacks 4 x S x S planes into a [B, 4, S, S] tensor on `device`.
+pub(crate) fn stack_planes(planes: &[Vec<f32>], input_px: u32, device: Device) -> Tensor {
+    let s = i64::from(input_px);
+    let flat: Vec<f32> = planes.iter().flatten().copied().collect();
+    Tensor::from_slice(&flat)
+        .view([planes.len() as i64, 4, s, s])
+        .to_device(device)
+}
+
+/// Rows of a [B, K] output.
+pub(crate) fn rows(output: &Tensor) -> Result<Vec<Vec<f32>>> {
+    Ok(Vec::<Vec<f32>>::try_from(
+        &output.to_kind(Kind::Float).to_device(Device::Cpu),
+    )?)
+}
+
+/// What one training item is: an image (and, for graspability, a label).
+#[derive(Clone, Copy)]
+struct Item {
+    image: usize,
+    good: bool,
+}
+
+/// The images and how they are used: shared by the threads that build a batch.
+struct Data<'a> {
+    config: &'a TrainConfig,
+    samples: Vec<Sample>,
+    train: Vec<Item>,
+    val: Vec<usize>,
+}
+
+struct Run<'a> {
+    data: Data<'a>,
+    device: Device,
+    net: GraspNet,
+    vs: VarStore,
+}
+
+impl Data<'_> {
+    fn model(&self) -> &ModelConfig {
+        &self.config.model
+    }
+
+    /// The input and target of one training item in `epoch`.
+    fn training_item(&self, epoch: usize, position: usize, item: Item) -> (Vec<f32>, Vec<f32>) {
+        let sample = &self.samples[item.image];
+        let mut rng = SplitMix64::new(derive(self.config.seed, epoch as u64, position as u64));
+        let model = self.model();
+        let (w, h) = sample.rgb.dimensions();
+        if model.arch == Arch::Graspability {
+            let pool = if item.good {
+                &sample.positives
+            } else {
+                &sample.negatives
+            };
+            let rect = pool[rng.below(pool.len() as u64) as usize];
+            let mut frame = CropFrame::around(&rect, model);
+            let flip = if rng.below(2) == 1 {
+                std::f64::consts::PI
+            } else {
+                0.0
+            };
+            frame.angle_rad += flip + (rng.unit_f64() * 2.0 - 1.0) * 5f64.to_radians();
+            let shift = 0.05 * frame.side_px;
+            frame.centre_px.0 += (rng.unit_f64() * 2.0 - 1.0) * shift;
+            frame.centre_px.1 += (rng.unit_f64() * 2.0 - 1.0) * shift;
+            let planes = input_planes(&sample.rgb, &sample.depth, &frame);
+            return (planes, vec![f32::from(u8::from(item.good))]);
+        }
+        let frame = CropFrame::augmented(w, h, model, &self.config.augment, &mut rng);
+        let target = choose_positive(&sample.positives, &frame, &mut rng)
+            .expect("training images have positives");
+        let local = frame.grasp_to_input(target);
+        let planes = input_planes(&sample.rgb, &sample.depth, &frame);
+        (planes, encode(&local, model.encoding, model.input_px))
+    }
+}
+
+impl Run<'_> {
+    fn model(&self) -> &ModelConfig {
+        &self.data.config.model
+    }
+
+    fn loss(&self, output: &Tensor, targets: &[Vec<f32>]) -> Tensor {
+        if self.model().arch == Arch::Graspability {
+            let labels: Vec<i64> = targets.iter().map(|t| i64::from(t[0] > 0.5)).collect();
+            output.cross_entropy_for_logits(&Tensor::from_slice(&labels).to_device(self.device))
+        } else {
+            let flat: Vec<f32> = targets.iter().flatten().copied().collect();
+            let y = Tensor::from_slice(&flat)
+                .view([targets.len() as i64, -1])
+                .to_device(self.device);
+            output.mse_loss(&y, Reduction::Mean)
+        }
+    }
+
+    /// One epoch of optimiser steps; returns the mean loss.
+    fn train_epoch(
+        &mut self,
+        epoch: usize,
+        optimizer: &mut Sgd,
+        frozen: bool,
+        on_event: &mut dyn FnMut(TrainEvent<'_>),
+    ) -> Result<f64> {
+        let mut order: Vec<usize> = (0..self.data.train.len()).collect();
+        SplitMix64::new(derive(self.data.config.seed, epoch as u64, u64::MAX)).shuffle(&mut order);
+        tch::manual_seed(derive(self.data.config.seed, epoch as u64, u64::MAX - 1) as i64);
+        let mut total = 0.0;
+        let mut steps = 0usize;
+        for chunk in order.chunks(self.data.config.batch) {
+            if chunk.len() < 2 {
+                continue;
+            }
+            let data = &self.data;
+            let items: Vec<(Vec<f32>, Vec<f32>)> = chunk
+                .par_iter()
+                .map(|&position| data.training_item(epoch, position, data.train[position]))
+                .collect();
+            let (planes, targets): (Vec<Vec<f32>>, Vec<Vec<f32>>) = items.into_iter().unzip();
+            let x = stack_planes(&planes, self.model().input_px, self.device);
+            let output = if frozen {
+                let features = tch::no_grad(|| self.net.features_t(&x, false));
+                self.net.head_t(&features, true)
+            } else {
+                self.net.forward_t(&x, true)
+            };
+            let loss = self.loss(&output, &targets);
+            optimizer.zero_grad();
+            loss.f_backward()?;
+            optimizer.step();
+            let value = loss.double_value(&[]);
+            if !value.is_finite() {
+                return Err(Error::invalid(
+                    "lr",
+                    format!(
+                        "the training loss became {value} at epoch {epoch}: lower the learning rate"
+                    ),
+                ));
+            }
+            total += value;
+            steps += 1;
+            on_event(TrainEvent::Step { loss: value });
+        }
+        Ok(if steps > 0 {
+            total / steps as f64
+        } else {
+            f64::NAN
+        })
+    }
+
+    /// Validation loss and accuracy on the held-out fold.
+    fn validate(&self) -> Result<(Option<f64>, Option<f64>)> {
+        if self.data.val.is_empty() {
+            return Ok((None, None));
+        }
+        let model = *self.model();
+        let mut cases: Vec<(usize, CropFrame, Option<bool>)> = Vec::new();
+        for &i in &self.data.val {
+            let sample = &self.data.samples[i];
+            if model.arch == Arch::Graspability {
+                for (rects, good) in [(&sample.positives, true), (&sample.negatives, false)] {
+                    for r in rects {
+                        cases.push((i, CropFrame::around(r, &model), Some(good)));
+                    }
+                }
+            } else {
+                let (w, h) = sample.rgb.dimensions();
+                cases.push((i, CropFrame::centred(w, h, &model), None));
+            }
+        }
+        let mut loss_sum = 0.0;
+        let mut correct = 0usize;
+        for chunk in cases.chunks(self.data.config.batch.max(1)) {
+            let samples = &self.data.samples;
+            let planes: Vec<Vec<f32>> = chunk
+                .par_iter()
+                .map(|(i, frame, _)| {
+                    let s = &samples[*i];
+                    input_planes(&s.rgb, &s.depth, frame)
+                })
+                .collect();
+            let x = stack_planes(&planes, model.input_px, self.device);
+            let output = tch::no_grad(|| self.net.forward_t(&x, false));
+            for ((i, frame, good), row) in chunk.iter().zip(rows(&output)?) {
+                let sample = &self.data.samples[*i];
+                if let Some(good) = good {
+                    let target = usize::from(*good);
+                    let (a, b) = (f64::from(row[0]), f64::from(row[1]));
+                    let m = a.max(b);
+                    let log_sum = m + ((a - m).exp() + (b - m).exp()).ln();
+                    loss_sum += log_sum - if target == 1 { b } else { a };
+                    correct += usize::from((b > a) == *good);
+                    continue;
+                }
+                let hit = decode(&row, model.encoding, model.input_px)
+                    .map(|g| frame.grasp_to_image(&g))
+                    .and_then(|g| best_match(&g, &sample.positives))
+                    .is_some_and(|m| m.is_hit());
+                correct += usize::from(hit);
+                let best = sample
+                    .positives
+                    .iter()
+                    .map(|p| {
+                        let t = encode(&frame.grasp_to_input(p), model.encoding, model.input_px);
+                        t.iter()
+                            .zip(&row)
+                            .map(|(a, b)| f64::from(a - b).powi(2))
+                            .sum::<f64>()
+                            / t.len() as f64
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                if best.is_finite() {
+                    loss_sum += best;
+                }
+            }
+        }
+        let n = cases.len().max(1) as f64;
+        Ok((Some(loss_sum / n), Some(correct as f64 / n)))
+    }
+}
+
+/// Trains (or resumes training) as `config` says; returns the final checkpoint's record.
+pub fn train(
+    dataset: &Dataset,
+    config: &TrainConfig,
+    on_event: &mut dyn FnMut(TrainEvent<'_>),
+) -> Result<CheckpointMeta> {
+    if config.folds < 2 {
+        return Err(Error::invalid(
+            "folds",
+            "training needs at least 2 folds (one is held out)",
+        ));
+    }
+    if config.fold >= config.folds {
+        return Err(Error::invalid(
+            "fold",
+            format!(
+                "is {} but folds count from 0 to {}",
+                config.fold,
+                config.folds - 1
+            ),
+        ));
+    }
+    if config.batch < 2 {
+        return Err(Error::invalid(
+            "batch",
+            "must be at least 2 (batch norm needs two images)",
+        ));
+    }
+    for (name, lr) in [("lr", config.lr), ("finetune-lr", config.finetune_lr)] {
+        if !(lr.is_finite() && lr > 0.0) {
+            return Err(Error::invalid(
+                name,
+                format!("must be a positive number, not {lr}"),
+            ));
+        }
+    }
+    let entries = dataset.entries();
+    let ids: Vec<u32> = entries.iter().map(|e| e.id).collect();
+    let names: Vec<String> = entries.iter().map(|e| e.name.clone()).collect();
+    let folds = assign_folds(
+        &ids,
+        dataset.objects(),
+        config.split,
+        config.folds,
+        config.seed,
+    )?;
+    let device = device(config.device)?;
+    let record = TrainingRecord {
+        dataset: dataset.root().display().to_string(),
+        dataset_images: entries.len(),
+        dataset_hash: dataset_hash(&names),
+        split: config.split,
+        folds: config.folds,
+        fold: config.fold,
+        seed: config.seed,
+        epochs: config.epochs,
+        finetune_epochs: config.finetune_epochs,
+        batch: config.batch,
+        lr: config.lr,
+        finetune_lr: config.finetune_lr,
+        momentum: 0.9,
+        weight_decay: 1e-6,
+        augment: config.augment,
+        backbone_weights: config
+            .backbone_weights
+            .as_ref()
+            .map(|p| p.display().to_string()),
+        frozen_stage1: config.backbone_weights.is_some(),
+    };
+
+    tch::manual_seed(config.seed as i64);
+    let vs = VarStore::new(device);
+    let net = GraspNet::new(&vs.root(), config.model);
+    let params: Vec<(String, Tensor)> = vs
+        .variables()
+        .into_iter()
+        .filter(|(_, t)| t.requires_grad())
+        .collect();
+    let mut optimizer = Sgd::new(params, config.lr, record.momentum, record.weight_decay);
+
+    let existing = config.out_dir.join(WEIGHTS_FILE);
+    let mut state = if existing.is_file() {
+        let saved = load_checkpoint(&config.out_dir)?;
+        check_same_run(&saved.meta, &config.model, &record, &existing)?;
+
+        restore_variables(&vs, &saved.model, &existing)?;
+        optimizer.load_state(&saved.optimizer);
+        saved.meta.state
+    } else {
+        match &config.backbone_weights {
+            Some(path) => {
+                load_backbone_weights(&vs, config.model.arch, path)?;
+            }
+            None => on_event(TrainEvent::Warning(
+                "no --backbone-weights: training from scratch (every layer trains in stage 1; the paper's accuracy needs ImageNet weights, see the README)".into(),
+            )),
+        }
+        TrainState {
+            epochs_done: 0,
+            lr: config.lr,
+            best_val_loss: None,
+            epochs_since_best: 0,
+            history: Vec::new(),
+        }
+    };
+
+    // Everything stays in memory: 7 bytes a pixel (the full Cornell set is about 1.9 GB).
+    let samples: Vec<Sample> = entries
+        .par_iter()
+        .map(|e| {
+            let rgbd = Dataset::load_rgbd(e)?;
+            Ok(Sample {
+                rgb: rgbd.rgb,
+                depth: rgbd.depth,
+                positives: e.positives.clone(),
+                negatives: e.negatives.clone(),
+            })
+        })
+        .collect::<Result<_>>()?;
+    let mut train_items = Vec::new();
+    let mut val = Vec::new();
+    for (i, s) in samples.iter().enumerate() {
+        if folds.fold_of[i] == config.fold {
+            val.push(i);
+        } else if config.model.arch == Arch::Graspability {
+            if !s.positives.is_empty() {
+                train_items.push(Item {
+                    image: i,
+                    good: true,
+                });
+            }
+            if !s.negatives.is_empty() {
+                train_items.push(Item {
+                    image: i,
+                    good: false,
+                });
+            }
+        } else if !s.positives.is_empty() {
+            train_items.push(Item {
+                image: i,
+                good: true,
+            });
+        }
+    }
+    if train_items.len() < 2 {
+        return Err(Error::dataset(
+            dataset.root(),
+            format!(
+                "has {} usable training item(s) outside fold {}: training needs at least 2",
+                train_items.len(),
+                config.fold
+            ),
+        ));
+    }
+    if val.is_empty() {
+        on_event(TrainEvent::Warning(format!(
+            "fold {} has no images: no validation (the plateau rule uses the training loss)",
+            config.fold
+        )));
+    }
+    let mut run = Run {
+        data: Data {
+            config,
+            samples,
+            train: train_items,
+            val,
+        },
+        device,
+        net,
+        vs,
+    };
+    let total = config.epochs + config.finetune_epochs;
+    let steps_per_epoch = run
+        .data
+        .train
+        .chunks(config.batch)
+        .filter(|c| c.len() >= 2)
+        .count();
+    on_event(TrainEvent::Started {
+        first_epoch: state.epochs_done,
+        epochs_total: total,
+        steps_per_epoch,
+        device: format!("{device:?}"),
+    });
+    let mut meta = CheckpointMeta {
+        format: 1,
+        model: config.model,
+        training: record,
+        state: state.clone(),
+    };
+    for epoch in state.epochs_done..total {
+        let start = Instant::now();
+        let stage: u8 = if epoch < config.epochs { 1 } else { 2 };
+        if stage == 2 && epoch == config.epochs {
+            state.lr = config.finetune_lr;
+        }
+        optimizer.lr = state.lr;
+        let frozen = stage == 1 && meta.training.frozen_stage1;
+        let train_loss = run.train_epoch(epoch, &mut optimizer, frozen, on_event)?;
+        let (val_loss, val_accuracy) = run.validate()?;
+        let used_lr = state.lr;
+        if stage == 2 {
+            let watched = val_loss.unwrap_or(train_loss);
+            match state.best_val_loss {
+                Some(best) if watched >= best * (1.0 - 1e-4) => {
+                    state.epochs_since_best += 1;
+                    if state.epochs_since_best >= 2 {
+                        state.lr *= 0.5;
+                        state.epochs_since_best = 0;
+                    }
+                }
+                _ => {
+                    state.best_val_loss = Some(watched);
+                    state.epochs_since_best = 0;
+                }
+            }
+        }
+        state.history.push(EpochRecord {
+            epoch,
+            stage,
+            lr: used_lr,
+            train_loss,
+            val_loss,
+            val_accuracy,
+            seconds: start.elapsed().as_secs_f64(),
+        });
+        state.epochs_done = epoch + 1;
+        meta.state = state.clone();
+        save_checkpoint(&config.out_dir, &meta, &run.vs, &optimizer.state())?;
+        on_event(TrainEvent::Epoch(
+            state.history.last().expect("just pushed"),
+        ));
+    }
+    meta.state = state;
+    Ok(meta)
+}
+
+/// A folder holding a checkpoint of a different run is refused, naming the first difference.
+fn check_same_run(
+    saved: &CheckpointMeta,
+    model: &ModelConfig,
+    record: &TrainingRecord,
+    path: &std::path::Path,
+) -> Result<()> {
+    let differ = |what: &str, a: String, b: String| {
+        Error::dataset(
+            path,
+            format!(
+                "holds a checkpoint of another run ({what} is {a} there, {b} now): choose another --out, or delete the folder to start again"
+            ),
+        )
+    };
+    if saved.model != *model {
+        return Err(differ(
+            "the network",
+            format!("{:?}", saved.model),
+            format!("{model:?}"),
+        ));
+    }
+    let a = serde_json::to_value(&saved.training).unwrap_or_default();
+    let b = serde_json::to_value(record).unwrap_or_default();
+    if let (Some(a), Some(b)) = (a.as_object(), b.as_object()) {
+        for (key, value) in a {
+            // The epoch counts may change while no stage-2 epoch has run (stage 2 then starts
+            // later or sooner; nothing done so far differs), and fine-tuning may be lengthened
+            // at any time. Everything else must match.
+            let done = saved.state.epochs_done;
+            let stage1_untouched = done <= saved.training.epochs && done <= record.epochs;
+            if key == "finetune_epochs" || key == "dataset" || (key == "epochs" && stage1_untouched)
+            {
+                continue;
+            }
+            if b.get(key) != Some(value) {
+                return Err(differ(
+                    key,
+                    value.to_string(),
+                    b.get(key)
+                        .map_or_else(|| "absent".into(), ToString::to_string),
+                ));
+            }
+        }
+    }
+    Ok(())
+}

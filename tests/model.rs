@@ -1,0 +1,366 @@
+//! The tch grasp networks on the CPU: a tiny network really learns, checkpoints round-trip bit for
+//! bit and resume where they stopped, torchvision-layout weights load (and bad files are refused),
+//! and no input (random, real, NaN or zero depth) gives a NaN or an invalid rectangle.
+
+mod common;
+
+use common::bundled_samples;
+use simgrasp::cornell::{Dataset, SplitKind};
+use simgrasp::model::{
+    Arch, Augment, Backbone, CropFrame, GraspNet, ModelConfig, NetPredictor, ResNet, Sgd,
+    TrainConfig, encode, input_planes, load_backbone_weights, load_checkpoint, train,
+};
+use simgrasp::predictor::Predictor;
+use simgrasp::torch::DeviceRequest;
+use std::collections::HashMap;
+use std::path::Path;
+use tch::nn::{ModuleT, VarStore};
+use tch::{Device, Kind, Reduction, Tensor};
+
+/// libtorch's random generator is one per process: tests that seed it and then draw from it
+/// (initialisation, dropout) take turns, or another test's draws would change theirs.
+static TORCH_RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn rng_turn() -> std::sync::MutexGuard<'static, ()> {
+    TORCH_RNG
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+fn tiny(arch: Arch) -> ModelConfig {
+    ModelConfig::new(arch, Backbone::Tiny)
+}
+
+fn stack(planes: &[Vec<f32>], s: i64) -> Tensor {
+    let flat: Vec<f32> = planes.iter().flatten().copied().collect();
+    Tensor::from_slice(&flat).view([planes.len() as i64, 4, s, s])
+}
+
+/// A small, quick training run on the four bundled images (two folds).
+fn quick_config(out: &Path, epochs: usize, finetune: usize) -> TrainConfig {
+    let mut config = TrainConfig::paper(tiny(Arch::Multimodal), out.to_path_buf());
+    config.folds = 2;
+    config.epochs = epochs;
+    config.finetune_epochs = finetune;
+    config.batch = 2;
+    config.lr = 0.01;
+    config.finetune_lr = 0.005;
+    config.seed = 7;
+    config.device = DeviceRequest::Cpu;
+    config
+}
+
+fn saved_tensors(dir: &Path) -> HashMap<String, Vec<u8>> {
+    Tensor::read_safetensors(dir.join("checkpoint.safetensors"))
+        .unwrap()
+        .into_iter()
+        .filter(|(n, _)| n != "meta")
+        .map(|(n, t)| {
+            let bytes =
+                Vec::<u8>::try_from(&t.contiguous().view([-1]).view_dtype(Kind::Uint8)).unwrap();
+            (n, bytes)
+        })
+        .collect()
+}
+
+#[test]
+fn a_tiny_network_overfits_eight_samples() {
+    simgrasp::torch::init();
+    let _turn = rng_turn();
+    tch::manual_seed(1);
+    let dataset = Dataset::open(&bundled_samples()).unwrap();
+    // Without dropout, so memorising is possible at all.
+    let mut config = tiny(Arch::Multimodal);
+    config.dropout = 0.0;
+    // Eight samples: each bundled image with two crops, and one of its positives as the target.
+    let mut planes = Vec::new();
+    let mut targets = Vec::new();
+    for entry in dataset.entries() {
+        let rgbd = Dataset::load_rgbd(entry).unwrap();
+        for (k, angle) in [0.0f64, 0.5].iter().enumerate() {
+            let mut frame = CropFrame::centred(rgbd.width(), rgbd.height(), &config);
+            frame.angle_rad = *angle;
+            planes.push(input_planes(&rgbd.rgb, &rgbd.depth, &frame));
+            let target = frame.grasp_to_input(&entry.positives[k % entry.positives.len()]);
+            targets.extend(encode(&target, config.encoding, config.input_px));
+        }
+    }
+    assert_eq!(planes.len(), 8);
+    let x = stack(&planes, 224);
+    let y = Tensor::from_slice(&targets).view([8, 6]);
+    let vs = VarStore::new(Device::Cpu);
+    let net = GraspNet::new(&vs.root(), config);
+    let params = vs
+        .variables()
+        .into_iter()
+        .filter(|(_, t)| t.requires_grad())
+        .collect();
+    let mut sgd = Sgd::new(params, 0.05, 0.9, 1e-6);
+    let mut losses = Vec::new();
+    for _ in 0..60 {
+        let loss = net.forward_t(&x, true).mse_loss(&y, Reduction::Mean);
+        sgd.zero_grad();
+        loss.backward();
+        sgd.step();
+        losses.push(loss.double_value(&[]));
+    }
+    let eval = tch::no_grad(|| net.forward_t(&x, false)).mse_loss(&y, Reduction::Mean);
+    let (first, last, eval) = (losses[0], losses[59], eval.double_value(&[]));
+    assert!(
+        last < first / 10.0,
+        "loss fell only from {first} to {last}: {losses:?}"
+    );
+    // In inference mode too (batch norm's running statistics), if less sharply.
+    assert!(
+        eval < first / 4.0,
+        "inference-mode loss {eval} against {first}"
+    );
+}
+
+#[test]
+fn checkpoints_round_trip_and_a_resumed_run_matches_an_unbroken_one() {
+    simgrasp::torch::init();
+    let _turn = rng_turn();
+    let dataset = Dataset::open(&bundled_samples()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    let broken = dir.path().join("broken");
+    let a = train(&dataset, &quick_config(&whole, 2, 1), &mut |_| {}).unwrap();
+    assert_eq!(a.state.epochs_done, 3);
+    assert_eq!(a.state.history.len(), 3);
+    assert_eq!(a.state.history[2].stage, 2);
+    // Stopped after the first epoch, then started again with the full schedule.
+    let b1 = train(&dataset, &quick_config(&broken, 1, 0), &mut |_| {}).unwrap();
+    assert_eq!(b1.state.epochs_done, 1);
+    let mut first_epoch = None;
+    let b = train(&dataset, &quick_config(&broken, 2, 1), &mut |e| {
+        if let simgrasp::model::TrainEvent::Started { first_epoch: f, .. } = e {
+            first_epoch = Some(f);
+        }
+    })
+    .unwrap();
+    assert_eq!(first_epoch, Some(1));
+    assert_eq!(b.state.epochs_done, 3);
+    for (x, y) in a.state.history.iter().zip(&b.state.history) {
+        assert_eq!(x.train_loss.to_bits(), y.train_loss.to_bits());
+        assert_eq!(
+            x.val_loss.map(f64::to_bits),
+            y.val_loss.map(f64::to_bits),
+            "{:?} vs {:?}",
+            a.state.history,
+            b.state.history
+        );
+    }
+    let (ta, tb) = (saved_tensors(&whole), saved_tensors(&broken));
+    assert_eq!(ta.len(), tb.len());
+    assert!(ta.keys().any(|k| k.starts_with("optim.")));
+    for (name, bytes) in &ta {
+        assert!(tb[name] == *bytes, "{name} differs after resuming");
+    }
+    // Round trip: the loaded checkpoint holds exactly the saved variables and the same record.
+    let loaded = load_checkpoint(&whole).unwrap();
+    assert_eq!(loaded.meta, a);
+    let vs = VarStore::new(Device::Cpu);
+    let _net = GraspNet::new(&vs.root(), a.model);
+    for (name, var) in vs.variables() {
+        assert_eq!(loaded.model[&name].size(), var.size(), "{name}");
+    }
+    // A finished run asked again does nothing more.
+    let again = train(&dataset, &quick_config(&whole, 2, 1), &mut |_| {}).unwrap();
+    assert_eq!(again.state.history.len(), 3);
+    assert_eq!(saved_tensors(&whole), ta);
+    // Another network in the same folder is refused, naming the difference.
+    let mut other = quick_config(&whole, 2, 1);
+    other.model.backbone = Backbone::Resnet18;
+    let err = train(&dataset, &other, &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("another run"), "{err}");
+}
+
+#[test]
+fn torchvision_layout_weights_load_and_bad_files_are_refused() {
+    simgrasp::torch::init();
+    let _turn = rng_turn();
+    tch::manual_seed(3);
+    let dir = tempfile::tempdir().unwrap();
+    // A file as torchvision's resnet18().state_dict() would be: backbone keys at the top level,
+    // plus the classifier and the batch-norm counters.
+    let source = VarStore::new(Device::Cpu);
+    let _ = ResNet::new(source.root(), Backbone::Resnet18);
+    let mut tensors: Vec<(String, Tensor)> = source.variables().into_iter().collect();
+    assert!(
+        tensors
+            .iter()
+            .any(|(n, _)| n == "layer2.0.downsample.1.running_var")
+    );
+    tensors.push((
+        "fc.weight".into(),
+        Tensor::zeros([1000, 512], (Kind::Float, Device::Cpu)),
+    ));
+    tensors.push((
+        "fc.bias".into(),
+        Tensor::zeros([1000], (Kind::Float, Device::Cpu)),
+    ));
+    tensors.push(("bn1.num_batches_tracked".into(), Tensor::from(7i64)));
+    let good = dir.path().join("resnet18.safetensors");
+    Tensor::write_safetensors(&tensors, &good).unwrap();
+
+    let vs = VarStore::new(Device::Cpu);
+    let _net = GraspNet::new(
+        &vs.root(),
+        ModelConfig::new(Arch::Multimodal, Backbone::Resnet18),
+    );
+    let loaded = load_backbone_weights(&vs, Arch::Multimodal, &good).unwrap();
+    assert_eq!(loaded.ignored, 3);
+    let vars = vs.variables();
+    let original = &source.variables()["layer3.1.conv2.weight"];
+    for stream in ["rgb", "depth"] {
+        let copied = &vars[&format!("{stream}.layer3.1.conv2.weight")];
+        assert!(copied.equal(original), "{stream} not loaded");
+    }
+
+    let without: Vec<_> = tensors
+        .iter()
+        .filter(|(n, _)| n != "layer4.1.bn2.running_mean")
+        .map(|(n, t)| (n.clone(), t.shallow_clone()))
+        .collect();
+    let missing = dir.path().join("missing.safetensors");
+    Tensor::write_safetensors(&without, &missing).unwrap();
+    let err = load_backbone_weights(&vs, Arch::Multimodal, &missing)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("missing.safetensors") && err.contains("layer4.1.bn2.running_mean"),
+        "{err}"
+    );
+
+    let misshapen: Vec<_> = tensors
+        .iter()
+        .map(|(n, t)| {
+            let t = if n == "conv1.weight" {
+                Tensor::zeros([64, 3, 3, 3], (Kind::Float, Device::Cpu))
+            } else {
+                t.shallow_clone()
+            };
+            (n.clone(), t)
+        })
+        .collect();
+    let bad = dir.path().join("misshapen.safetensors");
+    Tensor::write_safetensors(&misshapen, &bad).unwrap();
+    let err = load_backbone_weights(&vs, Arch::Multimodal, &bad)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("conv1.weight is [64, 3, 3, 3], expected [64, 3, 7, 7]"),
+        "{err}"
+    );
+    // The wrong backbone's weights are refused too.
+    let tiny_vs = VarStore::new(Device::Cpu);
+    let _ = GraspNet::new(&tiny_vs.root(), tiny(Arch::UnimodalRgb));
+    assert!(load_backbone_weights(&tiny_vs, Arch::UnimodalRgb, &good).is_err());
+}
+
+#[test]
+fn every_input_decodes_to_valid_rectangles_and_depth_gaps_give_no_nan() {
+    simgrasp::torch::init();
+    let _turn = rng_turn();
+    let dataset = Dataset::open(&bundled_samples()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let ckpt = dir.path().join("ckpt");
+    train(&dataset, &quick_config(&ckpt, 1, 0), &mut |_| {}).unwrap();
+    let predictor = NetPredictor::load(&ckpt, DeviceRequest::Cpu, false).unwrap();
+    assert!(predictor.name().starts_with("multimodal-tiny"));
+    // Real images.
+    let mut images: Vec<simgrasp::rgbd::Rgbd> = dataset
+        .entries()
+        .iter()
+        .map(|e| Dataset::load_rgbd(e).unwrap())
+        .collect();
+    // Random colour with random, NaN, zero and constant depth.
+    let mut rng = simgrasp::rng::SplitMix64::new(5);
+    for depth_case in 0..4 {
+        let (w, h) = (320u32, 240u32);
+        let rgb = image::RgbImage::from_fn(w, h, |_, _| {
+            image::Rgb([
+                rng.below(256) as u8,
+                rng.below(256) as u8,
+                rng.below(256) as u8,
+            ])
+        });
+        let depth: Vec<f32> = (0..w * h)
+            .map(|_| match depth_case {
+                0 => 0.3 + rng.unit_f64() as f32,
+                1 => f32::NAN,
+                2 => 0.0,
+                _ => 0.7,
+            })
+            .collect();
+        images.push(simgrasp::rgbd::Rgbd {
+            rgb,
+            depth: simgrasp::DepthImage::from_vec(w, h, depth).unwrap(),
+            depth_kind: simgrasp::rgbd::DepthKind::CameraZ,
+            camera: None,
+        });
+    }
+    let batched = predictor.predict_batch(&images).unwrap();
+    for (rgbd, grasps) in images.iter().zip(&batched) {
+        assert_eq!(grasps.len(), 1);
+        let g = grasps[0];
+        assert!(g.is_valid(), "{g:?}");
+        assert!(g.x_px.is_finite() && g.y_px.is_finite() && g.angle_rad.is_finite());
+        // One at a time gives the same rectangle as in a batch.
+        let single = predictor.predict(rgbd).unwrap()[0];
+        assert!(
+            (single.x_px - g.x_px).abs() < 1e-3 && (single.angle_rad - g.angle_rad).abs() < 1e-4
+        );
+    }
+    // The features themselves stay finite for NaN and zero depth, in every architecture.
+    for arch in [Arch::Multimodal, Arch::UnimodalRgd, Arch::Graspability] {
+        let config = tiny(arch);
+        let vs = VarStore::new(Device::Cpu);
+        let net = GraspNet::new(&vs.root(), config);
+        let planes: Vec<Vec<f32>> = images[images.len() - 3..]
+            .iter()
+            .map(|r| {
+                input_planes(
+                    &r.rgb,
+                    &r.depth,
+                    &CropFrame::centred(r.width(), r.height(), &config),
+                )
+            })
+            .collect();
+        let features = tch::no_grad(|| net.features_t(&stack(&planes, 224), false));
+        assert!(
+            bool::try_from(features.isfinite().all()).unwrap(),
+            "{arch:?}"
+        );
+        let out = tch::no_grad(|| net.forward_t(&stack(&planes, 224), false));
+        assert_eq!(out.size(), vec![3, config.outputs()]);
+    }
+}
+
+#[test]
+fn graspability_and_unimodal_networks_train_and_validate() {
+    simgrasp::torch::init();
+    let _turn = rng_turn();
+    let dataset = Dataset::open(&bundled_samples()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    for arch in [Arch::Graspability, Arch::UnimodalRgb] {
+        let mut config = quick_config(&dir.path().join(arch.as_str()), 1, 0);
+        config.model = tiny(arch);
+        config.split = SplitKind::Object;
+        config.augment = Augment {
+            rotation_deg: 10.0,
+            shift: 0.0,
+        };
+        let meta = train(&dataset, &config, &mut |_| {}).unwrap();
+        let accuracy = meta.state.history[0].val_accuracy.unwrap();
+        assert!((0.0..=1.0).contains(&accuracy));
+    }
+    let err = NetPredictor::load(&dir.path().join("graspability"), DeviceRequest::Cpu, false)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("graspability"), "{err}");
+}
