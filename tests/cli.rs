@@ -29,7 +29,16 @@ fn help_explains_the_commands() {
     let top = simgrasp(&["--help"]);
     assert!(top.status.success());
     let text = String::from_utf8_lossy(&top.stdout);
-    for command in ["cornell-eval", "trial", "render", "batch", "merge", "info"] {
+    for command in [
+        "cornell-eval",
+        "trial",
+        "render",
+        "batch",
+        "merge",
+        "info",
+        "train",
+        "predict",
+    ] {
         assert!(text.contains(command), "{command} missing from:\n{text}");
         let sub = simgrasp(&[command, "--help"]);
         assert!(sub.status.success(), "{command} --help");

@@ -145,8 +145,36 @@ fn wrong_shapes_and_bad_files_are_clear_errors() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(
-        String::from_utf8_lossy(&out.stderr).contains("checkpoint folders"),
+        String::from_utf8_lossy(&out.stderr).contains("is not a checkpoint folder"),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+#[test]
+fn the_committed_torchscript_file_proposes_a_grasp_that_lifts_the_box() {
+    // tests/data/models/raised_blob.pt comes from `cargo run --release --example make_torchscript`.
+    let model =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/models/raised_blob.pt");
+    let predictor = TorchScriptPredictor::load(&model, DeviceRequest::Cpu).unwrap();
+    let scene = simgrasp::scene::load_scene(&scenes_dir().join("box.ron")).unwrap();
+    let rgbd = simgrasp::closed_loop::render_settled(&scene).unwrap();
+    let grasps = predictor.predict(&rgbd).unwrap();
+    assert_eq!(grasps.len(), 1);
+    let analytic = AnalyticPredictor::default().predict(&rgbd).unwrap()[0];
+    assert!(
+        (grasps[0].x_px - analytic.x_px).hypot(grasps[0].y_px - analytic.y_px) < 10.0,
+        "{:?} vs {analytic:?}",
+        grasps[0]
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_simgrasp"))
+        .args(["trial", "--scene"])
+        .arg(scenes_dir().join("box.ron"))
+        .arg("--model")
+        .arg(&model)
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("outcome: success"));
 }

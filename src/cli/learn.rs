@@ -94,7 +94,7 @@ pub struct RecipeArgs {
     #[arg(long, value_name = "FILE")]
     pub backbone_weights: Option<PathBuf>,
     /// Training augmentation: the largest rotation of a crop either way, degrees.
-    #[arg(long, default_value_t = 180.0, value_name = "DEG")]
+    #[arg(long, default_value_t = 15.0, value_name = "DEG")]
     pub rotate_deg: f64,
     /// Training augmentation: the largest shift of a crop, as a fraction of its side.
     #[arg(long, default_value_t = 0.1, value_name = "FRACTION")]

@@ -8,9 +8,10 @@
 //!   pixels (finite and positive): `(max - d) / (max - min)`, so the nearest surface is 1 and the
 //!   farthest 0; a pixel with no reading (NaN or 0) is 0; a crop with no depth range is 0.5
 //!   where valid. The network replicates it to 3 channels (see [`super::net`]).
-//! - **Training augmentation** ([`Augment`]). The crop is rotated by an angle uniform in
-//!   [-180°, 180°) and its centre moved by up to ±10% of its side in x and y (the defaults); the
-//!   rectangles go through the same map.
+//! - **Training augmentation** ([`Augment`]). The crop is rotated by an angle uniform in ±15° and
+//!   its centre moved by up to ±10% of its side in x and y (the defaults); the rectangles go
+//!   through the same map. (Any angle, ±180°, is one flag away; on the 50 shared samples it left
+//!   the small network at the mean rectangle: 0% against 22% for ±15°.)
 //! - **One positive per image per step**, uniform among the positives whose centre falls inside
 //!   the crop (among all when none does), drawn from the step's seeded generator.
 //! - **Encoding** of the target in the input's frame: see [`super::config::Encoding`].
@@ -26,7 +27,7 @@ use std::f64::consts::PI;
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Augment {
-    /// Largest rotation either way, degrees (180: any).
+    /// Largest rotation either way, degrees (180: any; default 15, see the module docs).
     pub rotation_deg: f64,
     /// Largest shift of the crop's centre in x and in y, as a fraction of its side.
     pub shift: f64,
@@ -35,7 +36,7 @@ pub struct Augment {
 impl Default for Augment {
     fn default() -> Self {
         Self {
-            rotation_deg: 180.0,
+            rotation_deg: 15.0,
             shift: 0.1,
         }
     }

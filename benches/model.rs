@@ -1,0 +1,95 @@
+//! Speed of the tch grasp networks on the CPU: frames per second of each architecture and
+//! backbone at batch 1 and 32 (forward pass in inference mode on prepared 224 x 224 inputs), the
+//! input pipeline per image, and one SGD training step (multi-modal, batch 32).
+//!
+//! `cargo bench --bench model` runs everything (about 10 minutes on 2 cores);
+//! `cargo bench --bench model -- resnet50` only the paper's backbone.
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use simgrasp::model::{Arch, Backbone, CropFrame, GraspNet, ModelConfig, Sgd, input_planes};
+use std::time::Duration;
+use tch::nn::{ModuleT, VarStore};
+use tch::{Device, Kind, Reduction, Tensor};
+
+fn input(batch: i64) -> Tensor {
+    Tensor::rand([batch, 4, 224, 224], (Kind::Float, Device::Cpu))
+}
+
+fn forward(c: &mut Criterion) {
+    simgrasp::torch::init();
+    tch::manual_seed(0);
+    let mut group = c.benchmark_group("forward");
+    group.sample_size(10);
+    group.warm_up_time(Duration::from_secs(1));
+    for backbone in [
+        Backbone::Tiny,
+        Backbone::Resnet18,
+        Backbone::Resnet34,
+        Backbone::Resnet50,
+    ] {
+        for arch in [Arch::Multimodal, Arch::UnimodalRgd] {
+            let vs = VarStore::new(Device::Cpu);
+            let net = GraspNet::new(&vs.root(), ModelConfig::new(arch, backbone));
+            for batch in [1i64, 32] {
+                let x = input(batch);
+                group.throughput(Throughput::Elements(batch as u64));
+                group.measurement_time(Duration::from_secs(if batch == 1 { 5 } else { 20 }));
+                let id = format!("{}-{}", arch.as_str(), backbone.as_str());
+                group.bench_with_input(BenchmarkId::new(id, batch), &x, |b, x| {
+                    b.iter(|| tch::no_grad(|| net.forward_t(x, false)).size())
+                });
+            }
+        }
+    }
+    group.finish();
+}
+
+fn pipeline(c: &mut Criterion) {
+    let config = ModelConfig::new(Arch::Multimodal, Backbone::Tiny);
+    let rgb = image::RgbImage::from_fn(640, 480, |x, y| image::Rgb([x as u8, y as u8, 90]));
+    let depth = simgrasp::DepthImage::from_vec(
+        640,
+        480,
+        (0..640 * 480)
+            .map(|i| 0.6 + (i % 97) as f32 * 1e-3)
+            .collect(),
+    )
+    .expect("sizes agree");
+    let frame = CropFrame::centred(640, 480, &config);
+    c.bench_function("input_planes/640x480-to-224", |b| {
+        b.iter(|| input_planes(&rgb, &depth, &frame).len())
+    });
+}
+
+fn training_step(c: &mut Criterion) {
+    simgrasp::torch::init();
+    let mut group = c.benchmark_group("train_step");
+    group.sample_size(10);
+    group.warm_up_time(Duration::from_secs(1));
+    group.measurement_time(Duration::from_secs(30));
+    for backbone in [Backbone::Tiny, Backbone::Resnet50] {
+        let vs = VarStore::new(Device::Cpu);
+        let net = GraspNet::new(&vs.root(), ModelConfig::new(Arch::Multimodal, backbone));
+        let params = vs
+            .variables()
+            .into_iter()
+            .filter(|(_, t)| t.requires_grad())
+            .collect();
+        let mut sgd = Sgd::new(params, 1e-4, 0.9, 1e-6);
+        let x = input(32);
+        let y = Tensor::rand([32, 6], (Kind::Float, Device::Cpu));
+        group.throughput(Throughput::Elements(32));
+        group.bench_function(format!("multimodal-{}/32", backbone.as_str()), |b| {
+            b.iter(|| {
+                let loss = net.forward_t(&x, true).mse_loss(&y, Reduction::Mean);
+                sgd.zero_grad();
+                loss.backward();
+                sgd.step();
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, pipeline, forward, training_step);
+criterion_main!(benches);

@@ -1,0 +1,305 @@
+//! The learned predictors from the command line: `train` writes a checkpoint that `cornell-eval
+//! --model` scores on its held-out fold, `cornell-eval --train` cross-validates, `predict` draws,
+//! `trial` and `batch` run a checkpoint, and bad input exits 2 naming what is wrong.
+
+mod common;
+
+use common::{bundled_samples, scenes_dir};
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn simgrasp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_simgrasp"))
+        .args(args)
+        .env("RUST_LOG", "warn")
+        .output()
+        .expect("the simgrasp binary runs")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn path(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const QUICK: &[&str] = &[
+    "--backbone",
+    "tiny",
+    "--epochs",
+    "1",
+    "--finetune-epochs",
+    "1",
+    "--batch",
+    "2",
+    "--lr",
+    "0.01",
+    "--device",
+    "cpu",
+];
+
+#[test]
+fn train_then_score_predict_and_grasp_with_the_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let ckpt = dir.path().join("ckpt");
+    let samples = bundled_samples();
+    let mut args = vec![
+        "train",
+        "--dataset",
+        path(&samples),
+        "--out",
+        path(&ckpt),
+        "--folds",
+        "2",
+        "--fold",
+        "1",
+        "--seed",
+        "3",
+    ];
+    args.extend_from_slice(QUICK);
+    let out = simgrasp(&args);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    assert!(stdout.contains("epoch   2 stage 2"), "{stdout}");
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(ckpt.join("checkpoint.json")).unwrap())
+            .unwrap();
+    assert_eq!(meta["state"]["epochs_done"], 2);
+    assert_eq!(meta["training"]["fold"], 1);
+    assert_eq!(meta["model"]["backbone"], "tiny");
+    // Running it again resumes: nothing left to do, the checkpoint stays as it was.
+    let before = std::fs::read(ckpt.join("checkpoint.safetensors")).unwrap();
+    let again = simgrasp(&args);
+    assert!(again.status.success());
+    assert_eq!(
+        std::fs::read(ckpt.join("checkpoint.safetensors")).unwrap(),
+        before
+    );
+
+    // cornell-eval --model scores the held-out fold recorded in it (the flags' folds are ignored).
+    let json = dir.path().join("report.json");
+    let out = simgrasp(&[
+        "cornell-eval",
+        "--dataset",
+        path(&samples),
+        "--model",
+        path(&ckpt),
+        "--folds",
+        "5",
+        "--json",
+        path(&json),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(report["fold_count"], 2);
+    assert_eq!(report["seed"], 3);
+    let scored = report["images_scored"].as_u64().unwrap();
+    assert!((1..4).contains(&scored), "{scored} images scored");
+    assert!(
+        report["images"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|i| i["fold"] == 1)
+    );
+    assert!(report["fps"].as_f64().unwrap() > 0.0);
+    let all = simgrasp(&[
+        "cornell-eval",
+        "--dataset",
+        path(&samples),
+        "--model",
+        path(&ckpt),
+        "--all-images",
+        "--json",
+        path(&json),
+    ]);
+    assert!(all.status.success(), "{}", text(&all.stderr));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(report["images_scored"], 4);
+
+    // predict prints a rectangle and draws it.
+    let overlay = dir.path().join("pred.png");
+    let out = simgrasp(&[
+        "predict",
+        "--model",
+        path(&ckpt),
+        "--rgb",
+        path(&samples.join("01/pcd0100r.png")),
+        "--depth",
+        path(&samples.join("01/pcd0100d.tiff")),
+        "--overlay",
+        path(&overlay),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stdout).contains("   1  "),
+        "{}",
+        text(&out.stdout)
+    );
+    let picture = image::open(&overlay).unwrap();
+    assert_eq!((picture.width(), picture.height()), (640, 480));
+
+    // The closed loop and a batch take the checkpoint folder as --model.
+    let out = simgrasp(&[
+        "trial",
+        "--scene",
+        path(&scenes_dir().join("box.ron")),
+        "--model",
+        path(&ckpt),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stdout).contains("multimodal-tiny"),
+        "{}",
+        text(&out.stdout)
+    );
+    let results = dir.path().join("batch.jsonl");
+    let out = simgrasp(&[
+        "batch",
+        "--scenes",
+        path(&scenes_dir()),
+        "--trials-per-scene",
+        "1",
+        "--model",
+        path(&ckpt),
+        "--results",
+        path(&results),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_eq!(
+        std::fs::read_to_string(&results).unwrap().lines().count(),
+        10
+    );
+}
+
+#[test]
+fn cornell_eval_train_cross_validates_every_fold() {
+    let dir = tempfile::tempdir().unwrap();
+    let checkpoints = dir.path().join("ck");
+    let json = dir.path().join("report.json");
+    let samples = bundled_samples();
+    let mut args = vec![
+        "cornell-eval",
+        "--dataset",
+        path(&samples),
+        "--train",
+        "--arch",
+        "unimodal-rgd",
+        "--folds",
+        "2",
+        "--checkpoints",
+        path(&checkpoints),
+        "--json",
+        path(&json),
+    ];
+    args.extend_from_slice(QUICK);
+    let out = simgrasp(&args);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(report["images_scored"], 4);
+    assert_eq!(report["folds"].as_array().unwrap().len(), 2);
+    assert!(report["fold_accuracy_mean"].is_number());
+    assert!(report["fps"].as_f64().unwrap() > 0.0);
+    assert!(
+        report["predictor"]
+            .as_str()
+            .unwrap()
+            .contains("unimodal-rgd-tiny")
+    );
+    for k in 0..2 {
+        assert!(
+            checkpoints
+                .join(format!("fold-{k}/checkpoint.safetensors"))
+                .is_file()
+        );
+    }
+    assert!(text(&out.stdout).contains("fold accuracy"));
+}
+
+fn assert_bad_input(args: &[&str], needles: &[&str]) {
+    let out = simgrasp(args);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{args:?}: {}",
+        text(&out.stderr)
+    );
+    let err = text(&out.stderr);
+    for needle in needles {
+        assert!(err.contains(needle), "{needle:?} not in: {err}");
+    }
+}
+
+#[test]
+fn bad_training_and_model_input_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let samples = bundled_samples();
+    let ckpt = dir.path().join("ckpt");
+    let mut args = vec![
+        "train",
+        "--dataset",
+        path(&samples),
+        "--out",
+        path(&ckpt),
+        "--folds",
+        "2",
+        "--fold",
+        "2",
+    ];
+    args.extend_from_slice(QUICK);
+    assert_bad_input(&args, &["fold", "0 to 1"]);
+    let weights = dir.path().join("weights.safetensors");
+    std::fs::write(&weights, b"not a safetensors file").unwrap();
+    let mut args = vec![
+        "train",
+        "--dataset",
+        path(&samples),
+        "--out",
+        path(&ckpt),
+        "--folds",
+        "2",
+        "--backbone-weights",
+        path(&weights),
+    ];
+    args.extend_from_slice(QUICK);
+    assert_bad_input(&args, &["weights.safetensors", "safetensors"]);
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    assert_bad_input(
+        &[
+            "cornell-eval",
+            "--dataset",
+            path(&samples),
+            "--model",
+            path(&empty),
+        ],
+        &["empty", "not a checkpoint folder"],
+    );
+    assert_bad_input(
+        &[
+            "predict",
+            "--model",
+            path(&empty),
+            "--rgb",
+            "x.png",
+            "--depth",
+            "x.tiff",
+        ],
+        &["not a checkpoint folder"],
+    );
+    assert_bad_input(
+        &[
+            "cornell-eval",
+            "--dataset",
+            path(&samples),
+            "--model",
+            path(&empty),
+            "--train",
+        ],
+        &["cannot be used with"],
+    );
+}
