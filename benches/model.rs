@@ -69,7 +69,8 @@ fn training_step(c: &mut Criterion) {
     group.measurement_time(Duration::from_secs(30));
     for backbone in [Backbone::Tiny, Backbone::Resnet50] {
         let vs = VarStore::new(Device::Cpu);
-        let net = GraspNet::new(&vs.root(), ModelConfig::new(Arch::Multimodal, backbone));
+        let config = ModelConfig::new(Arch::Multimodal, backbone);
+        let net = GraspNet::new(&vs.root(), config);
         let params = vs
             .variables()
             .into_iter()
@@ -77,7 +78,7 @@ fn training_step(c: &mut Criterion) {
             .collect();
         let mut sgd = Sgd::new(params, 1e-4, 0.9, 1e-6);
         let x = input(32);
-        let y = Tensor::rand([32, 6], (Kind::Float, Device::Cpu));
+        let y = Tensor::rand([32, config.outputs()], (Kind::Float, Device::Cpu));
         group.throughput(Throughput::Elements(32));
         group.bench_function(format!("multimodal-{}/32", backbone.as_str()), |b| {
             b.iter(|| {

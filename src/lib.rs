@@ -43,6 +43,7 @@ pub mod rng;
 pub mod scene;
 pub mod sim;
 pub mod snapshot;
+pub mod synth;
 #[cfg(feature = "torch")]
 pub mod torch;
 

@@ -72,6 +72,14 @@ enum Command {
     /// draw them.
     #[cfg(feature = "torch")]
     Predict(learn::PredictArgs),
+    /// Make physics-labelled grasp data in the Cornell layout from randomised scenes.
+    ///
+    /// Each image: a scene of the library with its objects moved, turned, recoloured and their
+    /// friction and mass varied, and the camera moved (ranges in the README); rendered; candidate
+    /// rectangles (antipodal from the depth, plus random ones) each tried in physics: lifted =
+    /// cpos, else cneg. Writes folders of 100 (pcdNNNNr.png, d.tiff, cpos.txt, cneg.txt,
+    /// camera.json), z.txt (object id = library scene) and synth.jsonl (resumes a killed run).
+    Synth(SynthArgs),
     /// Combine the results files of several shards into one report.
     Merge(MergeArgs),
     /// Show the build, libtorch and device information.
@@ -340,6 +348,75 @@ struct BatchArgs {
 }
 
 #[derive(clap::Args)]
+struct SynthArgs {
+    /// The scene library: a folder of *.ron scene files.
+    #[arg(long, value_name = "DIR")]
+    scenes: PathBuf,
+    /// Images to write (exactly; ids pcd0100 onwards).
+    #[arg(long, value_name = "N")]
+    images: usize,
+    /// Candidate rectangles tried per image (70% antipodal, 30% random).
+    #[arg(long, default_value_t = 20)]
+    candidates: usize,
+    /// The output folder (Cornell layout); an existing one resumes.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// The seed of every random choice.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "J")]
+    jobs: Option<usize>,
+}
+
+fn synth_command(args: SynthArgs) -> Result<()> {
+    use simgrasp::synth::{SynthConfig, run_synth};
+    let library = simgrasp::scene::load_scene_dir(&args.scenes)?;
+    let grippers = library
+        .iter()
+        .map(|s| simgrasp::sim::GripperModel::load(&s.gripper_urdf))
+        .collect::<simgrasp::Result<Vec<_>>>()?;
+    let config = SynthConfig {
+        images: args.images,
+        candidates: args.candidates,
+        seed: args.seed,
+        library: library.iter().map(|s| s.scene.name.clone()).collect(),
+    };
+    let bar = progress_bar(args.images, "synth");
+    let run = || {
+        run_synth(
+            &library,
+            &grippers,
+            &args.out,
+            &config,
+            &simgrasp::grasp::ProjectionConfig::default(),
+            &|| bar.inc(1),
+        )
+    };
+    let summary = match args.jobs {
+        Some(j) => rayon::ThreadPoolBuilder::new()
+            .num_threads(j.max(1))
+            .build()
+            .context("starting the worker threads")?
+            .install(run)?,
+        None => run()?,
+    };
+    bar.finish_and_clear();
+    println!(
+        "{} images in {} ({} made now in {:.1} s: {:.1} images/min); {:.1} candidates tried per image, {:.1}% lifted; {} draws redrawn for want of a positive",
+        summary.images,
+        args.out.display(),
+        summary.made,
+        summary.seconds,
+        summary.images_per_minute,
+        summary.tried_per_image,
+        100.0 * summary.positive_fraction,
+        summary.redrawn
+    );
+    Ok(())
+}
+
+#[derive(clap::Args)]
 struct MergeArgs {
     /// Results files (JSONL) of the shards.
     #[arg(required = true, value_name = "RESULTS")]
@@ -398,23 +475,7 @@ fn report_batch(records: &[simgrasp::batch::TrialRecord], args: &ReportArgs) -> 
 fn batch_command(args: BatchArgs) -> Result<bool> {
     use simgrasp::batch::{BatchConfig, PerturbPolicy, plan, run_batch};
     let policy: PerturbPolicy = args.perturb.parse()?;
-    let mut paths: Vec<PathBuf> = std::fs::read_dir(&args.scenes)
-        .map_err(|e| simgrasp::Error::io(&args.scenes, e))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
-        .collect();
-    paths.sort();
-    if paths.is_empty() {
-        return Err(simgrasp::Error::dataset(
-            &args.scenes,
-            "no scene files (*.ron) in this folder",
-        )
-        .into());
-    }
-    let scenes = paths
-        .iter()
-        .map(|p| simgrasp::scene::load_scene(p))
-        .collect::<simgrasp::Result<Vec<_>>>()?;
+    let scenes = simgrasp::scene::load_scene_dir(&args.scenes)?;
     let grippers = scenes
         .iter()
         .map(|s| simgrasp::sim::GripperModel::load(&s.gripper_urdf))
@@ -899,6 +960,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render_command(args, process_start).map(|()| false),
         Command::Batch(args) => batch_command(args),
         Command::Merge(args) => merge_command(args),
+        Command::Synth(args) => synth_command(args).map(|()| false),
         #[cfg(feature = "torch")]
         Command::Train(args) => learn::train_command(args).map(|()| false),
         #[cfg(feature = "torch")]

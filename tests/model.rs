@@ -87,7 +87,7 @@ fn a_tiny_network_overfits_eight_samples() {
     }
     assert_eq!(planes.len(), 8);
     let x = stack(&planes, 224);
-    let y = Tensor::from_slice(&targets).view([8, 6]);
+    let y = Tensor::from_slice(&targets).view([8, config.encoding.outputs()]);
     let vs = VarStore::new(Device::Cpu);
     let net = GraspNet::new(&vs.root(), config);
     let params = vs

@@ -71,7 +71,7 @@ pub struct RecipeArgs {
     #[arg(long, value_enum, default_value = "resnet50")]
     pub backbone: BackboneArg,
     /// How rectangles are regressed.
-    #[arg(long, value_enum, default_value = "sin-cos")]
+    #[arg(long, value_enum, default_value = "angle")]
     pub encoding: EncodingArg,
     /// Stage-1 epochs (backbones frozen when pretrained weights are given). Default: 50
     /// multi-modal, 30 uni-modal.

@@ -119,7 +119,7 @@ impl ModelConfig {
         Self {
             arch,
             backbone,
-            encoding: Encoding::SinCos,
+            encoding: Encoding::Angle,
             input_px: 224,
             crop_fraction: 2.0 / 3.0,
             hidden: 512,

@@ -427,3 +427,17 @@ mod tests {
         assert!(!is_snake_case("with-dash"));
     }
 }
+
+/// Every scene file (`*.ron`) of a folder, sorted by file name, loaded and checked.
+pub fn load_scene_dir(dir: &Path) -> Result<Vec<LoadedScene>> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| Error::io(dir, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+        .collect();
+    paths.sort();
+    if paths.is_empty() {
+        return Err(Error::dataset(dir, "no scene files (*.ron) in this folder"));
+    }
+    paths.iter().map(|p| load_scene(p)).collect()
+}

@@ -4,7 +4,7 @@
 mod load;
 mod schema;
 
-pub use load::{LoadedScene, check_scene, is_snake_case, load_scene, parse_scene};
+pub use load::{LoadedScene, check_scene, is_snake_case, load_scene, load_scene_dir, parse_scene};
 pub use schema::{
     CameraPose, CameraSpec, GraspSpec, GripperSpec, Object, PoseSpec, ReferenceGrasp, Scene, Shape,
     Table, TrialConfig,

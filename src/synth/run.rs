@@ -1,0 +1,362 @@
+//! `simgrasp synth`: physics-labelled images in the Cornell layout.
+//!
+//! For image id `100 + i` (i = 0..N): a randomised scene (see [`super::randomise`]) from the
+//! image's seed, settled and rendered from its camera; candidate rectangles from the depth (see
+//! [`super::candidates`]); each projected to a 7-D pose and tried in physics (a fresh copy of the
+//! settled scene each, the rectangle as its label file will give it back). Lifted = positive, anything else = negative; a candidate that cannot be
+//! projected is not tried and not written (counted). An image where no candidate lifted is drawn
+//! again with the next seed (up to 20 times, counted), so every image written has a positive.
+//!
+//! Written, in folders of 100 (`01` holds ids 100-199): `pcdNNNNr.png`, `pcdNNNNd.tiff`
+//! (camera-frame Z, metres, NaN = no reading), `pcdNNNNcpos.txt`, `pcdNNNNcneg.txt` (candidate
+//! order: antipodal first), `pcdNNNNcamera.json`; at the top, `synth.json` (the settings),
+//! `synth.jsonl` (one line per finished image: its seed, scene and counts; what resuming reads) and
+//! `z.txt` (`image_id object_id scene`: one object id per library scene, so object-wise folds keep
+//! a scene's images together). Images are made in parallel; each depends only on its id and the
+//! seed, so the set is the same for any thread count, and a killed run resumes where it stopped.
+
+use super::candidates::{candidates, object_mask};
+use super::randomise::randomised_scene;
+use crate::closed_loop::render_settled;
+use crate::cornell::{format_rectangles, parse_rectangles, write_rectangles};
+use crate::depth_tiff::write_depth_tiff;
+use crate::error::{Error, Result};
+use crate::fsutil::{create_dir_all, write_atomic, write_png};
+use crate::grasp::{Grasp5, ProjectionConfig, project};
+use crate::render::{ClipRange, camera_json};
+use crate::rgbd::Rgbd;
+use crate::rng::SplitMix64;
+use crate::scene::LoadedScene;
+use crate::sim::{GripperModel, Trial};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// Draws per image before giving up on it.
+pub const MAX_DRAWS: usize = 20;
+/// The first image id (Cornell's numbering starts at pcd0100).
+pub const FIRST_ID: u32 = 100;
+
+/// Settings of a synth run (`synth.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SynthConfig {
+    /// Images to write.
+    pub images: usize,
+    /// Candidates tried per image.
+    pub candidates: usize,
+    /// The seed.
+    pub seed: u64,
+    /// The library's scene names, in order.
+    pub library: Vec<String>,
+}
+
+/// One finished image (a line of `synth.jsonl`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SynthRecord {
+    /// Its id (`pcdNNNN`).
+    pub id: u32,
+    /// The seed of the draw that was kept (rebuild its scene with [`image_scene`]).
+    pub seed: u64,
+    /// The library scene it came from.
+    pub scene: String,
+    /// Its object id (the scene's index in the library).
+    pub object_id: usize,
+    /// Draws discarded because no candidate lifted.
+    pub redrawn: usize,
+    /// Candidates tried (projected and run in physics).
+    pub tried: usize,
+    /// Candidates that could not be projected (not tried, not written).
+    pub unprojected: usize,
+    /// Positive rectangles written.
+    pub positives: usize,
+    /// Negative rectangles written.
+    pub negatives: usize,
+}
+
+/// A labelled image.
+pub struct LabelledImage {
+    /// What the camera saw.
+    pub rgbd: Rgbd,
+    /// Rectangles that lifted the object.
+    pub positives: Vec<Grasp5>,
+    /// Rectangles that did not.
+    pub negatives: Vec<Grasp5>,
+    /// Candidates that could not be projected.
+    pub unprojected: usize,
+    /// The library scene's index.
+    pub scene_index: usize,
+    /// The randomised scene.
+    pub scene: LoadedScene,
+}
+
+/// The seed of draw `draw` of image `id`.
+pub fn draw_seed(seed: u64, id: u32, draw: usize) -> u64 {
+    SplitMix64::new(
+        seed ^ u64::from(id).wrapping_mul(0xA24B_AED4_963E_E407)
+            ^ (draw as u64 + 1).wrapping_mul(0x9FB2_1C65_1E98_DF25),
+    )
+    .next_u64()
+}
+
+/// The randomised scene of a draw: the scene an image's labels were tried in.
+pub fn image_scene(library: &[LoadedScene], draw_seed: u64) -> Result<(usize, LoadedScene)> {
+    randomised_scene(library, draw_seed)
+}
+
+/// Renders and labels one draw.
+pub fn label_draw(
+    library: &[LoadedScene],
+    grippers: &[GripperModel],
+    draw_seed: u64,
+    candidate_count: usize,
+    projection: &ProjectionConfig,
+) -> Result<LabelledImage> {
+    let (scene_index, scene) = image_scene(library, draw_seed)?;
+    let gripper = &grippers[scene_index];
+    let rgbd = render_settled(&scene)?;
+    let mask = object_mask(&rgbd, scene.scene.table.height_m);
+    let mut rng = SplitMix64::new(draw_seed ^ 0x5EED_CA4D_1DA7_E5u64);
+    let trial = Trial::new(&scene, gripper);
+    let range = (gripper.min_opening_m(), gripper.max_opening_m());
+    let mut positives = Vec::new();
+    let mut negatives = Vec::new();
+    let mut unprojected = 0;
+    for rect in candidates(&rgbd, &mask, candidate_count, &mut rng) {
+        // Tried as it will read back from the label file (3 decimals), so a re-try of the file's
+        // rectangle is the same trial bit for bit.
+        let Some(rect) = as_written(&rect) else {
+            unprojected += 1;
+            continue;
+        };
+        match project(&rect, &rgbd, projection, range) {
+            Ok(pose) => {
+                if trial.run(&pose, None)?.success {
+                    positives.push(rect);
+                } else {
+                    negatives.push(rect);
+                }
+            }
+            Err(_) => unprojected += 1,
+        }
+    }
+    Ok(LabelledImage {
+        rgbd,
+        positives,
+        negatives,
+        unprojected,
+        scene_index,
+        scene,
+    })
+}
+
+/// A rectangle as the label file gives it back.
+pub fn as_written(rect: &Grasp5) -> Option<Grasp5> {
+    parse_rectangles(&format_rectangles(&[*rect]), Path::new("candidate"))
+        .ok()
+        .and_then(|f| f.rectangles.first().copied())
+}
+
+/// The file stem and folder of an id.
+pub fn image_location(out_dir: &Path, id: u32) -> (PathBuf, String) {
+    (
+        out_dir.join(format!("{:02}", id / 100)),
+        format!("pcd{id:04}"),
+    )
+}
+
+fn write_image(out_dir: &Path, id: u32, image: &LabelledImage) -> Result<()> {
+    let (dir, name) = image_location(out_dir, id);
+    create_dir_all(&dir)?;
+    write_png(&dir.join(format!("{name}r.png")), &image.rgbd.rgb)?;
+    write_depth_tiff(&dir.join(format!("{name}d.tiff")), &image.rgbd.depth)?;
+    write_rectangles(&dir.join(format!("{name}cpos.txt")), &image.positives)?;
+    write_rectangles(&dir.join(format!("{name}cneg.txt")), &image.negatives)?;
+    let clip = ClipRange {
+        near_m: image.scene.scene.camera.near_m,
+        far_m: image.scene.scene.camera.far_m,
+    };
+    if let Some(camera) = camera_json(&image.rgbd, clip) {
+        let json = serde_json::to_string_pretty(&camera)
+            .map_err(|e| Error::invalid("camera", e.to_string()))?;
+        write_atomic(&dir.join(format!("{name}camera.json")), json.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// Reads `synth.jsonl` (missing = empty); a half-written last line is cut off.
+pub fn read_manifest(path: &Path) -> Result<Vec<SynthRecord>> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(Error::io(path, e)),
+    };
+    let complete = &text[..text.rfind('\n').map_or(0, |i| i + 1)];
+    if complete.len() != text.len() {
+        std::fs::write(path, complete).map_err(|e| Error::io(path, e))?;
+    }
+    complete
+        .lines()
+        .enumerate()
+        .map(|(i, line)| {
+            serde_json::from_str(line)
+                .map_err(|e| Error::parse(path, i + 1, format!("not a synth record: {e}")))
+        })
+        .collect()
+}
+
+/// What a run did.
+#[derive(Debug, Clone, Serialize)]
+pub struct SynthSummary {
+    /// Images in the set now.
+    pub images: usize,
+    /// Images made by this run.
+    pub made: usize,
+    /// Draws discarded (no candidate lifted), over the whole set.
+    pub redrawn: usize,
+    /// Candidates tried per image, mean over the set.
+    pub tried_per_image: f64,
+    /// Fraction of tried candidates that lifted.
+    pub positive_fraction: f64,
+    /// Wall time of this run, seconds.
+    pub seconds: f64,
+    /// Images per minute in this run.
+    pub images_per_minute: f64,
+}
+
+/// Makes (or completes) a synth set in `out_dir`; `on_image` is called as each image is written.
+pub fn run_synth(
+    library: &[LoadedScene],
+    grippers: &[GripperModel],
+    out_dir: &Path,
+    config: &SynthConfig,
+    projection: &ProjectionConfig,
+    on_image: &(dyn Fn() + Sync),
+) -> Result<SynthSummary> {
+    if config.images == 0 || config.images > (10_000 - FIRST_ID) as usize {
+        return Err(Error::invalid(
+            "images",
+            format!(
+                "must be 1 to {} (4-digit Cornell ids from pcd0100)",
+                10_000 - FIRST_ID
+            ),
+        ));
+    }
+    if config.candidates == 0 {
+        return Err(Error::invalid("candidates", "must be at least 1"));
+    }
+    create_dir_all(out_dir)?;
+    let settings_path = out_dir.join("synth.json");
+    if settings_path.is_file() {
+        let text =
+            std::fs::read_to_string(&settings_path).map_err(|e| Error::io(&settings_path, e))?;
+        let old: SynthConfig = serde_json::from_str(&text)
+            .map_err(|e| Error::dataset(&settings_path, format!("not synth settings: {e}")))?;
+        let same = old.seed == config.seed
+            && old.candidates == config.candidates
+            && old.library == config.library;
+        if !same {
+            return Err(Error::dataset(
+                &settings_path,
+                "holds a set made with another seed, candidate count or scene library: choose another --out",
+            ));
+        }
+    }
+    let settings =
+        serde_json::to_string_pretty(config).map_err(|e| Error::invalid("synth", e.to_string()))?;
+    write_atomic(&settings_path, settings.as_bytes())?;
+    let manifest_path = out_dir.join("synth.jsonl");
+    let done = read_manifest(&manifest_path)?;
+    let last = FIRST_ID + config.images as u32;
+    if let Some(r) = done.iter().find(|r| r.id >= last) {
+        return Err(Error::dataset(
+            &manifest_path,
+            format!(
+                "already holds pcd{:04}, beyond --images {}",
+                r.id, config.images
+            ),
+        ));
+    }
+    let have: std::collections::HashSet<u32> = done.iter().map(|r| r.id).collect();
+    let todo: Vec<u32> = (FIRST_ID..last).filter(|id| !have.contains(id)).collect();
+    let manifest = Mutex::new(
+        std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&manifest_path)
+            .map_err(|e| Error::io(&manifest_path, e))?,
+    );
+    let start = Instant::now();
+    let projection = *projection;
+    let made: Vec<SynthRecord> = todo
+        .par_iter()
+        .map(|&id| {
+            let mut redrawn = 0;
+            for draw in 0..MAX_DRAWS {
+                let seed = draw_seed(config.seed, id, draw);
+                let image = label_draw(library, grippers, seed, config.candidates, &projection)?;
+                if image.positives.is_empty() {
+                    redrawn += 1;
+                    continue;
+                }
+                write_image(out_dir, id, &image)?;
+                let record = SynthRecord {
+                    id,
+                    seed,
+                    scene: library[image.scene_index].scene.name.clone(),
+                    object_id: image.scene_index,
+                    redrawn,
+                    tried: image.positives.len() + image.negatives.len(),
+                    unprojected: image.unprojected,
+                    positives: image.positives.len(),
+                    negatives: image.negatives.len(),
+                };
+                let line = serde_json::to_string(&record)
+                    .map_err(|e| Error::invalid("synth", e.to_string()))?;
+                let mut file = manifest.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                writeln!(file, "{line}")
+                    .and_then(|()| file.flush())
+                    .map_err(|e| Error::io(&manifest_path, e))?;
+                drop(file);
+                on_image();
+                return Ok(record);
+            }
+            Err(Error::dataset(
+                out_dir,
+                format!(
+                    "pcd{id:04}: no candidate lifted an object in {MAX_DRAWS} randomised scenes: the scene library may hold no graspable scene"
+                ),
+            ))
+        })
+        .collect::<Result<_>>()?;
+    let seconds = start.elapsed().as_secs_f64();
+    let mut all: BTreeMap<u32, SynthRecord> = done.into_iter().map(|r| (r.id, r)).collect();
+    for r in &made {
+        all.insert(r.id, r.clone());
+    }
+    let z: String = all
+        .values()
+        .map(|r| format!("{} {} {}\n", r.id, r.object_id, r.scene))
+        .collect();
+    write_atomic(&out_dir.join("z.txt"), z.as_bytes())?;
+    let tried: usize = all.values().map(|r| r.tried).sum();
+    let positives: usize = all.values().map(|r| r.positives).sum();
+    Ok(SynthSummary {
+        images: all.len(),
+        made: made.len(),
+        redrawn: all.values().map(|r| r.redrawn).sum(),
+        tried_per_image: tried as f64 / all.len().max(1) as f64,
+        positive_fraction: positives as f64 / tried.max(1) as f64,
+        seconds,
+        images_per_minute: if seconds > 0.0 {
+            made.len() as f64 * 60.0 / seconds
+        } else {
+            0.0
+        },
+    })
+}

@@ -1,0 +1,184 @@
+//! `simgrasp synth`: a tiny physics-labelled set is a Cornell dataset the loader reads back
+//! unchanged, its labels are honest (every cpos rectangle re-tried in physics lifts, every cneg
+//! does not), and it is the same for a seed whether made in one go, resumed, or on one thread.
+
+mod common;
+
+use common::scenes_dir;
+use simgrasp::closed_loop::render_settled;
+use simgrasp::cornell::Dataset;
+use simgrasp::grasp::{ProjectionConfig, project};
+use simgrasp::scene::load_scene_dir;
+use simgrasp::sim::{GripperModel, Trial};
+use simgrasp::synth::{SynthConfig, image_scene, read_manifest, run_synth};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+fn library() -> (Vec<simgrasp::scene::LoadedScene>, Vec<GripperModel>) {
+    let library = load_scene_dir(&scenes_dir()).unwrap();
+    let grippers = library
+        .iter()
+        .map(|s| GripperModel::load(&s.gripper_urdf).unwrap())
+        .collect();
+    (library, grippers)
+}
+
+fn config(library: &[simgrasp::scene::LoadedScene], images: usize) -> SynthConfig {
+    SynthConfig {
+        images,
+        candidates: 8,
+        seed: 11,
+        library: library.iter().map(|s| s.scene.name.clone()).collect(),
+    }
+}
+
+/// Every file of a set except the manifest (whose line order follows the threads), by path.
+fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.file_name().unwrap() != "synth.jsonl" {
+                let key = p.strip_prefix(dir).unwrap().display().to_string();
+                out.insert(key, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn a_tiny_set_reads_back_and_its_labels_are_honest() {
+    let (library, grippers) = library();
+    let dir = tempfile::tempdir().unwrap();
+    let config = config(&library, 3);
+    let projection = ProjectionConfig::default();
+    let summary = run_synth(
+        &library,
+        &grippers,
+        dir.path(),
+        &config,
+        &projection,
+        &|| {},
+    )
+    .unwrap();
+    assert_eq!((summary.images, summary.made), (3, 3));
+    let dataset = Dataset::open(dir.path()).unwrap();
+    assert_eq!(dataset.entries().len(), 3);
+    let records = read_manifest(&dir.path().join("synth.jsonl")).unwrap();
+    assert_eq!(records.len(), 3);
+    for entry in dataset.entries() {
+        let record = records.iter().find(|r| r.id == entry.id).unwrap();
+        assert_eq!(entry.positives.len(), record.positives);
+        assert_eq!(entry.negatives.len(), record.negatives);
+        assert!(
+            !entry.positives.is_empty(),
+            "{} has no positive",
+            entry.name
+        );
+        assert_eq!(entry.size_px, (640, 480));
+        assert!(entry.rgb_path.parent().unwrap().ends_with("01"));
+        assert!(
+            dir.path()
+                .join(format!("01/{}camera.json", entry.name))
+                .is_file()
+        );
+        // The object id is the library scene, so object-wise folds keep a scene together.
+        match dataset.objects() {
+            simgrasp::cornell::ObjectIds::Mapped { by_image, .. } => {
+                assert_eq!(by_image[&entry.id], record.object_id.to_string())
+            }
+            other => panic!("no object mapping read: {other:?}"),
+        }
+        // Re-try every label in its scene.
+        let (index, scene) = image_scene(&library, record.seed).unwrap();
+        assert_eq!(library[index].scene.name, record.scene);
+        let rgbd = render_settled(&scene).unwrap();
+        let read_back = Dataset::load_rgbd(entry).unwrap();
+        assert_eq!(read_back.rgb, rgbd.rgb, "{}: colour differs", entry.name);
+        let gripper = &grippers[index];
+        let trial = Trial::new(&scene, gripper);
+        let range = (gripper.min_opening_m(), gripper.max_opening_m());
+        for (rects, lifts) in [(&entry.positives, true), (&entry.negatives, false)] {
+            for r in rects {
+                let pose = project(r, &rgbd, &projection, range).unwrap();
+                let outcome = trial.run(&pose, None).unwrap();
+                assert_eq!(
+                    outcome.success, lifts,
+                    "{}: {r:?} -> {:?}",
+                    entry.name, outcome.outcome
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn synth_is_deterministic_and_resumes() {
+    let (library, grippers) = library();
+    let projection = ProjectionConfig::default();
+    let whole = tempfile::tempdir().unwrap();
+    run_synth(
+        &library,
+        &grippers,
+        whole.path(),
+        &config(&library, 3),
+        &projection,
+        &|| {},
+    )
+    .unwrap();
+    // Interrupted after two images, then run to the end, on one thread.
+    let resumed = tempfile::tempdir().unwrap();
+    run_synth(
+        &library,
+        &grippers,
+        resumed.path(),
+        &config(&library, 2),
+        &projection,
+        &|| {},
+    )
+    .unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let counted = std::sync::atomic::AtomicUsize::new(0);
+    let summary = pool
+        .install(|| {
+            run_synth(
+                &library,
+                &grippers,
+                resumed.path(),
+                &config(&library, 3),
+                &projection,
+                &|| {
+                    counted.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                },
+            )
+        })
+        .unwrap();
+    assert_eq!((summary.made, summary.images), (1, 3));
+    assert_eq!(counted.into_inner(), 1);
+    let (a, b) = (files(whole.path()), files(resumed.path()));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (name, bytes) in &a {
+        assert!(b[name] == *bytes, "{name} differs");
+    }
+    // Another seed in the same folder is refused.
+    let mut other = config(&library, 3);
+    other.seed = 12;
+    let err = run_synth(
+        &library,
+        &grippers,
+        resumed.path(),
+        &other,
+        &projection,
+        &|| {},
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("another seed"), "{err}");
+}
