@@ -414,20 +414,6 @@ impl LoadedScene {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn snake_case_names() {
-        assert!(is_snake_case("top_down_2"));
-        assert!(!is_snake_case("TopDown"));
-        assert!(!is_snake_case("2_fingers"));
-        assert!(!is_snake_case(""));
-        assert!(!is_snake_case("with-dash"));
-    }
-}
-
 /// Every scene file (`*.ron`) of a folder, sorted by file name, loaded and checked.
 pub fn load_scene_dir(dir: &Path) -> Result<Vec<LoadedScene>> {
     let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -440,4 +426,18 @@ pub fn load_scene_dir(dir: &Path) -> Result<Vec<LoadedScene>> {
         return Err(Error::dataset(dir, "no scene files (*.ron) in this folder"));
     }
     paths.iter().map(|p| load_scene(p)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn snake_case_names() {
+        assert!(is_snake_case("top_down_2"));
+        assert!(!is_snake_case("TopDown"));
+        assert!(!is_snake_case("2_fingers"));
+        assert!(!is_snake_case(""));
+        assert!(!is_snake_case("with-dash"));
+    }
 }

@@ -121,7 +121,7 @@ pub fn label_draw(
     let gripper = &grippers[scene_index];
     let rgbd = render_settled(&scene)?;
     let mask = object_mask(&rgbd, scene.scene.table.height_m);
-    let mut rng = SplitMix64::new(draw_seed ^ 0x5EED_CA4D_1DA7_E5u64);
+    let mut rng = SplitMix64::new(draw_seed ^ 0x005E_EDCA_4D1D_A7E5_u64);
     let trial = Trial::new(&scene, gripper);
     let range = (gripper.min_opening_m(), gripper.max_opening_m());
     let mut positives = Vec::new();
