@@ -23,6 +23,7 @@
 
 pub mod batch;
 pub mod camera;
+pub mod charts;
 pub mod closed_loop;
 pub mod cornell;
 pub mod depth_tiff;
@@ -30,6 +31,7 @@ pub mod error;
 pub mod eval;
 pub mod frames;
 pub mod fsutil;
+pub mod glyphs;
 pub mod grasp;
 pub mod mesh;
 #[cfg(feature = "torch")]

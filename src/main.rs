@@ -225,6 +225,11 @@ pub(crate) struct CornellEvalArgs {
     #[cfg(feature = "torch")]
     #[command(flatten)]
     recipe: learn::RecipeArgs,
+    /// On a set made by `simgrasp synth`: also try each image's top prediction in physics, in the
+    /// scene it was rendered from (this folder must be the scene library the set was made from),
+    /// and report both scores side by side with their 2 x 2 agreement table.
+    #[arg(long, value_name = "SCENES_DIR")]
+    physics: Option<PathBuf>,
     /// Score rectangles made elsewhere: PRED_DIR/**/pcdNNNNpred.txt, 4 lines of `x y` per
     /// rectangle (the cpos.txt format), best first. An image without a file counts as a miss.
     #[arg(long, value_name = "PRED_DIR")]
@@ -308,6 +313,9 @@ struct ReportArgs {
     /// A previous --json report: exit 1 when a scene is significantly worse than it.
     #[arg(long, value_name = "FILE")]
     baseline: Option<PathBuf>,
+    /// Draw the success rate by scene as a PNG, one bar per predictor in the results.
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -466,10 +474,42 @@ fn report_batch(records: &[simgrasp::batch::TrialRecord], args: &ReportArgs) -> 
     if let Some(path) = &args.markdown {
         write_text(path, &markdown)?;
     }
+    if let Some(path) = &args.plot {
+        simgrasp::fsutil::write_png(path, &success_chart(records))?;
+    }
     for r in &regressions {
         eprintln!("regression: {r}");
     }
     Ok(!regressions.is_empty())
+}
+
+/// Success rate by scene, one series per predictor in the records.
+fn success_chart(records: &[simgrasp::batch::TrialRecord]) -> image::RgbImage {
+    use std::collections::BTreeMap;
+    let mut predictors: Vec<String> = records.iter().map(|r| r.predictor.clone()).collect();
+    predictors.sort();
+    predictors.dedup();
+    let mut counts: BTreeMap<String, BTreeMap<String, (usize, usize)>> = BTreeMap::new();
+    for r in records {
+        let e = counts
+            .entry(r.scene.clone())
+            .or_default()
+            .entry(r.predictor.clone())
+            .or_default();
+        e.0 += 1;
+        e.1 += usize::from(r.success);
+    }
+    let groups: Vec<(String, Vec<Option<f64>>)> = counts
+        .into_iter()
+        .map(|(scene, by)| {
+            let values = predictors
+                .iter()
+                .map(|p| by.get(p).map(|&(n, k)| k as f64 / n as f64))
+                .collect();
+            (scene, values)
+        })
+        .collect();
+    simgrasp::charts::bar_chart("LIFT SUCCESS BY SCENE", &predictors, &groups)
 }
 
 fn batch_command(args: BatchArgs) -> Result<bool> {
@@ -901,7 +941,35 @@ fn cornell_eval_command(args: CornellEvalArgs) -> Result<()> {
         );
     }
     print!("{}", report.table());
-    let json = serde_json::to_string_pretty(&report).context("serialising the report")?;
+    let mut value = serde_json::to_value(&report).context("serialising the report")?;
+    if let Some(dir) = &args.out {
+        let folds: Vec<f64> = report.folds.iter().filter_map(|f| f.accuracy).collect();
+        let chart = simgrasp::charts::box_plot(
+            "ACCURACY PER FOLD",
+            &[(report.predictor.chars().take(16).collect(), folds)],
+        );
+        simgrasp::fsutil::write_png(&dir.join("folds.png"), &chart)?;
+    }
+    if let Some(scenes) = &args.physics {
+        let physics = physics_report(&report, &args.dataset, scenes)?;
+        if let Some(dir) = &args.out {
+            let chart = simgrasp::charts::agreement_chart("METRIC VS PHYSICS", &physics.agreement);
+            simgrasp::fsutil::write_png(&dir.join("agreement.png"), &chart)?;
+            let groups: Vec<(String, Vec<Option<f64>>)> = physics
+                .by_scene
+                .iter()
+                .map(|(s, n, k)| (s.clone(), vec![Some(*k as f64 / (*n).max(1) as f64)]))
+                .collect();
+            let chart = simgrasp::charts::bar_chart(
+                "LIFT SUCCESS BY SCENE",
+                std::slice::from_ref(&report.predictor),
+                &groups,
+            );
+            simgrasp::fsutil::write_png(&dir.join("lift_by_scene.png"), &chart)?;
+        }
+        value["physics"] = serde_json::to_value(&physics).context("serialising the report")?;
+    }
+    let json = serde_json::to_string_pretty(&value).context("serialising the report")?;
     if let Some(dir) = &args.out {
         write_atomic(&dir.join("report.json"), json.as_bytes())?;
         println!(
@@ -913,6 +981,39 @@ fn cornell_eval_command(args: CornellEvalArgs) -> Result<()> {
         write_atomic(path, json.as_bytes())?;
     }
     Ok(())
+}
+
+/// Tries the top predictions of a synth-set evaluation in physics and prints both scores.
+fn physics_report(
+    report: &simgrasp::eval::Report,
+    dataset: &std::path::Path,
+    scenes: &std::path::Path,
+) -> Result<simgrasp::eval::PhysicsReport> {
+    let library = simgrasp::scene::load_scene_dir(scenes)?;
+    let grippers = library
+        .iter()
+        .map(|s| simgrasp::sim::GripperModel::load(&s.gripper_urdf))
+        .collect::<simgrasp::Result<Vec<_>>>()?;
+    let physics = simgrasp::eval::physical_scores(
+        report,
+        dataset,
+        &library,
+        &grippers,
+        &simgrasp::grasp::ProjectionConfig::default(),
+    )?;
+    let pct = |v: Option<f64>| v.map_or_else(|| "-".into(), |v| format!("{:.1}%", 100.0 * v));
+    println!(
+        "physics: top prediction lifted the object in {} of {} images ({}); the two scores agree on {}",
+        physics.images.iter().filter(|s| s.lifted).count(),
+        physics.images.len(),
+        pct(physics.lift_rate),
+        pct(physics.agreement.agreement())
+    );
+    print!("{}", physics.agreement.markdown());
+    for (scene, n, lifted) in &physics.by_scene {
+        println!("  {scene:<14} {lifted:>3} of {n:>3} lifted");
+    }
+    Ok(physics)
 }
 
 fn info_command() -> Result<()> {

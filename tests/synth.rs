@@ -182,3 +182,88 @@ fn synth_is_deterministic_and_resumes() {
     .to_string();
     assert!(err.contains("another seed"), "{err}");
 }
+
+#[test]
+fn the_command_line_makes_a_set_and_scores_it_both_ways() {
+    let dir = tempfile::tempdir().unwrap();
+    let set = dir.path().join("set");
+    let out = dir.path().join("eval");
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_simgrasp"))
+            .args(args)
+            .env("RUST_LOG", "warn")
+            .output()
+            .unwrap()
+    };
+    let scenes = scenes_dir();
+    let made = run(&[
+        "synth",
+        "--scenes",
+        scenes.to_str().unwrap(),
+        "--images",
+        "2",
+        "--candidates",
+        "6",
+        "--out",
+        set.to_str().unwrap(),
+        "--seed",
+        "4",
+    ]);
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    assert!(String::from_utf8_lossy(&made.stdout).contains("2 images"));
+    let scored = run(&[
+        "cornell-eval",
+        "--dataset",
+        set.to_str().unwrap(),
+        "--split",
+        "object",
+        "--folds",
+        "2",
+        "--physics",
+        scenes.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&scored.stdout);
+    assert!(
+        scored.status.success(),
+        "{}",
+        String::from_utf8_lossy(&scored.stderr)
+    );
+    assert!(
+        stdout.contains("| rectangle metric | lifted | not lifted |"),
+        "{stdout}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let a = &report["physics"]["agreement"];
+    let total: u64 = [
+        "hit_lifted",
+        "hit_not_lifted",
+        "miss_lifted",
+        "miss_not_lifted",
+    ]
+    .iter()
+    .map(|k| a[k].as_u64().unwrap())
+    .sum();
+    assert_eq!(total, 2);
+    for png in ["agreement.png", "lift_by_scene.png", "folds.png"] {
+        assert!(image::open(out.join(png)).is_ok(), "{png}");
+    }
+    // A set scored against the wrong library is refused with the scene names.
+    let other = dir.path().join("lib");
+    std::fs::create_dir(&other).unwrap();
+    std::fs::copy(scenes.join("box.ron"), other.join("box.ron")).unwrap();
+    let wrong = run(&[
+        "cornell-eval",
+        "--dataset",
+        set.to_str().unwrap(),
+        "--physics",
+        other.to_str().unwrap(),
+    ]);
+    assert_ne!(wrong.status.code(), Some(0));
+}

@@ -99,9 +99,21 @@ pub struct RecipeArgs {
     /// Training augmentation: the largest shift of a crop, as a fraction of its side.
     #[arg(long, default_value_t = 0.1, value_name = "FRACTION")]
     pub shift: f64,
+    /// Which positive an image trains on in a step: random (the paper's), or the one nearest the
+    /// network's current output (it then settles on one grasp instead of their average).
+    #[arg(long, value_enum, default_value = "random")]
+    pub positive: PositiveArg,
     /// Where to run.
     #[arg(long, value_enum, default_value = "auto")]
     pub device: DeviceArg,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum PositiveArg {
+    /// Uniform among the positives inside the crop.
+    Random,
+    /// The positive nearest the network's current output.
+    Nearest,
 }
 
 impl RecipeArgs {
@@ -151,6 +163,10 @@ impl RecipeArgs {
         config.seed = seed;
         config.device = self.device.into();
         config.backbone_weights = self.backbone_weights.clone();
+        config.positive = match self.positive {
+            PositiveArg::Random => simgrasp::model::PositiveRule::Random,
+            PositiveArg::Nearest => simgrasp::model::PositiveRule::Nearest,
+        };
         config.augment = simgrasp::model::Augment {
             rotation_deg: self.rotate_deg,
             shift: self.shift,
@@ -181,6 +197,10 @@ pub struct TrainArgs {
     /// The seed of the folds, initialisation, augmentation and dropout.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Leave the optimiser's momentum out of the final checkpoint (half the size, for shipping;
+    /// training it further restarts the momentum from zero).
+    #[arg(long)]
+    pub slim: bool,
 }
 
 /// Trains one checkpoint with a progress bar; returns its record.
@@ -246,13 +266,14 @@ pub fn train_one(
 
 pub fn train_command(args: TrainArgs) -> Result<()> {
     let dataset = Dataset::open(&args.dataset)?;
-    let config = args.recipe.config(
+    let mut config = args.recipe.config(
         args.split.into(),
         args.folds as usize,
         args.fold as usize,
         args.seed,
         args.out.clone(),
     );
+    config.slim = args.slim;
     let meta = train_one(&dataset, &config, &format!("fold {}", args.fold))?;
     let last = meta.state.history.last();
     println!(

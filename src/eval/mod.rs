@@ -2,11 +2,13 @@
 //! per cross-validation fold, with overlay pictures and a JSON report.
 
 mod overlay;
+mod physics;
 mod report;
 mod run;
 mod score;
 
 pub use overlay::{contact_sheet, draw_line, draw_rectangle, overlay};
+pub use physics::{Agreement, PhysicalScore, PhysicsReport, physical_scores};
 pub use report::{FoldReport, Report, fold_reports, mean_std};
 pub use run::{CornellEvalConfig, PredictionSource, cornell_eval};
 pub use score::{ImageScore, score_image};

@@ -188,6 +188,7 @@ mod tests {
             iou: Some(1.0),
             angle_diff_deg: Some(0.0),
             predictions: 1,
+            top: None,
         }];
         let folds = fold_reports(&scores, 3);
         assert_eq!(folds[0].accuracy, None);

@@ -318,6 +318,7 @@ mod tests {
                 iou: None,
                 angle_diff_deg: None,
                 predictions: 1,
+                top: None,
             })
             .collect()
     }

@@ -20,6 +20,8 @@ pub struct ImageScore {
     pub angle_diff_deg: Option<f64>,
     /// How many predictions the image had (before the top-K cut).
     pub predictions: usize,
+    /// The top prediction, if any.
+    pub top: Option<Grasp5>,
 }
 
 /// Scores `predictions` (best first) against `positives`, counting the first `top_k`.
@@ -42,6 +44,7 @@ pub fn score_image(
         iou: top.map(|m| m.jaccard),
         angle_diff_deg: top.map(|m| m.angle_diff_deg),
         predictions: predictions.len(),
+        top: predictions.first().copied(),
     }
 }
 

@@ -54,6 +54,9 @@ pub struct TrainingRecord {
     pub weight_decay: f64,
     /// How training crops varied.
     pub augment: super::input::Augment,
+    /// Which positive an image trained on in a step (absent in the first checkpoints: random).
+    #[serde(default)]
+    pub positive: super::train::PositiveRule,
     /// The backbone-weights file, if one was loaded.
     pub backbone_weights: Option<String>,
     /// Whether stage 1 kept the backbones frozen (only with pretrained weights).

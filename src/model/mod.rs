@@ -24,5 +24,5 @@ pub use net::{GraspNet, IMAGENET_MEAN, IMAGENET_STD, good_probability};
 pub use predictor::NetPredictor;
 pub use resnet::ResNet;
 pub use sgd::Sgd;
-pub use train::{TrainConfig, TrainEvent, train};
+pub use train::{PositiveRule, TrainConfig, TrainEvent, train};
 pub use weights::{LoadedWeights, load_backbone_weights};

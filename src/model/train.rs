@@ -67,6 +67,11 @@ pub struct TrainConfig {
     pub device: DeviceRequest,
     /// How training crops vary.
     pub augment: Augment,
+    /// Which positive an image trains on in a step.
+    pub positive: PositiveRule,
+    /// Leave the optimiser's momentum out of the final checkpoint (half the size; training it
+    /// further then restarts the momentum from zero).
+    pub slim: bool,
     /// Pretrained backbone weights (torchvision layout, safetensors).
     pub backbone_weights: Option<PathBuf>,
     /// The checkpoint folder.
@@ -91,10 +96,26 @@ impl TrainConfig {
             seed: 0,
             device: DeviceRequest::Auto,
             augment: Augment::default(),
+            positive: PositiveRule::Random,
+            slim: false,
             backbone_weights: None,
             out_dir,
         }
     }
+}
+
+/// Which positive rectangle an image trains on in a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PositiveRule {
+    /// Uniform among the positives whose centre is inside the step's crop (among all when none
+    /// is): the paper's.
+    #[default]
+    Random,
+    /// Among the same positives, the one nearest (squared distance of the encodings) to what the
+    /// network outputs for the image in this step: the network settles on one of an image's
+    /// grasps instead of regressing to their average (a min-over-targets loss).
+    Nearest,
 }
 
 /// What training reports as it goes.
@@ -183,7 +204,14 @@ impl Data<'_> {
     }
 
     /// The input and target of one training item in `epoch`.
-    fn training_item(&self, epoch: usize, position: usize, item: Item) -> (Vec<f32>, Vec<f32>) {
+    /// The input of one training item in `epoch` and its candidate targets (one, except with
+    /// the `nearest` positive rule: every positive the rule may pick).
+    fn training_item(
+        &self,
+        epoch: usize,
+        position: usize,
+        item: Item,
+    ) -> (Vec<f32>, Vec<Vec<f32>>) {
         let sample = &self.samples[item.image];
         let mut rng = SplitMix64::new(derive(self.config.seed, epoch as u64, position as u64));
         let model = self.model();
@@ -206,14 +234,35 @@ impl Data<'_> {
             frame.centre_px.0 += (rng.unit_f64() * 2.0 - 1.0) * shift;
             frame.centre_px.1 += (rng.unit_f64() * 2.0 - 1.0) * shift;
             let planes = input_planes(&sample.rgb, &sample.depth, &frame);
-            return (planes, vec![f32::from(u8::from(item.good))]);
+            return (planes, vec![vec![f32::from(u8::from(item.good))]]);
         }
         let frame = CropFrame::augmented(w, h, model, &self.config.augment, &mut rng);
-        let target = choose_positive(&sample.positives, &frame, &mut rng)
-            .expect("training images have positives");
-        let local = frame.grasp_to_input(target);
+        let encode_local =
+            |g: &Grasp5| encode(&frame.grasp_to_input(g), model.encoding, model.input_px);
+        let targets = match self.config.positive {
+            PositiveRule::Random => {
+                let target = choose_positive(&sample.positives, &frame, &mut rng)
+                    .expect("training images have positives");
+                vec![encode_local(target)]
+            }
+            PositiveRule::Nearest => {
+                let inside: Vec<&Grasp5> = sample
+                    .positives
+                    .iter()
+                    .filter(|g| {
+                        let (u, v) = frame.to_input(g.x_px, g.y_px);
+                        frame.contains_input(u, v)
+                    })
+                    .collect();
+                if inside.is_empty() {
+                    sample.positives.iter().map(encode_local).collect()
+                } else {
+                    inside.into_iter().map(encode_local).collect()
+                }
+            }
+        };
         let planes = input_planes(&sample.rgb, &sample.depth, &frame);
-        (planes, encode(&local, model.encoding, model.input_px))
+        (planes, targets)
     }
 }
 
@@ -253,11 +302,12 @@ impl Run<'_> {
                 continue;
             }
             let data = &self.data;
-            let items: Vec<(Vec<f32>, Vec<f32>)> = chunk
+            let items: Vec<(Vec<f32>, Vec<Vec<f32>>)> = chunk
                 .par_iter()
                 .map(|&position| data.training_item(epoch, position, data.train[position]))
                 .collect();
-            let (planes, targets): (Vec<Vec<f32>>, Vec<Vec<f32>>) = items.into_iter().unzip();
+            let (planes, candidates): (Vec<Vec<f32>>, Vec<Vec<Vec<f32>>>) =
+                items.into_iter().unzip();
             let x = stack_planes(&planes, self.model().input_px, self.device);
             let output = if frozen {
                 let features = tch::no_grad(|| self.net.features_t(&x, false));
@@ -265,6 +315,20 @@ impl Run<'_> {
             } else {
                 self.net.forward_t(&x, true)
             };
+            // Each image's target: its one candidate, or the one nearest this step's output.
+            let now = rows(&output.detach())?;
+            let targets: Vec<Vec<f32>> = candidates
+                .into_iter()
+                .zip(&now)
+                .map(|(c, row)| {
+                    let distance = |t: &Vec<f32>| -> f32 {
+                        t.iter().zip(row).map(|(a, b)| (a - b) * (a - b)).sum()
+                    };
+                    c.into_iter()
+                        .min_by(|a, b| distance(a).total_cmp(&distance(b)))
+                        .expect("at least one candidate")
+                })
+                .collect();
             let loss = self.loss(&output, &targets);
             optimizer.zero_grad();
             loss.f_backward()?;
@@ -423,6 +487,7 @@ pub fn train(
         momentum: 0.9,
         weight_decay: 1e-6,
         augment: config.augment,
+        positive: config.positive,
         backbone_weights: config
             .backbone_weights
             .as_ref()
@@ -594,6 +659,10 @@ pub fn train(
         ));
     }
     meta.state = state;
+    if config.slim && meta.state.epochs_done == total {
+        // Also slims a checkpoint that had already finished.
+        save_checkpoint(&config.out_dir, &meta, &run.vs, &[])?;
+    }
     Ok(meta)
 }
 

@@ -1,0 +1,187 @@
+//! The two scores side by side on a synth set: each scored image's top prediction is tried in the
+//! physics scene the image was rendered from (rebuilt from its seed in `synth.jsonl`; rendering
+//! and physics are deterministic, so it is the very scene the predictor saw), next to its
+//! rectangle-metric hit; the 2 x 2 table says how often the two scores agree.
+
+use super::report::Report;
+use crate::closed_loop::render_settled;
+use crate::error::{Error, Result};
+use crate::grasp::{ProjectionConfig, project};
+use crate::outcome::OutcomeKind;
+use crate::scene::LoadedScene;
+use crate::sim::{GripperModel, Trial};
+use crate::synth::{image_scene, read_manifest};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// One image's two scores.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PhysicalScore {
+    /// The image's file stem.
+    pub id: String,
+    /// Its fold.
+    pub fold: usize,
+    /// The rectangle-metric hit of the top prediction.
+    pub hit: bool,
+    /// What the top prediction did in physics (`no_grasp`: no prediction, or not projectable).
+    pub outcome: OutcomeKind,
+    /// `outcome == success`.
+    pub lifted: bool,
+}
+
+/// How often the two scores agree, over the images tried.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Agreement {
+    /// Metric hit, lifted.
+    pub hit_lifted: usize,
+    /// Metric hit, not lifted (dropped, slipped, collided, ...).
+    pub hit_not_lifted: usize,
+    /// Metric miss, lifted.
+    pub miss_lifted: usize,
+    /// Metric miss, not lifted.
+    pub miss_not_lifted: usize,
+}
+
+impl Agreement {
+    /// Counts over `scores`.
+    pub fn of(scores: &[PhysicalScore]) -> Self {
+        let mut a = Self::default();
+        for s in scores {
+            match (s.hit, s.lifted) {
+                (true, true) => a.hit_lifted += 1,
+                (true, false) => a.hit_not_lifted += 1,
+                (false, true) => a.miss_lifted += 1,
+                (false, false) => a.miss_not_lifted += 1,
+            }
+        }
+        a
+    }
+
+    /// Images counted.
+    pub fn total(&self) -> usize {
+        self.hit_lifted + self.hit_not_lifted + self.miss_lifted + self.miss_not_lifted
+    }
+
+    /// The fraction of images where the two scores agree.
+    pub fn agreement(&self) -> Option<f64> {
+        let n = self.total();
+        (n > 0).then(|| (self.hit_lifted + self.miss_not_lifted) as f64 / n as f64)
+    }
+
+    /// The table as Markdown.
+    pub fn markdown(&self) -> String {
+        let pct = |k: usize| {
+            let n = self.total().max(1);
+            format!("{k} ({:.1}%)", 100.0 * k as f64 / n as f64)
+        };
+        let mut t = String::new();
+        let _ = writeln!(t, "| rectangle metric | lifted | not lifted |");
+        let _ = writeln!(t, "|---|---|---|");
+        let _ = writeln!(
+            t,
+            "| hit | {} | {} |",
+            pct(self.hit_lifted),
+            pct(self.hit_not_lifted)
+        );
+        let _ = writeln!(
+            t,
+            "| miss | {} | {} |",
+            pct(self.miss_lifted),
+            pct(self.miss_not_lifted)
+        );
+        t
+    }
+}
+
+/// The physics half of a synth-set evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PhysicsReport {
+    /// Images tried.
+    pub images: Vec<PhysicalScore>,
+    /// The 2 x 2 table.
+    pub agreement: Agreement,
+    /// Fraction of tried images whose top prediction lifted the object.
+    pub lift_rate: Option<f64>,
+    /// Lift rate per library scene, sorted by scene name: (scene, images, lifted).
+    pub by_scene: Vec<(String, usize, usize)>,
+}
+
+/// Tries every scored image's top prediction of `report` (made on the synth set in
+/// `dataset_root`) in its scene from `library` (the library the set was made from).
+pub fn physical_scores(
+    report: &Report,
+    dataset_root: &Path,
+    library: &[LoadedScene],
+    grippers: &[GripperModel],
+    projection: &ProjectionConfig,
+) -> Result<PhysicsReport> {
+    let manifest_path = dataset_root.join("synth.jsonl");
+    if !manifest_path.is_file() {
+        return Err(Error::dataset(
+            dataset_root,
+            "has no synth.jsonl: physical outcomes need a set made by `simgrasp synth`",
+        ));
+    }
+    let records: HashMap<String, _> = read_manifest(&manifest_path)?
+        .into_iter()
+        .map(|r| (format!("pcd{:04}", r.id), r))
+        .collect();
+    let tried: Vec<(PhysicalScore, String)> = report
+        .images
+        .par_iter()
+        .map(|image| {
+            let record = records.get(&image.id).ok_or_else(|| {
+                Error::dataset(&manifest_path, format!("has no line for {}", image.id))
+            })?;
+            let (index, scene) = image_scene(library, record.seed)?;
+            if library[index].scene.name != record.scene {
+                return Err(Error::dataset(
+                    &manifest_path,
+                    format!(
+                        "{} was made from scene `{}`, but this library gives `{}`: pass the scene folder the set was made from",
+                        image.id, record.scene, library[index].scene.name
+                    ),
+                ));
+            }
+            let outcome = match &image.top {
+                None => OutcomeKind::NoGrasp,
+                Some(rect) => {
+                    let rgbd = render_settled(&scene)?;
+                    let gripper = &grippers[index];
+                    let range = (gripper.min_opening_m(), gripper.max_opening_m());
+                    match project(rect, &rgbd, projection, range) {
+                        Ok(pose) => Trial::new(&scene, gripper).run(&pose, None)?.outcome,
+                        Err(_) => OutcomeKind::NoGrasp,
+                    }
+                }
+            };
+            Ok((
+                PhysicalScore {
+                    id: image.id.clone(),
+                    fold: image.fold,
+                    hit: image.hit,
+                    outcome,
+                    lifted: outcome == OutcomeKind::Success,
+                },
+                record.scene.clone(),
+            ))
+        })
+        .collect::<Result<_>>()?;
+    let mut by_scene: std::collections::BTreeMap<String, (usize, usize)> = Default::default();
+    for (s, scene) in &tried {
+        let e = by_scene.entry(scene.clone()).or_default();
+        e.0 += 1;
+        e.1 += usize::from(s.lifted);
+    }
+    let images: Vec<PhysicalScore> = tried.into_iter().map(|(s, _)| s).collect();
+    let lifted = images.iter().filter(|s| s.lifted).count();
+    Ok(PhysicsReport {
+        agreement: Agreement::of(&images),
+        lift_rate: (!images.is_empty()).then(|| lifted as f64 / images.len() as f64),
+        by_scene: by_scene.into_iter().map(|(k, (n, l))| (k, n, l)).collect(),
+        images,
+    })
+}
