@@ -11,9 +11,10 @@
 //! - **Training augmentation** ([`Augment`]). The crop is rotated by an angle uniform in ±15° and
 //!   its centre moved by up to ±10% of its side in x and y (the defaults); the rectangles go
 //!   through the same map. (Any angle, ±180°, is one flag away; on the 50 shared samples it left
-//!   the small network at the mean rectangle: 0% against 22% for ±15°.)
-//! - **One positive per image per step**, uniform among the positives whose centre falls inside
-//!   the crop (among all when none does), drawn from the step's seeded generator.
+//!   the small network at the mean rectangle: 0% against 22% for ±15°, sin-cos encoding.)
+//! - **One positive per image per step** ([`choose_positive`], the default `random` rule),
+//!   uniform among the positives whose centre falls inside the crop (among all when none does),
+//!   drawn from the step's seeded generator; `train`'s `nearest` rule is the alternative.
 //! - **Encoding** of the target in the input's frame: see [`super::config::Encoding`].
 
 use super::config::{Encoding, ModelConfig};
