@@ -377,13 +377,39 @@ struct SynthArgs {
     jobs: Option<usize>,
 }
 
-fn synth_command(args: SynthArgs) -> Result<()> {
-    use simgrasp::synth::{SynthConfig, run_synth};
-    let library = simgrasp::scene::load_scene_dir(&args.scenes)?;
-    let grippers = library
+/// The scenes of a folder and each one's gripper, loaded and checked.
+fn load_library(
+    dir: &std::path::Path,
+) -> Result<(
+    Vec<simgrasp::scene::LoadedScene>,
+    Vec<simgrasp::sim::GripperModel>,
+)> {
+    let scenes = simgrasp::scene::load_scene_dir(dir)?;
+    let grippers = scenes
         .iter()
         .map(|s| simgrasp::sim::GripperModel::load(&s.gripper_urdf))
         .collect::<simgrasp::Result<Vec<_>>>()?;
+    Ok((scenes, grippers))
+}
+
+/// Runs `work` on `jobs` worker threads (all cores when `None`).
+fn with_jobs<T: Send>(
+    jobs: Option<usize>,
+    work: impl FnOnce() -> simgrasp::Result<T> + Send,
+) -> Result<T> {
+    Ok(match jobs {
+        Some(j) => rayon::ThreadPoolBuilder::new()
+            .num_threads(j.max(1))
+            .build()
+            .context("starting the worker threads")?
+            .install(work)?,
+        None => work()?,
+    })
+}
+
+fn synth_command(args: SynthArgs) -> Result<()> {
+    use simgrasp::synth::{SynthConfig, run_synth};
+    let (library, grippers) = load_library(&args.scenes)?;
     let config = SynthConfig {
         images: args.images,
         candidates: args.candidates,
@@ -401,14 +427,7 @@ fn synth_command(args: SynthArgs) -> Result<()> {
             &|| bar.inc(1),
         )
     };
-    let summary = match args.jobs {
-        Some(j) => rayon::ThreadPoolBuilder::new()
-            .num_threads(j.max(1))
-            .build()
-            .context("starting the worker threads")?
-            .install(run)?,
-        None => run()?,
-    };
+    let summary = with_jobs(args.jobs, run)?;
     bar.finish_and_clear();
     println!(
         "{} images in {} ({} made now in {:.1} s: {:.1} images/min); {:.1} candidates tried per image, {:.1}% lifted; {} draws redrawn for want of a positive",
@@ -515,11 +534,7 @@ fn success_chart(records: &[simgrasp::batch::TrialRecord]) -> image::RgbImage {
 fn batch_command(args: BatchArgs) -> Result<bool> {
     use simgrasp::batch::{BatchConfig, PerturbPolicy, plan, run_batch};
     let policy: PerturbPolicy = args.perturb.parse()?;
-    let scenes = simgrasp::scene::load_scene_dir(&args.scenes)?;
-    let grippers = scenes
-        .iter()
-        .map(|s| simgrasp::sim::GripperModel::load(&s.gripper_urdf))
-        .collect::<simgrasp::Result<Vec<_>>>()?;
+    let (scenes, grippers) = load_library(&args.scenes)?;
     let config = BatchConfig {
         trials_per_scene: args.trials_per_scene as usize,
         policy,
@@ -543,14 +558,7 @@ fn batch_command(args: BatchArgs) -> Result<bool> {
             &|| bar.inc(1),
         )
     };
-    let records = match args.jobs {
-        Some(j) => rayon::ThreadPoolBuilder::new()
-            .num_threads(j.max(1))
-            .build()
-            .context("starting the worker threads")?
-            .install(run)?,
-        None => run()?,
-    };
+    let records = with_jobs(args.jobs, run)?;
     bar.finish_and_clear();
     report_batch(&records, &args.report)
 }
@@ -989,11 +997,7 @@ fn physics_report(
     dataset: &std::path::Path,
     scenes: &std::path::Path,
 ) -> Result<simgrasp::eval::PhysicsReport> {
-    let library = simgrasp::scene::load_scene_dir(scenes)?;
-    let grippers = library
-        .iter()
-        .map(|s| simgrasp::sim::GripperModel::load(&s.gripper_urdf))
-        .collect::<simgrasp::Result<Vec<_>>>()?;
+    let (library, grippers) = load_library(scenes)?;
     let physics = simgrasp::eval::physical_scores(
         report,
         dataset,

@@ -274,6 +274,13 @@ impl Dataset {
         counts
     }
 
+    /// The dataset's images dealt into cross-validation folds (see [`super::split`]): the one
+    /// assignment training and scoring share, so a checkpoint's held-out fold is the fold scored.
+    pub fn folds(&self, split: super::SplitKind, count: usize, seed: u64) -> Result<super::Folds> {
+        let ids: Vec<u32> = self.entries.iter().map(|e| e.id).collect();
+        super::assign_folds(&ids, &self.objects, split, count, seed)
+    }
+
     /// Loads an image's colour only.
     pub fn load_rgb(entry: &Entry) -> Result<image::RgbImage> {
         Ok(image::open(&entry.rgb_path)

@@ -9,7 +9,7 @@
 use super::overlay::{contact_sheet, overlay};
 use super::report::{Report, fold_reports, mean_std};
 use super::score::{ImageScore, score_image};
-use crate::cornell::{Dataset, Entry, SplitKind, assign_folds, write_rectangles};
+use crate::cornell::{Dataset, Entry, SplitKind, write_rectangles};
 use crate::error::{Error, Result};
 use crate::fsutil::{create_dir_all, write_png};
 use crate::grasp::Grasp5;
@@ -182,14 +182,7 @@ pub fn cornell_eval(
     }
     let start = Instant::now();
     let entries = dataset.entries();
-    let ids: Vec<u32> = entries.iter().map(|e| e.id).collect();
-    let folds = assign_folds(
-        &ids,
-        dataset.objects(),
-        config.split,
-        config.folds,
-        config.seed,
-    )?;
+    let folds = dataset.folds(config.split, config.folds, config.seed)?;
     if let Some(dir) = &config.out_dir {
         create_dir_all(dir)?;
     }

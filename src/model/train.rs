@@ -27,7 +27,7 @@ use super::input::{Augment, CropFrame, choose_positive, decode, encode, input_pl
 use super::net::GraspNet;
 use super::sgd::Sgd;
 use super::weights::load_backbone_weights;
-use crate::cornell::{Dataset, SplitKind, assign_folds};
+use crate::cornell::{Dataset, SplitKind};
 use crate::error::{Error, Result};
 use crate::grasp::{Grasp5, best_match};
 use crate::rgbd::DepthImage;
@@ -461,15 +461,8 @@ pub fn train(
         }
     }
     let entries = dataset.entries();
-    let ids: Vec<u32> = entries.iter().map(|e| e.id).collect();
     let names: Vec<String> = entries.iter().map(|e| e.name.clone()).collect();
-    let folds = assign_folds(
-        &ids,
-        dataset.objects(),
-        config.split,
-        config.folds,
-        config.seed,
-    )?;
+    let folds = dataset.folds(config.split, config.folds, config.seed)?;
     let device = device(config.device)?;
     let record = TrainingRecord {
         dataset: dataset.root().display().to_string(),
