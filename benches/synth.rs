@@ -5,17 +5,13 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use simgrasp::grasp::ProjectionConfig;
 use simgrasp::scene::load_scene_dir;
-use simgrasp::sim::GripperModel;
 use simgrasp::synth::{SynthConfig, draw_seed, label_draw, run_synth};
 use std::path::Path;
 use std::time::Duration;
 
 fn synth(c: &mut Criterion) {
     let library = load_scene_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")).unwrap();
-    let grippers: Vec<GripperModel> = library
-        .iter()
-        .map(|s| GripperModel::load(&s.gripper_urdf).unwrap())
-        .collect();
+    let grippers = simgrasp::sim::load_grippers(&library).unwrap();
     let projection = ProjectionConfig::default();
     let mut group = c.benchmark_group("synth");
     group.sample_size(10);

@@ -385,10 +385,7 @@ fn load_library(
     Vec<simgrasp::sim::GripperModel>,
 )> {
     let scenes = simgrasp::scene::load_scene_dir(dir)?;
-    let grippers = scenes
-        .iter()
-        .map(|s| simgrasp::sim::GripperModel::load(&s.gripper_urdf))
-        .collect::<simgrasp::Result<Vec<_>>>()?;
+    let grippers = simgrasp::sim::load_grippers(&scenes)?;
     Ok((scenes, grippers))
 }
 

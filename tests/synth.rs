@@ -16,10 +16,7 @@ use std::path::Path;
 
 fn library() -> (Vec<simgrasp::scene::LoadedScene>, Vec<GripperModel>) {
     let library = load_scene_dir(&scenes_dir()).unwrap();
-    let grippers = library
-        .iter()
-        .map(|s| GripperModel::load(&s.gripper_urdf).unwrap())
-        .collect();
+    let grippers = simgrasp::sim::load_grippers(&library).unwrap();
     (library, grippers)
 }
 

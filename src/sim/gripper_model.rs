@@ -595,3 +595,11 @@ impl GripperModel {
         }
     }
 }
+
+/// The gripper of each scene, loaded, in order (what a batch or a synth run over a library needs).
+pub fn load_grippers(scenes: &[crate::scene::LoadedScene]) -> Result<Vec<GripperModel>> {
+    scenes
+        .iter()
+        .map(|s| GripperModel::load(&s.gripper_urdf))
+        .collect()
+}

@@ -9,7 +9,9 @@ mod trial;
 mod world;
 
 pub use gripper::{GripperBodies, MOTOR_GAIN, PAD_FRICTION};
-pub use gripper_model::{CollisionShape, FingerModel, GripperModel, LinkModel, resolve_mesh_path};
+pub use gripper_model::{
+    CollisionShape, FingerModel, GripperModel, LinkModel, load_grippers, resolve_mesh_path,
+};
 pub use shapes::{DECOMPOSITION_CONCAVITY, DECOMPOSITION_RESOLUTION, decompose, decomposed_mesh};
 pub use snapshot::{GRIPPER_COLOUR, ROUND_SEGMENTS, tessellate};
 pub use trial::{ObjectSample, Trial, TrialResult, TrialSample, classify};
