@@ -7,22 +7,28 @@ mod common;
 use common::scenes_dir;
 use rapier3d::prelude::{Ray, Vector};
 use simgrasp::Rgbd;
-use simgrasp::render::{ClipRange, Renderer};
-use simgrasp::scene::{LoadedScene, load_scene};
+use simgrasp::render::Renderer;
+use simgrasp::scene::{LoadedScene, View, load_scene};
 use simgrasp::sim::SimWorld;
 
+/// The scene settled, seen from its tilted view (which shows objects' sides and the table's far
+/// edge).
 fn settled(name: &str) -> (LoadedScene, SimWorld) {
-    let scene = load_scene(&scenes_dir().join(name)).unwrap();
+    settled_in(name, View::Tilted)
+}
+
+fn settled_in(name: &str, view: View) -> (LoadedScene, SimWorld) {
+    let scene = load_scene(&scenes_dir().join(name))
+        .unwrap()
+        .with_view(view)
+        .unwrap();
     let mut world = SimWorld::build(&scene).unwrap();
     world.run_for(scene.scene.trial.settle_s);
     (scene, world)
 }
 
 fn render(scene: &LoadedScene, world: &SimWorld) -> Rgbd {
-    let clip = ClipRange {
-        near_m: scene.scene.camera.near_m,
-        far_m: scene.scene.camera.far_m,
-    };
+    let clip = scene.clip();
     Renderer::shared()
         .unwrap()
         .render(&world.snapshot(scene, &[]), &scene.camera, clip)
@@ -129,12 +135,16 @@ fn ray_z(
         .min_by(|a, b| a.0.total_cmp(&b.0))
 }
 
-fn check_depth_against_ray_casts(name: &str) {
-    let (scene, world) = settled(name);
+fn check_depth_against_ray_casts(name: &str, view: View) {
+    let (scene, world) = settled_in(name, view);
     let rgbd = render(&scene, &world);
     let (w, h) = (rgbd.width(), rgbd.height());
     let (mut compared, mut on_objects, mut worst) = (0, 0, 0.0f64);
-    let objects: Vec<_> = world.objects.iter().map(|o| o.collider).collect();
+    let objects: Vec<_> = world
+        .objects
+        .iter()
+        .flat_map(|o| o.colliders.iter().copied())
+        .collect();
     for v in (2..h - 2).step_by(5) {
         for u in (2..w - 2).step_by(5) {
             let d = f64::from(rgbd.depth.get(u, v));
@@ -175,12 +185,17 @@ fn check_depth_against_ray_casts(name: &str) {
 
 #[test]
 fn depth_agrees_with_ray_casts_for_primitives() {
-    check_depth_against_ray_casts("clutter.ron");
+    check_depth_against_ray_casts("clutter.ron", View::Tilted);
 }
 
 #[test]
 fn depth_agrees_with_ray_casts_for_the_mesh_mug() {
-    check_depth_against_ray_casts("mug.ron");
+    check_depth_against_ray_casts("mug.ron", View::Tilted);
+}
+
+#[test]
+fn depth_agrees_with_ray_casts_for_the_top_view_into_the_bowl() {
+    check_depth_against_ray_casts("bowl.ron", View::Top);
 }
 
 #[test]

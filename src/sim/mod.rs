@@ -12,7 +12,9 @@ pub use gripper::{GripperBodies, MOTOR_GAIN, PAD_FRICTION};
 pub use gripper_model::{
     CollisionShape, FingerModel, GripperModel, LinkModel, load_grippers, resolve_mesh_path,
 };
-pub use shapes::{DECOMPOSITION_CONCAVITY, DECOMPOSITION_RESOLUTION, decompose, decomposed_mesh};
+pub use shapes::{ObjectShape, PATCH_CELL_M, SHELL_DEPTH_M, decompose, decomposed_mesh};
 pub use snapshot::{GRIPPER_COLOUR, ROUND_SEGMENTS, tessellate};
-pub use trial::{ObjectSample, Trial, TrialResult, TrialSample, classify};
+pub use trial::{
+    ContactReport, ObjectSample, TOUCH_DISTANCE_M, Trial, TrialResult, TrialSample, classify,
+};
 pub use world::{ObjectBody, SimWorld, pose_of};

@@ -1,27 +1,61 @@
-//! Collision shapes for rapier: scene primitives, and meshes made dynamic by convex decomposition
-//! (VHACD), cached per process so a mesh is decomposed once however many trials use it.
+//! Collision shapes for rapier: scene primitives, and meshes made dynamic as a compound of convex
+//! parts that follows the mesh's surface, cached per process so a mesh is decomposed once however
+//! many trials use it.
+//!
+//! Each convex part becomes its own collider on the object's body (not one compound collider:
+//! rapier's persistent contact manifolds between a compound's parts and a finger reported contacts
+//! 8 to 30 mm from any part, which pushed objects the gripper never touched).
+//!
+//! **The decomposition** (a "shell" of convex parts): the mesh's triangles are bucketed by their
+//! centroids into cubes of `PATCH_CELL_M`; within a cube, each connected patch of triangles
+//! becomes one part: the convex hull of its vertices and of the same vertices moved inward along
+//! each triangle's normal by the local thickness (a ray cast from the triangle inward to the
+//! opposite surface, at most `SHELL_DEPTH_M`, at least 0.5 mm). A thin wall (a mug's, a bowl's, a
+//! tape roll's) is covered exactly; a solid is covered to `SHELL_DEPTH_M` under its surface, deeper
+//! than any contact sinks. A part can bulge into empty space only by the sagitta of its patch
+//! (under a millimetre at 15 mm patches on a 38 mm hole), where VHACD's parts filled a mug's cavity
+//! and a bowl's interior by 1 to 5 cm and a tape roll's hole by 9 mm, so the fingers collided with
+//! surfaces the camera (which renders the mesh itself) never saw.
+//!
+//! Each part is stored about its own centre (a pose in the compound): parry's f32 GJK misjudges
+//! a hull a few centimetres from its local origin, which once made a finger 18 mm away "touch" a
+//! tape roll.
+//!
+//! **Mass**: the centre of mass and inertia of the solid the closed mesh bounds (its volume
+//! integrals), scaled to the object's mass; a mesh that bounds no volume falls back to the parts'.
 
 use crate::error::Result;
 use crate::mesh::{TriangleMesh, load_mesh};
 use crate::scene::Shape;
 use rapier3d::math::{Pose, Rotation, Vector};
-use rapier3d::parry::transformation::vhacd::VHACDParameters;
-use rapier3d::prelude::SharedShape;
+use rapier3d::parry::query::{Ray, RayCast};
+use rapier3d::parry::shape::TriMesh;
+use rapier3d::prelude::{MassProperties, SharedShape};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
-/// Voxel resolution of the convex decomposition (parry's default is 64).
-pub const DECOMPOSITION_RESOLUTION: u32 = 64;
-/// Largest concavity a convex part may hide, as a fraction of the mesh size (parry's default is
-/// 0.01, which let the parts of a tape roll bulge 5 mm into its 50 mm hole; 0.002 keeps holes and
-/// mug interiors open at about the same cost).
-pub const DECOMPOSITION_CONCAVITY: f32 = 0.002;
+/// Edge of the cubes the surface is cut into, one convex part per connected patch in each, m.
+pub const PATCH_CELL_M: f64 = 0.015;
+/// The deepest a part reaches under the surface, m.
+pub const SHELL_DEPTH_M: f64 = 0.01;
+/// The thinnest a part is, m.
+const MIN_THICKNESS_M: f64 = 0.0005;
+
+/// An object's collision geometry: convex parts (one collider each on the object's body) and
+/// the mass properties of the solid at density 1, in the object's frame.
+#[derive(Clone)]
+pub struct ObjectShape {
+    /// The parts with their poses in the object frame.
+    pub parts: Vec<(Pose, SharedShape)>,
+    /// Mass properties of the solid at density 1 (scale them to the object's mass).
+    pub unit_mass: MassProperties,
+}
 
 type CacheKey = (PathBuf, [u64; 3]);
 
-fn cache() -> &'static Mutex<HashMap<CacheKey, SharedShape>> {
-    static CACHE: OnceLock<Mutex<HashMap<CacheKey, SharedShape>>> = OnceLock::new();
+fn cache() -> &'static Mutex<HashMap<CacheKey, ObjectShape>> {
+    static CACHE: OnceLock<Mutex<HashMap<CacheKey, ObjectShape>>> = OnceLock::new();
     CACHE.get_or_init(|| Mutex::new(HashMap::new()))
 }
 
@@ -35,20 +69,144 @@ fn mesh_arrays(mesh: &TriangleMesh) -> (Vec<Vector>, Vec<[u32; 3]>) {
     )
 }
 
-/// A dynamic shape for a triangle mesh: its convex decomposition.
-pub fn decompose(mesh: &TriangleMesh) -> SharedShape {
-    let (vertices, indices) = mesh_arrays(mesh);
-    let params = VHACDParameters {
-        resolution: DECOMPOSITION_RESOLUTION,
-        concavity: DECOMPOSITION_CONCAVITY,
-        ..Default::default()
-    };
-    SharedShape::convex_decomposition_with_params(&vertices, &indices, &params)
+fn find(parent: &mut [usize], mut i: usize) -> usize {
+    while parent[i] != i {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    i
 }
 
-/// The convex decomposition of the mesh file at `path` scaled by `scale`, from the cache when it
-/// was made before in this process.
-pub fn decomposed_mesh(path: &Path, scale: [f64; 3]) -> Result<SharedShape> {
+/// The shell decomposition of a mesh (see the module docs).
+pub fn decompose(mesh: &TriangleMesh) -> ObjectShape {
+    let (vertices, triangles) = mesh_arrays(mesh);
+    let f64v = |i: u32| {
+        let v = mesh.vertices[i as usize];
+        nalgebra::Vector3::new(v[0], v[1], v[2])
+    };
+    // Outward normals need the winding: a negative signed volume means inward-wound faces.
+    let signed_volume: f64 = mesh
+        .triangles
+        .iter()
+        .map(|t| f64v(t[0]).dot(&f64v(t[1]).cross(&f64v(t[2]))) / 6.0)
+        .sum();
+    let outward = if signed_volume < 0.0 { -1.0 } else { 1.0 };
+    let caster = TriMesh::new(vertices.clone(), triangles.clone()).ok();
+    // Vertices merged by position, so patches connect across duplicated seam vertices.
+    let mut merged: HashMap<[i64; 3], usize> = HashMap::new();
+    let vertex_id: Vec<usize> = mesh
+        .vertices
+        .iter()
+        .map(|v| {
+            let key = v.map(|c| (c * 1e7).round() as i64);
+            let next = merged.len();
+            *merged.entry(key).or_insert(next)
+        })
+        .collect();
+    let mut cells: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+    let mut thick: Vec<Option<(nalgebra::Vector3<f64>, f64)>> = Vec::with_capacity(triangles.len());
+    for (k, t) in mesh.triangles.iter().enumerate() {
+        let (a, b, c) = (f64v(t[0]), f64v(t[1]), f64v(t[2]));
+        let Some(n) = ((b - a).cross(&(c - a)) * outward).try_normalize(1e-15) else {
+            thick.push(None);
+            continue;
+        };
+        let centroid = (a + b + c) / 3.0;
+        let depth = caster
+            .as_ref()
+            .and_then(|m| {
+                let origin = centroid - n * 1e-6;
+                let ray = Ray::new(
+                    Vector::new(origin.x as f32, origin.y as f32, origin.z as f32),
+                    Vector::new(-n.x as f32, -n.y as f32, -n.z as f32),
+                );
+                m.cast_local_ray(&ray, SHELL_DEPTH_M as f32, false)
+            })
+            .map_or(SHELL_DEPTH_M, f64::from)
+            .clamp(MIN_THICKNESS_M, SHELL_DEPTH_M);
+        thick.push(Some((n, depth)));
+        cells
+            .entry(centroid.map(|x| (x / PATCH_CELL_M).floor() as i64).into())
+            .or_default()
+            .push(k);
+    }
+    let mut keys: Vec<[i64; 3]> = cells.keys().copied().collect();
+    keys.sort_unstable();
+    let mut parts = Vec::new();
+    let mut parent: Vec<usize> = (0..merged.len()).collect();
+    for key in keys {
+        let members = &cells[&key];
+        // Connected patches within the cube (triangles sharing a vertex).
+        for &k in members {
+            let t = mesh.triangles[k];
+            let r0 = find(&mut parent, vertex_id[t[0] as usize]);
+            for &v in &t[1..] {
+                let r = find(&mut parent, vertex_id[v as usize]);
+                parent[r] = r0;
+            }
+        }
+        let mut patches: Vec<(usize, Vec<Vector>)> = Vec::new();
+        for &k in members {
+            let t = mesh.triangles[k];
+            let root = find(&mut parent, vertex_id[t[0] as usize]);
+            let (n, depth) = thick[k].expect("bucketed triangles have a normal");
+            let points = match patches.iter_mut().find(|(r, _)| *r == root) {
+                Some((_, p)) => p,
+                None => {
+                    patches.push((root, Vec::new()));
+                    &mut patches.last_mut().expect("just pushed").1
+                }
+            };
+            for &v in &t {
+                let p = f64v(v);
+                let q = p - n * depth;
+                points.push(Vector::new(p.x as f32, p.y as f32, p.z as f32));
+                points.push(Vector::new(q.x as f32, q.y as f32, q.z as f32));
+            }
+        }
+        // Reset the union-find for the next cube.
+        for &k in members {
+            for &v in &mesh.triangles[k] {
+                let id = vertex_id[v as usize];
+                parent[id] = id;
+            }
+        }
+        for (_, points) in patches {
+            // Each part about its own centre: parry's GJK (f32) misjudges a small hull far from
+            // its local origin (a point 18 mm outside a tape roll's part tested as inside it).
+            let centre = points.iter().fold(Vector::ZERO, |a, p| a + *p) / points.len() as f32;
+            let local: Vec<Vector> = points.iter().map(|p| *p - centre).collect();
+            if let Some(hull) = SharedShape::convex_hull(&local) {
+                parts.push((Pose::from_translation(centre), hull));
+            }
+        }
+    }
+    if parts.is_empty() {
+        // Nothing usable: the hull of the whole mesh, or a millimetre ball for no mesh at all.
+        let hull = SharedShape::convex_hull(&vertices).unwrap_or_else(|| SharedShape::ball(1e-3));
+        parts.push((Pose::IDENTITY, hull));
+    }
+    let unit_mass = if signed_volume.abs() > 1e-12 {
+        // An inward-wound mesh gives the same integrals with their signs flipped: take magnitudes.
+        let mp = MassProperties::from_trimesh(1.0, &vertices, &triangles);
+        MassProperties::with_principal_inertia_frame(
+            mp.local_com,
+            mp.mass().abs(),
+            mp.principal_inertia().abs(),
+            mp.principal_inertia_local_frame,
+        )
+    } else {
+        parts
+            .iter()
+            .map(|(pose, part)| part.mass_properties(1.0).transform_by(pose))
+            .sum()
+    };
+    ObjectShape { parts, unit_mass }
+}
+
+/// The decomposition of the mesh file at `path` scaled by `scale`, from the cache when it was
+/// made before in this process.
+pub fn decomposed_mesh(path: &Path, scale: [f64; 3]) -> Result<ObjectShape> {
     let key = (path.to_path_buf(), scale.map(f64::to_bits));
     if let Some(shape) = cache().lock().expect("the shape cache lock").get(&key) {
         return Ok(shape.clone());
@@ -68,11 +226,11 @@ pub fn hull(mesh: &TriangleMesh) -> Option<SharedShape> {
     SharedShape::convex_hull(&vertices)
 }
 
-/// The shape of a scene object and its pose in the object frame (rapier cylinders and capsules run
-/// along Y, scene ones along Z: turned a quarter about X). `mesh_path` is the resolved mesh file.
-pub fn object_shape(shape: &Shape, mesh_path: Option<&Path>) -> Result<(SharedShape, Pose)> {
+/// The collision geometry of a scene object in its frame (rapier cylinders and capsules run along
+/// Y, scene ones along Z: turned a quarter about X). `mesh_path` is the resolved mesh file.
+pub fn object_shape(shape: &Shape, mesh_path: Option<&Path>) -> Result<ObjectShape> {
     let along_z = Pose::from_rotation(Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2));
-    Ok(match shape {
+    let (primitive, pose) = match shape {
         Shape::Box { size_m } => (
             SharedShape::cuboid(
                 (size_m.0 / 2.0) as f32,
@@ -92,7 +250,11 @@ pub fn object_shape(shape: &Shape, mesh_path: Option<&Path>) -> Result<(SharedSh
         ),
         Shape::Mesh { scale, .. } => {
             let path = mesh_path.expect("a mesh object has a resolved mesh path");
-            (decomposed_mesh(path, [*scale; 3])?, Pose::IDENTITY)
+            return decomposed_mesh(path, [*scale; 3]);
         }
+    };
+    Ok(ObjectShape {
+        unit_mass: primitive.mass_properties(1.0).transform_by(&pose),
+        parts: vec![(pose, primitive)],
     })
 }

@@ -89,7 +89,9 @@ impl SimWorld {
             rgb(scene.scene.table.colour),
         );
         for (object, spec) in self.objects.iter().zip(&scene.scene.objects) {
-            push_collider(&mut snapshot, self, object.collider, rgb(spec.colour));
+            for &c in &object.colliders {
+                push_collider(&mut snapshot, self, c, rgb(spec.colour));
+            }
         }
         for &c in gripper {
             push_collider(&mut snapshot, self, c, GRIPPER_COLOUR);

@@ -1,7 +1,8 @@
 //! The physics world of a scene in rapier3d: the table (fixed), the objects (dynamic), and the
 //! integration settings that grasp stably (see the README): Z up, gravity -9.81, dt and solver
 //! iterations from the scene, one internal PGS iteration, `length_unit` 0.1 (the default 1.0 lets
-//! contacts sink millimetres), contact softness at 120 Hz with damping ratio 5.
+//! contacts sink millimetres), contact softness at 120 Hz with damping ratio 5, and no contact
+//! clustering (see `build`).
 //!
 //! Friction combines by the smaller coefficient of the two colliders, so a scene's friction value
 //! is what its object actually has against the (high-friction) finger pads.
@@ -21,8 +22,8 @@ pub struct ObjectBody {
     pub name: String,
     /// Its rigid body.
     pub body: RigidBodyHandle,
-    /// Its collider.
-    pub collider: ColliderHandle,
+    /// Its colliders: one per convex part (one for a primitive).
+    pub colliders: Vec<ColliderHandle>,
 }
 
 /// The simulated scene.
@@ -35,6 +36,44 @@ pub struct SimWorld {
     pub objects: Vec<ObjectBody>,
     /// Simulated time so far, s.
     pub time_s: f64,
+}
+
+/// How much closer than the shapes really are a solver contact may claim to be, m.
+pub const CONTACT_CHECK_TOLERANCE_M: f32 = 0.001;
+
+/// Drops solver contacts the geometry does not support, between a convex part of a mesh object
+/// and anything: a
+/// manifold whose contacts claim a separation more than [`CONTACT_CHECK_TOLERANCE_M`] below the
+/// two colliders' exact distance (parry's distance query at their current poses). rapier's
+/// persistent convex-convex manifolds now and then held such contacts between a finger and a convex
+/// part of a mesh object, 6 to 30 mm from it, and pushed objects the gripper never reached (an
+/// exact query at the same poses finds no contact).
+struct CheckedContacts;
+
+impl PhysicsHooks for CheckedContacts {
+    fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
+        let (c1, c2) = (
+            &context.colliders[context.collider1],
+            &context.colliders[context.collider2],
+        );
+        // Only the convex parts of meshes: primitives' manifolds are exact.
+        if c1.shape().as_convex_polyhedron().is_none()
+            && c2.shape().as_convex_polyhedron().is_none()
+        {
+            return;
+        }
+        let distance =
+            rapier3d::parry::query::distance(c1.position(), c1.shape(), c2.position(), c2.shape())
+                .map(|d| d.distance);
+        let Ok(distance) = distance else {
+            return;
+        };
+        if let Some(manifold) = context.rigid_mut() {
+            manifold
+                .solver_contacts
+                .retain(|c| c.dist >= distance - CONTACT_CHECK_TOLERANCE_M);
+        }
+    }
 }
 
 /// The world pose of a scene pose.
@@ -59,6 +98,9 @@ impl SimWorld {
         params.length_unit = 0.1;
         params.contact_softness.natural_frequency = 120.0;
         params.contact_softness.damping_ratio = 5.0;
+        // Off: clustering merges the manifolds of a compound's parts that share a normal, and made
+        // a finger 11 mm from a tape roll's wall "touch" its top (a spurious contact with a push).
+        params.contact_clustering = false;
 
         let t = &scene.scene.table;
         let table_body = physics.bodies.insert(
@@ -84,28 +126,44 @@ impl SimWorld {
         );
         let mut objects = Vec::with_capacity(scene.scene.objects.len());
         for (object, mesh_path) in scene.scene.objects.iter().zip(&scene.mesh_paths) {
-            let (shape, shape_pose) = object_shape(&object.shape, mesh_path.as_deref())?;
+            let geometry = object_shape(&object.shape, mesh_path.as_deref())?;
+            // The object's mass distributed as its solid's; the colliders carry none.
+            let unit = geometry.unit_mass;
+            let scale = object.mass_kg as f32 / unit.mass().max(f32::MIN_POSITIVE);
+            let mass = MassProperties::with_principal_inertia_frame(
+                unit.local_com,
+                object.mass_kg as f32,
+                unit.principal_inertia() * scale,
+                unit.principal_inertia_local_frame,
+            );
             let body = physics.bodies.insert(
                 RigidBodyBuilder::dynamic()
                     .pose(to_pose(&pose_of(&object.pose)))
                     .can_sleep(false)
+                    .additional_mass_properties(mass)
                     .build(),
             );
-            let collider = physics.colliders.insert_with_parent(
-                ColliderBuilder::new(shape)
-                    .position(shape_pose)
-                    .mass(object.mass_kg as f32)
-                    .friction(object.friction as f32)
-                    .friction_combine_rule(CoefficientCombineRule::Min)
-                    .restitution(object.restitution as f32)
-                    .build(),
-                body,
-                &mut physics.bodies,
-            );
+            let colliders = geometry
+                .parts
+                .iter()
+                .map(|(pose, part)| {
+                    let collider = ColliderBuilder::new(part.clone())
+                        .position(*pose)
+                        .density(0.0)
+                        .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS)
+                        .friction(object.friction as f32)
+                        .friction_combine_rule(CoefficientCombineRule::Min)
+                        .restitution(object.restitution as f32)
+                        .build();
+                    physics
+                        .colliders
+                        .insert_with_parent(collider, body, &mut physics.bodies)
+                })
+                .collect();
             objects.push(ObjectBody {
                 name: object.name.clone(),
                 body,
-                collider,
+                colliders,
             });
         }
         Ok(Self {
@@ -118,7 +176,7 @@ impl SimWorld {
 
     /// One physics step.
     pub fn step(&mut self) {
-        self.physics.step();
+        self.physics.step_with_events(&CheckedContacts, &());
         self.time_s += f64::from(self.physics.integration_parameters.dt);
     }
 
