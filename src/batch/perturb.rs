@@ -11,7 +11,7 @@
 use crate::error::{Error, Result};
 use crate::frames::rotation_from_rpy;
 use crate::rng::SplitMix64;
-use crate::scene::{CameraPose, LoadedScene, check_scene};
+use crate::scene::{CameraPose, LoadedScene, check_scene_in_view};
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// A perturbation policy.
@@ -68,7 +68,11 @@ pub fn perturb(scene: &LoadedScene, policy: PerturbPolicy, seed: u64) -> Result<
         object.friction *= u(0.8, 1.2);
         object.mass_kg *= u(0.8, 1.2);
     }
-    match &mut s.camera.pose {
+    match &mut s
+        .view_spec_mut(scene.view)
+        .expect("a loaded scene has its selected view")
+        .pose
+    {
         CameraPose::LookAt { eye_m, .. } => {
             *eye_m = (
                 eye_m.0 + u(-0.01, 0.01),
@@ -82,7 +86,7 @@ pub fn perturb(scene: &LoadedScene, policy: PerturbPolicy, seed: u64) -> Result<
             }
         }
     }
-    check_scene(&scene.path, s)
+    check_scene_in_view(&scene.path, s, scene.view)
 }
 
 /// A trial's seed from the batch seed, the scene's name and the trial's index (FNV-1a of the name,

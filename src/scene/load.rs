@@ -2,7 +2,7 @@
 //! parses but cannot be right names the field and the reason (mass <= 0, a mesh file missing, the
 //! camera looking away from the table, two reference grasps with one name...).
 
-use super::schema::{CameraPose, Object, Scene, Shape};
+use super::schema::{CameraPose, CameraSpec, Object, Scene, Shape, View};
 use crate::camera::{Camera, Intrinsics};
 use crate::error::{Error, Result};
 use crate::frames::look_at;
@@ -20,7 +20,9 @@ pub struct LoadedScene {
     pub path: PathBuf,
     /// What the file says.
     pub scene: Scene,
-    /// The camera, built from the scene's pose and intrinsics.
+    /// The view it is rendered from.
+    pub view: View,
+    /// The camera of that view, built from its pose and intrinsics.
     pub camera: Camera,
     /// The gripper URDF, resolved against the scene file's folder.
     pub gripper_urdf: PathBuf,
@@ -39,7 +41,7 @@ pub fn is_snake_case(name: &str) -> bool {
         && chars.all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
 }
 
-fn camera_pose(path: &Path, pose: &CameraPose) -> Result<Isometry3<f64>> {
+fn camera_pose(path: &Path, field: &str, pose: &CameraPose) -> Result<Isometry3<f64>> {
     match pose {
         CameraPose::LookAt {
             eye_m,
@@ -48,8 +50,8 @@ fn camera_pose(path: &Path, pose: &CameraPose) -> Result<Isometry3<f64>> {
         } => look_at(v3(*eye_m), v3(*target_m), v3(*up)).ok_or_else(|| {
             Error::field(
                 path,
-                "camera.pose",
-                "eye and target must differ and `up` must not lie along the view direction",
+                format!("{field}.pose"),
+                "eye and target must differ and `up` must not lie along the view direction (a camera looking straight down needs an `up` such as (0.0, 1.0, 0.0))",
             )
         }),
         CameraPose::Transform { world_from_camera } => {
@@ -61,7 +63,7 @@ fn camera_pose(path: &Path, pose: &CameraPose) -> Result<Isometry3<f64>> {
             if !orthonormal || bottom != [0.0, 0.0, 0.0, 1.0] {
                 return Err(Error::field(
                     path,
-                    "camera.pose.world_from_camera",
+                    format!("{field}.pose.world_from_camera"),
                     "must be a rigid transform: an orthonormal rotation with determinant 1 and a last row of (0, 0, 0, 1)",
                 ));
             }
@@ -154,8 +156,64 @@ fn check_object(path: &Path, dir: &Path, index: usize, object: &Object) -> Resul
     Ok(None)
 }
 
-/// Checks a parsed scene; `path` names errors and anchors relative paths.
+/// The camera of one view, checked: positive focal lengths and size, a clip range, a rigid pose,
+/// and the table's centre in view.
+fn build_camera(
+    path: &Path,
+    table: &super::schema::Table,
+    field: String,
+    c: &CameraSpec,
+) -> Result<Camera> {
+    if !(c.fx > 0.0 && c.fy > 0.0 && c.width > 0 && c.height > 0) {
+        return Err(Error::field(
+            path,
+            field,
+            "fx, fy, width and height must be > 0",
+        ));
+    }
+    if !(c.near_m > 0.0 && c.far_m > c.near_m) {
+        return Err(Error::field(
+            path,
+            field,
+            format!(
+                "need 0 < near_m < far_m, found near {} far {}",
+                c.near_m, c.far_m
+            ),
+        ));
+    }
+    let camera = Camera {
+        intrinsics: Intrinsics {
+            fx: c.fx,
+            fy: c.fy,
+            cx: c.cx,
+            cy: c.cy,
+            width: c.width,
+            height: c.height,
+        },
+        world_from_camera: camera_pose(path, &field, &c.pose)?,
+    };
+    let table_centre = Point3::new(0.0, 0.0, table.height_m);
+    let in_view = camera
+        .project_world(&table_centre)
+        .is_some_and(|(u, v)| camera.intrinsics.contains(u, v));
+    if !in_view {
+        return Err(Error::field(
+            path,
+            format!("{field}.pose"),
+            "the camera does not see the table: the centre of the table top must project into the image, in front of the camera",
+        ));
+    }
+    Ok(camera)
+}
+
+/// Checks a parsed scene and selects its `top` view; `path` names errors and anchors relative
+/// paths.
 pub fn check_scene(path: &Path, scene: Scene) -> Result<LoadedScene> {
+    check_scene_in_view(path, scene, View::Top)
+}
+
+/// Checks a parsed scene and selects `view`; `path` names errors and anchors relative paths.
+pub fn check_scene_in_view(path: &Path, scene: Scene, view: View) -> Result<LoadedScene> {
     let dir = path
         .parent()
         .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
@@ -209,45 +267,35 @@ pub fn check_scene(path: &Path, scene: Scene) -> Result<LoadedScene> {
             ));
         }
     }
-    let c = &scene.camera;
-    if !(c.fx > 0.0 && c.fy > 0.0 && c.width > 0 && c.height > 0) {
+    let views = scene.views();
+    if scene.camera.is_some() && !scene.cameras.is_empty() {
         return Err(Error::field(
             path,
-            "camera",
-            "fx, fy, width and height must be > 0",
+            "cameras",
+            "write either `camera` (a one-camera scene: its `top` view) or `cameras` (named views), not both",
         ));
     }
-    if !(c.near_m > 0.0 && c.far_m > c.near_m) {
+    if views.is_empty() {
         return Err(Error::field(
             path,
-            "camera",
-            format!(
-                "need 0 < near_m < far_m, found near {} far {}",
-                c.near_m, c.far_m
-            ),
+            "cameras",
+            "a scene needs a camera: `camera: (...)`, or `cameras: {top: (...), tilted: (...)}`",
         ));
     }
-    let camera = Camera {
-        intrinsics: Intrinsics {
-            fx: c.fx,
-            fy: c.fy,
-            cx: c.cx,
-            cy: c.cy,
-            width: c.width,
-            height: c.height,
-        },
-        world_from_camera: camera_pose(path, &c.pose)?,
-    };
-    let table_centre = Point3::new(0.0, 0.0, t.height_m);
-    let in_view = camera
-        .project_world(&table_centre)
-        .is_some_and(|(u, v)| camera.intrinsics.contains(u, v));
-    if !in_view {
+    if !views.contains(&View::Top) {
         return Err(Error::field(
             path,
-            "camera.pose",
-            "the camera does not see the table: the centre of the table top must project into the image, in front of the camera",
+            "cameras",
+            "the named views must include `top` (the default view)",
         ));
+    }
+    for v in &views {
+        build_camera(
+            path,
+            t,
+            v.field(scene.camera.is_some()),
+            scene.view_spec(*v).expect("listed"),
+        )?;
     }
     let gripper_urdf = dir.join(&scene.gripper.urdf);
     if !gripper_urdf.is_file() {
@@ -362,9 +410,25 @@ pub fn check_scene(path: &Path, scene: Scene) -> Result<LoadedScene> {
             "need at least one grasp expected to succeed (`expected: Success`) and one expected to fail",
         ));
     }
+    let Some(spec) = scene.view_spec(view) else {
+        return Err(Error::invalid(
+            "view",
+            format!(
+                "{} has no `{view}` view; its views: {} (add `cameras: {{top: (...), tilted: (...)}}` for both)",
+                path.display(),
+                views
+                    .iter()
+                    .map(|v| v.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    };
+    let camera = build_camera(path, t, view.field(scene.camera.is_some()), spec)?;
     Ok(LoadedScene {
         path: path.to_path_buf(),
         scene,
+        view,
         camera,
         gripper_urdf,
         mesh_paths,
@@ -373,7 +437,11 @@ pub fn check_scene(path: &Path, scene: Scene) -> Result<LoadedScene> {
 
 /// Parses scene text; `path` names errors and anchors relative paths.
 pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene> {
-    let scene: Scene = ron::from_str(text).map_err(|e| Error::Syntax {
+    // `implicit_some`: `camera: (...)` and `closing_effort_n: 2.5` need no `Some(...)` around them
+    // (an explicit `Some(...)` still reads).
+    let options =
+        ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+    let scene: Scene = options.from_str(text).map_err(|e| Error::Syntax {
         path: path.to_path_buf(),
         line: e.span.start.line,
         column: e.span.start.col,
@@ -388,7 +456,72 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene> {
     parse_scene(&text, path)
 }
 
+impl View {
+    /// The scene-file field that holds this view (for messages).
+    fn field(self, single_camera: bool) -> String {
+        if single_camera {
+            "camera".to_string()
+        } else {
+            format!("cameras.{}", self.as_str())
+        }
+    }
+}
+
+impl Scene {
+    /// The views the scene has, `top` first.
+    pub fn views(&self) -> Vec<View> {
+        if self.camera.is_some() {
+            vec![View::Top]
+        } else {
+            self.cameras.keys().copied().collect()
+        }
+    }
+
+    /// The camera of a view, if the scene has it.
+    pub fn view_spec(&self, view: View) -> Option<&CameraSpec> {
+        match (&self.camera, view) {
+            (Some(c), View::Top) => Some(c),
+            (Some(_), _) => None,
+            (None, v) => self.cameras.get(&v),
+        }
+    }
+
+    /// The camera of a view, mutable (for perturbations).
+    pub fn view_spec_mut(&mut self, view: View) -> Option<&mut CameraSpec> {
+        match (&mut self.camera, view) {
+            (Some(c), View::Top) => Some(c),
+            (Some(_), _) => None,
+            (None, v) => self.cameras.get_mut(&v),
+        }
+    }
+}
+
 impl LoadedScene {
+    /// The same scene seen from another of its views (an error naming the views it has when it
+    /// lacks that one).
+    pub fn with_view(&self, view: View) -> Result<LoadedScene> {
+        if view == self.view {
+            return Ok(self.clone());
+        }
+        check_scene_in_view(&self.path, self.scene.clone(), view)
+    }
+
+    /// The camera settings of the selected view.
+    pub fn camera_spec(&self) -> &CameraSpec {
+        self.scene
+            .view_spec(self.view)
+            .expect("a loaded scene has its selected view")
+    }
+
+    /// The selected view's clip range.
+    pub fn clip(&self) -> crate::render::ClipRange {
+        let c = self.camera_spec();
+        crate::render::ClipRange {
+            near_m: c.near_m,
+            far_m: c.far_m,
+        }
+    }
+
     /// A reference grasp by name, or an error listing the names there are.
     pub fn reference(&self, name: &str) -> Result<&super::schema::ReferenceGrasp> {
         self.scene

@@ -4,8 +4,11 @@
 mod load;
 mod schema;
 
-pub use load::{LoadedScene, check_scene, is_snake_case, load_scene, load_scene_dir, parse_scene};
+pub use load::{
+    LoadedScene, check_scene, check_scene_in_view, is_snake_case, load_scene, load_scene_dir,
+    parse_scene,
+};
 pub use schema::{
     CameraPose, CameraSpec, GraspSpec, GripperSpec, Object, PoseSpec, ReferenceGrasp, Scene, Shape,
-    Table, TrialConfig,
+    Table, TrialConfig, View,
 };

@@ -5,6 +5,37 @@
 
 use crate::outcome::OutcomeKind;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// A named camera view of a scene.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default, Serialize, Deserialize,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum View {
+    /// Straight down at the table from about 0.6 m above it: the viewpoint of the field's
+    /// simulated benchmarks, and the default.
+    #[default]
+    Top,
+    /// From the front and above, 45 degrees or so down (the library's original view).
+    Tilted,
+}
+
+impl View {
+    /// The name in scene files and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            View::Top => "top",
+            View::Tilted => "tilted",
+        }
+    }
+}
+
+impl std::fmt::Display for View {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
 
 /// A whole scene: a table, objects on it, a camera, a gripper, trial settings and reference grasps.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -19,8 +50,13 @@ pub struct Scene {
     pub table: Table,
     /// The objects, at least one; the first is the one a trial tries to lift.
     pub objects: Vec<Object>,
-    /// The camera that renders the RGB-D input.
-    pub camera: CameraSpec,
+    /// A scene with a single camera: it is the scene's `top` view. Write either this or `cameras`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<CameraSpec>,
+    /// The named views: `top` (required; the default view, straight down) and `tilted` (optional).
+    /// `--view` picks one.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub cameras: BTreeMap<View, CameraSpec>,
     /// The gripper used for trials.
     pub gripper: GripperSpec,
     /// Trial parameters; every field has a documented default.

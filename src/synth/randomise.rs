@@ -10,7 +10,7 @@
 use crate::error::Result;
 use crate::frames::rotation_from_rpy;
 use crate::rng::SplitMix64;
-use crate::scene::{CameraPose, LoadedScene, check_scene};
+use crate::scene::{CameraPose, LoadedScene, check_scene_in_view};
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// The scene of the library an image seed picks, and that scene randomised.
@@ -33,7 +33,11 @@ pub fn randomised_scene(library: &[LoadedScene], seed: u64) -> Result<(usize, Lo
         object.mass_kg *= u(0.8, 1.2);
         object.colour = (u(0.05, 0.95), u(0.05, 0.95), u(0.05, 0.95));
     }
-    match &mut s.camera.pose {
+    match &mut s
+        .view_spec_mut(base.view)
+        .expect("a loaded scene has its selected view")
+        .pose
+    {
         CameraPose::LookAt { eye_m, .. } => {
             *eye_m = (
                 eye_m.0 + u(-0.03, 0.03),
@@ -47,5 +51,5 @@ pub fn randomised_scene(library: &[LoadedScene], seed: u64) -> Result<(usize, Lo
             }
         }
     }
-    Ok((which, check_scene(&base.path, s)?))
+    Ok((which, check_scene_in_view(&base.path, s, base.view)?))
 }
