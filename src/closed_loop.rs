@@ -1,11 +1,16 @@
 //! The closed loop: settle a scene, render what its camera sees, ask a predictor for grasp
 //! rectangles, project each of the best K to a gripper pose, and try each in a fresh copy of the
 //! settled scene (the physics is deterministic, so a fresh settle is the same state bit for bit).
+//! A rectangle the projection rejects counts as a failed attempt, with its reason; the loop goes
+//! on to the next while K allows.
 
 use crate::error::Result;
-use crate::grasp::{Grasp5, Pose7, ProjectionConfig, project};
+use crate::grasp::{
+    Grasp5, GraspLimits, ProjectedGrasp, Projection, ProjectionConfig, Rejection, project,
+};
+use crate::outcome::OutcomeKind;
 use crate::predictor::Predictor;
-use crate::render::{ClipRange, Renderer};
+use crate::render::Renderer;
 use crate::rgbd::Rgbd;
 use crate::scene::LoadedScene;
 use crate::sim::{GripperModel, SimWorld, Trial, TrialResult, TrialSample};
@@ -36,15 +41,35 @@ pub struct Attempt {
     pub rank: usize,
     /// The rectangle in the rendered image.
     pub rectangle: Grasp5,
-    /// The gripper pose it projected to; `None` when it could not be projected.
-    pub grasp: Option<Pose7>,
-    /// Why it could not be projected.
-    pub projection_error: Option<String>,
-    /// What the trial measured.
+    /// The gripper pose it projected to and the heights behind it; `None` when rejected.
+    pub projection: Option<ProjectedGrasp>,
+    /// Why the projection rejected it.
+    pub rejection: Option<Rejection>,
+    /// What the trial measured (not run for a rejected rectangle).
     pub trial: Option<TrialResult>,
     /// The recorded trial (1/60 s samples), for plots; not serialised.
     #[serde(skip)]
     pub samples: Vec<TrialSample>,
+}
+
+impl Attempt {
+    /// What the attempt came to: the trial's outcome, or what its rejection counts as.
+    pub fn outcome(&self) -> OutcomeKind {
+        match (&self.trial, &self.rejection) {
+            (Some(t), _) => t.outcome,
+            (None, Some(r)) => r.kind.into(),
+            (None, None) => OutcomeKind::NoGrasp,
+        }
+    }
+
+    /// The reason in words: the trial's, or the rejection's.
+    pub fn reason(&self) -> String {
+        match (&self.trial, &self.rejection) {
+            (Some(t), _) => t.reason.clone(),
+            (None, Some(r)) => r.reason.clone(),
+            (None, None) => "not tried".into(),
+        }
+    }
 }
 
 /// The loop's result.
@@ -71,11 +96,43 @@ impl ClosedLoopResult {
 pub fn render_settled(scene: &LoadedScene) -> Result<Rgbd> {
     let mut world = SimWorld::build(scene)?;
     world.run_for(scene.scene.trial.settle_s);
-    let clip = ClipRange {
-        near_m: scene.scene.camera.near_m,
-        far_m: scene.scene.camera.far_m,
+    Renderer::shared()?.render(&world.snapshot(scene, &[]), &scene.camera, scene.clip())
+}
+
+/// Projects `rectangle` and, when it projects, tries it in `trial` (recording the samples).
+pub fn attempt(
+    trial: &Trial,
+    gripper: &crate::grasp::GripperGeometry,
+    rgbd: &Rgbd,
+    rank: usize,
+    rectangle: &Grasp5,
+    projection: &ProjectionConfig,
+    record: bool,
+) -> Result<Attempt> {
+    let mut attempt = Attempt {
+        rank,
+        rectangle: *rectangle,
+        projection: None,
+        rejection: None,
+        trial: None,
+        samples: Vec::new(),
     };
-    Renderer::shared()?.render(&world.snapshot(scene, &[]), &scene.camera, clip)
+    match project(rectangle, rgbd, gripper, projection)? {
+        Projection::Grasp(g) => {
+            let mut samples = Vec::new();
+            let result = if record {
+                let mut sink = |s: TrialSample| samples.push(s);
+                trial.run(&g.pose, Some(&mut sink))?
+            } else {
+                trial.run(&g.pose, None)?
+            };
+            attempt.trial = Some(result);
+            attempt.projection = Some(g);
+            attempt.samples = samples;
+        }
+        Projection::Rejected(r) => attempt.rejection = Some(r),
+    }
+    Ok(attempt)
 }
 
 /// Runs the loop (see the module docs).
@@ -86,30 +143,21 @@ pub fn run_closed_loop(
     config: &ClosedLoopConfig,
 ) -> Result<ClosedLoopResult> {
     let rgbd = render_settled(scene)?;
-    let rectangles = predictor.predict(&rgbd)?;
+    let geometry = gripper.geometry();
+    let limits = GraspLimits::new(&geometry, config.projection.opening_margin_m);
+    let rectangles = predictor.predict_for(&rgbd, &limits)?;
     let trial = Trial::new(scene, gripper);
-    let range = (gripper.min_opening_m(), gripper.max_opening_m());
     let mut attempts = Vec::new();
     for (i, rectangle) in rectangles.iter().take(config.top_k.max(1)).enumerate() {
-        let mut attempt = Attempt {
-            rank: i + 1,
-            rectangle: *rectangle,
-            grasp: None,
-            projection_error: None,
-            trial: None,
-            samples: Vec::new(),
-        };
-        match project(rectangle, &rgbd, &config.projection, range) {
-            Ok(pose) => {
-                let mut samples = Vec::new();
-                let mut sink = |s: TrialSample| samples.push(s);
-                attempt.trial = Some(trial.run(&pose, Some(&mut sink))?);
-                attempt.grasp = Some(pose);
-                attempt.samples = samples;
-            }
-            Err(e) => attempt.projection_error = Some(e.to_string()),
-        }
-        attempts.push(attempt);
+        attempts.push(attempt(
+            &trial,
+            &geometry,
+            &rgbd,
+            i + 1,
+            rectangle,
+            &config.projection,
+            true,
+        )?);
     }
     Ok(ClosedLoopResult {
         rgbd,

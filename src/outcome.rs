@@ -29,10 +29,15 @@ pub enum OutcomeKind {
     /// The grasp needs a wider opening than the gripper has.
     #[serde(alias = "unreachable")]
     Unreachable,
+    /// The projection found no height at which the fingers and the palm land clear of what is
+    /// under them (nothing simulated).
+    #[serde(alias = "jaws_blocked")]
+    JawsBlocked,
     /// The simulation produced non-finite numbers or runaway velocities.
     #[serde(alias = "physics_unstable")]
     PhysicsUnstable,
-    /// The predictor proposed no grasp that could be projected to a pose (closed loop only).
+    /// The predictor proposed nothing, or nothing with a depth reading to project (closed loop
+    /// only).
     #[serde(alias = "no_grasp")]
     NoGrasp,
 }
@@ -47,19 +52,21 @@ impl OutcomeKind {
             OutcomeKind::Missed => "missed",
             OutcomeKind::CollisionOnApproach => "collision_on_approach",
             OutcomeKind::Unreachable => "unreachable",
+            OutcomeKind::JawsBlocked => "jaws_blocked",
             OutcomeKind::PhysicsUnstable => "physics_unstable",
             OutcomeKind::NoGrasp => "no_grasp",
         }
     }
 
     /// Every kind, in check order.
-    pub const ALL: [OutcomeKind; 8] = [
+    pub const ALL: [OutcomeKind; 9] = [
         OutcomeKind::Success,
         OutcomeKind::Dropped,
         OutcomeKind::Slipped,
         OutcomeKind::Missed,
         OutcomeKind::CollisionOnApproach,
         OutcomeKind::Unreachable,
+        OutcomeKind::JawsBlocked,
         OutcomeKind::PhysicsUnstable,
         OutcomeKind::NoGrasp,
     ];
@@ -68,5 +75,16 @@ impl OutcomeKind {
 impl std::fmt::Display for OutcomeKind {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.as_str())
+    }
+}
+
+impl From<crate::grasp::RejectionKind> for OutcomeKind {
+    /// The outcome a rejected rectangle counts as (a failed attempt; nothing simulated).
+    fn from(kind: crate::grasp::RejectionKind) -> Self {
+        match kind {
+            crate::grasp::RejectionKind::Unreachable => OutcomeKind::Unreachable,
+            crate::grasp::RejectionKind::JawsBlocked => OutcomeKind::JawsBlocked,
+            crate::grasp::RejectionKind::NoDepth => OutcomeKind::NoGrasp,
+        }
     }
 }

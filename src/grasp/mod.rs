@@ -1,15 +1,20 @@
 //! Grasp geometry: the 5-D image rectangle (`Grasp5`), the Cornell rectangle metric, and the 7-D
 //! gripper pose (`Pose7`), and the projection from one to the other.
 
+mod geometry;
 mod metric;
 mod pose;
 mod project;
 mod rect;
 
+pub use geometry::{FingerGeometry, GraspLimits, GripperGeometry, ToolBox};
 pub use metric::{
     ANGLE_TOLERANCE_DEG, JACCARD_THRESHOLD, Match, angle_difference_rad, best_match, is_hit,
     jaccard,
 };
 pub use pose::Pose7;
-pub use project::{Approach, ProjectionConfig, project, robust_depth_m};
+pub use project::{
+    Approach, ProjectedGrasp, Projection, ProjectionConfig, Rejection, RejectionKind,
+    SUPPORT_QUANTILE, SURFACE_QUANTILE, project,
+};
 pub use rect::{Grasp5, PointPx, wrap_half_turn};

@@ -560,6 +560,44 @@ impl GripperModel {
         q
     }
 
+    /// The gripper as the grasp projection sees it: each finger's thickness, pad width and length
+    /// from its collision shapes' extent in the tool frame (with the joints at the narrowest
+    /// opening), the palm's shapes as boxes, and the range of openings.
+    pub fn geometry(&self) -> crate::grasp::GripperGeometry {
+        use crate::grasp::{FingerGeometry, GripperGeometry, ToolBox};
+        let tool_from_palm = self.palm_from_tool.inverse();
+        let q = self.joints_for_opening(self.min_opening_m());
+        let as_array = |p: Point3<f64>| [p.x, p.y, p.z];
+        let fingers = [0, 1].map(|i| {
+            let f = &self.fingers[i];
+            let palm_from_link = f.palm_from_joint * Translation3::from(f.axis.into_inner() * q[i]);
+            let points = f.link.points_in(&(tool_from_palm * palm_from_link));
+            let b = ToolBox::bounding(points.into_iter().map(as_array))
+                .expect("a finger has collision geometry (checked when parsed)");
+            FingerGeometry {
+                name: f.link.name.clone(),
+                thickness_m: b.extent_m(0),
+                y_m: (b.min_m[1], b.max_m[1]),
+                z_m: (b.min_m[2], b.max_m[2]),
+            }
+        });
+        let palm_boxes = self
+            .palm
+            .shapes
+            .iter()
+            .filter_map(|(link_from_shape, shape)| {
+                let t = tool_from_palm * link_from_shape;
+                ToolBox::bounding(shape.hull_points().into_iter().map(|p| as_array(t * p)))
+            })
+            .collect();
+        GripperGeometry {
+            fingers,
+            palm_boxes,
+            min_opening_m: self.min_opening_m(),
+            max_opening_m: self.max_opening_m(),
+        }
+    }
+
     /// The widest opening the limits allow, m.
     pub fn max_opening_m(&self) -> f64 {
         self.extreme_opening(true)

@@ -47,6 +47,47 @@ pub struct TrialResult {
     pub fingers_in_contact: usize,
     /// Physics steps simulated, settling included.
     pub steps: usize,
+    /// The first contact that decided the outcome: for `collision_on_approach`, what the gripper
+    /// touched first; otherwise the first contact of a finger with anything while closing.
+    pub first_contact: Option<ContactReport>,
+    /// Why the trial ended as it did, in words (what touched what, where, in which phase).
+    pub reason: String,
+}
+
+/// One contact between a part of the gripper and something in the scene.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ContactReport {
+    /// The protocol phase (`approach`, `close`, `lift`, `hold`).
+    pub phase: &'static str,
+    /// Simulated time, s.
+    pub t_s: f64,
+    /// The gripper's URDF link that touched.
+    pub gripper_link: String,
+    /// What it touched: an object's name, or `table`.
+    pub touched: String,
+    /// The contact point (the deepest of the pair), world, m.
+    pub point_m: [f64; 3],
+    /// During the approach: how far the tool frame still was from its target along the approach, m.
+    pub before_target_m: Option<f64>,
+}
+
+impl ContactReport {
+    /// `finger_left touched `mug` at (0.012, -0.050, 0.790) m` and, in the approach, `, 8 mm
+    /// before the fingertip target`.
+    pub fn describe(&self) -> String {
+        let [x, y, z] = self.point_m;
+        let mut text = format!(
+            "`{}` touched `{}` at ({x:.3}, {y:.3}, {z:.3}) m during the {} (t = {:.3} s)",
+            self.gripper_link, self.touched, self.phase, self.t_s
+        );
+        if let Some(d) = self.before_target_m {
+            text.push_str(&format!(
+                ", {:.0} mm before the fingertip target",
+                (d * 1000.0).max(0.0)
+            ));
+        }
+        text
+    }
 }
 
 /// One recorded instant of a trial.
@@ -107,12 +148,39 @@ struct Run<'a, 'r> {
     peak_grip_n: f64,
 }
 
+/// A solver contact closer than this counts as touching, m. rapier also makes speculative
+/// contacts up to its prediction distance (2 mm here) ahead of a meeting: those do not count
+/// until they push (an impulse) or close to this distance.
+pub const TOUCH_DISTANCE_M: f64 = 0.0005;
+
+/// The normal force between two colliders, N, when they touch (see [`TOUCH_DISTANCE_M`]).
 fn touching(world: &SimWorld, a: ColliderHandle, b: ColliderHandle) -> Option<f64> {
     let pair = world.physics.narrow_phase.contact_pair(a, b)?;
-    pair.has_any_active_contact().then(|| {
-        f64::from(pair.total_impulse_magnitude())
-            / f64::from(world.physics.integration_parameters.dt)
-    })
+    let impulse = f64::from(pair.total_impulse_magnitude());
+    let close = pair.solver_manifolds().iter().any(|m| {
+        m.data
+            .solver_contacts
+            .iter()
+            .any(|c| f64::from(c.dist) <= TOUCH_DISTANCE_M)
+    });
+    (impulse > 0.0 || close).then(|| impulse / f64::from(world.physics.integration_parameters.dt))
+}
+
+/// The deepest solver contact of a touching pair: the midpoint of its two surface points, world, m.
+fn contact_point(world: &SimWorld, a: ColliderHandle, b: ColliderHandle) -> Option<[f64; 3]> {
+    let pair = world.physics.narrow_phase.contact_pair(a, b)?;
+    let mut deepest: Option<(f32, rapier3d::math::Vector)> = None;
+    for manifold in pair.solver_manifolds() {
+        for contact in &manifold.data.solver_contacts {
+            let (p1, p2) = manifold
+                .data
+                .solver_contact_world_points(contact, &world.physics.bodies);
+            if deepest.is_none_or(|(d, _)| contact.dist < d) {
+                deepest = Some((contact.dist, (p1 + p2) * 0.5));
+            }
+        }
+    }
+    deepest.map(|(_, p)| [f64::from(p.x), f64::from(p.y), f64::from(p.z)])
 }
 
 impl Run<'_, '_> {
@@ -155,13 +223,17 @@ impl Run<'_, '_> {
 
     /// Mean finger force on the object, and how many fingers touch it.
     fn grip(&self) -> (f64, usize) {
-        let object = self.world.objects[0].collider;
+        let object = &self.world.objects[0].colliders;
         let mut total = 0.0;
         let mut touching_fingers = 0;
         for colliders in &self.bodies.finger_colliders {
             let forces: Vec<f64> = colliders
                 .iter()
-                .filter_map(|&c| touching(&self.world, c, object))
+                .flat_map(|&c| {
+                    object
+                        .iter()
+                        .filter_map(move |&o| touching(&self.world, c, o))
+                })
                 .collect();
             if !forces.is_empty() {
                 touching_fingers += 1;
@@ -171,14 +243,41 @@ impl Run<'_, '_> {
         (total / 2.0, touching_fingers)
     }
 
-    fn gripper_touches_anything(&self) -> bool {
-        let mut others: Vec<ColliderHandle> =
-            self.world.objects.iter().map(|o| o.collider).collect();
-        others.push(self.world.table);
-        self.bodies.colliders.iter().any(|&g| {
-            others
-                .iter()
-                .any(|&o| touching(&self.world, g, o).is_some())
+    /// The URDF link a gripper collider belongs to.
+    fn link_name(&self, collider: ColliderHandle) -> &str {
+        (0..2)
+            .find(|&i| self.bodies.finger_colliders[i].contains(&collider))
+            .map_or(self.model.palm.name.as_str(), |i| {
+                self.model.fingers[i].link.name.as_str()
+            })
+    }
+
+    /// The first (in collider order) contact of `gripper` colliders with an object or the table.
+    fn first_contact(
+        &self,
+        gripper: &[ColliderHandle],
+        phase: &'static str,
+        before_target_m: Option<f64>,
+    ) -> Option<ContactReport> {
+        let mut others: Vec<(ColliderHandle, &str)> = self
+            .world
+            .objects
+            .iter()
+            .flat_map(|o| o.colliders.iter().map(|&c| (c, o.name.as_str())))
+            .collect();
+        others.push((self.world.table, "table"));
+        gripper.iter().find_map(|&g| {
+            others.iter().find_map(|&(o, name)| {
+                touching(&self.world, g, o)?;
+                Some(ContactReport {
+                    phase,
+                    t_s: self.world.time_s,
+                    gripper_link: self.link_name(g).to_string(),
+                    touched: name.to_string(),
+                    point_m: contact_point(&self.world, g, o).unwrap_or([f64::NAN; 3]),
+                    before_target_m,
+                })
+            })
         })
     }
 
@@ -187,12 +286,15 @@ impl Run<'_, '_> {
         [0, 1].map(|i| -v * self.model.fingers[i].opening_per_m.signum())
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn result(
         &self,
         outcome: OutcomeKind,
         rise_m: f64,
         slip_m: f64,
         closed_opening_m: f64,
+        first_contact: Option<ContactReport>,
+        reason: String,
     ) -> TrialResult {
         let (final_grip, fingers) = self.grip();
         TrialResult {
@@ -205,7 +307,28 @@ impl Run<'_, '_> {
             closed_opening_m,
             fingers_in_contact: fingers,
             steps: self.steps,
+            first_contact,
+            reason,
         }
+    }
+
+    fn rise(&self, start_z: f64) -> f64 {
+        self.world.object_pose(0).translation.vector.z - start_z
+    }
+
+    fn unstable(&self, phase: &str) -> TrialResult {
+        let reason = format!(
+            "the simulation became unstable during the {phase} at t = {:.3} s (a non-finite pose, or an object faster than {} m/s)",
+            self.world.time_s, self.config.runaway_speed_m_s
+        );
+        self.result(
+            OutcomeKind::PhysicsUnstable,
+            f64::NAN,
+            f64::NAN,
+            f64::NAN,
+            None,
+            reason,
+        )
     }
 }
 
@@ -250,26 +373,48 @@ impl<'a> Trial<'a> {
             peak_grip_n: 0.0,
         };
         if unreachable {
-            return Ok(run.result(OutcomeKind::Unreachable, 0.0, 0.0, grasp.opening_m));
+            let reason = format!(
+                "the grasp opens to {:.3} m, wider than the gripper's widest opening ({:.3} m)",
+                grasp.opening_m,
+                model.max_opening_m()
+            );
+            return Ok(run.result(
+                OutcomeKind::Unreachable,
+                0.0,
+                0.0,
+                grasp.opening_m,
+                None,
+                reason,
+            ));
         }
-        let unstable =
-            |run: &Run| run.result(OutcomeKind::PhysicsUnstable, f64::NAN, f64::NAN, f64::NAN);
+        let start_z = start.translation.vector.z;
+        let object = run.world.objects[0].name.clone();
         // Approach.
         let approach_steps =
             (config.approach_distance_m / (config.approach_speed_m_s * dt)).ceil() as usize;
+        let approach_dir = grasp.approach_world();
         for k in 1..=approach_steps.max(1) {
             let t = k as f64 / approach_steps.max(1) as f64;
             let target = pre_palm.lerp_slerp(&grasp_palm, t);
             run.bodies.set_finger_velocity(&mut run.world, [0.0, 0.0]);
             run.bodies.drive_palm(&mut run.world, &target);
             if !run.step("approach") {
-                return Ok(unstable(&run));
+                return Ok(run.unstable("approach"));
             }
-            if run.gripper_touches_anything() {
-                let rise =
-                    run.world.object_pose(0).translation.vector.z - start.translation.vector.z;
+            let tool = run.bodies.palm_pose(&run.world) * model.palm_from_tool;
+            let before = (grasp.position_m - tool.translation.vector).dot(&approach_dir);
+            let colliders = run.bodies.colliders.clone();
+            if let Some(contact) = run.first_contact(&colliders, "approach", Some(before)) {
                 let opening = run.model.opening_at(run.bodies.joint_positions(&run.world));
-                return Ok(run.result(OutcomeKind::CollisionOnApproach, rise, 0.0, opening));
+                let reason = contact.describe();
+                return Ok(run.result(
+                    OutcomeKind::CollisionOnApproach,
+                    run.rise(start_z),
+                    0.0,
+                    opening,
+                    Some(contact),
+                    reason,
+                ));
             }
         }
         // Close under the force limit, until both fingers press on the object and stop, or time runs out.
@@ -277,11 +422,16 @@ impl<'a> Trial<'a> {
         let closing = run.closing_velocity();
         let mut still = 0;
         let mut last_q = run.bodies.joint_positions(&run.world);
+        let fingers: Vec<ColliderHandle> = run.bodies.finger_colliders.concat();
+        let mut first_contact = None;
         for _ in 0..close_steps {
             run.bodies.set_finger_velocity(&mut run.world, closing);
             run.bodies.drive_palm(&mut run.world, &grasp_palm);
             if !run.step("close") {
-                return Ok(unstable(&run));
+                return Ok(run.unstable("close"));
+            }
+            if first_contact.is_none() {
+                first_contact = run.first_contact(&fingers, "close", None);
             }
             let (force, fingers) = run.grip();
             run.peak_grip_n = run.peak_grip_n.max(force);
@@ -298,9 +448,21 @@ impl<'a> Trial<'a> {
             }
         }
         let closed_opening = model.opening_at(run.bodies.joint_positions(&run.world));
-        if run.grip().1 == 0 {
-            let rise = run.world.object_pose(0).translation.vector.z - start.translation.vector.z;
-            return Ok(run.result(OutcomeKind::Missed, rise, 0.0, closed_opening));
+        let fingers_closed = run.grip().1;
+        if fingers_closed == 0 {
+            let mut reason =
+                format!("the fingers closed to {closed_opening:.3} m without touching `{object}`");
+            if let Some(c) = &first_contact {
+                reason.push_str(&format!(" ({})", c.describe()));
+            }
+            return Ok(run.result(
+                OutcomeKind::Missed,
+                run.rise(start_z),
+                0.0,
+                closed_opening,
+                first_contact,
+                reason,
+            ));
         }
         let palm_from_object_closed =
             run.bodies.palm_pose(&run.world).inverse() * run.world.object_pose(0);
@@ -314,15 +476,22 @@ impl<'a> Trial<'a> {
             grasp_palm.rotation,
         );
         let hold_steps = (config.hold_s / dt).round() as usize;
+        // When the object first had fewer than two fingers on it: (phase, time, rise).
+        let mut lost: Option<(&'static str, f64, f64)> = None;
         for k in 1..=lift_steps + hold_steps {
             let t = (k as f64 / lift_steps.max(1) as f64).min(1.0);
             let target = grasp_palm.lerp_slerp(&top, t * t * (3.0 - 2.0 * t));
             run.bodies.set_finger_velocity(&mut run.world, closing);
             run.bodies.drive_palm(&mut run.world, &target);
-            if !run.step(if k <= lift_steps { "lift" } else { "hold" }) {
-                return Ok(unstable(&run));
+            let phase = if k <= lift_steps { "lift" } else { "hold" };
+            if !run.step(phase) {
+                return Ok(run.unstable(phase));
             }
-            run.peak_grip_n = run.peak_grip_n.max(run.grip().0);
+            let (force, fingers) = run.grip();
+            run.peak_grip_n = run.peak_grip_n.max(force);
+            if fingers < 2 && lost.is_none() {
+                lost = Some((phase, run.world.time_s, run.rise(start_z)));
+            }
         }
         let end = run.world.object_pose(0);
         let rise = end.translation.vector.z - start.translation.vector.z;
@@ -330,7 +499,29 @@ impl<'a> Trial<'a> {
         let slip = (palm_from_object_end.translation.vector
             - palm_from_object_closed.translation.vector)
             .norm();
-        let outcome = classify(config, rise, slip, run.grip().1);
-        Ok(run.result(outcome, rise, slip, closed_opening))
+        let (final_grip, held_by) = run.grip();
+        let outcome = classify(config, rise, slip, held_by);
+        let needed = config.success_lift_fraction * config.lift_height_m;
+        let reason = match outcome {
+            OutcomeKind::Success => format!(
+                "`{object}` rose {rise:.3} m (at least {needed:.3} m needed) and both fingers held it to the end ({final_grip:.1} N)"
+            ),
+            OutcomeKind::Slipped => format!(
+                "both fingers still touch `{object}`, but it moved {slip:.3} m in the hand (more than {:.3} m) and rose only {rise:.3} m of the {needed:.3} m needed",
+                config.slip_threshold_m
+            ),
+            _ if fingers_closed < 2 => format!(
+                "only one finger reached `{object}` when closing ended (at {closed_opening:.3} m), and it was not held: it rose {rise:.3} m"
+            ),
+            _ => match lost {
+                Some((phase, t, up)) => format!(
+                    "`{object}` left the fingers during the {phase} at t = {t:.3} s, {up:.3} m up; it ended {rise:.3} m up"
+                ),
+                None => format!(
+                    "`{object}` stayed between the fingers but rose only {rise:.3} m of the {needed:.3} m needed"
+                ),
+            },
+        };
+        Ok(run.result(outcome, rise, slip, closed_opening, first_contact, reason))
     }
 }
