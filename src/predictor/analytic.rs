@@ -22,11 +22,26 @@
 //!    along the closing direction within a band of half the plate size around the grasp line,
 //!    times (1 + `opening_margin_frac`) plus `opening_margin_px`; the plate is
 //!    `plate_frac` x opening, clamped to [`min_plate_px`, `max_plate_px`].
+//!
+//! **Knowing the gripper** (the closed loop, through [`Predictor::predict_for`], on images with a
+//! camera and camera-frame depth; Cornell scoring uses the rules above unchanged):
+//! - when nothing stands `min_height_m` out, blobs `thin_min_height_m` above the support (a card)
+//!   are looked for;
+//! - along the same four lines, the rectangle spans the measured width exactly (the projection
+//!   adds the clearance), its plate the gripper's pad width; the pixel scale is that of the nearest
+//!   surface on the line (a mug's rim, not its floor);
+//! - a width up to `squeeze_m` beyond the widest rectangle the gripper executes is grasped with
+//!   the widest; a wider one (a bowl, a tape roll) is pinched at its walls or rim instead: each
+//!   run of pixels along the line within `rim_band_m` of the nearest surface (a depth edge bounds
+//!   it) that fits the gripper becomes a pinch;
+//! - order: the lines that fit, those with fewer object pixels under the two jaws (a handle, a
+//!   neighbour) first, then the pinches, then the rectangles too wide to execute (which the
+//!   projection rejects as `unreachable`).
 
 use super::Predictor;
 use crate::error::{Error, Result};
-use crate::grasp::Grasp5;
-use crate::rgbd::Rgbd;
+use crate::grasp::{Grasp5, GraspLimits};
+use crate::rgbd::{DepthKind, Rgbd};
 
 /// Settings of the analytic predictor; every default is documented on its field.
 #[derive(Debug, Clone, Copy)]
@@ -58,6 +73,16 @@ pub struct AnalyticConfig {
     pub min_plate_px: f64,
     /// Largest plate, pixels (default 40).
     pub max_plate_px: f64,
+    /// Knowing the gripper, with metric depth and a camera: the least height of a thin object
+    /// (a card) looked for when nothing stands `min_height_m` above the support, m (default 0.0015).
+    pub thin_min_height_m: f64,
+    /// Knowing the gripper: how much wider than the widest rectangle an object may be and still be
+    /// grasped with the widest, m (default 0.01: its jaws then clear it by less than the
+    /// projection's margin, which the landing check verifies).
+    pub squeeze_m: f64,
+    /// Knowing the gripper: a rim or wall is the run of pixels along the grasp line within this
+    /// depth of the nearest surface on the line, m (default 0.015).
+    pub rim_band_m: f64,
 }
 
 impl Default for AnalyticConfig {
@@ -76,6 +101,9 @@ impl Default for AnalyticConfig {
             plate_frac: 0.6,
             min_plate_px: 12.0,
             max_plate_px: 40.0,
+            thin_min_height_m: 0.0015,
+            squeeze_m: 0.01,
+            rim_band_m: 0.015,
         }
     }
 }
@@ -310,6 +338,10 @@ impl AnalyticPredictor {
     /// The pixels judged to stand above the support surface (row-major), before blob selection:
     /// what the predictor "sees". Errors when the depth image has no readings.
     pub fn object_mask(&self, rgbd: &Rgbd) -> Result<Vec<bool>> {
+        self.mask_above(rgbd, self.config.min_height_m)
+    }
+
+    fn mask_above(&self, rgbd: &Rgbd, min_height_m: f64) -> Result<Vec<bool>> {
         let depth = &rgbd.depth;
         let (w, h) = (depth.width() as usize, depth.height() as usize);
         let Some(background) = Background::estimate(rgbd, &self.config) else {
@@ -324,19 +356,60 @@ impl AnalyticPredictor {
                 let d = f64::from(depth.as_slice()[i]);
                 let (u, v) = ((i % w) as f64, (i / w) as f64);
                 let height_m = background.depth_at(u, v) - d;
-                d.is_finite()
-                    && height_m > self.config.min_height_m
-                    && height_m < self.config.max_height_m
+                d.is_finite() && height_m > min_height_m && height_m < self.config.max_height_m
             })
             .collect())
     }
 
-    fn grasp_across(&self, blob: &Blob, at: (f64, f64), closing: (f64, f64)) -> Option<Grasp5> {
+    /// The blob to grasp (see the module docs), if any.
+    fn chosen_blob(&self, mask: &[bool], w: usize, h: usize) -> Option<Blob> {
+        let (icx, icy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
+        let scale = 0.35 * (w as f64).hypot(h as f64);
+        let score = |b: &Blob| {
+            let (cx, cy) = b.centroid();
+            let r = (cx - icx).hypot(cy - icy) / scale;
+            b.pixels.len() as f64 * (-r * r).exp()
+        };
+        let max_px = (self.config.max_blob_frac * (w * h) as f64) as usize;
+        blobs(mask, w, self.config.min_blob_px)
+            .into_iter()
+            .filter(|b| b.pixels.len() <= max_px && !b.touches_border(w, h))
+            .max_by(|a, b| score(a).total_cmp(&score(b)))
+    }
+
+    /// The four grasp lines of a blob, (point, closing direction), in order (see the module docs).
+    fn lines(blob: &Blob) -> [((f64, f64), (f64, f64)); 4] {
+        let centre = blob.centroid();
+        let major = blob.major_axis_rad();
+        let major_dir = (major.cos(), major.sin());
+        let minor_dir = (-major_dir.1, major_dir.0);
+        let (lo, hi) = blob
+            .extent(centre, major_dir, f64::INFINITY)
+            .unwrap_or((0.0, 0.0));
+        let quarter = (hi - lo) / 4.0;
+        let along = |t: f64| (centre.0 + t * major_dir.0, centre.1 + t * major_dir.1);
+        let mid = (lo + hi) / 2.0;
+        [
+            (centre, minor_dir),
+            (along(mid - quarter), minor_dir),
+            (along(mid + quarter), minor_dir),
+            (centre, major_dir),
+        ]
+    }
+
+    /// The blob's extent along `closing` through `at`, within a band of the plate size: (low, high)
+    /// offsets along `closing`, pixels.
+    fn span(&self, blob: &Blob, at: (f64, f64), closing: (f64, f64)) -> Option<(f64, f64)> {
         let c = &self.config;
         // A first plate guess from the whole blob's width, then the extent within that band.
         let (lo, hi) = blob.extent(at, closing, f64::INFINITY)?;
         let plate_guess = (c.plate_frac * (hi - lo)).clamp(c.min_plate_px, c.max_plate_px);
-        let (lo, hi) = blob.extent(at, closing, plate_guess / 2.0)?;
+        blob.extent(at, closing, plate_guess / 2.0)
+    }
+
+    fn grasp_across(&self, blob: &Blob, at: (f64, f64), closing: (f64, f64)) -> Option<Grasp5> {
+        let c = &self.config;
+        let (lo, hi) = self.span(blob, at, closing)?;
         let width = hi - lo + 1.0;
         let opening = width * (1.0 + c.opening_margin_frac) + c.opening_margin_px;
         let plate = (c.plate_frac * opening).clamp(c.min_plate_px, c.max_plate_px);
@@ -351,6 +424,137 @@ impl AnalyticPredictor {
             plate,
         ))
     }
+
+    /// The gripper-aware rectangles (see the module docs, "Knowing the gripper").
+    fn predict_for_gripper(
+        &self,
+        rgbd: &Rgbd,
+        fx: f64,
+        limits: &GraspLimits,
+    ) -> Result<Vec<Grasp5>> {
+        let c = &self.config;
+        let (w, h) = (rgbd.depth.width() as usize, rgbd.depth.height() as usize);
+        let mut mask = self.mask_above(rgbd, c.min_height_m)?;
+        let mut blob = self.chosen_blob(&mask, w, h);
+        if blob.is_none() {
+            mask = self.mask_above(rgbd, c.thin_min_height_m)?;
+            blob = self.chosen_blob(&mask, w, h);
+        }
+        let Some(blob) = blob else {
+            return Ok(Vec::new());
+        };
+        // Object pixels beside the rectangle where the two jaws come down (a handle, a neighbour).
+        let under_jaws = |g: &Grasp5, metres_per_px: f64| -> usize {
+            let (sin, cos) = g.angle_rad.sin_cos();
+            let (dx, dy) = (cos, -sin);
+            // From the rectangle's edge out past the jaw (its clearance and its thickness), and
+            // across the pad with the same clearance either side.
+            let inner = g.opening_px / 2.0 + 1.0;
+            let outer =
+                inner + (limits.clearance_per_side_m + limits.finger_thickness_m) / metres_per_px;
+            let half_pad = (limits.pad_width_m / 2.0 + limits.clearance_per_side_m) / metres_per_px;
+            let reach = outer.hypot(half_pad).ceil() as i64;
+            let (cx, cy) = (g.x_px.round() as i64, g.y_px.round() as i64);
+            let mut n = 0;
+            for y in (cy - reach).max(0)..=(cy + reach).min(h as i64 - 1) {
+                for x in (cx - reach).max(0)..=(cx + reach).min(w as i64 - 1) {
+                    let (ox, oy) = (x as f64 - g.x_px, y as f64 - g.y_px);
+                    let along = (ox * dx + oy * dy).abs();
+                    let across = (-ox * dy + oy * dx).abs();
+                    if along >= inner && along <= outer && across <= half_pad {
+                        n += usize::from(mask[y as usize * w + x as usize]);
+                    }
+                }
+            }
+            n
+        };
+        let mut inside = vec![false; w * h];
+        for &(x, y) in &blob.pixels {
+            inside[y as usize * w + x as usize] = true;
+        }
+        let depth = |x: i64, y: i64| -> Option<f64> {
+            (x >= 0
+                && y >= 0
+                && (x as usize) < w
+                && (y as usize) < h
+                && inside[y as usize * w + x as usize])
+                .then(|| f64::from(rgbd.depth.get(x as u32, y as u32)))
+                .filter(|d| d.is_finite() && *d > 0.0)
+        };
+        let angle = |dir: (f64, f64)| (-dir.1).atan2(dir.0);
+        let (mut fitting, mut pinches, mut too_wide) = (Vec::new(), Vec::new(), Vec::new());
+        for (at, dir) in Self::lines(&blob) {
+            let Some((lo, hi)) = self.span(&blob, at, dir) else {
+                continue;
+            };
+            // The nearest surface along the line sets the pixel scale (a mug's rim, not its floor).
+            let samples: Vec<(f64, f64)> = ((lo.floor() as i64)..=(hi.ceil() as i64))
+                .filter_map(|t| {
+                    let t = t as f64;
+                    let (x, y) = (at.0 + t * dir.0, at.1 + t * dir.1);
+                    depth(x.round() as i64, y.round() as i64).map(|d| (t, d))
+                })
+                .collect();
+            let Some(near) = samples.iter().map(|s| s.1).min_by(f64::total_cmp) else {
+                continue;
+            };
+            let metres_per_px = near / fx;
+            let plate = (limits.pad_width_m / metres_per_px).max(c.min_plate_px);
+            let width_px = hi - lo + 1.0;
+            let width_m = width_px * metres_per_px;
+            let shift = (lo + hi) / 2.0;
+            let centre = (at.0 + shift * dir.0, at.1 + shift * dir.1);
+            if width_m <= limits.widest_m + c.squeeze_m {
+                // Within the widest rectangle, or a little wider: the widest, whose jaws the
+                // projection's landing check then verifies.
+                // 1 mm under the widest: the projection's pixel scale (on the grasp plane) may
+                // differ from this one by a fraction of a per cent.
+                let opening = width_px.min((limits.widest_m - 0.001) / metres_per_px);
+                let g = Grasp5::new(centre.0, centre.1, angle(dir), opening, plate);
+                fitting.push((under_jaws(&g, metres_per_px), g));
+                continue;
+            }
+            too_wide.push(Grasp5::new(centre.0, centre.1, angle(dir), width_px, plate));
+            // Walls and rims: runs of pixels within the rim band of the nearest surface.
+            let mut run: Option<(f64, f64)> = None;
+            let mut runs = Vec::new();
+            for &(t, d) in &samples {
+                if d <= near + c.rim_band_m {
+                    run = Some(match run {
+                        Some((a, b)) if t - b <= 2.0 => (a, t),
+                        Some(r) => {
+                            runs.push(r);
+                            (t, t)
+                        }
+                        None => (t, t),
+                    });
+                }
+            }
+            runs.extend(run);
+            for (a, b) in runs {
+                let len_px = b - a + 1.0;
+                if len_px >= 2.0 && len_px * metres_per_px <= limits.widest_m {
+                    let mid = (a + b) / 2.0;
+                    pinches.push(Grasp5::new(
+                        at.0 + mid * dir.0,
+                        at.1 + mid * dir.1,
+                        angle(dir),
+                        len_px,
+                        plate,
+                    ));
+                }
+            }
+        }
+        // Lines whose jaws come down clear first (stable: otherwise in line order).
+        fitting.sort_by_key(|(blocked, _)| *blocked);
+        Ok(fitting
+            .into_iter()
+            .map(|(_, g)| g)
+            .chain(pinches)
+            .chain(too_wide)
+            .filter(Grasp5::is_valid)
+            .collect())
+    }
 }
 
 impl Predictor for AnalyticPredictor {
@@ -361,42 +565,23 @@ impl Predictor for AnalyticPredictor {
     fn predict(&self, rgbd: &Rgbd) -> Result<Vec<Grasp5>> {
         let (w, h) = (rgbd.depth.width() as usize, rgbd.depth.height() as usize);
         let mask = self.object_mask(rgbd)?;
-        let (icx, icy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
-        let scale = 0.35 * (w as f64).hypot(h as f64);
-        let score = |b: &Blob| {
-            let (cx, cy) = b.centroid();
-            let r = (cx - icx).hypot(cy - icy) / scale;
-            b.pixels.len() as f64 * (-r * r).exp()
-        };
-        let max_px = (self.config.max_blob_frac * (w * h) as f64) as usize;
-        let Some(blob) = blobs(&mask, w, self.config.min_blob_px)
-            .into_iter()
-            .filter(|b| b.pixels.len() <= max_px && !b.touches_border(w, h))
-            .max_by(|a, b| score(a).total_cmp(&score(b)))
-        else {
+        let Some(blob) = self.chosen_blob(&mask, w, h) else {
             return Ok(Vec::new());
         };
-        let centre = blob.centroid();
-        let major = blob.major_axis_rad();
-        let major_dir = (major.cos(), major.sin());
-        let minor_dir = (-major_dir.1, major_dir.0);
-        let (lo, hi) = blob
-            .extent(centre, major_dir, f64::INFINITY)
-            .unwrap_or((0.0, 0.0));
-        let quarter = (hi - lo) / 4.0;
-        let along = |t: f64| (centre.0 + t * major_dir.0, centre.1 + t * major_dir.1);
-        let mid = (lo + hi) / 2.0;
-        let candidates = [
-            (centre, minor_dir),
-            (along(mid - quarter), minor_dir),
-            (along(mid + quarter), minor_dir),
-            (centre, major_dir),
-        ];
-        Ok(candidates
+        Ok(Self::lines(&blob)
             .iter()
             .filter_map(|&(at, dir)| self.grasp_across(&blob, at, dir))
             .filter(Grasp5::is_valid)
             .collect())
+    }
+
+    fn predict_for(&self, rgbd: &Rgbd, limits: &GraspLimits) -> Result<Vec<Grasp5>> {
+        match rgbd.camera {
+            Some(camera) if rgbd.depth_kind == DepthKind::CameraZ => {
+                self.predict_for_gripper(rgbd, camera.intrinsics.fx, limits)
+            }
+            _ => self.predict(rgbd),
+        }
     }
 }
 

@@ -16,7 +16,7 @@ pub use files::PredictionFiles;
 pub use torchscript::{TorchScriptPredictor, input_tensor};
 
 use crate::error::Result;
-use crate::grasp::Grasp5;
+use crate::grasp::{Grasp5, GraspLimits};
 use crate::rgbd::Rgbd;
 
 /// Something that proposes grasp rectangles for an RGB-D image.
@@ -27,6 +27,15 @@ pub trait Predictor: Send + Sync {
     /// Grasp rectangles in the image's pixel frame, best first. An empty list means the predictor
     /// found nothing to grasp. It must not look at ground truth.
     fn predict(&self, rgbd: &Rgbd) -> Result<Vec<Grasp5>>;
+
+    /// Grasp rectangles for an image, for a gripper with these limits (the closed loop calls
+    /// this). A predictor that knows the gripper may use them: the analytic baseline sizes its
+    /// rectangles to the opening and proposes rim pinches for objects wider than the gripper opens.
+    /// The default ignores them and calls [`Predictor::predict`].
+    fn predict_for(&self, rgbd: &Rgbd, limits: &GraspLimits) -> Result<Vec<Grasp5>> {
+        let _ = limits;
+        self.predict(rgbd)
+    }
 
     /// How many images it likes per call of [`Predictor::predict_batch`]: 1 (the default) means
     /// it is cheap per image and may be called from many threads at once; a network says its
