@@ -44,6 +44,7 @@ fn synth(c: &mut Criterion) {
                 candidates: 20,
                 seed: run,
                 library: library.iter().map(|s| s.scene.name.clone()).collect(),
+                view: simgrasp::scene::View::Top,
             };
             run_synth(
                 &library,

@@ -47,3 +47,25 @@ where
         message: format!("could not write PNG: {e}"),
     })
 }
+
+/// Checks, before long work starts, that a file can later be written at `path`: its folder
+/// exists and `path` is not a folder (so a typo does not lose a finished run's results).
+pub fn check_writable(path: &Path) -> Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        return Err(Error::invalid(
+            path.display().to_string(),
+            format!("the folder {} does not exist", dir.display()),
+        ));
+    }
+    if path.is_dir() {
+        return Err(Error::invalid(
+            path.display().to_string(),
+            "is a folder, not a file",
+        ));
+    }
+    Ok(())
+}

@@ -23,6 +23,8 @@
 
 pub mod batch;
 pub mod camera;
+pub mod candidates;
+pub mod ceiling;
 pub mod charts;
 pub mod closed_loop;
 pub mod cornell;

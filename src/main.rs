@@ -82,6 +82,13 @@ enum Command {
     Synth(SynthArgs),
     /// Combine the results files of several shards into one report.
     Merge(MergeArgs),
+    /// Measure each scene's ceiling: in every perturbed trial, try many candidate rectangles
+    /// (antipodal pairs, wall and rim pinches, random) through the same projection and physics.
+    ///
+    /// Reports per scene the fraction of trials in which some rectangle lifts the object, and the
+    /// best rectangle found; the trials are those of `batch` with the same --seed, --perturb and
+    /// --view. Give the JSON to `batch --ceiling` to show each ceiling beside a predictor's rate.
+    Ceiling(CeilingArgs),
     /// Show the build, libtorch and device information.
     Info,
 }
@@ -113,10 +120,27 @@ enum PredictorArg {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum ApproachArg {
+    /// Straight down, along the support plane's normal (world -Z).
+    SupportNormal,
     /// Along the camera's optical axis, rotated by the rectangle's angle about it.
     OpticalAxis,
-    /// Straight down, along the support plane's normal.
-    SupportNormal,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ViewArg {
+    /// Straight down from about 0.6 m above the table (the field's benchmark view).
+    Top,
+    /// From the front and above (the library's original view).
+    Tilted,
+}
+
+impl From<ViewArg> for simgrasp::scene::View {
+    fn from(v: ViewArg) -> Self {
+        match v {
+            ViewArg::Top => simgrasp::scene::View::Top,
+            ViewArg::Tilted => simgrasp::scene::View::Tilted,
+        }
+    }
 }
 
 impl PredictorArg {
@@ -277,10 +301,13 @@ struct TrialArgs {
     #[arg(
         long,
         value_enum,
-        default_value = "optical-axis",
+        default_value = "support-normal",
         conflicts_with = "which"
     )]
     approach: ApproachArg,
+    /// Without a given grasp: the scene's view the predictor looks from.
+    #[arg(long, value_enum, default_value = "top")]
+    view: ViewArg,
     /// Without a given grasp: write the RGB-D input, the predicted rectangles drawn on it, a plot of
     /// the object's height over each trial and the JSON here.
     #[arg(long, value_name = "DIR", conflicts_with = "which")]
@@ -313,9 +340,13 @@ struct ReportArgs {
     /// A previous --json report: exit 1 when a scene is significantly worse than it.
     #[arg(long, value_name = "FILE")]
     baseline: Option<PathBuf>,
-    /// Draw the success rate by scene as a PNG, one bar per predictor in the results.
+    /// Draw the success rate by scene as a PNG, one bar per predictor in the results (and the
+    /// ceiling's, with --ceiling).
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
+    /// A `simgrasp ceiling --json` report: show each scene's ceiling beside its success rate.
+    #[arg(long, value_name = "FILE")]
+    ceiling: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -343,8 +374,11 @@ struct BatchArgs {
     #[arg(long, value_name = "FILE", conflicts_with = "predictor")]
     model: Option<PathBuf>,
     /// How the gripper approaches the projected grasps.
-    #[arg(long, value_enum, default_value = "optical-axis")]
+    #[arg(long, value_enum, default_value = "support-normal")]
     approach: ApproachArg,
+    /// The scenes' view the predictor looks from.
+    #[arg(long, value_enum, default_value = "top")]
+    view: ViewArg,
     /// The JSONL results file: one line per finished trial, appended; an existing file resumes.
     #[arg(long, value_name = "FILE")]
     results: PathBuf,
@@ -363,9 +397,13 @@ struct SynthArgs {
     /// Images to write (exactly; ids pcd0100 onwards).
     #[arg(long, value_name = "N")]
     images: usize,
-    /// Candidate rectangles tried per image (70% antipodal, 30% random).
+    /// Candidate rectangles tried per image (half antipodal pairs, a quarter wall and rim pinches,
+    /// a quarter random).
     #[arg(long, default_value_t = 20)]
     candidates: usize,
+    /// The scenes' view the images are rendered from.
+    #[arg(long, value_enum, default_value = "top")]
+    view: ViewArg,
     /// The output folder (Cornell layout); an existing one resumes.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -412,6 +450,7 @@ fn synth_command(args: SynthArgs) -> Result<()> {
         candidates: args.candidates,
         seed: args.seed,
         library: library.iter().map(|s| s.scene.name.clone()).collect(),
+        view: args.view.into(),
     };
     let bar = progress_bar(args.images, "synth");
     let run = || {
@@ -427,7 +466,7 @@ fn synth_command(args: SynthArgs) -> Result<()> {
     let summary = with_jobs(args.jobs, run)?;
     bar.finish_and_clear();
     println!(
-        "{} images in {} ({} made now in {:.1} s: {:.1} images/min); {:.1} candidates tried per image, {:.1}% lifted; {} draws redrawn for want of a positive",
+        "{} images in {} ({} made now in {:.1} s: {:.1} images/min); {:.1} candidates tried per image, {:.1}% lifted ({:.1}% rejected by the projection, counted as failed); {} draws redrawn for want of a positive",
         summary.images,
         args.out.display(),
         summary.made,
@@ -435,8 +474,88 @@ fn synth_command(args: SynthArgs) -> Result<()> {
         summary.images_per_minute,
         summary.tried_per_image,
         100.0 * summary.positive_fraction,
+        100.0 * summary.rejected_fraction,
         summary.redrawn
     );
+    for (kind, count) in &summary.by_kind {
+        println!(
+            "  {:<10} {:>6} tried, {:>6} lifted ({:.1}%)",
+            kind.as_str(),
+            count.tried,
+            count.lifted,
+            100.0 * count.rate().unwrap_or(0.0)
+        );
+    }
+    for (scene, (images, count)) in &summary.by_scene {
+        println!(
+            "  {scene:<14} {images:>5} images, {:>5} positives of {:>6} candidates ({:.1}%)",
+            count.lifted,
+            count.tried,
+            100.0 * count.rate().unwrap_or(0.0)
+        );
+    }
+    Ok(())
+}
+
+#[derive(clap::Args)]
+struct CeilingArgs {
+    /// The folder of scene files (*.ron).
+    #[arg(long, value_name = "DIR")]
+    scenes: PathBuf,
+    /// Perturbed trials per scene.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..))]
+    trials_per_scene: u32,
+    /// The most candidate rectangles tried per trial (the search stops at the first that lifts).
+    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u32).range(1..))]
+    candidates: u32,
+    /// How each trial varies its scene: none, or standard (see `batch --help`).
+    #[arg(long, default_value = "standard")]
+    perturb: String,
+    /// The batch seed each trial's seed derives from (as in `batch`).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// The scenes' view.
+    #[arg(long, value_enum, default_value = "top")]
+    view: ViewArg,
+    /// How the gripper approaches.
+    #[arg(long, value_enum, default_value = "support-normal")]
+    approach: ApproachArg,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "J")]
+    jobs: Option<usize>,
+    /// Write the report as JSON (for `batch --ceiling`).
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+}
+
+fn ceiling_command(args: CeilingArgs) -> Result<()> {
+    use simgrasp::ceiling::{CeilingConfig, run_ceiling};
+    let (scenes, grippers) = load_library(&args.scenes)?;
+    let defaults = CeilingConfig::default();
+    let config = CeilingConfig {
+        trials_per_scene: args.trials_per_scene as usize,
+        candidates: args.candidates as usize,
+        policy: args.perturb.parse()?,
+        seed: args.seed,
+        view: args.view.into(),
+        projection: simgrasp::grasp::ProjectionConfig {
+            approach: args.approach.into(),
+            ..defaults.projection
+        },
+        ..defaults
+    };
+    if let Some(path) = &args.json {
+        simgrasp::fsutil::check_writable(path)?;
+    }
+    let bar = progress_bar(scenes.len() * config.trials_per_scene, "ceiling");
+    let report = with_jobs(args.jobs, || {
+        run_ceiling(&scenes, &grippers, &config, &|| bar.inc(1))
+    })?;
+    bar.finish_and_clear();
+    print!("{}", report.markdown());
+    if let Some(path) = &args.json {
+        report.write_json(path)?;
+    }
     Ok(())
 }
 
@@ -471,7 +590,14 @@ fn write_text(path: &std::path::Path, text: &str) -> Result<()> {
 /// Prints and writes the reports; true when a scene regressed against the baseline.
 fn report_batch(records: &[simgrasp::batch::TrialRecord], args: &ReportArgs) -> Result<bool> {
     use simgrasp::batch::BatchReport;
-    let report = BatchReport::new(records);
+    let mut report = BatchReport::new(records);
+    let ceilings = match &args.ceiling {
+        Some(path) => Some(simgrasp::ceiling::CeilingReport::read(path)?.by_scene()),
+        None => None,
+    };
+    if let Some(c) = &ceilings {
+        report = report.with_ceilings(c);
+    }
     let regressions = match &args.baseline {
         Some(path) => report.regressions(&BatchReport::read(path)?),
         None => Vec::new(),
@@ -491,7 +617,7 @@ fn report_batch(records: &[simgrasp::batch::TrialRecord], args: &ReportArgs) -> 
         write_text(path, &markdown)?;
     }
     if let Some(path) = &args.plot {
-        simgrasp::fsutil::write_png(path, &success_chart(records))?;
+        simgrasp::fsutil::write_png(path, &success_chart(records, ceilings.as_ref()))?;
     }
     for r in &regressions {
         eprintln!("regression: {r}");
@@ -499,12 +625,19 @@ fn report_batch(records: &[simgrasp::batch::TrialRecord], args: &ReportArgs) -> 
     Ok(!regressions.is_empty())
 }
 
-/// Success rate by scene, one series per predictor in the records.
-fn success_chart(records: &[simgrasp::batch::TrialRecord]) -> image::RgbImage {
+/// Success rate by scene, one series per predictor in the records, and the ceiling when known.
+fn success_chart(
+    records: &[simgrasp::batch::TrialRecord],
+    ceilings: Option<&std::collections::BTreeMap<String, f64>>,
+) -> image::RgbImage {
     use std::collections::BTreeMap;
     let mut predictors: Vec<String> = records.iter().map(|r| r.predictor.clone()).collect();
     predictors.sort();
     predictors.dedup();
+    let mut series = predictors.clone();
+    if ceilings.is_some() {
+        series.push("ceiling".into());
+    }
     let mut counts: BTreeMap<String, BTreeMap<String, (usize, usize)>> = BTreeMap::new();
     for r in records {
         let e = counts
@@ -518,14 +651,17 @@ fn success_chart(records: &[simgrasp::batch::TrialRecord]) -> image::RgbImage {
     let groups: Vec<(String, Vec<Option<f64>>)> = counts
         .into_iter()
         .map(|(scene, by)| {
-            let values = predictors
+            let mut values: Vec<Option<f64>> = predictors
                 .iter()
                 .map(|p| by.get(p).map(|&(n, k)| k as f64 / n as f64))
                 .collect();
+            if let Some(c) = ceilings {
+                values.push(c.get(&scene).copied());
+            }
             (scene, values)
         })
         .collect();
-    simgrasp::charts::bar_chart("LIFT SUCCESS BY SCENE", &predictors, &groups)
+    simgrasp::charts::bar_chart("LIFT SUCCESS BY SCENE", &series, &groups)
 }
 
 fn batch_command(args: BatchArgs) -> Result<bool> {
@@ -541,6 +677,7 @@ fn batch_command(args: BatchArgs) -> Result<bool> {
             None => (0, 1),
         },
         loop_config: loop_config(1, args.approach),
+        view: args.view.into(),
     };
     let predictor = choose_predictor(args.model.as_deref(), args.predictor)?;
     let predictor = predictor.as_ref();
@@ -581,6 +718,9 @@ struct RenderArgs {
     /// The scene file (RON), e.g. scenes/mug.ron.
     #[arg(long, value_name = "FILE")]
     scene: PathBuf,
+    /// The scene's view.
+    #[arg(long, value_enum, default_value = "top")]
+    view: ViewArg,
     /// The output folder (created if missing).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
@@ -598,18 +738,15 @@ struct RenderArgs {
 
 fn render_command(args: RenderArgs, process_start: std::time::Instant) -> Result<()> {
     use simgrasp::render::{
-        ClipRange, DepthNoise, Renderer, apply_depth_noise, write_cornell_pair, write_render_files,
+        DepthNoise, Renderer, apply_depth_noise, write_cornell_pair, write_render_files,
     };
-    let scene = simgrasp::scene::load_scene(&args.scene)?;
+    let scene = simgrasp::scene::load_scene(&args.scene)?.with_view(args.view.into())?;
     let mut world = simgrasp::sim::SimWorld::build(&scene)?;
     world.run_for(scene.scene.trial.settle_s);
     let snapshot = world.snapshot(&scene, &[]);
     let renderer = Renderer::shared()?;
     let ready_ms = process_start.elapsed().as_secs_f64() * 1000.0;
-    let clip = ClipRange {
-        near_m: scene.scene.camera.near_m,
-        far_m: scene.scene.camera.far_m,
-    };
+    let clip = scene.clip();
     let frame_start = std::time::Instant::now();
     let mut rgbd = renderer.render(&snapshot, &scene.camera, clip)?;
     let frame_ms = frame_start.elapsed().as_secs_f64() * 1000.0;
@@ -661,7 +798,11 @@ fn trial_command(args: TrialArgs) -> Result<()> {
     use simgrasp::sim::{GripperModel, Trial};
     use std::io::Write as _;
     let policy: simgrasp::batch::PerturbPolicy = args.perturb.parse()?;
-    let scene = simgrasp::batch::perturb(&load_scene(&args.scene)?, policy, args.seed)?;
+    let scene = simgrasp::batch::perturb(
+        &load_scene(&args.scene)?.with_view(args.view.into())?,
+        policy,
+        args.seed,
+    )?;
     let gripper = GripperModel::load(&scene.gripper_urdf)?;
     if args.grasp.is_none() && args.grasp_quat.is_none() && args.reference.is_none() {
         return closed_loop_command(&args, &scene, &gripper);
@@ -730,7 +871,7 @@ fn trial_command(args: TrialArgs) -> Result<()> {
             ))
             .unwrap_or_default()
     );
-    println!("outcome: {}", result.outcome);
+    println!("outcome: {}: {}", result.outcome, result.reason);
     println!(
         "  object rose {:.4} m, slipped {:.4} m in the hand; grip force peak {:.2} N, final {:.2} N; {} finger(s) in contact; closed at {:.4} m; {} steps ({:.2} s simulated)",
         result.lift_height_m,
@@ -809,22 +950,38 @@ fn closed_loop_command(
             r.opening_px,
             r.plate_px
         );
-        match (&a.grasp, &a.trial) {
-            (Some(g), Some(t)) => {
+        match (&a.projection, &a.trial, &a.rejection) {
+            (Some(p), Some(t), _) => {
+                let g = &p.pose;
                 let (roll, pitch, yaw) = g.orientation.euler_angles();
                 println!(
                     "    grasp: position ({:.4}, {:.4}, {:.4}) m, rpy ({:.4}, {:.4}, {:.4}) rad, opening {:.4} m",
                     g.position_m.x, g.position_m.y, g.position_m.z, roll, pitch, yaw, g.opening_m
                 );
                 println!(
-                    "    outcome: {} (object rose {:.4} m, slipped {:.4} m, final grip {:.2} N)",
-                    t.outcome, t.lift_height_m, t.slip_m, t.final_grip_force_n
+                    "    heights: nearest surface between the jaws {:.4} m, support {:.4} m, fingertips {:.4} m ({:.4} m in{})",
+                    p.surface_m,
+                    p.support_m,
+                    p.fingertip_m,
+                    p.insertion_m,
+                    if p.raised {
+                        ", raised by the landing check"
+                    } else {
+                        ""
+                    }
+                );
+                println!("    outcome: {}: {}", t.outcome, t.reason);
+                println!(
+                    "    (object rose {:.4} m, slipped {:.4} m, final grip {:.2} N)",
+                    t.lift_height_m, t.slip_m, t.final_grip_force_n
                 );
             }
-            _ => println!(
-                "    not projected: {}",
-                a.projection_error.as_deref().unwrap_or("unknown")
+            (_, _, Some(r)) => println!(
+                "    rejected ({}, counted as a failed attempt): {}",
+                r.kind.as_str(),
+                r.reason
             ),
+            _ => println!("    not tried"),
         }
     }
     println!("lifted: {}", if result.lifted() { "yes" } else { "no" });
@@ -840,16 +997,11 @@ fn closed_loop_command(
         write_atomic(path, json.as_bytes())?;
     }
     if let Some(dir) = &args.out {
-        let clip = simgrasp::render::ClipRange {
-            near_m: scene.scene.camera.near_m,
-            far_m: scene.scene.camera.far_m,
-        };
-        simgrasp::render::write_render_files(dir, &result.rgbd, clip)?;
+        simgrasp::render::write_render_files(dir, &result.rgbd, scene.clip())?;
         let drawn =
             simgrasp::eval::overlay(&result.rgbd.rgb, &[], &[], &result.rectangles, config.top_k);
         simgrasp::fsutil::write_png(&dir.join("overlay.png"), &drawn)?;
         let trial = &scene.scene.trial;
-        let total_s = trial.settle_s + 3.5;
         for a in &result.attempts {
             if a.samples.is_empty() {
                 continue;
@@ -867,7 +1019,7 @@ fn closed_loop_command(
                 }
             }
             let axes = simgrasp::plot::Axes {
-                x_range: (0.0, total_s.max(points.last().map_or(0.0, |p| p.0))),
+                x_range: (0.0, (points.last().map_or(0.0, |p| p.0) * 2.0).ceil() / 2.0),
                 y_range: (-0.02, trial.lift_height_m * 1.2),
                 x_tick: 0.5,
                 y_tick: 0.05,
@@ -1062,6 +1214,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render_command(args, process_start).map(|()| false),
         Command::Batch(args) => batch_command(args),
         Command::Merge(args) => merge_command(args),
+        Command::Ceiling(args) => ceiling_command(args).map(|()| false),
         Command::Synth(args) => synth_command(args).map(|()| false),
         #[cfg(feature = "torch")]
         Command::Train(args) => learn::train_command(args).map(|()| false),

@@ -260,7 +260,7 @@ fn a_batch_trial_reruns_alone_to_the_same_bits() {
     let alone: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let attempt = &alone["attempts"][0];
-    assert_eq!(attempt["grasp"], record["grasp"]);
+    assert_eq!(attempt["projection"]["pose"], record["grasp"]);
     assert_eq!(attempt["rectangle"], record["rectangle"]);
     for key in ["outcome", "lift_height_m", "slip_m"] {
         assert_eq!(attempt["trial"][key], record[key], "{key}");

@@ -416,6 +416,8 @@ fn render_writes_the_four_files_and_the_cornell_pair() {
         "render",
         "--scene",
         &scene("mug.ron"),
+        "--view",
+        "tilted",
         "--out",
         path(dir.path()),
     ]);
@@ -601,7 +603,7 @@ fn trial_without_a_grasp_runs_the_whole_loop() {
     assert_eq!(first["rank"], 1);
     assert_eq!(first["trial"]["outcome"], "success");
     // The projected grasp reruns alone, through --grasp-quat, to the same outcome and figures.
-    let g = &first["grasp"];
+    let g = &first["projection"]["pose"];
     let p = g["position_m"].as_array().unwrap();
     let q = g["orientation_xyzw"].as_array().unwrap();
     let text = format!(

@@ -7,7 +7,7 @@ mod common;
 use common::scenes_dir;
 use simgrasp::closed_loop::render_settled;
 use simgrasp::cornell::Dataset;
-use simgrasp::grasp::{ProjectionConfig, project};
+use simgrasp::grasp::{Projection, ProjectionConfig, project};
 use simgrasp::scene::load_scene_dir;
 use simgrasp::sim::{GripperModel, Trial};
 use simgrasp::synth::{SynthConfig, image_scene, read_manifest, run_synth};
@@ -26,6 +26,7 @@ fn config(library: &[simgrasp::scene::LoadedScene], images: usize) -> SynthConfi
         candidates: 8,
         seed: 11,
         library: library.iter().map(|s| s.scene.name.clone()).collect(),
+        view: simgrasp::scene::View::Top,
     }
 }
 
@@ -98,16 +99,15 @@ fn a_tiny_set_reads_back_and_its_labels_are_honest() {
         assert_eq!(read_back.rgb, rgbd.rgb, "{}: colour differs", entry.name);
         let gripper = &grippers[index];
         let trial = Trial::new(&scene, gripper);
-        let range = (gripper.min_opening_m(), gripper.max_opening_m());
+        let geometry = gripper.geometry();
         for (rects, lifts) in [(&entry.positives, true), (&entry.negatives, false)] {
             for r in rects {
-                let pose = project(r, &rgbd, &projection, range).unwrap();
-                let outcome = trial.run(&pose, None).unwrap();
-                assert_eq!(
-                    outcome.success, lifts,
-                    "{}: {r:?} -> {:?}",
-                    entry.name, outcome.outcome
-                );
+                // A negative may be a rectangle the projection rejects: it counts as failed.
+                let lifted = match project(r, &rgbd, &geometry, &projection).unwrap() {
+                    Projection::Grasp(g) => trial.run(&g.pose, None).unwrap().success,
+                    Projection::Rejected(_) => false,
+                };
+                assert_eq!(lifted, lifts, "{}: {r:?}", entry.name);
             }
         }
     }

@@ -9,4 +9,6 @@ pub use perturb::{PerturbPolicy, perturb, trial_seed};
 pub use report::{
     BatchReport, REGRESSION_LEVEL, Regression, Summary, normal_upper_tail, p_value_below, wilson_95,
 };
-pub use run::{BatchConfig, PlannedTrial, TrialRecord, plan, read_results, run_batch, run_one};
+pub use run::{
+    BatchConfig, PlannedTrial, TrialKey, TrialRecord, plan, read_results, run_batch, run_one,
+};

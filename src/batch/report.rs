@@ -34,6 +34,10 @@ pub struct Summary {
     pub mean_lift_m: f64,
     /// Mean in-hand slip over the trials that lifted, m (0 when none did).
     pub mean_slip_m: f64,
+    /// The scene's ceiling (the fraction of its trials in which some rectangle lifts: `simgrasp
+    /// ceiling`), when given; the overall row holds the mean over the scenes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ceiling: Option<f64>,
 }
 
 /// A batch report.
@@ -146,6 +150,7 @@ fn summarise(scene: &str, records: &[&TrialRecord]) -> Summary {
         } else {
             lifted.iter().map(|r| r.slip_m).sum::<f64>() / lifted.len() as f64
         },
+        ceiling: None,
     }
 }
 
@@ -171,6 +176,18 @@ impl BatchReport {
             scenes: by_scene.iter().map(|(s, rs)| summarise(s, rs)).collect(),
             overall: summarise("all", &sorted),
         }
+    }
+
+    /// The report with each scene's ceiling beside its success rate (scenes the ceiling report
+    /// lacks get none); the overall row gets the mean of the scenes' ceilings.
+    pub fn with_ceilings(mut self, ceilings: &std::collections::BTreeMap<String, f64>) -> Self {
+        for s in &mut self.scenes {
+            s.ceiling = ceilings.get(&s.scene).copied();
+        }
+        let known: Vec<f64> = self.scenes.iter().filter_map(|s| s.ceiling).collect();
+        self.overall.ceiling =
+            (!known.is_empty()).then(|| known.iter().sum::<f64>() / known.len() as f64);
+        self
     }
 
     /// Reads a report written by `--json`.
@@ -200,9 +217,16 @@ impl BatchReport {
 
     /// A Markdown table.
     pub fn markdown(&self, regressions: &[Regression]) -> String {
-        let mut t = String::from(
-            "| scene | trials | success | 95% interval | outcomes | mean lift |\n|---|---|---|---|---|---|\n",
-        );
+        let with_ceiling = self.scenes.iter().any(|s| s.ceiling.is_some());
+        let mut t = if with_ceiling {
+            String::from(
+                "| scene | trials | success | ceiling | 95% interval | outcomes | mean lift |\n|---|---|---|---|---|---|---|\n",
+            )
+        } else {
+            String::from(
+                "| scene | trials | success | 95% interval | outcomes | mean lift |\n|---|---|---|---|---|---|\n",
+            )
+        };
         for s in self.scenes.iter().chain(std::iter::once(&self.overall)) {
             let outcomes: Vec<String> =
                 s.outcomes.iter().map(|(k, v)| format!("{k} {v}")).collect();
@@ -211,9 +235,15 @@ impl BatchReport {
             } else {
                 ""
             };
+            let ceiling = if with_ceiling {
+                s.ceiling
+                    .map_or_else(|| " - |".to_string(), |c| format!(" {:.0}% |", 100.0 * c))
+            } else {
+                String::new()
+            };
             let _ = writeln!(
                 t,
-                "| {}{flag} | {} | {:.1}% | {:.1}-{:.1}% | {} | {:.3} m |",
+                "| {}{flag} | {} | {:.1}% |{ceiling} {:.1}-{:.1}% | {} | {:.3} m |",
                 s.scene,
                 s.trials,
                 100.0 * s.success_rate,

@@ -7,10 +7,10 @@
 use super::perturb::{PerturbPolicy, perturb, trial_seed};
 use crate::closed_loop::{ClosedLoopConfig, run_closed_loop};
 use crate::error::{Error, Result};
-use crate::grasp::{Grasp5, Pose7};
+use crate::grasp::{Approach, Grasp5, Pose7, Rejection};
 use crate::outcome::OutcomeKind;
 use crate::predictor::Predictor;
-use crate::scene::LoadedScene;
+use crate::scene::{LoadedScene, View};
 use crate::sim::GripperModel;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -44,17 +44,44 @@ pub struct TrialRecord {
     pub rectangle: Option<Grasp5>,
     /// The pose it projected to, if any.
     pub grasp: Option<Pose7>,
+    /// The view the scene was rendered from (records written before views existed used the
+    /// scenes' only camera, today's `tilted`).
+    #[serde(default = "tilted")]
+    pub view: View,
+    /// How the gripper approached (records written before this field: along the optical axis).
+    #[serde(default = "optical_axis")]
+    pub approach: Approach,
+    /// Why the trial ended as it did, in words (empty in records written before this field).
+    #[serde(default)]
+    pub reason: String,
+    /// When the projection refused the rectangle: why (the outcome then says what it counts as).
+    #[serde(default)]
+    pub rejection: Option<Rejection>,
 }
+
+fn tilted() -> View {
+    View::Tilted
+}
+
+fn optical_axis() -> Approach {
+    Approach::OpticalAxis
+}
+
+/// What identifies a trial across runs and shards: scene, index, seed, policy, predictor, view
+/// and approach.
+pub type TrialKey = (String, usize, u64, PerturbPolicy, String, View, Approach);
 
 impl TrialRecord {
     /// What identifies a trial across runs and shards.
-    pub fn key(&self) -> (String, usize, u64, PerturbPolicy, String) {
+    pub fn key(&self) -> TrialKey {
         (
             self.scene.clone(),
             self.index,
             self.seed,
             self.policy,
             self.predictor.clone(),
+            self.view,
+            self.approach,
         )
     }
 }
@@ -72,6 +99,8 @@ pub struct BatchConfig {
     pub shard: (usize, usize),
     /// The loop's settings.
     pub loop_config: ClosedLoopConfig,
+    /// The view every scene is rendered from (default `top`).
+    pub view: View,
 }
 
 impl Default for BatchConfig {
@@ -82,6 +111,7 @@ impl Default for BatchConfig {
             seed: 0,
             shard: (0, 1),
             loop_config: ClosedLoopConfig::default(),
+            view: View::Top,
         }
     }
 }
@@ -116,7 +146,8 @@ pub fn plan(scenes: &[LoadedScene], config: &BatchConfig) -> Vec<PlannedTrial> {
         .collect()
 }
 
-/// Runs one planned trial: perturb, then the closed loop with its best rectangle.
+/// Runs one planned trial: perturb, then the closed loop with its best rectangle. `scene` is
+/// already in the batch's view.
 pub fn run_one(
     scene: &LoadedScene,
     gripper: &GripperModel,
@@ -140,12 +171,16 @@ pub fn run_one(
         seed,
         policy,
         predictor: predictor.name().to_string(),
-        outcome: trial.map_or(OutcomeKind::NoGrasp, |t| t.outcome),
+        outcome: attempt.map_or(OutcomeKind::NoGrasp, |a| a.outcome()),
         success: trial.is_some_and(|t| t.success),
         lift_height_m: trial.map_or(0.0, |t| t.lift_height_m),
         slip_m: trial.map_or(0.0, |t| t.slip_m),
         rectangle: attempt.map(|a| a.rectangle),
-        grasp: attempt.and_then(|a| a.grasp),
+        grasp: attempt.and_then(|a| a.projection.map(|p| p.pose)),
+        view: scene.view,
+        approach: config.projection.approach,
+        reason: attempt.map_or_else(|| "the predictor proposed no grasp".into(), |a| a.reason()),
+        rejection: attempt.and_then(|a| a.rejection.clone()),
     })
 }
 
@@ -190,17 +225,24 @@ pub fn run_batch(
     results_path: &Path,
     on_done: &(dyn Fn() + Sync),
 ) -> Result<Vec<TrialRecord>> {
+    let scenes: Vec<LoadedScene> = scenes
+        .iter()
+        .map(|s| s.with_view(config.view))
+        .collect::<Result<_>>()?;
+    let scenes = scenes.as_slice();
     let existing = read_results(results_path)?;
     let done: HashSet<_> = existing.iter().map(TrialRecord::key).collect();
     let planned = plan(scenes, config);
     let name = predictor.name().to_string();
-    let key_of = |t: &PlannedTrial| {
+    let key_of = |t: &PlannedTrial| -> TrialKey {
         (
             scenes[t.scene].scene.name.clone(),
             t.index,
             t.seed,
             config.policy,
             name.clone(),
+            config.view,
+            config.loop_config.projection.approach,
         )
     };
     let todo: Vec<PlannedTrial> = planned

@@ -6,11 +6,11 @@
 use super::report::Report;
 use crate::closed_loop::render_settled;
 use crate::error::{Error, Result};
-use crate::grasp::{ProjectionConfig, project};
+use crate::grasp::{Projection, ProjectionConfig, project};
 use crate::outcome::OutcomeKind;
 use crate::scene::LoadedScene;
 use crate::sim::{GripperModel, Trial};
-use crate::synth::{image_scene, read_manifest};
+use crate::synth::{image_scene, read_manifest, read_settings};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::HashMap;
@@ -26,7 +26,8 @@ pub struct PhysicalScore {
     pub fold: usize,
     /// The rectangle-metric hit of the top prediction.
     pub hit: bool,
-    /// What the top prediction did in physics (`no_grasp`: no prediction, or not projectable).
+    /// What the top prediction did in physics (`no_grasp`: no prediction or no depth under it;
+    /// `unreachable` or `jaws_blocked`: rejected by the projection).
     pub outcome: OutcomeKind,
     /// `outcome == success`.
     pub lifted: bool,
@@ -125,6 +126,12 @@ pub fn physical_scores(
             "has no synth.jsonl: physical outcomes need a set made by `simgrasp synth`",
         ));
     }
+    let view = read_settings(&dataset_root.join("synth.json"))?.view;
+    let library: Vec<LoadedScene> = library
+        .iter()
+        .map(|s| s.with_view(view))
+        .collect::<Result<_>>()?;
+    let library = library.as_slice();
     let records: HashMap<String, _> = read_manifest(&manifest_path)?
         .into_iter()
         .map(|r| (format!("pcd{:04}", r.id), r))
@@ -151,10 +158,9 @@ pub fn physical_scores(
                 Some(rect) => {
                     let rgbd = render_settled(&scene)?;
                     let gripper = &grippers[index];
-                    let range = (gripper.min_opening_m(), gripper.max_opening_m());
-                    match project(rect, &rgbd, projection, range) {
-                        Ok(pose) => Trial::new(&scene, gripper).run(&pose, None)?.outcome,
-                        Err(_) => OutcomeKind::NoGrasp,
+                    match project(rect, &rgbd, &gripper.geometry(), projection)? {
+                        Projection::Grasp(g) => Trial::new(&scene, gripper).run(&g.pose, None)?.outcome,
+                        Projection::Rejected(r) => r.kind.into(),
                     }
                 }
             };

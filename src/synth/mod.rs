@@ -1,13 +1,12 @@
 //! Physics-labelled grasp data: randomised scenes of the library, rendered, with candidate
 //! rectangles each tried in simulation and written in the Cornell layout (`simgrasp synth`).
 
-mod candidates;
 mod randomise;
 mod run;
 
-pub use candidates::{candidates, object_mask};
 pub use randomise::randomised_scene;
 pub use run::{
-    FIRST_ID, LabelledImage, MAX_DRAWS, SynthConfig, SynthRecord, SynthSummary, as_written,
-    draw_seed, image_location, image_scene, label_draw, read_manifest, run_synth,
+    FIRST_ID, KindCount, LabelledImage, MAX_DRAWS, SynthConfig, SynthRecord, SynthSummary,
+    as_written, draw_seed, image_location, image_scene, label_draw, read_manifest, read_settings,
+    run_synth,
 };

@@ -15,18 +15,18 @@
 //! a scene's images together). Images are made in parallel; each depends only on its id and the
 //! seed, so the set is the same for any thread count, and a killed run resumes where it stopped.
 
-use super::candidates::{candidates, object_mask};
 use super::randomise::randomised_scene;
+use crate::candidates::{CandidateConfig, CandidateKind, candidates};
 use crate::closed_loop::render_settled;
 use crate::cornell::{format_rectangles, parse_rectangles, write_rectangles};
 use crate::depth_tiff::write_depth_tiff;
 use crate::error::{Error, Result};
 use crate::fsutil::{create_dir_all, write_atomic, write_png};
-use crate::grasp::{Grasp5, ProjectionConfig, project};
-use crate::render::{ClipRange, camera_json};
+use crate::grasp::{Grasp5, Projection, ProjectionConfig, project};
+use crate::render::camera_json;
 use crate::rgbd::Rgbd;
 use crate::rng::SplitMix64;
-use crate::scene::LoadedScene;
+use crate::scene::{LoadedScene, View};
 use crate::sim::{GripperModel, Trial};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -53,6 +53,35 @@ pub struct SynthConfig {
     pub seed: u64,
     /// The library's scene names, in order.
     pub library: Vec<String>,
+    /// The view the images are rendered from (sets made before views existed: the scenes' only
+    /// camera, today's `tilted`).
+    #[serde(default = "tilted")]
+    pub view: View,
+}
+
+fn tilted() -> View {
+    View::Tilted
+}
+
+/// How many candidates of one kind were tried and how many lifted.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct KindCount {
+    /// Tried (rejected by the projection included: they count as failed).
+    pub tried: usize,
+    /// Lifted the object.
+    pub lifted: usize,
+}
+
+impl KindCount {
+    fn add(&mut self, other: KindCount) {
+        self.tried += other.tried;
+        self.lifted += other.lifted;
+    }
+
+    /// lifted / tried (`None` when none was tried).
+    pub fn rate(&self) -> Option<f64> {
+        (self.tried > 0).then(|| self.lifted as f64 / self.tried as f64)
+    }
 }
 
 /// One finished image (a line of `synth.jsonl`).
@@ -69,10 +98,17 @@ pub struct SynthRecord {
     pub object_id: usize,
     /// Draws discarded because no candidate lifted.
     pub redrawn: usize,
-    /// Candidates tried (projected and run in physics).
+    /// Candidates tried: run in physics, or rejected by the projection (a failed attempt,
+    /// written as a negative).
     pub tried: usize,
-    /// Candidates that could not be projected (not tried, not written).
+    /// Of those, rejected by the projection.
+    #[serde(default)]
+    pub rejected: usize,
+    /// Candidates whose rectangle could not be written and read back (not tried, not written).
     pub unprojected: usize,
+    /// Tried and lifted, by candidate kind.
+    #[serde(default)]
+    pub by_kind: BTreeMap<CandidateKind, KindCount>,
     /// Positive rectangles written.
     pub positives: usize,
     /// Negative rectangles written.
@@ -87,8 +123,12 @@ pub struct LabelledImage {
     pub positives: Vec<Grasp5>,
     /// Rectangles that did not.
     pub negatives: Vec<Grasp5>,
-    /// Candidates that could not be projected.
+    /// Candidates whose rectangle could not be written and read back.
     pub unprojected: usize,
+    /// Of the negatives, those the projection rejected.
+    pub rejected: usize,
+    /// Tried and lifted, by candidate kind.
+    pub by_kind: BTreeMap<CandidateKind, KindCount>,
     /// The library scene's index.
     pub scene_index: usize,
     /// The randomised scene.
@@ -109,7 +149,8 @@ pub fn image_scene(library: &[LoadedScene], draw_seed: u64) -> Result<(usize, Lo
     randomised_scene(library, draw_seed)
 }
 
-/// Renders and labels one draw.
+/// Renders and labels one draw: every candidate is projected and, when it projects, tried in
+/// physics; lifted = positive, anything else (a rejection included) = negative.
 pub fn label_draw(
     library: &[LoadedScene],
     grippers: &[GripperModel],
@@ -119,30 +160,41 @@ pub fn label_draw(
 ) -> Result<LabelledImage> {
     let (scene_index, scene) = image_scene(library, draw_seed)?;
     let gripper = &grippers[scene_index];
+    let geometry = gripper.geometry();
     let rgbd = render_settled(&scene)?;
-    let mask = object_mask(&rgbd, scene.scene.table.height_m);
     let mut rng = SplitMix64::new(draw_seed ^ 0x005E_EDCA_4D1D_A7E5_u64);
     let trial = Trial::new(&scene, gripper);
-    let range = (gripper.min_opening_m(), gripper.max_opening_m());
+    let config = CandidateConfig {
+        pad_width_m: geometry.pad_width_m(),
+        ..CandidateConfig::default()
+    };
     let mut positives = Vec::new();
     let mut negatives = Vec::new();
     let mut unprojected = 0;
-    for rect in candidates(&rgbd, &mask, candidate_count, &mut rng) {
+    let mut rejected = 0;
+    let mut by_kind: BTreeMap<CandidateKind, KindCount> = BTreeMap::new();
+    let table_top = scene.scene.table.height_m;
+    for candidate in candidates(&rgbd, table_top, candidate_count, &config, &mut rng) {
         // Tried as it will read back from the label file (3 decimals), so a re-try of the file's
         // rectangle is the same trial bit for bit.
-        let Some(rect) = as_written(&rect) else {
+        let Some(rect) = as_written(&candidate.rect) else {
             unprojected += 1;
             continue;
         };
-        match project(&rect, &rgbd, projection, range) {
-            Ok(pose) => {
-                if trial.run(&pose, None)?.success {
-                    positives.push(rect);
-                } else {
-                    negatives.push(rect);
-                }
+        let count = by_kind.entry(candidate.kind).or_default();
+        count.tried += 1;
+        let lifted = match project(&rect, &rgbd, &geometry, projection)? {
+            Projection::Grasp(g) => trial.run(&g.pose, None)?.success,
+            Projection::Rejected(_) => {
+                rejected += 1;
+                false
             }
-            Err(_) => unprojected += 1,
+        };
+        if lifted {
+            count.lifted += 1;
+            positives.push(rect);
+        } else {
+            negatives.push(rect);
         }
     }
     Ok(LabelledImage {
@@ -150,6 +202,8 @@ pub fn label_draw(
         positives,
         negatives,
         unprojected,
+        rejected,
+        by_kind,
         scene_index,
         scene,
     })
@@ -177,16 +231,19 @@ fn write_image(out_dir: &Path, id: u32, image: &LabelledImage) -> Result<()> {
     write_depth_tiff(&dir.join(format!("{name}d.tiff")), &image.rgbd.depth)?;
     write_rectangles(&dir.join(format!("{name}cpos.txt")), &image.positives)?;
     write_rectangles(&dir.join(format!("{name}cneg.txt")), &image.negatives)?;
-    let clip = ClipRange {
-        near_m: image.scene.scene.camera.near_m,
-        far_m: image.scene.scene.camera.far_m,
-    };
-    if let Some(camera) = camera_json(&image.rgbd, clip) {
+    if let Some(camera) = camera_json(&image.rgbd, image.scene.clip()) {
         let json = serde_json::to_string_pretty(&camera)
             .map_err(|e| Error::invalid("camera", e.to_string()))?;
         write_atomic(&dir.join(format!("{name}camera.json")), json.as_bytes())?;
     }
     Ok(())
+}
+
+/// Reads a set's `synth.json`.
+pub fn read_settings(path: &Path) -> Result<SynthConfig> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    serde_json::from_str(&text)
+        .map_err(|e| Error::dataset(path, format!("not synth settings: {e}")))
 }
 
 /// Reads `synth.jsonl` (missing = empty); a half-written last line is cut off.
@@ -223,6 +280,12 @@ pub struct SynthSummary {
     pub tried_per_image: f64,
     /// Fraction of tried candidates that lifted.
     pub positive_fraction: f64,
+    /// Of the tried candidates, the share the projection rejected.
+    pub rejected_fraction: f64,
+    /// Tried and lifted by candidate kind, over the whole set.
+    pub by_kind: BTreeMap<CandidateKind, KindCount>,
+    /// Images by library scene, over the whole set, and how many of their candidates lifted.
+    pub by_scene: BTreeMap<String, (usize, KindCount)>,
     /// Wall time of this run, seconds.
     pub seconds: f64,
     /// Images per minute in this run.
@@ -250,20 +313,23 @@ pub fn run_synth(
     if config.candidates == 0 {
         return Err(Error::invalid("candidates", "must be at least 1"));
     }
+    let library: Vec<LoadedScene> = library
+        .iter()
+        .map(|s| s.with_view(config.view))
+        .collect::<Result<_>>()?;
+    let library = library.as_slice();
     create_dir_all(out_dir)?;
     let settings_path = out_dir.join("synth.json");
     if settings_path.is_file() {
-        let text =
-            std::fs::read_to_string(&settings_path).map_err(|e| Error::io(&settings_path, e))?;
-        let old: SynthConfig = serde_json::from_str(&text)
-            .map_err(|e| Error::dataset(&settings_path, format!("not synth settings: {e}")))?;
+        let old = read_settings(&settings_path)?;
         let same = old.seed == config.seed
             && old.candidates == config.candidates
-            && old.library == config.library;
+            && old.library == config.library
+            && old.view == config.view;
         if !same {
             return Err(Error::dataset(
                 &settings_path,
-                "holds a set made with another seed, candidate count or scene library: choose another --out",
+                "holds a set made with another seed, candidate count, view or scene library: choose another --out",
             ));
         }
     }
@@ -312,7 +378,9 @@ pub fn run_synth(
                     object_id: image.scene_index,
                     redrawn,
                     tried: image.positives.len() + image.negatives.len(),
+                    rejected: image.rejected,
                     unprojected: image.unprojected,
+                    by_kind: image.by_kind.clone(),
                     positives: image.positives.len(),
                     negatives: image.negatives.len(),
                 };
@@ -346,12 +414,29 @@ pub fn run_synth(
     write_atomic(&out_dir.join("z.txt"), z.as_bytes())?;
     let tried: usize = all.values().map(|r| r.tried).sum();
     let positives: usize = all.values().map(|r| r.positives).sum();
+    let rejected: usize = all.values().map(|r| r.rejected).sum();
+    let mut by_kind: BTreeMap<CandidateKind, KindCount> = BTreeMap::new();
+    let mut by_scene: BTreeMap<String, (usize, KindCount)> = BTreeMap::new();
+    for r in all.values() {
+        let scene = by_scene.entry(r.scene.clone()).or_default();
+        scene.0 += 1;
+        scene.1.add(KindCount {
+            tried: r.tried,
+            lifted: r.positives,
+        });
+        for (k, c) in &r.by_kind {
+            by_kind.entry(*k).or_default().add(*c);
+        }
+    }
     Ok(SynthSummary {
         images: all.len(),
         made: made.len(),
         redrawn: all.values().map(|r| r.redrawn).sum(),
         tried_per_image: tried as f64 / all.len().max(1) as f64,
         positive_fraction: positives as f64 / tried.max(1) as f64,
+        rejected_fraction: rejected as f64 / tried.max(1) as f64,
+        by_kind,
+        by_scene,
         seconds,
         images_per_minute: if seconds > 0.0 {
             made.len() as f64 * 60.0 / seconds
