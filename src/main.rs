@@ -587,19 +587,46 @@ fn write_text(path: &std::path::Path, text: &str) -> Result<()> {
     Ok(())
 }
 
+/// What a batch or merge report reads besides the results, read (and the output paths checked)
+/// before any trial runs, so a bad path costs nothing.
+struct ReportInputs {
+    baseline: Option<simgrasp::batch::BatchReport>,
+    ceilings: Option<std::collections::BTreeMap<String, f64>>,
+}
+
+fn report_inputs(args: &ReportArgs) -> Result<ReportInputs> {
+    for path in [&args.json, &args.junit, &args.markdown, &args.plot]
+        .into_iter()
+        .flatten()
+    {
+        simgrasp::fsutil::check_writable(path)?;
+    }
+    Ok(ReportInputs {
+        baseline: match &args.baseline {
+            Some(path) => Some(simgrasp::batch::BatchReport::read(path)?),
+            None => None,
+        },
+        ceilings: match &args.ceiling {
+            Some(path) => Some(simgrasp::ceiling::CeilingReport::read(path)?.by_scene()),
+            None => None,
+        },
+    })
+}
+
 /// Prints and writes the reports; true when a scene regressed against the baseline.
-fn report_batch(records: &[simgrasp::batch::TrialRecord], args: &ReportArgs) -> Result<bool> {
+fn report_batch(
+    records: &[simgrasp::batch::TrialRecord],
+    args: &ReportArgs,
+    inputs: &ReportInputs,
+) -> Result<bool> {
     use simgrasp::batch::BatchReport;
     let mut report = BatchReport::new(records);
-    let ceilings = match &args.ceiling {
-        Some(path) => Some(simgrasp::ceiling::CeilingReport::read(path)?.by_scene()),
-        None => None,
-    };
-    if let Some(c) = &ceilings {
+    let ceilings = inputs.ceilings.as_ref();
+    if let Some(c) = ceilings {
         report = report.with_ceilings(c);
     }
-    let regressions = match &args.baseline {
-        Some(path) => report.regressions(&BatchReport::read(path)?),
+    let regressions = match &inputs.baseline {
+        Some(baseline) => report.regressions(baseline),
         None => Vec::new(),
     };
     let markdown = report.markdown(&regressions);
@@ -617,7 +644,7 @@ fn report_batch(records: &[simgrasp::batch::TrialRecord], args: &ReportArgs) -> 
         write_text(path, &markdown)?;
     }
     if let Some(path) = &args.plot {
-        simgrasp::fsutil::write_png(path, &success_chart(records, ceilings.as_ref()))?;
+        simgrasp::fsutil::write_png(path, &success_chart(records, ceilings))?;
     }
     for r in &regressions {
         eprintln!("regression: {r}");
@@ -667,6 +694,7 @@ fn success_chart(
 fn batch_command(args: BatchArgs) -> Result<bool> {
     use simgrasp::batch::{BatchConfig, PerturbPolicy, plan, run_batch};
     let policy: PerturbPolicy = args.perturb.parse()?;
+    let inputs = report_inputs(&args.report)?;
     let (scenes, grippers) = load_library(&args.scenes)?;
     let config = BatchConfig {
         trials_per_scene: args.trials_per_scene as usize,
@@ -694,10 +722,11 @@ fn batch_command(args: BatchArgs) -> Result<bool> {
     };
     let records = with_jobs(args.jobs, run)?;
     bar.finish_and_clear();
-    report_batch(&records, &args.report)
+    report_batch(&records, &args.report, &inputs)
 }
 
 fn merge_command(args: MergeArgs) -> Result<bool> {
+    let inputs = report_inputs(&args.report)?;
     let mut seen = std::collections::HashSet::new();
     let mut records = Vec::new();
     for path in &args.results {
@@ -710,7 +739,7 @@ fn merge_command(args: MergeArgs) -> Result<bool> {
             }
         }
     }
-    report_batch(&records, &args.report)
+    report_batch(&records, &args.report, &inputs)
 }
 
 #[derive(clap::Args)]

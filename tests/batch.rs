@@ -266,3 +266,110 @@ fn a_batch_trial_reruns_alone_to_the_same_bits() {
         assert_eq!(attempt["trial"][key], record[key], "{key}");
     }
 }
+
+#[test]
+fn ceiling_reports_each_scene_and_batch_shows_it_beside_the_rate() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = two_scenes(dir.path());
+    let ceiling = dir.path().join("ceiling.json");
+    let out = simgrasp(&[
+        "ceiling",
+        "--scenes",
+        scenes.to_str().unwrap(),
+        "--trials-per-scene",
+        "2",
+        "--candidates",
+        "20",
+        "--json",
+        ceiling.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&ceiling).unwrap()).unwrap();
+    let scenes_json = report["scenes"].as_array().unwrap();
+    assert_eq!(scenes_json.len(), 2);
+    for s in scenes_json {
+        // The ceiling is the share of the trials whose search lifted.
+        let trials = s["trial_results"].as_array().unwrap();
+        let lifted = trials.iter().filter(|t| !t["lifted"].is_null()).count();
+        assert_eq!(s["trials"], 2);
+        assert_eq!(s["ceiling"].as_f64().unwrap(), lifted as f64 / 2.0);
+        assert_eq!(s["best"].is_null(), lifted == 0);
+    }
+    // The ceiling's trials are the batch's: the same seeds for the same --seed.
+    let results = dir.path().join("r.jsonl");
+    let json = dir.path().join("b.json");
+    let out = simgrasp(&[
+        "batch",
+        "--scenes",
+        scenes.to_str().unwrap(),
+        "--trials-per-scene",
+        "2",
+        "--results",
+        results.to_str().unwrap(),
+        "--ceiling",
+        ceiling.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let seeds: Vec<u64> = std::fs::read_to_string(&results)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["seed"]
+                .as_u64()
+                .unwrap()
+        })
+        .collect();
+    let mut ceiling_seeds: Vec<u64> = scenes_json
+        .iter()
+        .flat_map(|s| {
+            s["trial_results"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|t| t["seed"].as_u64().unwrap())
+        })
+        .collect();
+    let mut sorted = seeds.clone();
+    sorted.sort();
+    ceiling_seeds.sort();
+    assert_eq!(sorted, ceiling_seeds);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("| ceiling |"), "{text}");
+    let batch_report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    for (b, c) in batch_report["scenes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(scenes_json)
+    {
+        assert_eq!(b["scene"], c["scene"]);
+        assert_eq!(b["ceiling"], c["ceiling"]);
+    }
+    // A ceiling file that is not one: exit 2 naming it.
+    std::fs::write(dir.path().join("bad.json"), "{}").unwrap();
+    let out = simgrasp(&[
+        "batch",
+        "--scenes",
+        scenes.to_str().unwrap(),
+        "--trials-per-scene",
+        "2",
+        "--results",
+        results.to_str().unwrap(),
+        "--ceiling",
+        dir.path().join("bad.json").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("bad.json"));
+}

@@ -284,3 +284,216 @@ fn outcomes_are_bit_identical_across_runs_and_thread_counts() {
     assert_eq!(one, two);
     assert_eq!(two, again);
 }
+
+/// Every reference grasp expected to collide on its way in says what it touched: the body named
+/// here from the scene's geometry (a finger coming down on the box's top, into the can beside the
+/// clutter's box, through the table under the bottle...), and the reason names it too.
+#[test]
+fn collision_reports_name_the_touched_body() {
+    let expected_touch = [
+        ("banana.ron", "along_its_length", "banana"),
+        ("bottle.ron", "into_the_table", "table"),
+        ("box.ron", "fingers_on_top", "box"),
+        ("clutter.ron", "box_across_y_into_the_can", "can"),
+        ("clutter.ron", "on_the_block", "block"),
+        ("mug.ron", "narrower_than_the_body", "mug"),
+    ];
+    // The list covers every collision reference in the library.
+    let mut listed = 0;
+    for entry in std::fs::read_dir(scenes_dir()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "ron") {
+            let scene = load_scene(&path).unwrap();
+            listed += scene
+                .scene
+                .reference_grasps
+                .iter()
+                .filter(|g| g.expected == OutcomeKind::CollisionOnApproach)
+                .count();
+        }
+    }
+    assert_eq!(listed, expected_touch.len());
+    for (file, name, body) in expected_touch {
+        let scene_path = scenes_dir().join(file);
+        let scene = load_scene(&scene_path).unwrap();
+        let r = run(&scene_path, &reference_pose(scene.reference(name).unwrap()));
+        assert_eq!(r.outcome, OutcomeKind::CollisionOnApproach, "{file} {name}");
+        let contact = r.first_contact.as_ref().expect("a collision has a contact");
+        assert_eq!(contact.touched, body, "{file} {name}: {}", r.reason);
+        assert_eq!(contact.phase, "approach");
+        assert!(contact.point_m.iter().all(|v| v.is_finite()), "{contact:?}");
+        assert!(r.reason.contains(&format!("`{body}`")), "{}", r.reason);
+        // The fingertips were still short of their target.
+        assert!(
+            contact.before_target_m.is_some_and(|d| d >= 0.0),
+            "{contact:?}"
+        );
+    }
+}
+
+#[test]
+fn other_failures_say_why_in_words() {
+    let box_path = scenes_dir().join("box.ron");
+    let scene = load_scene(&box_path).unwrap();
+    let missed = run(
+        &box_path,
+        &reference_pose(scene.reference("beside_the_box").unwrap()),
+    );
+    assert_eq!(missed.outcome, OutcomeKind::Missed);
+    assert!(
+        missed.reason.contains("without touching `box`"),
+        "{}",
+        missed.reason
+    );
+    let wide = run(
+        &box_path,
+        &reference_pose(scene.reference("wider_than_the_gripper").unwrap()),
+    );
+    assert!(
+        wide.reason.contains("0.150") && wide.reason.contains("0.100"),
+        "{}",
+        wide.reason
+    );
+    let lifted = run(
+        &box_path,
+        &reference_pose(scene.reference("top_down_centre").unwrap()),
+    );
+    assert!(lifted.reason.contains("`box` rose"), "{}", lifted.reason);
+}
+
+/// The main job's loop on the mug (top view, analytic, straight-down approach) lifts the mug, and
+/// its fingertips sit a 0.7 finger length (42 mm) below the rim, which is 95 mm above the table.
+#[test]
+fn the_mug_scenes_closed_loop_lifts_the_mug() {
+    use simgrasp::closed_loop::{ClosedLoopConfig, run_closed_loop};
+    let scene = load_scene(&scenes_dir().join("mug.ron")).unwrap();
+    let gripper = GripperModel::load(&scene.gripper_urdf).unwrap();
+    let result = run_closed_loop(
+        &scene,
+        &gripper,
+        &simgrasp::predictor::AnalyticPredictor::default(),
+        &ClosedLoopConfig::default(),
+    )
+    .unwrap();
+    let attempt = &result.attempts[0];
+    let projected = attempt.projection.expect("projected");
+    assert!(
+        (projected.surface_m - (0.72 + 0.095)).abs() < 0.002,
+        "{projected:?}"
+    );
+    assert!(
+        (projected.fingertip_m - (0.72 + 0.095 - 0.042)).abs() < 0.002,
+        "{projected:?}"
+    );
+    assert_eq!(
+        attempt.outcome(),
+        OutcomeKind::Success,
+        "{}",
+        attempt.reason()
+    );
+    assert!(result.lifted());
+}
+
+/// The bowl (160 mm) and the tape roll (100 mm) are wider than the gripper opens: the ceiling
+/// search lifts each by a pinch of its wall, a rectangle a few centimetres wide at the wall's
+/// radius (bowl rim 74-80 mm from its axis, tape roll 38-50 mm).
+#[test]
+fn the_ceiling_finds_a_wall_pinch_on_the_bowl_and_the_tape_roll() {
+    use simgrasp::batch::PerturbPolicy;
+    use simgrasp::ceiling::{CeilingConfig, run_ceiling};
+    let scenes: Vec<_> = ["bowl.ron", "tape_roll.ron"]
+        .iter()
+        .map(|n| load_scene(&scenes_dir().join(n)).unwrap())
+        .collect();
+    let grippers = simgrasp::sim::load_grippers(&scenes).unwrap();
+    let config = CeilingConfig {
+        trials_per_scene: 1,
+        candidates: 60,
+        policy: PerturbPolicy::None,
+        ..CeilingConfig::default()
+    };
+    let report = run_ceiling(&scenes, &grippers, &config, &|| {}).unwrap();
+    for (s, (lo, hi)) in report.scenes.iter().zip([(0.074, 0.080), (0.038, 0.050)]) {
+        assert_eq!(s.ceiling, 1.0, "{}", s.scene);
+        let best = s.best.expect("a lifting rectangle");
+        let r = best.grasp.position_m.xy().norm();
+        assert!(
+            r > lo - 0.01 && r < hi + 0.01,
+            "{}: pinch at {r} m",
+            s.scene
+        );
+        // The opening is the wall's width plus the 20 mm margin: far under the object's diameter.
+        assert!(best.grasp.opening_m < 0.05, "{}: {best:?}", s.scene);
+    }
+}
+
+/// The physics shape of a mesh is the mesh: the convex parts of the tape roll reach no more than
+/// 1 mm into its 76 mm hole, nor the mug's into its 70 mm cavity, at any height (a point-in-hull
+/// test against each part's planes, on rings every 2 degrees and 0.5 mm inward).
+#[test]
+fn mesh_decompositions_keep_holes_and_cavities_open() {
+    use rapier3d::prelude::Vector;
+    for (file, inner_radius, z0, z1) in [
+        ("tape_roll.obj", 0.038f32, 0.0f32, 0.025f32),
+        ("mug.obj", 0.035, 0.009, 0.095),
+    ] {
+        let shape =
+            simgrasp::sim::decomposed_mesh(&scenes_dir().join("meshes").join(file), [1.0; 3])
+                .unwrap();
+        let hulls: Vec<(Vec<Vector>, Vec<[u32; 3]>)> = shape
+            .parts
+            .iter()
+            .map(|(pose, part)| {
+                let points: Vec<Vector> = part
+                    .as_convex_polyhedron()
+                    .unwrap()
+                    .points()
+                    .iter()
+                    .map(|p| *pose * *p)
+                    .collect();
+                rapier3d::parry::transformation::convex_hull(&points)
+            })
+            .collect();
+        let inside = |q: Vector| {
+            hulls.iter().any(|(v, faces)| {
+                faces.iter().all(|t| {
+                    let (a, b, c) = (v[t[0] as usize], v[t[1] as usize], v[t[2] as usize]);
+                    (b - a).cross(c - a).dot(q - a) <= 1e-12
+                })
+            })
+        };
+        // The test itself: inside the wall is inside, the hollow's axis is not.
+        let wall = inner_radius + 0.0025;
+        assert!(
+            inside(Vector::new(wall, 0.0, (z0 + z1) / 2.0))
+                && inside(Vector::new(0.0, -wall, (z0 + z1) / 2.0))
+        );
+        assert!(!inside(Vector::new(0.0, 0.0, (z0 + z1) / 2.0)));
+        let mut deepest = 0.0f32;
+        for level in 0..6 {
+            let z = z0 + (z1 - z0) * (level as f32 + 0.5) / 6.0;
+            for k in 0..180 {
+                let a = (k as f32 * 2.0).to_radians();
+                // Skip the mug's handle side (+X), where material is meant to be.
+                if file == "mug.obj" && a.cos() > 0.9 {
+                    continue;
+                }
+                let reach = (1..=8)
+                    .map(|i| i as f32 * 0.0005)
+                    .filter(|d| {
+                        inside(Vector::new(
+                            (inner_radius - d) * a.cos(),
+                            (inner_radius - d) * a.sin(),
+                            z,
+                        ))
+                    })
+                    .fold(0.0f32, f32::max);
+                deepest = deepest.max(reach);
+            }
+        }
+        assert!(
+            deepest <= 0.001,
+            "{file}: parts reach {deepest} m into the hollow"
+        );
+    }
+}

@@ -93,3 +93,38 @@ fn invalid_values_name_the_field_and_the_reason() {
     let err = error_for(|t| t.replace("expected: Missed", "expected: Lifted"));
     assert!(err.contains("Lifted"), "{err}");
 }
+
+#[test]
+fn scenes_have_a_top_and_a_tilted_view_and_one_camera_is_the_top_view() {
+    use simgrasp::scene::View;
+    let mug = load_scene(&scenes_dir().join("mug.ron")).unwrap();
+    assert_eq!(mug.view, View::Top);
+    assert_eq!(mug.scene.views(), vec![View::Top, View::Tilted]);
+    // Straight down from 0.6 m above the table top.
+    assert!((mug.camera.optical_axis_world() + nalgebra::Vector3::z()).norm() < 1e-9);
+    assert!((mug.camera.world_from_camera.translation.vector.z - 1.32).abs() < 1e-9);
+    let tilted = mug.with_view(View::Tilted).unwrap();
+    assert!(
+        tilted.camera.optical_axis_world().z > -0.95 && tilted.camera.optical_axis_world().y > 0.3
+    );
+    // A scene written with one `camera` is its top view and has no other.
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_box_scene(dir.path(), 0.05, 0.2, 0.6, &gripper_urdf(), "");
+    let single = load_scene(&path).unwrap();
+    assert_eq!(single.scene.views(), vec![View::Top]);
+    let err = single.with_view(View::Tilted).unwrap_err().to_string();
+    assert!(
+        err.contains("scene.ron") && err.contains("no `tilted` view"),
+        "{err}"
+    );
+    // Both forms at once, or a straight-down look-at without an up vector, are refused by field.
+    let err = error_for(|t| {
+        t.replace(
+            "gripper: (",
+            "cameras: {top: (pose: LookAt(eye_m: (0.0, 0.0, 1.3), target_m: (0.0, 0.0, 0.72), up: (0.0, 1.0, 0.0)), fx: 525.0, fy: 525.0, cx: 319.5, cy: 239.5, width: 640, height: 480, near_m: 0.1, far_m: 3.0)},\n    gripper: (",
+        )
+    });
+    assert!(err.contains("cameras") && err.contains("not both"), "{err}");
+    let err = error_for(|t| t.replace("eye_m: (0.0, -0.45, 1.35)", "eye_m: (0.0, 0.0, 1.35)"));
+    assert!(err.contains("camera.pose") && err.contains("up"), "{err}");
+}
