@@ -297,8 +297,15 @@ pub fn candidates(
         .iter()
         .copied()
         .filter(|&i| {
-            neighbours(i)
-                .any(|n| n.is_none_or(|n| !mask[n] || !(heights[n] >= heights[i] - config.edge_m)))
+            neighbours(i).any(|n| {
+                // Off the image, off the object, no reading, or more than `edge_m` lower.
+                n.is_none_or(|n| {
+                    !mask[n]
+                        || heights[n]
+                            .partial_cmp(&(heights[i] - config.edge_m))
+                            .is_none_or(|o| o == std::cmp::Ordering::Less)
+                })
+            })
         })
         .collect();
     let want_antipodal = ((count as f64) * config.antipodal_share).ceil() as usize;

@@ -286,7 +286,6 @@ impl Run<'_, '_> {
         [0, 1].map(|i| -v * self.model.fingers[i].opening_per_m.signum())
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn result(
         &self,
         outcome: OutcomeKind,
@@ -403,8 +402,9 @@ impl<'a> Trial<'a> {
             }
             let tool = run.bodies.palm_pose(&run.world) * model.palm_from_tool;
             let before = (grasp.position_m - tool.translation.vector).dot(&approach_dir);
-            let colliders = run.bodies.colliders.clone();
-            if let Some(contact) = run.first_contact(&colliders, "approach", Some(before)) {
+            if let Some(contact) =
+                run.first_contact(&run.bodies.colliders, "approach", Some(before))
+            {
                 let opening = run.model.opening_at(run.bodies.joint_positions(&run.world));
                 let reason = contact.describe();
                 return Ok(run.result(
