@@ -4,7 +4,7 @@
 //! benchmark (the rectangle metric), and do its grasps lift things (physics)?
 //!
 //! - [`grasp`]: the 5-D image rectangle [`Grasp5`], the exact rectangle metric, the 7-D gripper
-//!   pose [`Pose7`];
+//!   pose [`Pose7`] and the collision-aware projection from one to the other;
 //! - [`camera`] and [`rgbd`]: pinhole cameras and the RGB-D image every stage passes on;
 //! - [`cornell`]: the dataset's real on-disk layout, point clouds, object ids and splits;
 //! - [`predictor`]: the [`Predictor`] trait and the non-learned baselines;
@@ -14,6 +14,9 @@
 //! - [`render`]: headless wgpu RGB-D images of a scene state ([`snapshot`]);
 //! - [`closed_loop`]: render, predict, project and try: the two scores on the same grasps;
 //! - [`batch`]: perturbed closed-loop trials over a scene library, resumable, sharded, reported;
+//! - [`candidates`] and [`ceiling`]: candidate rectangles from a known scene (antipodal pairs, wall
+//!   and rim pinches, random), and each scene's ceiling: whether some rectangle lifts it at all;
+//! - [`synth`]: physics-labelled data in the Cornell layout;
 //! - [`mesh`], [`frames`], [`depth_tiff`], [`fsutil`], [`rng`]: file formats, frame conventions,
 //!   atomic writes and the seeded generator;
 //! - [`torch`] (feature `torch`, on by default): libtorch start-up and device selection.

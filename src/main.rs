@@ -477,6 +477,14 @@ fn synth_command(args: SynthArgs) -> Result<()> {
         100.0 * summary.rejected_fraction,
         summary.redrawn
     );
+    if !summary.rejections.is_empty() {
+        let reasons: Vec<String> = summary
+            .rejections
+            .iter()
+            .map(|(k, n)| format!("{} {n}", k.as_str()))
+            .collect();
+        println!("  rejected by the projection: {}", reasons.join(", "));
+    }
     for (kind, count) in &summary.by_kind {
         println!(
             "  {:<10} {:>6} tried, {:>6} lifted ({:.1}%)",

@@ -72,6 +72,12 @@ fn a_tiny_set_reads_back_and_its_labels_are_honest() {
         let record = records.iter().find(|r| r.id == entry.id).unwrap();
         assert_eq!(entry.positives.len(), record.positives);
         assert_eq!(entry.negatives.len(), record.negatives);
+        // Rejections are negatives with a reason; the kinds account for every candidate tried.
+        assert_eq!(record.rejections.values().sum::<usize>(), record.rejected);
+        assert!(record.rejected <= record.negatives);
+        let by_kind: usize = record.by_kind.values().map(|k| k.tried).sum();
+        let lifted: usize = record.by_kind.values().map(|k| k.lifted).sum();
+        assert_eq!((by_kind, lifted), (record.tried, record.positives));
         assert!(
             !entry.positives.is_empty(),
             "{} has no positive",

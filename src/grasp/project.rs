@@ -117,7 +117,7 @@ pub const SURFACE_QUANTILE: f64 = 0.99;
 pub const SUPPORT_QUANTILE: f64 = 0.02;
 
 /// Why a rectangle was not turned into a pose.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RejectionKind {
     /// It needs a wider opening than the gripper has.

@@ -22,7 +22,7 @@ use crate::cornell::{format_rectangles, parse_rectangles, write_rectangles};
 use crate::depth_tiff::write_depth_tiff;
 use crate::error::{Error, Result};
 use crate::fsutil::{create_dir_all, write_atomic, write_png};
-use crate::grasp::{Grasp5, Projection, ProjectionConfig, project};
+use crate::grasp::{Grasp5, Projection, ProjectionConfig, RejectionKind, project};
 use crate::render::camera_json;
 use crate::rgbd::Rgbd;
 use crate::rng::SplitMix64;
@@ -104,6 +104,9 @@ pub struct SynthRecord {
     /// Of those, rejected by the projection.
     #[serde(default)]
     pub rejected: usize,
+    /// The rejections by reason.
+    #[serde(default)]
+    pub rejections: BTreeMap<RejectionKind, usize>,
     /// Candidates whose rectangle could not be written and read back (not tried, not written).
     pub unprojected: usize,
     /// Tried and lifted, by candidate kind.
@@ -127,6 +130,8 @@ pub struct LabelledImage {
     pub unprojected: usize,
     /// Of the negatives, those the projection rejected.
     pub rejected: usize,
+    /// The rejections by reason.
+    pub rejections: BTreeMap<RejectionKind, usize>,
     /// Tried and lifted, by candidate kind.
     pub by_kind: BTreeMap<CandidateKind, KindCount>,
     /// The library scene's index.
@@ -172,6 +177,7 @@ pub fn label_draw(
     let mut negatives = Vec::new();
     let mut unprojected = 0;
     let mut rejected = 0;
+    let mut rejections = BTreeMap::new();
     let mut by_kind: BTreeMap<CandidateKind, KindCount> = BTreeMap::new();
     let table_top = scene.scene.table.height_m;
     for candidate in candidates(&rgbd, table_top, candidate_count, &config, &mut rng) {
@@ -185,8 +191,9 @@ pub fn label_draw(
         count.tried += 1;
         let lifted = match project(&rect, &rgbd, &geometry, projection)? {
             Projection::Grasp(g) => trial.run(&g.pose, None)?.success,
-            Projection::Rejected(_) => {
+            Projection::Rejected(r) => {
                 rejected += 1;
+                *rejections.entry(r.kind).or_insert(0) += 1;
                 false
             }
         };
@@ -203,6 +210,7 @@ pub fn label_draw(
         negatives,
         unprojected,
         rejected,
+        rejections,
         by_kind,
         scene_index,
         scene,
@@ -284,6 +292,8 @@ pub struct SynthSummary {
     pub rejected_fraction: f64,
     /// Tried and lifted by candidate kind, over the whole set.
     pub by_kind: BTreeMap<CandidateKind, KindCount>,
+    /// The projection's rejections by reason, over the whole set.
+    pub rejections: BTreeMap<RejectionKind, usize>,
     /// Images by library scene, over the whole set, and how many of their candidates lifted.
     pub by_scene: BTreeMap<String, (usize, KindCount)>,
     /// Wall time of this run, seconds.
@@ -379,6 +389,7 @@ pub fn run_synth(
                     redrawn,
                     tried: image.positives.len() + image.negatives.len(),
                     rejected: image.rejected,
+                    rejections: image.rejections.clone(),
                     unprojected: image.unprojected,
                     by_kind: image.by_kind.clone(),
                     positives: image.positives.len(),
@@ -417,7 +428,11 @@ pub fn run_synth(
     let rejected: usize = all.values().map(|r| r.rejected).sum();
     let mut by_kind: BTreeMap<CandidateKind, KindCount> = BTreeMap::new();
     let mut by_scene: BTreeMap<String, (usize, KindCount)> = BTreeMap::new();
+    let mut rejections: BTreeMap<RejectionKind, usize> = BTreeMap::new();
     for r in all.values() {
+        for (k, n) in &r.rejections {
+            *rejections.entry(*k).or_insert(0) += n;
+        }
         let scene = by_scene.entry(r.scene.clone()).or_default();
         scene.0 += 1;
         scene.1.add(KindCount {
@@ -436,6 +451,7 @@ pub fn run_synth(
         positive_fraction: positives as f64 / tried.max(1) as f64,
         rejected_fraction: rejected as f64 / tried.max(1) as f64,
         by_kind,
+        rejections,
         by_scene,
         seconds,
         images_per_minute: if seconds > 0.0 {
