@@ -140,7 +140,7 @@ fn search(
         pad_width_m: geometry.pad_width_m(),
         ..config.generator
     };
-    let mut rng = SplitMix64::new(seed ^ 0xCE11_1A9E_5EA2_C4E5);
+    let mut rng = SplitMix64::new(seed ^ crate::rng::tags::CEILING_CANDIDATES);
     let list = interleaved(candidates(
         &rgbd,
         varied.scene.table.height_m,

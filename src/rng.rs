@@ -1,8 +1,9 @@
 //! A small seeded random number generator (SplitMix64) whose output is fixed by this file alone.
 //!
 //! simgrasp promises "same seed, same bits" across machines, thread counts and dependency upgrades,
-//! so its random choices (fold shuffles, later augmentation and perturbations) come from here rather
-//! than from a crate whose stream may change between versions.
+//! so its random choices (fold shuffles, augmentation, perturbations, synth draws, depth noise) come
+//! from here rather than from a crate whose stream may change between versions, and every derived
+//! seed from [`substream`] / [`derive_seed`] (the one derivation, its constants in one place).
 
 /// SplitMix64 (Steele, Lea and Flood 2014): 64 bits of state, passes BigCrush, trivially seekable.
 #[derive(Debug, Clone)]
@@ -52,9 +53,71 @@ impl SplitMix64 {
     }
 }
 
+/// The odd multipliers [`substream`] spreads each part of a seed's path with, one per position (the
+/// golden ratio's 64 bits, then two more from the same family), so (a, b) and (b, a) differ.
+pub const PART_MULTIPLIERS: [u64; 3] = [
+    0x9E37_79B9_7F4A_7C15,
+    0xA24B_AED4_963E_E407,
+    0x9FB2_1C65_1E98_DF25,
+];
+
+/// Tags XORed into a seed to give a use of it its own stream, written here so no two uses collide.
+pub mod tags {
+    /// The candidates of a synth draw, from the draw's seed.
+    pub const SYNTH_CANDIDATES: u64 = 0x005E_EDCA_4D1D_A7E5;
+    /// The candidates of a ceiling trial, from the trial's seed.
+    pub const CEILING_CANDIDATES: u64 = 0xCE11_1A9E_5EA2_C4E5;
+}
+
+/// The generator of the sub-stream of `seed` at `path`: SplitMix64 from `seed` XOR each `path[k]`
+/// times [`PART_MULTIPLIERS`]`[k]` (at most three parts; a zero part adds nothing). Every seeded
+/// sub-stream in simgrasp comes from here or [`derive_seed`]: a trial's (from the batch seed, its
+/// scene's name and index), a synth draw's (seed, image id, draw), a training step's (seed, epoch,
+/// item), a pixel's depth noise (seed, pixel index).
+pub fn substream(seed: u64, path: &[u64]) -> SplitMix64 {
+    assert!(
+        path.len() <= PART_MULTIPLIERS.len(),
+        "a seed path has at most 3 parts"
+    );
+    let mixed = path
+        .iter()
+        .zip(PART_MULTIPLIERS)
+        .fold(seed, |acc, (&part, k)| acc ^ part.wrapping_mul(k));
+    SplitMix64::new(mixed)
+}
+
+/// The first output of [`substream`]: a seed for `path` under `seed`.
+pub fn derive_seed(seed: u64, path: &[u64]) -> u64 {
+    substream(seed, path).next_u64()
+}
+
+/// FNV-1a (64-bit) of `bytes`: how names and file lists become numbers in seeds and fingerprints.
+pub fn fnv1a(bytes: impl IntoIterator<Item = u8>) -> u64 {
+    bytes.into_iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Values computed outside Rust (a Python SplitMix64 and FNV-1a) from the formulas the call
+    /// sites used before they shared this module: training steps (0, epoch + 1, item + 1), depth
+    /// noise (pixel index), a checkpoint's dataset fingerprint.
+    #[test]
+    fn derivations_match_the_recorded_values() {
+        assert_eq!(derive_seed(0, &[0, 1, 1]), 9796880336424942294);
+        assert_eq!(derive_seed(7, &[0, 4, 6]), 3386586595793247175);
+        assert_eq!(
+            derive_seed(0, &[0, 3, u64::MAX.wrapping_add(1)]),
+            18411199537684901971
+        );
+        assert_eq!(substream(0, &[0]).next_u64(), 16294208416658607535);
+        assert_eq!(substream(7, &[12345]).next_u64(), 7930792050543129742);
+        assert_eq!(substream(1, &[307199]).next_u64(), 7980379475417176771);
+        assert_eq!(fnv1a(*b"pcd0100\npcd0101\n"), 0xce25_dda1_a0e9_bf14);
+    }
 
     #[test]
     fn matches_the_reference_stream() {

@@ -248,12 +248,10 @@ pub fn restore_variables(
 pub fn dataset_hash(names: &[String]) -> String {
     let mut sorted: Vec<&String> = names.iter().collect();
     sorted.sort();
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for name in sorted {
-        for b in name.bytes().chain(std::iter::once(b'\n')) {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
+    let h = crate::rng::fnv1a(
+        sorted
+            .iter()
+            .flat_map(|name| name.bytes().chain(std::iter::once(b'\n'))),
+    );
     format!("{h:016x}")
 }

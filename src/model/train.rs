@@ -153,11 +153,7 @@ struct Sample {
 
 /// A seed for one (epoch, item) pair.
 fn derive(seed: u64, epoch: u64, item: u64) -> u64 {
-    let mut rng = SplitMix64::new(
-        seed ^ epoch.wrapping_add(1).wrapping_mul(0xA24B_AED4_963E_E407)
-            ^ item.wrapping_add(1).wrapping_mul(0x9FB2_1C65_1E98_DF25),
-    );
-    rng.next_u64()
+    crate::rng::derive_seed(seed, &[0, epoch.wrapping_add(1), item.wrapping_add(1)])
 }
 
 /// Stacks 4 x S x S planes into a [B, 4, S, S] tensor on `device`.

@@ -109,8 +109,7 @@ pub fn apply_depth_noise(
                 }
             }
             let index = y * w + x;
-            let mut rng =
-                SplitMix64::new(noise.seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            let mut rng = crate::rng::substream(noise.seed, &[index as u64]);
             out[index] = (z + axial_sigma_m(z) * gaussian(&mut rng)) as f32;
         }
     }

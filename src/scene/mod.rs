@@ -3,6 +3,7 @@
 
 mod load;
 mod schema;
+mod vary;
 
 pub use load::{
     LoadedScene, check_scene, check_scene_in_view, is_snake_case, load_scene, load_scene_dir,
@@ -12,3 +13,4 @@ pub use schema::{
     CameraPose, CameraSpec, GraspSpec, GripperSpec, Object, PoseSpec, ReferenceGrasp, Scene, Shape,
     Table, TrialConfig, View,
 };
+pub use vary::{Variation, vary};

@@ -142,11 +142,7 @@ pub struct LabelledImage {
 
 /// The seed of draw `draw` of image `id`.
 pub fn draw_seed(seed: u64, id: u32, draw: usize) -> u64 {
-    SplitMix64::new(
-        seed ^ u64::from(id).wrapping_mul(0xA24B_AED4_963E_E407)
-            ^ (draw as u64 + 1).wrapping_mul(0x9FB2_1C65_1E98_DF25),
-    )
-    .next_u64()
+    crate::rng::derive_seed(seed, &[0, u64::from(id), draw as u64 + 1])
 }
 
 /// The randomised scene of a draw: the scene an image's labels were tried in.
@@ -167,7 +163,7 @@ pub fn label_draw(
     let gripper = &grippers[scene_index];
     let geometry = gripper.geometry();
     let rgbd = render_settled(&scene)?;
-    let mut rng = SplitMix64::new(draw_seed ^ 0x005E_EDCA_4D1D_A7E5_u64);
+    let mut rng = SplitMix64::new(draw_seed ^ crate::rng::tags::SYNTH_CANDIDATES);
     let trial = Trial::new(&scene, gripper);
     let config = CandidateConfig {
         pad_width_m: geometry.pad_width_m(),
