@@ -13,7 +13,6 @@ use crate::batch::{PerturbPolicy, perturb, trial_seed};
 use crate::candidates::{CandidateConfig, CandidateKind, candidates, interleaved};
 use crate::closed_loop::render_settled;
 use crate::error::{Error, Result};
-use crate::fsutil::write_atomic;
 use crate::grasp::{Grasp5, Pose7, Projection, ProjectionConfig, project};
 use crate::rng::SplitMix64;
 use crate::scene::{LoadedScene, View};
@@ -300,9 +299,7 @@ impl CeilingReport {
 
     /// Writes the report as JSON.
     pub fn write_json(&self, path: &Path) -> Result<()> {
-        let text = serde_json::to_string_pretty(self)
-            .map_err(|e| Error::invalid("ceiling", format!("serialising the report: {e}")))?;
-        write_atomic(path, text.as_bytes())
+        crate::fsutil::write_json(path, self)
     }
 
     /// Reads a report written by `ceiling --json`.

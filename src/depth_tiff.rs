@@ -66,7 +66,7 @@ pub fn read_depth_tiff(path: &Path) -> Result<DepthImage> {
 
 /// Writes a depth image as a single-channel float32 TIFF, metres.
 pub fn write_depth_tiff(path: &Path, depth: &DepthImage) -> Result<()> {
-    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+    let file = std::fs::File::create(path).map_err(|e| Error::write(path, e))?;
     let mut encoder = TiffEncoder::new(BufWriter::new(file)).map_err(|e| tiff_error(path, e))?;
     encoder
         .write_image::<colortype::Gray32Float>(depth.width(), depth.height(), depth.as_slice())

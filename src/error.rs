@@ -6,13 +6,29 @@ use std::path::PathBuf;
 /// Everything that can go wrong in simgrasp's library.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A file or folder could not be read or written.
-    #[error("{}: {source}", path.display())]
+    /// A file or folder the user named could not be read (missing, unreadable): bad input.
+    #[error("{}: {cause}", path.display())]
     Io {
         /// The file or folder.
         path: PathBuf,
         /// What the operating system said.
-        source: std::io::Error,
+        cause: std::io::Error,
+    },
+    /// A file or folder could not be written (a full disk, no permission): not the input's fault.
+    #[error("{}: could not write: {cause}", path.display())]
+    Write {
+        /// The file or folder.
+        path: PathBuf,
+        /// What the operating system said.
+        cause: std::io::Error,
+    },
+    /// Something could not be serialised (a bug, not bad input).
+    #[error("serialising {what}: {message}")]
+    Serialise {
+        /// What was being written.
+        what: String,
+        /// The serialiser's message.
+        message: String,
     },
     /// A text file has a line that is not what its format expects.
     #[error("{}:{line}: {message}", path.display())]
@@ -142,17 +158,36 @@ impl Error {
             | Error::Dataset { .. }
             | Error::SizeMismatch { .. }
             | Error::InvalidArgument { .. } => true,
-            Error::Predictor { .. } | Error::Render { .. } => false,
+            Error::Predictor { .. }
+            | Error::Render { .. }
+            | Error::Write { .. }
+            | Error::Serialise { .. } => false,
             #[cfg(feature = "torch")]
             Error::Torch(_) => false,
         }
     }
 
-    /// An `Io` error for `path`.
-    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+    /// An `Io` error for `path`: reading it failed.
+    pub fn io(path: impl Into<PathBuf>, cause: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
-            source,
+            cause,
+        }
+    }
+
+    /// A `Write` error for `path`.
+    pub fn write(path: impl Into<PathBuf>, cause: std::io::Error) -> Self {
+        Error::Write {
+            path: path.into(),
+            cause,
+        }
+    }
+
+    /// A `Serialise` error for `what`.
+    pub fn serialise(what: impl Into<String>, message: impl std::fmt::Display) -> Self {
+        Error::Serialise {
+            what: what.into(),
+            message: message.to_string(),
         }
     }
 

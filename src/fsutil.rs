@@ -26,13 +26,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     })();
     result.map_err(|source| {
         let _ = std::fs::remove_file(&tmp);
-        Error::io(path, source)
+        Error::write(path, source)
     })
 }
 
 /// Creates `dir` and its parents.
 pub fn create_dir_all(dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))
+    std::fs::create_dir_all(dir).map_err(|e| Error::write(dir, e))
 }
 
 /// Writes an image as PNG, with an error that names the file.
@@ -68,4 +68,12 @@ pub fn check_writable(path: &Path) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// Writes `value` as pretty-printed JSON to `path`, atomically (a serialisation failure is a
+/// `Serialise` error, a failed write a `Write` error: neither is the input's fault).
+pub fn write_json<T: serde::Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)
+        .map_err(|e| Error::serialise(path.display().to_string(), e))?;
+    write_atomic(path, text.as_bytes())
 }

@@ -38,6 +38,7 @@ pub mod frames;
 pub mod fsutil;
 pub mod glyphs;
 pub mod grasp;
+pub mod jsonl;
 pub mod mesh;
 #[cfg(feature = "torch")]
 pub mod model;

@@ -6,7 +6,7 @@
 
 use super::perturb::{PerturbPolicy, perturb, trial_seed};
 use crate::closed_loop::{ClosedLoopConfig, run_closed_loop};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::grasp::{Approach, Grasp5, Pose7, Rejection};
 use crate::outcome::OutcomeKind;
 use crate::predictor::Predictor;
@@ -15,9 +15,7 @@ use crate::sim::GripperModel;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
-use std::io::Write;
 use std::path::Path;
-use std::sync::Mutex;
 
 /// One finished trial: a line of the results file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -184,35 +182,10 @@ pub fn run_one(
     })
 }
 
-/// Reads a results file (missing: empty). A last line without its newline (a batch killed while
-/// writing) is cut from the file, so its trial runs again; any other bad line is an error.
+/// Reads a results file (see [`crate::jsonl`]: missing = empty, a torn last line cut so its trial
+/// runs again, any other bad line an error).
 pub fn read_results(path: &Path) -> Result<Vec<TrialRecord>> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(Error::io(path, e)),
-    };
-    let complete = match text.rfind('\n') {
-        Some(i) => &text[..=i],
-        None => "",
-    };
-    if complete.len() != text.len() {
-        let file = std::fs::OpenOptions::new()
-            .write(true)
-            .open(path)
-            .map_err(|e| Error::io(path, e))?;
-        file.set_len(complete.len() as u64)
-            .map_err(|e| Error::io(path, e))?;
-    }
-    complete
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| {
-            serde_json::from_str(l)
-                .map_err(|e| Error::parse(path, i + 1, format!("not a trial record: {e}")))
-        })
-        .collect()
+    crate::jsonl::read(path, "a trial record")
 }
 
 /// Runs the planned trials not yet in `results_path`, appending each as it finishes; returns every
@@ -250,12 +223,7 @@ pub fn run_batch(
         .filter(|t| !done.contains(&key_of(t)))
         .copied()
         .collect();
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(results_path)
-        .map_err(|e| Error::io(results_path, e))?;
-    let file = Mutex::new(file);
+    let results = crate::jsonl::Appender::open(results_path)?;
     todo.par_iter()
         .map(|t| {
             let record = run_one(
@@ -267,14 +235,7 @@ pub fn run_batch(
                 t.index,
                 &config.loop_config,
             )?;
-            let mut line = serde_json::to_string(&record).expect("records serialise");
-            line.push('\n');
-            {
-                let mut f = file.lock().expect("the results lock");
-                f.write_all(line.as_bytes())
-                    .and_then(|_| f.flush())
-                    .map_err(|e| Error::io(results_path, e))?;
-            }
+            results.append(&record)?;
             on_done();
             Ok(())
         })

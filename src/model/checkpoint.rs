@@ -132,7 +132,7 @@ pub fn save_checkpoint(
 ) -> Result<()> {
     create_dir_all(dir)?;
     let json = serde_json::to_string_pretty(meta)
-        .map_err(|e| Error::invalid("checkpoint", format!("cannot serialise: {e}")))?;
+        .map_err(|e| Error::serialise("the checkpoint's metadata", e))?;
     let mut tensors: Vec<(String, Tensor)> = vs
         .variables()
         .into_iter()
@@ -148,7 +148,7 @@ pub fn save_checkpoint(
     let path = dir.join(WEIGHTS_FILE);
     let temporary = dir.join(format!(".{WEIGHTS_FILE}.partial"));
     Tensor::write_safetensors(&tensors, &temporary)?;
-    std::fs::rename(&temporary, &path).map_err(|e| Error::io(&path, e))?;
+    std::fs::rename(&temporary, &path).map_err(|e| Error::write(&path, e))?;
     write_atomic(&dir.join(META_FILE), json.as_bytes())
 }
 

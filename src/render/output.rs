@@ -6,7 +6,7 @@
 use super::renderer::ClipRange;
 use crate::depth_tiff::write_depth_tiff;
 use crate::error::Result;
-use crate::fsutil::{create_dir_all, write_atomic, write_png};
+use crate::fsutil::{create_dir_all, write_json, write_png};
 use crate::rgbd::Rgbd;
 use serde::Serialize;
 use std::path::Path;
@@ -77,8 +77,7 @@ pub fn write_render_files(dir: &Path, rgbd: &Rgbd, clip: ClipRange) -> Result<()
     let depth_png = dir.join("depth.png");
     write_png(&depth_png, &mm)?;
     if let Some(camera) = camera_json(rgbd, clip) {
-        let text = serde_json::to_string_pretty(&camera).expect("the camera serialises");
-        write_atomic(&dir.join("camera.json"), text.as_bytes())?;
+        write_json(&dir.join("camera.json"), &camera)?;
     }
     Ok(())
 }

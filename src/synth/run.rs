@@ -21,7 +21,7 @@ use crate::closed_loop::render_settled;
 use crate::cornell::{format_rectangles, parse_rectangles, write_rectangles};
 use crate::depth_tiff::write_depth_tiff;
 use crate::error::{Error, Result};
-use crate::fsutil::{create_dir_all, write_atomic, write_png};
+use crate::fsutil::{create_dir_all, write_atomic, write_json, write_png};
 use crate::grasp::{Grasp5, Projection, ProjectionConfig, RejectionKind, project};
 use crate::render::camera_json;
 use crate::rgbd::Rgbd;
@@ -31,9 +31,7 @@ use crate::sim::{GripperModel, Trial};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::time::Instant;
 
 /// Draws per image before giving up on it.
@@ -236,9 +234,7 @@ fn write_image(out_dir: &Path, id: u32, image: &LabelledImage) -> Result<()> {
     write_rectangles(&dir.join(format!("{name}cpos.txt")), &image.positives)?;
     write_rectangles(&dir.join(format!("{name}cneg.txt")), &image.negatives)?;
     if let Some(camera) = camera_json(&image.rgbd, image.scene.clip()) {
-        let json = serde_json::to_string_pretty(&camera)
-            .map_err(|e| Error::invalid("camera", e.to_string()))?;
-        write_atomic(&dir.join(format!("{name}camera.json")), json.as_bytes())?;
+        write_json(&dir.join(format!("{name}camera.json")), &camera)?;
     }
     Ok(())
 }
@@ -250,25 +246,10 @@ pub fn read_settings(path: &Path) -> Result<SynthConfig> {
         .map_err(|e| Error::dataset(path, format!("not synth settings: {e}")))
 }
 
-/// Reads `synth.jsonl` (missing = empty); a half-written last line is cut off.
+/// Reads `synth.jsonl` (see [`crate::jsonl`]: missing = empty, a torn last line cut so its image
+/// is made again).
 pub fn read_manifest(path: &Path) -> Result<Vec<SynthRecord>> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => return Err(Error::io(path, e)),
-    };
-    let complete = &text[..text.rfind('\n').map_or(0, |i| i + 1)];
-    if complete.len() != text.len() {
-        std::fs::write(path, complete).map_err(|e| Error::io(path, e))?;
-    }
-    complete
-        .lines()
-        .enumerate()
-        .map(|(i, line)| {
-            serde_json::from_str(line)
-                .map_err(|e| Error::parse(path, i + 1, format!("not a synth record: {e}")))
-        })
-        .collect()
+    crate::jsonl::read(path, "a synth record")
 }
 
 /// What a run did.
@@ -339,9 +320,6 @@ pub fn run_synth(
             ));
         }
     }
-    let settings =
-        serde_json::to_string_pretty(config).map_err(|e| Error::invalid("synth", e.to_string()))?;
-    write_atomic(&settings_path, settings.as_bytes())?;
     let manifest_path = out_dir.join("synth.jsonl");
     let done = read_manifest(&manifest_path)?;
     let last = FIRST_ID + config.images as u32;
@@ -354,15 +332,11 @@ pub fn run_synth(
             ),
         ));
     }
+    // Written only once the run is accepted: a refused run leaves the set as it was.
+    write_json(&settings_path, config)?;
     let have: std::collections::HashSet<u32> = done.iter().map(|r| r.id).collect();
     let todo: Vec<u32> = (FIRST_ID..last).filter(|id| !have.contains(id)).collect();
-    let manifest = Mutex::new(
-        std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&manifest_path)
-            .map_err(|e| Error::io(&manifest_path, e))?,
-    );
+    let manifest = crate::jsonl::Appender::open(&manifest_path)?;
     let start = Instant::now();
     let projection = *projection;
     let made: Vec<SynthRecord> = todo
@@ -391,13 +365,7 @@ pub fn run_synth(
                     positives: image.positives.len(),
                     negatives: image.negatives.len(),
                 };
-                let line = serde_json::to_string(&record)
-                    .map_err(|e| Error::invalid("synth", e.to_string()))?;
-                let mut file = manifest.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-                writeln!(file, "{line}")
-                    .and_then(|()| file.flush())
-                    .map_err(|e| Error::io(&manifest_path, e))?;
-                drop(file);
+                manifest.append(&record)?;
                 on_image();
                 return Ok(record);
             }
