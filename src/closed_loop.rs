@@ -15,6 +15,7 @@ use crate::rgbd::Rgbd;
 use crate::scene::LoadedScene;
 use crate::sim::{GripperModel, SimWorld, Trial, TrialResult, TrialSample};
 use serde::Serialize;
+use std::fmt::Write as _;
 
 /// Settings of the loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -89,6 +90,126 @@ impl ClosedLoopResult {
         self.attempts
             .iter()
             .any(|a| a.trial.as_ref().is_some_and(|t| t.success))
+    }
+
+    /// The loop's JSON report (`trial --json`, `trial --out DIR/trial.json`).
+    pub fn report<'a>(&'a self, scene: &'a str, predictor: &'a str) -> ClosedLoopReport<'a> {
+        ClosedLoopReport {
+            scene,
+            predictor,
+            lifted: self.lifted(),
+            rectangles_proposed: self.rectangles.len(),
+            attempts: &self.attempts,
+        }
+    }
+
+    /// The console text: each attempt's rectangle, pose, heights and outcome (or rejection), and
+    /// whether the object was lifted.
+    pub fn text(&self) -> String {
+        let mut t = String::new();
+        if self.rectangles.is_empty() {
+            t.push_str("the predictor proposed no grasp: nothing was tried\n");
+        }
+        for a in &self.attempts {
+            t.push_str(&a.text());
+        }
+        let _ = writeln!(t, "lifted: {}", if self.lifted() { "yes" } else { "no" });
+        t
+    }
+}
+
+impl ClosedLoopResult {
+    /// Writes `trial --out DIR`'s files: the RGB-D input (`rgb.png`, `depth.tiff`, `depth.png`,
+    /// `camera.json`), `overlay.png` (the first `top_k` rectangles drawn on the input),
+    /// `height_K.png` per attempt that ran, and `trial.json` (`report`).
+    pub fn write_files(
+        &self,
+        dir: &std::path::Path,
+        scene: &LoadedScene,
+        report: &ClosedLoopReport,
+        top_k: usize,
+    ) -> Result<()> {
+        crate::render::write_render_files(dir, &self.rgbd, scene.clip())?;
+        let drawn = crate::eval::overlay(&self.rgbd.rgb, &[], &[], &self.rectangles, top_k);
+        crate::fsutil::write_png(&dir.join("overlay.png"), &drawn)?;
+        for a in &self.attempts {
+            if let Some(picture) = crate::plot::height_plot(&a.samples, &scene.scene.trial) {
+                crate::fsutil::write_png(&dir.join(format!("height_{}.png", a.rank)), &picture)?;
+            }
+        }
+        crate::fsutil::write_json(&dir.join("trial.json"), report)
+    }
+}
+
+/// What `trial` without a grasp reports: the inputs' names and every attempt.
+#[derive(Debug, Clone, Serialize)]
+pub struct ClosedLoopReport<'a> {
+    /// The scene's name.
+    pub scene: &'a str,
+    /// The predictor's name.
+    pub predictor: &'a str,
+    /// Whether some attempt lifted the object.
+    pub lifted: bool,
+    /// How many rectangles the predictor proposed.
+    pub rectangles_proposed: usize,
+    /// The attempts.
+    pub attempts: &'a [Attempt],
+}
+
+impl Attempt {
+    /// Console lines: the rectangle, then the pose, the heights and the outcome with its reason,
+    /// or why the projection rejected it.
+    pub fn text(&self) -> String {
+        let r = &self.rectangle;
+        let mut t = format!(
+            "#{}: rectangle centre ({:.1}, {:.1}) px, angle {:.1} deg, opening {:.1} px, plate {:.1} px\n",
+            self.rank,
+            r.x_px,
+            r.y_px,
+            r.angle_rad.to_degrees(),
+            r.opening_px,
+            r.plate_px
+        );
+        match (&self.projection, &self.trial, &self.rejection) {
+            (Some(p), Some(trial), _) => {
+                let g = &p.pose;
+                let (roll, pitch, yaw) = g.orientation.euler_angles();
+                let _ = writeln!(
+                    t,
+                    "    grasp: position ({:.4}, {:.4}, {:.4}) m, rpy ({roll:.4}, {pitch:.4}, {yaw:.4}) rad, opening {:.4} m",
+                    g.position_m.x, g.position_m.y, g.position_m.z, g.opening_m
+                );
+                let _ = writeln!(
+                    t,
+                    "    heights: nearest surface between the jaws {:.4} m, support {:.4} m, fingertips {:.4} m ({:.4} m in{})",
+                    p.surface_m,
+                    p.support_m,
+                    p.fingertip_m,
+                    p.insertion_m,
+                    if p.raised {
+                        ", raised by the landing check"
+                    } else {
+                        ""
+                    }
+                );
+                let _ = writeln!(t, "    outcome: {}: {}", trial.outcome, trial.reason);
+                let _ = writeln!(
+                    t,
+                    "    (object rose {:.4} m, slipped {:.4} m, final grip {:.2} N)",
+                    trial.lift_height_m, trial.slip_m, trial.final_grip_force_n
+                );
+            }
+            (_, _, Some(r)) => {
+                let _ = writeln!(
+                    t,
+                    "    rejected ({}, counted as a failed attempt): {}",
+                    r.kind.as_str(),
+                    r.reason
+                );
+            }
+            _ => t.push_str("    not tried\n"),
+        }
+        t
     }
 }
 

@@ -64,6 +64,15 @@ impl Appender {
         })
     }
 
+    /// Creates (or empties) `path` and opens it for appending: a file written from scratch.
+    pub fn create(path: &Path) -> Result<Self> {
+        let file = std::fs::File::create(path).map_err(|e| Error::write(path, e))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            file: Mutex::new(file),
+        })
+    }
+
     /// Appends `record` as one line.
     pub fn append<T: Serialize>(&self, record: &T) -> Result<()> {
         let mut line = serde_json::to_string(record)

@@ -2,7 +2,42 @@
 //! vertical marks for events, and one dark blue line.
 
 use crate::eval::draw_line;
+use crate::scene::TrialConfig;
+use crate::sim::TrialSample;
 use image::{Rgb, RgbImage};
+
+/// A trial's object height over time (640 x 360): x the simulated time (ticks every 0.5 s, to the
+/// last sample), y the rise of the scene's first object from its first sample (-2 cm to 1.2 x the
+/// lift height, ticks every 5 cm), grey marks at the phase changes and the success height as the
+/// reference line. `None` without samples.
+pub fn height_plot(samples: &[TrialSample], trial: &TrialConfig) -> Option<RgbImage> {
+    let first = samples.first()?;
+    let start_z = first.objects.first()?.position_m[2];
+    let points: Vec<(f64, f64)> = samples
+        .iter()
+        .filter_map(|s| Some((s.t_s, s.objects.first()?.position_m[2] - start_z)))
+        .collect();
+    let marks: Vec<f64> = samples
+        .windows(2)
+        .filter(|pair| pair[0].phase != pair[1].phase)
+        .map(|pair| pair[1].t_s)
+        .collect();
+    let last_t = points.last().map_or(0.0, |p| p.0);
+    let axes = Axes {
+        x_range: (0.0, ((last_t * 2.0).ceil() / 2.0).max(0.5)),
+        y_range: (-0.02, trial.lift_height_m * 1.2),
+        x_tick: 0.5,
+        y_tick: 0.05,
+    };
+    Some(line_plot(
+        &points,
+        &axes,
+        &marks,
+        Some(trial.success_lift_fraction * trial.lift_height_m),
+        640,
+        360,
+    ))
+}
 
 /// A plot's axes: data ranges and tick spacing.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -407,6 +407,59 @@ fn trial_bad_input_exits_2() {
         &["trial", "--scene", path(&broken), "--reference", "x"],
         &["broken.ron:2:"],
     );
+    // A seed without a perturbation seeds nothing; policies are named choices; a recording needs
+    // a given grasp; a view the scene lacks is named.
+    assert_bad_input(
+        &[
+            "trial",
+            "--scene",
+            &bx,
+            "--reference",
+            "top_down_centre",
+            "--seed",
+            "3",
+        ],
+        &["--perturb"],
+    );
+    assert_bad_input(
+        &["trial", "--scene", &bx, "--perturb", "wild"],
+        &["wild", "none", "standard"],
+    );
+    assert_bad_input(
+        &[
+            "trial",
+            "--scene",
+            &bx,
+            "--record",
+            path(&dir.path().join("r.jsonl")),
+        ],
+        &["--record"],
+    );
+    assert_bad_input(
+        &[
+            "batch",
+            "--scenes",
+            &bx,
+            "--results",
+            "r.jsonl",
+            "--shard",
+            "3/2",
+        ],
+        &["3/2", "I/N"],
+    );
+    // An output path that cannot be written is refused before the trial runs, naming it.
+    assert_bad_input(
+        &[
+            "trial",
+            "--scene",
+            &bx,
+            "--reference",
+            "top_down_centre",
+            "--record",
+            path(&dir.path().join("broken.ron/r.jsonl")),
+        ],
+        &["broken.ron/r.jsonl", "does not exist"],
+    );
 }
 
 #[test]

@@ -497,3 +497,59 @@ fn mesh_decompositions_keep_holes_and_cavities_open() {
         );
     }
 }
+
+/// `trial --record`: one line per 1/60 s, i.e. every 4th step at dt = 1/240, counted from the
+/// start of the simulation (settling included, but only the steps after it are recorded): a trial
+/// that ran `steps` steps writes steps / 4 - 120 / 4 samples.
+#[test]
+fn a_recording_holds_one_sample_per_sixtieth_of_a_second() {
+    let box_path = scenes_dir().join("box.ron");
+    let scene = load_scene(&box_path).unwrap();
+    let gripper = GripperModel::load(&scene.gripper_urdf).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("r.jsonl");
+    let mut recorder = simgrasp::sim::Recorder::create(&path).unwrap();
+    let mut sink = |s| recorder.push(s);
+    let grasp = reference_pose(scene.reference("top_down_centre").unwrap());
+    let result = Trial::new(&scene, &gripper)
+        .run(&grasp, Some(&mut sink))
+        .unwrap();
+    let written = recorder.finish().unwrap();
+    assert_eq!(written, result.steps / 4 - 120 / 4);
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&path)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), written);
+    assert_eq!(lines[0]["phase"], "approach");
+    assert_eq!(lines[lines.len() - 1]["phase"], "hold");
+    // The report prints what it ran and says the reference did what it expects.
+    let report = simgrasp::sim::GraspTrialReport::new(
+        &scene.scene.name,
+        scene.reference("top_down_centre").ok(),
+        grasp,
+        &result,
+    );
+    let text = report.text(scene.scene.trial.dt_s);
+    assert!(
+        text.contains("reference `top_down_centre`: expected success, got success: as expected"),
+        "{text}"
+    );
+    let json = serde_json::to_value(&report).unwrap();
+    assert_eq!(json["reference"], "top_down_centre");
+    assert_eq!(json["outcome"], "success");
+    assert_eq!(json["steps"], result.steps);
+    // The height plot of the recording's samples is a 640 x 360 picture.
+    let samples: Vec<simgrasp::sim::TrialSample> = {
+        let mut v = Vec::new();
+        let mut sink = |s| v.push(s);
+        Trial::new(&scene, &gripper)
+            .run(&grasp, Some(&mut sink))
+            .unwrap();
+        v
+    };
+    let plot = simgrasp::plot::height_plot(&samples, &scene.scene.trial).unwrap();
+    assert_eq!(plot.dimensions(), (640, 360));
+    assert!(simgrasp::plot::height_plot(&[], &scene.scene.trial).is_none());
+}

@@ -7,7 +7,8 @@ mod run;
 
 pub use perturb::{PerturbPolicy, perturb, trial_seed};
 pub use report::{
-    BatchReport, REGRESSION_LEVEL, Regression, Summary, normal_upper_tail, p_value_below, wilson_95,
+    BatchReport, REGRESSION_LEVEL, Regression, Summary, normal_upper_tail, p_value_below,
+    success_chart, wilson_95,
 };
 pub use run::{
     BatchConfig, PlannedTrial, TrialKey, TrialRecord, plan, read_results, run_batch, run_one,

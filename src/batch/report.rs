@@ -302,6 +302,45 @@ impl BatchReport {
     }
 }
 
+/// Success rate by scene, one bar per predictor in the records, and a `ceiling` bar per scene
+/// when `ceilings` is given (`batch --plot`).
+pub fn success_chart(
+    records: &[TrialRecord],
+    ceilings: Option<&BTreeMap<String, f64>>,
+) -> image::RgbImage {
+    let mut predictors: Vec<String> = records.iter().map(|r| r.predictor.clone()).collect();
+    predictors.sort();
+    predictors.dedup();
+    let mut series = predictors.clone();
+    if ceilings.is_some() {
+        series.push("ceiling".into());
+    }
+    let mut counts: BTreeMap<String, BTreeMap<String, (usize, usize)>> = BTreeMap::new();
+    for r in records {
+        let e = counts
+            .entry(r.scene.clone())
+            .or_default()
+            .entry(r.predictor.clone())
+            .or_default();
+        e.0 += 1;
+        e.1 += usize::from(r.success);
+    }
+    let groups: Vec<(String, Vec<Option<f64>>)> = counts
+        .into_iter()
+        .map(|(scene, by)| {
+            let mut values: Vec<Option<f64>> = predictors
+                .iter()
+                .map(|p| by.get(p).map(|&(n, k)| k as f64 / n as f64))
+                .collect();
+            if let Some(c) = ceilings {
+                values.push(c.get(&scene).copied());
+            }
+            (scene, values)
+        })
+        .collect();
+    crate::charts::bar_chart("LIFT SUCCESS BY SCENE", &series, &groups)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

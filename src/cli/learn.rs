@@ -458,7 +458,7 @@ impl EvalNetworks {
 /// Loads or trains what `cornell-eval` was asked to score; `None` when it scores no network.
 /// A checkpoint's split, folds and seed replace the flags in `config`.
 pub fn eval_networks(
-    args: &super::CornellEvalArgs,
+    args: &super::eval::CornellEvalArgs,
     dataset: &Dataset,
     config: &mut simgrasp::eval::CornellEvalConfig,
 ) -> Result<Option<EvalNetworks>> {

@@ -110,6 +110,40 @@ pub struct PhysicsReport {
     pub by_scene: Vec<(String, usize, usize)>,
 }
 
+impl PhysicsReport {
+    /// The console text: how many images lifted, how often the scores agree, the 2 x 2 table and
+    /// the lift count by scene.
+    pub fn text(&self) -> String {
+        let pct = |v: Option<f64>| v.map_or_else(|| "-".into(), |v| format!("{:.1}%", 100.0 * v));
+        let mut t = format!(
+            "physics: top prediction lifted the object in {} of {} images ({}); the two scores agree on {}\n",
+            self.images.iter().filter(|s| s.lifted).count(),
+            self.images.len(),
+            pct(self.lift_rate),
+            pct(self.agreement.agreement())
+        );
+        t.push_str(&self.agreement.markdown());
+        for (scene, n, lifted) in &self.by_scene {
+            let _ = writeln!(t, "  {scene:<14} {lifted:>3} of {n:>3} lifted");
+        }
+        t
+    }
+
+    /// `agreement.png` (the 2 x 2 table) and `lift_by_scene.png` (one bar per scene, labelled
+    /// with `predictor`).
+    pub fn charts(&self, predictor: &str) -> (image::RgbImage, image::RgbImage) {
+        let agreement = crate::charts::agreement_chart("METRIC VS PHYSICS", &self.agreement);
+        let groups: Vec<(String, Vec<Option<f64>>)> = self
+            .by_scene
+            .iter()
+            .map(|(s, n, k)| (s.clone(), vec![Some(*k as f64 / (*n).max(1) as f64)]))
+            .collect();
+        let by_scene =
+            crate::charts::bar_chart("LIFT SUCCESS BY SCENE", &[predictor.to_string()], &groups);
+        (agreement, by_scene)
+    }
+}
+
 /// Tries every scored image's top prediction of `report` (made on the synth set in
 /// `dataset_root`) in its scene from `library` (the library the set was made from).
 pub fn physical_scores(

@@ -3,6 +3,7 @@
 pub mod convert;
 mod gripper;
 mod gripper_model;
+mod report;
 mod shapes;
 mod snapshot;
 mod trial;
@@ -12,6 +13,7 @@ pub use gripper::{GripperBodies, MOTOR_GAIN, PAD_FRICTION};
 pub use gripper_model::{
     CollisionShape, FingerModel, GripperModel, LinkModel, load_grippers, resolve_mesh_path,
 };
+pub use report::{GraspTrialReport, Recorder};
 pub use shapes::{ObjectShape, PATCH_CELL_M, SHELL_DEPTH_M, decompose, decomposed_mesh};
 pub use snapshot::{GRIPPER_COLOUR, ROUND_SEGMENTS, tessellate};
 pub use trial::{

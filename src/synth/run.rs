@@ -279,6 +279,54 @@ pub struct SynthSummary {
     pub images_per_minute: f64,
 }
 
+impl SynthSummary {
+    /// The console text: the set, the speed, the lift and rejection rates, and the lift rate by
+    /// candidate kind and by scene.
+    pub fn text(&self, out_dir: &Path) -> String {
+        use std::fmt::Write as _;
+        let mut t = format!(
+            "{} images in {} ({} made now in {:.1} s: {:.1} images/min); {:.1} candidates tried per image, {:.1}% lifted ({:.1}% rejected by the projection, counted as failed); {} draws redrawn for want of a positive\n",
+            self.images,
+            out_dir.display(),
+            self.made,
+            self.seconds,
+            self.images_per_minute,
+            self.tried_per_image,
+            100.0 * self.positive_fraction,
+            100.0 * self.rejected_fraction,
+            self.redrawn
+        );
+        if !self.rejections.is_empty() {
+            let reasons: Vec<String> = self
+                .rejections
+                .iter()
+                .map(|(k, n)| format!("{} {n}", k.as_str()))
+                .collect();
+            let _ = writeln!(t, "  rejected by the projection: {}", reasons.join(", "));
+        }
+        for (kind, count) in &self.by_kind {
+            let _ = writeln!(
+                t,
+                "  {:<10} {:>6} tried, {:>6} lifted ({:.1}%)",
+                kind.as_str(),
+                count.tried,
+                count.lifted,
+                100.0 * count.rate().unwrap_or(0.0)
+            );
+        }
+        for (scene, (images, count)) in &self.by_scene {
+            let _ = writeln!(
+                t,
+                "  {scene:<14} {images:>5} images, {:>5} positives of {:>6} candidates ({:.1}%)",
+                count.lifted,
+                count.tried,
+                100.0 * count.rate().unwrap_or(0.0)
+            );
+        }
+        t
+    }
+}
+
 /// Makes (or completes) a synth set in `out_dir`; `on_image` is called as each image is written.
 pub fn run_synth(
     library: &[LoadedScene],

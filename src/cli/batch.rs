@@ -1,0 +1,274 @@
+//! `simgrasp batch`, `merge` and `ceiling`: perturbed closed-loop trials over a scene library, their
+//! reports (and the baseline check), and each scene's ceiling.
+
+use super::{
+    ApproachArg, PerturbArg, PredictorArg, ViewArg, choose_predictor, load_library, loop_config,
+    progress_bar, with_jobs,
+};
+use anyhow::Result;
+use simgrasp::batch::{BatchConfig, BatchReport, TrialRecord, plan, run_batch};
+use simgrasp::fsutil::{check_writable, write_atomic, write_json, write_png};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// The report flags shared by `batch` and `merge`.
+#[derive(clap::Args)]
+pub struct ReportArgs {
+    /// Write the report as JSON (usable later as --baseline).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Write JUnit XML, one test case per scene (failed when the scene regressed).
+    #[arg(long, value_name = "FILE")]
+    pub junit: Option<PathBuf>,
+    /// Write the Markdown table (for a pull-request comment).
+    #[arg(long, value_name = "FILE")]
+    pub markdown: Option<PathBuf>,
+    /// A previous --json report: exit 1 when a scene is significantly worse than it.
+    #[arg(long, value_name = "FILE")]
+    pub baseline: Option<PathBuf>,
+    /// Draw the success rate by scene as a PNG, one bar per predictor in the results (and the
+    /// ceiling's, with --ceiling).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// A `simgrasp ceiling --json` report: show each scene's ceiling beside its success rate.
+    #[arg(long, value_name = "FILE")]
+    pub ceiling: Option<PathBuf>,
+}
+
+/// The flags of `batch`.
+#[derive(clap::Args)]
+pub struct BatchArgs {
+    /// The folder of scene files (*.ron).
+    #[arg(long, value_name = "DIR")]
+    pub scenes: PathBuf,
+    /// Trials per scene.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    pub trials_per_scene: u32,
+    /// How each trial varies its scene.
+    #[arg(long, value_enum, default_value = "standard")]
+    pub perturb: PerturbArg,
+    /// The batch seed; each trial's own seed derives from it and is recorded.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "J")]
+    pub jobs: Option<usize>,
+    /// The predictor.
+    #[arg(long, value_enum, default_value = "analytic")]
+    pub predictor: PredictorArg,
+    /// A learned predictor instead of --predictor: a checkpoint folder made by `simgrasp train`,
+    /// or a TorchScript file (the contract is in the README).
+    #[cfg(feature = "torch")]
+    #[arg(long, value_name = "CKPT_DIR|FILE", conflicts_with = "predictor")]
+    pub model: Option<PathBuf>,
+    /// How the gripper approaches the projected grasps.
+    #[arg(long, value_enum, default_value = "support-normal")]
+    pub approach: ApproachArg,
+    /// The scenes' view the predictor looks from.
+    #[arg(long, value_enum, default_value = "top")]
+    pub view: ViewArg,
+    /// The JSONL results file: one line per finished trial, appended; an existing file resumes.
+    #[arg(long, value_name = "FILE")]
+    pub results: PathBuf,
+    /// Run only shard I of N (0-based): the trials whose position in the batch is I modulo N.
+    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    pub shard: Option<(usize, usize)>,
+    #[command(flatten)]
+    pub report: ReportArgs,
+}
+
+/// The flags of `merge`.
+#[derive(clap::Args)]
+pub struct MergeArgs {
+    /// Results files (JSONL) of the shards.
+    #[arg(required = true, value_name = "RESULTS")]
+    pub results: Vec<PathBuf>,
+    #[command(flatten)]
+    pub report: ReportArgs,
+}
+
+/// The flags of `ceiling`.
+#[derive(clap::Args)]
+pub struct CeilingArgs {
+    /// The folder of scene files (*.ron).
+    #[arg(long, value_name = "DIR")]
+    pub scenes: PathBuf,
+    /// Perturbed trials per scene.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..))]
+    pub trials_per_scene: u32,
+    /// The most candidate rectangles tried per trial (the search stops at the first that lifts).
+    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u32).range(1..))]
+    pub candidates: u32,
+    /// How each trial varies its scene (as in `batch`).
+    #[arg(long, value_enum, default_value = "standard")]
+    pub perturb: PerturbArg,
+    /// The batch seed each trial's seed derives from (as in `batch`).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The scenes' view.
+    #[arg(long, value_enum, default_value = "top")]
+    pub view: ViewArg,
+    /// How the gripper approaches.
+    #[arg(long, value_enum, default_value = "support-normal")]
+    pub approach: ApproachArg,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "J")]
+    pub jobs: Option<usize>,
+    /// Write the report as JSON (for `batch --ceiling`).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+}
+
+/// `I/N` with 0 <= I < N.
+fn parse_shard(text: &str) -> std::result::Result<(usize, usize), String> {
+    let bad = || format!("`{text}` is not I/N with 0 <= I < N");
+    let (i, n) = text.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
+/// What a report reads besides the results, read (and the output paths checked) before any trial
+/// runs, so a bad path costs nothing.
+struct ReportInputs {
+    baseline: Option<BatchReport>,
+    ceilings: Option<BTreeMap<String, f64>>,
+}
+
+fn report_inputs(args: &ReportArgs) -> Result<ReportInputs> {
+    for path in [&args.json, &args.junit, &args.markdown, &args.plot]
+        .into_iter()
+        .flatten()
+    {
+        check_writable(path)?;
+    }
+    Ok(ReportInputs {
+        baseline: match &args.baseline {
+            Some(path) => Some(BatchReport::read(path)?),
+            None => None,
+        },
+        ceilings: match &args.ceiling {
+            Some(path) => Some(simgrasp::ceiling::CeilingReport::read(path)?.by_scene()),
+            None => None,
+        },
+    })
+}
+
+/// Prints and writes the reports; true when a scene regressed against the baseline.
+fn report(records: &[TrialRecord], args: &ReportArgs, inputs: &ReportInputs) -> Result<bool> {
+    let mut report = BatchReport::new(records);
+    let ceilings = inputs.ceilings.as_ref();
+    if let Some(c) = ceilings {
+        report = report.with_ceilings(c);
+    }
+    let regressions = match &inputs.baseline {
+        Some(baseline) => report.regressions(baseline),
+        None => Vec::new(),
+    };
+    let markdown = report.markdown(&regressions);
+    print!("{markdown}");
+    if let Some(path) = &args.json {
+        write_json(path, &report)?;
+    }
+    if let Some(path) = &args.junit {
+        write_atomic(path, report.junit(&regressions).as_bytes())?;
+    }
+    if let Some(path) = &args.markdown {
+        write_atomic(path, markdown.as_bytes())?;
+    }
+    if let Some(path) = &args.plot {
+        write_png(path, &simgrasp::batch::success_chart(records, ceilings))?;
+    }
+    for r in &regressions {
+        eprintln!("regression: {r}");
+    }
+    Ok(!regressions.is_empty())
+}
+
+/// `simgrasp batch`; true when a scene regressed against the baseline.
+pub fn run(args: BatchArgs) -> Result<bool> {
+    let inputs = report_inputs(&args.report)?;
+    let (scenes, grippers) = load_library(&args.scenes)?;
+    let config = BatchConfig {
+        trials_per_scene: args.trials_per_scene as usize,
+        policy: args.perturb.into(),
+        seed: args.seed,
+        shard: args.shard.unwrap_or((0, 1)),
+        loop_config: loop_config(1, args.approach),
+        view: args.view.into(),
+    };
+    #[cfg(feature = "torch")]
+    let model = args.model.as_deref();
+    #[cfg(not(feature = "torch"))]
+    let model = None;
+    let predictor = choose_predictor(model, args.predictor)?;
+    let predictor = predictor.as_ref();
+    let bar = progress_bar(plan(&scenes, &config).len(), "batch");
+    let records = with_jobs(args.jobs, || {
+        run_batch(
+            &scenes,
+            &grippers,
+            predictor,
+            &config,
+            &args.results,
+            &|| bar.inc(1),
+        )
+    })?;
+    bar.finish_and_clear();
+    report(&records, &args.report, &inputs)
+}
+
+/// `simgrasp merge`; true when a scene regressed against the baseline.
+pub fn merge(args: MergeArgs) -> Result<bool> {
+    let inputs = report_inputs(&args.report)?;
+    let mut seen = std::collections::HashSet::new();
+    let mut records = Vec::new();
+    for path in &args.results {
+        if !path.is_file() {
+            return Err(simgrasp::Error::dataset(path, "no such results file").into());
+        }
+        for r in simgrasp::batch::read_results(path)? {
+            if seen.insert(r.key()) {
+                records.push(r);
+            }
+        }
+    }
+    report(&records, &args.report, &inputs)
+}
+
+/// `simgrasp ceiling`.
+pub fn ceiling(args: CeilingArgs) -> Result<()> {
+    use simgrasp::ceiling::{CeilingConfig, run_ceiling};
+    let (scenes, grippers) = load_library(&args.scenes)?;
+    let defaults = CeilingConfig::default();
+    let config = CeilingConfig {
+        trials_per_scene: args.trials_per_scene as usize,
+        candidates: args.candidates as usize,
+        policy: args.perturb.into(),
+        seed: args.seed,
+        view: args.view.into(),
+        projection: simgrasp::grasp::ProjectionConfig {
+            approach: args.approach.into(),
+            ..defaults.projection
+        },
+        ..defaults
+    };
+    if let Some(path) = &args.json {
+        check_writable(path)?;
+    }
+    let bar = progress_bar(scenes.len() * config.trials_per_scene, "ceiling");
+    let report = with_jobs(args.jobs, || {
+        run_ceiling(&scenes, &grippers, &config, &|| bar.inc(1))
+    })?;
+    bar.finish_and_clear();
+    print!("{}", report.markdown());
+    if let Some(path) = &args.json {
+        report.write_json(path)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,161 @@
+//! `simgrasp cornell-eval`: the rectangle metric on a Cornell-layout dataset, and, on a synth set
+//! with `--physics`, both scores of the same predictions side by side.
+
+use super::{PredictorArg, SplitArg, load_library, progress_bar};
+use anyhow::{Context, Result};
+use simgrasp::cornell::Dataset;
+use simgrasp::eval::{CornellEvalConfig, PredictionSource, cornell_eval};
+use simgrasp::fsutil::{write_json, write_png};
+use simgrasp::predictor::PredictionFiles;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct CornellEvalArgs {
+    /// The dataset folder: pcdNNNNr.png, pcdNNNNcpos.txt, pcdNNNNcneg.txt and depth
+    /// (pcdNNNNd.tiff or the point cloud pcdNNNN.txt), flat or in subfolders 01..10.
+    #[arg(long, value_name = "DIR")]
+    pub dataset: PathBuf,
+    /// How images are grouped into folds.
+    #[arg(long, value_enum, default_value = "image")]
+    pub split: SplitArg,
+    /// Number of cross-validation folds.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub folds: u32,
+    /// Seed of the fold shuffle.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The predictor to run on every image.
+    #[arg(
+        long,
+        value_enum,
+        default_value = "analytic",
+        conflicts_with = "predictions"
+    )]
+    pub predictor: PredictorArg,
+    /// A checkpoint folder (made by `simgrasp train`): scores the fold it held out, with the split,
+    /// folds and seed recorded in it (those flags are then ignored). Or a TorchScript file (see the
+    /// README's contract): scores every image.
+    #[cfg(feature = "torch")]
+    #[arg(long, value_name = "CKPT_DIR|FILE", conflicts_with_all = ["predictions", "train"])]
+    pub model: Option<PathBuf>,
+    /// With a checkpoint folder: score every image, not only its held-out fold.
+    #[cfg(feature = "torch")]
+    #[arg(long, requires = "model")]
+    pub all_images: bool,
+    /// Half precision for --model or --train's networks (CUDA only).
+    #[cfg(feature = "torch")]
+    #[arg(long)]
+    pub half: bool,
+    /// Cross-validate a network: train one per fold on the other folds (the --arch, --backbone,
+    /// --epochs ... flags), score each on its held-out fold, and report mean +- std accuracy and fps,
+    /// as the paper's Tables I and II.
+    #[cfg(feature = "torch")]
+    #[arg(long, conflicts_with = "predictions")]
+    pub train: bool,
+    /// With --train: where the per-fold checkpoints go (fold-K/ each; existing ones resume).
+    /// Default: out/checkpoints/ARCH-BACKBONE-SPLIT-sSEED.
+    #[cfg(feature = "torch")]
+    #[arg(long, value_name = "DIR", requires = "train")]
+    pub checkpoints: Option<PathBuf>,
+    #[cfg(feature = "torch")]
+    #[command(flatten)]
+    pub recipe: super::learn::RecipeArgs,
+    /// On a set made by `simgrasp synth`: also try each image's top prediction in physics, in the
+    /// scene it was rendered from (this folder must be the scene library the set was made from),
+    /// and report both scores side by side with their 2 x 2 agreement table.
+    #[arg(long, value_name = "SCENES_DIR")]
+    pub physics: Option<PathBuf>,
+    /// Score rectangles made elsewhere: PRED_DIR/**/pcdNNNNpred.txt, 4 lines of `x y` per
+    /// rectangle (the cpos.txt format), best first. An image without a file counts as a miss.
+    #[arg(long, value_name = "PRED_DIR")]
+    pub predictions: Option<PathBuf>,
+    /// An image hits when any of its first K predictions hits.
+    #[arg(long = "top", value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub top_k: u32,
+    /// Write this run's predictions (pcdNNNNpred.txt; not with --predictions), overlay pictures
+    /// (pcdNNNNoverlay.png and the sheet overlays.png) and report.json here.
+    #[arg(long, value_name = "OUT_DIR")]
+    pub out: Option<PathBuf>,
+    /// Write the report as JSON to this file.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+}
+
+/// `simgrasp cornell-eval`.
+pub fn run(args: CornellEvalArgs) -> Result<()> {
+    let dataset = Dataset::open(&args.dataset)?;
+    let counts = dataset.label_counts();
+    tracing::info!(
+        images = counts.images,
+        positive = counts.positive,
+        negative = counts.negative,
+        dropped_nan = counts.dropped_non_finite,
+        "dataset read and checked"
+    );
+    let mut config = CornellEvalConfig {
+        split: args.split.into(),
+        folds: args.folds as usize,
+        seed: args.seed,
+        top_k: args.top_k as usize,
+        out_dir: args.out.clone(),
+        ..Default::default()
+    };
+    #[cfg(feature = "torch")]
+    let networks = super::learn::eval_networks(&args, &dataset, &mut config)?;
+    let predictor = args.predictor.build();
+    let source = match &args.predictions {
+        Some(dir) => {
+            let files = PredictionFiles::read(dir)?;
+            tracing::info!(files = files.len(), "prediction files read");
+            PredictionSource::Files {
+                files,
+                label: format!("predictions:{}", dir.display()),
+            }
+        }
+        #[cfg(feature = "torch")]
+        None if networks.is_some() => networks.as_ref().expect("checked").source(),
+        None => PredictionSource::Predictor(predictor.as_ref()),
+    };
+    let bar = progress_bar(dataset.entries().len(), "cornell-eval");
+    let report = cornell_eval(&dataset, &source, &config, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    if report.object_grouping == simgrasp::cornell::ObjectGrouping::ContiguousIds {
+        tracing::warn!(
+            "no z.txt object mapping in {}: object-wise folds are contiguous blocks of image ids",
+            args.dataset.display()
+        );
+    }
+    print!("{}", report.table());
+    let mut value = serde_json::to_value(&report).context("serialising the report")?;
+    if let Some(dir) = &args.out {
+        write_png(&dir.join("folds.png"), &report.fold_chart())?;
+    }
+    if let Some(scenes) = &args.physics {
+        let (library, grippers) = load_library(scenes)?;
+        let physics = simgrasp::eval::physical_scores(
+            &report,
+            &args.dataset,
+            &library,
+            &grippers,
+            &simgrasp::grasp::ProjectionConfig::default(),
+        )?;
+        print!("{}", physics.text());
+        if let Some(dir) = &args.out {
+            let (agreement, by_scene) = physics.charts(&report.predictor);
+            write_png(&dir.join("agreement.png"), &agreement)?;
+            write_png(&dir.join("lift_by_scene.png"), &by_scene)?;
+        }
+        value["physics"] = serde_json::to_value(&physics).context("serialising the report")?;
+    }
+    if let Some(dir) = &args.out {
+        write_json(&dir.join("report.json"), &value)?;
+        println!(
+            "predictions, overlays and report.json written to {}",
+            dir.display()
+        );
+    }
+    if let Some(path) = &args.json {
+        write_json(path, &value)?;
+    }
+    Ok(())
+}

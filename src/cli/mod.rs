@@ -1,0 +1,261 @@
+//! The `simgrasp` command line: argument types and one module per command group, each turning its
+//! flags into the library's config structs, showing progress and printing the library's reports.
+//! The binary (`src/main.rs`) only parses and dispatches.
+
+pub mod batch;
+pub mod eval;
+#[cfg(feature = "torch")]
+pub mod learn;
+pub mod render;
+pub mod synth;
+pub mod trial;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use simgrasp::cornell::SplitKind;
+use simgrasp::predictor::{AnalyticPredictor, CenterPredictor, Predictor};
+use std::path::Path;
+
+/// simgrasp: learned robotic grasp detection in the loop with physics.
+///
+/// Scores grasp predictors two ways: the Cornell rectangle metric (cornell-eval), and physical
+/// lift success of a URDF gripper in rapier3d (trial), on scenes rendered headless with wgpu
+/// (render).
+#[derive(Parser)]
+#[command(version, about, long_about)]
+pub struct Cli {
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+#[derive(Subcommand)]
+pub enum Command {
+    /// Score grasp rectangles on a Cornell-layout dataset with the rectangle metric.
+    ///
+    /// A prediction hits when its angle is within 30 degrees of some positive ground-truth
+    /// rectangle and their Jaccard index exceeds 0.25. Every label file is read and checked first;
+    /// a non-learned predictor or --predictions scores every image once, and the folds group the
+    /// report. Prints a table per fold with mean +- std.
+    CornellEval(eval::CornellEvalArgs),
+    /// Run one physics trial: place the gripper at a 7-D grasp, close, lift and hold.
+    ///
+    /// The scene settles; the open gripper appears back along the approach axis, approaches,
+    /// closes under its force limit, lifts by the scene's lift height and holds. Prints the
+    /// outcome (success, dropped, slipped, missed, collision_on_approach, unreachable,
+    /// physics_unstable) and the measured figures. Exits 0 whenever the trial ran, whatever its
+    /// outcome; 2 on bad input.
+    Trial(trial::TrialArgs),
+    /// Render a scene's RGB-D image from its camera, after the objects have settled.
+    ///
+    /// Writes rgb.png, depth.tiff (float32 camera-frame Z in metres, NaN = no reading), depth.png
+    /// (16-bit millimetres, for viewing) and camera.json; or, with --cornell-id, pcdNNNNr.png and
+    /// pcdNNNNd.tiff in the layout cornell-eval reads. Headless: Vulkan (Mesa's lavapipe without a
+    /// GPU) or GL.
+    Render(render::RenderArgs),
+    /// Run perturbed closed-loop trials over a folder of scenes: a physics-validated regression run.
+    ///
+    /// Each trial perturbs its scene (seeded per trial), renders it, predicts, projects the best
+    /// rectangle and tries it. Each finished trial is appended to the JSONL results file, so a killed
+    /// batch resumes and a finished one adds nothing. Prints a Markdown table; writes JSON, JUnit and
+    /// Markdown reports; with --baseline, exits 1 when a scene's success rate is significantly below
+    /// the baseline's (one-sided two-proportion z-test, p < 0.01).
+    Batch(batch::BatchArgs),
+    /// Train a grasp network on a Cornell-layout dataset, one fold held out for validation.
+    ///
+    /// The paper's two-stage recipe: stage 1 (--epochs) trains the head with the backbones frozen
+    /// when --backbone-weights are given (everything trains without them); stage 2
+    /// (--finetune-epochs) fine-tunes everything at a lower rate, halved on plateau. SGD, momentum
+    /// 0.9, weight decay 1e-6. After every epoch: validation loss and accuracy, and the checkpoint
+    /// (written atomically). Run it again on the same --out to resume.
+    #[cfg(feature = "torch")]
+    Train(learn::TrainArgs),
+    /// Run a trained network (or a TorchScript file) on one RGB-D image: print its rectangles and
+    /// draw them.
+    #[cfg(feature = "torch")]
+    Predict(learn::PredictArgs),
+    /// Make physics-labelled grasp data in the Cornell layout from randomised scenes.
+    ///
+    /// Each image: a scene of the library with its objects moved, turned, recoloured and their
+    /// friction and mass varied, and the camera moved (ranges in the README); rendered; candidate
+    /// rectangles (antipodal from the depth, plus random ones) each tried in physics: lifted =
+    /// cpos, else cneg. Writes folders of 100 (pcdNNNNr.png, d.tiff, cpos.txt, cneg.txt,
+    /// camera.json), z.txt (object id = library scene) and synth.jsonl (resumes a killed run).
+    Synth(synth::SynthArgs),
+    /// Combine the results files of several shards into one report.
+    Merge(batch::MergeArgs),
+    /// Measure each scene's ceiling: in every perturbed trial, try many candidate rectangles
+    /// (antipodal pairs, wall and rim pinches, random) through the same projection and physics.
+    ///
+    /// Reports per scene the fraction of trials in which some rectangle lifts the object, and the
+    /// best rectangle found; the trials are those of `batch` with the same --seed, --perturb and
+    /// --view. Give the JSON to `batch --ceiling` to show each ceiling beside a predictor's rate.
+    Ceiling(batch::CeilingArgs),
+    /// Show the build, libtorch and device information.
+    Info,
+}
+
+/// How images are grouped into folds.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum SplitArg {
+    /// Images shuffled into folds (seeded).
+    Image,
+    /// All images of an object in one fold (object ids from z.txt; without it, contiguous id blocks).
+    Object,
+}
+
+impl From<SplitArg> for SplitKind {
+    fn from(s: SplitArg) -> Self {
+        match s {
+            SplitArg::Image => SplitKind::Image,
+            SplitArg::Object => SplitKind::Object,
+        }
+    }
+}
+
+/// A non-learned predictor.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum PredictorArg {
+    /// A fixed rectangle at the image centre: the chance row.
+    Center,
+    /// A depth-geometry baseline: the blob above the support surface, grasped across its minor axis.
+    Analytic,
+}
+
+impl PredictorArg {
+    /// The predictor this flag names.
+    pub fn build(self) -> Box<dyn Predictor> {
+        match self {
+            PredictorArg::Center => Box::new(CenterPredictor::default()),
+            PredictorArg::Analytic => Box::new(AnalyticPredictor::default()),
+        }
+    }
+}
+
+/// How the gripper approaches a projected grasp.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum ApproachArg {
+    /// Straight down, along the support plane's normal (world -Z).
+    SupportNormal,
+    /// Along the camera's optical axis, rotated by the rectangle's angle about it.
+    OpticalAxis,
+}
+
+impl From<ApproachArg> for simgrasp::grasp::Approach {
+    fn from(a: ApproachArg) -> Self {
+        match a {
+            ApproachArg::OpticalAxis => simgrasp::grasp::Approach::OpticalAxis,
+            ApproachArg::SupportNormal => simgrasp::grasp::Approach::SupportNormal,
+        }
+    }
+}
+
+/// A scene's camera view.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum ViewArg {
+    /// Straight down from about 0.6 m above the table (the field's benchmark view).
+    Top,
+    /// From the front and above (the library's original view).
+    Tilted,
+}
+
+impl From<ViewArg> for simgrasp::scene::View {
+    fn from(v: ViewArg) -> Self {
+        match v {
+            ViewArg::Top => simgrasp::scene::View::Top,
+            ViewArg::Tilted => simgrasp::scene::View::Tilted,
+        }
+    }
+}
+
+/// How each trial varies its scene.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum PerturbArg {
+    /// The scene as written.
+    None,
+    /// Objects +-1 cm and +-15 degrees, friction and mass x[0.8, 1.2], the camera +-1 cm.
+    Standard,
+}
+
+impl From<PerturbArg> for simgrasp::batch::PerturbPolicy {
+    fn from(p: PerturbArg) -> Self {
+        match p {
+            PerturbArg::None => simgrasp::batch::PerturbPolicy::None,
+            PerturbArg::Standard => simgrasp::batch::PerturbPolicy::Standard,
+        }
+    }
+}
+
+/// The predictor for `--model` (a checkpoint folder or a TorchScript file) or else `--predictor`.
+pub fn choose_predictor(model: Option<&Path>, arg: PredictorArg) -> Result<Box<dyn Predictor>> {
+    match model {
+        #[cfg(feature = "torch")]
+        Some(path) => learn::load_model(path, learn::DeviceArg::Auto, false),
+        #[cfg(not(feature = "torch"))]
+        Some(_) => unreachable!("--model exists only in builds with the torch feature"),
+        None => Ok(arg.build()),
+    }
+}
+
+/// The closed loop's settings from the flags.
+pub fn loop_config(top_k: usize, approach: ApproachArg) -> simgrasp::closed_loop::ClosedLoopConfig {
+    simgrasp::closed_loop::ClosedLoopConfig {
+        top_k,
+        projection: simgrasp::grasp::ProjectionConfig {
+            approach: approach.into(),
+            ..Default::default()
+        },
+    }
+}
+
+/// The scenes of a folder and each one's gripper, loaded and checked.
+pub fn load_library(
+    dir: &Path,
+) -> Result<(
+    Vec<simgrasp::scene::LoadedScene>,
+    Vec<simgrasp::sim::GripperModel>,
+)> {
+    let scenes = simgrasp::scene::load_scene_dir(dir)?;
+    let grippers = simgrasp::sim::load_grippers(&scenes)?;
+    Ok((scenes, grippers))
+}
+
+/// Runs `work` on `jobs` worker threads (all cores when `None`).
+pub fn with_jobs<T: Send>(
+    jobs: Option<usize>,
+    work: impl FnOnce() -> simgrasp::Result<T> + Send,
+) -> Result<T> {
+    Ok(match jobs {
+        Some(j) => rayon::ThreadPoolBuilder::new()
+            .num_threads(j.max(1))
+            .build()
+            .context("starting the worker threads")?
+            .install(work)?,
+        None => work()?,
+    })
+}
+
+/// A progress bar of `len` steps labelled `what` (hidden when stderr is not a terminal).
+pub fn progress_bar(len: usize, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({eta})")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+/// `simgrasp info`.
+pub fn info() -> Result<()> {
+    println!("simgrasp {}", env!("CARGO_PKG_VERSION"));
+    println!("rayon threads: {}", rayon::current_num_threads());
+    #[cfg(feature = "torch")]
+    println!("{}", simgrasp::torch::describe());
+    #[cfg(not(feature = "torch"))]
+    println!("libtorch: not built in (the `torch` feature is off)");
+    Ok(())
+}

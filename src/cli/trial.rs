@@ -1,0 +1,153 @@
+//! `simgrasp trial`: one physics trial of a given grasp (or a reference grasp), or the whole closed
+//! loop (render, predict, project, try) when no grasp is given.
+
+use super::{ApproachArg, PerturbArg, PredictorArg, ViewArg, choose_predictor, loop_config};
+use anyhow::Result;
+use simgrasp::fsutil::write_json;
+use simgrasp::scene::LoadedScene;
+use simgrasp::sim::{GraspTrialReport, GripperModel, Recorder, Trial};
+use std::path::PathBuf;
+
+/// The flags of `trial`.
+#[derive(clap::Args)]
+#[command(group(clap::ArgGroup::new("which").args(["grasp", "grasp_quat", "reference"])))]
+pub struct TrialArgs {
+    /// The scene file (RON), e.g. scenes/mug.ron.
+    #[arg(long, value_name = "FILE")]
+    pub scene: PathBuf,
+    /// The tool-frame pose and opening: "x,y,z,roll,pitch,yaw,opening_m" (world frame, metres,
+    /// radians; rpy as in URDF, fixed axes X then Y then Z: roll = pi points the approach straight
+    /// down). The tool frame: midway between the fingertips, +Z approach, +X closing.
+    #[arg(long, value_name = "POSE", allow_hyphen_values = true)]
+    pub grasp: Option<String>,
+    /// The same with a quaternion: "x,y,z,qx,qy,qz,qw,opening_m".
+    #[arg(long, value_name = "POSE", allow_hyphen_values = true)]
+    pub grasp_quat: Option<String>,
+    /// Run the scene's reference grasp of this name (and report whether it did what it expects).
+    #[arg(long, value_name = "NAME")]
+    pub reference: Option<String>,
+    /// Without --grasp, --grasp-quat or --reference: the predictor that looks at the rendered scene.
+    #[arg(long, value_enum, default_value = "analytic", conflicts_with = "which")]
+    pub predictor: PredictorArg,
+    /// Without a given grasp: a learned predictor instead of --predictor: a checkpoint folder made
+    /// by `simgrasp train`, or a TorchScript file (input [1, 4, H, W]: RGB in [0, 1] and depth in
+    /// metres; output [N, 5] rectangles, best first; see the README).
+    #[cfg(feature = "torch")]
+    #[arg(long, value_name = "CKPT_DIR|FILE", conflicts_with_all = ["which", "predictor"])]
+    pub model: Option<PathBuf>,
+    /// Without a given grasp: try the K best rectangles in turn, each in a fresh copy of the scene.
+    #[arg(long = "top", value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "which")]
+    pub top_k: u32,
+    /// Without a given grasp: how the gripper approaches the projected grasp.
+    #[arg(
+        long,
+        value_enum,
+        default_value = "support-normal",
+        conflicts_with = "which"
+    )]
+    pub approach: ApproachArg,
+    /// Without a given grasp: the scene's view the predictor looks from.
+    #[arg(long, value_enum, default_value = "top")]
+    pub view: ViewArg,
+    /// Without a given grasp: write the RGB-D input, the predicted rectangles drawn on it, a plot of
+    /// the object's height over each trial and the JSON here.
+    #[arg(long, value_name = "DIR", conflicts_with = "which")]
+    pub out: Option<PathBuf>,
+    /// Write the outcome and figures as JSON (inputs and results only: two runs write the same bytes).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// With a given grasp: write one JSON line per 1/60 s of simulated time (time, phase, tool
+    /// pose and opening, object poses).
+    #[arg(long, value_name = "FILE", requires = "which")]
+    pub record: Option<PathBuf>,
+    /// Vary the scene first as a batch does (see `batch --help`); none when not given.
+    #[arg(long, value_enum)]
+    pub perturb: Option<PerturbArg>,
+    /// The perturbation's seed (a batch trial's recorded seed reruns it alone, bit for bit).
+    #[arg(long, default_value_t = 0, requires = "perturb")]
+    pub seed: u64,
+}
+
+/// `simgrasp trial`.
+pub fn run(args: TrialArgs) -> Result<()> {
+    let policy = args
+        .perturb
+        .map_or(simgrasp::batch::PerturbPolicy::None, Into::into);
+    let scene = simgrasp::batch::perturb(
+        &simgrasp::scene::load_scene(&args.scene)?.with_view(args.view.into())?,
+        policy,
+        args.seed,
+    )?;
+    let gripper = GripperModel::load(&scene.gripper_urdf)?;
+    if args.grasp.is_none() && args.grasp_quat.is_none() && args.reference.is_none() {
+        return closed_loop(&args, &scene, &gripper);
+    }
+    let (grasp, reference) = if let Some(text) = &args.grasp {
+        (simgrasp::Pose7::parse_rpy(text, "--grasp")?, None)
+    } else if let Some(text) = &args.grasp_quat {
+        (simgrasp::Pose7::parse_quat(text, "--grasp-quat")?, None)
+    } else {
+        let r = scene.reference(args.reference.as_deref().unwrap_or_default())?;
+        (r.pose.pose7(), Some(r))
+    };
+    for path in [&args.json, &args.record].into_iter().flatten() {
+        simgrasp::fsutil::check_writable(path)?;
+    }
+    let trial = Trial::new(&scene, &gripper);
+    let result = match &args.record {
+        Some(path) => {
+            let mut recorder = Recorder::create(path)?;
+            let mut sink = |sample| recorder.push(sample);
+            let result = trial.run(&grasp, Some(&mut sink))?;
+            recorder.finish()?;
+            result
+        }
+        None => trial.run(&grasp, None)?,
+    };
+    println!(
+        "scene: {} ({}), gripper: {}",
+        scene.scene.name,
+        args.scene.display(),
+        gripper.name
+    );
+    let report = GraspTrialReport::new(&scene.scene.name, reference, grasp, &result);
+    print!("{}", report.text(scene.scene.trial.dt_s));
+    if let Some(path) = &args.json {
+        write_json(path, &report)?;
+    }
+    Ok(())
+}
+
+fn closed_loop(args: &TrialArgs, scene: &LoadedScene, gripper: &GripperModel) -> Result<()> {
+    #[cfg(feature = "torch")]
+    let model = args.model.as_deref();
+    #[cfg(not(feature = "torch"))]
+    let model = None;
+    let predictor = choose_predictor(model, args.predictor)?;
+    let config = loop_config(args.top_k as usize, args.approach);
+    for path in args.json.iter() {
+        simgrasp::fsutil::check_writable(path)?;
+    }
+    let result =
+        simgrasp::closed_loop::run_closed_loop(scene, gripper, predictor.as_ref(), &config)?;
+    println!(
+        "scene: {} ({}), gripper: {}, predictor: {}",
+        scene.scene.name,
+        args.scene.display(),
+        gripper.name,
+        predictor.name()
+    );
+    print!("{}", result.text());
+    let report = result.report(&scene.scene.name, predictor.name());
+    if let Some(path) = &args.json {
+        write_json(path, &report)?;
+    }
+    if let Some(dir) = &args.out {
+        result.write_files(dir, scene, &report, config.top_k)?;
+        println!(
+            "RGB-D input, overlay.png, height_K.png and trial.json written to {}",
+            dir.display()
+        );
+    }
+    Ok(())
+}

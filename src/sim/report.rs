@@ -1,0 +1,127 @@
+//! What a trial of a given grasp reports (`trial --grasp/--grasp-quat/--reference`): its JSON, its
+//! console text, and the recording of its samples (`--record`: one JSON line per 1/60 s).
+
+use super::trial::{TrialResult, TrialSample};
+use crate::error::{Error, Result};
+use crate::grasp::Pose7;
+use crate::jsonl::Appender;
+use crate::outcome::OutcomeKind;
+use crate::scene::ReferenceGrasp;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The inputs and results of one trial, and nothing else (no paths, times or hosts), so two runs
+/// write the same bytes.
+#[derive(Debug, Clone, Serialize)]
+pub struct GraspTrialReport<'a> {
+    /// The scene's name.
+    pub scene: &'a str,
+    /// The reference grasp's name, when one was run.
+    pub reference: Option<&'a str>,
+    /// What the reference grasp expects.
+    pub expected: Option<OutcomeKind>,
+    /// The grasp tried.
+    pub grasp: Pose7,
+    /// What it did.
+    #[serde(flatten)]
+    pub result: &'a TrialResult,
+}
+
+impl<'a> GraspTrialReport<'a> {
+    /// The report of `result` for `grasp` in the scene `scene` (a reference grasp's, or not).
+    pub fn new(
+        scene: &'a str,
+        reference: Option<&'a ReferenceGrasp>,
+        grasp: Pose7,
+        result: &'a TrialResult,
+    ) -> Self {
+        Self {
+            scene,
+            reference: reference.map(|r| r.name.as_str()),
+            expected: reference.map(|r| r.expected),
+            grasp,
+            result,
+        }
+    }
+
+    /// The console text: the grasp, the outcome and its reason, the figures (`dt_s` turns steps
+    /// into seconds) and, for a reference grasp, whether it did what it expects.
+    pub fn text(&self, dt_s: f64) -> String {
+        let (g, r) = (&self.grasp, self.result);
+        let (roll, pitch, yaw) = g.orientation.euler_angles();
+        let mut t = String::new();
+        let _ = write!(
+            t,
+            "grasp: position ({:.4}, {:.4}, {:.4}) m, rpy ({roll:.4}, {pitch:.4}, {yaw:.4}) rad, opening {:.4} m",
+            g.position_m.x, g.position_m.y, g.position_m.z, g.opening_m
+        );
+        if let (Some(name), Some(expected)) = (self.reference, self.expected) {
+            let _ = write!(t, " (reference `{name}`, expected {expected})");
+        }
+        let _ = writeln!(t);
+        let _ = writeln!(t, "outcome: {}: {}", r.outcome, r.reason);
+        let _ = writeln!(
+            t,
+            "  object rose {:.4} m, slipped {:.4} m in the hand; grip force peak {:.2} N, final {:.2} N; {} finger(s) in contact; closed at {:.4} m; {} steps ({:.2} s simulated)",
+            r.lift_height_m,
+            r.slip_m,
+            r.peak_grip_force_n,
+            r.final_grip_force_n,
+            r.fingers_in_contact,
+            r.closed_opening_m,
+            r.steps,
+            r.steps as f64 * dt_s
+        );
+        if let (Some(name), Some(expected)) = (self.reference, self.expected) {
+            let verdict = if expected == r.outcome {
+                "as expected"
+            } else {
+                "NOT as expected"
+            };
+            let _ = writeln!(
+                t,
+                "reference `{name}`: expected {expected}, got {}: {verdict}",
+                r.outcome
+            );
+        }
+        t
+    }
+}
+
+/// Records a trial's samples to a JSON Lines file as they come (a trial's sample sink cannot
+/// fail, so the first error is kept and returned by [`Recorder::finish`]).
+pub struct Recorder {
+    out: Appender,
+    error: Option<Error>,
+    written: usize,
+}
+
+impl Recorder {
+    /// Creates (or empties) the recording at `path`.
+    pub fn create(path: &Path) -> Result<Self> {
+        Ok(Self {
+            out: Appender::create(path)?,
+            error: None,
+            written: 0,
+        })
+    }
+
+    /// Writes one sample as one line.
+    pub fn push(&mut self, sample: TrialSample) {
+        if self.error.is_none() {
+            match self.out.append(&sample) {
+                Ok(()) => self.written += 1,
+                Err(e) => self.error = Some(e),
+            }
+        }
+    }
+
+    /// The number of samples written, or the first error.
+    pub fn finish(self) -> Result<usize> {
+        match self.error {
+            Some(e) => Err(e),
+            None => Ok(self.written),
+        }
+    }
+}
