@@ -4,7 +4,8 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rayon::prelude::*;
-use simgrasp::closed_loop::{ClosedLoopConfig, render_settled, run_closed_loop};
+use simgrasp::capture::render_settled;
+use simgrasp::closed_loop::{ClosedLoopConfig, run_closed_loop};
 use simgrasp::predictor::{AnalyticPredictor, Predictor};
 use simgrasp::scene::load_scene;
 use simgrasp::sim::{GripperModel, SimWorld};

@@ -11,7 +11,7 @@
 
 use crate::batch::{PerturbPolicy, perturb, trial_seed};
 use crate::candidates::{CandidateConfig, CandidateKind, candidates, interleaved};
-use crate::closed_loop::render_settled;
+use crate::capture::render_settled;
 use crate::error::{Error, Result};
 use crate::grasp::{Grasp5, Pose7, Projection, ProjectionConfig, project};
 use crate::rng::SplitMix64;

@@ -2,8 +2,9 @@
 //! by scene, one colour per predictor), the 2 x 2 agreement table of the two scores, and box plots
 //! (accuracy per fold, as the paper's Fig. 4).
 
-use crate::eval::{Agreement, draw_line};
+use crate::eval::Agreement;
 use crate::glyphs::{draw_text, text_width};
+use crate::overlay::draw_line;
 use image::{Rgb, RgbImage};
 
 const WHITE: Rgb<u8> = Rgb([255, 255, 255]);
@@ -255,6 +256,32 @@ pub fn box_plot(title: &str, groups: &[(String, Vec<f64>)]) -> RgbImage {
         }
     }
     img
+}
+
+/// `folds.png` of a cornell-eval report: the accuracy of each fold as a box plot, labelled with
+/// the predictor.
+pub fn fold_chart(report: &crate::eval::Report) -> RgbImage {
+    let folds: Vec<f64> = report.folds.iter().filter_map(|f| f.accuracy).collect();
+    box_plot(
+        "ACCURACY PER FOLD",
+        &[(report.predictor.chars().take(16).collect(), folds)],
+    )
+}
+
+/// `agreement.png` (the 2 x 2 table) and `lift_by_scene.png` (one bar per scene, labelled with
+/// `predictor`) of a synth-set evaluation's physics half.
+pub fn physics_charts(
+    physics: &crate::eval::PhysicsReport,
+    predictor: &str,
+) -> (RgbImage, RgbImage) {
+    let agreement = agreement_chart("METRIC VS PHYSICS", &physics.agreement);
+    let groups: Vec<(String, Vec<Option<f64>>)> = physics
+        .by_scene
+        .iter()
+        .map(|(s, n, k)| (s.clone(), vec![Some(*k as f64 / (*n).max(1) as f64)]))
+        .collect();
+    let by_scene = bar_chart("LIFT SUCCESS BY SCENE", &[predictor.to_string()], &groups);
+    (agreement, by_scene)
 }
 
 #[cfg(test)]

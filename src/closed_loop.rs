@@ -10,10 +10,9 @@ use crate::grasp::{
 };
 use crate::outcome::OutcomeKind;
 use crate::predictor::Predictor;
-use crate::render::Renderer;
 use crate::rgbd::Rgbd;
 use crate::scene::LoadedScene;
-use crate::sim::{GripperModel, SimWorld, Trial, TrialResult, TrialSample};
+use crate::sim::{GripperModel, Trial, TrialResult, TrialSample};
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -130,7 +129,7 @@ impl ClosedLoopResult {
         top_k: usize,
     ) -> Result<()> {
         crate::render::write_render_files(dir, &self.rgbd, scene.clip())?;
-        let drawn = crate::eval::overlay(&self.rgbd.rgb, &[], &[], &self.rectangles, top_k);
+        let drawn = crate::overlay::overlay(&self.rgbd.rgb, &[], &[], &self.rectangles, top_k);
         crate::fsutil::write_png(&dir.join("overlay.png"), &drawn)?;
         for a in &self.attempts {
             if let Some(picture) = crate::plot::height_plot(&a.samples, &scene.scene.trial) {
@@ -213,13 +212,6 @@ impl Attempt {
     }
 }
 
-/// Settles `scene` and renders it from its camera.
-pub fn render_settled(scene: &LoadedScene) -> Result<Rgbd> {
-    let mut world = SimWorld::build(scene)?;
-    world.run_for(scene.scene.trial.settle_s);
-    Renderer::shared()?.render(&world.snapshot(scene, &[]), &scene.camera, scene.clip())
-}
-
 /// Projects `rectangle` and, when it projects, tries it in `trial` (recording the samples).
 pub fn attempt(
     trial: &Trial,
@@ -263,7 +255,7 @@ pub fn run_closed_loop(
     predictor: &dyn Predictor,
     config: &ClosedLoopConfig,
 ) -> Result<ClosedLoopResult> {
-    let rgbd = render_settled(scene)?;
+    let rgbd = crate::capture::render_settled(scene)?;
     let geometry = gripper.geometry();
     let limits = GraspLimits::new(&geometry, config.projection.opening_margin_m);
     let rectangles = predictor.predict_for(&rgbd, &limits)?;

@@ -27,6 +27,7 @@
 pub mod batch;
 pub mod camera;
 pub mod candidates;
+pub mod capture;
 pub mod ceiling;
 pub mod charts;
 pub mod closed_loop;
@@ -43,6 +44,7 @@ pub mod mesh;
 #[cfg(feature = "torch")]
 pub mod model;
 pub mod outcome;
+pub mod overlay;
 pub mod plot;
 pub mod predictor;
 pub mod render;

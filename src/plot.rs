@@ -1,7 +1,7 @@
 //! Small line plots as PNG pictures (no fonts): a white canvas, axes with tick marks, grey
 //! vertical marks for events, and one dark blue line.
 
-use crate::eval::draw_line;
+use crate::overlay::draw_line;
 use crate::scene::TrialConfig;
 use crate::sim::TrialSample;
 use image::{Rgb, RgbImage};

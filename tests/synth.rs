@@ -5,7 +5,7 @@
 mod common;
 
 use common::scenes_dir;
-use simgrasp::closed_loop::render_settled;
+use simgrasp::capture::render_settled;
 use simgrasp::cornell::Dataset;
 use simgrasp::grasp::{Projection, ProjectionConfig, project};
 use simgrasp::scene::load_scene_dir;

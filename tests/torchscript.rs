@@ -26,7 +26,7 @@ fn a_torchscript_network_drives_the_closed_loop_and_batches() {
     let dir = tempfile::tempdir().unwrap();
     // The analytic predictor's best rectangle on the rendered box scene, as a "network".
     let scene = simgrasp::scene::load_scene(&scenes_dir().join("box.ron")).unwrap();
-    let rgbd = simgrasp::closed_loop::render_settled(&scene).unwrap();
+    let rgbd = simgrasp::capture::render_settled(&scene).unwrap();
     let best = AnalyticPredictor::default().predict(&rgbd).unwrap()[0];
     let model = dir.path().join("constant.pt");
     constant_module(
@@ -113,7 +113,7 @@ fn wrong_shapes_and_bad_files_are_clear_errors() {
         .save(&bad)
         .unwrap();
     let scene = simgrasp::scene::load_scene(&scenes_dir().join("box.ron")).unwrap();
-    let rgbd = simgrasp::closed_loop::render_settled(&scene).unwrap();
+    let rgbd = simgrasp::capture::render_settled(&scene).unwrap();
     let err = TorchScriptPredictor::load(&bad, DeviceRequest::Cpu)
         .unwrap()
         .predict(&rgbd)
@@ -158,7 +158,7 @@ fn the_committed_torchscript_file_proposes_a_grasp_that_lifts_the_box() {
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/models/raised_blob.pt");
     let predictor = TorchScriptPredictor::load(&model, DeviceRequest::Cpu).unwrap();
     let scene = simgrasp::scene::load_scene(&scenes_dir().join("box.ron")).unwrap();
-    let rgbd = simgrasp::closed_loop::render_settled(&scene).unwrap();
+    let rgbd = simgrasp::capture::render_settled(&scene).unwrap();
     let grasps = predictor.predict(&rgbd).unwrap();
     assert_eq!(grasps.len(), 1);
     let analytic = AnalyticPredictor::default().predict(&rgbd).unwrap()[0];

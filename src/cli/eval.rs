@@ -128,7 +128,10 @@ pub fn run(args: CornellEvalArgs) -> Result<()> {
     print!("{}", report.table());
     let mut value = serde_json::to_value(&report).context("serialising the report")?;
     if let Some(dir) = &args.out {
-        write_png(&dir.join("folds.png"), &report.fold_chart())?;
+        write_png(
+            &dir.join("folds.png"),
+            &simgrasp::charts::fold_chart(&report),
+        )?;
     }
     if let Some(scenes) = &args.physics {
         let (library, grippers) = load_library(scenes)?;
@@ -141,7 +144,8 @@ pub fn run(args: CornellEvalArgs) -> Result<()> {
         )?;
         print!("{}", physics.text());
         if let Some(dir) = &args.out {
-            let (agreement, by_scene) = physics.charts(&report.predictor);
+            let (agreement, by_scene) =
+                simgrasp::charts::physics_charts(&physics, &report.predictor);
             write_png(&dir.join("agreement.png"), &agreement)?;
             write_png(&dir.join("lift_by_scene.png"), &by_scene)?;
         }

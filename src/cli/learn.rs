@@ -428,7 +428,7 @@ pub fn predict_command(args: PredictArgs) -> Result<()> {
             .map_or_else(|| "image".into(), |s| s.to_string_lossy().into_owned());
         args.rgb.with_file_name(format!("{stem}_pred.png"))
     });
-    let picture = simgrasp::eval::overlay(&rgbd.rgb, &[], &[], &grasps, 1);
+    let picture = simgrasp::overlay::overlay(&rgbd.rgb, &[], &[], &grasps, 1);
     simgrasp::fsutil::write_png(&overlay_path, &picture)?;
     println!("overlay written to {}", overlay_path.display());
     Ok(())

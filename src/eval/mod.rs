@@ -1,13 +1,11 @@
 //! `cornell-eval`: scoring grasp predictions on a Cornell-layout dataset with the rectangle metric,
 //! per cross-validation fold, with overlay pictures and a JSON report.
 
-mod overlay;
 mod physics;
 mod report;
 mod run;
 mod score;
 
-pub use overlay::{contact_sheet, draw_line, draw_rectangle, overlay};
 pub use physics::{Agreement, PhysicalScore, PhysicsReport, physical_scores};
 pub use report::{FoldReport, Report, fold_reports, mean_std};
 pub use run::{CornellEvalConfig, PredictionSource, cornell_eval};

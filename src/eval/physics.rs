@@ -4,7 +4,7 @@
 //! rectangle-metric hit; the 2 x 2 table says how often the two scores agree.
 
 use super::report::Report;
-use crate::closed_loop::render_settled;
+use crate::capture::render_settled;
 use crate::error::{Error, Result};
 use crate::grasp::{Projection, ProjectionConfig, project};
 use crate::outcome::OutcomeKind;
@@ -127,20 +127,6 @@ impl PhysicsReport {
             let _ = writeln!(t, "  {scene:<14} {lifted:>3} of {n:>3} lifted");
         }
         t
-    }
-
-    /// `agreement.png` (the 2 x 2 table) and `lift_by_scene.png` (one bar per scene, labelled
-    /// with `predictor`).
-    pub fn charts(&self, predictor: &str) -> (image::RgbImage, image::RgbImage) {
-        let agreement = crate::charts::agreement_chart("METRIC VS PHYSICS", &self.agreement);
-        let groups: Vec<(String, Vec<Option<f64>>)> = self
-            .by_scene
-            .iter()
-            .map(|(s, n, k)| (s.clone(), vec![Some(*k as f64 / (*n).max(1) as f64)]))
-            .collect();
-        let by_scene =
-            crate::charts::bar_chart("LIFT SUCCESS BY SCENE", &[predictor.to_string()], &groups);
-        (agreement, by_scene)
     }
 }
 

@@ -93,15 +93,6 @@ fn percent(value: Option<f64>) -> String {
 }
 
 impl Report {
-    /// `folds.png`: the accuracy of each fold as a box plot, labelled with the predictor.
-    pub fn fold_chart(&self) -> image::RgbImage {
-        let folds: Vec<f64> = self.folds.iter().filter_map(|f| f.accuracy).collect();
-        crate::charts::box_plot(
-            "ACCURACY PER FOLD",
-            &[(self.predictor.chars().take(16).collect(), folds)],
-        )
-    }
-
     /// The report as a text table for a terminal.
     pub fn table(&self) -> String {
         let mut t = String::new();

@@ -6,13 +6,13 @@
 //! does not depend on the thread count. Predictions are written as each image finishes, so work
 //! already done survives a failure later in the run.
 
-use super::overlay::{contact_sheet, overlay};
 use super::report::{Report, fold_reports, mean_std};
 use super::score::{ImageScore, score_image};
 use crate::cornell::{Dataset, Entry, SplitKind, write_rectangles};
 use crate::error::{Error, Result};
 use crate::fsutil::{create_dir_all, write_png};
 use crate::grasp::Grasp5;
+use crate::overlay::{contact_sheet, overlay};
 use crate::predictor::{PredictionFiles, Predictor};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};

@@ -53,10 +53,10 @@ pub struct TrainingRecord {
     /// SGD weight decay.
     pub weight_decay: f64,
     /// How training crops varied.
-    pub augment: super::input::Augment,
+    pub augment: super::config::Augment,
     /// Which positive an image trained on in a step (absent in the first checkpoints: random).
     #[serde(default)]
-    pub positive: super::train::PositiveRule,
+    pub positive: super::config::PositiveRule,
     /// The backbone-weights file, if one was loaded.
     pub backbone_weights: Option<String>,
     /// Whether stage 1 kept the backbones frozen (only with pretrained weights).

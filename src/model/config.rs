@@ -135,3 +135,36 @@ impl ModelConfig {
         }
     }
 }
+
+/// How far training crops vary (see `input`'s module docs).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Augment {
+    /// Largest rotation either way, degrees (180: any; default 15, see the module docs).
+    pub rotation_deg: f64,
+    /// Largest shift of the crop's centre in x and in y, as a fraction of its side.
+    pub shift: f64,
+}
+
+impl Default for Augment {
+    fn default() -> Self {
+        Self {
+            rotation_deg: 15.0,
+            shift: 0.1,
+        }
+    }
+}
+
+/// Which positive rectangle an image trains on in a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PositiveRule {
+    /// Uniform among the positives whose centre is inside the step's crop (among all when none
+    /// is): the paper's.
+    #[default]
+    Random,
+    /// Among the same positives, the one nearest (squared distance of the encodings) to what the
+    /// network outputs for the image in this step: the network settles on one of an image's
+    /// grasps instead of regressing to their average (a min-over-targets loss).
+    Nearest,
+}

@@ -17,31 +17,12 @@
 //!   drawn from the step's seeded generator; `train`'s `nearest` rule is the alternative.
 //! - **Encoding** of the target in the input's frame: see [`super::config::Encoding`].
 
-use super::config::{Encoding, ModelConfig};
+use super::config::{Augment, Encoding, ModelConfig};
 use crate::grasp::{Grasp5, PointPx};
 use crate::rgbd::DepthImage;
 use crate::rng::SplitMix64;
 use image::RgbImage;
 use std::f64::consts::PI;
-
-/// How far training crops vary (see the module docs).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Augment {
-    /// Largest rotation either way, degrees (180: any; default 15, see the module docs).
-    pub rotation_deg: f64,
-    /// Largest shift of the crop's centre in x and in y, as a fraction of its side.
-    pub shift: f64,
-}
-
-impl Default for Augment {
-    fn default() -> Self {
-        Self {
-            rotation_deg: 15.0,
-            shift: 0.1,
-        }
-    }
-}
 
 /// A similarity map from the network input's pixels (centres at integers, 0..S) to the image's.
 #[derive(Debug, Clone, Copy, PartialEq)]

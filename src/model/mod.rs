@@ -11,6 +11,7 @@ mod net;
 mod predictor;
 mod resnet;
 mod sgd;
+mod tensors;
 mod train;
 mod weights;
 
@@ -18,11 +19,11 @@ pub use checkpoint::{
     Checkpoint, CheckpointMeta, EpochRecord, META_FILE, TrainState, TrainingRecord, WEIGHTS_FILE,
     dataset_hash, load_checkpoint,
 };
-pub use config::{Arch, Backbone, Encoding, ModelConfig};
-pub use input::{Augment, CropFrame, choose_positive, decode, encode, input_planes};
+pub use config::{Arch, Augment, Backbone, Encoding, ModelConfig, PositiveRule};
+pub use input::{CropFrame, choose_positive, decode, encode, input_planes};
 pub use net::{GraspNet, IMAGENET_MEAN, IMAGENET_STD, good_probability};
 pub use predictor::NetPredictor;
 pub use resnet::ResNet;
 pub use sgd::Sgd;
-pub use train::{PositiveRule, TrainConfig, TrainEvent, train};
+pub use train::{TrainConfig, TrainEvent, train};
 pub use weights::{LoadedWeights, load_backbone_weights};

@@ -6,7 +6,7 @@ use super::checkpoint::{CheckpointMeta, checkpoint_file, load_checkpoint, restor
 use super::config::Arch;
 use super::input::{CropFrame, decode, input_planes};
 use super::net::GraspNet;
-use super::train::{rows, stack_planes};
+use super::tensors::{rows, stack_planes};
 use crate::error::{Error, Result};
 use crate::grasp::Grasp5;
 use crate::predictor::Predictor;

@@ -22,10 +22,11 @@ use super::checkpoint::{
     CheckpointMeta, EpochRecord, TrainState, TrainingRecord, WEIGHTS_FILE, dataset_hash,
     load_checkpoint, restore_variables, save_checkpoint,
 };
-use super::config::{Arch, ModelConfig};
-use super::input::{Augment, CropFrame, choose_positive, decode, encode, input_planes};
+use super::config::{Arch, Augment, ModelConfig, PositiveRule};
+use super::input::{CropFrame, choose_positive, decode, encode, input_planes};
 use super::net::GraspNet;
 use super::sgd::Sgd;
+use super::tensors::{rows, stack_planes};
 use super::weights::load_backbone_weights;
 use crate::cornell::{Dataset, SplitKind};
 use crate::error::{Error, Result};
@@ -38,7 +39,7 @@ use rayon::prelude::*;
 use std::path::PathBuf;
 use std::time::Instant;
 use tch::nn::{ModuleT, VarStore};
-use tch::{Device, Kind, Reduction, Tensor};
+use tch::{Device, Reduction, Tensor};
 
 /// Settings of a training run.
 #[derive(Debug, Clone)]
@@ -104,20 +105,6 @@ impl TrainConfig {
     }
 }
 
-/// Which positive rectangle an image trains on in a step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum PositiveRule {
-    /// Uniform among the positives whose centre is inside the step's crop (among all when none
-    /// is): the paper's.
-    #[default]
-    Random,
-    /// Among the same positives, the one nearest (squared distance of the encodings) to what the
-    /// network outputs for the image in this step: the network settles on one of an image's
-    /// grasps instead of regressing to their average (a min-over-targets loss).
-    Nearest,
-}
-
 /// What training reports as it goes.
 #[derive(Debug)]
 pub enum TrainEvent<'a> {
@@ -154,22 +141,6 @@ struct Sample {
 /// A seed for one (epoch, item) pair.
 fn derive(seed: u64, epoch: u64, item: u64) -> u64 {
     crate::rng::derive_seed(seed, &[0, epoch.wrapping_add(1), item.wrapping_add(1)])
-}
-
-/// Stacks 4 x S x S planes into a [B, 4, S, S] tensor on `device`.
-pub(crate) fn stack_planes(planes: &[Vec<f32>], input_px: u32, device: Device) -> Tensor {
-    let s = i64::from(input_px);
-    let flat: Vec<f32> = planes.iter().flatten().copied().collect();
-    Tensor::from_slice(&flat)
-        .view([planes.len() as i64, 4, s, s])
-        .to_device(device)
-}
-
-/// Rows of a [B, K] output.
-pub(crate) fn rows(output: &Tensor) -> Result<Vec<Vec<f32>>> {
-    Ok(Vec::<Vec<f32>>::try_from(
-        &output.to_kind(Kind::Float).to_device(Device::Cpu),
-    )?)
 }
 
 /// What one training item is: an image (and, for graspability, a label).

@@ -17,7 +17,7 @@
 
 use super::randomise::randomised_scene;
 use crate::candidates::{CandidateConfig, CandidateKind, candidates};
-use crate::closed_loop::render_settled;
+use crate::capture::render_settled;
 use crate::cornell::{format_rectangles, parse_rectangles, write_rectangles};
 use crate::depth_tiff::write_depth_tiff;
 use crate::error::{Error, Result};

@@ -1,0 +1,16 @@
+//! What a scene's camera sees once its objects have settled: the one place physics and rendering
+//! meet to make an input image (the simulator hands the renderer a plain snapshot).
+
+use crate::error::Result;
+use crate::render::Renderer;
+use crate::rgbd::Rgbd;
+use crate::scene::LoadedScene;
+use crate::sim::SimWorld;
+
+/// Settles `scene` for its `trial.settle_s` and renders it from its selected view's camera. The
+/// physics is deterministic, so the image is the same for the same scene, bit for bit.
+pub fn render_settled(scene: &LoadedScene) -> Result<Rgbd> {
+    let mut world = SimWorld::build(scene)?;
+    world.run_for(scene.scene.trial.settle_s);
+    Renderer::shared()?.render(&world.snapshot(scene, &[]), &scene.camera, scene.clip())
+}
