@@ -3,7 +3,7 @@
 //! new device plus its first frame (target: first frame within 200 ms of process start).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use simgrasp::render::{ClipRange, Renderer};
+use simgrasp::render::Renderer;
 use simgrasp::scene::load_scene;
 use simgrasp::sim::SimWorld;
 use std::path::Path;
@@ -14,10 +14,7 @@ fn bench_render(c: &mut Criterion) {
     let mut world = SimWorld::build(&scene).unwrap();
     world.run_for(scene.scene.trial.settle_s);
     let snapshot = world.snapshot(&scene, &[]);
-    let clip = ClipRange {
-        near_m: 0.1,
-        far_m: 3.0,
-    };
+    let clip = scene.clip();
     let renderer = Renderer::shared().unwrap();
     let mut group = c.benchmark_group(format!("render_{}_triangles", snapshot.triangle_count()));
     group.throughput(Throughput::Elements(1));

@@ -490,7 +490,7 @@ fn render_writes_the_four_files_and_the_cornell_pair() {
     let camera: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("camera.json")).unwrap())
             .unwrap();
-    for key in ["width", "height", "fx", "fy", "cx", "cy", "near", "far"] {
+    for key in ["width", "height", "fx", "fy", "cx", "cy", "near_m", "far_m"] {
         assert!(camera[key].is_number(), "{key}");
     }
     assert_eq!(camera["world_from_camera"].as_array().unwrap().len(), 4);

@@ -4,6 +4,7 @@
 //! `pcdNNNNr.png` / `pcdNNNNd.tiff` that cornell-eval reads.
 
 use super::renderer::ClipRange;
+use crate::camera::Intrinsics;
 use crate::depth_tiff::write_depth_tiff;
 use crate::error::Result;
 use crate::fsutil::{create_dir_all, write_json, write_png};
@@ -15,22 +16,14 @@ use std::path::Path;
 /// right, y down, z forward; pixel centres at integer coordinates).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CameraJson {
-    /// Image width, px.
-    pub width: u32,
-    /// Image height, px.
-    pub height: u32,
-    /// Focal length x, px.
-    pub fx: f64,
-    /// Focal length y, px.
-    pub fy: f64,
-    /// Principal point x, px.
-    pub cx: f64,
-    /// Principal point y, px.
-    pub cy: f64,
+    /// Focal lengths, principal point and size, pixels (written as `fx`, `fy`, `cx`, `cy`,
+    /// `width`, `height`).
+    #[serde(flatten)]
+    pub intrinsics: Intrinsics,
     /// Near clip, m.
-    pub near: f64,
+    pub near_m: f64,
     /// Far clip, m.
-    pub far: f64,
+    pub far_m: f64,
     /// Camera pose in the world, rows.
     pub world_from_camera: [[f64; 4]; 4],
     /// What the depth values are.
@@ -40,17 +33,11 @@ pub struct CameraJson {
 /// The camera description of a rendered image.
 pub fn camera_json(rgbd: &Rgbd, clip: ClipRange) -> Option<CameraJson> {
     let camera = rgbd.camera?;
-    let k = camera.intrinsics;
     let m = camera.world_from_camera.to_homogeneous();
     Some(CameraJson {
-        width: k.width,
-        height: k.height,
-        fx: k.fx,
-        fy: k.fy,
-        cx: k.cx,
-        cy: k.cy,
-        near: clip.near_m,
-        far: clip.far_m,
+        intrinsics: camera.intrinsics,
+        near_m: clip.near_m,
+        far_m: clip.far_m,
         world_from_camera: std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)])),
         depth: "camera-frame Z, metres, NaN = no reading",
     })

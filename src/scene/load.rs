@@ -3,7 +3,7 @@
 //! camera looking away from the table, two reference grasps with one name...).
 
 use super::schema::{CameraPose, CameraSpec, Object, Scene, Shape, View};
-use crate::camera::{Camera, Intrinsics};
+use crate::camera::Camera;
 use crate::error::{Error, Result};
 use crate::frames::look_at;
 use crate::outcome::OutcomeKind;
@@ -182,14 +182,7 @@ fn build_camera(
         ));
     }
     let camera = Camera {
-        intrinsics: Intrinsics {
-            fx: c.fx,
-            fy: c.fy,
-            cx: c.cx,
-            cy: c.cy,
-            width: c.width,
-            height: c.height,
-        },
+        intrinsics: c.intrinsics(),
         world_from_camera: camera_pose(path, &field, &c.pose)?,
     };
     let table_centre = Point3::new(0.0, 0.0, table.height_m);

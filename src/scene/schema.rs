@@ -213,6 +213,21 @@ pub struct CameraSpec {
     pub far_m: f64,
 }
 
+impl CameraSpec {
+    /// The pinhole intrinsics these fields describe (the file format spells them out; the rest of
+    /// simgrasp uses [`crate::camera::Intrinsics`]).
+    pub fn intrinsics(&self) -> crate::camera::Intrinsics {
+        crate::camera::Intrinsics {
+            fx: self.fx,
+            fy: self.fy,
+            cx: self.cx,
+            cy: self.cy,
+            width: self.width,
+            height: self.height,
+        }
+    }
+}
+
 /// The gripper.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
