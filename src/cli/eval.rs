@@ -92,6 +92,7 @@ pub fn run(args: CornellEvalArgs) -> Result<()> {
         dropped_nan = counts.dropped_non_finite,
         "dataset read and checked"
     );
+    #[cfg_attr(not(feature = "torch"), allow(unused_mut))]
     let mut config = CornellEvalConfig {
         split: args.split.into(),
         folds: args.folds as usize,

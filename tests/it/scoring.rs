@@ -1,9 +1,7 @@
 //! Scoring end to end: ground truth scored as predictions gives 100%, a shifted copy gives the
 //! hand-counted rate, and the folds, top-K and missing predictions behave as documented.
 
-mod common;
-
-use common::{bundled_samples, write_sample};
+use crate::common::{bundled_samples, write_sample};
 use simgrasp::Grasp5;
 use simgrasp::cornell::{Dataset, SplitKind, write_rectangles};
 use simgrasp::eval::{CornellEvalConfig, PredictionSource, cornell_eval};

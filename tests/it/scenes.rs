@@ -1,9 +1,7 @@
 //! Scene files: every bundled scene loads, and a scene that does not parse or validate gets an error
 //! with its line and column, or the field and the reason.
 
-mod common;
-
-use common::{gripper_urdf, scenes_dir, write_box_scene};
+use crate::common::{gripper_urdf, scenes_dir, write_box_scene};
 use simgrasp::scene::{Shape, load_scene};
 
 #[test]

@@ -2,9 +2,7 @@
 //! colliders within 1 mm away from silhouette edges, pixels back-project to the points the physics
 //! has there, frames are deterministic, and objects are not flat silhouettes.
 
-mod common;
-
-use common::scenes_dir;
+use crate::common::scenes_dir;
 use rapier3d::prelude::{Ray, Vector};
 use simgrasp::Rgbd;
 use simgrasp::render::Renderer;

@@ -2,9 +2,7 @@
 //! unchanged, its labels are honest (every cpos rectangle re-tried in physics lifts, every cneg
 //! does not), and it is the same for a seed whether made in one go, resumed, or on one thread.
 
-mod common;
-
-use common::scenes_dir;
+use crate::common::scenes_dir;
 use simgrasp::capture::render_settled;
 use simgrasp::cornell::Dataset;
 use simgrasp::grasp::{Projection, ProjectionConfig, project};

@@ -4,9 +4,7 @@
 //! past the widest opening, raised or rejected over a neighbour. On rendered scenes a rectangle
 //! drawn from a known gripper pose projects back to it within 2 mm and 2 degrees.
 
-mod common;
-
-use common::{gripper_urdf, scenes_dir, small_gripper_urdf};
+use crate::common::{gripper_urdf, scenes_dir, small_gripper_urdf};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use simgrasp::grasp::{
     Approach, Grasp5, GripperGeometry, ProjectedGrasp, Projection, ProjectionConfig, RejectionKind,

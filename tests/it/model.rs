@@ -2,9 +2,7 @@
 //! bit and resume where they stopped, torchvision-layout weights load (and bad files are refused),
 //! and no input (random, real, NaN or zero depth) gives a NaN or an invalid rectangle.
 
-mod common;
-
-use common::bundled_samples;
+use crate::common::bundled_samples;
 use simgrasp::cornell::{Dataset, SplitKind};
 use simgrasp::model::{
     Arch, Augment, Backbone, CropFrame, GraspNet, ModelConfig, NetPredictor, ResNet, Sgd,

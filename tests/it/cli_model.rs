@@ -2,26 +2,10 @@
 //! --model` scores on its held-out fold, `cornell-eval --train` cross-validates, `predict` draws,
 //! `trial` and `batch` run a checkpoint, and bad input exits 2 naming what is wrong.
 
-mod common;
-
-use common::{bundled_samples, scenes_dir};
-use std::path::Path;
-use std::process::{Command, Output};
-
-fn simgrasp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_simgrasp"))
-        .args(args)
-        .env("RUST_LOG", "warn")
-        .output()
-        .expect("the simgrasp binary runs")
-}
+use crate::common::{bundled_samples, path, scenes_dir, simgrasp};
 
 fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
-}
-
-fn path(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 const QUICK: &[&str] = &[

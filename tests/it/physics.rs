@@ -1,9 +1,7 @@
 //! Physical sanity of the lift trial against hand calculation, the reference grasps of every scene
 //! (the physics regression suite), the second gripper, and determinism across thread counts.
 
-mod common;
-
-use common::{gripper_urdf, scenes_dir, small_gripper_urdf, top_down, write_box_scene};
+use crate::common::{gripper_urdf, scenes_dir, small_gripper_urdf, top_down, write_box_scene};
 use rayon::prelude::*;
 use simgrasp::outcome::OutcomeKind;
 use simgrasp::scene::load_scene;

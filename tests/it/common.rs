@@ -1,8 +1,6 @@
 //! Helpers shared by the integration tests: small Cornell-layout datasets written into temporary
 //! folders, and the bundled real samples.
 
-#![allow(dead_code)]
-
 use simgrasp::Grasp5;
 use simgrasp::cornell::format_rectangles;
 use std::path::{Path, PathBuf};
@@ -91,4 +89,18 @@ pub fn top_down(x: f64, y: f64, z: f64, opening_m: f64) -> simgrasp::Pose7 {
         simgrasp::frames::rotation_from_rpy(std::f64::consts::PI, 0.0, 0.0),
         opening_m,
     )
+}
+
+/// Runs the `simgrasp` binary with `args` (warnings only on stderr) and waits for it.
+pub fn simgrasp(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_simgrasp"))
+        .args(args)
+        .env("RUST_LOG", "warn")
+        .output()
+        .expect("the simgrasp binary runs")
+}
+
+/// A path as the `&str` an argument list takes (the tests' paths are UTF-8).
+pub fn path(p: &Path) -> &str {
+    p.to_str().unwrap()
 }

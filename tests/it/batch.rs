@@ -1,19 +1,10 @@
 //! Batch runs: resume after an interruption, shards that add up to the whole, a regression check
 //! that fails on a real drop and not on the same numbers, and trials that rerun alone to the bits.
 
-mod common;
-
-use common::scenes_dir;
+use crate::common::scenes_dir;
+use crate::common::simgrasp;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn simgrasp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_simgrasp"))
-        .args(args)
-        .env("RUST_LOG", "warn")
-        .output()
-        .unwrap()
-}
+use std::process::Output;
 
 /// A folder with two of the library's scenes (copied with their mesh and gripper paths intact).
 fn two_scenes(dir: &Path) -> PathBuf {

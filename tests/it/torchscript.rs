@@ -2,9 +2,7 @@
 //! runs in the closed loop and in a batch through `--model`, and a wrong output shape is a clear
 //! error.
 
-mod common;
-
-use common::scenes_dir;
+use crate::common::scenes_dir;
 use simgrasp::predictor::{AnalyticPredictor, Predictor, TorchScriptPredictor};
 use simgrasp::torch::DeviceRequest;
 use std::process::Command;

@@ -1,27 +1,13 @@
 //! The command line as a user meets it: help, the main job on the bundled samples, its files, and
 //! exit code 2 with a message naming the file and line for bad input.
 
-mod common;
-
-use common::{bundled_samples, write_png, write_sample};
+use crate::common::{bundled_samples, path, simgrasp, write_png, write_sample};
 use simgrasp::Grasp5;
 use std::path::Path;
 use std::process::{Command, Output};
 
-fn simgrasp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_simgrasp"))
-        .args(args)
-        .env("RUST_LOG", "warn")
-        .output()
-        .expect("the simgrasp binary runs")
-}
-
 fn stderr(output: &Output) -> String {
     String::from_utf8_lossy(&output.stderr).into_owned()
-}
-
-fn path(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 #[test]
@@ -29,20 +15,37 @@ fn help_explains_the_commands() {
     let top = simgrasp(&["--help"]);
     assert!(top.status.success());
     let text = String::from_utf8_lossy(&top.stdout);
-    for command in [
+    let mut commands = vec![
         "cornell-eval",
         "trial",
         "render",
         "batch",
         "merge",
+        "ceiling",
+        "synth",
         "info",
-        "train",
-        "predict",
-    ] {
+    ];
+    // The learned predictors' commands exist in builds with libtorch only.
+    if cfg!(feature = "torch") {
+        commands.extend(["train", "predict"]);
+    } else {
+        assert!(
+            !text.contains("\n  train ") && !text.contains("\n  predict "),
+            "{text}"
+        );
+    }
+    for command in commands {
         assert!(text.contains(command), "{command} missing from:\n{text}");
         let sub = simgrasp(&[command, "--help"]);
         assert!(sub.status.success(), "{command} --help");
     }
+    // --model is offered where a learned predictor can run, and only there.
+    let batch = String::from_utf8_lossy(&simgrasp(&["batch", "--help"]).stdout).into_owned();
+    assert_eq!(
+        batch.contains("--model"),
+        cfg!(feature = "torch"),
+        "{batch}"
+    );
     let sub = simgrasp(&["cornell-eval", "--help"]);
     let text = String::from_utf8_lossy(&sub.stdout);
     for flag in [

@@ -3,9 +3,7 @@
 //! of them silently. When a change means to alter one, re-record it here in the same commit and
 //! say why.
 
-mod common;
-
-use common::scenes_dir;
+use crate::common::scenes_dir;
 use simgrasp::batch::trial_seed;
 use simgrasp::synth::draw_seed;
 

@@ -1,9 +1,7 @@
 //! The Cornell loader on real files (tests/data/cornell, copied from the shared samples) and on
 //! synthetic layouts: quirks, point clouds, symbolic links, and errors that name the file.
 
-mod common;
-
-use common::{bundled_samples, write_png, write_sample};
+use crate::common::{bundled_samples, write_png, write_sample};
 use simgrasp::cornell::{Dataset, DepthSource};
 use simgrasp::{DepthKind, Grasp5};
 

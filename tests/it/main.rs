@@ -1,0 +1,22 @@
+//! The integration tests, one binary with a module per topic (so libtorch, wgpu and rapier link
+//! once): pipelines, the command line, physics, rendering, and the golden values.
+
+mod common;
+
+mod batch;
+mod cli;
+#[cfg(feature = "torch")]
+mod cli_model;
+mod cornell_loader;
+mod golden;
+mod layout;
+#[cfg(feature = "torch")]
+mod model;
+mod physics;
+mod projection;
+mod render;
+mod scenes;
+mod scoring;
+mod synth;
+#[cfg(feature = "torch")]
+mod torchscript;
