@@ -77,79 +77,99 @@ fn camera_pose(path: &Path, field: &str, pose: &CameraPose) -> Result<Isometry3<
     }
 }
 
-fn check_object(path: &Path, dir: &Path, index: usize, object: &Object) -> Result<Option<PathBuf>> {
-    let field = |name: &str| format!("objects[{index}].{name}");
-    let positive = |value: f64, name: &str| {
+/// The number checks every field shares, naming the scene file and the field.
+struct Checks<'a> {
+    path: &'a Path,
+}
+
+impl Checks<'_> {
+    fn fail(&self, field: impl Into<String>, message: impl Into<String>) -> Error {
+        Error::field(self.path, field, message)
+    }
+
+    /// Finite and > 0.
+    fn positive(&self, value: f64, field: impl Into<String>) -> Result<()> {
         if value.is_finite() && value > 0.0 {
             Ok(())
         } else {
-            Err(Error::field(
-                path,
-                field(name),
-                format!("must be > 0, found {value}"),
+            Err(self.fail(field, format!("must be > 0, found {value}")))
+        }
+    }
+
+    /// Finite and >= 0.
+    fn non_negative(&self, value: f64, field: impl Into<String>) -> Result<()> {
+        if value.is_finite() && value >= 0.0 {
+            Ok(())
+        } else {
+            Err(self.fail(field, format!("must be >= 0, found {value}")))
+        }
+    }
+
+    /// In [lo, hi].
+    fn within(&self, value: f64, (lo, hi): (f64, f64), field: impl Into<String>) -> Result<()> {
+        if (lo..=hi).contains(&value) {
+            Ok(())
+        } else {
+            Err(self.fail(field, format!("must be in [{lo}, {hi}], found {value}")))
+        }
+    }
+
+    /// Every value finite.
+    fn finite(&self, values: &[f64], field: impl Into<String>) -> Result<()> {
+        if values.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(self.fail(field, "all numbers must be finite"))
+        }
+    }
+
+    /// A file the scene names, relative to its folder, must exist.
+    fn file(&self, resolved: &Path, field: impl Into<String>, what: &str) -> Result<()> {
+        if resolved.is_file() {
+            Ok(())
+        } else {
+            Err(self.fail(
+                field,
+                format!(
+                    "the {what} {} does not exist (paths are relative to the scene file's folder)",
+                    resolved.display()
+                ),
             ))
         }
-    };
-    positive(object.mass_kg, "mass_kg")?;
-    if !(object.friction.is_finite() && object.friction >= 0.0) {
-        return Err(Error::field(
-            path,
-            field("friction"),
-            format!("must be >= 0, found {}", object.friction),
-        ));
     }
-    if !(0.0..=1.0).contains(&object.restitution) {
-        return Err(Error::field(
-            path,
-            field("restitution"),
-            format!("must be in [0, 1], found {}", object.restitution),
-        ));
-    }
+}
+
+fn check_object(c: &Checks, dir: &Path, index: usize, object: &Object) -> Result<Option<PathBuf>> {
+    let field = |name: &str| format!("objects[{index}].{name}");
+    c.positive(object.mass_kg, field("mass_kg"))?;
+    c.non_negative(object.friction, field("friction"))?;
+    c.within(object.restitution, (0.0, 1.0), field("restitution"))?;
     let (r, g, b) = object.colour;
-    if ![r, g, b].iter().all(|c| (0.0..=1.0).contains(c)) {
-        return Err(Error::field(
-            path,
-            field("colour"),
-            "each channel must be in [0, 1]",
-        ));
+    for (channel, value) in [("0", r), ("1", g), ("2", b)] {
+        c.within(value, (0.0, 1.0), field(&format!("colour.{channel}")))?;
     }
     let (x, y, z) = object.pose.position_m;
     let (ro, pi, ya) = object.pose.rpy_rad;
-    if ![x, y, z, ro, pi, ya].iter().all(|v| v.is_finite()) {
-        return Err(Error::field(
-            path,
-            field("pose"),
-            "all numbers must be finite",
-        ));
-    }
+    c.finite(&[x, y, z, ro, pi, ya], field("pose"))?;
     match &object.shape {
         Shape::Box { size_m } => {
-            positive(size_m.0, "shape.size_m.0")?;
-            positive(size_m.1, "shape.size_m.1")?;
-            positive(size_m.2, "shape.size_m.2")?;
+            c.positive(size_m.0, field("shape.size_m.0"))?;
+            c.positive(size_m.1, field("shape.size_m.1"))?;
+            c.positive(size_m.2, field("shape.size_m.2"))?;
         }
         Shape::Cylinder { radius_m, height_m } => {
-            positive(*radius_m, "shape.radius_m")?;
-            positive(*height_m, "shape.height_m")?;
+            c.positive(*radius_m, field("shape.radius_m"))?;
+            c.positive(*height_m, field("shape.height_m"))?;
         }
-        Shape::Sphere { radius_m } => positive(*radius_m, "shape.radius_m")?,
+        Shape::Sphere { radius_m } => c.positive(*radius_m, field("shape.radius_m"))?,
         Shape::Capsule { radius_m, length_m } => {
-            positive(*radius_m, "shape.radius_m")?;
-            positive(*length_m, "shape.length_m")?;
+            c.positive(*radius_m, field("shape.radius_m"))?;
+            c.positive(*length_m, field("shape.length_m"))?;
         }
         Shape::Mesh { path: mesh, scale } => {
-            positive(*scale, "shape.scale")?;
+            c.positive(*scale, field("shape.scale"))?;
             let resolved = dir.join(mesh);
-            if !resolved.is_file() {
-                return Err(Error::field(
-                    path,
-                    field("shape.path"),
-                    format!(
-                        "the mesh file {} does not exist (paths are relative to the scene file's folder)",
-                        resolved.display()
-                    ),
-                ));
-            }
+            c.file(&resolved, field("shape.path"), "mesh file")?;
             return Ok(Some(resolved));
         }
     }
@@ -210,199 +230,14 @@ pub fn check_scene_in_view(path: &Path, scene: Scene, view: View) -> Result<Load
     let dir = path
         .parent()
         .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
-    let t = &scene.table;
-    for (value, name) in [
-        (t.size_m.0, "table.size_m.0"),
-        (t.size_m.1, "table.size_m.1"),
-        (t.thickness_m, "table.thickness_m"),
-    ] {
-        if !(value.is_finite() && value > 0.0) {
-            return Err(Error::field(
-                path,
-                name,
-                format!("must be > 0, found {value}"),
-            ));
-        }
-    }
-    if !(t.friction.is_finite() && t.friction >= 0.0) {
-        return Err(Error::field(
-            path,
-            "table.friction",
-            format!("must be >= 0, found {}", t.friction),
-        ));
-    }
-    if scene.objects.is_empty() {
-        return Err(Error::field(
-            path,
-            "objects",
-            "a scene needs at least one object",
-        ));
-    }
-    let mut names = HashSet::new();
-    let mut mesh_paths = Vec::new();
-    for (i, object) in scene.objects.iter().enumerate() {
-        if !names.insert(object.name.as_str()) {
-            return Err(Error::field(
-                path,
-                format!("objects[{i}].name"),
-                format!("`{}` is used twice", object.name),
-            ));
-        }
-        mesh_paths.push(check_object(path, &dir, i, object)?);
-        if object.pose.position_m.2 < t.height_m - 1e-6 {
-            return Err(Error::field(
-                path,
-                format!("objects[{i}].pose.position_m"),
-                format!(
-                    "z = {} is below the table top at {}",
-                    object.pose.position_m.2, t.height_m
-                ),
-            ));
-        }
-    }
-    let views = scene.views();
-    if scene.camera.is_some() && !scene.cameras.is_empty() {
-        return Err(Error::field(
-            path,
-            "cameras",
-            "write either `camera` (a one-camera scene: its `top` view) or `cameras` (named views), not both",
-        ));
-    }
-    if views.is_empty() {
-        return Err(Error::field(
-            path,
-            "cameras",
-            "a scene needs a camera: `camera: (...)`, or `cameras: {top: (...), tilted: (...)}`",
-        ));
-    }
-    if !views.contains(&View::Top) {
-        return Err(Error::field(
-            path,
-            "cameras",
-            "the named views must include `top` (the default view)",
-        ));
-    }
-    for v in &views {
-        build_camera(
-            path,
-            t,
-            v.field(scene.camera.is_some()),
-            scene.view_spec(*v).expect("listed"),
-        )?;
-    }
+    let c = Checks { path };
+    check_table(&c, &scene.table)?;
+    let mesh_paths = check_objects(&c, &dir, &scene)?;
+    let views = check_views(&c, &scene)?;
     let gripper_urdf = dir.join(&scene.gripper.urdf);
-    if !gripper_urdf.is_file() {
-        return Err(Error::field(
-            path,
-            "gripper.urdf",
-            format!(
-                "the URDF {} does not exist (paths are relative to the scene file's folder)",
-                gripper_urdf.display()
-            ),
-        ));
-    }
-    let trial = &scene.trial;
-    let positive_trial = [
-        (trial.approach_speed_m_s, "trial.approach_speed_m_s"),
-        (trial.close_speed_m_s, "trial.close_speed_m_s"),
-        (trial.close_time_s, "trial.close_time_s"),
-        (trial.lift_height_m, "trial.lift_height_m"),
-        (trial.lift_speed_m_s, "trial.lift_speed_m_s"),
-        (trial.dt_s, "trial.dt_s"),
-        (trial.runaway_speed_m_s, "trial.runaway_speed_m_s"),
-    ];
-    for (value, name) in positive_trial {
-        if !(value.is_finite() && value > 0.0) {
-            return Err(Error::field(
-                path,
-                name,
-                format!("must be > 0, found {value}"),
-            ));
-        }
-    }
-    for (value, name) in [
-        (trial.settle_s, "trial.settle_s"),
-        (trial.hold_s, "trial.hold_s"),
-        (trial.approach_distance_m, "trial.approach_distance_m"),
-        (trial.slip_threshold_m, "trial.slip_threshold_m"),
-    ] {
-        if !(value.is_finite() && value >= 0.0) {
-            return Err(Error::field(
-                path,
-                name,
-                format!("must be >= 0, found {value}"),
-            ));
-        }
-    }
-    if trial.solver_iterations == 0 {
-        return Err(Error::field(
-            path,
-            "trial.solver_iterations",
-            "must be at least 1",
-        ));
-    }
-    if !(trial.success_lift_fraction > 0.0 && trial.success_lift_fraction <= 1.0) {
-        return Err(Error::field(
-            path,
-            "trial.success_lift_fraction",
-            "must be in (0, 1]",
-        ));
-    }
-    if let Some(effort) = trial.closing_effort_n
-        && !(effort.is_finite() && effort > 0.0)
-    {
-        return Err(Error::field(
-            path,
-            "trial.closing_effort_n",
-            format!("must be > 0, found {effort}"),
-        ));
-    }
-    let mut grasp_names = HashSet::new();
-    for (i, g) in scene.reference_grasps.iter().enumerate() {
-        if !is_snake_case(&g.name) {
-            return Err(Error::field(
-                path,
-                format!("reference_grasps[{i}].name"),
-                format!(
-                    "`{}` must be snake_case (a-z, 0-9, _; starting with a letter)",
-                    g.name
-                ),
-            ));
-        }
-        if !grasp_names.insert(g.name.as_str()) {
-            return Err(Error::field(
-                path,
-                format!("reference_grasps[{i}].name"),
-                format!("`{}` is used twice", g.name),
-            ));
-        }
-        let (x, y, z) = g.pose.position_m;
-        let (r, p, w) = g.pose.rpy_rad;
-        if ![x, y, z, r, p, w, g.pose.opening_m]
-            .iter()
-            .all(|v| v.is_finite())
-            || g.pose.opening_m < 0.0
-        {
-            return Err(Error::field(
-                path,
-                format!("reference_grasps[{i}].pose"),
-                "numbers must be finite and opening_m >= 0",
-            ));
-        }
-    }
-    let expects = |want_success: bool| {
-        scene
-            .reference_grasps
-            .iter()
-            .any(|g| (g.expected == OutcomeKind::Success) == want_success)
-    };
-    if !expects(true) || !expects(false) {
-        return Err(Error::field(
-            path,
-            "reference_grasps",
-            "need at least one grasp expected to succeed (`expected: Success`) and one expected to fail",
-        ));
-    }
+    c.file(&gripper_urdf, "gripper.urdf", "URDF")?;
+    check_trial(&c, &scene.trial)?;
+    check_references(&c, &scene)?;
     let Some(spec) = scene.view_spec(view) else {
         return Err(Error::invalid(
             "view",
@@ -417,7 +252,7 @@ pub fn check_scene_in_view(path: &Path, scene: Scene, view: View) -> Result<Load
             ),
         ));
     };
-    let camera = build_camera(path, t, view.field(scene.camera.is_some()), spec)?;
+    let camera = build_camera(path, &scene.table, view.field(scene.camera.is_some()), spec)?;
     Ok(LoadedScene {
         path: path.to_path_buf(),
         scene,
@@ -426,6 +261,158 @@ pub fn check_scene_in_view(path: &Path, scene: Scene, view: View) -> Result<Load
         gripper_urdf,
         mesh_paths,
     })
+}
+
+fn check_table(c: &Checks, t: &super::schema::Table) -> Result<()> {
+    c.positive(t.size_m.0, "table.size_m.0")?;
+    c.positive(t.size_m.1, "table.size_m.1")?;
+    c.finite(&[t.height_m], "table.height_m")?;
+    c.positive(t.thickness_m, "table.thickness_m")?;
+    c.non_negative(t.friction, "table.friction")?;
+    let (r, g, b) = t.colour;
+    for (channel, value) in [("0", r), ("1", g), ("2", b)] {
+        c.within(value, (0.0, 1.0), format!("table.colour.{channel}"))?;
+    }
+    Ok(())
+}
+
+/// Each object checked, names unique, none below the table; their resolved mesh paths.
+fn check_objects(c: &Checks, dir: &Path, scene: &Scene) -> Result<Vec<Option<PathBuf>>> {
+    if scene.objects.is_empty() {
+        return Err(c.fail("objects", "a scene needs at least one object"));
+    }
+    let table_top = scene.table.height_m;
+    let mut names = HashSet::new();
+    let mut mesh_paths = Vec::new();
+    for (i, object) in scene.objects.iter().enumerate() {
+        if !names.insert(object.name.as_str()) {
+            return Err(c.fail(
+                format!("objects[{i}].name"),
+                format!("`{}` is used twice", object.name),
+            ));
+        }
+        mesh_paths.push(check_object(c, dir, i, object)?);
+        if object.pose.position_m.2 < table_top - 1e-6 {
+            return Err(c.fail(
+                format!("objects[{i}].pose.position_m"),
+                format!(
+                    "z = {} is below the table top at {table_top}",
+                    object.pose.position_m.2
+                ),
+            ));
+        }
+    }
+    Ok(mesh_paths)
+}
+
+/// One of `camera` or `cameras`, with a `top` view; every view's camera checked.
+fn check_views(c: &Checks, scene: &Scene) -> Result<Vec<View>> {
+    let views = scene.views();
+    if scene.camera.is_some() && !scene.cameras.is_empty() {
+        return Err(c.fail(
+            "cameras",
+            "write either `camera` (a one-camera scene: its `top` view) or `cameras` (named views), not both",
+        ));
+    }
+    if views.is_empty() {
+        return Err(c.fail(
+            "cameras",
+            "a scene needs a camera: `camera: (...)`, or `cameras: {top: (...), tilted: (...)}`",
+        ));
+    }
+    if !views.contains(&View::Top) {
+        return Err(c.fail(
+            "cameras",
+            "the named views must include `top` (the default view)",
+        ));
+    }
+    for v in &views {
+        build_camera(
+            c.path,
+            &scene.table,
+            v.field(scene.camera.is_some()),
+            scene.view_spec(*v).expect("listed"),
+        )?;
+    }
+    Ok(views)
+}
+
+fn check_trial(c: &Checks, trial: &super::schema::TrialConfig) -> Result<()> {
+    for (value, name) in [
+        (trial.approach_speed_m_s, "trial.approach_speed_m_s"),
+        (trial.close_speed_m_s, "trial.close_speed_m_s"),
+        (trial.close_time_s, "trial.close_time_s"),
+        (trial.lift_height_m, "trial.lift_height_m"),
+        (trial.lift_speed_m_s, "trial.lift_speed_m_s"),
+        (trial.dt_s, "trial.dt_s"),
+        (trial.runaway_speed_m_s, "trial.runaway_speed_m_s"),
+    ] {
+        c.positive(value, name)?;
+    }
+    for (value, name) in [
+        (trial.settle_s, "trial.settle_s"),
+        (trial.hold_s, "trial.hold_s"),
+        (trial.approach_distance_m, "trial.approach_distance_m"),
+        (trial.slip_threshold_m, "trial.slip_threshold_m"),
+    ] {
+        c.non_negative(value, name)?;
+    }
+    if trial.solver_iterations == 0 {
+        return Err(c.fail("trial.solver_iterations", "must be at least 1"));
+    }
+    if !(trial.success_lift_fraction > 0.0 && trial.success_lift_fraction <= 1.0) {
+        return Err(c.fail("trial.success_lift_fraction", "must be in (0, 1]"));
+    }
+    if let Some(effort) = trial.closing_effort_n {
+        c.positive(effort, "trial.closing_effort_n")?;
+    }
+    Ok(())
+}
+
+/// Unique snake_case names, finite poses, and at least one grasp expected to succeed and one to
+/// fail.
+fn check_references(c: &Checks, scene: &Scene) -> Result<()> {
+    let mut names = HashSet::new();
+    for (i, g) in scene.reference_grasps.iter().enumerate() {
+        let field = format!("reference_grasps[{i}].name");
+        if !is_snake_case(&g.name) {
+            return Err(c.fail(
+                field,
+                format!(
+                    "`{}` must be snake_case (a-z, 0-9, _; starting with a letter)",
+                    g.name
+                ),
+            ));
+        }
+        if !names.insert(g.name.as_str()) {
+            return Err(c.fail(field, format!("`{}` is used twice", g.name)));
+        }
+        let (x, y, z) = g.pose.position_m;
+        let (r, p, w) = g.pose.rpy_rad;
+        if ![x, y, z, r, p, w, g.pose.opening_m]
+            .iter()
+            .all(|v| v.is_finite())
+            || g.pose.opening_m < 0.0
+        {
+            return Err(c.fail(
+                format!("reference_grasps[{i}].pose"),
+                "numbers must be finite and opening_m >= 0",
+            ));
+        }
+    }
+    let expects = |want_success: bool| {
+        scene
+            .reference_grasps
+            .iter()
+            .any(|g| (g.expected == OutcomeKind::Success) == want_success)
+    };
+    if !expects(true) || !expects(false) {
+        return Err(c.fail(
+            "reference_grasps",
+            "need at least one grasp expected to succeed (`expected: Success`) and one expected to fail",
+        ));
+    }
+    Ok(())
 }
 
 /// Parses scene text; `path` names errors and anchors relative paths.

@@ -79,6 +79,13 @@ fn invalid_values_name_the_field_and_the_reason() {
     );
     let err = error_for(|t| t.replace("friction: 0.6, colour", "friction: -0.1, colour"));
     assert!(err.contains("objects[0].friction"), "{err}");
+    let err = error_for(|t| t.replace("colour: (0.8, 0.4, 0.2)", "colour: (0.8, -1.0, 0.2)"));
+    assert!(
+        err.contains("objects[0].colour.1: must be in [0, 1], found -1"),
+        "{err}"
+    );
+    let err = error_for(|t| t.replace("friction: 0.6),", "friction: 0.6, colour: (5.0, 0.5, 0.5)),"));
+    assert!(err.contains("table.colour.0: must be in [0, 1], found 5"), "{err}");
     let err = error_for(|t| t.replace("trial: ()", "trial: (dt_s: 0.0)"));
     assert!(err.contains("trial.dt_s: must be > 0"), "{err}");
     let err = error_for(|t| {
