@@ -273,6 +273,217 @@ impl LinkModel {
 
 const TOOL_LINK_NAMES: [&str; 4] = ["tool", "tcp", "tool0", "tool_frame"];
 
+/// The two prismatic finger joints: exactly two, sharing a parent (the palm); any other joint
+/// fixed.
+fn finger_joints<'r>(robot: &'r urdf_rs::Robot, path: &Path) -> Result<Vec<&'r urdf_rs::Joint>> {
+    let prismatic: Vec<&urdf_rs::Joint> = robot
+        .joints
+        .iter()
+        .filter(|j| matches!(j.joint_type, urdf_rs::JointType::Prismatic))
+        .collect();
+    if prismatic.len() != 2 {
+        let names: Vec<&str> = prismatic.iter().map(|j| j.name.as_str()).collect();
+        return Err(urdf_error(
+            path,
+            format!(
+                "a parallel-plate gripper needs exactly two prismatic finger joints, found {}{}",
+                prismatic.len(),
+                if names.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", names.join(", "))
+                }
+            ),
+        ));
+    }
+    if let Some(other) = robot.joints.iter().find(|j| {
+        !matches!(
+            j.joint_type,
+            urdf_rs::JointType::Prismatic | urdf_rs::JointType::Fixed
+        )
+    }) {
+        return Err(urdf_error(
+            path,
+            format!(
+                "joint `{}` is {:?}: only the two prismatic finger joints and fixed joints are supported",
+                other.name, other.joint_type
+            ),
+        ));
+    }
+    if prismatic[1].parent.link != prismatic[0].parent.link {
+        return Err(urdf_error(
+            path,
+            format!(
+                "the finger joints `{}` and `{}` must share a parent link (the palm)",
+                prismatic[0].name, prismatic[1].name
+            ),
+        ));
+    }
+    Ok(prismatic)
+}
+
+/// The palm's and the fingers' link models, each with the fixed links hanging off it merged in,
+/// and the palm-from-tool transform of a `tool`-like fixed link when there is one.
+#[allow(clippy::type_complexity)]
+fn link_models(
+    robot: &urdf_rs::Robot,
+    path: &Path,
+    prismatic: &[&urdf_rs::Joint],
+) -> Result<(LinkModel, [LinkModel; 2], Option<Isometry3<f64>>)> {
+    let links: HashMap<&str, &urdf_rs::Link> =
+        robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
+    let find = |name: &str| {
+        links.get(name).copied().ok_or_else(|| {
+            urdf_error(
+                path,
+                format!("link `{name}` is named by a joint but not defined"),
+            )
+        })
+    };
+    let palm_name = &prismatic[0].parent.link;
+    let mut palm = link_model(path, find(palm_name)?)?;
+    let mut fingers = [
+        link_model(path, find(&prismatic[0].child.link)?)?,
+        link_model(path, find(&prismatic[1].child.link)?)?,
+    ];
+    let mut palm_from_tool_link = None;
+    for joint in robot
+        .joints
+        .iter()
+        .filter(|j| matches!(j.joint_type, urdf_rs::JointType::Fixed))
+    {
+        let child = link_model(path, find(&joint.child.link)?)?;
+        let parent_from_child = pose(&joint.origin);
+        if joint.parent.link == *palm_name {
+            if TOOL_LINK_NAMES.contains(&child.name.as_str()) {
+                palm_from_tool_link = Some(parent_from_child);
+            }
+            palm.merge_fixed(parent_from_child, child);
+        } else if let Some(i) = (0..2).find(|&i| joint.parent.link == prismatic[i].child.link) {
+            fingers[i].merge_fixed(parent_from_child, child);
+        } else {
+            return Err(urdf_error(
+                path,
+                format!(
+                    "fixed joint `{}` hangs `{}` off `{}`, which is neither the palm nor a finger",
+                    joint.name, joint.child.link, joint.parent.link
+                ),
+            ));
+        }
+    }
+    Ok((palm, fingers, palm_from_tool_link))
+}
+
+/// Each finger has collision geometry, and its joint a limit range, an effort and a velocity.
+fn check_fingers(path: &Path, prismatic: &[&urdf_rs::Joint], links: &[LinkModel; 2]) -> Result<()> {
+    for (joint, link) in prismatic.iter().zip(links) {
+        if link.shapes.is_empty() {
+            return Err(urdf_error(
+                path,
+                format!("finger link `{}` has no collision geometry", link.name),
+            ));
+        }
+        let l = &joint.limit;
+        if !(l.lower.is_finite() && l.upper.is_finite() && l.upper > l.lower) {
+            return Err(urdf_error(
+                path,
+                format!("joint `{}` needs a <limit> with lower < upper", joint.name),
+            ));
+        }
+        if !(l.effort > 0.0 && l.velocity > 0.0) {
+            return Err(urdf_error(
+                path,
+                format!(
+                    "joint `{}` needs a <limit> with effort > 0 and velocity > 0",
+                    joint.name
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn centroid(points: &[Point3<f64>]) -> Point3<f64> {
+    let n = points.len().max(1) as f64;
+    Point3::from(
+        points
+            .iter()
+            .fold(Vector3::zeros(), |acc, p| acc + p.coords)
+            / n,
+    )
+}
+
+/// The tool frame of a URDF without a tool link (see the module docs): X from finger 0's centre
+/// towards finger 1's, Z from the palm's centre towards the fingers, origin midway between the
+/// fingers at their tips.
+fn derived_tool_frame(
+    path: &Path,
+    palm: &LinkModel,
+    finger_points: &[Vec<Point3<f64>>],
+) -> Result<Isometry3<f64>> {
+    let (c0, c1) = (centroid(&finger_points[0]), centroid(&finger_points[1]));
+    let palm_points = palm.points_in(&Isometry3::identity());
+    let palm_centre = if palm_points.is_empty() {
+        Point3::origin()
+    } else {
+        centroid(&palm_points)
+    };
+    let x = Unit::try_new(c1 - c0, 1e-9).ok_or_else(|| {
+        urdf_error(
+            path,
+            "the two fingers are at the same place at zero joint positions: cannot tell the closing axis",
+        )
+    })?;
+    let mid = Point3::from((c0.coords + c1.coords) / 2.0);
+    let towards = mid - palm_centre;
+    let z = Unit::try_new(towards - x.into_inner() * towards.dot(&x), 1e-9).ok_or_else(|| {
+        urdf_error(
+            path,
+            "the fingers do not stand out from the palm: cannot tell the approach axis (add a fixed `tool` link)",
+        )
+    })?;
+    let tip = finger_points
+        .iter()
+        .flatten()
+        .map(|p| (p - mid).dot(&z))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let origin = mid + z.into_inner() * tip;
+    let y = z.cross(&x);
+    let rotation =
+        UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
+            nalgebra::Matrix3::from_columns(&[x.into_inner(), y, z.into_inner()]),
+        ));
+    Ok(Isometry3::from_parts(
+        Translation3::from(origin.coords),
+        rotation,
+    ))
+}
+
+/// Which finger is on the tool frame's -X side and which on +X (as indices into the joints), and
+/// the opening between their inner faces with the joints at zero.
+fn finger_order(
+    finger_points: &[Vec<Point3<f64>>],
+    palm_from_tool: &Isometry3<f64>,
+) -> ((usize, usize), f64) {
+    let tool_x = palm_from_tool.rotation * Vector3::x();
+    let along = |pts: &[Point3<f64>]| {
+        pts.iter()
+            .map(|p| p.coords.dot(&tool_x))
+            .collect::<Vec<f64>>()
+    };
+    let (a0, a1) = (along(&finger_points[0]), along(&finger_points[1]));
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let order = if mean(&a0) <= mean(&a1) {
+        (0, 1)
+    } else {
+        (1, 0)
+    };
+    let (lo_side, hi_side) = if order.0 == 0 { (&a0, &a1) } else { (&a1, &a0) };
+    let inner_lo = lo_side.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let inner_hi = hi_side.iter().copied().fold(f64::INFINITY, f64::min);
+    (order, inner_hi - inner_lo)
+}
+
 impl GripperModel {
     /// Reads and checks a URDF file.
     pub fn load(path: &Path) -> Result<Self> {
@@ -284,121 +495,9 @@ impl GripperModel {
     pub fn parse(text: &str, path: &Path) -> Result<Self> {
         let robot = urdf_rs::read_from_string(text)
             .map_err(|e| urdf_error(path, format!("not a readable URDF: {e}")))?;
-        let prismatic: Vec<&urdf_rs::Joint> = robot
-            .joints
-            .iter()
-            .filter(|j| matches!(j.joint_type, urdf_rs::JointType::Prismatic))
-            .collect();
-        if prismatic.len() != 2 {
-            return Err(urdf_error(
-                path,
-                format!(
-                    "a parallel-plate gripper needs exactly two prismatic finger joints, found {}{}",
-                    prismatic.len(),
-                    if prismatic.is_empty() {
-                        String::new()
-                    } else {
-                        format!(
-                            " ({})",
-                            prismatic
-                                .iter()
-                                .map(|j| j.name.as_str())
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        )
-                    }
-                ),
-            ));
-        }
-        if let Some(other) = robot.joints.iter().find(|j| {
-            !matches!(
-                j.joint_type,
-                urdf_rs::JointType::Prismatic | urdf_rs::JointType::Fixed
-            )
-        }) {
-            return Err(urdf_error(
-                path,
-                format!(
-                    "joint `{}` is {:?}: only the two prismatic finger joints and fixed joints are supported",
-                    other.name, other.joint_type
-                ),
-            ));
-        }
-        let palm_name = &prismatic[0].parent.link;
-        if &prismatic[1].parent.link != palm_name {
-            return Err(urdf_error(
-                path,
-                format!(
-                    "the finger joints `{}` and `{}` must share a parent link (the palm)",
-                    prismatic[0].name, prismatic[1].name
-                ),
-            ));
-        }
-        let links: HashMap<&str, &urdf_rs::Link> =
-            robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
-        let find = |name: &str| {
-            links.get(name).copied().ok_or_else(|| {
-                urdf_error(
-                    path,
-                    format!("link `{name}` is named by a joint but not defined"),
-                )
-            })
-        };
-        let mut palm = link_model(path, find(palm_name)?)?;
-        let mut finger_links = [
-            link_model(path, find(&prismatic[0].child.link)?)?,
-            link_model(path, find(&prismatic[1].child.link)?)?,
-        ];
-        // Fixed children of the palm or a finger join that link; a tool link defines the tool frame.
-        let mut palm_from_tool_link = None;
-        for joint in robot
-            .joints
-            .iter()
-            .filter(|j| matches!(j.joint_type, urdf_rs::JointType::Fixed))
-        {
-            let child = link_model(path, find(&joint.child.link)?)?;
-            let parent_from_child = pose(&joint.origin);
-            if joint.parent.link == *palm_name {
-                if TOOL_LINK_NAMES.contains(&child.name.as_str()) {
-                    palm_from_tool_link = Some(parent_from_child);
-                }
-                palm.merge_fixed(parent_from_child, child);
-            } else if let Some(i) = (0..2).find(|&i| joint.parent.link == prismatic[i].child.link) {
-                finger_links[i].merge_fixed(parent_from_child, child);
-            } else {
-                return Err(urdf_error(
-                    path,
-                    format!(
-                        "fixed joint `{}` hangs `{}` off `{}`, which is neither the palm nor a finger",
-                        joint.name, joint.child.link, joint.parent.link
-                    ),
-                ));
-            }
-        }
-        for (joint, link) in prismatic.iter().zip(&finger_links) {
-            if link.shapes.is_empty() {
-                return Err(urdf_error(
-                    path,
-                    format!("finger link `{}` has no collision geometry", link.name),
-                ));
-            }
-            let l = &joint.limit;
-            if !(l.lower.is_finite() && l.upper.is_finite() && l.upper > l.lower) {
-                return Err(urdf_error(
-                    path,
-                    format!("joint `{}` needs a <limit> with lower < upper", joint.name),
-                ));
-            }
-            if !(l.effort > 0.0 && l.velocity > 0.0) {
-                return Err(urdf_error(
-                    path,
-                    format!(
-                        "joint `{}` needs a <limit> with effort > 0 and velocity > 0",
-                        joint.name
-                    ),
-                ));
-            }
-        }
+        let prismatic = finger_joints(&robot, path)?;
+        let (palm, finger_links, palm_from_tool_link) = link_models(&robot, path, &prismatic)?;
+        check_fingers(path, &prismatic, &finger_links)?;
         let axes: Vec<Unit<Vector3<f64>>> = prismatic
             .iter()
             .map(|j| {
@@ -411,58 +510,12 @@ impl GripperModel {
         let finger_points: Vec<Vec<Point3<f64>>> = (0..2)
             .map(|i| finger_links[i].points_in(&origins[i]))
             .collect();
-        let centroid = |pts: &[Point3<f64>]| {
-            let n = pts.len().max(1) as f64;
-            Point3::from(pts.iter().fold(Vector3::zeros(), |acc, p| acc + p.coords) / n)
-        };
-        let c0 = centroid(&finger_points[0]);
-        let c1 = centroid(&finger_points[1]);
-        let palm_points = palm.points_in(&Isometry3::identity());
-        let palm_centre = if palm_points.is_empty() {
-            Point3::origin()
-        } else {
-            centroid(&palm_points)
-        };
         let palm_from_tool = match palm_from_tool_link {
             Some(t) => t,
-            None => {
-                let x = Unit::try_new(c1 - c0, 1e-9).ok_or_else(|| urdf_error(path, "the two fingers are at the same place at zero joint positions: cannot tell the closing axis"))?;
-                let mid = Point3::from((c0.coords + c1.coords) / 2.0);
-                let towards = mid - palm_centre;
-                let z = Unit::try_new(towards - x.into_inner() * towards.dot(&x), 1e-9).ok_or_else(|| urdf_error(path, "the fingers do not stand out from the palm: cannot tell the approach axis (add a fixed `tool` link)"))?;
-                let tip = finger_points
-                    .iter()
-                    .flatten()
-                    .map(|p| (p - mid).dot(&z))
-                    .fold(f64::NEG_INFINITY, f64::max);
-                let origin = mid + z.into_inner() * tip;
-                let y = z.cross(&x);
-                let rotation = UnitQuaternion::from_rotation_matrix(
-                    &nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(
-                        &[x.into_inner(), y, z.into_inner()],
-                    )),
-                );
-                Isometry3::from_parts(Translation3::from(origin.coords), rotation)
-            }
+            None => derived_tool_frame(path, &palm, &finger_points)?,
         };
+        let (order, opening_at_zero_m) = finger_order(&finger_points, &palm_from_tool);
         let tool_x = palm_from_tool.rotation * Vector3::x();
-        // Inner faces along tool X: finger 0 must be on the -X side.
-        let along = |pts: &[Point3<f64>]| {
-            pts.iter()
-                .map(|p| p.coords.dot(&tool_x))
-                .collect::<Vec<f64>>()
-        };
-        let (a0, a1) = (along(&finger_points[0]), along(&finger_points[1]));
-        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-        let (first, second) = if mean(&a0) <= mean(&a1) {
-            (0, 1)
-        } else {
-            (1, 0)
-        };
-        let (lo_side, hi_side) = if first == 0 { (&a0, &a1) } else { (&a1, &a0) };
-        let inner_lo = lo_side.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let inner_hi = hi_side.iter().copied().fold(f64::INFINITY, f64::min);
-        let opening_at_zero_m = inner_hi - inner_lo;
         let names: Vec<&str> = prismatic.iter().map(|j| j.name.as_str()).collect();
         let make = |i: usize, outward_sign: f64| -> Result<FingerModel> {
             let j = prismatic[i];
@@ -495,7 +548,7 @@ impl GripperModel {
                 mimic,
             })
         };
-        let fingers = [make(first, -1.0)?, make(second, 1.0)?];
+        let fingers = [make(order.0, -1.0)?, make(order.1, 1.0)?];
         if fingers.iter().any(|f| f.opening_per_m.abs() < 1e-6) {
             return Err(urdf_error(
                 path,

@@ -84,8 +84,16 @@ fn invalid_values_name_the_field_and_the_reason() {
         err.contains("objects[0].colour.1: must be in [0, 1], found -1"),
         "{err}"
     );
-    let err = error_for(|t| t.replace("friction: 0.6),", "friction: 0.6, colour: (5.0, 0.5, 0.5)),"));
-    assert!(err.contains("table.colour.0: must be in [0, 1], found 5"), "{err}");
+    let err = error_for(|t| {
+        t.replace(
+            "friction: 0.6),",
+            "friction: 0.6, colour: (5.0, 0.5, 0.5)),",
+        )
+    });
+    assert!(
+        err.contains("table.colour.0: must be in [0, 1], found 5"),
+        "{err}"
+    );
     let err = error_for(|t| t.replace("trial: ()", "trial: (dt_s: 0.0)"));
     assert!(err.contains("trial.dt_s: must be > 0"), "{err}");
     let err = error_for(|t| {
