@@ -336,6 +336,43 @@ pub fn run_synth(
     projection: &ProjectionConfig,
     on_image: &(dyn Fn() + Sync),
 ) -> Result<SynthSummary> {
+    let library: Vec<LoadedScene> = library
+        .iter()
+        .map(|s| s.with_view(config.view))
+        .collect::<Result<_>>()?;
+    let library = library.as_slice();
+    let done = accept_run(out_dir, config)?;
+    let have: std::collections::HashSet<u32> = done.iter().map(|r| r.id).collect();
+    let last = FIRST_ID + config.images as u32;
+    let todo: Vec<u32> = (FIRST_ID..last).filter(|id| !have.contains(id)).collect();
+    let manifest = crate::jsonl::Appender::open(&out_dir.join("synth.jsonl"))?;
+    let start = Instant::now();
+    let made: Vec<SynthRecord> = todo
+        .par_iter()
+        .map(|&id| {
+            let record = make_image(library, grippers, out_dir, config, projection, id)?;
+            manifest.append(&record)?;
+            on_image();
+            Ok(record)
+        })
+        .collect::<Result<_>>()?;
+    let seconds = start.elapsed().as_secs_f64();
+    let mut all: BTreeMap<u32, SynthRecord> = done.into_iter().map(|r| (r.id, r)).collect();
+    for r in &made {
+        all.insert(r.id, r.clone());
+    }
+    let z: String = all
+        .values()
+        .map(|r| format!("{} {} {}\n", r.id, r.object_id, r.scene))
+        .collect();
+    write_atomic(&out_dir.join("z.txt"), z.as_bytes())?;
+    Ok(summarise(&all, made.len(), seconds))
+}
+
+/// Checks the settings and an existing set in `out_dir` against them (another seed, candidate
+/// count, view or library, or images beyond `--images`, are refused), then records the settings;
+/// the images already made.
+fn accept_run(out_dir: &Path, config: &SynthConfig) -> Result<Vec<SynthRecord>> {
     if config.images == 0 || config.images > (10_000 - FIRST_ID) as usize {
         return Err(Error::invalid(
             "images",
@@ -348,11 +385,6 @@ pub fn run_synth(
     if config.candidates == 0 {
         return Err(Error::invalid("candidates", "must be at least 1"));
     }
-    let library: Vec<LoadedScene> = library
-        .iter()
-        .map(|s| s.with_view(config.view))
-        .collect::<Result<_>>()?;
-    let library = library.as_slice();
     create_dir_all(out_dir)?;
     let settings_path = out_dir.join("synth.json");
     if settings_path.is_file() {
@@ -382,59 +414,51 @@ pub fn run_synth(
     }
     // Written only once the run is accepted: a refused run leaves the set as it was.
     write_json(&settings_path, config)?;
-    let have: std::collections::HashSet<u32> = done.iter().map(|r| r.id).collect();
-    let todo: Vec<u32> = (FIRST_ID..last).filter(|id| !have.contains(id)).collect();
-    let manifest = crate::jsonl::Appender::open(&manifest_path)?;
-    let start = Instant::now();
-    let projection = *projection;
-    let made: Vec<SynthRecord> = todo
-        .par_iter()
-        .map(|&id| {
-            let mut redrawn = 0;
-            for draw in 0..MAX_DRAWS {
-                let seed = draw_seed(config.seed, id, draw);
-                let image = label_draw(library, grippers, seed, config.candidates, &projection)?;
-                if image.positives.is_empty() {
-                    redrawn += 1;
-                    continue;
-                }
-                write_image(out_dir, id, &image)?;
-                let record = SynthRecord {
-                    id,
-                    seed,
-                    scene: library[image.scene_index].scene.name.clone(),
-                    object_id: image.scene_index,
-                    redrawn,
-                    tried: image.positives.len() + image.negatives.len(),
-                    rejected: image.rejected,
-                    rejections: image.rejections.clone(),
-                    unprojected: image.unprojected,
-                    by_kind: image.by_kind.clone(),
-                    positives: image.positives.len(),
-                    negatives: image.negatives.len(),
-                };
-                manifest.append(&record)?;
-                on_image();
-                return Ok(record);
-            }
-            Err(Error::dataset(
-                out_dir,
-                format!(
-                    "pcd{id:04}: no candidate lifted an object in {MAX_DRAWS} randomised scenes: the scene library may hold no graspable scene"
-                ),
-            ))
-        })
-        .collect::<Result<_>>()?;
-    let seconds = start.elapsed().as_secs_f64();
-    let mut all: BTreeMap<u32, SynthRecord> = done.into_iter().map(|r| (r.id, r)).collect();
-    for r in &made {
-        all.insert(r.id, r.clone());
+    Ok(done)
+}
+
+/// Draws image `id` until a draw has a positive (at most [`MAX_DRAWS`]), writes it, and returns
+/// its record.
+fn make_image(
+    library: &[LoadedScene],
+    grippers: &[GripperModel],
+    out_dir: &Path,
+    config: &SynthConfig,
+    projection: &ProjectionConfig,
+    id: u32,
+) -> Result<SynthRecord> {
+    for draw in 0..MAX_DRAWS {
+        let seed = draw_seed(config.seed, id, draw);
+        let image = label_draw(library, grippers, seed, config.candidates, projection)?;
+        if image.positives.is_empty() {
+            continue;
+        }
+        write_image(out_dir, id, &image)?;
+        return Ok(SynthRecord {
+            id,
+            seed,
+            scene: library[image.scene_index].scene.name.clone(),
+            object_id: image.scene_index,
+            redrawn: draw,
+            tried: image.positives.len() + image.negatives.len(),
+            rejected: image.rejected,
+            rejections: image.rejections,
+            unprojected: image.unprojected,
+            by_kind: image.by_kind,
+            positives: image.positives.len(),
+            negatives: image.negatives.len(),
+        });
     }
-    let z: String = all
-        .values()
-        .map(|r| format!("{} {} {}\n", r.id, r.object_id, r.scene))
-        .collect();
-    write_atomic(&out_dir.join("z.txt"), z.as_bytes())?;
+    Err(Error::dataset(
+        out_dir,
+        format!(
+            "pcd{id:04}: no candidate lifted an object in {MAX_DRAWS} randomised scenes: the scene library may hold no graspable scene"
+        ),
+    ))
+}
+
+/// The summary of a set's records; `made` of them in `seconds` by this run.
+fn summarise(all: &BTreeMap<u32, SynthRecord>, made: usize, seconds: f64) -> SynthSummary {
     let tried: usize = all.values().map(|r| r.tried).sum();
     let positives: usize = all.values().map(|r| r.positives).sum();
     let rejected: usize = all.values().map(|r| r.rejected).sum();
@@ -455,9 +479,9 @@ pub fn run_synth(
             by_kind.entry(*k).or_default().add(*c);
         }
     }
-    Ok(SynthSummary {
+    SynthSummary {
         images: all.len(),
-        made: made.len(),
+        made,
         redrawn: all.values().map(|r| r.redrawn).sum(),
         tried_per_image: tried as f64 / all.len().max(1) as f64,
         positive_fraction: positives as f64 / tried.max(1) as f64,
@@ -467,9 +491,9 @@ pub fn run_synth(
         by_scene,
         seconds,
         images_per_minute: if seconds > 0.0 {
-            made.len() as f64 * 60.0 / seconds
+            made as f64 * 60.0 / seconds
         } else {
             0.0
         },
-    })
+    }
 }
