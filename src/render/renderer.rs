@@ -126,6 +126,121 @@ fn columns(m: &Matrix4<f64>) -> [[f32; 4]; 4] {
     out
 }
 
+/// The backends `SIMGRASP_RENDER_BACKEND` allows: unset or empty, Vulkan and GL.
+fn chosen_backends() -> Result<wgpu::Backends> {
+    match std::env::var("SIMGRASP_RENDER_BACKEND").ok().as_deref() {
+        None | Some("") => Ok(wgpu::Backends::VULKAN | wgpu::Backends::GL),
+        Some("vulkan") => Ok(wgpu::Backends::VULKAN),
+        Some("gl") => Ok(wgpu::Backends::GL),
+        Some(other) => Err(Error::invalid(
+            "SIMGRASP_RENDER_BACKEND",
+            format!("`{other}` is not `vulkan` or `gl`"),
+        )),
+    }
+}
+
+/// The best adapter among `backends` and a device on it.
+fn open_device(backends: wgpu::Backends) -> Result<(wgpu::AdapterInfo, wgpu::Device, wgpu::Queue)> {
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+        backends,
+        ..wgpu::InstanceDescriptor::new_without_display_handle()
+    });
+    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| {
+            render_error(format!(
+                "no graphics adapter found ({e}): install Mesa's Vulkan drivers (`apt-get install mesa-vulkan-drivers`, lavapipe, works without a GPU) or a GPU driver"
+            ))
+        })?;
+    let info = adapter.get_info();
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("simgrasp"),
+        required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+        ..Default::default()
+    }))
+    .map_err(|e| render_error(format!("the adapter {} refused a device: {e}", info.name)))?;
+    Ok((info, device, queue))
+}
+
+/// The scene pipeline (flat-shaded triangles into the colour and Z targets, depth tested) and the
+/// layout of its one uniform binding.
+fn make_pipeline(device: &wgpu::Device) -> (wgpu::RenderPipeline, wgpu::BindGroupLayout) {
+    let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("simgrasp scene shader"),
+        source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
+    });
+    let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("frame"),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("scene"),
+        bind_group_layouts: &[Some(&bind_group_layout)],
+        immediate_size: 0,
+    });
+    let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3];
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("scene"),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module: &shader,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<Vertex>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &attributes,
+            })],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            cull_mode: None,
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &shader,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[
+                Some(wgpu::ColorTargetState {
+                    format: COLOUR_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                }),
+                Some(wgpu::ColorTargetState {
+                    format: Z_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                }),
+            ],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    (pipeline, bind_group_layout)
+}
+
 impl Renderer {
     /// The process's renderer, made on first use.
     pub fn shared() -> Result<&'static Renderer> {
@@ -144,109 +259,9 @@ impl Renderer {
     /// A new renderer on the best adapter there is (Vulkan, then GL). The environment variable
     /// `SIMGRASP_RENDER_BACKEND` = `vulkan` or `gl` restricts the choice.
     pub fn new() -> Result<Self> {
-        let backends = match std::env::var("SIMGRASP_RENDER_BACKEND").ok().as_deref() {
-            None | Some("") => wgpu::Backends::VULKAN | wgpu::Backends::GL,
-            Some("vulkan") => wgpu::Backends::VULKAN,
-            Some("gl") => wgpu::Backends::GL,
-            Some(other) => {
-                return Err(Error::invalid(
-                    "SIMGRASP_RENDER_BACKEND",
-                    format!("`{other}` is not `vulkan` or `gl`"),
-                ));
-            }
-        };
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
-            backends,
-            ..wgpu::InstanceDescriptor::new_without_display_handle()
-        });
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            force_fallback_adapter: false,
-            compatible_surface: None,
-            apply_limit_buckets: false,
-        }))
-        .map_err(|e| {
-            render_error(format!(
-                "no graphics adapter found ({e}): install Mesa's Vulkan drivers (`apt-get install mesa-vulkan-drivers`, lavapipe, works without a GPU) or a GPU driver"
-            ))
-        })?;
-        let info = adapter.get_info();
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("simgrasp"),
-            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
-            ..Default::default()
-        }))
-        .map_err(|e| render_error(format!("the adapter {} refused a device: {e}", info.name)))?;
+        let (info, device, queue) = open_device(chosen_backends()?)?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("simgrasp scene shader"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
-        });
-        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("frame"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("scene"),
-            bind_group_layouts: &[Some(&bind_group_layout)],
-            immediate_size: 0,
-        });
-        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3];
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("scene"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<Vertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attributes,
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[
-                    Some(wgpu::ColorTargetState {
-                        format: COLOUR_FORMAT,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    }),
-                    Some(wgpu::ColorTargetState {
-                        format: Z_FORMAT,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    }),
-                ],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let (pipeline, bind_group_layout) = make_pipeline(&device);
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(render_error(format!(
                 "the adapter {} ({:?}) cannot run simgrasp's pipeline: {e}",
@@ -314,8 +329,41 @@ impl Renderer {
 
     /// Renders `snapshot` from `camera`.
     pub fn render(&self, snapshot: &Snapshot, camera: &Camera, clip: ClipRange) -> Result<Rgbd> {
-        let k = &camera.intrinsics;
-        let size = (k.width, k.height);
+        let size = (camera.intrinsics.width, camera.intrinsics.height);
+        self.check_request(size, clip)?;
+        let vertices = flatten(snapshot);
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let bind_group = self.frame_bind_group(camera, clip);
+        let vertex_buffer = self.vertex_buffer(&vertices);
+        let mut pool = self.targets.lock().expect("the target pool lock");
+        let targets = self.targets_for(&mut pool, size);
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
+        self.encode_pass(
+            &mut encoder,
+            targets,
+            &bind_group,
+            &vertex_buffer,
+            vertices.len(),
+        );
+        let bytes_per_row = padded_row(size.0 * 4);
+        encode_readback(&mut encoder, targets, bytes_per_row);
+        self.queue.submit([encoder.finish()]);
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(render_error(format!("drawing the frame: {e}")));
+        }
+        let colour = self.read(&targets.colour_readback, size, bytes_per_row)?;
+        let z = self.read(&targets.z_readback, size, bytes_per_row)?;
+        drop(pool);
+        Ok(decode(size, &colour, &z, camera))
+    }
+
+    /// Refuses an empty image, a clip range that is not 0 < near < far, and an image larger than
+    /// the adapter's largest texture.
+    fn check_request(&self, size: (u32, u32), clip: ClipRange) -> Result<()> {
         if size.0 == 0 || size.1 == 0 || !(clip.near_m > 0.0 && clip.far_m > clip.near_m) {
             return Err(Error::invalid(
                 "camera",
@@ -332,8 +380,11 @@ impl Renderer {
                 ),
             ));
         }
-        let vertices = flatten(snapshot);
-        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        Ok(())
+    }
+
+    /// The frame's uniforms (projection, view, light) bound for the pipeline.
+    fn frame_bind_group(&self, camera: &Camera, clip: ClipRange) -> wgpu::BindGroup {
         let uniforms = FrameUniforms {
             clip_from_camera: columns(&clip_from_camera(camera, clip)),
             camera_from_world: columns(&camera.world_from_camera.inverse().to_homogeneous()),
@@ -346,27 +397,35 @@ impl Renderer {
                 contents: bytemuck::bytes_of(&uniforms),
                 usage: wgpu::BufferUsages::UNIFORM,
             });
-        let vertex_bytes: &[u8] = bytemuck::cast_slice(&vertices);
-        let vertex_buffer = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("vertices"),
-                contents: if vertex_bytes.is_empty() {
-                    &[0u8; 36]
-                } else {
-                    vertex_bytes
-                },
-                usage: wgpu::BufferUsages::VERTEX,
-            });
-        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("frame"),
             layout: &self.bind_group_layout,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
                 resource: uniform_buffer.as_entire_binding(),
             }],
-        });
-        let mut pool = self.targets.lock().expect("the target pool lock");
+        })
+    }
+
+    /// The vertex buffer; one zero vertex's worth of bytes when there is nothing to draw (wgpu
+    /// refuses empty buffers).
+    fn vertex_buffer(&self, vertices: &[Vertex]) -> wgpu::Buffer {
+        let vertex_bytes: &[u8] = bytemuck::cast_slice(vertices);
+        let placeholder = [0u8; std::mem::size_of::<Vertex>()];
+        self.device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("vertices"),
+                contents: if vertex_bytes.is_empty() {
+                    &placeholder
+                } else {
+                    vertex_bytes
+                },
+                usage: wgpu::BufferUsages::VERTEX,
+            })
+    }
+
+    /// The pooled targets for `size`, made on first use.
+    fn targets_for<'p>(&self, pool: &'p mut Vec<Targets>, size: (u32, u32)) -> &'p Targets {
         let index = match pool.iter().position(|t| t.size == size) {
             Some(i) => i,
             None => {
@@ -374,113 +433,56 @@ impl Renderer {
                 pool.len() - 1
             }
         };
-        let targets = &pool[index];
+        &pool[index]
+    }
+
+    /// Clears the targets (black colour, zero Z bits, far depth) and draws the triangles.
+    fn encode_pass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        targets: &Targets,
+        bind_group: &wgpu::BindGroup,
+        vertex_buffer: &wgpu::Buffer,
+        vertex_count: usize,
+    ) {
         let colour_view = targets.colour.create_view(&Default::default());
         let z_view = targets.z_camera.create_view(&Default::default());
         let depth_view = targets.depth.create_view(&Default::default());
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("frame"),
-            });
-        {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("scene"),
-                color_attachments: &[
-                    Some(wgpu::RenderPassColorAttachment {
-                        view: &colour_view,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(wgpu::Color {
-                                r: 0.0,
-                                g: 0.0,
-                                b: 0.0,
-                                a: 1.0,
-                            }),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    }),
-                    Some(wgpu::RenderPassColorAttachment {
-                        view: &z_view,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    }),
-                ],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            if !vertices.is_empty() {
-                pass.set_pipeline(&self.pipeline);
-                pass.set_bind_group(0, &bind_group, &[]);
-                pass.set_vertex_buffer(0, vertex_buffer.slice(..));
-                pass.draw(0..vertices.len() as u32, 0..1);
-            }
-        }
-        let bytes_per_row = padded_row(size.0 * 4);
-        for (texture, buffer) in [
-            (&targets.colour, &targets.colour_readback),
-            (&targets.z_camera, &targets.z_readback),
-        ] {
-            encoder.copy_texture_to_buffer(
-                wgpu::TexelCopyTextureInfo {
-                    texture,
-                    mip_level: 0,
-                    origin: wgpu::Origin3d::ZERO,
-                    aspect: wgpu::TextureAspect::All,
+        let cleared = |view, colour| {
+            Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(colour),
+                    store: wgpu::StoreOp::Store,
                 },
-                wgpu::TexelCopyBufferInfo {
-                    buffer,
-                    layout: wgpu::TexelCopyBufferLayout {
-                        offset: 0,
-                        bytes_per_row: Some(bytes_per_row),
-                        rows_per_image: Some(size.1),
-                    },
-                },
-                wgpu::Extent3d {
-                    width: size.0,
-                    height: size.1,
-                    depth_or_array_layers: 1,
-                },
-            );
-        }
-        self.queue.submit([encoder.finish()]);
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(render_error(format!("drawing the frame: {e}")));
-        }
-        let colour = self.read(&targets.colour_readback, size, bytes_per_row)?;
-        let z = self.read(&targets.z_readback, size, bytes_per_row)?;
-        drop(pool);
-        let rgb = image::RgbImage::from_fn(size.0, size.1, |x, y| {
-            let i = (y * size.0 + x) as usize * 4;
-            image::Rgb([colour[i], colour[i + 1], colour[i + 2]])
-        });
-        let metres: Vec<f32> = z
-            .chunks_exact(4)
-            .map(|b| {
-                let d = f32::from_bits(u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
-                if d > 0.0 { d } else { f32::NAN }
             })
-            .collect();
-        Ok(Rgbd {
-            rgb,
-            depth: DepthImage::from_vec(size.0, size.1, metres).expect("one value per pixel"),
-            depth_kind: DepthKind::CameraZ,
-            camera: Some(*camera),
-        })
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("scene"),
+            color_attachments: &[
+                cleared(&colour_view, wgpu::Color::BLACK),
+                cleared(&z_view, wgpu::Color::TRANSPARENT),
+            ],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        if vertex_count > 0 {
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, bind_group, &[]);
+            pass.set_vertex_buffer(0, vertex_buffer.slice(..));
+            pass.draw(0..vertex_count as u32, 0..1);
+        }
     }
 
     /// Maps a readback buffer and returns its rows without the padding.
@@ -511,6 +513,58 @@ impl Renderer {
         }
         buffer.unmap();
         Ok(out)
+    }
+}
+
+/// Copies the colour and Z targets into their readback buffers.
+fn encode_readback(encoder: &mut wgpu::CommandEncoder, targets: &Targets, bytes_per_row: u32) {
+    let (width, height) = targets.size;
+    for (texture, buffer) in [
+        (&targets.colour, &targets.colour_readback),
+        (&targets.z_camera, &targets.z_readback),
+    ] {
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(bytes_per_row),
+                    rows_per_image: Some(height),
+                },
+            },
+            wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+}
+
+/// The RGB-D image from the read-back RGBA bytes and Z bits (zero bits: nothing hit, NaN).
+fn decode(size: (u32, u32), colour: &[u8], z: &[u8], camera: &Camera) -> Rgbd {
+    let rgb = image::RgbImage::from_fn(size.0, size.1, |x, y| {
+        let i = (y * size.0 + x) as usize * 4;
+        image::Rgb([colour[i], colour[i + 1], colour[i + 2]])
+    });
+    let metres: Vec<f32> = z
+        .chunks_exact(4)
+        .map(|b| {
+            let d = f32::from_bits(u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+            if d > 0.0 { d } else { f32::NAN }
+        })
+        .collect();
+    Rgbd {
+        rgb,
+        depth: DepthImage::from_vec(size.0, size.1, metres).expect("one value per pixel"),
+        depth_kind: DepthKind::CameraZ,
+        camera: Some(*camera),
     }
 }
 
