@@ -170,7 +170,6 @@ impl Data<'_> {
         &self.config.model
     }
 
-    /// The input and target of one training item in `epoch`.
     /// The input of one training item in `epoch` and its candidate targets (one, except with
     /// the `nearest` positive rule: every positive the rule may pick).
     fn training_item(
@@ -184,24 +183,7 @@ impl Data<'_> {
         let model = self.model();
         let (w, h) = sample.rgb.dimensions();
         if model.arch == Arch::Graspability {
-            let pool = if item.good {
-                &sample.positives
-            } else {
-                &sample.negatives
-            };
-            let rect = pool[rng.below(pool.len() as u64) as usize];
-            let mut frame = CropFrame::around(&rect, model);
-            let flip = if rng.below(2) == 1 {
-                std::f64::consts::PI
-            } else {
-                0.0
-            };
-            frame.angle_rad += flip + (rng.unit_f64() * 2.0 - 1.0) * 5f64.to_radians();
-            let shift = 0.05 * frame.side_px;
-            frame.centre_px.0 += (rng.unit_f64() * 2.0 - 1.0) * shift;
-            frame.centre_px.1 += (rng.unit_f64() * 2.0 - 1.0) * shift;
-            let planes = input_planes(&sample.rgb, &sample.depth, &frame);
-            return (planes, vec![vec![f32::from(u8::from(item.good))]]);
+            return graspability_item(sample, item.good, model, &mut rng);
         }
         let frame = CropFrame::augmented(w, h, model, &self.config.augment, &mut rng);
         let encode_local =
@@ -231,6 +213,35 @@ impl Data<'_> {
         let planes = input_planes(&sample.rgb, &sample.depth, &frame);
         (planes, targets)
     }
+}
+
+/// A graspability item: a crop around one positive (`good`) or negative rectangle of `sample`,
+/// turned half the time, rotated by up to 5 degrees and shifted by up to 5% of its side, with its
+/// label.
+fn graspability_item(
+    sample: &Sample,
+    good: bool,
+    model: &ModelConfig,
+    rng: &mut SplitMix64,
+) -> (Vec<f32>, Vec<Vec<f32>>) {
+    let pool = if good {
+        &sample.positives
+    } else {
+        &sample.negatives
+    };
+    let rect = pool[rng.below(pool.len() as u64) as usize];
+    let mut frame = CropFrame::around(&rect, model);
+    let flip = if rng.below(2) == 1 {
+        std::f64::consts::PI
+    } else {
+        0.0
+    };
+    frame.angle_rad += flip + (rng.unit_f64() * 2.0 - 1.0) * 5f64.to_radians();
+    let shift = 0.05 * frame.side_px;
+    frame.centre_px.0 += (rng.unit_f64() * 2.0 - 1.0) * shift;
+    frame.centre_px.1 += (rng.unit_f64() * 2.0 - 1.0) * shift;
+    let planes = input_planes(&sample.rgb, &sample.depth, &frame);
+    (planes, vec![vec![f32::from(u8::from(good))]])
 }
 
 impl Run<'_> {
@@ -320,6 +331,64 @@ impl Run<'_> {
         })
     }
 
+    /// Runs the epochs `meta` has not done yet (stage 1, then stage 2 at the fine-tuning rate),
+    /// saving a checkpoint after each; returns the final record.
+    fn epochs(
+        &mut self,
+        mut meta: CheckpointMeta,
+        optimizer: &mut Sgd,
+        on_event: &mut dyn FnMut(TrainEvent<'_>),
+    ) -> Result<CheckpointMeta> {
+        let config = self.data.config;
+        let total = config.epochs + config.finetune_epochs;
+        let steps_per_epoch = self
+            .data
+            .train
+            .chunks(config.batch)
+            .filter(|c| c.len() >= 2)
+            .count();
+        on_event(TrainEvent::Started {
+            first_epoch: meta.state.epochs_done,
+            epochs_total: total,
+            steps_per_epoch,
+            device: format!("{:?}", self.device),
+        });
+        for epoch in meta.state.epochs_done..total {
+            let start = Instant::now();
+            let stage: u8 = if epoch < config.epochs { 1 } else { 2 };
+            if stage == 2 && epoch == config.epochs {
+                meta.state.lr = config.finetune_lr;
+            }
+            optimizer.lr = meta.state.lr;
+            let frozen = stage == 1 && meta.training.frozen_stage1;
+            let train_loss = self.train_epoch(epoch, optimizer, frozen, on_event)?;
+            let (val_loss, val_accuracy) = self.validate()?;
+            let used_lr = meta.state.lr;
+            if stage == 2 {
+                plateau_step(&mut meta.state, val_loss.unwrap_or(train_loss));
+            }
+            meta.state.history.push(EpochRecord {
+                epoch,
+                stage,
+                lr: used_lr,
+                train_loss,
+                val_loss,
+                val_accuracy,
+                seconds: start.elapsed().as_secs_f64(),
+            });
+            meta.state.epochs_done = epoch + 1;
+            save_checkpoint(&config.out_dir, &meta, &self.vs, &optimizer.state())?;
+            on_event(TrainEvent::Epoch(
+                meta.state.history.last().expect("just pushed"),
+            ));
+        }
+        if config.slim && meta.state.epochs_done == total {
+            // Also slims a checkpoint that had already finished.
+            save_checkpoint(&config.out_dir, &meta, &self.vs, &[])?;
+        }
+        Ok(meta)
+    }
+
     /// Validation loss and accuracy on the held-out fold.
     fn validate(&self) -> Result<(Option<f64>, Option<f64>)> {
         if self.data.val.is_empty() {
@@ -397,6 +466,75 @@ pub fn train(
     config: &TrainConfig,
     on_event: &mut dyn FnMut(TrainEvent<'_>),
 ) -> Result<CheckpointMeta> {
+    check_config(config)?;
+    let entries = dataset.entries();
+    let folds = dataset.folds(config.split, config.folds, config.seed)?;
+    let device = device(config.device)?;
+    let record = training_record(dataset, config);
+
+    tch::manual_seed(config.seed as i64);
+    let vs = VarStore::new(device);
+    let net = GraspNet::new(&vs.root(), config.model);
+    let params: Vec<(String, Tensor)> = vs
+        .variables()
+        .into_iter()
+        .filter(|(_, t)| t.requires_grad())
+        .collect();
+    let mut optimizer = Sgd::new(params, config.lr, record.momentum, record.weight_decay);
+    let state = start_state(config, &record, &vs, &mut optimizer, on_event)?;
+
+    // Everything stays in memory: 7 bytes a pixel (the full Cornell set is about 1.9 GB).
+    let samples: Vec<Sample> = entries
+        .par_iter()
+        .map(|e| {
+            let rgbd = Dataset::load_rgbd(e)?;
+            Ok(Sample {
+                rgb: rgbd.rgb,
+                depth: rgbd.depth,
+                positives: e.positives.clone(),
+                negatives: e.negatives.clone(),
+            })
+        })
+        .collect::<Result<_>>()?;
+    let (train_items, val) = split_items(&samples, &folds.fold_of, config);
+    if train_items.len() < 2 {
+        return Err(Error::dataset(
+            dataset.root(),
+            format!(
+                "has {} usable training item(s) outside fold {}: training needs at least 2",
+                train_items.len(),
+                config.fold
+            ),
+        ));
+    }
+    if val.is_empty() {
+        on_event(TrainEvent::Warning(format!(
+            "fold {} has no images: no validation (the plateau rule uses the training loss)",
+            config.fold
+        )));
+    }
+    let mut run = Run {
+        data: Data {
+            config,
+            samples,
+            train: train_items,
+            val,
+        },
+        device,
+        net,
+        vs,
+    };
+    let meta = CheckpointMeta {
+        format: 1,
+        model: config.model,
+        training: record,
+        state,
+    };
+    run.epochs(meta, &mut optimizer, on_event)
+}
+
+/// Refuses settings training cannot run with, naming the option.
+fn check_config(config: &TrainConfig) -> Result<()> {
     if config.folds < 2 {
         return Err(Error::invalid(
             "folds",
@@ -427,11 +565,14 @@ pub fn train(
             ));
         }
     }
+    Ok(())
+}
+
+/// What the checkpoint records about how it was trained.
+fn training_record(dataset: &Dataset, config: &TrainConfig) -> TrainingRecord {
     let entries = dataset.entries();
     let names: Vec<String> = entries.iter().map(|e| e.name.clone()).collect();
-    let folds = dataset.folds(config.split, config.folds, config.seed)?;
-    let device = device(config.device)?;
-    let record = TrainingRecord {
+    TrainingRecord {
         dataset: dataset.root().display().to_string(),
         dataset_images: entries.len(),
         dataset_hash: dataset_hash(&names),
@@ -453,177 +594,90 @@ pub fn train(
             .as_ref()
             .map(|p| p.display().to_string()),
         frozen_stage1: config.backbone_weights.is_some(),
-    };
+    }
+}
 
-    tch::manual_seed(config.seed as i64);
-    let vs = VarStore::new(device);
-    let net = GraspNet::new(&vs.root(), config.model);
-    let params: Vec<(String, Tensor)> = vs
-        .variables()
-        .into_iter()
-        .filter(|(_, t)| t.requires_grad())
-        .collect();
-    let mut optimizer = Sgd::new(params, config.lr, record.momentum, record.weight_decay);
-
+/// The state training starts from: the checkpoint in the output folder when there is one (same
+/// run only; its weights and optimiser state restored), else a fresh start on the backbone
+/// weights given, or from scratch with a warning.
+fn start_state(
+    config: &TrainConfig,
+    record: &TrainingRecord,
+    vs: &VarStore,
+    optimizer: &mut Sgd,
+    on_event: &mut dyn FnMut(TrainEvent<'_>),
+) -> Result<TrainState> {
     let existing = config.out_dir.join(WEIGHTS_FILE);
-    let mut state = if existing.is_file() {
+    if existing.is_file() {
         let saved = load_checkpoint(&config.out_dir)?;
-        check_same_run(&saved.meta, &config.model, &record, &existing)?;
-
-        restore_variables(&vs, &saved.model, &existing)?;
+        check_same_run(&saved.meta, &config.model, record, &existing)?;
+        restore_variables(vs, &saved.model, &existing)?;
         optimizer.load_state(&saved.optimizer);
-        saved.meta.state
-    } else {
-        match &config.backbone_weights {
-            Some(path) => {
-                load_backbone_weights(&vs, config.model.arch, path)?;
-            }
-            None => on_event(TrainEvent::Warning(
-                "no --backbone-weights: training from scratch (every layer trains in stage 1; the paper's accuracy needs ImageNet weights, see the README)".into(),
-            )),
+        return Ok(saved.meta.state);
+    }
+    match &config.backbone_weights {
+        Some(path) => {
+            load_backbone_weights(vs, config.model.arch, path)?;
         }
-        TrainState {
-            epochs_done: 0,
-            lr: config.lr,
-            best_val_loss: None,
-            epochs_since_best: 0,
-            history: Vec::new(),
-        }
-    };
+        None => on_event(TrainEvent::Warning(
+            "no --backbone-weights: training from scratch (every layer trains in stage 1; the paper's accuracy needs ImageNet weights, see the README)".into(),
+        )),
+    }
+    Ok(TrainState {
+        epochs_done: 0,
+        lr: config.lr,
+        best_val_loss: None,
+        epochs_since_best: 0,
+        history: Vec::new(),
+    })
+}
 
-    // Everything stays in memory: 7 bytes a pixel (the full Cornell set is about 1.9 GB).
-    let samples: Vec<Sample> = entries
-        .par_iter()
-        .map(|e| {
-            let rgbd = Dataset::load_rgbd(e)?;
-            Ok(Sample {
-                rgb: rgbd.rgb,
-                depth: rgbd.depth,
-                positives: e.positives.clone(),
-                negatives: e.negatives.clone(),
-            })
-        })
-        .collect::<Result<_>>()?;
+/// The training items (every image outside the held-out fold with positives; for graspability
+/// also one negative item per image with negatives) and the held-out images.
+fn split_items(
+    samples: &[Sample],
+    fold_of: &[usize],
+    config: &TrainConfig,
+) -> (Vec<Item>, Vec<usize>) {
     let mut train_items = Vec::new();
     let mut val = Vec::new();
     for (i, s) in samples.iter().enumerate() {
-        if folds.fold_of[i] == config.fold {
+        if fold_of[i] == config.fold {
             val.push(i);
-        } else if config.model.arch == Arch::Graspability {
-            if !s.positives.is_empty() {
-                train_items.push(Item {
-                    image: i,
-                    good: true,
-                });
-            }
-            if !s.negatives.is_empty() {
-                train_items.push(Item {
-                    image: i,
-                    good: false,
-                });
-            }
-        } else if !s.positives.is_empty() {
+            continue;
+        }
+        if !s.positives.is_empty() {
             train_items.push(Item {
                 image: i,
                 good: true,
             });
         }
-    }
-    if train_items.len() < 2 {
-        return Err(Error::dataset(
-            dataset.root(),
-            format!(
-                "has {} usable training item(s) outside fold {}: training needs at least 2",
-                train_items.len(),
-                config.fold
-            ),
-        ));
-    }
-    if val.is_empty() {
-        on_event(TrainEvent::Warning(format!(
-            "fold {} has no images: no validation (the plateau rule uses the training loss)",
-            config.fold
-        )));
-    }
-    let mut run = Run {
-        data: Data {
-            config,
-            samples,
-            train: train_items,
-            val,
-        },
-        device,
-        net,
-        vs,
-    };
-    let total = config.epochs + config.finetune_epochs;
-    let steps_per_epoch = run
-        .data
-        .train
-        .chunks(config.batch)
-        .filter(|c| c.len() >= 2)
-        .count();
-    on_event(TrainEvent::Started {
-        first_epoch: state.epochs_done,
-        epochs_total: total,
-        steps_per_epoch,
-        device: format!("{device:?}"),
-    });
-    let mut meta = CheckpointMeta {
-        format: 1,
-        model: config.model,
-        training: record,
-        state: state.clone(),
-    };
-    for epoch in state.epochs_done..total {
-        let start = Instant::now();
-        let stage: u8 = if epoch < config.epochs { 1 } else { 2 };
-        if stage == 2 && epoch == config.epochs {
-            state.lr = config.finetune_lr;
+        if config.model.arch == Arch::Graspability && !s.negatives.is_empty() {
+            train_items.push(Item {
+                image: i,
+                good: false,
+            });
         }
-        optimizer.lr = state.lr;
-        let frozen = stage == 1 && meta.training.frozen_stage1;
-        let train_loss = run.train_epoch(epoch, &mut optimizer, frozen, on_event)?;
-        let (val_loss, val_accuracy) = run.validate()?;
-        let used_lr = state.lr;
-        if stage == 2 {
-            let watched = val_loss.unwrap_or(train_loss);
-            match state.best_val_loss {
-                Some(best) if watched >= best * (1.0 - 1e-4) => {
-                    state.epochs_since_best += 1;
-                    if state.epochs_since_best >= 2 {
-                        state.lr *= 0.5;
-                        state.epochs_since_best = 0;
-                    }
-                }
-                _ => {
-                    state.best_val_loss = Some(watched);
-                    state.epochs_since_best = 0;
-                }
+    }
+    (train_items, val)
+}
+
+/// Stage 2's plateau rule: the learning rate halves after two epochs without a relative gain of
+/// 1e-4 in the watched loss.
+fn plateau_step(state: &mut TrainState, watched_loss: f64) {
+    match state.best_val_loss {
+        Some(best) if watched_loss >= best * (1.0 - 1e-4) => {
+            state.epochs_since_best += 1;
+            if state.epochs_since_best >= 2 {
+                state.lr *= 0.5;
+                state.epochs_since_best = 0;
             }
         }
-        state.history.push(EpochRecord {
-            epoch,
-            stage,
-            lr: used_lr,
-            train_loss,
-            val_loss,
-            val_accuracy,
-            seconds: start.elapsed().as_secs_f64(),
-        });
-        state.epochs_done = epoch + 1;
-        meta.state = state.clone();
-        save_checkpoint(&config.out_dir, &meta, &run.vs, &optimizer.state())?;
-        on_event(TrainEvent::Epoch(
-            state.history.last().expect("just pushed"),
-        ));
+        _ => {
+            state.best_val_loss = Some(watched_loss);
+            state.epochs_since_best = 0;
+        }
     }
-    meta.state = state;
-    if config.slim && meta.state.epochs_done == total {
-        // Also slims a checkpoint that had already finished.
-        save_checkpoint(&config.out_dir, &meta, &run.vs, &[])?;
-    }
-    Ok(meta)
 }
 
 /// A folder holding a checkpoint of a different run is refused, naming the first difference.
