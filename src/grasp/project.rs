@@ -37,7 +37,7 @@
 //! from the tool origin, for a URDF whose tool link is not at the tips); +Z along the approach, +X
 //! along the closing direction.
 
-use super::geometry::GripperGeometry;
+use super::geometry::{GripperGeometry, ToolBox};
 use super::pose::Pose7;
 use super::rect::Grasp5;
 use crate::camera::Camera;
@@ -194,10 +194,6 @@ impl Projection {
     }
 }
 
-fn reject(kind: RejectionKind, reason: String) -> Result<Projection> {
-    Ok(Projection::Rejected(Rejection { kind, reason }))
-}
-
 /// The value at quantile `q` in [0, 1] of `values` (nearest rank); `None` when empty.
 fn quantile(values: &mut [f64], q: f64) -> Option<f64> {
     if values.is_empty() {
@@ -238,6 +234,64 @@ struct Local {
     world: Point3<f64>,
 }
 
+/// A rejection on its way out of one step of the projection.
+type Step<T> = std::result::Result<T, Rejection>;
+
+fn rejected(kind: RejectionKind, reason: String) -> Rejection {
+    Rejection { kind, reason }
+}
+
+/// The image being projected from: its camera, its depth and the approach direction.
+struct View<'a> {
+    camera: Camera,
+    depth: &'a crate::rgbd::DepthImage,
+    approach: Vector3<f64>,
+}
+
+impl View<'_> {
+    /// Height of `p` along the approach, upwards.
+    fn height(&self, p: &Point3<f64>) -> f64 {
+        -self.approach.dot(&p.coords)
+    }
+
+    /// The image size, pixels.
+    fn size(&self) -> (i64, i64) {
+        (
+            i64::from(self.depth.width()),
+            i64::from(self.depth.height()),
+        )
+    }
+
+    /// The world point pixel (x, y) sees; `None` without a valid depth reading.
+    fn point_at(&self, x: i64, y: i64) -> Option<Point3<f64>> {
+        let d = f64::from(self.depth.get(x as u32, y as u32));
+        (d.is_finite() && d > 0.0).then(|| self.camera.back_project_world(x as f64, y as f64, d))
+    }
+}
+
+/// The grasp plane's frame: where the rectangle's centre and closing direction meet it.
+struct GraspPlane {
+    /// The rectangle's centre on the plane, world.
+    centre: Point3<f64>,
+    /// The closing direction (tool +X), perpendicular to the approach.
+    x_axis: Vector3<f64>,
+    /// Across the closing direction (tool +Y).
+    y_axis: Vector3<f64>,
+    /// The first top height the plane is at, m.
+    first_top_m: f64,
+    /// The rectangle's width on the plane, m.
+    width_m: f64,
+}
+
+/// The depth profile in the gripper's footprint.
+struct Profile {
+    points: Vec<Local>,
+    /// The object's nearest surface between the jaws, m.
+    surface_m: f64,
+    /// The support around the grasp, m.
+    support_m: f64,
+}
+
 /// Projects `rect` to a gripper pose (see the module docs), or says why it cannot be executed.
 /// Errors only for an image that cannot be projected at all (no camera, or depth that is not
 /// camera-frame Z).
@@ -247,6 +301,24 @@ pub fn project(
     gripper: &GripperGeometry,
     config: &ProjectionConfig,
 ) -> Result<Projection> {
+    let camera = projectable_camera(rgbd)?;
+    let view = View {
+        camera,
+        depth: &rgbd.depth,
+        approach: match config.approach {
+            Approach::OpticalAxis => camera.optical_axis_world(),
+            Approach::SupportNormal => -Vector3::z(),
+        },
+    };
+    Ok(match project_steps(rect, &view, gripper, config) {
+        Ok(grasp) => Projection::Grasp(grasp),
+        Err(rejection) => Projection::Rejected(rejection),
+    })
+}
+
+/// The image's camera, when the image can be projected from (it has one, and camera-frame Z
+/// depth).
+fn projectable_camera(rgbd: &Rgbd) -> Result<Camera> {
     let camera = rgbd.camera.ok_or_else(|| {
         Error::invalid(
             "rgbd",
@@ -259,18 +331,48 @@ pub fn project(
             "projecting a grasp needs camera-frame Z depth (Cornell's range from the robot base cannot be back-projected)",
         ));
     }
-    let approach = match config.approach {
-        Approach::OpticalAxis => camera.optical_axis_world(),
-        Approach::SupportNormal => -Vector3::z(),
-    };
-    let height = |p: &Point3<f64>| -approach.dot(&p.coords);
-    let depth = &rgbd.depth;
-    let (w, h) = (i64::from(depth.width()), i64::from(depth.height()));
-    let point_at = |x: i64, y: i64| -> Option<Point3<f64>> {
-        let d = f64::from(depth.get(x as u32, y as u32));
-        (d.is_finite() && d > 0.0).then(|| camera.back_project_world(x as f64, y as f64, d))
-    };
-    // 2. The first top height from the pixels inside the image rectangle.
+    Ok(camera)
+}
+
+/// Steps 2 to 6 of the module docs, then the pose.
+fn project_steps(
+    rect: &Grasp5,
+    view: &View<'_>,
+    gripper: &GripperGeometry,
+    config: &ProjectionConfig,
+) -> Step<ProjectedGrasp> {
+    let plane = grasp_plane(rect, view)?;
+    let opening_m = opening(plane.width_m, gripper, config)?;
+    let boxes = gripper.boxes_at(opening_m);
+    let profile = depth_profile(view, &plane, gripper, &boxes, opening_m, config)?;
+    let length_m = gripper.finger_length_m();
+    let default_tip_m = (profile.surface_m - config.insertion_fraction * length_m)
+        .max(profile.support_m + config.clearance_m);
+    let (fingertip_m, raised) = landing(&profile, gripper, &boxes, default_tip_m, config)?;
+    let approach = view.approach;
+    let tips = plane.centre + approach * (plane.first_top_m - fingertip_m);
+    let orientation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+        Matrix3::from_columns(&[plane.x_axis, plane.y_axis, approach]),
+    ));
+    Ok(ProjectedGrasp {
+        pose: Pose7::new(
+            tips.coords - approach * gripper.tip_z_m(),
+            orientation,
+            opening_m,
+        ),
+        width_m: plane.width_m,
+        surface_m: profile.surface_m,
+        support_m: profile.support_m,
+        fingertip_m,
+        insertion_m: profile.surface_m - fingertip_m,
+        raised,
+    })
+}
+
+/// Step 2: the first top height from the pixels inside the image rectangle, and the rays through
+/// the centre and the closing edges on the plane at that height.
+fn grasp_plane(rect: &Grasp5, view: &View<'_>) -> Step<GraspPlane> {
+    let (w, h) = view.size();
     let (sin, cos) = rect.angle_rad.sin_cos();
     let (dx, dy) = (cos, -sin);
     let half_open_px = (rect.opening_px / 2.0).max(1.0);
@@ -285,86 +387,105 @@ pub fn project(
             let across = -ox * dy + oy * dx;
             if along.abs() <= half_open_px
                 && across.abs() <= half_plate_px
-                && let Some(p) = point_at(x, y)
+                && let Some(p) = view.point_at(x, y)
             {
-                inside.push(height(&p));
+                inside.push(view.height(&p));
             }
         }
     }
-    let Some(first_top) = quantile(&mut inside, SURFACE_QUANTILE) else {
-        return reject(
+    let first_top_m = quantile(&mut inside, SURFACE_QUANTILE).ok_or_else(|| {
+        rejected(
             RejectionKind::NoDepth,
             format!(
                 "no depth reading inside the rectangle at ({:.1}, {:.1}) px",
                 rect.x_px, rect.y_px
             ),
-        );
-    };
+        )
+    })?;
     let ends = [-1.0, 0.0, 1.0].map(|s| {
         on_plane(
-            &camera,
-            &approach,
+            &view.camera,
+            &view.approach,
             rect.x_px + s * half_open_px * dx,
             rect.y_px + s * half_open_px * dy,
-            first_top,
+            first_top_m,
         )
     });
     let [Some(e0), Some(centre), Some(e1)] = ends else {
-        return reject(
+        return Err(rejected(
             RejectionKind::NoDepth,
             "the rectangle's rays do not meet the grasp plane in front of the camera".into(),
-        );
+        ));
     };
     let span = e1 - e0;
-    let span = span - approach * span.dot(&approach);
-    let Some(x_axis) = span.try_normalize(1e-9) else {
-        return reject(
+    let span = span - view.approach * span.dot(&view.approach);
+    let x_axis = span.try_normalize(1e-9).ok_or_else(|| {
+        rejected(
             RejectionKind::NoDepth,
             "the closing direction is parallel to the approach".into(),
-        );
-    };
-    let y_axis = approach.cross(&x_axis);
-    // 3. Opening.
-    let width_m = span.norm() * rect.opening_px.max(0.0) / (2.0 * half_open_px);
+        )
+    })?;
+    Ok(GraspPlane {
+        centre,
+        x_axis,
+        y_axis: view.approach.cross(&x_axis),
+        first_top_m,
+        width_m: span.norm() * rect.opening_px.max(0.0) / (2.0 * half_open_px),
+    })
+}
+
+/// Step 3: the opening for a rectangle `width_m` wide; `unreachable` when wider than the gripper
+/// opens.
+fn opening(width_m: f64, gripper: &GripperGeometry, config: &ProjectionConfig) -> Step<f64> {
     let needed_m = width_m + config.opening_margin_m;
     if needed_m > gripper.max_opening_m + 1e-9 {
-        return reject(
+        return Err(rejected(
             RejectionKind::Unreachable,
             format!(
                 "the rectangle is {width_m:.3} m wide; with the {:.3} m margin the grasp needs {needed_m:.3} m, more than the gripper's widest opening ({:.3} m)",
                 config.opening_margin_m, gripper.max_opening_m
             ),
-        );
+        ));
     }
-    let opening_m = needed_m.max(gripper.min_opening_m);
-    // 4. The depth profile in the gripper's footprint.
-    let boxes = gripper.boxes_at(opening_m);
-    let reach_u = boxes
-        .iter()
-        .map(|(_, b)| b.min_m[0].abs().max(b.max_m[0].abs()))
-        .fold(0.0, f64::max)
-        + config.surround_m;
-    let reach_v = boxes
-        .iter()
-        .map(|(_, b)| b.min_m[1].abs().max(b.max_m[1].abs()))
-        .fold(0.0, f64::max)
-        + config.surround_m;
+    Ok(needed_m.max(gripper.min_opening_m))
+}
+
+/// Step 4: the depth points in the gripper's footprint (its boxes grown by `surround_m`), the
+/// nearest surface between the jaws and the support.
+fn depth_profile(
+    view: &View<'_>,
+    plane: &GraspPlane,
+    gripper: &GripperGeometry,
+    boxes: &[(String, ToolBox)],
+    opening_m: f64,
+    config: &ProjectionConfig,
+) -> Step<Profile> {
+    let reach = |axis: usize| {
+        boxes
+            .iter()
+            .map(|(_, b)| b.min_m[axis].abs().max(b.max_m[axis].abs()))
+            .fold(0.0, f64::max)
+            + config.surround_m
+    };
+    let (reach_u, reach_v) = (reach(0), reach(1));
     // The footprint's corners from 0.5 m below to 0.3 m above the grasp plane.
     let mut corners = Vec::new();
     for su in [-1.0, 1.0] {
         for sv in [-1.0, 1.0] {
             for dh in [-0.5, 0.3] {
-                corners
-                    .push(centre + x_axis * su * reach_u + y_axis * sv * reach_v - approach * dh);
+                corners.push(
+                    plane.centre + plane.x_axis * su * reach_u + plane.y_axis * sv * reach_v
+                        - view.approach * dh,
+                );
             }
         }
     }
-    let points = footprint_points(&camera, (w, h), &point_at, &corners, |p| {
-        let r = p - centre;
+    let points = footprint_points(view, &corners, |p| {
+        let r = p - plane.centre;
         let local = Local {
-            u: r.dot(&x_axis),
-            v: r.dot(&y_axis),
-            h: height(&p),
+            u: r.dot(&plane.x_axis),
+            v: r.dot(&plane.y_axis),
+            h: view.height(&p),
             world: p,
         };
         (local.u.abs() <= reach_u && local.v.abs() <= reach_v).then_some(local)
@@ -378,32 +499,45 @@ pub fn project(
         .filter(|p| p.u.abs() <= opening_m / 2.0 && p.v >= pad_v.0 && p.v <= pad_v.1)
         .map(|p| p.h)
         .collect();
-    let Some(surface_m) = quantile(&mut between, SURFACE_QUANTILE) else {
-        return reject(
+    let surface_m = quantile(&mut between, SURFACE_QUANTILE).ok_or_else(|| {
+        rejected(
             RejectionKind::NoDepth,
             "no depth reading between the jaws".into(),
-        );
-    };
+        )
+    })?;
     let mut all: Vec<f64> = points.iter().map(|p| p.h).collect();
     let support_m = quantile(&mut all, SUPPORT_QUANTILE).unwrap_or(surface_m);
-    // 5. Grasp height.
-    let length_m = gripper.finger_length_m();
-    let default_tip =
-        (surface_m - config.insertion_fraction * length_m).max(support_m + config.clearance_m);
-    // 6. Landing check: the lowest fingertip height at which every box is clear.
+    Ok(Profile {
+        points,
+        surface_m,
+        support_m,
+    })
+}
+
+/// Step 6: the fingertip height (the default, or raised until every box is clear) and whether it
+/// was raised; `jaws_blocked` when clearing needs less than the least insertion.
+fn landing(
+    profile: &Profile,
+    gripper: &GripperGeometry,
+    boxes: &[(String, ToolBox)],
+    default_tip_m: f64,
+    config: &ProjectionConfig,
+) -> Step<(f64, bool)> {
     let tip_z = gripper.tip_z_m();
-    let mut needed: Option<(f64, &str, Point3<f64>)> = None;
     let grow = config.footprint_margin_m;
-    for (name, b) in &boxes {
+    // The lowest fingertip height at which every box is clear, the box that sets it and the
+    // point it would land on.
+    let mut needed: Option<(f64, &str, Point3<f64>)> = None;
+    for (name, b) in boxes {
         // The box's lowest point (largest tool Z) is this far above the fingertips.
         let above_tips = tip_z - b.max_m[2];
-        for p in &points {
+        for p in &profile.points {
             if p.u >= b.min_m[0] - grow
                 && p.u <= b.max_m[0] + grow
                 && p.v >= b.min_m[1] - grow
                 && p.v <= b.max_m[1] + grow
             {
-                let gap = if p.h <= support_m + config.clearance_m {
+                let gap = if p.h <= profile.support_m + config.clearance_m {
                     config.clearance_m
                 } else {
                     config.object_clearance_m
@@ -415,59 +549,45 @@ pub fn project(
             }
         }
     }
-    let (fingertip_m, raised) = match needed {
+    match needed {
         // A tenth of a millimetre of slack: depth is f32, so a flat table's points scatter by
         // micrometres about its height.
-        Some((tip, _, _)) if tip <= default_tip + 1e-4 => (default_tip, false),
-        None => (default_tip, false),
+        Some((tip, _, _)) if tip <= default_tip_m + 1e-4 => Ok((default_tip_m, false)),
+        None => Ok((default_tip_m, false)),
         Some((tip, name, at)) => {
-            let least = config.min_insertion_fraction * length_m;
+            let surface_m = profile.surface_m;
+            let least = config.min_insertion_fraction * gripper.finger_length_m();
             if surface_m - tip + 1e-12 >= least {
-                (tip, true)
-            } else {
-                let part = if name == "palm" {
-                    "the palm".to_string()
-                } else {
-                    format!("finger `{name}`")
-                };
-                return reject(
-                    RejectionKind::JawsBlocked,
-                    format!(
-                        "{part} would land on a surface at ({:.3}, {:.3}, {:.3}) m: clearing it puts the fingertips at {tip:.3} m, {:.3} m below the nearest surface between the jaws ({surface_m:.3} m), less than the least insertion ({least:.3} m)",
-                        at.x,
-                        at.y,
-                        at.z,
-                        surface_m - tip
-                    ),
-                );
+                return Ok((tip, true));
             }
+            let part = if name == "palm" {
+                "the palm".to_string()
+            } else {
+                format!("finger `{name}`")
+            };
+            Err(rejected(
+                RejectionKind::JawsBlocked,
+                format!(
+                    "{part} would land on a surface at ({:.3}, {:.3}, {:.3}) m: clearing it puts the fingertips at {tip:.3} m, {:.3} m below the nearest surface between the jaws ({surface_m:.3} m), less than the least insertion ({least:.3} m)",
+                    at.x,
+                    at.y,
+                    at.z,
+                    surface_m - tip
+                ),
+            ))
         }
-    };
-    let tips = centre + approach * (first_top - fingertip_m);
-    let orientation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
-        Matrix3::from_columns(&[x_axis, y_axis, approach]),
-    ));
-    Ok(Projection::Grasp(ProjectedGrasp {
-        pose: Pose7::new(tips.coords - approach * tip_z, orientation, opening_m),
-        width_m,
-        surface_m,
-        support_m,
-        fingertip_m,
-        insertion_m: surface_m - fingertip_m,
-        raised,
-    }))
+    }
 }
 
 /// The depth points `keep` accepts, read from the part of the image where the footprint
 /// (`corners`, world points) can appear: the bounding box of the corners' pixels (the whole image
 /// when one is behind the camera).
 fn footprint_points(
-    camera: &Camera,
-    (w, h): (i64, i64),
-    point_at: &dyn Fn(i64, i64) -> Option<Point3<f64>>,
+    view: &View<'_>,
     corners: &[Point3<f64>],
     keep: impl Fn(Point3<f64>) -> Option<Local>,
 ) -> Vec<Local> {
+    let (w, h) = view.size();
     let mut bounds = Some((
         f64::INFINITY,
         f64::INFINITY,
@@ -475,7 +595,7 @@ fn footprint_points(
         f64::NEG_INFINITY,
     ));
     for c in corners {
-        match (bounds, camera.project_world(c)) {
+        match (bounds, view.camera.project_world(c)) {
             (Some((x0, y0, x1, y1)), Some((u, v))) if u.is_finite() && v.is_finite() => {
                 bounds = Some((x0.min(u), y0.min(v), x1.max(u), y1.max(v)));
             }
@@ -494,7 +614,7 @@ fn footprint_points(
     let mut out = Vec::new();
     for y in y0..=y1 {
         for x in x0..=x1 {
-            if let Some(p) = point_at(x, y)
+            if let Some(p) = view.point_at(x, y)
                 && let Some(l) = keep(p)
             {
                 out.push(l);
