@@ -17,6 +17,6 @@ pub use report::{GraspTrialReport, Recorder};
 pub use shapes::{ObjectShape, PATCH_CELL_M, SHELL_DEPTH_M, decompose, decomposed_mesh};
 pub use snapshot::{GRIPPER_COLOUR, ROUND_SEGMENTS, tessellate};
 pub use trial::{
-    ContactReport, ObjectSample, TOUCH_DISTANCE_M, Trial, TrialResult, TrialSample, classify,
+    ContactReport, ObjectSample, Phase, TOUCH_DISTANCE_M, Trial, TrialResult, TrialSample, classify,
 };
 pub use world::{ObjectBody, SimWorld, pose_of};

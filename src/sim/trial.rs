@@ -26,6 +26,38 @@ use nalgebra::{Isometry3, Translation3, Vector3};
 use rapier3d::prelude::ColliderHandle;
 use serde::Serialize;
 
+/// A phase of the trial protocol.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Phase {
+    /// Moving in from the pre-grasp pose, fingers open.
+    Approach,
+    /// Closing the fingers.
+    Close,
+    /// Raising the palm.
+    Lift,
+    /// Holding at the top.
+    Hold,
+}
+
+impl Phase {
+    /// The lowercase name, as in recordings.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Phase::Approach => "approach",
+            Phase::Close => "close",
+            Phase::Lift => "lift",
+            Phase::Hold => "hold",
+        }
+    }
+}
+
+impl std::fmt::Display for Phase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// What a trial measured.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TrialResult {
@@ -57,8 +89,8 @@ pub struct TrialResult {
 /// One contact between a part of the gripper and something in the scene.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ContactReport {
-    /// The protocol phase (`approach`, `close`, `lift`, `hold`).
-    pub phase: &'static str,
+    /// The protocol phase.
+    pub phase: Phase,
     /// Simulated time, s.
     pub t_s: f64,
     /// The gripper's URDF link that touched.
@@ -96,7 +128,7 @@ pub struct TrialSample {
     /// Simulated time, s.
     pub t_s: f64,
     /// The protocol phase.
-    pub phase: &'static str,
+    pub phase: Phase,
     /// The tool frame (7-D pose with the current opening), world.
     pub tool: Pose7,
     /// Every object's pose.
@@ -142,6 +174,8 @@ struct Run<'a, 'r> {
     bodies: GripperBodies,
     model: &'a GripperModel,
     config: &'a crate::scene::TrialConfig,
+    /// The object's settled height, m.
+    start_z: f64,
     steps: usize,
     record: Option<&'r mut dyn FnMut(TrialSample)>,
     record_every: usize,
@@ -184,7 +218,7 @@ fn contact_point(world: &SimWorld, a: ColliderHandle, b: ColliderHandle) -> Opti
 }
 
 impl Run<'_, '_> {
-    fn step(&mut self, phase: &'static str) -> bool {
+    fn step(&mut self, phase: Phase) -> bool {
         self.world.step();
         self.steps += 1;
         if self.steps.is_multiple_of(self.record_every)
@@ -256,7 +290,7 @@ impl Run<'_, '_> {
     fn first_contact(
         &self,
         gripper: &[ColliderHandle],
-        phase: &'static str,
+        phase: Phase,
         before_target_m: Option<f64>,
     ) -> Option<ContactReport> {
         let mut others: Vec<(ColliderHandle, &str)> = self
@@ -311,11 +345,21 @@ impl Run<'_, '_> {
         }
     }
 
-    fn rise(&self, start_z: f64) -> f64 {
-        self.world.object_pose(0).translation.vector.z - start_z
+    /// How far the object has risen from its settled height, m.
+    fn rise(&self) -> f64 {
+        self.world.object_pose(0).translation.vector.z - self.start_z
     }
 
-    fn unstable(&self, phase: &str) -> TrialResult {
+    /// One step; a runaway simulation ends the trial (`physics_unstable`).
+    fn step_or_end(&mut self, phase: Phase) -> Ended<()> {
+        if self.step(phase) {
+            Ok(())
+        } else {
+            Err(Box::new(self.unstable(phase)))
+        }
+    }
+
+    fn unstable(&self, phase: Phase) -> TrialResult {
         let reason = format!(
             "the simulation became unstable during the {phase} at t = {:.3} s (a non-finite pose, or an object faster than {} m/s)",
             self.world.time_s, self.config.runaway_speed_m_s
@@ -349,9 +393,7 @@ impl<'a> Trial<'a> {
         let mut world = SimWorld::build(self.scene)?;
         world.run_for(config.settle_s);
         let settle_steps = (config.settle_s / config.dt_s).round() as usize;
-        let start = world.object_pose(0);
-        let dt = config.dt_s;
-        let unreachable = grasp.opening_m > model.max_opening_m() + 1e-9;
+        let start_z = world.object_pose(0).translation.vector.z;
         let tool_from_palm = model.palm_from_tool.inverse();
         let grasp_palm = grasp.world_from_tool() * tool_from_palm;
         let pre_palm = grasp
@@ -366,18 +408,55 @@ impl<'a> Trial<'a> {
             bodies,
             model,
             config,
+            start_z,
             steps: settle_steps,
             record,
-            record_every: ((1.0 / 60.0) / dt).round().max(1.0) as usize,
+            record_every: ((1.0 / 60.0) / config.dt_s).round().max(1.0) as usize,
             peak_grip_n: 0.0,
         };
-        if unreachable {
+        Ok(run
+            .protocol(grasp, &pre_palm, &grasp_palm)
+            .unwrap_or_else(|ended| *ended))
+    }
+}
+
+/// A phase's way to end the trial early, with its result.
+type Ended<T> = std::result::Result<T, Box<TrialResult>>;
+
+/// What closing left.
+struct Closed {
+    /// The fingertip opening when closing ended, m.
+    opening_m: f64,
+    /// Fingers on the object then.
+    fingers: usize,
+    /// The first contact of a finger with anything while closing.
+    first_contact: Option<ContactReport>,
+    /// The object's pose in the palm frame then.
+    palm_from_object: Isometry3<f64>,
+}
+
+/// When the object first had fewer than two fingers on it.
+struct Lost {
+    phase: Phase,
+    t_s: f64,
+    rise_m: f64,
+}
+
+impl Run<'_, '_> {
+    /// The phases in order, each of which may end the trial.
+    fn protocol(
+        &mut self,
+        grasp: &Pose7,
+        pre_palm: &Isometry3<f64>,
+        grasp_palm: &Isometry3<f64>,
+    ) -> Ended<TrialResult> {
+        let max_opening_m = self.model.max_opening_m();
+        if grasp.opening_m > max_opening_m + 1e-9 {
             let reason = format!(
-                "the grasp opens to {:.3} m, wider than the gripper's widest opening ({:.3} m)",
+                "the grasp opens to {:.3} m, wider than the gripper's widest opening ({max_opening_m:.3} m)",
                 grasp.opening_m,
-                model.max_opening_m()
             );
-            return Ok(run.result(
+            return Ok(self.result(
                 OutcomeKind::Unreachable,
                 0.0,
                 0.0,
@@ -386,59 +465,74 @@ impl<'a> Trial<'a> {
                 reason,
             ));
         }
-        let start_z = start.translation.vector.z;
-        let object = run.world.objects[0].name.clone();
-        // Approach.
-        let approach_steps =
-            (config.approach_distance_m / (config.approach_speed_m_s * dt)).ceil() as usize;
+        self.approach(grasp, pre_palm, grasp_palm)?;
+        let closed = self.close(grasp_palm)?;
+        let lost = self.lift_and_hold(grasp_palm)?;
+        Ok(self.verdict(closed, lost))
+    }
+
+    /// Approach at constant speed from the pre-grasp pose, fingers open; the first contact of any
+    /// gripper collider ends the trial.
+    fn approach(
+        &mut self,
+        grasp: &Pose7,
+        pre_palm: &Isometry3<f64>,
+        grasp_palm: &Isometry3<f64>,
+    ) -> Ended<()> {
+        let config = self.config;
+        let steps = (config.approach_distance_m / (config.approach_speed_m_s * config.dt_s))
+            .ceil()
+            .max(1.0) as usize;
         let approach_dir = grasp.approach_world();
-        for k in 1..=approach_steps.max(1) {
-            let t = k as f64 / approach_steps.max(1) as f64;
-            let target = pre_palm.lerp_slerp(&grasp_palm, t);
-            run.bodies.set_finger_velocity(&mut run.world, [0.0, 0.0]);
-            run.bodies.drive_palm(&mut run.world, &target);
-            if !run.step("approach") {
-                return Ok(run.unstable("approach"));
-            }
-            let tool = run.bodies.palm_pose(&run.world) * model.palm_from_tool;
+        for k in 1..=steps {
+            let target = pre_palm.lerp_slerp(grasp_palm, k as f64 / steps as f64);
+            self.bodies.set_finger_velocity(&mut self.world, [0.0, 0.0]);
+            self.bodies.drive_palm(&mut self.world, &target);
+            self.step_or_end(Phase::Approach)?;
+            let tool = self.bodies.palm_pose(&self.world) * self.model.palm_from_tool;
             let before = (grasp.position_m - tool.translation.vector).dot(&approach_dir);
             if let Some(contact) =
-                run.first_contact(&run.bodies.colliders, "approach", Some(before))
+                self.first_contact(&self.bodies.colliders, Phase::Approach, Some(before))
             {
-                let opening = run.model.opening_at(run.bodies.joint_positions(&run.world));
+                let opening = self
+                    .model
+                    .opening_at(self.bodies.joint_positions(&self.world));
                 let reason = contact.describe();
-                return Ok(run.result(
+                return Err(Box::new(self.result(
                     OutcomeKind::CollisionOnApproach,
-                    run.rise(start_z),
+                    self.rise(),
                     0.0,
                     opening,
                     Some(contact),
                     reason,
-                ));
+                )));
             }
         }
-        // Close under the force limit, until both fingers press on the object and stop, or time runs out.
-        let close_steps = (config.close_time_s / dt).ceil() as usize;
-        let closing = run.closing_velocity();
+        Ok(())
+    }
+
+    /// Close under the force limit, until both fingers press on the object and stop, or time
+    /// runs out; closing on nothing ends the trial (`missed`).
+    fn close(&mut self, grasp_palm: &Isometry3<f64>) -> Ended<Closed> {
+        let steps = (self.config.close_time_s / self.config.dt_s).ceil() as usize;
+        let closing = self.closing_velocity();
         let mut still = 0;
-        let mut last_q = run.bodies.joint_positions(&run.world);
-        let fingers: Vec<ColliderHandle> = run.bodies.finger_colliders.concat();
+        let mut last_q = self.bodies.joint_positions(&self.world);
+        let fingers: Vec<ColliderHandle> = self.bodies.finger_colliders.concat();
         let mut first_contact = None;
-        for _ in 0..close_steps {
-            run.bodies.set_finger_velocity(&mut run.world, closing);
-            run.bodies.drive_palm(&mut run.world, &grasp_palm);
-            if !run.step("close") {
-                return Ok(run.unstable("close"));
-            }
+        for _ in 0..steps {
+            self.bodies.set_finger_velocity(&mut self.world, closing);
+            self.bodies.drive_palm(&mut self.world, grasp_palm);
+            self.step_or_end(Phase::Close)?;
             if first_contact.is_none() {
-                first_contact = run.first_contact(&fingers, "close", None);
+                first_contact = self.first_contact(&fingers, Phase::Close, None);
             }
-            let (force, fingers) = run.grip();
-            run.peak_grip_n = run.peak_grip_n.max(force);
-            let q = run.bodies.joint_positions(&run.world);
+            let (force, on_object) = self.grip();
+            self.peak_grip_n = self.peak_grip_n.max(force);
+            let q = self.bodies.joint_positions(&self.world);
             let moved = (q[0] - last_q[0]).abs().max((q[1] - last_q[1]).abs());
             last_q = q;
-            still = if fingers == 2 && moved < 1e-5 {
+            still = if on_object == 2 && moved < 1e-5 {
                 still + 1
             } else {
                 0
@@ -447,61 +541,87 @@ impl<'a> Trial<'a> {
                 break;
             }
         }
-        let closed_opening = model.opening_at(run.bodies.joint_positions(&run.world));
-        let fingers_closed = run.grip().1;
-        if fingers_closed == 0 {
+        let opening_m = self
+            .model
+            .opening_at(self.bodies.joint_positions(&self.world));
+        let on_object = self.grip().1;
+        if on_object == 0 {
+            let object = &self.world.objects[0].name;
             let mut reason =
-                format!("the fingers closed to {closed_opening:.3} m without touching `{object}`");
+                format!("the fingers closed to {opening_m:.3} m without touching `{object}`");
             if let Some(c) = &first_contact {
                 reason.push_str(&format!(" ({})", c.describe()));
             }
-            return Ok(run.result(
+            return Err(Box::new(self.result(
                 OutcomeKind::Missed,
-                run.rise(start_z),
+                self.rise(),
                 0.0,
-                closed_opening,
+                opening_m,
                 first_contact,
                 reason,
-            ));
+            )));
         }
-        let palm_from_object_closed =
-            run.bodies.palm_pose(&run.world).inverse() * run.world.object_pose(0);
-        // Lift, then hold, fingers still squeezing.
-        // A smoothstep profile, s = 3t^2 - 2t^3 over T = 1.5 h / v: the peak speed is the lift speed
-        // and the acceleration stays within 6 h / T^2 (0.83 m/s^2 at the defaults).
+        Ok(Closed {
+            opening_m,
+            fingers: on_object,
+            first_contact,
+            palm_from_object: self.bodies.palm_pose(&self.world).inverse()
+                * self.world.object_pose(0),
+        })
+    }
+
+    /// Lift, then hold, fingers still squeezing; returns when the object first lost a finger.
+    /// The lift follows a smoothstep, s = 3t^2 - 2t^3 over T = 1.5 h / v: the peak speed is the
+    /// lift speed and the acceleration stays within 6 h / T^2 (0.83 m/s^2 at the defaults).
+    fn lift_and_hold(&mut self, grasp_palm: &Isometry3<f64>) -> Ended<Option<Lost>> {
+        let config = self.config;
         let lift_steps =
-            (1.5 * config.lift_height_m / (config.lift_speed_m_s * dt)).ceil() as usize;
+            (1.5 * config.lift_height_m / (config.lift_speed_m_s * config.dt_s)).ceil() as usize;
         let top = Isometry3::from_parts(
             Translation3::from(grasp_palm.translation.vector + Vector3::z() * config.lift_height_m),
             grasp_palm.rotation,
         );
-        let hold_steps = (config.hold_s / dt).round() as usize;
-        // When the object first had fewer than two fingers on it: (phase, time, rise).
-        let mut lost: Option<(&'static str, f64, f64)> = None;
+        let hold_steps = (config.hold_s / config.dt_s).round() as usize;
+        let closing = self.closing_velocity();
+        let mut lost = None;
         for k in 1..=lift_steps + hold_steps {
             let t = (k as f64 / lift_steps.max(1) as f64).min(1.0);
             let target = grasp_palm.lerp_slerp(&top, t * t * (3.0 - 2.0 * t));
-            run.bodies.set_finger_velocity(&mut run.world, closing);
-            run.bodies.drive_palm(&mut run.world, &target);
-            let phase = if k <= lift_steps { "lift" } else { "hold" };
-            if !run.step(phase) {
-                return Ok(run.unstable(phase));
-            }
-            let (force, fingers) = run.grip();
-            run.peak_grip_n = run.peak_grip_n.max(force);
+            self.bodies.set_finger_velocity(&mut self.world, closing);
+            self.bodies.drive_palm(&mut self.world, &target);
+            let phase = if k <= lift_steps {
+                Phase::Lift
+            } else {
+                Phase::Hold
+            };
+            self.step_or_end(phase)?;
+            let (force, fingers) = self.grip();
+            self.peak_grip_n = self.peak_grip_n.max(force);
             if fingers < 2 && lost.is_none() {
-                lost = Some((phase, run.world.time_s, run.rise(start_z)));
+                lost = Some(Lost {
+                    phase,
+                    t_s: self.world.time_s,
+                    rise_m: self.rise(),
+                });
             }
         }
-        let end = run.world.object_pose(0);
-        let rise = end.translation.vector.z - start.translation.vector.z;
-        let palm_from_object_end = run.bodies.palm_pose(&run.world).inverse() * end;
+        Ok(lost)
+    }
+
+    /// The outcome at the end of the hold (see [`classify`]) and why, in words.
+    fn verdict(&self, closed: Closed, lost: Option<Lost>) -> TrialResult {
+        let config = self.config;
+        let object = &self.world.objects[0].name;
+        let end = self.world.object_pose(0);
+        let rise = self.rise();
+        let palm_from_object_end = self.bodies.palm_pose(&self.world).inverse() * end;
         let slip = (palm_from_object_end.translation.vector
-            - palm_from_object_closed.translation.vector)
+            - closed.palm_from_object.translation.vector)
             .norm();
-        let (final_grip, held_by) = run.grip();
+        let (final_grip, held_by) = self.grip();
         let outcome = classify(config, rise, slip, held_by);
         let needed = config.success_lift_fraction * config.lift_height_m;
+        let closed_opening = closed.opening_m;
         let reason = match outcome {
             OutcomeKind::Success => format!(
                 "`{object}` rose {rise:.3} m (at least {needed:.3} m needed) and both fingers held it to the end ({final_grip:.1} N)"
@@ -510,18 +630,25 @@ impl<'a> Trial<'a> {
                 "both fingers still touch `{object}`, but it moved {slip:.3} m in the hand (more than {:.3} m) and rose only {rise:.3} m of the {needed:.3} m needed",
                 config.slip_threshold_m
             ),
-            _ if fingers_closed < 2 => format!(
+            _ if closed.fingers < 2 => format!(
                 "only one finger reached `{object}` when closing ended (at {closed_opening:.3} m), and it was not held: it rose {rise:.3} m"
             ),
             _ => match lost {
-                Some((phase, t, up)) => format!(
-                    "`{object}` left the fingers during the {phase} at t = {t:.3} s, {up:.3} m up; it ended {rise:.3} m up"
+                Some(Lost { phase, t_s, rise_m }) => format!(
+                    "`{object}` left the fingers during the {phase} at t = {t_s:.3} s, {rise_m:.3} m up; it ended {rise:.3} m up"
                 ),
                 None => format!(
                     "`{object}` stayed between the fingers but rose only {rise:.3} m of the {needed:.3} m needed"
                 ),
             },
         };
-        Ok(run.result(outcome, rise, slip, closed_opening, first_contact, reason))
+        self.result(
+            outcome,
+            rise,
+            slip,
+            closed_opening,
+            closed.first_contact,
+            reason,
+        )
     }
 }

@@ -318,7 +318,7 @@ fn collision_reports_name_the_touched_body() {
         assert_eq!(r.outcome, OutcomeKind::CollisionOnApproach, "{file} {name}");
         let contact = r.first_contact.as_ref().expect("a collision has a contact");
         assert_eq!(contact.touched, body, "{file} {name}: {}", r.reason);
-        assert_eq!(contact.phase, "approach");
+        assert_eq!(contact.phase, simgrasp::sim::Phase::Approach);
         assert!(contact.point_m.iter().all(|v| v.is_finite()), "{contact:?}");
         assert!(r.reason.contains(&format!("`{body}`")), "{}", r.reason);
         // The fingertips were still short of their target.
