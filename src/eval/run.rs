@@ -8,7 +8,7 @@
 
 use super::report::{Report, fold_reports, mean_std};
 use super::score::{ImageScore, score_image};
-use crate::cornell::{Dataset, Entry, SplitKind, write_rectangles};
+use crate::cornell::{Dataset, Entry, Folds, SplitKind, write_rectangles};
 use crate::error::{Error, Result};
 use crate::fsutil::{create_dir_all, write_png};
 use crate::grasp::Grasp5;
@@ -190,7 +190,68 @@ pub fn cornell_eval(
         PredictionSource::Files { .. } => None,
         _ => config.out_dir.as_deref(),
     };
-    // (entry index, predictions, predictor seconds) for every scored image, in id order.
+    let scored = predictions(source, entries, &folds, out_dir, on_image)?;
+    let scores: Vec<ImageScore> = scored
+        .iter()
+        .map(|(i, grasps, _)| {
+            let entry = &entries[*i];
+            score_image(
+                &entry.name,
+                folds.fold_of[*i],
+                grasps,
+                &entry.positives,
+                config.top_k,
+            )
+        })
+        .collect();
+    if let Some(dir) = &config.out_dir {
+        write_overlays(dir, entries, &scored, &scores, config)?;
+    }
+    let fold_list = fold_reports(&scores, folds.count);
+    let fold_accuracies: Vec<f64> = fold_list.iter().filter_map(|f| f.accuracy).collect();
+    let spread = mean_std(&fold_accuracies);
+    let hits = scores.iter().filter(|s| s.hit).count();
+    let predictor_seconds: f64 = scored.iter().map(|(_, _, s)| s).sum();
+    let fps = (predictor_seconds > 0.0).then(|| scored.len() as f64 / predictor_seconds);
+    let (predictor, fps) = match source {
+        PredictionSource::Predictor(p) => (p.name().to_string(), fps),
+        PredictionSource::PerFold { label, .. } => (label.clone(), fps),
+        PredictionSource::Files { label, .. } => (label.clone(), None),
+    };
+    Ok(Report {
+        predictor,
+        dataset: dataset.root().display().to_string(),
+        split: config.split,
+        object_grouping: folds.grouping,
+        fold_count: folds.count,
+        seed: config.seed,
+        top_k: config.top_k,
+        labels: dataset.label_counts(),
+        accuracy: (!scores.is_empty()).then(|| hits as f64 / scores.len() as f64),
+        images_scored: scores.len(),
+        hits,
+        images_without_prediction: scores.iter().filter(|s| s.predictions == 0).count(),
+        folds: fold_list,
+        fold_accuracy_mean: spread.map(|(m, _)| m),
+        fold_accuracy_std: spread.map(|(_, s)| s),
+        fps,
+        wall_s: start.elapsed().as_secs_f64(),
+        images: scores,
+    })
+}
+
+/// (entry index, predictions, predictor seconds) for every scored image, in id order.
+type Scored = Vec<(usize, Vec<Grasp5>, f64)>;
+
+/// Runs the predictor(s) of `source` over the images they are for (every image, or each fold's
+/// images with that fold's predictor), or reads the given predictions.
+fn predictions(
+    source: &PredictionSource<'_>,
+    entries: &[Entry],
+    folds: &Folds,
+    out_dir: Option<&Path>,
+    on_image: &(dyn Fn() + Sync),
+) -> Result<Scored> {
     let mut scored: Vec<(usize, Vec<Grasp5>, f64)> = Vec::new();
     match source {
         PredictionSource::Predictor(p) => {
@@ -232,70 +293,36 @@ pub fn cornell_eval(
             }
         }
     }
-    let scores: Vec<ImageScore> = scored
-        .iter()
-        .map(|(i, grasps, _)| {
-            let entry = &entries[*i];
-            score_image(
-                &entry.name,
-                folds.fold_of[*i],
-                grasps,
-                &entry.positives,
-                config.top_k,
-            )
-        })
-        .collect();
-    if let Some(dir) = &config.out_dir {
-        let mut pictures = Vec::new();
-        for j in pick_overlays(&scores, config.overlays) {
-            let (i, grasps, _) = &scored[j];
-            let entry = &entries[*i];
-            let rgb = Dataset::load_rgb(entry)?;
-            let picture = overlay(
-                &rgb,
-                &entry.positives,
-                &entry.negatives,
-                grasps,
-                config.top_k,
-            );
-            write_png(&dir.join(format!("{}overlay.png", entry.name)), &picture)?;
-            pictures.push(picture);
-        }
-        if let Some(sheet) = contact_sheet(&pictures, 3, 320) {
-            write_png(&dir.join("overlays.png"), &sheet)?;
-        }
+    Ok(scored)
+}
+
+/// Writes the overlays `pick_overlays` chooses, one PNG per image, and their contact sheet.
+fn write_overlays(
+    dir: &Path,
+    entries: &[Entry],
+    scored: &Scored,
+    scores: &[ImageScore],
+    config: &CornellEvalConfig,
+) -> Result<()> {
+    let mut pictures = Vec::new();
+    for j in pick_overlays(&scores, config.overlays) {
+        let (i, grasps, _) = &scored[j];
+        let entry = &entries[*i];
+        let rgb = Dataset::load_rgb(entry)?;
+        let picture = overlay(
+            &rgb,
+            &entry.positives,
+            &entry.negatives,
+            grasps,
+            config.top_k,
+        );
+        write_png(&dir.join(format!("{}overlay.png", entry.name)), &picture)?;
+        pictures.push(picture);
     }
-    let fold_list = fold_reports(&scores, folds.count);
-    let fold_accuracies: Vec<f64> = fold_list.iter().filter_map(|f| f.accuracy).collect();
-    let spread = mean_std(&fold_accuracies);
-    let hits = scores.iter().filter(|s| s.hit).count();
-    let predictor_seconds: f64 = scored.iter().map(|(_, _, s)| s).sum();
-    let fps = (predictor_seconds > 0.0).then(|| scored.len() as f64 / predictor_seconds);
-    let (predictor, fps) = match source {
-        PredictionSource::Predictor(p) => (p.name().to_string(), fps),
-        PredictionSource::PerFold { label, .. } => (label.clone(), fps),
-        PredictionSource::Files { label, .. } => (label.clone(), None),
-    };
-    Ok(Report {
-        predictor,
-        dataset: dataset.root().display().to_string(),
-        split: config.split,
-        object_grouping: folds.grouping,
-        fold_count: folds.count,
-        seed: config.seed,
-        top_k: config.top_k,
-        labels: dataset.label_counts(),
-        accuracy: (!scores.is_empty()).then(|| hits as f64 / scores.len() as f64),
-        images_scored: scores.len(),
-        hits,
-        images_without_prediction: scores.iter().filter(|s| s.predictions == 0).count(),
-        folds: fold_list,
-        fold_accuracy_mean: spread.map(|(m, _)| m),
-        fold_accuracy_std: spread.map(|(_, s)| s),
-        fps,
-        wall_s: start.elapsed().as_secs_f64(),
-        images: scores,
-    })
+    if let Some(sheet) = contact_sheet(&pictures, 3, 320) {
+        write_png(&dir.join("overlays.png"), &sheet)?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
