@@ -305,7 +305,7 @@ fn write_overlays(
     config: &CornellEvalConfig,
 ) -> Result<()> {
     let mut pictures = Vec::new();
-    for j in pick_overlays(&scores, config.overlays) {
+    for j in pick_overlays(scores, config.overlays) {
         let (i, grasps, _) = &scored[j];
         let entry = &entries[*i];
         let rgb = Dataset::load_rgb(entry)?;
