@@ -443,31 +443,6 @@ impl AnalyticPredictor {
         let Some(blob) = blob else {
             return Ok(Vec::new());
         };
-        // Object pixels beside the rectangle where the two jaws come down (a handle, a neighbour).
-        let under_jaws = |g: &Grasp5, metres_per_px: f64| -> usize {
-            let (sin, cos) = g.angle_rad.sin_cos();
-            let (dx, dy) = (cos, -sin);
-            // From the rectangle's edge out past the jaw (its clearance and its thickness), and
-            // across the pad with the same clearance either side.
-            let inner = g.opening_px / 2.0 + 1.0;
-            let outer =
-                inner + (limits.clearance_per_side_m + limits.finger_thickness_m) / metres_per_px;
-            let half_pad = (limits.pad_width_m / 2.0 + limits.clearance_per_side_m) / metres_per_px;
-            let reach = outer.hypot(half_pad).ceil() as i64;
-            let (cx, cy) = (g.x_px.round() as i64, g.y_px.round() as i64);
-            let mut n = 0;
-            for y in (cy - reach).max(0)..=(cy + reach).min(h as i64 - 1) {
-                for x in (cx - reach).max(0)..=(cx + reach).min(w as i64 - 1) {
-                    let (ox, oy) = (x as f64 - g.x_px, y as f64 - g.y_px);
-                    let along = (ox * dx + oy * dy).abs();
-                    let across = (-ox * dy + oy * dx).abs();
-                    if along >= inner && along <= outer && across <= half_pad {
-                        n += usize::from(mask[y as usize * w + x as usize]);
-                    }
-                }
-            }
-            n
-        };
         let mut inside = vec![false; w * h];
         for &(x, y) in &blob.pixels {
             inside[y as usize * w + x as usize] = true;
@@ -511,26 +486,12 @@ impl AnalyticPredictor {
                 // differ from this one by a fraction of a per cent.
                 let opening = width_px.min((limits.widest_m - 0.001) / metres_per_px);
                 let g = Grasp5::new(centre.0, centre.1, angle(dir), opening, plate);
-                fitting.push((under_jaws(&g, metres_per_px), g));
+                fitting.push((under_jaws(&mask, (w, h), &g, metres_per_px, limits), g));
                 continue;
             }
             too_wide.push(Grasp5::new(centre.0, centre.1, angle(dir), width_px, plate));
             // Walls and rims: runs of pixels within the rim band of the nearest surface.
-            let mut run: Option<(f64, f64)> = None;
-            let mut runs = Vec::new();
-            for &(t, d) in &samples {
-                if d <= near + c.rim_band_m {
-                    run = Some(match run {
-                        Some((a, b)) if t - b <= 2.0 => (a, t),
-                        Some(r) => {
-                            runs.push(r);
-                            (t, t)
-                        }
-                        None => (t, t),
-                    });
-                }
-            }
-            runs.extend(run);
+            let runs = rim_runs(&samples, near + c.rim_band_m);
             for (a, b) in runs {
                 let len_px = b - a + 1.0;
                 if len_px >= 2.0 && len_px * metres_per_px <= limits.widest_m {
@@ -583,6 +544,58 @@ impl Predictor for AnalyticPredictor {
             _ => self.predict(rgbd),
         }
     }
+}
+
+/// Object pixels of `mask` beside `g` where its two jaws come down (a handle, a neighbour): from
+/// the rectangle's edge out past the jaw (its clearance and its thickness), across the pad with
+/// the same clearance either side.
+fn under_jaws(
+    mask: &[bool],
+    (w, h): (usize, usize),
+    g: &Grasp5,
+    metres_per_px: f64,
+    limits: &GraspLimits,
+) -> usize {
+    let (sin, cos) = g.angle_rad.sin_cos();
+    let (dx, dy) = (cos, -sin);
+    let inner = g.opening_px / 2.0 + 1.0;
+    let outer = inner + (limits.clearance_per_side_m + limits.finger_thickness_m) / metres_per_px;
+    let half_pad = (limits.pad_width_m / 2.0 + limits.clearance_per_side_m) / metres_per_px;
+    let reach = outer.hypot(half_pad).ceil() as i64;
+    let (cx, cy) = (g.x_px.round() as i64, g.y_px.round() as i64);
+    let mut n = 0;
+    for y in (cy - reach).max(0)..=(cy + reach).min(h as i64 - 1) {
+        for x in (cx - reach).max(0)..=(cx + reach).min(w as i64 - 1) {
+            let (ox, oy) = (x as f64 - g.x_px, y as f64 - g.y_px);
+            let along = (ox * dx + oy * dy).abs();
+            let across = (-ox * dy + oy * dx).abs();
+            if along >= inner && along <= outer && across <= half_pad {
+                n += usize::from(mask[y as usize * w + x as usize]);
+            }
+        }
+    }
+    n
+}
+
+/// The runs (first, last position along the line) of `samples` (position, depth) nearer than
+/// `depth_limit_m`, gaps of up to 2 pixels bridged.
+fn rim_runs(samples: &[(f64, f64)], depth_limit_m: f64) -> Vec<(f64, f64)> {
+    let mut run: Option<(f64, f64)> = None;
+    let mut runs = Vec::new();
+    for &(t, d) in samples {
+        if d <= depth_limit_m {
+            run = Some(match run {
+                Some((a, b)) if t - b <= 2.0 => (a, t),
+                Some(r) => {
+                    runs.push(r);
+                    (t, t)
+                }
+                None => (t, t),
+            });
+        }
+    }
+    runs.extend(run);
+    runs
 }
 
 #[cfg(test)]

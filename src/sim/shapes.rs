@@ -80,105 +80,16 @@ fn find(parent: &mut [usize], mut i: usize) -> usize {
 /// The shell decomposition of a mesh (see the module docs).
 pub fn decompose(mesh: &TriangleMesh) -> ObjectShape {
     let (vertices, triangles) = mesh_arrays(mesh);
-    let f64v = |i: u32| {
-        let v = mesh.vertices[i as usize];
-        nalgebra::Vector3::new(v[0], v[1], v[2])
-    };
+    let signed_volume = signed_volume_m3(mesh);
     // Outward normals need the winding: a negative signed volume means inward-wound faces.
-    let signed_volume: f64 = mesh
-        .triangles
-        .iter()
-        .map(|t| f64v(t[0]).dot(&f64v(t[1]).cross(&f64v(t[2]))) / 6.0)
-        .sum();
     let outward = if signed_volume < 0.0 { -1.0 } else { 1.0 };
-    let caster = TriMesh::new(vertices.clone(), triangles.clone()).ok();
-    // Vertices merged by position, so patches connect across duplicated seam vertices.
-    let mut merged: HashMap<[i64; 3], usize> = HashMap::new();
-    let vertex_id: Vec<usize> = mesh
-        .vertices
-        .iter()
-        .map(|v| {
-            let key = v.map(|c| (c * 1e7).round() as i64);
-            let next = merged.len();
-            *merged.entry(key).or_insert(next)
-        })
-        .collect();
-    let mut cells: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
-    let mut thick: Vec<Option<(nalgebra::Vector3<f64>, f64)>> = Vec::with_capacity(triangles.len());
-    for (k, t) in mesh.triangles.iter().enumerate() {
-        let (a, b, c) = (f64v(t[0]), f64v(t[1]), f64v(t[2]));
-        let Some(n) = ((b - a).cross(&(c - a)) * outward).try_normalize(1e-15) else {
-            thick.push(None);
-            continue;
-        };
-        let centroid = (a + b + c) / 3.0;
-        let depth = caster
-            .as_ref()
-            .and_then(|m| {
-                let origin = centroid - n * 1e-6;
-                let ray = Ray::new(
-                    Vector::new(origin.x as f32, origin.y as f32, origin.z as f32),
-                    Vector::new(-n.x as f32, -n.y as f32, -n.z as f32),
-                );
-                m.cast_local_ray(&ray, SHELL_DEPTH_M as f32, false)
-            })
-            .map_or(SHELL_DEPTH_M, f64::from)
-            .clamp(MIN_THICKNESS_M, SHELL_DEPTH_M);
-        thick.push(Some((n, depth)));
-        cells
-            .entry(centroid.map(|x| (x / PATCH_CELL_M).floor() as i64).into())
-            .or_default()
-            .push(k);
-    }
-    let mut keys: Vec<[i64; 3]> = cells.keys().copied().collect();
-    keys.sort_unstable();
+    let shells = shell_triangles(mesh, &vertices, &triangles, outward);
+    let (vertex_id, vertex_count) = merged_vertex_ids(mesh);
+    let mut parent: Vec<usize> = (0..vertex_count).collect();
     let mut parts = Vec::new();
-    let mut parent: Vec<usize> = (0..merged.len()).collect();
-    for key in keys {
-        let members = &cells[&key];
-        // Connected patches within the cube (triangles sharing a vertex).
-        for &k in members {
-            let t = mesh.triangles[k];
-            let r0 = find(&mut parent, vertex_id[t[0] as usize]);
-            for &v in &t[1..] {
-                let r = find(&mut parent, vertex_id[v as usize]);
-                parent[r] = r0;
-            }
-        }
-        let mut patches: Vec<(usize, Vec<Vector>)> = Vec::new();
-        for &k in members {
-            let t = mesh.triangles[k];
-            let root = find(&mut parent, vertex_id[t[0] as usize]);
-            let (n, depth) = thick[k].expect("bucketed triangles have a normal");
-            let points = match patches.iter_mut().find(|(r, _)| *r == root) {
-                Some((_, p)) => p,
-                None => {
-                    patches.push((root, Vec::new()));
-                    &mut patches.last_mut().expect("just pushed").1
-                }
-            };
-            for &v in &t {
-                let p = f64v(v);
-                let q = p - n * depth;
-                points.push(Vector::new(p.x as f32, p.y as f32, p.z as f32));
-                points.push(Vector::new(q.x as f32, q.y as f32, q.z as f32));
-            }
-        }
-        // Reset the union-find for the next cube.
-        for &k in members {
-            for &v in &mesh.triangles[k] {
-                let id = vertex_id[v as usize];
-                parent[id] = id;
-            }
-        }
-        for (_, points) in patches {
-            // Each part about its own centre: parry's GJK (f32) misjudges a small hull far from
-            // its local origin (a point 18 mm outside a tape roll's part tested as inside it).
-            let centre = points.iter().fold(Vector::ZERO, |a, p| a + *p) / points.len() as f32;
-            let local: Vec<Vector> = points.iter().map(|p| *p - centre).collect();
-            if let Some(hull) = SharedShape::convex_hull(&local) {
-                parts.push((Pose::from_translation(centre), hull));
-            }
+    for members in cells(mesh, &shells) {
+        for points in cell_patches(mesh, &members, &shells, &vertex_id, &mut parent) {
+            parts.extend(centred_hull(&points));
         }
     }
     if parts.is_empty() {
@@ -202,6 +113,145 @@ pub fn decompose(mesh: &TriangleMesh) -> ObjectShape {
             .sum()
     };
     ObjectShape { parts, unit_mass }
+}
+
+/// Vertex `i` of `mesh` in f64.
+fn vertex(mesh: &TriangleMesh, i: u32) -> nalgebra::Vector3<f64> {
+    let v = mesh.vertices[i as usize];
+    nalgebra::Vector3::new(v[0], v[1], v[2])
+}
+
+/// The mesh's signed volume, m^3 (negative when its faces are wound inward).
+fn signed_volume_m3(mesh: &TriangleMesh) -> f64 {
+    mesh.triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| vertex(mesh, i));
+            a.dot(&b.cross(&c)) / 6.0
+        })
+        .sum()
+}
+
+/// Each triangle's outward normal and the depth of its shell (to the surface behind it, within
+/// [`MIN_THICKNESS_M`], [`SHELL_DEPTH_M`]); `None` for a degenerate triangle.
+fn shell_triangles(
+    mesh: &TriangleMesh,
+    vertices: &[Vector],
+    triangles: &[[u32; 3]],
+    outward: f64,
+) -> Vec<Option<(nalgebra::Vector3<f64>, f64)>> {
+    let caster = TriMesh::new(vertices.to_vec(), triangles.to_vec()).ok();
+    mesh.triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| vertex(mesh, i));
+            let n = ((b - a).cross(&(c - a)) * outward).try_normalize(1e-15)?;
+            let origin = (a + b + c) / 3.0 - n * 1e-6;
+            let depth = caster
+                .as_ref()
+                .and_then(|m| {
+                    let ray = Ray::new(
+                        Vector::new(origin.x as f32, origin.y as f32, origin.z as f32),
+                        Vector::new(-n.x as f32, -n.y as f32, -n.z as f32),
+                    );
+                    m.cast_local_ray(&ray, SHELL_DEPTH_M as f32, false)
+                })
+                .map_or(SHELL_DEPTH_M, f64::from)
+                .clamp(MIN_THICKNESS_M, SHELL_DEPTH_M);
+            Some((n, depth))
+        })
+        .collect()
+}
+
+/// For each vertex, an id shared by every vertex at the same position (to 0.1 micrometre), so
+/// patches connect across duplicated seam vertices; and the number of ids.
+fn merged_vertex_ids(mesh: &TriangleMesh) -> (Vec<usize>, usize) {
+    let mut merged: HashMap<[i64; 3], usize> = HashMap::new();
+    let ids = mesh
+        .vertices
+        .iter()
+        .map(|v| {
+            let key = v.map(|c| (c * 1e7).round() as i64);
+            let next = merged.len();
+            *merged.entry(key).or_insert(next)
+        })
+        .collect();
+    (ids, merged.len())
+}
+
+/// The non-degenerate triangles grouped by the [`PATCH_CELL_M`] cube their centroid is in, cubes
+/// in index order, triangles in mesh order.
+fn cells(mesh: &TriangleMesh, shells: &[Option<(nalgebra::Vector3<f64>, f64)>]) -> Vec<Vec<usize>> {
+    let mut cells: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+    for (k, t) in mesh.triangles.iter().enumerate() {
+        if shells[k].is_some() {
+            let [a, b, c] = t.map(|i| vertex(mesh, i));
+            let centroid = (a + b + c) / 3.0;
+            cells
+                .entry(centroid.map(|x| (x / PATCH_CELL_M).floor() as i64).into())
+                .or_default()
+                .push(k);
+        }
+    }
+    let mut keyed: Vec<([i64; 3], Vec<usize>)> = cells.into_iter().collect();
+    keyed.sort_unstable_by_key(|(key, _)| *key);
+    keyed.into_iter().map(|(_, members)| members).collect()
+}
+
+/// The points of each connected patch (triangles sharing a vertex) of one cube's triangles:
+/// every vertex and its copy pushed in by the triangle's shell depth. `parent` is a union-find
+/// over merged vertex ids, all roots on entry and on return.
+fn cell_patches(
+    mesh: &TriangleMesh,
+    members: &[usize],
+    shells: &[Option<(nalgebra::Vector3<f64>, f64)>],
+    vertex_id: &[usize],
+    parent: &mut [usize],
+) -> Vec<Vec<Vector>> {
+    for &k in members {
+        let t = mesh.triangles[k];
+        let r0 = find(parent, vertex_id[t[0] as usize]);
+        for &v in &t[1..] {
+            let r = find(parent, vertex_id[v as usize]);
+            parent[r] = r0;
+        }
+    }
+    let mut patches: Vec<(usize, Vec<Vector>)> = Vec::new();
+    for &k in members {
+        let t = mesh.triangles[k];
+        let root = find(parent, vertex_id[t[0] as usize]);
+        let (n, depth) = shells[k].expect("bucketed triangles have a normal");
+        let points = match patches.iter_mut().find(|(r, _)| *r == root) {
+            Some((_, p)) => p,
+            None => {
+                patches.push((root, Vec::new()));
+                &mut patches.last_mut().expect("just pushed").1
+            }
+        };
+        for &v in &t {
+            let p = vertex(mesh, v);
+            let q = p - n * depth;
+            points.push(Vector::new(p.x as f32, p.y as f32, p.z as f32));
+            points.push(Vector::new(q.x as f32, q.y as f32, q.z as f32));
+        }
+    }
+    // Reset the union-find for the next cube.
+    for &k in members {
+        for &v in &mesh.triangles[k] {
+            let id = vertex_id[v as usize];
+            parent[id] = id;
+        }
+    }
+    patches.into_iter().map(|(_, points)| points).collect()
+}
+
+/// The convex hull of `points` about their centre, with its pose: parry's GJK (f32) misjudges a
+/// small hull far from its local origin (a point 18 mm outside a tape roll's part tested as
+/// inside it). `None` for a degenerate set.
+fn centred_hull(points: &[Vector]) -> Option<(Pose, SharedShape)> {
+    let centre = points.iter().fold(Vector::ZERO, |a, p| a + *p) / points.len() as f32;
+    let local: Vec<Vector> = points.iter().map(|p| *p - centre).collect();
+    SharedShape::convex_hull(&local).map(|hull| (Pose::from_translation(centre), hull))
 }
 
 /// The decomposition of the mesh file at `path` scaled by `scale`, from the cache when it was
