@@ -6,9 +6,10 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rayon::prelude::*;
 use simgrasp::capture::render_settled;
 use simgrasp::closed_loop::{ClosedLoopConfig, run_closed_loop};
+use simgrasp::gripper_model::GripperModel;
 use simgrasp::predictor::{AnalyticPredictor, Predictor};
 use simgrasp::scene::load_scene;
-use simgrasp::sim::{GripperModel, SimWorld};
+use simgrasp::sim::SimWorld;
 use std::path::Path;
 
 fn bench_loop(c: &mut Criterion) {

@@ -11,7 +11,7 @@ use std::time::Duration;
 
 fn synth(c: &mut Criterion) {
     let library = load_scene_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")).unwrap();
-    let grippers = simgrasp::sim::load_grippers(&library).unwrap();
+    let grippers = simgrasp::gripper_model::load_grippers(&library).unwrap();
     let projection = ProjectionConfig::default();
     let mut group = c.benchmark_group("synth");
     group.sample_size(10);

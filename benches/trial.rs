@@ -6,8 +6,9 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rayon::prelude::*;
 use simgrasp::Pose7;
+use simgrasp::gripper_model::GripperModel;
 use simgrasp::scene::load_scene;
-use simgrasp::sim::{GripperModel, Trial, decompose};
+use simgrasp::sim::{Trial, decompose};
 use std::path::Path;
 
 fn reference(scene: &simgrasp::scene::LoadedScene, name: &str) -> Pose7 {

@@ -14,9 +14,10 @@ use crate::candidates::{CandidateConfig, CandidateKind, candidates, interleaved}
 use crate::capture::render_settled;
 use crate::error::{Error, Result};
 use crate::grasp::{Grasp5, Pose7, Projection, ProjectionConfig, project};
+use crate::gripper_model::GripperModel;
 use crate::rng::SplitMix64;
 use crate::scene::{LoadedScene, View};
-use crate::sim::{GripperModel, Trial};
+use crate::sim::Trial;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;

@@ -8,11 +8,12 @@ use crate::error::Result;
 use crate::grasp::{
     Grasp5, GraspLimits, ProjectedGrasp, Projection, ProjectionConfig, Rejection, project,
 };
+use crate::gripper_model::GripperModel;
 use crate::outcome::OutcomeKind;
 use crate::predictor::Predictor;
 use crate::rgbd::Rgbd;
 use crate::scene::LoadedScene;
-use crate::sim::{GripperModel, Trial, TrialResult, TrialSample};
+use crate::sim::{Trial, TrialResult, TrialSample};
 use serde::Serialize;
 use std::fmt::Write as _;
 

@@ -39,6 +39,7 @@ pub mod frames;
 pub mod fsutil;
 pub mod glyphs;
 pub mod grasp;
+pub mod gripper_model;
 pub mod jsonl;
 pub mod mesh;
 #[cfg(feature = "torch")]

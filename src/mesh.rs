@@ -12,21 +12,6 @@ pub struct TriangleMesh {
     pub triangles: Vec<[u32; 3]>,
 }
 
-impl TriangleMesh {
-    /// The axis-aligned bounds (min, max); `None` for a mesh without vertices.
-    pub fn bounds(&self) -> Option<([f64; 3], [f64; 3])> {
-        let mut it = self.vertices.iter();
-        let first = *it.next()?;
-        Some(it.fold((first, first), |(mut lo, mut hi), v| {
-            for k in 0..3 {
-                lo[k] = lo[k].min(v[k]);
-                hi[k] = hi[k].max(v[k]);
-            }
-            (lo, hi)
-        }))
-    }
-}
-
 fn mesh_error(path: &Path, message: impl Into<String>) -> Error {
     Error::Mesh {
         path: path.to_path_buf(),
@@ -138,7 +123,10 @@ mod tests {
         .unwrap();
         let mesh = load_mesh(&obj, [0.5, 0.5, 0.5]).unwrap();
         assert_eq!(mesh.triangles.len(), 2);
-        assert_eq!(mesh.bounds().unwrap(), ([0.0; 3], [0.5, 1.0, 1.5]));
+        assert_eq!(
+            mesh.vertices,
+            [[0.0; 3], [0.5, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.5]]
+        );
         let stl = dir.path().join("t.stl");
         std::fs::write(
             &stl,

@@ -255,7 +255,7 @@ pub fn train_one(
                 e.train_loss,
                 fmt(e.val_loss, false),
                 fmt(e.val_accuracy, true),
-                e.seconds
+                e.wall_s
             );
             bar.suspend(|| println!("{line}"));
         }

@@ -215,10 +215,10 @@ pub fn load_library(
     dir: &Path,
 ) -> Result<(
     Vec<simgrasp::scene::LoadedScene>,
-    Vec<simgrasp::sim::GripperModel>,
+    Vec<simgrasp::gripper_model::GripperModel>,
 )> {
     let scenes = simgrasp::scene::load_scene_dir(dir)?;
-    let grippers = simgrasp::sim::load_grippers(&scenes)?;
+    let grippers = simgrasp::gripper_model::load_grippers(&scenes)?;
     Ok((scenes, grippers))
 }
 

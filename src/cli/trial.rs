@@ -4,8 +4,9 @@
 use super::{ApproachArg, PerturbArg, PredictorArg, ViewArg, choose_predictor, loop_config};
 use anyhow::Result;
 use simgrasp::fsutil::write_json;
+use simgrasp::gripper_model::GripperModel;
 use simgrasp::scene::LoadedScene;
-use simgrasp::sim::{GraspTrialReport, GripperModel, Recorder, Trial};
+use simgrasp::sim::{GraspTrialReport, Recorder, Trial};
 use std::path::PathBuf;
 
 /// The flags of `trial`.

@@ -3,7 +3,7 @@
 //! engine: the fingers' size, where their tips are, the range of openings, and boxes bounding
 //! everything else that comes down with them (the palm).
 //!
-//! `sim::GripperModel::geometry` derives it from a URDF's collision shapes: each shape's
+//! `gripper_model::GripperModel::geometry` derives it from a URDF's collision shapes: each shape's
 //! axis-aligned extent in the tool frame (boxes exactly; cylinders, spheres and capsules by their
 //! bounding boxes; meshes by their vertices).
 

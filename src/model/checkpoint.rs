@@ -79,8 +79,9 @@ pub struct EpochRecord {
     pub val_loss: Option<f64>,
     /// Validation accuracy (rectangle metric, or classification for graspability).
     pub val_accuracy: Option<f64>,
-    /// Wall time of the epoch, seconds.
-    pub seconds: f64,
+    /// Wall time of the epoch, s (`seconds` in checkpoints written before 2026-12-15, still read).
+    #[serde(alias = "seconds")]
+    pub wall_s: f64,
 }
 
 /// Where training stands.

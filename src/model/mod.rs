@@ -21,7 +21,7 @@ pub use checkpoint::{
 };
 pub use config::{Arch, Augment, Backbone, Encoding, ModelConfig, PositiveRule};
 pub use input::{CropFrame, choose_positive, decode, encode, input_planes};
-pub use net::{GraspNet, IMAGENET_MEAN, IMAGENET_STD, good_probability};
+pub use net::{GraspNet, IMAGENET_MEAN, IMAGENET_STD};
 pub use predictor::NetPredictor;
 pub use resnet::ResNet;
 pub use sgd::Sgd;

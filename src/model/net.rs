@@ -11,8 +11,8 @@
 
 use super::config::{Arch, ModelConfig};
 use super::resnet::ResNet;
+use tch::Tensor;
 use tch::nn::{self, ModuleT};
-use tch::{Kind, Tensor};
 
 /// ImageNet channel means (RGB).
 pub const IMAGENET_MEAN: [f64; 3] = [0.485, 0.456, 0.406];
@@ -148,12 +148,4 @@ impl ModuleT for GraspNet {
     fn forward_t(&self, xs: &Tensor, train: bool) -> Tensor {
         self.head_t(&self.features_t(xs, train), train)
     }
-}
-
-/// Softmax probabilities of "good grasp" from graspability logits [B, 2].
-pub fn good_probability(logits: &Tensor) -> Tensor {
-    logits
-        .softmax(1, Kind::Float)
-        .narrow(1, 1, 1)
-        .squeeze_dim(1)
 }

@@ -374,7 +374,7 @@ impl Run<'_> {
                 train_loss,
                 val_loss,
                 val_accuracy,
-                seconds: start.elapsed().as_secs_f64(),
+                wall_s: start.elapsed().as_secs_f64(),
             });
             meta.state.epochs_done = epoch + 1;
             save_checkpoint(&config.out_dir, &meta, &self.vs, &optimizer.state())?;

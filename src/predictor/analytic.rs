@@ -5,13 +5,13 @@
 //!    or curved support, and Cornell's range-from-base depth (not planar in the image), need no
 //!    global model. The image is cut into cells of `cell_px`. Each cell's background is the value
 //!    at its centre of a quadric surface fitted by least trimmed squares (four refits, each keeping
-//!    the `background_keep_frac` of the points best explained) to the depths sampled every
-//!    `sample_step_px` in the cells within half of `window_frac` x image width around it, so
+//!    the `background_keep_fraction` of the points best explained) to the depths sampled every
+//!    `sample_step_px` in the cells within half of `window_fraction` x image width around it, so
 //!    objects covering less than the rest of the window do not bias it. It is interpolated
 //!    bilinearly between cell centres. A pixel's height is background minus its depth.
 //! 2. **Objects.** A pixel is "object" when its height is above `min_height_m` and below
 //!    `max_height_m`. 4-connected blobs smaller than `min_blob_px` are noise; blobs
-//!    larger than `max_blob_frac` of the image or touching its border are background structure
+//!    larger than `max_blob_fraction` of the image or touching its border are background structure
 //!    (walls, the table's far edge), not objects on the support.
 //! 3. **Choice.** The blob of highest area x exp(-(r / (0.35 x image diagonal))^2), r its
 //!    centroid's distance from the image centre (a weak prior that the object is in view, not a
@@ -20,8 +20,8 @@
 //!    first grasp is at the centroid; the next two at +-1/4 of the blob's length along the major
 //!    axis; the fourth at the centroid across the major axis. The opening is the blob's extent
 //!    along the closing direction within a band of half the plate size around the grasp line,
-//!    times (1 + `opening_margin_frac`) plus `opening_margin_px`; the plate is
-//!    `plate_frac` x opening, clamped to [`min_plate_px`, `max_plate_px`].
+//!    times (1 + `opening_margin_fraction`) plus `opening_margin_px`; the plate is
+//!    `plate_fraction` x opening, clamped to [`min_plate_px`, `max_plate_px`].
 //!
 //! **Knowing the gripper** (the closed loop, through [`Predictor::predict_for`], on images with a
 //! camera and camera-frame depth; Cornell scoring uses the rules above unchanged):
@@ -51,9 +51,9 @@ pub struct AnalyticConfig {
     /// Spacing of the depth samples the background is fitted to, pixels (default 8).
     pub sample_step_px: u32,
     /// Width of the background window as a fraction of the image width (default 0.4).
-    pub window_frac: f64,
+    pub window_fraction: f64,
     /// Fraction of a window's samples each trimmed quadric refit keeps, in (0, 1] (default 0.6).
-    pub background_keep_frac: f64,
+    pub background_keep_fraction: f64,
     /// Least height above the background that counts as object, metres (default 0.008).
     pub min_height_m: f64,
     /// Greatest height above the background that counts as object, metres (default 0.25):
@@ -62,13 +62,13 @@ pub struct AnalyticConfig {
     /// Smallest blob kept, pixels (default 150).
     pub min_blob_px: usize,
     /// Largest blob kept, as a fraction of the image (default 0.25).
-    pub max_blob_frac: f64,
+    pub max_blob_fraction: f64,
     /// Relative margin added to the measured extent (default 0.15).
-    pub opening_margin_frac: f64,
+    pub opening_margin_fraction: f64,
     /// Absolute margin added to the opening, pixels (default 6).
     pub opening_margin_px: f64,
     /// Plate size as a fraction of the opening (default 0.6).
-    pub plate_frac: f64,
+    pub plate_fraction: f64,
     /// Smallest plate, pixels (default 12).
     pub min_plate_px: f64,
     /// Largest plate, pixels (default 40).
@@ -90,15 +90,15 @@ impl Default for AnalyticConfig {
         Self {
             cell_px: 24,
             sample_step_px: 8,
-            window_frac: 0.4,
-            background_keep_frac: 0.6,
+            window_fraction: 0.4,
+            background_keep_fraction: 0.6,
             min_height_m: 0.008,
             max_height_m: 0.25,
             min_blob_px: 150,
-            max_blob_frac: 0.25,
-            opening_margin_frac: 0.15,
+            max_blob_fraction: 0.25,
+            opening_margin_fraction: 0.15,
             opening_margin_px: 6.0,
-            plate_frac: 0.6,
+            plate_fraction: 0.6,
             min_plate_px: 12.0,
             max_plate_px: 40.0,
             thin_min_height_m: 0.0015,
@@ -124,14 +124,14 @@ struct Background {
 }
 
 /// Least-trimmed-squares quadric d = a + b x + c y + d x^2 + e x y + f y^2 through `points`
-/// (x, y, d), evaluated at `at`: each of `iterations` refits keeps the `keep_frac` of the points
+/// (x, y, d), evaluated at `at`: each of `iterations` refits keeps the `keep_fraction` of the points
 /// the last fit explains best, so objects covering less than the rest of the window do not bias
 /// it. A quadric, not a plane: Cornell's range-from-base depth curves by centimetres across a
 /// window, which biases a plane by about a centimetre, the height of a flat object.
 fn trimmed_quadric_at(
     points: &[(f64, f64, f64)],
     at: (f64, f64),
-    keep_frac: f64,
+    keep_fraction: f64,
     iterations: usize,
 ) -> Option<f64> {
     let mut keep = vec![true; points.len()];
@@ -161,7 +161,7 @@ fn trimmed_quadric_at(
             *r = (d - coef.dot(&quadric_terms(x - at.0, y - at.1, scale))).abs();
         }
         let mut sorted = residuals.clone();
-        let keep_n = ((keep_frac * points.len() as f64) as usize).clamp(3, points.len());
+        let keep_n = ((keep_fraction * points.len() as f64) as usize).clamp(3, points.len());
         let limit = *sorted
             .select_nth_unstable_by(keep_n - 1, |a, b| a.total_cmp(b))
             .1;
@@ -193,7 +193,7 @@ impl Background {
                 }
             }
         }
-        let radius = ((config.window_frac * w as f64 / 2.0) / cell as f64).round() as usize;
+        let radius = ((config.window_fraction * w as f64 / 2.0) / cell as f64).round() as usize;
         let mut window = Vec::new();
         let mut depth_m = vec![f64::NAN; cols * rows];
         let mut any = false;
@@ -209,7 +209,8 @@ impl Background {
                     (c as f64 + 0.5) * cell as f64 - 0.5,
                     (r as f64 + 0.5) * cell as f64 - 0.5,
                 );
-                if let Some(d) = trimmed_quadric_at(&window, centre, config.background_keep_frac, 4)
+                if let Some(d) =
+                    trimmed_quadric_at(&window, centre, config.background_keep_fraction, 4)
                 {
                     depth_m[r * cols + c] = d;
                     any = true;
@@ -370,7 +371,7 @@ impl AnalyticPredictor {
             let r = (cx - icx).hypot(cy - icy) / scale;
             b.pixels.len() as f64 * (-r * r).exp()
         };
-        let max_px = (self.config.max_blob_frac * (w * h) as f64) as usize;
+        let max_px = (self.config.max_blob_fraction * (w * h) as f64) as usize;
         blobs(mask, w, self.config.min_blob_px)
             .into_iter()
             .filter(|b| b.pixels.len() <= max_px && !b.touches_border(w, h))
@@ -403,7 +404,7 @@ impl AnalyticPredictor {
         let c = &self.config;
         // A first plate guess from the whole blob's width, then the extent within that band.
         let (lo, hi) = blob.extent(at, closing, f64::INFINITY)?;
-        let plate_guess = (c.plate_frac * (hi - lo)).clamp(c.min_plate_px, c.max_plate_px);
+        let plate_guess = (c.plate_fraction * (hi - lo)).clamp(c.min_plate_px, c.max_plate_px);
         blob.extent(at, closing, plate_guess / 2.0)
     }
 
@@ -411,8 +412,8 @@ impl AnalyticPredictor {
         let c = &self.config;
         let (lo, hi) = self.span(blob, at, closing)?;
         let width = hi - lo + 1.0;
-        let opening = width * (1.0 + c.opening_margin_frac) + c.opening_margin_px;
-        let plate = (c.plate_frac * opening).clamp(c.min_plate_px, c.max_plate_px);
+        let opening = width * (1.0 + c.opening_margin_fraction) + c.opening_margin_px;
+        let plate = (c.plate_fraction * opening).clamp(c.min_plate_px, c.max_plate_px);
         // Centre the grasp on the blob's extent along the closing line.
         let shift = (lo + hi) / 2.0;
         let centre = (at.0 + shift * closing.0, at.1 + shift * closing.1);

@@ -10,16 +10,16 @@ use crate::rgbd::Rgbd;
 #[derive(Debug, Clone, Copy)]
 pub struct CenterPredictor {
     /// Opening as a fraction of the image width (default 50/640).
-    pub opening_frac: f64,
+    pub opening_fraction: f64,
     /// Plate size as a fraction of the image width (default 25/640).
-    pub plate_frac: f64,
+    pub plate_fraction: f64,
 }
 
 impl Default for CenterPredictor {
     fn default() -> Self {
         Self {
-            opening_frac: 50.0 / 640.0,
-            plate_frac: 25.0 / 640.0,
+            opening_fraction: 50.0 / 640.0,
+            plate_fraction: 25.0 / 640.0,
         }
     }
 }
@@ -35,8 +35,8 @@ impl Predictor for CenterPredictor {
             (w - 1.0) / 2.0,
             (h - 1.0) / 2.0,
             0.0,
-            self.opening_frac * w,
-            self.plate_frac * w,
+            self.opening_fraction * w,
+            self.plate_fraction * w,
         )])
     }
 }

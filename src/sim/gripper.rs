@@ -9,9 +9,9 @@
 //! Finger pads have friction 1.0, combined with the object's by the minimum (see `world`).
 
 use super::convert::{from_pose, to_pose, to_vector};
-use super::gripper_model::{CollisionShape, FingerModel, GripperModel, LinkModel};
 use super::shapes::hull;
 use super::world::SimWorld;
+use crate::gripper_model::{CollisionShape, FingerModel, GripperModel, LinkModel};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::dynamics::MultibodyDofCoupling;
 use rapier3d::prelude::*;

@@ -1,8 +1,8 @@
-//! Physics: the scene in rapier3d, the URDF parallel-plate gripper, and the lift trial.
+//! Physics: the scene in rapier3d, the gripper's bodies (from [`crate::gripper_model`]), and the
+//! lift trial.
 
 pub mod convert;
 mod gripper;
-mod gripper_model;
 mod report;
 mod shapes;
 mod snapshot;
@@ -10,9 +10,6 @@ mod trial;
 mod world;
 
 pub use gripper::{GripperBodies, MOTOR_GAIN, PAD_FRICTION};
-pub use gripper_model::{
-    CollisionShape, FingerModel, GripperModel, LinkModel, load_grippers, resolve_mesh_path,
-};
 pub use report::{GraspTrialReport, Recorder};
 pub use shapes::{ObjectShape, PATCH_CELL_M, SHELL_DEPTH_M, decompose, decomposed_mesh};
 pub use snapshot::{GRIPPER_COLOUR, ROUND_SEGMENTS, tessellate};

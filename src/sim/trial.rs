@@ -16,10 +16,10 @@
 //! - `Dropped`: anything else: the fingers closed on the object and lost it.
 
 use super::gripper::GripperBodies;
-use super::gripper_model::GripperModel;
 use super::world::SimWorld;
 use crate::error::Result;
 use crate::grasp::Pose7;
+use crate::gripper_model::GripperModel;
 use crate::outcome::OutcomeKind;
 use crate::scene::LoadedScene;
 use nalgebra::{Isometry3, Translation3, Vector3};

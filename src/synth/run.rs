@@ -23,11 +23,12 @@ use crate::depth_tiff::write_depth_tiff;
 use crate::error::{Error, Result};
 use crate::fsutil::{create_dir_all, write_atomic, write_json, write_png};
 use crate::grasp::{Grasp5, Projection, ProjectionConfig, RejectionKind, project};
+use crate::gripper_model::GripperModel;
 use crate::render::camera_json;
 use crate::rgbd::Rgbd;
 use crate::rng::SplitMix64;
 use crate::scene::{LoadedScene, View};
-use crate::sim::{GripperModel, Trial};
+use crate::sim::Trial;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -273,8 +274,8 @@ pub struct SynthSummary {
     pub rejections: BTreeMap<RejectionKind, usize>,
     /// Images by library scene, over the whole set, and how many of their candidates lifted.
     pub by_scene: BTreeMap<String, (usize, KindCount)>,
-    /// Wall time of this run, seconds.
-    pub seconds: f64,
+    /// Wall time of this run, s (written as `seconds` before 2026-12-15).
+    pub wall_s: f64,
     /// Images per minute in this run.
     pub images_per_minute: f64,
 }
@@ -289,7 +290,7 @@ impl SynthSummary {
             self.images,
             out_dir.display(),
             self.made,
-            self.seconds,
+            self.wall_s,
             self.images_per_minute,
             self.tried_per_image,
             100.0 * self.positive_fraction,
@@ -489,7 +490,7 @@ fn summarise(all: &BTreeMap<u32, SynthRecord>, made: usize, seconds: f64) -> Syn
         by_kind,
         rejections,
         by_scene,
-        seconds,
+        wall_s: seconds,
         images_per_minute: if seconds > 0.0 {
             made as f64 * 60.0 / seconds
         } else {

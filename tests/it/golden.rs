@@ -52,7 +52,7 @@ fn a_small_batch_and_a_tiny_synth_set_are_pinned() {
         .iter()
         .map(|n| simgrasp::scene::load_scene(&scenes_dir().join(n)).unwrap())
         .collect();
-    let grippers = simgrasp::sim::load_grippers(&library).unwrap();
+    let grippers = simgrasp::gripper_model::load_grippers(&library).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let config = BatchConfig {
         trials_per_scene: 2,

@@ -362,3 +362,22 @@ fn graspability_and_unimodal_networks_train_and_validate() {
         .to_string();
     assert!(err.contains("graspability"), "{err}");
 }
+
+#[test]
+fn a_checkpoint_written_before_the_wall_s_rename_still_loads() {
+    // models/synth-tiny was written when the epoch's wall time was called `seconds`.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/synth-tiny");
+    let raw: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("checkpoint.json")).unwrap())
+            .unwrap();
+    let written: Vec<f64> = raw["state"]["history"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["seconds"].as_f64().unwrap())
+        .collect();
+    assert!(!written.is_empty());
+    let loaded = load_checkpoint(&dir).unwrap();
+    let read: Vec<f64> = loaded.meta.state.history.iter().map(|e| e.wall_s).collect();
+    assert_eq!(read, written);
+}

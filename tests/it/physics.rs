@@ -3,9 +3,10 @@
 
 use crate::common::{gripper_urdf, scenes_dir, small_gripper_urdf, top_down, write_box_scene};
 use rayon::prelude::*;
+use simgrasp::gripper_model::GripperModel;
 use simgrasp::outcome::OutcomeKind;
 use simgrasp::scene::load_scene;
-use simgrasp::sim::{GripperModel, Trial, TrialResult};
+use simgrasp::sim::{Trial, TrialResult};
 
 fn run(scene: &std::path::Path, grasp: &simgrasp::Pose7) -> TrialResult {
     let scene = load_scene(scene).unwrap();
@@ -170,12 +171,10 @@ fn the_second_gripper_loads_with_its_meshes_and_lifts() {
         "{t:?}"
     );
     assert!(model.fingers.iter().all(|f| f.mimic.is_none()));
-    assert!(
-        model
-            .fingers
-            .iter()
-            .all(|f| matches!(f.link.shapes[0].1, simgrasp::sim::CollisionShape::Mesh(_)))
-    );
+    assert!(model.fingers.iter().all(|f| matches!(
+        f.link.shapes[0].1,
+        simgrasp::gripper_model::CollisionShape::Mesh(_)
+    )));
     let dir = tempfile::tempdir().unwrap();
     let scene = write_box_scene(dir.path(), 0.03, 0.1, 0.6, &small_gripper_urdf(), "");
     let r = run(&scene, &top_down(0.0, 0.0, 0.735, 0.05));
@@ -403,7 +402,7 @@ fn the_ceiling_finds_a_wall_pinch_on_the_bowl_and_the_tape_roll() {
         .iter()
         .map(|n| load_scene(&scenes_dir().join(n)).unwrap())
         .collect();
-    let grippers = simgrasp::sim::load_grippers(&scenes).unwrap();
+    let grippers = simgrasp::gripper_model::load_grippers(&scenes).unwrap();
     let config = CeilingConfig {
         trials_per_scene: 1,
         candidates: 60,

@@ -10,9 +10,10 @@ use simgrasp::grasp::{
     Approach, Grasp5, GripperGeometry, ProjectedGrasp, Projection, ProjectionConfig, RejectionKind,
     project,
 };
+use simgrasp::gripper_model::GripperModel;
 use simgrasp::render::Renderer;
 use simgrasp::scene::{LoadedScene, View, load_scene};
-use simgrasp::sim::{GripperModel, SimWorld};
+use simgrasp::sim::SimWorld;
 use simgrasp::{Camera, DepthImage, DepthKind, Intrinsics, Rgbd};
 
 const TABLE_Z: f64 = 0.72;

@@ -6,15 +6,16 @@ use crate::common::scenes_dir;
 use simgrasp::capture::render_settled;
 use simgrasp::cornell::Dataset;
 use simgrasp::grasp::{Projection, ProjectionConfig, project};
+use simgrasp::gripper_model::GripperModel;
 use simgrasp::scene::load_scene_dir;
-use simgrasp::sim::{GripperModel, Trial};
+use simgrasp::sim::Trial;
 use simgrasp::synth::{SynthConfig, image_scene, read_manifest, run_synth};
 use std::collections::BTreeMap;
 use std::path::Path;
 
 fn library() -> (Vec<simgrasp::scene::LoadedScene>, Vec<GripperModel>) {
     let library = load_scene_dir(&scenes_dir()).unwrap();
-    let grippers = simgrasp::sim::load_grippers(&library).unwrap();
+    let grippers = simgrasp::gripper_model::load_grippers(&library).unwrap();
     (library, grippers)
 }
 
