@@ -57,7 +57,7 @@ pub struct BatchArgs {
     #[arg(long, value_enum, default_value = "analytic")]
     pub predictor: PredictorArg,
     /// A learned predictor instead of --predictor: a checkpoint folder made by `simgrasp train`,
-    /// or a TorchScript file (the contract is in the README).
+    /// or a TorchScript file (the contract is in docs/file-formats.md).
     #[cfg(feature = "torch")]
     #[arg(long, value_name = "CKPT_DIR|FILE", conflicts_with = "predictor")]
     pub model: Option<PathBuf>,

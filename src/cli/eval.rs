@@ -34,7 +34,7 @@ pub struct CornellEvalArgs {
     pub predictor: PredictorArg,
     /// A checkpoint folder (made by `simgrasp train`): scores the fold it held out, with the split,
     /// folds and seed recorded in it (those flags are then ignored). Or a TorchScript file (see the
-    /// README's contract): scores every image.
+    /// contract in docs/file-formats.md): scores every image.
     #[cfg(feature = "torch")]
     #[arg(long, value_name = "CKPT_DIR|FILE", conflicts_with_all = ["predictions", "train"])]
     pub model: Option<PathBuf>,

@@ -89,7 +89,7 @@ pub struct RecipeArgs {
     /// Stage-2 starting learning rate. Default: a tenth of --lr.
     #[arg(long)]
     pub finetune_lr: Option<f64>,
-    /// ResNet weights in torchvision's layout, saved as safetensors (see the README for the
+    /// ResNet weights in torchvision's layout, saved as safetensors (see docs/learning.md for the
     /// one-line conversion). Without it training starts from scratch.
     #[arg(long, value_name = "FILE")]
     pub backbone_weights: Option<PathBuf>,

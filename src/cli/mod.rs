@@ -79,7 +79,7 @@ pub enum Command {
     /// Make physics-labelled grasp data in the Cornell layout from randomised scenes.
     ///
     /// Each image: a scene of the library with its objects moved, turned, recoloured and their
-    /// friction and mass varied, and the camera moved (ranges in the README); rendered; candidate
+    /// friction and mass varied, and the camera moved (ranges in docs/synth.md); rendered; candidate
     /// rectangles (antipodal from the depth, plus random ones) each tried in physics: lifted =
     /// cpos, else cneg. Writes folders of 100 (pcdNNNNr.png, d.tiff, cpos.txt, cneg.txt,
     /// camera.json), z.txt (object id = library scene) and synth.jsonl (resumes a killed run).

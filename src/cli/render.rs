@@ -20,7 +20,7 @@ pub struct RenderArgs {
     #[arg(long, value_name = "NNNN")]
     pub cornell_id: Option<u32>,
     /// Add the structured-light sensor model to the depth: Gaussian noise growing with distance,
-    /// readings missing at steep angles and beside edges (see the README).
+    /// readings missing at steep angles and beside edges (see docs/render.md).
     #[arg(long)]
     pub depth_noise: bool,
     /// Seed of the depth noise.

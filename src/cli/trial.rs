@@ -32,7 +32,7 @@ pub struct TrialArgs {
     pub predictor: PredictorArg,
     /// Without a given grasp: a learned predictor instead of --predictor: a checkpoint folder made
     /// by `simgrasp train`, or a TorchScript file (input [1, 4, H, W]: RGB in [0, 1] and depth in
-    /// metres; output [N, 5] rectangles, best first; see the README).
+    /// metres; output [N, 5] rectangles, best first; see docs/file-formats.md).
     #[cfg(feature = "torch")]
     #[arg(long, value_name = "CKPT_DIR|FILE", conflicts_with_all = ["which", "predictor"])]
     pub model: Option<PathBuf>,

@@ -1,7 +1,7 @@
 //! `Grasp5`, the 5-D image grasp rectangle, and its one conversion to and from the Cornell dataset's
 //! 4-vertex form.
 //!
-//! Convention (the field's; the Cornell readme words it differently, see the README):
+//! Convention (the field's; the Cornell readme words it differently, see docs/conventions.md):
 //! x = column, y = row, origin top-left, y down. In the vertex form p0, p1, p2, p3 (counter-clockwise
 //! on screen), the edge p0->p1 is the closing direction, |p0p1| is the opening and |p1p2| the plate
 //! size. The angle is `atan2(-(y1 - y0), x1 - x0)`, so positive angles turn counter-clockwise on

@@ -620,7 +620,7 @@ fn start_state(
             load_backbone_weights(vs, config.model.arch, path)?;
         }
         None => on_event(TrainEvent::Warning(
-            "no --backbone-weights: training from scratch (every layer trains in stage 1; the paper's accuracy needs ImageNet weights, see the README)".into(),
+            "no --backbone-weights: training from scratch (every layer trains in stage 1; the paper's accuracy needs ImageNet weights, see docs/learning.md)".into(),
         )),
     }
     Ok(TrainState {

@@ -18,7 +18,7 @@ use rapier3d::prelude::*;
 
 /// Friction of the finger pads and palm.
 pub const PAD_FRICTION: f32 = 1.0;
-/// Motor gain of the finger joints (a damping factor, not a force: see the README).
+/// Motor gain of the finger joints (a damping factor, not a force: see docs/scenes.md).
 pub const MOTOR_GAIN: f32 = 1.0e4;
 
 /// The gripper's handles in a world.

@@ -1,5 +1,5 @@
 //! The physics world of a scene in rapier3d: the table (fixed), the objects (dynamic), and the
-//! integration settings that grasp stably (see the README): Z up, gravity -9.81, dt and solver
+//! integration settings that grasp stably (see docs/scenes.md): Z up, gravity -9.81, dt and solver
 //! iterations from the scene, one internal PGS iteration, `length_unit` 0.1 (the default 1.0 lets
 //! contacts sink millimetres), contact softness at 120 Hz with damping ratio 5, and no contact
 //! clustering (see `build`).

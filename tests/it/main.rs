@@ -8,6 +8,7 @@ mod cli;
 #[cfg(feature = "torch")]
 mod cli_model;
 mod cornell_loader;
+mod docs;
 mod golden;
 mod layout;
 #[cfg(feature = "torch")]
