@@ -16,31 +16,33 @@ fn anchor(heading: &str) -> String {
         .collect()
 }
 
-fn anchors_of(markdown: &str) -> BTreeSet<String> {
+/// The lines outside fenced code blocks.
+fn prose_lines(markdown: &str) -> Vec<&str> {
     let mut in_code = false;
-    let mut out = BTreeSet::new();
-    for line in markdown.lines() {
-        if line.starts_with("```") {
-            in_code = !in_code;
-        } else if !in_code && line.starts_with('#') {
-            out.insert(anchor(line.trim_start_matches('#')));
-        }
-    }
-    out
+    markdown
+        .lines()
+        .filter(|line| {
+            if line.starts_with("```") {
+                in_code = !in_code;
+                return false;
+            }
+            !in_code
+        })
+        .collect()
+}
+
+fn anchors_of(markdown: &str) -> BTreeSet<String> {
+    prose_lines(markdown)
+        .into_iter()
+        .filter(|line| line.starts_with('#'))
+        .map(|line| anchor(line.trim_start_matches('#')))
+        .collect()
 }
 
 /// The targets of `[text](target)` links outside code blocks.
 fn links_of(markdown: &str) -> Vec<String> {
-    let mut in_code = false;
     let mut out = Vec::new();
-    for line in markdown.lines() {
-        if line.starts_with("```") {
-            in_code = !in_code;
-            continue;
-        }
-        if in_code {
-            continue;
-        }
+    for line in prose_lines(markdown) {
         for (i, _) in line.match_indices("](") {
             let rest = &line[i + 2..];
             if let Some(end) = rest.find(')') {
