@@ -484,6 +484,26 @@ fn finger_order(
     (order, inner_hi - inner_lo)
 }
 
+/// A fingerprint of the gripper a URDF describes: FNV-1a over the URDF's bytes and those of every
+/// collision mesh it names (in link order), as hex. Editing any of them changes it.
+pub fn content_hash(path: &Path) -> Result<String> {
+    let text = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let robot = urdf_rs::read_from_string(&String::from_utf8_lossy(&text))
+        .map_err(|e| urdf_error(path, format!("not a readable URDF: {e}")))?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut bytes = text;
+    for link in &robot.links {
+        for collision in &link.collision {
+            if let urdf_rs::Geometry::Mesh { filename, .. } = &collision.geometry
+                && let Some(mesh) = resolve_mesh_path(dir, filename)
+            {
+                bytes.extend(std::fs::read(&mesh).map_err(|e| Error::io(&mesh, e))?);
+            }
+        }
+    }
+    Ok(format!("{:016x}", crate::rng::fnv1a(bytes)))
+}
+
 impl GripperModel {
     /// Reads and checks a URDF file.
     pub fn load(path: &Path) -> Result<Self> {

@@ -4,6 +4,7 @@
 mod perturb;
 mod report;
 mod run;
+mod settings;
 
 pub use perturb::{PerturbPolicy, perturb, trial_seed};
 pub use report::{
@@ -11,5 +12,7 @@ pub use report::{
     success_chart, wilson_95,
 };
 pub use run::{
-    BatchConfig, PlannedTrial, TrialKey, TrialRecord, plan, read_results, run_batch, run_one,
+    BatchConfig, PlannedTrial, TrialKey, TrialRecord, batch_settings, check_same_batch, plan,
+    read_results, run_batch, run_one,
 };
+pub use settings::TrialSettings;

@@ -30,7 +30,7 @@ pub struct Summary {
     pub wilson_95: [f64; 2],
     /// Trials by outcome.
     pub outcomes: BTreeMap<String, usize>,
-    /// Mean object rise over the trials, m.
+    /// Mean object rise over the trials that measured one (not the physically unstable), m.
     pub mean_lift_m: f64,
     /// Mean in-hand slip over the trials that lifted, m (0 when none did).
     pub mean_slip_m: f64,
@@ -140,10 +140,18 @@ fn summarise(scene: &str, records: &[&TrialRecord]) -> Summary {
         },
         wilson_95: wilson_95(successes, trials),
         outcomes,
-        mean_lift_m: if trials == 0 {
-            0.0
-        } else {
-            records.iter().map(|r| r.lift_height_m).sum::<f64>() / trials as f64
+        mean_lift_m: {
+            // Unstable trials measured no rise (NaN): the mean is over the others.
+            let measured: Vec<f64> = records
+                .iter()
+                .map(|r| r.lift_height_m)
+                .filter(|l| l.is_finite())
+                .collect();
+            if measured.is_empty() {
+                0.0
+            } else {
+                measured.iter().sum::<f64>() / measured.len() as f64
+            }
         },
         mean_slip_m: if lifted.is_empty() {
             0.0

@@ -3,10 +3,14 @@
 //! nothing else, so a killed batch resumes where it stopped (a half-written last line is cut off and
 //! that trial rerun) and rerunning a finished batch adds nothing. `--shard I/N` takes the trials
 //! whose position in the batch's fixed order is I modulo N.
+//!
+//! Every record carries the settings that made it ([`TrialSettings`]); a resumed run checks them
+//! against its own before running anything, and [`check_same_batch`] checks merged files.
 
 use super::perturb::{PerturbPolicy, perturb, trial_seed};
+use super::settings::TrialSettings;
 use crate::closed_loop::{ClosedLoopConfig, run_closed_loop};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::grasp::{Approach, Grasp5, Pose7, Rejection};
 use crate::gripper_model::GripperModel;
 use crate::outcome::OutcomeKind;
@@ -15,7 +19,7 @@ use crate::scene::{LoadedScene, View};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// One finished trial: a line of the results file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -34,9 +38,13 @@ pub struct TrialRecord {
     pub outcome: OutcomeKind,
     /// `outcome == Success`.
     pub success: bool,
-    /// How far the object rose, m (0 without a trial).
+    /// How far the object rose, m (0 without a trial; NaN, `null` in the file, when the physics
+    /// went unstable).
+    #[serde(with = "crate::jsonl::nan_as_null")]
     pub lift_height_m: f64,
-    /// In-hand slip, m (0 without a trial).
+    /// In-hand slip, m (0 without a trial; NaN, `null` in the file, when the physics went
+    /// unstable).
+    #[serde(with = "crate::jsonl::nan_as_null")]
     pub slip_m: f64,
     /// The rectangle tried (the best the predictor proposed), if any.
     pub rectangle: Option<Grasp5>,
@@ -55,6 +63,12 @@ pub struct TrialRecord {
     /// When the projection refused the rectangle: why (the outcome then says what it counts as).
     #[serde(default)]
     pub rejection: Option<Rejection>,
+    /// The settings the trial was made with (absent in records written before 2026-12-15).
+    #[serde(default)]
+    pub settings: Option<TrialSettings>,
+    /// [`TrialSettings::hash`] of them.
+    #[serde(default)]
+    pub settings_hash: Option<String>,
 }
 
 fn tilted() -> View {
@@ -179,7 +193,128 @@ pub fn run_one(
         approach: config.projection.approach,
         reason: attempt.map_or_else(|| "the predictor proposed no grasp".into(), |a| a.reason()),
         rejection: attempt.and_then(|a| a.rejection.clone()),
+        settings: None,
+        settings_hash: None,
     })
+}
+
+/// The settings of every trial of `scene` in this batch.
+pub fn batch_settings(
+    scene: &LoadedScene,
+    predictor: &dyn Predictor,
+    config: &BatchConfig,
+) -> Result<TrialSettings> {
+    Ok(TrialSettings {
+        batch_seed: config.seed,
+        policy: config.policy,
+        predictor: predictor.fingerprint(),
+        view: config.view,
+        projection: config.loop_config.projection,
+        scene_hash: scene.content_hash()?,
+        gripper_hash: crate::gripper_model::content_hash(&scene.gripper_urdf)?,
+    })
+}
+
+/// A record's settings, checked against its hash; an error naming the file and line when they
+/// are missing (a file written before records carried them) or do not match it.
+fn settings_of<'r>(path: &Path, line: usize, record: &'r TrialRecord) -> Result<&'r TrialSettings> {
+    let Some(settings) = &record.settings else {
+        return Err(Error::parse(
+            path,
+            line,
+            "was written before results carried the settings that made them (simgrasp before 2026-12-15), so they cannot be checked: write to another --results file",
+        ));
+    };
+    if record.settings_hash.as_deref() != Some(settings.hash().as_str()) {
+        return Err(Error::parse(
+            path,
+            line,
+            format!(
+                "its settings_hash ({}) is not the hash of its settings ({}): the line was edited",
+                record.settings_hash.as_deref().unwrap_or("absent"),
+                settings.hash()
+            ),
+        ));
+    }
+    Ok(settings)
+}
+
+fn refuse_difference(
+    path: &Path,
+    line: usize,
+    (name, theirs, ours): (String, String, String),
+    other: &str,
+) -> Error {
+    Error::parse(
+        path,
+        line,
+        format!(
+            "was made with {name} = {theirs}, {other} has {ours}: one results file holds one batch; write to another --results file"
+        ),
+    )
+}
+
+/// Refuses to resume from records made with other settings than `current` (one per scene of the
+/// run, by name): see [`super::settings`].
+fn check_resumable(
+    path: &Path,
+    existing: &[(usize, TrialRecord)],
+    scenes: &[LoadedScene],
+    current: &[TrialSettings],
+) -> Result<()> {
+    for (line, record) in existing {
+        let settings = settings_of(path, *line, record)?;
+        let same = scenes.iter().position(|s| s.scene.name == record.scene);
+        let ours = &current[same.unwrap_or(0)];
+        if let Some(d) = settings.first_difference(ours, same.is_some()) {
+            return Err(refuse_difference(path, *line, d, "this run"));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a set of records (file, line, record) that are not one batch: records with and without
+/// settings mixed, batch settings that differ, or one scene's records made from different scene
+/// or gripper contents (see [`super::settings`]). Records without settings (files written before
+/// 2026-12-15) cannot be checked and pass when they all lack them.
+pub fn check_same_batch(records: &[(PathBuf, usize, TrialRecord)]) -> Result<()> {
+    let Some((first_path, first_line, first)) = records.first() else {
+        return Ok(());
+    };
+    if first.settings.is_none() {
+        if let Some((path, line, _)) = records.iter().find(|(_, _, r)| r.settings.is_some()) {
+            return Err(Error::parse(
+                path,
+                *line,
+                format!(
+                    "carries its settings but {}:{first_line} does not (written before 2026-12-15): they are not one batch",
+                    first_path.display()
+                ),
+            ));
+        }
+        return Ok(());
+    }
+    let reference = settings_of(first_path, *first_line, first)?;
+    let mut by_scene: std::collections::HashMap<&str, &TrialSettings> = Default::default();
+    for (path, line, record) in records {
+        let settings = settings_of(path, *line, record)?;
+        let scene_reference = *by_scene.entry(record.scene.as_str()).or_insert(settings);
+        let other = format!("{}:{first_line}", first_path.display());
+        if let Some(d) = reference.first_difference(settings, false) {
+            let (name, ours, theirs) = d;
+            return Err(refuse_difference(path, *line, (name, theirs, ours), &other));
+        }
+        if let Some(d) = scene_reference.first_difference(settings, true) {
+            let (name, ours, theirs) = d;
+            return Err(refuse_difference(
+                path,
+                *line,
+                (name, theirs, ours),
+                "an earlier record of its scene",
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Reads a results file (see [`crate::jsonl`]: missing = empty, a torn last line cut so its trial
@@ -203,8 +338,15 @@ pub fn run_batch(
         .map(|s| s.with_view(config.view))
         .collect::<Result<_>>()?;
     let scenes = scenes.as_slice();
-    let existing = read_results(results_path)?;
-    let done: HashSet<_> = existing.iter().map(TrialRecord::key).collect();
+    let current: Vec<TrialSettings> = scenes
+        .iter()
+        .map(|s| batch_settings(s, predictor, config))
+        .collect::<Result<_>>()?;
+    // The lock first, so that nobody appends between the check and the run.
+    let results = crate::jsonl::Appender::open(results_path)?;
+    let existing = crate::jsonl::read_numbered(results_path, "a trial record")?;
+    check_resumable(results_path, &existing, scenes, &current)?;
+    let done: HashSet<_> = existing.iter().map(|(_, r)| r.key()).collect();
     let planned = plan(scenes, config);
     let name = predictor.name().to_string();
     let key_of = |t: &PlannedTrial| -> TrialKey {
@@ -223,10 +365,9 @@ pub fn run_batch(
         .filter(|t| !done.contains(&key_of(t)))
         .copied()
         .collect();
-    let results = crate::jsonl::Appender::open(results_path)?;
     todo.par_iter()
         .map(|t| {
-            let record = run_one(
+            let mut record = run_one(
                 &scenes[t.scene],
                 &grippers[t.scene],
                 predictor,
@@ -235,11 +376,15 @@ pub fn run_batch(
                 t.index,
                 &config.loop_config,
             )?;
+            let settings = current[t.scene].clone();
+            record.settings_hash = Some(settings.hash());
+            record.settings = Some(settings);
             results.append(&record)?;
             on_done();
             Ok(())
         })
         .collect::<Result<Vec<()>>>()?;
+    results.finish()?;
     let mut all: std::collections::HashMap<_, TrialRecord> = read_results(results_path)?
         .into_iter()
         .map(|r| (r.key(), r))

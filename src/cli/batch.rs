@@ -226,18 +226,22 @@ pub fn run(args: BatchArgs) -> Result<bool> {
 /// `simgrasp merge`; true when a scene regressed against the baseline.
 pub fn merge(args: MergeArgs) -> Result<bool> {
     let inputs = report_inputs(&args.report)?;
-    let mut seen = std::collections::HashSet::new();
-    let mut records = Vec::new();
+    let mut numbered = Vec::new();
     for path in &args.results {
         if !path.is_file() {
             return Err(simgrasp::Error::dataset(path, "no such results file").into());
         }
-        for r in simgrasp::batch::read_results(path)? {
-            if seen.insert(r.key()) {
-                records.push(r);
-            }
+        for (line, r) in simgrasp::jsonl::read_numbered(path, "a trial record")? {
+            numbered.push((path.clone(), line, r));
         }
     }
+    simgrasp::batch::check_same_batch(&numbered)?;
+    let mut seen = std::collections::HashSet::new();
+    let records: Vec<TrialRecord> = numbered
+        .into_iter()
+        .map(|(_, _, r)| r)
+        .filter(|r| seen.insert(r.key()))
+        .collect();
     report(&records, &args.report, &inputs)
 }
 

@@ -25,6 +25,7 @@ pub struct NetPredictor {
     device: Device,
     half: bool,
     name: String,
+    fingerprint: String,
 }
 
 impl NetPredictor {
@@ -59,12 +60,18 @@ impl NetPredictor {
             dir.file_name()
                 .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
         );
+        let fingerprint = format!(
+            "{name}@{}:{device:?}:{}",
+            crate::fsutil::file_hash(&file)?,
+            if half { "fp16" } else { "fp32" }
+        );
         Ok(Self {
             net: Mutex::new((vs, net)),
             meta: saved.meta,
             device,
             half,
             name,
+            fingerprint,
         })
     }
 
@@ -82,6 +89,10 @@ impl NetPredictor {
 impl Predictor for NetPredictor {
     fn name(&self) -> &str {
         &self.name
+    }
+
+    fn fingerprint(&self) -> String {
+        self.fingerprint.clone()
     }
 
     fn predict(&self, rgbd: &Rgbd) -> Result<Vec<Grasp5>> {

@@ -24,6 +24,13 @@ pub trait Predictor: Send + Sync {
     /// A short name for reports (`center`, `analytic`, ...).
     fn name(&self) -> &str;
 
+    /// What identifies its proposals in results files: the name, and for a network the content
+    /// hash of its weights, its device and its precision (the default: the name). Two predictors
+    /// with one fingerprint propose the same rectangles.
+    fn fingerprint(&self) -> String {
+        self.name().to_string()
+    }
+
     /// Grasp rectangles in the image's pixel frame, best first. An empty list means the predictor
     /// found nothing to grasp. It must not look at ground truth.
     fn predict(&self, rgbd: &Rgbd) -> Result<Vec<Grasp5>>;

@@ -23,6 +23,7 @@ pub struct TorchScriptPredictor {
     module: CModule,
     device: Device,
     name: String,
+    fingerprint: String,
 }
 
 impl TorchScriptPredictor {
@@ -37,10 +38,12 @@ impl TorchScriptPredictor {
         let stem = path
             .file_name()
             .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        let name = format!("torchscript:{stem}");
         Ok(Self {
             module,
             device,
-            name: format!("torchscript:{stem}"),
+            fingerprint: format!("{name}@{}:{device:?}", crate::fsutil::file_hash(path)?),
+            name,
         })
     }
 
@@ -70,6 +73,10 @@ pub fn input_tensor(rgbd: &Rgbd) -> Tensor {
 impl Predictor for TorchScriptPredictor {
     fn name(&self) -> &str {
         &self.name
+    }
+
+    fn fingerprint(&self) -> String {
+        self.fingerprint.clone()
     }
 
     fn predict(&self, rgbd: &Rgbd) -> Result<Vec<Grasp5>> {

@@ -477,6 +477,23 @@ impl Scene {
 }
 
 impl LoadedScene {
+    /// A fingerprint of what a trial in this scene depends on: FNV-1a over the scene as loaded
+    /// (table, objects, cameras, gripper path, trial settings; the reference grasps left out) and
+    /// the bytes of its object meshes, as hex. Editing any of them changes it; the gripper has its
+    /// own ([`crate::gripper_model::content_hash`]).
+    pub fn content_hash(&self) -> Result<String> {
+        let scene = Scene {
+            reference_grasps: Vec::new(),
+            ..self.scene.clone()
+        };
+        let mut bytes = serde_json::to_vec(&scene)
+            .map_err(|e| Error::serialise(self.path.display().to_string(), e))?;
+        for mesh in self.mesh_paths.iter().flatten() {
+            bytes.extend(std::fs::read(mesh).map_err(|e| Error::io(mesh, e))?);
+        }
+        Ok(format!("{:016x}", crate::rng::fnv1a(bytes)))
+    }
+
     /// The same scene seen from another of its views (an error naming the views it has when it
     /// lacks that one).
     pub fn with_view(&self, view: View) -> Result<LoadedScene> {
@@ -527,8 +544,12 @@ impl LoadedScene {
     }
 }
 
-/// Every scene file (`*.ron`) of a folder, sorted by file name, loaded and checked.
+/// Every scene file (`*.ron`) of a folder, sorted by file name, loaded and checked; a scene file
+/// given instead of a folder is the library of that one scene.
 pub fn load_scene_dir(dir: &Path) -> Result<Vec<LoadedScene>> {
+    if dir.is_file() {
+        return Ok(vec![load_scene(dir)?]);
+    }
     let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| Error::io(dir, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))

@@ -342,11 +342,10 @@ pub fn run_synth(
         .map(|s| s.with_view(config.view))
         .collect::<Result<_>>()?;
     let library = library.as_slice();
-    let done = accept_run(out_dir, config)?;
+    let (done, manifest) = accept_run(out_dir, config)?;
     let have: std::collections::HashSet<u32> = done.iter().map(|r| r.id).collect();
     let last = FIRST_ID + config.images as u32;
     let todo: Vec<u32> = (FIRST_ID..last).filter(|id| !have.contains(id)).collect();
-    let manifest = crate::jsonl::Appender::open(&out_dir.join("synth.jsonl"))?;
     let start = Instant::now();
     let made: Vec<SynthRecord> = todo
         .par_iter()
@@ -357,6 +356,7 @@ pub fn run_synth(
             Ok(record)
         })
         .collect::<Result<_>>()?;
+    manifest.finish()?;
     let seconds = start.elapsed().as_secs_f64();
     let mut all: BTreeMap<u32, SynthRecord> = done.into_iter().map(|r| (r.id, r)).collect();
     for r in &made {
@@ -373,7 +373,10 @@ pub fn run_synth(
 /// Checks the settings and an existing set in `out_dir` against them (another seed, candidate
 /// count, view or library, or images beyond `--images`, are refused), then records the settings;
 /// the images already made.
-fn accept_run(out_dir: &Path, config: &SynthConfig) -> Result<Vec<SynthRecord>> {
+fn accept_run(
+    out_dir: &Path,
+    config: &SynthConfig,
+) -> Result<(Vec<SynthRecord>, crate::jsonl::Appender)> {
     if config.images == 0 || config.images > (10_000 - FIRST_ID) as usize {
         return Err(Error::invalid(
             "images",
@@ -387,6 +390,9 @@ fn accept_run(out_dir: &Path, config: &SynthConfig) -> Result<Vec<SynthRecord>> 
         return Err(Error::invalid("candidates", "must be at least 1"));
     }
     create_dir_all(out_dir)?;
+    // The manifest's lock first: one run at a time writes a set.
+    let manifest_path = out_dir.join("synth.jsonl");
+    let manifest = crate::jsonl::Appender::open(&manifest_path)?;
     let settings_path = out_dir.join("synth.json");
     if settings_path.is_file() {
         let old = read_settings(&settings_path)?;
@@ -401,7 +407,6 @@ fn accept_run(out_dir: &Path, config: &SynthConfig) -> Result<Vec<SynthRecord>> 
             ));
         }
     }
-    let manifest_path = out_dir.join("synth.jsonl");
     let done = read_manifest(&manifest_path)?;
     let last = FIRST_ID + config.images as u32;
     if let Some(r) = done.iter().find(|r| r.id >= last) {
@@ -415,7 +420,7 @@ fn accept_run(out_dir: &Path, config: &SynthConfig) -> Result<Vec<SynthRecord>> 
     }
     // Written only once the run is accepted: a refused run leaves the set as it was.
     write_json(&settings_path, config)?;
-    Ok(done)
+    Ok((done, manifest))
 }
 
 /// Draws image `id` until a draw has a positive (at most [`MAX_DRAWS`]), writes it, and returns

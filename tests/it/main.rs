@@ -16,6 +16,7 @@ mod model;
 mod physics;
 mod projection;
 mod render;
+mod results_files;
 mod scenes;
 mod scoring;
 mod synth;

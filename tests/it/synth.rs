@@ -183,6 +183,24 @@ fn synth_is_deterministic_and_resumes() {
     .unwrap_err()
     .to_string();
     assert!(err.contains("another seed"), "{err}");
+    // Fewer images than the set holds is refused, and leaves synth.json as it was.
+    let settings = std::fs::read(resumed.path().join("synth.json")).unwrap();
+    let fewer = config(&library, 2);
+    let err = run_synth(
+        &library,
+        &grippers,
+        resumed.path(),
+        &fewer,
+        &projection,
+        &|| {},
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("beyond --images 2"), "{err}");
+    assert_eq!(
+        std::fs::read(resumed.path().join("synth.json")).unwrap(),
+        settings
+    );
 }
 
 #[test]
