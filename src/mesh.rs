@@ -105,12 +105,92 @@ pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<TriangleMesh> {
             return Err(mesh_error(path, "a vertex is not finite"));
         }
     }
+    check_solid(&mesh).map_err(|message| mesh_error(path, message))?;
     Ok(mesh)
+}
+
+/// The least triangle area that counts, m^2 (a 1.4 micrometre square).
+const MIN_AREA_M2: f64 = 1e-12;
+/// How far off the plane of its largest triangle some vertex must be, m.
+const MIN_THICKNESS_M: f64 = 1e-6;
+
+/// Refuses a mesh that cannot be a solid: every triangle of zero area (coincident or collinear
+/// vertices, a zero scale), or every vertex in one plane (no volume).
+fn check_solid(mesh: &TriangleMesh) -> std::result::Result<(), String> {
+    let point = |i: u32| nalgebra::Vector3::from(mesh.vertices[i as usize]);
+    let (largest, normal) = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let cross = (point(t[1]) - point(t[0])).cross(&(point(t[2]) - point(t[0])));
+            (cross.norm() / 2.0, cross, t[0])
+        })
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(area, cross, corner)| (area, (cross, corner)))
+        .expect("at least one triangle");
+    if largest < MIN_AREA_M2 {
+        return Err(format!(
+            "every triangle has zero area (coincident or collinear vertices; the largest is {largest:.1e} m^2): a mesh must bound a solid"
+        ));
+    }
+    let (cross, corner) = normal;
+    let n = cross.normalize();
+    let off_plane = mesh
+        .vertices
+        .iter()
+        .map(|v| n.dot(&(nalgebra::Vector3::from(*v) - point(corner))).abs())
+        .fold(0.0, f64::max);
+    if off_plane < MIN_THICKNESS_M {
+        return Err(
+            "all its vertices lie in one plane: the mesh bounds no volume (a flat object needs a thickness)"
+                .into(),
+        );
+    }
+    Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn meshes_that_bound_no_solid_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let write = |name: &str, text: &str| {
+            let path = dir.path().join(name);
+            std::fs::write(&path, text).unwrap();
+            path
+        };
+        // Collinear vertices: two triangles of zero area.
+        let line = write(
+            "line.obj",
+            "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 3 0 0\nf 1 2 3\nf 2 3 4\n",
+        );
+        let err = load_mesh(&line, [1.0; 3]).unwrap_err().to_string();
+        assert!(
+            err.contains("line.obj") && err.contains("zero area"),
+            "{err}"
+        );
+        // A square: area, but no volume.
+        let square = write(
+            "square.obj",
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n",
+        );
+        let err = load_mesh(&square, [1.0; 3]).unwrap_err().to_string();
+        assert!(err.contains("one plane"), "{err}");
+        // A tetrahedron is a solid; scaled to nothing it is not.
+        let tet = write(
+            "tet.obj",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n",
+        );
+        assert!(load_mesh(&tet, [1.0; 3]).is_ok());
+        assert!(
+            load_mesh(&tet, [0.0; 3])
+                .unwrap_err()
+                .to_string()
+                .contains("zero area")
+        );
+    }
 
     #[test]
     fn reads_obj_and_stl_and_refuses_others() {
@@ -130,10 +210,10 @@ mod tests {
         let stl = dir.path().join("t.stl");
         std::fs::write(
             &stl,
-            "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n",
+            "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nfacet normal 0 -1 0\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 0 1\nendloop\nendfacet\nendsolid t\n",
         )
         .unwrap();
-        assert_eq!(load_mesh(&stl, [1.0; 3]).unwrap().triangles.len(), 1);
+        assert_eq!(load_mesh(&stl, [1.0; 3]).unwrap().triangles.len(), 2);
         let ply = dir.path().join("t.ply");
         std::fs::write(&ply, "ply\n").unwrap();
         assert!(

@@ -87,40 +87,31 @@ impl Checks<'_> {
         Error::field(self.path, field, message)
     }
 
-    /// Finite and > 0.
-    fn positive(&self, value: f64, field: impl Into<String>) -> Result<()> {
-        if value.is_finite() && value > 0.0 {
+    /// Finite and within the documented range of `key` (see [`super::limits::LIMITS`]); the
+    /// message names `field` (the key with its indices filled in) and the range.
+    fn limited(&self, value: f64, key: &str, field: impl Into<String>) -> Result<()> {
+        let limit = super::limits::limit(key);
+        if limit.admits(value) {
             Ok(())
         } else {
-            Err(self.fail(field, format!("must be > 0, found {value}")))
+            Err(self.fail(
+                field,
+                format!(
+                    "must be a finite number in {}, found {}",
+                    limit.describe(),
+                    super::limits::show(value)
+                ),
+            ))
         }
     }
 
-    /// Finite and >= 0.
-    fn non_negative(&self, value: f64, field: impl Into<String>) -> Result<()> {
-        if value.is_finite() && value >= 0.0 {
-            Ok(())
-        } else {
-            Err(self.fail(field, format!("must be >= 0, found {value}")))
+    /// Each of `values` (the components of a tuple field) within the range of `key`, named
+    /// `field.0`, `field.1`...
+    fn limited_all(&self, values: &[f64], key: &str, field: &str) -> Result<()> {
+        for (i, v) in values.iter().enumerate() {
+            self.limited(*v, key, format!("{field}.{i}"))?;
         }
-    }
-
-    /// In [lo, hi].
-    fn within(&self, value: f64, (lo, hi): (f64, f64), field: impl Into<String>) -> Result<()> {
-        if (lo..=hi).contains(&value) {
-            Ok(())
-        } else {
-            Err(self.fail(field, format!("must be in [{lo}, {hi}], found {value}")))
-        }
-    }
-
-    /// Every value finite.
-    fn finite(&self, values: &[f64], field: impl Into<String>) -> Result<()> {
-        if values.iter().all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err(self.fail(field, "all numbers must be finite"))
-        }
+        Ok(())
     }
 
     /// A file the scene names, relative to its folder, must exist.
@@ -141,39 +132,81 @@ impl Checks<'_> {
 
 fn check_object(c: &Checks, dir: &Path, index: usize, object: &Object) -> Result<Option<PathBuf>> {
     let field = |name: &str| format!("objects[{index}].{name}");
-    c.positive(object.mass_kg, field("mass_kg"))?;
-    c.non_negative(object.friction, field("friction"))?;
-    c.within(object.restitution, (0.0, 1.0), field("restitution"))?;
-    let (r, g, b) = object.colour;
-    for (channel, value) in [("0", r), ("1", g), ("2", b)] {
-        c.within(value, (0.0, 1.0), field(&format!("colour.{channel}")))?;
+    let key = |name: &str| format!("objects[].{name}");
+    for (value, name) in [
+        (object.mass_kg, "mass_kg"),
+        (object.friction, "friction"),
+        (object.restitution, "restitution"),
+    ] {
+        c.limited(value, &key(name), field(name))?;
     }
+    let (r, g, b) = object.colour;
+    c.limited_all(&[r, g, b], &key("colour"), &field("colour"))?;
     let (x, y, z) = object.pose.position_m;
+    c.limited_all(
+        &[x, y, z],
+        &key("pose.position_m"),
+        &field("pose.position_m"),
+    )?;
     let (ro, pi, ya) = object.pose.rpy_rad;
-    c.finite(&[x, y, z, ro, pi, ya], field("pose"))?;
+    c.limited_all(&[ro, pi, ya], &key("pose.rpy_rad"), &field("pose.rpy_rad"))?;
     match &object.shape {
         Shape::Box { size_m } => {
-            c.positive(size_m.0, field("shape.size_m.0"))?;
-            c.positive(size_m.1, field("shape.size_m.1"))?;
-            c.positive(size_m.2, field("shape.size_m.2"))?;
+            let (sx, sy, sz) = *size_m;
+            c.limited_all(&[sx, sy, sz], &key("shape.size_m"), &field("shape.size_m"))?;
         }
         Shape::Cylinder { radius_m, height_m } => {
-            c.positive(*radius_m, field("shape.radius_m"))?;
-            c.positive(*height_m, field("shape.height_m"))?;
+            c.limited(*radius_m, &key("shape.radius_m"), field("shape.radius_m"))?;
+            c.limited(*height_m, &key("shape.height_m"), field("shape.height_m"))?;
         }
-        Shape::Sphere { radius_m } => c.positive(*radius_m, field("shape.radius_m"))?,
+        Shape::Sphere { radius_m } => {
+            c.limited(*radius_m, &key("shape.radius_m"), field("shape.radius_m"))?
+        }
         Shape::Capsule { radius_m, length_m } => {
-            c.positive(*radius_m, field("shape.radius_m"))?;
-            c.positive(*length_m, field("shape.length_m"))?;
+            c.limited(*radius_m, &key("shape.radius_m"), field("shape.radius_m"))?;
+            c.limited(*length_m, &key("shape.length_m"), field("shape.length_m"))?;
         }
         Shape::Mesh { path: mesh, scale } => {
-            c.positive(*scale, field("shape.scale"))?;
+            c.limited(*scale, &key("shape.scale"), field("shape.scale"))?;
             let resolved = dir.join(mesh);
             c.file(&resolved, field("shape.path"), "mesh file")?;
+            // Read now, so a mesh that bounds no solid (or cannot be read) fails when the scene
+            // loads, naming the mesh file, instead of inside the physics engine later.
+            crate::mesh::load_mesh(&resolved, [*scale; 3])?;
             return Ok(Some(resolved));
         }
     }
     Ok(None)
+}
+
+/// Every number of a camera pose within `cameras.pose`'s range (before the pose's geometry is
+/// checked, so a NaN is named as such rather than as a camera that sees nothing).
+fn check_pose_numbers(c: &Checks, field: &str, pose: &CameraPose) -> Result<()> {
+    match pose {
+        CameraPose::LookAt {
+            eye_m,
+            target_m,
+            up,
+        } => {
+            for (name, (x, y, z)) in [("eye_m", eye_m), ("target_m", target_m), ("up", up)] {
+                c.limited_all(
+                    &[*x, *y, *z],
+                    "cameras.pose",
+                    &format!("{field}.pose.{name}"),
+                )?;
+            }
+        }
+        CameraPose::Transform { world_from_camera } => {
+            for (r, row) in world_from_camera.iter().enumerate() {
+                c.limited_all(
+                    row,
+                    "cameras.pose",
+                    &format!("{field}.pose.world_from_camera.{r}"),
+                )?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The camera of one view, checked: positive focal lengths and size, a clip range, a rigid pose,
@@ -184,23 +217,30 @@ fn build_camera(
     field: String,
     c: &CameraSpec,
 ) -> Result<Camera> {
-    if !(c.fx > 0.0 && c.fy > 0.0 && c.width > 0 && c.height > 0) {
-        return Err(Error::field(
-            path,
-            field,
-            "fx, fy, width and height must be > 0",
-        ));
+    let checks = Checks { path };
+    for (value, name) in [
+        (c.fx, "fx"),
+        (c.fy, "fy"),
+        (c.cx, "cx"),
+        (c.cy, "cy"),
+        (f64::from(c.width), "width"),
+        (f64::from(c.height), "height"),
+        (c.near_m, "near_m"),
+        (c.far_m, "far_m"),
+    ] {
+        checks.limited(value, &format!("cameras.{name}"), format!("{field}.{name}"))?;
     }
-    if !(c.near_m > 0.0 && c.far_m > c.near_m) {
+    if c.far_m <= c.near_m {
         return Err(Error::field(
             path,
-            field,
+            format!("{field}.far_m"),
             format!(
-                "need 0 < near_m < far_m, found near {} far {}",
+                "need near_m < far_m, found near {} far {}",
                 c.near_m, c.far_m
             ),
         ));
     }
+    check_pose_numbers(&checks, &field, &c.pose)?;
     let camera = Camera {
         intrinsics: c.intrinsics(),
         world_from_camera: camera_pose(path, &field, &c.pose)?,
@@ -264,16 +304,12 @@ pub fn check_scene_in_view(path: &Path, scene: Scene, view: View) -> Result<Load
 }
 
 fn check_table(c: &Checks, t: &super::schema::Table) -> Result<()> {
-    c.positive(t.size_m.0, "table.size_m.0")?;
-    c.positive(t.size_m.1, "table.size_m.1")?;
-    c.finite(&[t.height_m], "table.height_m")?;
-    c.positive(t.thickness_m, "table.thickness_m")?;
-    c.non_negative(t.friction, "table.friction")?;
+    c.limited_all(&[t.size_m.0, t.size_m.1], "table.size_m", "table.size_m")?;
+    c.limited(t.height_m, "table.height_m", "table.height_m")?;
+    c.limited(t.thickness_m, "table.thickness_m", "table.thickness_m")?;
+    c.limited(t.friction, "table.friction", "table.friction")?;
     let (r, g, b) = t.colour;
-    for (channel, value) in [("0", r), ("1", g), ("2", b)] {
-        c.within(value, (0.0, 1.0), format!("table.colour.{channel}"))?;
-    }
-    Ok(())
+    c.limited_all(&[r, g, b], "table.colour", "table.colour")
 }
 
 /// Each object checked, names unique, none below the table; their resolved mesh paths.
@@ -339,34 +375,48 @@ fn check_views(c: &Checks, scene: &Scene) -> Result<Vec<View>> {
 
 fn check_trial(c: &Checks, trial: &super::schema::TrialConfig) -> Result<()> {
     for (value, name) in [
+        (trial.settle_s, "trial.settle_s"),
+        (trial.approach_distance_m, "trial.approach_distance_m"),
         (trial.approach_speed_m_s, "trial.approach_speed_m_s"),
         (trial.close_speed_m_s, "trial.close_speed_m_s"),
         (trial.close_time_s, "trial.close_time_s"),
         (trial.lift_height_m, "trial.lift_height_m"),
         (trial.lift_speed_m_s, "trial.lift_speed_m_s"),
+        (trial.hold_s, "trial.hold_s"),
         (trial.dt_s, "trial.dt_s"),
+        (trial.solver_iterations as f64, "trial.solver_iterations"),
+        (trial.success_lift_fraction, "trial.success_lift_fraction"),
+        (trial.slip_threshold_m, "trial.slip_threshold_m"),
         (trial.runaway_speed_m_s, "trial.runaway_speed_m_s"),
     ] {
-        c.positive(value, name)?;
-    }
-    for (value, name) in [
-        (trial.settle_s, "trial.settle_s"),
-        (trial.hold_s, "trial.hold_s"),
-        (trial.approach_distance_m, "trial.approach_distance_m"),
-        (trial.slip_threshold_m, "trial.slip_threshold_m"),
-    ] {
-        c.non_negative(value, name)?;
-    }
-    if trial.solver_iterations == 0 {
-        return Err(c.fail("trial.solver_iterations", "must be at least 1"));
-    }
-    if !(trial.success_lift_fraction > 0.0 && trial.success_lift_fraction <= 1.0) {
-        return Err(c.fail("trial.success_lift_fraction", "must be in (0, 1]"));
+        c.limited(value, name, name)?;
     }
     if let Some(effort) = trial.closing_effort_n {
-        c.positive(effort, "trial.closing_effort_n")?;
+        c.limited(effort, "trial.closing_effort_n", "trial.closing_effort_n")?;
+    }
+    let steps = trial_steps(trial);
+    if steps > super::limits::MAX_TRIAL_STEPS as f64 {
+        return Err(c.fail(
+            "trial",
+            format!(
+                "these settings take {steps:.0} physics steps per trial (settle, approach, close, lift, hold at dt_s = {}); at most {} are allowed: shorten the phases or raise dt_s",
+                trial.dt_s,
+                super::limits::MAX_TRIAL_STEPS
+            ),
+        ));
     }
     Ok(())
+}
+
+/// The physics steps one trial takes at most with these settings (as the trial counts them:
+/// the lift runs 1.5 x lift_height_m / lift_speed_m_s).
+pub(crate) fn trial_steps(t: &super::schema::TrialConfig) -> f64 {
+    let seconds = t.settle_s
+        + t.approach_distance_m / t.approach_speed_m_s
+        + t.close_time_s
+        + 1.5 * t.lift_height_m / t.lift_speed_m_s
+        + t.hold_s;
+    (seconds / t.dt_s).ceil() + 3.0
 }
 
 /// Unique snake_case names, finite poses, and at least one grasp expected to succeed and one to
@@ -387,18 +437,13 @@ fn check_references(c: &Checks, scene: &Scene) -> Result<()> {
         if !names.insert(g.name.as_str()) {
             return Err(c.fail(field, format!("`{}` is used twice", g.name)));
         }
+        let field = |name: &str| format!("reference_grasps[{i}].pose.{name}");
+        let key = |name: &str| format!("reference_grasps[].pose.{name}");
         let (x, y, z) = g.pose.position_m;
+        c.limited_all(&[x, y, z], &key("position_m"), &field("position_m"))?;
         let (r, p, w) = g.pose.rpy_rad;
-        if ![x, y, z, r, p, w, g.pose.opening_m]
-            .iter()
-            .all(|v| v.is_finite())
-            || g.pose.opening_m < 0.0
-        {
-            return Err(c.fail(
-                format!("reference_grasps[{i}].pose"),
-                "numbers must be finite and opening_m >= 0",
-            ));
-        }
+        c.limited_all(&[r, p, w], &key("rpy_rad"), &field("rpy_rad"))?;
+        c.limited(g.pose.opening_m, &key("opening_m"), field("opening_m"))?;
     }
     let expects = |want_success: bool| {
         scene

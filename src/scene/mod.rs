@@ -1,10 +1,12 @@
 //! Scenes: the serde types of `scenes/*.ron`, and loading them with checks that name the line,
 //! column or field.
 
+mod limits;
 mod load;
 mod schema;
 mod vary;
 
+pub use limits::{LIMITS, Limit, MAX_TRIAL_STEPS};
 pub use load::{
     LoadedScene, check_scene, check_scene_in_view, is_snake_case, load_scene, load_scene_dir,
     parse_scene,

@@ -10,6 +10,7 @@ mod cli_model;
 mod cornell_loader;
 mod docs;
 mod golden;
+mod hostile_inputs;
 mod layout;
 #[cfg(feature = "torch")]
 mod model;

@@ -47,7 +47,7 @@ fn syntax_errors_name_the_line_and_column() {
 fn invalid_values_name_the_field_and_the_reason() {
     let err = error_for(|t| t.replace("mass_kg: 0.2", "mass_kg: -1.0"));
     assert!(
-        err.contains("objects[0].mass_kg: must be > 0, found -1"),
+        err.contains("objects[0].mass_kg: must be a finite number in (0, 1000], found -1"),
         "{err}"
     );
     let err = error_for(|t| {
@@ -81,7 +81,7 @@ fn invalid_values_name_the_field_and_the_reason() {
     assert!(err.contains("objects[0].friction"), "{err}");
     let err = error_for(|t| t.replace("colour: (0.8, 0.4, 0.2)", "colour: (0.8, -1.0, 0.2)"));
     assert!(
-        err.contains("objects[0].colour.1: must be in [0, 1], found -1"),
+        err.contains("objects[0].colour.1: must be a finite number in [0, 1], found -1"),
         "{err}"
     );
     let err = error_for(|t| {
@@ -91,11 +91,14 @@ fn invalid_values_name_the_field_and_the_reason() {
         )
     });
     assert!(
-        err.contains("table.colour.0: must be in [0, 1], found 5"),
+        err.contains("table.colour.0: must be a finite number in [0, 1], found 5"),
         "{err}"
     );
     let err = error_for(|t| t.replace("trial: ()", "trial: (dt_s: 0.0)"));
-    assert!(err.contains("trial.dt_s: must be > 0"), "{err}");
+    assert!(
+        err.contains("trial.dt_s: must be a finite number in [0.00001, 0.05], found 0"),
+        "{err}"
+    );
     let err = error_for(|t| {
         t.replace(
             "(position_m: (0.0, 0.0, 0.745))",
