@@ -94,6 +94,13 @@ pub enum Error {
         /// What is wrong and what was expected.
         message: String,
     },
+    /// A depth image (or point cloud) holds no finite depth at all: nothing can be predicted from
+    /// it. `cornell-eval` scores such an image as a miss with a warning; elsewhere it is bad input.
+    #[error("{}: holds no finite depth value (every pixel NaN or infinite, or no point with finite x y z)", path.display())]
+    NoDepth {
+        /// The depth file.
+        path: PathBuf,
+    },
     /// A colour image and its depth image disagree in size.
     #[error(
         "{} is {rgb_width}x{rgb_height} but its depth image {} is {depth_width}x{depth_height}: they must be the same size",
@@ -156,6 +163,7 @@ impl Error {
             | Error::Urdf { .. }
             | Error::Mesh { .. }
             | Error::Dataset { .. }
+            | Error::NoDepth { .. }
             | Error::SizeMismatch { .. }
             | Error::InvalidArgument { .. } => true,
             Error::Predictor { .. }

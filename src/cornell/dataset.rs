@@ -299,6 +299,9 @@ impl Dataset {
         let depth = match &entry.depth {
             DepthSource::Tiff(path) => {
                 let depth = read_depth_tiff(path)?;
+                if depth.valid_count() == 0 {
+                    return Err(Error::NoDepth { path: path.clone() });
+                }
                 if (depth.width(), depth.height()) != (width, height) {
                     return Err(Error::SizeMismatch {
                         rgb_path: entry.rgb_path.clone(),

@@ -31,9 +31,17 @@ struct Header {
     lines: usize,
 }
 
+/// The most numbers one point may carry (the sum of COUNT; feature histograms such as FPFH's 33
+/// fit many times over). A header past it is refused before anything is allocated.
+pub const MAX_NUMBERS_PER_POINT: usize = 4096;
+/// The most points a header may announce (WIDTH x HEIGHT or POINTS): 16 times a 640x480 image's
+/// pixels are far beyond any Cornell cloud.
+pub const MAX_POINTS: usize = 1 << 24;
+
 fn parse_header(text: &str, path: &Path) -> Result<Header> {
     let mut fields: Option<Vec<String>> = None;
     let mut counts: Option<Vec<usize>> = None;
+    let mut count_line = 0;
     let (mut width, mut height, mut points) = (None, None, None);
     for (i, raw) in text.lines().enumerate() {
         let line_no = i + 1;
@@ -56,7 +64,10 @@ fn parse_header(text: &str, path: &Path) -> Result<Header> {
         match key.as_str() {
             "VERSION" | "SIZE" | "TYPE" | "VIEWPOINT" => {}
             "FIELDS" => fields = Some(rest.iter().map(|s| s.to_ascii_lowercase()).collect()),
-            "COUNT" => counts = Some(rest.iter().map(|s| int(s)).collect::<Result<_>>()?),
+            "COUNT" => {
+                counts = Some(rest.iter().map(|s| int(s)).collect::<Result<_>>()?);
+                count_line = line_no;
+            }
             "WIDTH" => width = rest.first().map(|s| int(s)).transpose()?,
             "HEIGHT" => height = rest.first().map(|s| int(s)).transpose()?,
             "POINTS" => points = rest.first().map(|s| int(s)).transpose()?,
@@ -75,6 +86,38 @@ fn parse_header(text: &str, path: &Path) -> Result<Header> {
                     Error::parse(path, line_no, "the header has no FIELDS line before DATA")
                 })?;
                 let counts = counts.unwrap_or_else(|| vec![1; fields.len()]);
+                let columns = counts
+                    .iter()
+                    .try_fold(0usize, |sum, &c| sum.checked_add(c))
+                    .filter(|&n| n <= MAX_NUMBERS_PER_POINT)
+                    .ok_or_else(|| {
+                        Error::parse(
+                            path,
+                            count_line,
+                            format!(
+                                "COUNT asks for more than {MAX_NUMBERS_PER_POINT} numbers per point: not a point cloud simgrasp reads"
+                            ),
+                        )
+                    })?;
+                let announced = match (width, height) {
+                    (Some(w), Some(h)) => w.checked_mul(h),
+                    (Some(w), None) => Some(w),
+                    _ => Some(0),
+                };
+                if announced.is_none_or(|n| n > MAX_POINTS)
+                    || points.is_some_and(|n| n > MAX_POINTS)
+                {
+                    return Err(Error::parse(
+                        path,
+                        line_no,
+                        format!(
+                            "WIDTH x HEIGHT or POINTS announce more than {MAX_POINTS} points (found WIDTH {} HEIGHT {} POINTS {})",
+                            show(width),
+                            show(height),
+                            show(points)
+                        ),
+                    ));
+                }
                 if counts.len() != fields.len() {
                     return Err(Error::parse(
                         path,
@@ -107,7 +150,7 @@ fn parse_header(text: &str, path: &Path) -> Result<Header> {
                     y: need("y")?,
                     z: need("z")?,
                     index: offset("index"),
-                    columns: counts.iter().sum(),
+                    columns,
                     width,
                     height,
                     points,
@@ -132,12 +175,17 @@ fn parse_header(text: &str, path: &Path) -> Result<Header> {
     ))
 }
 
+fn show(value: Option<usize>) -> String {
+    value.map_or_else(|| "-".to_string(), |v| v.to_string())
+}
+
 /// Parses PCD text into a `width` x `height` depth image (|xyz| / 1000 per pixel, holes left NaN).
 pub fn parse_pcd_depth(text: &str, path: &Path, width: u32, height: u32) -> Result<DepthImage> {
     let header = parse_header(text, path)?;
     let pixels = width as usize * height as usize;
     let organised = header.height.is_some_and(|h| h > 1);
     if header.index.is_none() {
+        // Both at most MAX_POINTS (checked with the header): the product cannot overflow.
         let cloud = header.width.unwrap_or(0) * header.height.unwrap_or(0);
         if !organised || cloud != pixels {
             return Err(Error::parse(
@@ -226,10 +274,9 @@ pub fn read_pcd_depth(path: &Path, width: u32, height: u32) -> Result<DepthImage
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let mut depth = parse_pcd_depth(&text, path, width, height)?;
     if depth.valid_count() == 0 {
-        return Err(Error::dataset(
-            path,
-            "the point cloud has no points with finite x y z",
-        ));
+        return Err(Error::NoDepth {
+            path: path.to_path_buf(),
+        });
     }
     fill_holes(&mut depth);
     Ok(depth)
@@ -337,6 +384,29 @@ mod tests {
         );
         let not_pcd = "hello world\n";
         assert!(parse_pcd_depth(not_pcd, p, 4, 1).is_err());
+    }
+
+    #[test]
+    fn headers_that_ask_for_huge_allocations_are_refused() {
+        let p = Path::new("c.txt");
+        // 90 bytes asking for 1e11 numbers per point (an 800 GB row buffer).
+        let huge = "FIELDS x y z index rgb\nCOUNT 1 1 1 1 100000000000\nDATA ascii\n0 0 1 0 0\n";
+        let err = parse_pcd_depth(huge, p, 4, 1).unwrap_err().to_string();
+        assert!(
+            err.starts_with("c.txt:2:") && err.contains("more than 4096 numbers"),
+            "{err}"
+        );
+        // Counts whose sum wraps a u64.
+        let wrap = format!("FIELDS x y z a b\nCOUNT 1 1 1 {} 2\nDATA ascii\n", u64::MAX);
+        let err = parse_pcd_depth(&wrap, p, 4, 1).unwrap_err().to_string();
+        assert!(err.contains("more than 4096 numbers"), "{err}");
+        let many = format!(
+            "FIELDS x y z\nWIDTH {}\nHEIGHT {}\nDATA ascii\n",
+            u64::MAX / 2,
+            3
+        );
+        let err = parse_pcd_depth(&many, p, 4, 1).unwrap_err().to_string();
+        assert!(err.contains("more than 16777216 points"), "{err}");
     }
 
     #[test]

@@ -46,6 +46,9 @@ pub struct Report {
     pub hits: usize,
     /// Images with no prediction at all.
     pub images_without_prediction: usize,
+    /// Images whose depth holds no finite value: scored as misses without a prediction (and
+    /// warned about), not predicted; also counted in `images_without_prediction`.
+    pub images_without_depth: Vec<String>,
     /// Per fold.
     pub folds: Vec<FoldReport>,
     /// Mean of the non-empty folds' accuracies.
@@ -154,6 +157,14 @@ impl Report {
                 t,
                 "{} image(s) had no prediction and count as misses",
                 self.images_without_prediction
+            );
+        }
+        if !self.images_without_depth.is_empty() {
+            let _ = writeln!(
+                t,
+                "{} image(s) hold no finite depth and were not predicted (misses): {}",
+                self.images_without_depth.len(),
+                self.images_without_depth.join(", ")
             );
         }
         match self.fps {

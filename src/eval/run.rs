@@ -83,12 +83,33 @@ fn name_image(error: Error, image: &str) -> Error {
     }
 }
 
+/// One image's predictions and the predictor's seconds on it; an image whose depth holds no
+/// finite value gets no prediction (a miss), named in a warning and in the report, instead of
+/// ending the evaluation.
+type Predicted = (Vec<Grasp5>, f64, Option<String>);
+
+/// The image loaded, or `Ok(Err(reason))` for an image without any finite depth.
+fn load_usable(entry: &Entry) -> Result<std::result::Result<crate::rgbd::Rgbd, String>> {
+    match Dataset::load_rgbd(entry) {
+        Ok(rgbd) => Ok(Ok(rgbd)),
+        Err(e @ Error::NoDepth { .. }) => {
+            let reason = e.to_string();
+            tracing::warn!("{reason}: {} is scored as a miss", entry.name);
+            Ok(Err(reason))
+        }
+        Err(e) => Err(e),
+    }
+}
+
 fn predict_one(
     predictor: &dyn Predictor,
     entry: &Entry,
     out_dir: Option<&Path>,
-) -> Result<(Vec<Grasp5>, f64)> {
-    let rgbd = Dataset::load_rgbd(entry)?;
+) -> Result<Predicted> {
+    let rgbd = match load_usable(entry)? {
+        Ok(rgbd) => rgbd,
+        Err(reason) => return Ok((Vec::new(), 0.0, Some(reason))),
+    };
     let start = Instant::now();
     let grasps = predictor
         .predict(&rgbd)
@@ -97,7 +118,7 @@ fn predict_one(
     if let Some(dir) = out_dir {
         write_rectangles(&dir.join(format!("{}pred.txt", entry.name)), &grasps)?;
     }
-    Ok((grasps, seconds))
+    Ok((grasps, seconds, None))
 }
 
 /// Runs a batching predictor on `entries` (images loaded in parallel, batches from this thread);
@@ -107,24 +128,41 @@ fn predict_batched(
     entries: &[&Entry],
     out_dir: Option<&Path>,
     on_image: &(dyn Fn() + Sync),
-) -> Result<Vec<(Vec<Grasp5>, f64)>> {
+) -> Result<Vec<Predicted>> {
     let mut results = Vec::with_capacity(entries.len());
     for chunk in entries.chunks(predictor.batch_size().max(1)) {
-        let images: Vec<_> = chunk
+        let loaded: Vec<_> = chunk
             .par_iter()
-            .map(|e| Dataset::load_rgbd(e))
+            .map(|e| load_usable(e))
             .collect::<Result<_>>()?;
+        let (usable, images): (Vec<&Entry>, Vec<_>) = chunk
+            .iter()
+            .zip(&loaded)
+            .filter_map(|(e, l)| l.as_ref().ok().map(|rgbd| (*e, rgbd.clone())))
+            .unzip();
         let start = Instant::now();
-        let grasps = predictor
-            .predict_batch(&images)
-            .map_err(|e| name_image(e, &chunk[0].name))?;
-        let seconds = start.elapsed().as_secs_f64() / chunk.len() as f64;
-        for (entry, grasps) in chunk.iter().zip(grasps) {
-            if let Some(dir) = out_dir {
-                write_rectangles(&dir.join(format!("{}pred.txt", entry.name)), &grasps)?;
-            }
+        let mut grasps = if images.is_empty() {
+            Vec::new()
+        } else {
+            predictor
+                .predict_batch(&images)
+                .map_err(|e| name_image(e, &usable[0].name))?
+        }
+        .into_iter();
+        let seconds = start.elapsed().as_secs_f64() / images.len().max(1) as f64;
+        for (entry, load) in chunk.iter().zip(loaded) {
+            let result = match load {
+                Ok(_) => {
+                    let grasps = grasps.next().unwrap_or_default();
+                    if let Some(dir) = out_dir {
+                        write_rectangles(&dir.join(format!("{}pred.txt", entry.name)), &grasps)?;
+                    }
+                    (grasps, seconds, None)
+                }
+                Err(reason) => (Vec::new(), 0.0, Some(reason)),
+            };
             on_image();
-            results.push((grasps, seconds));
+            results.push(result);
         }
     }
     Ok(results)
@@ -137,7 +175,7 @@ fn run_predictor(
     which: &[usize],
     out_dir: Option<&Path>,
     on_image: &(dyn Fn() + Sync),
-) -> Result<Vec<(Vec<Grasp5>, f64)>> {
+) -> Result<Vec<Predicted>> {
     if predictor.batch_size() > 1 {
         let chosen: Vec<&Entry> = which.iter().map(|&i| &entries[i]).collect();
         return predict_batched(predictor, &chosen, out_dir, on_image);
@@ -193,7 +231,7 @@ pub fn cornell_eval(
     let scored = predictions(source, entries, &folds, out_dir, on_image)?;
     let scores: Vec<ImageScore> = scored
         .iter()
-        .map(|(i, grasps, _)| {
+        .map(|(i, grasps, _, _)| {
             let entry = &entries[*i];
             score_image(
                 &entry.name,
@@ -211,8 +249,14 @@ pub fn cornell_eval(
     let fold_accuracies: Vec<f64> = fold_list.iter().filter_map(|f| f.accuracy).collect();
     let spread = mean_std(&fold_accuracies);
     let hits = scores.iter().filter(|s| s.hit).count();
-    let predictor_seconds: f64 = scored.iter().map(|(_, _, s)| s).sum();
-    let fps = (predictor_seconds > 0.0).then(|| scored.len() as f64 / predictor_seconds);
+    let predictor_seconds: f64 = scored.iter().map(|(_, _, s, _)| s).sum();
+    let images_without_depth: Vec<String> = scored
+        .iter()
+        .filter(|s| s.3.is_some())
+        .map(|(i, ..)| entries[*i].name.clone())
+        .collect();
+    let predicted = scored.len() - images_without_depth.len();
+    let fps = (predictor_seconds > 0.0).then(|| predicted as f64 / predictor_seconds);
     let (predictor, fps) = match source {
         PredictionSource::Predictor(p) => (p.name().to_string(), fps),
         PredictionSource::PerFold { label, .. } => (label.clone(), fps),
@@ -231,6 +275,7 @@ pub fn cornell_eval(
         images_scored: scores.len(),
         hits,
         images_without_prediction: scores.iter().filter(|s| s.predictions == 0).count(),
+        images_without_depth,
         folds: fold_list,
         fold_accuracy_mean: spread.map(|(m, _)| m),
         fold_accuracy_std: spread.map(|(_, s)| s),
@@ -240,8 +285,9 @@ pub fn cornell_eval(
     })
 }
 
-/// (entry index, predictions, predictor seconds) for every scored image, in id order.
-type Scored = Vec<(usize, Vec<Grasp5>, f64)>;
+/// (entry index, predictions, predictor seconds, why the image could not be predicted) for every
+/// scored image, in id order.
+type Scored = Vec<(usize, Vec<Grasp5>, f64, Option<String>)>;
 
 /// Runs the predictor(s) of `source` over the images they are for (every image, or each fold's
 /// images with that fold's predictor), or reads the given predictions.
@@ -252,15 +298,15 @@ fn predictions(
     out_dir: Option<&Path>,
     on_image: &(dyn Fn() + Sync),
 ) -> Result<Scored> {
-    let mut scored: Vec<(usize, Vec<Grasp5>, f64)> = Vec::new();
+    let mut scored: Scored = Vec::new();
     match source {
         PredictionSource::Predictor(p) => {
             let all: Vec<usize> = (0..entries.len()).collect();
-            for (i, (g, t)) in run_predictor(*p, entries, &all, out_dir, on_image)?
+            for (i, (g, t, why)) in run_predictor(*p, entries, &all, out_dir, on_image)?
                 .into_iter()
                 .enumerate()
             {
-                scored.push((i, g, t));
+                scored.push((i, g, t, why));
             }
         }
         PredictionSource::PerFold { predictors, .. } => {
@@ -273,11 +319,11 @@ fn predictions(
             for (k, p) in predictors.iter().enumerate() {
                 let Some(p) = p else { continue };
                 let members = folds.members(k);
-                for (&i, (g, t)) in members
+                for (&i, (g, t, why)) in members
                     .iter()
                     .zip(run_predictor(*p, entries, &members, out_dir, on_image)?)
                 {
-                    scored.push((i, g, t));
+                    scored.push((i, g, t, why));
                 }
             }
             scored.sort_by_key(|s| s.0);
@@ -289,7 +335,7 @@ fn predictions(
                     .map(<[Grasp5]>::to_vec)
                     .unwrap_or_default();
                 on_image();
-                scored.push((i, g, 0.0));
+                scored.push((i, g, 0.0, None));
             }
         }
     }
@@ -306,7 +352,7 @@ fn write_overlays(
 ) -> Result<()> {
     let mut pictures = Vec::new();
     for j in pick_overlays(scores, config.overlays) {
-        let (i, grasps, _) = &scored[j];
+        let (i, grasps, ..) = &scored[j];
         let entry = &entries[*i];
         let rgb = Dataset::load_rgb(entry)?;
         let picture = overlay(

@@ -160,3 +160,78 @@ fn the_documented_range_table_is_the_one_the_loader_uses() {
         "docs/scenes.md has rows the loader does not check"
     );
 }
+
+/// A small Cornell-layout dataset of three 200x160 images with one positive rectangle each: 16 x 8
+/// px at the centre, which the `center` predictor's 15.6 x 7.8 px rectangle hits (Jaccard 0.95).
+fn three_image_dataset(dir: &std::path::Path) {
+    let truth = simgrasp::Grasp5::new(100.0, 80.0, 0.0, 16.0, 8.0);
+    for id in 100..103 {
+        crate::common::write_sample(dir, id, 200, 160, &[truth]);
+    }
+}
+
+#[test]
+fn one_image_without_finite_depth_is_a_counted_miss_not_the_end_of_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    three_image_dataset(dir.path());
+    let nan = simgrasp::DepthImage::from_vec(200, 160, vec![f32::NAN; 200 * 160]).unwrap();
+    simgrasp::depth_tiff::write_depth_tiff(&dir.path().join("pcd0101d.tiff"), &nan).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let json = out.path().join("report.json");
+    let run = crate::common::simgrasp(&[
+        "cornell-eval",
+        "--dataset",
+        crate::common::path(dir.path()),
+        "--predictor",
+        "center",
+        "--json",
+        crate::common::path(&json),
+    ]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(0), "{stderr}");
+    assert!(
+        stderr.contains("pcd0101d.tiff") && stderr.contains("no finite depth"),
+        "{stderr}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(report["images_scored"], 3);
+    assert_eq!(
+        report["images_without_depth"],
+        serde_json::json!(["pcd0101"])
+    );
+    assert_eq!(report["images_without_prediction"], 1);
+    // The image without depth is a miss; the other two hit.
+    let hits: Vec<bool> = report["images"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i["hit"].as_bool().unwrap())
+        .collect();
+    assert_eq!(hits, [true, false, true]);
+}
+
+#[test]
+fn a_point_cloud_header_asking_for_800_gb_is_exit_2_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    three_image_dataset(dir.path());
+    std::fs::remove_file(dir.path().join("pcd0102d.tiff")).unwrap();
+    std::fs::write(
+        dir.path().join("pcd0102.txt"),
+        "FIELDS x y z index rgb\nCOUNT 1 1 1 1 100000000000\nDATA ascii\n0 0 1 0 0\n",
+    )
+    .unwrap();
+    let run = crate::common::simgrasp(&[
+        "cornell-eval",
+        "--dataset",
+        crate::common::path(dir.path()),
+        "--predictor",
+        "analytic",
+    ]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("pcd0102.txt:2:") && stderr.contains("more than 4096 numbers"),
+        "{stderr}"
+    );
+}
