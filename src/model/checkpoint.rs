@@ -189,6 +189,12 @@ pub fn load_checkpoint(dir: &Path) -> Result<Checkpoint> {
             ),
         ));
     }
+    if let Some((field, want, found)) = meta.model.out_of_range() {
+        return Err(Error::dataset(
+            &path,
+            format!("its `meta` record's model.{field} must be {want}, found {found}"),
+        ));
+    }
     Ok(Checkpoint {
         meta,
         model,

@@ -127,6 +127,30 @@ impl ModelConfig {
         }
     }
 
+    /// The first field out of its range, as (field, what it must be, what it is): `input_px` in
+    /// [32, 2048] (the backbone halves it five times), `crop_fraction` in (0, 1], `hidden` in
+    /// [1, 65536], `dropout` in [0, 1).
+    pub fn out_of_range(&self) -> Option<(&'static str, &'static str, String)> {
+        let px = self.input_px;
+        let c = self.crop_fraction;
+        let d = self.dropout;
+        if !(32..=2048).contains(&px) {
+            Some(("input_px", "a whole number in [32, 2048]", px.to_string()))
+        } else if !(c.is_finite() && c > 0.0 && c <= 1.0) {
+            Some(("crop_fraction", "a number in (0, 1]", c.to_string()))
+        } else if !(1..=65536).contains(&self.hidden) {
+            Some((
+                "hidden",
+                "a whole number in [1, 65536]",
+                self.hidden.to_string(),
+            ))
+        } else if !(d.is_finite() && (0.0..1.0).contains(&d)) {
+            Some(("dropout", "a number in [0, 1)", d.to_string()))
+        } else {
+            None
+        }
+    }
+
     /// Outputs of the head: 2 logits for graspability, else the encoding's size.
     pub fn outputs(&self) -> i64 {
         match self.arch {
@@ -144,6 +168,25 @@ pub struct Augment {
     pub rotation_deg: f64,
     /// Largest shift of the crop's centre in x and in y, as a fraction of its side.
     pub shift: f64,
+}
+
+impl Augment {
+    /// The first field out of its range, as (flag, what it must be, what it is): the rotation in
+    /// [0, 180] degrees, the shift in [0, 1].
+    pub fn out_of_range(&self) -> Option<(&'static str, &'static str, String)> {
+        let (r, s) = (self.rotation_deg, self.shift);
+        if !(r.is_finite() && (0.0..=180.0).contains(&r)) {
+            Some((
+                "rotate-deg",
+                "a number of degrees in [0, 180]",
+                r.to_string(),
+            ))
+        } else if !(s.is_finite() && (0.0..=1.0).contains(&s)) {
+            Some(("shift", "a fraction of the crop in [0, 1]", s.to_string()))
+        } else {
+            None
+        }
+    }
 }
 
 impl Default for Augment {

@@ -565,6 +565,15 @@ fn check_config(config: &TrainConfig) -> Result<()> {
             ));
         }
     }
+    if let Some((flag, want, found)) = config.augment.out_of_range() {
+        return Err(Error::invalid(flag, format!("must be {want}, not {found}")));
+    }
+    if let Some((field, want, found)) = config.model.out_of_range() {
+        return Err(Error::invalid(
+            field,
+            format!("must be {want}, not {found}"),
+        ));
+    }
     Ok(())
 }
 

@@ -236,6 +236,23 @@ fn bad_training_and_model_input_exits_2() {
     ];
     args.extend_from_slice(QUICK);
     assert_bad_input(&args, &["fold", "0 to 1"]);
+    // A NaN rotation is named as the rotation (it was blamed on the learning rate).
+    let mut args = vec![
+        "train",
+        "--dataset",
+        path(&samples),
+        "--out",
+        path(&ckpt),
+        "--folds",
+        "2",
+        "--rotate-deg",
+        "NaN",
+    ];
+    args.extend_from_slice(QUICK);
+    assert_bad_input(
+        &args,
+        &["rotate-deg: must be a number of degrees in [0, 180], not NaN"],
+    );
     let weights = dir.path().join("weights.safetensors");
     std::fs::write(&weights, b"not a safetensors file").unwrap();
     let mut args = vec![

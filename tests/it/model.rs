@@ -381,3 +381,59 @@ fn a_checkpoint_written_before_the_wall_s_rename_still_loads() {
     let read: Vec<f64> = loaded.meta.state.history.iter().map(|e| e.wall_s).collect();
     assert_eq!(read, written);
 }
+
+/// models/synth-tiny with its `meta` record's model settings edited by `edit`, in a new folder.
+fn tampered_checkpoint(edit: impl Fn(&mut serde_json::Value)) -> tempfile::TempDir {
+    let source =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("models/synth-tiny/checkpoint.safetensors");
+    let tensors = Tensor::read_safetensors(&source).unwrap();
+    let edited: Vec<(String, Tensor)> = tensors
+        .into_iter()
+        .map(|(name, t)| {
+            if name != "meta" {
+                return (name, t);
+            }
+            let bytes = Vec::<u8>::try_from(&t).unwrap();
+            let mut meta: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+            edit(&mut meta);
+            (name, Tensor::from_slice(meta.to_string().as_bytes()))
+        })
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    Tensor::write_safetensors(&edited, dir.path().join("checkpoint.safetensors")).unwrap();
+    dir
+}
+
+#[test]
+fn checkpoint_settings_out_of_range_are_refused_naming_the_field() {
+    // Unedited, the copy loads: only the edit makes it fail.
+    assert!(load_checkpoint(tampered_checkpoint(|_| {}).path()).is_ok());
+    for (field, value, want) in [
+        (
+            "input_px",
+            serde_json::json!(0),
+            "model.input_px must be a whole number in [32, 2048], found 0",
+        ),
+        (
+            "crop_fraction",
+            serde_json::json!(0.0),
+            "model.crop_fraction must be a number in (0, 1], found 0",
+        ),
+        (
+            "dropout",
+            serde_json::json!(1.0),
+            "model.dropout must be a number in [0, 1), found 1",
+        ),
+    ] {
+        let dir = tampered_checkpoint(|m| m["model"][field] = value.clone());
+        let Err(err) = load_checkpoint(dir.path()) else {
+            panic!("{field} = {value} was accepted");
+        };
+        assert!(err.is_user_input());
+        let err = err.to_string();
+        assert!(
+            err.contains("checkpoint.safetensors") && err.contains(want),
+            "{err}"
+        );
+    }
+}
