@@ -19,7 +19,7 @@ use crate::error::{Error, Result};
 use crate::frames::rotation_from_rpy;
 use crate::mesh::{TriangleMesh, load_mesh};
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
 /// One collision shape in its link's frame.
@@ -275,6 +275,117 @@ const TOOL_LINK_NAMES: [&str; 4] = ["tool", "tcp", "tool0", "tool_frame"];
 
 /// The two prismatic finger joints: exactly two, sharing a parent (the palm); any other joint
 /// fixed.
+/// Every number the model uses is finite (origins within 100 m, angles within 100 rad), names are
+/// unique, each link is the child of at most one joint, and a `<mimic>` multiplier is not zero;
+/// checked before anything is built, so a NaN is named where it is rather than showing up later as
+/// a joint with no range.
+fn check_values(robot: &urdf_rs::Robot, path: &Path) -> Result<()> {
+    let check_pose = |what: String, p: &urdf_rs::Pose| {
+        let ok = p.xyz.0.iter().all(|v| v.is_finite() && v.abs() <= 100.0)
+            && p.rpy.0.iter().all(|v| v.is_finite() && v.abs() <= 100.0);
+        if ok {
+            Ok(())
+        } else {
+            Err(urdf_error(
+                path,
+                format!(
+                    "{what}: origin xyz {:?} rpy {:?} must be finite (within 100 m and 100 rad)",
+                    p.xyz.0, p.rpy.0
+                ),
+            ))
+        }
+    };
+    let mut link_names = HashSet::new();
+    for link in &robot.links {
+        if !link_names.insert(link.name.as_str()) {
+            return Err(urdf_error(
+                path,
+                format!("link `{}` is defined twice", link.name),
+            ));
+        }
+        for (k, c) in link.collision.iter().enumerate() {
+            check_pose(format!("link `{}` collision {k}", link.name), &c.origin)?;
+            if let urdf_rs::Geometry::Mesh {
+                scale: Some(scale), ..
+            } = &c.geometry
+                && !scale.0.iter().all(|v| v.is_finite() && *v > 0.0)
+            {
+                return Err(urdf_error(
+                    path,
+                    format!(
+                        "link `{}` collision {k}: mesh scale {:?} must be finite and > 0",
+                        link.name, scale.0
+                    ),
+                ));
+            }
+        }
+        let i = &link.inertial;
+        check_pose(format!("link `{}` inertial", link.name), &i.origin)?;
+        let inertia = [i.inertia.ixx, i.inertia.iyy, i.inertia.izz];
+        if !(i.mass.value.is_finite()
+            && i.mass.value >= 0.0
+            && inertia.iter().all(|v| v.is_finite()))
+        {
+            return Err(urdf_error(
+                path,
+                format!(
+                    "link `{}`: inertial mass {} and inertia {inertia:?} must be finite (mass >= 0)",
+                    link.name, i.mass.value
+                ),
+            ));
+        }
+    }
+    let mut joint_names = HashSet::new();
+    let mut children: HashMap<&str, &str> = HashMap::new();
+    for joint in &robot.joints {
+        if !joint_names.insert(joint.name.as_str()) {
+            return Err(urdf_error(
+                path,
+                format!("joint `{}` is defined twice", joint.name),
+            ));
+        }
+        if let Some(first) = children.insert(joint.child.link.as_str(), joint.name.as_str()) {
+            return Err(urdf_error(
+                path,
+                format!(
+                    "link `{}` is the child of two joints (`{first}` and `{}`): a URDF is a tree",
+                    joint.child.link, joint.name
+                ),
+            ));
+        }
+        check_pose(format!("joint `{}`", joint.name), &joint.origin)?;
+        let l = &joint.limit;
+        let numbers = [
+            joint.axis.xyz.0.to_vec(),
+            vec![l.lower, l.upper, l.effort, l.velocity],
+        ]
+        .concat();
+        if !numbers.iter().all(|v| v.is_finite()) {
+            return Err(urdf_error(
+                path,
+                format!(
+                    "joint `{}`: axis {:?} and limit (lower {}, upper {}, effort {}, velocity {}) must be finite",
+                    joint.name, joint.axis.xyz.0, l.lower, l.upper, l.effort, l.velocity
+                ),
+            ));
+        }
+        if let Some(m) = &joint.mimic {
+            let multiplier = m.multiplier.unwrap_or(1.0);
+            let offset = m.offset.unwrap_or(0.0);
+            if !(multiplier.is_finite() && multiplier.abs() >= 1e-6 && offset.is_finite()) {
+                return Err(urdf_error(
+                    path,
+                    format!(
+                        "joint `{}`: <mimic> multiplier {multiplier} and offset {offset} must be finite and the multiplier not 0 (a finger that never moves cannot grasp)",
+                        joint.name
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 fn finger_joints<'r>(robot: &'r urdf_rs::Robot, path: &Path) -> Result<Vec<&'r urdf_rs::Joint>> {
     let prismatic: Vec<&urdf_rs::Joint> = robot
         .joints
@@ -515,6 +626,7 @@ impl GripperModel {
     pub fn parse(text: &str, path: &Path) -> Result<Self> {
         let robot = urdf_rs::read_from_string(text)
             .map_err(|e| urdf_error(path, format!("not a readable URDF: {e}")))?;
+        check_values(&robot, path)?;
         let prismatic = finger_joints(&robot, path)?;
         let (palm, finger_links, palm_from_tool_link) = link_models(&robot, path, &prismatic)?;
         check_fingers(path, &prismatic, &finger_links)?;

@@ -90,6 +90,7 @@ pub fn run(args: CornellEvalArgs) -> Result<()> {
         positive = counts.positive,
         negative = counts.negative,
         dropped_nan = counts.dropped_non_finite,
+        dropped_zero_area = counts.dropped_zero_area,
         "dataset read and checked"
     );
     #[cfg_attr(not(feature = "torch"), allow(unused_mut))]

@@ -45,6 +45,8 @@ pub struct Entry {
     pub negatives: Vec<Grasp5>,
     /// Rectangles dropped from the two label files because a vertex was not finite.
     pub dropped_non_finite: usize,
+    /// Rectangles dropped from the two label files because they have zero area.
+    pub dropped_zero_area: usize,
     /// Image width and height, pixels (from the PNG header).
     pub size_px: (u32, u32),
 }
@@ -60,6 +62,8 @@ pub struct LabelCounts {
     pub negative: usize,
     /// Rectangles dropped for a non-finite vertex.
     pub dropped_non_finite: usize,
+    /// Rectangles dropped for zero area.
+    pub dropped_zero_area: usize,
     /// Images with no usable positive rectangle (they can never hit).
     pub images_without_positive: usize,
 }
@@ -240,6 +244,7 @@ impl Dataset {
             positives: pos.rectangles,
             negatives: neg.rectangles,
             dropped_non_finite: pos.dropped_non_finite + neg.dropped_non_finite,
+            dropped_zero_area: pos.dropped_zero_area + neg.dropped_zero_area,
             size_px,
         })
     }
@@ -269,6 +274,7 @@ impl Dataset {
             counts.positive += e.positives.len();
             counts.negative += e.negatives.len();
             counts.dropped_non_finite += e.dropped_non_finite;
+            counts.dropped_zero_area += e.dropped_zero_area;
             counts.images_without_positive += usize::from(e.positives.is_empty());
         }
         counts

@@ -3,8 +3,10 @@
 //!
 //! Reading accepts the real files' quirks: CRLF line endings, trailing spaces, blank lines, integer
 //! and float tokens mixed, empty files. A rectangle with a non-finite vertex (`NaN NaN` in the
-//! original release) is dropped and counted. Anything else that is not two numbers is an error
-//! naming the file and line.
+//! original release) is dropped and counted, and so is one of zero area (its sides shorter than
+//! [`MIN_SIDE_PX`]: it can neither be hit nor hit anything). A coordinate beyond [`MAX_COORD_PX`]
+//! is an error (no image is that large, and the metric's arithmetic would overflow), as is anything
+//! else that is not two numbers; errors name the file and line.
 
 use crate::error::{Error, Result};
 use crate::fsutil::write_atomic;
@@ -19,7 +21,14 @@ pub struct RectangleFile {
     pub rectangles: Vec<Grasp5>,
     /// Rectangles left out because a vertex was not a finite number.
     pub dropped_non_finite: usize,
+    /// Rectangles left out because they have zero area.
+    pub dropped_zero_area: usize,
 }
+
+/// The largest pixel coordinate a rectangle vertex may have, either sign.
+pub const MAX_COORD_PX: f64 = 1e6;
+/// A rectangle whose opening or plate side is shorter than this has zero area, px.
+pub const MIN_SIDE_PX: f64 = 1e-3;
 
 /// Parses the text of a rectangle file; `path` is only used to name errors.
 pub fn parse_rectangles(text: &str, path: &Path) -> Result<RectangleFile> {
@@ -41,13 +50,23 @@ pub fn parse_rectangles(text: &str, path: &Path) -> Result<RectangleFile> {
             ));
         };
         let number = |token: &str, axis: &str| {
-            token.parse::<f64>().map_err(|_| {
+            let value = token.parse::<f64>().map_err(|_| {
                 Error::parse(
                     path,
                     line_no,
                     format!("the {axis} coordinate `{token}` is not a number (expected `x y`)"),
                 )
-            })
+            })?;
+            if value.abs() > MAX_COORD_PX {
+                return Err(Error::parse(
+                    path,
+                    line_no,
+                    format!(
+                        "the {axis} coordinate {value:e} is not a pixel (expected at most {MAX_COORD_PX:e} either way)"
+                    ),
+                ));
+            }
+            Ok(value)
         };
         if vertices.is_empty() {
             first_line_of_rect = line_no;
@@ -56,7 +75,12 @@ pub fn parse_rectangles(text: &str, path: &Path) -> Result<RectangleFile> {
         if vertices.len() == 4 {
             if vertices.iter().all(|p| p.x.is_finite() && p.y.is_finite()) {
                 let quad = [vertices[0], vertices[1], vertices[2], vertices[3]];
-                out.rectangles.push(Grasp5::from_vertices(&quad));
+                let rectangle = Grasp5::from_vertices(&quad);
+                if rectangle.opening_px < MIN_SIDE_PX || rectangle.plate_px < MIN_SIDE_PX {
+                    out.dropped_zero_area += 1;
+                } else {
+                    out.rectangles.push(rectangle);
+                }
             } else {
                 out.dropped_non_finite += 1;
             }
@@ -135,6 +159,22 @@ mod tests {
         let file = parse(text).unwrap();
         assert_eq!(file.rectangles.len(), 1);
         assert_eq!(file.dropped_non_finite, 1);
+    }
+
+    #[test]
+    fn zero_area_rectangles_are_dropped_and_huge_coordinates_refused() {
+        // A point (all four vertices equal) and a segment (two pairs equal), then a real one.
+        let text = "5 5\n5 5\n5 5\n5 5\n0 0\n10 0\n10 0\n0 0\n0 0\n10 0\n10 5\n0 5\n";
+        let file = parse(text).unwrap();
+        assert_eq!(file.dropped_zero_area, 2);
+        assert_eq!(file.rectangles.len(), 1);
+        assert_eq!(file.rectangles[0].opening_px, 10.0);
+        assert_eq!(file.rectangles[0].plate_px, 5.0);
+        let err = parse("0 0\n1e300 0\n1 1\n0 1\n").unwrap_err().to_string();
+        assert!(
+            err.starts_with("t.txt:2:") && err.contains("1e300 is not a pixel"),
+            "{err}"
+        );
     }
 
     #[test]

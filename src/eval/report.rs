@@ -108,13 +108,14 @@ impl Report {
         };
         let _ = writeln!(
             t,
-            "cornell-eval: {} on {} ({} images; {} positive, {} negative rectangles; {} NaN rectangles dropped)",
+            "cornell-eval: {} on {} ({} images; {} positive, {} negative rectangles; {} NaN and {} zero-area rectangles dropped)",
             self.predictor,
             self.dataset,
             self.labels.images,
             self.labels.positive,
             self.labels.negative,
-            self.labels.dropped_non_finite
+            self.labels.dropped_non_finite,
+            self.labels.dropped_zero_area
         );
         let _ = writeln!(
             t,

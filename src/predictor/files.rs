@@ -13,6 +13,8 @@ pub struct PredictionFiles {
     by_image: BTreeMap<u32, (PathBuf, Vec<Grasp5>)>,
     /// Rectangles dropped because a vertex was not finite.
     pub dropped_non_finite: usize,
+    /// Rectangles dropped because they have zero area (they could never hit).
+    pub dropped_zero_area: usize,
 }
 
 fn prediction_id(file_name: &str) -> Option<u32> {
@@ -54,6 +56,7 @@ impl PredictionFiles {
                 };
                 let file = read_rectangles(&path)?;
                 out.dropped_non_finite += file.dropped_non_finite;
+                out.dropped_zero_area += file.dropped_zero_area;
                 if let Some((first, _)) = out.by_image.get(&id) {
                     return Err(Error::dataset(
                         &path,

@@ -235,3 +235,102 @@ fn a_point_cloud_header_asking_for_800_gb_is_exit_2_naming_the_file() {
         "{stderr}"
     );
 }
+
+/// The bundled gripper's URDF after `edit` (which must change it), parsed as `robots/edited.urdf`.
+fn urdf_refusal(edit: impl Fn(&str) -> String) -> String {
+    let text = std::fs::read_to_string(gripper_urdf()).unwrap();
+    let edited = edit(&text);
+    assert_ne!(edited, text, "the edit changes the URDF");
+    assert!(simgrasp::gripper_model::GripperModel::parse(&text, &gripper_urdf()).is_ok());
+    let err = simgrasp::gripper_model::GripperModel::parse(&edited, &gripper_urdf()).unwrap_err();
+    assert!(err.is_user_input(), "exit 2: {err}");
+    let err = err.to_string();
+    assert!(
+        err.contains("parallel_gripper.urdf"),
+        "names the file: {err}"
+    );
+    err
+}
+
+#[test]
+fn urdf_values_are_checked_where_they_are() {
+    // A NaN joint origin is named as such (it used to read as "joint limits leave no range").
+    let err = urdf_refusal(|t| {
+        t.replacen(
+            r#"<origin xyz="0 0 0.015""#,
+            r#"<origin xyz="0 NaN 0.015""#,
+            1,
+        )
+    });
+    assert!(
+        err.contains("joint `finger_left_joint`: origin") && err.contains("must be finite"),
+        "{err}"
+    );
+    // A NaN collision origin.
+    let err = urdf_refusal(|t| {
+        t.replacen(
+            r#"<origin xyz="-0.006 0 0.03""#,
+            r#"<origin xyz="-0.006 0 NaN""#,
+            3,
+        )
+    });
+    assert!(
+        err.contains("link `finger_left`") && err.contains("must be finite"),
+        "{err}"
+    );
+    // One link the child of two joints.
+    let err =
+        urdf_refusal(|t| t.replace(r#"<child link="tool"/>"#, r#"<child link="finger_left"/>"#));
+    assert!(
+        err.contains(
+            "link `finger_left` is the child of two joints (`finger_left_joint` and `tool_joint`)"
+        ),
+        "{err}"
+    );
+    // A mimic multiplier of 0: the mimicking finger would never move.
+    let err = urdf_refusal(|t| t.replace(r#"multiplier="1""#, r#"multiplier="0""#));
+    assert!(
+        err.contains("<mimic> multiplier 0") && err.contains("not 0"),
+        "{err}"
+    );
+    // A link defined twice.
+    let err = urdf_refusal(|t| {
+        t.replace(
+            r#"<link name="tool"/>"#,
+            r#"<link name="tool"/><link name="tool"/>"#,
+        )
+    });
+    assert!(err.contains("link `tool` is defined twice"), "{err}");
+}
+
+#[test]
+fn a_degenerate_finger_pad_mesh_is_refused_naming_the_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let source = crate::common::small_gripper_urdf();
+    let source_dir = source.parent().unwrap();
+    std::fs::create_dir_all(dir.path().join("meshes")).unwrap();
+    for entry in std::fs::read_dir(source_dir.join("meshes")).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(
+            entry.path(),
+            dir.path().join("meshes").join(entry.file_name()),
+        )
+        .unwrap();
+    }
+    let urdf = dir.path().join("small_gripper.urdf");
+    std::fs::copy(&source, &urdf).unwrap();
+    assert!(simgrasp::gripper_model::GripperModel::load(&urdf).is_ok());
+    // Every vertex of the pad's OBJ on one line.
+    std::fs::write(
+        dir.path().join("meshes/finger.obj"),
+        "v 0 0 0\nv 0.01 0 0\nv 0.02 0 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    let err = simgrasp::gripper_model::GripperModel::load(&urdf).unwrap_err();
+    assert!(err.is_user_input());
+    let err = err.to_string();
+    assert!(
+        err.contains("finger.obj") && err.contains("zero area"),
+        "{err}"
+    );
+}
