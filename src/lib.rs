@@ -52,6 +52,7 @@ pub mod render;
 pub mod rgbd;
 pub mod rng;
 pub mod scene;
+pub mod scene_check;
 pub mod sim;
 pub mod snapshot;
 pub mod synth;

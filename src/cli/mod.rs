@@ -3,6 +3,7 @@
 //! The binary (`src/main.rs`) only parses and dispatches.
 
 pub mod batch;
+pub mod check;
 pub mod eval;
 #[cfg(feature = "torch")]
 pub mod learn;
@@ -40,6 +41,14 @@ pub enum Command {
     /// a non-learned predictor or --predictions scores every image once, and the folds group the
     /// report. Prints a table per fold with mean +- std.
     CornellEval(eval::CornellEvalArgs),
+    /// Check scene files: everything a run checks when it loads them, plus warnings.
+    ///
+    /// Loads each scene as trial, batch and synth would (every number in its documented range,
+    /// meshes that bound a solid, every view's camera, the gripper's URDF), then warns about what
+    /// is legal but probably not meant: objects overlapping each other or sinking into the table
+    /// by more than 2 mm, objects off the table, objects starting in the air. Warnings never block
+    /// a run. Exit 2 when a scene fails to load, else 0.
+    Check(check::CheckArgs),
     /// Run one physics trial: place the gripper at a 7-D grasp, close, lift and hold.
     ///
     /// The scene settles; the open gripper appears back along the approach axis, approaches,

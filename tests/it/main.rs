@@ -4,6 +4,7 @@
 mod common;
 
 mod batch;
+mod check;
 mod cli;
 #[cfg(feature = "torch")]
 mod cli_model;

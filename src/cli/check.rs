@@ -1,0 +1,83 @@
+//! `simgrasp check`: every scene file named (or every `*.ron` of a folder named) loaded and
+//! checked as a run would, plus the warnings of [`simgrasp::scene_check`]; one line per scene and
+//! per warning. Exit 2 when any scene fails to load (every scene is still checked), 0 otherwise,
+//! warnings or not.
+
+use anyhow::Result;
+use std::path::PathBuf;
+
+/// The flags of `check`.
+#[derive(clap::Args)]
+pub struct CheckArgs {
+    /// Scene files (RON), or folders whose `*.ron` files are all checked.
+    #[arg(required = true, value_name = "SCENE")]
+    pub scenes: Vec<PathBuf>,
+}
+
+/// The scene files the arguments name, folders expanded (sorted), in argument order.
+fn scene_files(args: &CheckArgs) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for path in &args.scenes {
+        if path.is_dir() {
+            let mut inside: Vec<PathBuf> = std::fs::read_dir(path)
+                .map_err(|e| simgrasp::Error::io(path, e))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+                .collect();
+            inside.sort();
+            if inside.is_empty() {
+                return Err(simgrasp::Error::dataset(
+                    path,
+                    "no scene files (*.ron) in this folder",
+                )
+                .into());
+            }
+            files.extend(inside);
+        } else {
+            files.push(path.clone());
+        }
+    }
+    Ok(files)
+}
+
+/// `simgrasp check`: an error (exit 2) when some scene failed to load, after checking them all.
+pub fn run(args: CheckArgs) -> Result<()> {
+    let files = scene_files(&args)?;
+    let mut failed = Vec::new();
+    let mut warned = 0;
+    for file in &files {
+        match simgrasp::scene_check::check_scene_file(file) {
+            Ok(check) => {
+                let views: Vec<&str> = check.views.iter().map(|v| v.as_str()).collect();
+                println!(
+                    "ok      {} (views: {}; gripper `{}`)",
+                    file.display(),
+                    views.join(", "),
+                    check.gripper
+                );
+                for warning in &check.warnings {
+                    println!("warning {}: {warning}", file.display());
+                }
+                warned += check.warnings.len();
+            }
+            Err(error) => {
+                println!("error   {error}");
+                failed.push(error);
+            }
+        }
+    }
+    println!(
+        "{} scene(s) checked: {} failed to load, {} warning(s)",
+        files.len(),
+        failed.len(),
+        warned
+    );
+    match failed.into_iter().next() {
+        None => Ok(()),
+        Some(first) if files.len() == 1 => Err(first.into()),
+        Some(first) => {
+            Err(anyhow::Error::new(first)
+                .context("a scene failed its check (the first error above)"))
+        }
+    }
+}
