@@ -164,14 +164,7 @@ pub fn load_checkpoint(dir: &Path) -> Result<Checkpoint> {
     for (name, tensor) in tensors {
         if name == "meta" {
             let bytes = Vec::<u8>::try_from(&tensor.to_kind(Kind::Uint8))?;
-            meta = Some(
-                serde_json::from_slice::<CheckpointMeta>(&bytes).map_err(|e| {
-                    Error::dataset(
-                        &path,
-                        format!("its `meta` record is not a checkpoint's: {e}"),
-                    )
-                })?,
-            );
+            meta = Some(parse_meta(&bytes, &path)?);
         } else if let Some(n) = name.strip_prefix("model.") {
             model.insert(n.to_string(), tensor);
         } else if let Some(n) = name.strip_prefix("optim.") {
@@ -180,9 +173,25 @@ pub fn load_checkpoint(dir: &Path) -> Result<Checkpoint> {
     }
     let meta = meta
         .ok_or_else(|| Error::dataset(&path, "has no `meta` record: not a simgrasp checkpoint"))?;
+    Ok(Checkpoint {
+        meta,
+        model,
+        optimizer,
+    })
+}
+
+/// A checkpoint's `meta` record (the JSON of `checkpoint.json`), checked: format 1, the model
+/// settings in range. `path` names errors (the checkpoint file).
+pub fn parse_meta(bytes: &[u8], path: &Path) -> Result<CheckpointMeta> {
+    let meta: CheckpointMeta = serde_json::from_slice(bytes).map_err(|e| {
+        Error::dataset(
+            path,
+            format!("its `meta` record is not a checkpoint's: {e}"),
+        )
+    })?;
     if meta.format != 1 {
         return Err(Error::dataset(
-            &path,
+            path,
             format!(
                 "checkpoint format {} (this simgrasp reads format 1)",
                 meta.format
@@ -191,15 +200,11 @@ pub fn load_checkpoint(dir: &Path) -> Result<Checkpoint> {
     }
     if let Some((field, want, found)) = meta.model.out_of_range() {
         return Err(Error::dataset(
-            &path,
+            path,
             format!("its `meta` record's model.{field} must be {want}, found {found}"),
         ));
     }
-    Ok(Checkpoint {
-        meta,
-        model,
-        optimizer,
-    })
+    Ok(meta)
 }
 
 /// The checkpoint file of a folder, or an error saying what the folder lacks.

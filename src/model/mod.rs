@@ -17,7 +17,7 @@ mod weights;
 
 pub use checkpoint::{
     Checkpoint, CheckpointMeta, EpochRecord, META_FILE, TrainState, TrainingRecord, WEIGHTS_FILE,
-    dataset_hash, load_checkpoint,
+    dataset_hash, load_checkpoint, parse_meta,
 };
 pub use config::{Arch, Augment, Backbone, Encoding, ModelConfig, PositiveRule};
 pub use input::{CropFrame, choose_positive, decode, encode, input_planes};

@@ -10,6 +10,7 @@ mod cli;
 mod cli_model;
 mod cornell_loader;
 mod docs;
+mod fuzz;
 mod golden;
 mod hostile_inputs;
 mod layout;
