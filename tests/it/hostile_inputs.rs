@@ -334,3 +334,61 @@ fn a_degenerate_finger_pad_mesh_is_refused_naming_the_mesh() {
         "{err}"
     );
 }
+
+#[test]
+fn batch_output_and_baseline_paths_are_checked_before_any_trial_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let results = dir.path().join("r.jsonl");
+    let box_scene = crate::common::scenes_dir().join("box.ron");
+    for (flag, value, needle) in [
+        ("--json", "/nonexistent/d/x.json", "/nonexistent/d"),
+        (
+            "--baseline",
+            "/nonexistent/baseline.json",
+            "/nonexistent/baseline.json",
+        ),
+    ] {
+        let run = crate::common::simgrasp(&[
+            "batch",
+            "--scenes",
+            crate::common::path(&box_scene),
+            "--trials-per-scene",
+            "2",
+            "--results",
+            crate::common::path(&results),
+            flag,
+            value,
+        ]);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{flag}: {stderr}");
+        assert!(stderr.contains(needle), "{stderr}");
+        // No trial ran: nothing was appended.
+        assert!(
+            !results.exists() || std::fs::read_to_string(&results).unwrap().is_empty(),
+            "{flag}"
+        );
+    }
+}
+
+#[test]
+fn an_io_error_states_its_cause_once() {
+    let run = crate::common::simgrasp(&[
+        "trial",
+        "--scene",
+        "/nonexistent/scene.ron",
+        "--reference",
+        "x",
+    ]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert_eq!(
+        stderr.matches("No such file or directory").count(),
+        1,
+        "{stderr}"
+    );
+    assert_eq!(
+        stderr.matches("/nonexistent/scene.ron").count(),
+        1,
+        "{stderr}"
+    );
+}
