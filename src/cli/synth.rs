@@ -41,6 +41,7 @@ pub fn run(args: SynthArgs) -> Result<()> {
         seed: args.seed,
         library: library.iter().map(|s| s.scene.name.clone()).collect(),
         view: args.view.into(),
+        content_hash: None,
     };
     let bar = progress_bar(args.images, "synth");
     let summary = with_jobs(args.jobs, || {

@@ -56,6 +56,12 @@ pub struct SynthConfig {
     /// camera, today's `tilted`).
     #[serde(default = "tilted")]
     pub view: View,
+    /// A fingerprint of what labels depend on besides the fields above: each library scene's and
+    /// gripper's content hash and the projection settings (FNV-1a, hex). `run_synth` fills it in
+    /// (what a caller sets is ignored); absent in sets made before 2026-12-17, which are refused
+    /// by name rather than extended with labels that might not match.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub content_hash: Option<String>,
 }
 
 fn tilted() -> View {
@@ -342,6 +348,10 @@ pub fn run_synth(
         .map(|s| s.with_view(config.view))
         .collect::<Result<_>>()?;
     let library = library.as_slice();
+    let config = &SynthConfig {
+        content_hash: Some(content_hash(library, projection)?),
+        ..config.clone()
+    };
     let (done, manifest) = accept_run(out_dir, config)?;
     let have: std::collections::HashSet<u32> = done.iter().map(|r| r.id).collect();
     let last = FIRST_ID + config.images as u32;
@@ -368,6 +378,17 @@ pub fn run_synth(
         .collect();
     write_atomic(&out_dir.join("z.txt"), z.as_bytes())?;
     Ok(summarise(&all, made.len(), seconds))
+}
+
+/// The fingerprint of [`SynthConfig::content_hash`].
+fn content_hash(library: &[LoadedScene], projection: &ProjectionConfig) -> Result<String> {
+    let mut text = serde_json::to_string(projection)
+        .map_err(|e| Error::serialise("the projection settings", e))?;
+    for scene in library {
+        text.push_str(&scene.content_hash()?);
+        text.push_str(&crate::gripper_model::content_hash(&scene.gripper_urdf)?);
+    }
+    Ok(format!("{:016x}", crate::rng::fnv1a(text.into_bytes())))
 }
 
 /// Checks the settings and an existing set in `out_dir` against them (another seed, candidate
@@ -405,6 +426,24 @@ fn accept_run(
                 &settings_path,
                 "holds a set made with another seed, candidate count, view or scene library: choose another --out",
             ));
+        }
+        match &old.content_hash {
+            None => {
+                return Err(Error::dataset(
+                    &settings_path,
+                    "holds a set made before synth.json recorded its scenes' content: it cannot be checked against today's scenes, so it is not extended; choose another --out",
+                ));
+            }
+            Some(old_hash) if Some(old_hash) != config.content_hash.as_ref() => {
+                return Err(Error::dataset(
+                    &settings_path,
+                    format!(
+                        "holds a set made from other scene, mesh, gripper or projection settings (content hash {old_hash}, this run has {}): its labels would not match; choose another --out",
+                        config.content_hash.as_deref().unwrap_or("-")
+                    ),
+                ));
+            }
+            Some(_) => {}
         }
     }
     let done = read_manifest(&manifest_path)?;

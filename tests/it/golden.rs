@@ -96,6 +96,7 @@ fn a_small_batch_and_a_tiny_synth_set_are_pinned() {
         seed: 11,
         library: library.iter().map(|s| s.scene.name.clone()).collect(),
         view: simgrasp::scene::View::Top,
+        content_hash: None,
     };
     simgrasp::synth::run_synth(
         &library,

@@ -26,6 +26,7 @@ fn config(library: &[simgrasp::scene::LoadedScene], images: usize) -> SynthConfi
         seed: 11,
         library: library.iter().map(|s| s.scene.name.clone()).collect(),
         view: simgrasp::scene::View::Top,
+        content_hash: None,
     }
 }
 
@@ -200,6 +201,49 @@ fn synth_is_deterministic_and_resumes() {
     assert_eq!(
         std::fs::read(resumed.path().join("synth.json")).unwrap(),
         settings
+    );
+    // Other projection settings (or an edited scene or gripper: the same hash) are refused.
+    let other_projection = ProjectionConfig {
+        clearance_m: projection.clearance_m * 2.0,
+        ..projection
+    };
+    let err = run_synth(
+        &library,
+        &grippers,
+        resumed.path(),
+        &config(&library, 3),
+        &other_projection,
+        &|| {},
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("synth.json")
+            && err.contains("other scene, mesh, gripper or projection settings"),
+        "{err}"
+    );
+    // A set from before synth.json carried the hash is refused by name, not extended.
+    let mut old: serde_json::Value = serde_json::from_slice(&settings).unwrap();
+    assert!(
+        old.as_object_mut()
+            .unwrap()
+            .remove("content_hash")
+            .is_some()
+    );
+    std::fs::write(resumed.path().join("synth.json"), old.to_string()).unwrap();
+    let err = run_synth(
+        &library,
+        &grippers,
+        resumed.path(),
+        &config(&library, 3),
+        &projection,
+        &|| {},
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("made before synth.json recorded its scenes' content"),
+        "{err}"
     );
 }
 
