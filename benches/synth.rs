@@ -45,6 +45,7 @@ fn synth(c: &mut Criterion) {
                 seed: run,
                 library: library.iter().map(|s| s.scene.name.clone()).collect(),
                 view: simgrasp::scene::View::Top,
+                content_hash: None,
             };
             run_synth(
                 &library,
