@@ -125,23 +125,7 @@ fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
     )
 }
 
-/// Resolves a URDF mesh file name against the URDF's folder.
-pub fn resolve_mesh_path(urdf_dir: &Path, filename: &str) -> Option<PathBuf> {
-    let candidates: Vec<PathBuf> = if let Some(rest) = filename.strip_prefix("package://") {
-        let (package, inner) = rest.split_once('/').unwrap_or((rest, ""));
-        let parent = urdf_dir.parent().unwrap_or(urdf_dir);
-        vec![
-            urdf_dir.join(inner),
-            parent.join(inner),
-            parent.join(package).join(inner),
-        ]
-    } else if let Some(rest) = filename.strip_prefix("file://") {
-        vec![PathBuf::from(rest)]
-    } else {
-        vec![urdf_dir.join(filename)]
-    };
-    candidates.into_iter().find(|c| c.is_file())
-}
+pub use crate::mesh::resolve_mesh_path;
 
 fn shape_of(path: &Path, link: &str, geometry: &urdf_rs::Geometry) -> Result<CollisionShape> {
     let dir = path.parent().unwrap_or(Path::new("."));

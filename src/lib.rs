@@ -24,6 +24,7 @@
 //! Conventions: image x = column, y = row, y down; world Z up, metres; every random choice takes a
 //! seed.
 
+pub mod authoring;
 pub mod batch;
 pub mod camera;
 pub mod candidates;

@@ -39,6 +39,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::CornellEval(args) => cli::eval::run(args).map(|()| false),
+        Command::Scene(args) => cli::scene::run(args).map(|()| false),
         Command::Check(args) => cli::check::run(args).map(|()| false),
         Command::Trial(args) => cli::trial::run(args).map(|()| false),
         Command::Render(args) => cli::render::run(args, process_start).map(|()| false),

@@ -1,7 +1,7 @@
 //! Triangle meshes from OBJ and STL files (object shapes in scenes, collision meshes in URDFs).
 
 use crate::error::{Error, Result};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// An indexed triangle mesh, metres.
 #[derive(Debug, Clone, PartialEq)]
@@ -10,6 +10,25 @@ pub struct TriangleMesh {
     pub vertices: Vec<[f64; 3]>,
     /// Triangles as indices into `vertices`.
     pub triangles: Vec<[u32; 3]>,
+}
+
+/// Resolves a URDF mesh file name (`package://NAME/...`, `file://...` or relative) against the
+/// URDF's folder: the first candidate that is a file.
+pub fn resolve_mesh_path(urdf_dir: &Path, filename: &str) -> Option<PathBuf> {
+    let candidates: Vec<PathBuf> = if let Some(rest) = filename.strip_prefix("package://") {
+        let (package, inner) = rest.split_once('/').unwrap_or((rest, ""));
+        let parent = urdf_dir.parent().unwrap_or(urdf_dir);
+        vec![
+            urdf_dir.join(inner),
+            parent.join(inner),
+            parent.join(package).join(inner),
+        ]
+    } else if let Some(rest) = filename.strip_prefix("file://") {
+        vec![PathBuf::from(rest)]
+    } else {
+        vec![urdf_dir.join(filename)]
+    };
+    candidates.into_iter().find(|c| c.is_file())
 }
 
 fn mesh_error(path: &Path, message: impl Into<String>) -> Error {

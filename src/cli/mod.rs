@@ -8,6 +8,7 @@ pub mod eval;
 #[cfg(feature = "torch")]
 pub mod learn;
 pub mod render;
+pub mod scene;
 pub mod synth;
 pub mod trial;
 
@@ -49,6 +50,10 @@ pub enum Command {
     /// by more than 2 mm, objects off the table, objects starting in the air. Warnings never block
     /// a run. Exit 2 when a scene fails to load, else 0.
     Check(check::CheckArgs),
+    /// Scenes for your own objects: `scene new --mesh FILE --out scenes/x.ron` writes a complete
+    /// scene (objects resting on their most stable face, both views framed); `scene ceiling-refs
+    /// SCENE` adds a lifting and a failing reference grasp found in physics.
+    Scene(scene::SceneArgs),
     /// Run one physics trial: place the gripper at a 7-D grasp, close, lift and hold.
     ///
     /// The scene settles; the open gripper appears back along the approach axis, approaches,

@@ -6,7 +6,6 @@ use super::schema::{CameraPose, CameraSpec, Object, Scene, Shape, View};
 use crate::camera::Camera;
 use crate::error::{Error, Result};
 use crate::frames::look_at;
-use crate::outcome::OutcomeKind;
 use nalgebra::{
     Isometry3, Matrix3, Matrix4, Point3, Rotation3, Translation3, UnitQuaternion, Vector3,
 };
@@ -26,9 +25,22 @@ pub struct LoadedScene {
     pub camera: Camera,
     /// The gripper URDF, resolved against the scene file's folder.
     pub gripper_urdf: PathBuf,
-    /// Each object's mesh file, resolved (None for primitives), parallel to `scene.objects`.
-    pub mesh_paths: Vec<Option<PathBuf>>,
+    /// Each object's mesh file, resolved, and its scale (None for primitives), parallel to
+    /// `scene.objects`; a `Urdf` object's is its collision mesh.
+    pub meshes: Vec<Option<MeshFile>>,
 }
+
+/// A mesh file an object is made of.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshFile {
+    /// The file, resolved.
+    pub path: PathBuf,
+    /// File units to metres.
+    pub scale: f64,
+}
+
+/// The colour of an object that gives none (and whose URDF gives none): a light brown.
+pub const DEFAULT_OBJECT_COLOUR: (f64, f64, f64) = (0.75, 0.55, 0.35);
 
 fn v3(t: (f64, f64, f64)) -> Vector3<f64> {
     Vector3::new(t.0, t.1, t.2)
@@ -130,9 +142,50 @@ impl Checks<'_> {
     }
 }
 
-fn check_object(c: &Checks, dir: &Path, index: usize, object: &Object) -> Result<Option<PathBuf>> {
+fn check_object(
+    c: &Checks,
+    dir: &Path,
+    index: usize,
+    object: &mut Object,
+) -> Result<Option<MeshFile>> {
     let field = |name: &str| format!("objects[{index}].{name}");
     let key = |name: &str| format!("objects[].{name}");
+    let urdf = match &object.shape {
+        Shape::Urdf { path: urdf } => {
+            let resolved = dir.join(urdf);
+            c.file(&resolved, field("shape.path"), "object URDF")?;
+            let read = super::urdf_object::read_urdf_object(&resolved)?;
+            fill(&mut object.mass_kg, read.mass_kg);
+            fill(&mut object.friction, read.friction);
+            if object.colour.0.is_nan() {
+                object.colour = read.colour.unwrap_or(DEFAULT_OBJECT_COLOUR);
+            }
+            Some(read)
+        }
+        _ => None,
+    };
+    if object.colour.0.is_nan() {
+        object.colour = DEFAULT_OBJECT_COLOUR;
+    }
+    for (value, name) in [(object.mass_kg, "mass_kg"), (object.friction, "friction")] {
+        if value.is_nan() {
+            return Err(c.fail(
+                field(name),
+                if urdf.is_some() {
+                    format!(
+                        "is not in the object URDF (no {}): give it in the scene",
+                        if name == "mass_kg" {
+                            "<inertial> mass"
+                        } else {
+                            "<contact><lateral_friction>"
+                        }
+                    )
+                } else {
+                    "is required (only a Urdf object may take it from its file)".to_string()
+                },
+            ));
+        }
+    }
     for (value, name) in [
         (object.mass_kg, "mass_kg"),
         (object.friction, "friction"),
@@ -173,10 +226,31 @@ fn check_object(c: &Checks, dir: &Path, index: usize, object: &Object) -> Result
             // Read now, so a mesh that bounds no solid (or cannot be read) fails when the scene
             // loads, naming the mesh file, instead of inside the physics engine later.
             crate::mesh::load_mesh(&resolved, [*scale; 3])?;
-            return Ok(Some(resolved));
+            return Ok(Some(MeshFile {
+                path: resolved,
+                scale: *scale,
+            }));
+        }
+        Shape::Urdf { .. } => {
+            let read = urdf.expect("read above");
+            c.limited(read.scale, &key("shape.scale"), field("shape.scale"))?;
+            crate::mesh::load_mesh(&read.mesh, [read.scale; 3])?;
+            return Ok(Some(MeshFile {
+                path: read.mesh,
+                scale: read.scale,
+            }));
         }
     }
     Ok(None)
+}
+
+/// A value the scene left out (NaN) taken from the object's file, when the file has it.
+fn fill(value: &mut f64, from_file: Option<f64>) {
+    if value.is_nan()
+        && let Some(v) = from_file
+    {
+        *value = v;
+    }
 }
 
 /// Every number of a camera pose within `cameras.pose`'s range (before the pose's geometry is
@@ -266,13 +340,13 @@ pub fn check_scene(path: &Path, scene: Scene) -> Result<LoadedScene> {
 }
 
 /// Checks a parsed scene and selects `view`; `path` names errors and anchors relative paths.
-pub fn check_scene_in_view(path: &Path, scene: Scene, view: View) -> Result<LoadedScene> {
+pub fn check_scene_in_view(path: &Path, mut scene: Scene, view: View) -> Result<LoadedScene> {
     let dir = path
         .parent()
         .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
     let c = Checks { path };
     check_table(&c, &scene.table)?;
-    let mesh_paths = check_objects(&c, &dir, &scene)?;
+    let meshes = check_objects(&c, &dir, &mut scene)?;
     let views = check_views(&c, &scene)?;
     let gripper_urdf = dir.join(&scene.gripper.urdf);
     c.file(&gripper_urdf, "gripper.urdf", "URDF")?;
@@ -299,7 +373,7 @@ pub fn check_scene_in_view(path: &Path, scene: Scene, view: View) -> Result<Load
         view,
         camera,
         gripper_urdf,
-        mesh_paths,
+        meshes,
     })
 }
 
@@ -313,21 +387,21 @@ fn check_table(c: &Checks, t: &super::schema::Table) -> Result<()> {
 }
 
 /// Each object checked, names unique, none below the table; their resolved mesh paths.
-fn check_objects(c: &Checks, dir: &Path, scene: &Scene) -> Result<Vec<Option<PathBuf>>> {
+fn check_objects(c: &Checks, dir: &Path, scene: &mut Scene) -> Result<Vec<Option<MeshFile>>> {
     if scene.objects.is_empty() {
         return Err(c.fail("objects", "a scene needs at least one object"));
     }
     let table_top = scene.table.height_m;
     let mut names = HashSet::new();
-    let mut mesh_paths = Vec::new();
-    for (i, object) in scene.objects.iter().enumerate() {
-        if !names.insert(object.name.as_str()) {
+    let mut meshes = Vec::new();
+    for (i, object) in scene.objects.iter_mut().enumerate() {
+        if !names.insert(object.name.clone()) {
             return Err(c.fail(
                 format!("objects[{i}].name"),
                 format!("`{}` is used twice", object.name),
             ));
         }
-        mesh_paths.push(check_object(c, dir, i, object)?);
+        meshes.push(check_object(c, dir, i, object)?);
         if object.pose.position_m.2 < table_top - 1e-6 {
             return Err(c.fail(
                 format!("objects[{i}].pose.position_m"),
@@ -338,7 +412,7 @@ fn check_objects(c: &Checks, dir: &Path, scene: &Scene) -> Result<Vec<Option<Pat
             ));
         }
     }
-    Ok(mesh_paths)
+    Ok(meshes)
 }
 
 /// One of `camera` or `cameras`, with a `top` view; every view's camera checked.
@@ -419,8 +493,9 @@ pub(crate) fn trial_steps(t: &super::schema::TrialConfig) -> f64 {
     (seconds / t.dt_s).ceil() + 3.0
 }
 
-/// Unique snake_case names, finite poses, and at least one grasp expected to succeed and one to
-/// fail.
+/// Unique snake_case names and poses in range. A scene may have no reference grasps at all; only
+/// the library's scenes (`scenes/`), the physics regression suite, must have one expected to
+/// succeed and one expected to fail (their own test says so).
 fn check_references(c: &Checks, scene: &Scene) -> Result<()> {
     let mut names = HashSet::new();
     for (i, g) in scene.reference_grasps.iter().enumerate() {
@@ -444,18 +519,6 @@ fn check_references(c: &Checks, scene: &Scene) -> Result<()> {
         let (r, p, w) = g.pose.rpy_rad;
         c.limited_all(&[r, p, w], &key("rpy_rad"), &field("rpy_rad"))?;
         c.limited(g.pose.opening_m, &key("opening_m"), field("opening_m"))?;
-    }
-    let expects = |want_success: bool| {
-        scene
-            .reference_grasps
-            .iter()
-            .any(|g| (g.expected == OutcomeKind::Success) == want_success)
-    };
-    if !expects(true) || !expects(false) {
-        return Err(c.fail(
-            "reference_grasps",
-            "need at least one grasp expected to succeed (`expected: Success`) and one expected to fail",
-        ));
     }
     Ok(())
 }
@@ -533,8 +596,9 @@ impl LoadedScene {
         };
         let mut bytes = serde_json::to_vec(&scene)
             .map_err(|e| Error::serialise(self.path.display().to_string(), e))?;
-        for mesh in self.mesh_paths.iter().flatten() {
-            bytes.extend(std::fs::read(mesh).map_err(|e| Error::io(mesh, e))?);
+        for mesh in self.meshes.iter().flatten() {
+            let path = &mesh.path;
+            bytes.extend(std::fs::read(path).map_err(|e| Error::io(path, e))?);
         }
         Ok(format!("{:016x}", crate::rng::fnv1a(bytes)))
     }

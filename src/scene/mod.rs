@@ -4,15 +4,17 @@
 mod limits;
 mod load;
 mod schema;
+mod urdf_object;
 mod vary;
 
 pub use limits::{LIMITS, Limit, MAX_TRIAL_STEPS};
 pub use load::{
-    LoadedScene, check_scene, check_scene_in_view, is_snake_case, load_scene, load_scene_dir,
-    parse_scene,
+    DEFAULT_OBJECT_COLOUR, LoadedScene, MeshFile, check_scene, check_scene_in_view, is_snake_case,
+    load_scene, load_scene_dir, parse_scene,
 };
 pub use schema::{
     CameraPose, CameraSpec, GraspSpec, GripperSpec, Object, PoseSpec, ReferenceGrasp, Scene, Shape,
     Table, TrialConfig, View,
 };
+pub use urdf_object::{UrdfObject, read_urdf_object};
 pub use vary::{Variation, vary};

@@ -62,7 +62,9 @@ pub struct Scene {
     /// Trial parameters; every field has a documented default.
     #[serde(default)]
     pub trial: TrialConfig,
-    /// Hand-written 7-D grasps with their expected outcomes: the physics regression suite.
+    /// Hand-written 7-D grasps with their expected outcomes: the physics regression suite
+    /// (optional: default none).
+    #[serde(default)]
     pub reference_grasps: Vec<ReferenceGrasp>,
 }
 
@@ -127,6 +129,12 @@ pub enum Shape {
         #[serde(default = "one")]
         scale: f64,
     },
+    /// A single-link object URDF (PyBullet's object sets): its collision mesh, and its mass,
+    /// friction and colour where the scene does not give them (see `scene::urdf_object`).
+    Urdf {
+        /// The URDF file, relative to the scene file's folder.
+        path: String,
+    },
 }
 
 fn one() -> f64 {
@@ -154,15 +162,29 @@ pub struct Object {
     pub shape: Shape,
     /// Initial pose of the object's frame in the world.
     pub pose: PoseSpec,
-    /// Mass, kilograms (> 0).
+    /// Mass, kilograms (> 0). Required, except for a `Urdf` object, which takes its `<inertial>`
+    /// mass when this is left out (left out reads as NaN until the loader fills it in).
+    #[serde(default = "unset")]
     pub mass_kg: f64,
-    /// Coulomb friction coefficient (>= 0).
+    /// Coulomb friction coefficient (>= 0). Required, except for a `Urdf` object, which takes its
+    /// `<contact><lateral_friction>` when this is left out.
+    #[serde(default = "unset")]
     pub friction: f64,
     /// Restitution in [0, 1] (default 0).
     #[serde(default)]
     pub restitution: f64,
-    /// Linear RGB colour in [0, 1].
+    /// Linear RGB colour in [0, 1] (default: a `Urdf` object's material colour, else a light
+    /// brown).
+    #[serde(default = "unset_colour")]
     pub colour: (f64, f64, f64),
+}
+
+fn unset() -> f64 {
+    f64::NAN
+}
+
+fn unset_colour() -> (f64, f64, f64) {
+    (f64::NAN, f64::NAN, f64::NAN)
 }
 
 /// Where the camera is.

@@ -26,7 +26,7 @@
 
 use crate::error::Result;
 use crate::mesh::{TriangleMesh, load_mesh};
-use crate::scene::Shape;
+use crate::scene::{MeshFile, Shape};
 use rapier3d::math::{Pose, Rotation, Vector};
 use rapier3d::parry::query::{Ray, RayCast};
 use rapier3d::parry::shape::TriMesh;
@@ -277,8 +277,9 @@ pub fn hull(mesh: &TriangleMesh) -> Option<SharedShape> {
 }
 
 /// The collision geometry of a scene object in its frame (rapier cylinders and capsules run along
-/// Y, scene ones along Z: turned a quarter about X). `mesh_path` is the resolved mesh file.
-pub fn object_shape(shape: &Shape, mesh_path: Option<&Path>) -> Result<ObjectShape> {
+/// Y, scene ones along Z: turned a quarter about X). `mesh` is the resolved mesh file of a mesh
+/// or URDF object.
+pub fn object_shape(shape: &Shape, mesh: Option<&MeshFile>) -> Result<ObjectShape> {
     let along_z = Pose::from_rotation(Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2));
     let (primitive, pose) = match shape {
         Shape::Box { size_m } => (
@@ -298,9 +299,9 @@ pub fn object_shape(shape: &Shape, mesh_path: Option<&Path>) -> Result<ObjectSha
             SharedShape::capsule_y((length_m / 2.0) as f32, *radius_m as f32),
             along_z,
         ),
-        Shape::Mesh { scale, .. } => {
-            let path = mesh_path.expect("a mesh object has a resolved mesh path");
-            return decomposed_mesh(path, [*scale; 3]);
+        Shape::Mesh { .. } | Shape::Urdf { .. } => {
+            let mesh = mesh.expect("a mesh or URDF object has a resolved mesh");
+            return decomposed_mesh(&mesh.path, [mesh.scale; 3]);
         }
     };
     Ok(ObjectShape {

@@ -125,8 +125,8 @@ impl SimWorld {
             &mut physics.bodies,
         );
         let mut objects = Vec::with_capacity(scene.scene.objects.len());
-        for (object, mesh_path) in scene.scene.objects.iter().zip(&scene.mesh_paths) {
-            let geometry = object_shape(&object.shape, mesh_path.as_deref())?;
+        for (object, mesh) in scene.scene.objects.iter().zip(&scene.meshes) {
+            let geometry = object_shape(&object.shape, mesh.as_ref())?;
             // The object's mass distributed as its solid's; the colliders carry none.
             let unit = geometry.unit_mass;
             let scale = object.mass_kg as f32 / unit.mass().max(f32::MIN_POSITIVE);

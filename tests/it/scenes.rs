@@ -8,7 +8,7 @@ use simgrasp::scene::{Shape, load_scene};
 fn bundled_scenes_load_with_their_meshes_and_cameras() {
     let mug = load_scene(&scenes_dir().join("mug.ron")).unwrap();
     assert!(matches!(mug.scene.objects[0].shape, Shape::Mesh { .. }));
-    assert!(mug.mesh_paths[0].as_ref().unwrap().is_file());
+    assert!(mug.meshes[0].as_ref().unwrap().path.is_file());
     assert!(mug.gripper_urdf.is_file());
     // The camera looks down at the table: its optical axis has a downward component.
     assert!(mug.camera.optical_axis_world().z < -0.5);
@@ -24,6 +24,41 @@ fn error_for(text_edit: impl Fn(String) -> String) -> String {
     let text = text_edit(std::fs::read_to_string(&path).unwrap());
     std::fs::write(&path, text).unwrap();
     load_scene(&path).unwrap_err().to_string()
+}
+
+/// The physics regression suite: every library scene has a reference grasp expected to succeed
+/// and one expected to fail (other scenes need none).
+#[test]
+fn every_library_scene_has_a_success_and_a_failure_reference() {
+    let library = simgrasp::scene::load_scene_dir(&scenes_dir()).unwrap();
+    assert_eq!(library.len(), 10);
+    for scene in &library {
+        let refs = &scene.scene.reference_grasps;
+        let successes = refs
+            .iter()
+            .filter(|g| g.expected == simgrasp::outcome::OutcomeKind::Success)
+            .count();
+        assert!(
+            successes >= 1 && successes < refs.len(),
+            "{}: {successes} of {} references expect success",
+            scene.path.display(),
+            refs.len()
+        );
+    }
+}
+
+#[test]
+fn a_scene_without_reference_grasps_loads() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_box_scene(dir.path(), 0.05, 0.2, 0.6, &gripper_urdf(), "");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let start = text.find("    reference_grasps: [").unwrap();
+    let end = text[start..].find("    ],\n").unwrap() + start + "    ],\n".len();
+    std::fs::write(&path, format!("{}{}", &text[..start], &text[end..])).unwrap();
+    let scene = load_scene(&path).unwrap();
+    assert!(scene.scene.reference_grasps.is_empty());
+    let err = scene.reference("good").unwrap_err().to_string();
+    assert!(err.contains("has no reference grasp `good`"), "{err}");
 }
 
 #[test]
@@ -72,11 +107,6 @@ fn invalid_values_name_the_field_and_the_reason() {
     );
     let err = error_for(|t| t.replace("name: \"bad\"", "name: \"Bad Grasp\""));
     assert!(err.contains("snake_case"), "{err}");
-    let err = error_for(|t| t.replace("expected: Missed", "expected: Success"));
-    assert!(
-        err.contains("reference_grasps") && err.contains("expected to fail"),
-        "{err}"
-    );
     let err = error_for(|t| t.replace("friction: 0.6, colour", "friction: -0.1, colour"));
     assert!(err.contains("objects[0].friction"), "{err}");
     let err = error_for(|t| t.replace("colour: (0.8, 0.4, 0.2)", "colour: (0.8, -1.0, 0.2)"));

@@ -1,0 +1,16 @@
+//! Writing scenes for a user's own objects: `scene new` (a complete scene from mesh files, each
+//! resting on its most stable face, both views framed to them) and `scene ceiling-refs`
+//! (reference grasps found by search, so a user's scene can join their regression suite).
+
+mod new;
+mod paths;
+mod references;
+mod text;
+
+pub use new::{
+    DEFAULT_DENSITY_KG_M3, DEFAULT_FRICTION, GAP_M, MassSpec, MeshSize, NewObject, NewScene,
+    NewSceneConfig, PlacedObject, SETTLE_S, TABLE_HEIGHT_M, new_scene,
+};
+pub use paths::{relative_to, scene_text};
+pub use references::{ceiling_references, with_references};
+pub use text::{ReferenceText, insert_field, num, references_field};
