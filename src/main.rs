@@ -50,6 +50,8 @@ fn main() -> ExitCode {
         #[cfg(feature = "torch")]
         Command::Train(args) => cli::learn::train_command(args).map(|()| false),
         #[cfg(feature = "torch")]
+        Command::Model(args) => cli::model::run(args).map(|()| false),
+        #[cfg(feature = "torch")]
         Command::Predict(args) => cli::learn::predict_command(args).map(|()| false),
         Command::Info => cli::info().map(|()| false),
     };

@@ -53,6 +53,30 @@ pub enum BackboneArg {
     Tiny,
 }
 
+impl From<ArchArg> for simgrasp::model::Arch {
+    fn from(a: ArchArg) -> Self {
+        use simgrasp::model::Arch;
+        match a {
+            ArchArg::Multimodal => Arch::Multimodal,
+            ArchArg::UnimodalRgb => Arch::UnimodalRgb,
+            ArchArg::UnimodalRgd => Arch::UnimodalRgd,
+            ArchArg::Graspability => Arch::Graspability,
+        }
+    }
+}
+
+impl From<BackboneArg> for simgrasp::model::Backbone {
+    fn from(b: BackboneArg) -> Self {
+        use simgrasp::model::Backbone;
+        match b {
+            BackboneArg::Resnet50 => Backbone::Resnet50,
+            BackboneArg::Resnet34 => Backbone::Resnet34,
+            BackboneArg::Resnet18 => Backbone::Resnet18,
+            BackboneArg::Tiny => Backbone::Tiny,
+        }
+    }
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 pub enum EncodingArg {
     /// (x, y, cos 2θ, sin 2θ, opening, plate): no wrap at ±90°.
@@ -127,19 +151,7 @@ impl RecipeArgs {
         out_dir: PathBuf,
     ) -> simgrasp::model::TrainConfig {
         use simgrasp::model::{Arch, Backbone, Encoding, ModelConfig, TrainConfig};
-        let arch = match self.arch {
-            ArchArg::Multimodal => Arch::Multimodal,
-            ArchArg::UnimodalRgb => Arch::UnimodalRgb,
-            ArchArg::UnimodalRgd => Arch::UnimodalRgd,
-            ArchArg::Graspability => Arch::Graspability,
-        };
-        let backbone = match self.backbone {
-            BackboneArg::Resnet50 => Backbone::Resnet50,
-            BackboneArg::Resnet34 => Backbone::Resnet34,
-            BackboneArg::Resnet18 => Backbone::Resnet18,
-            BackboneArg::Tiny => Backbone::Tiny,
-        };
-        let mut model = ModelConfig::new(arch, backbone);
+        let mut model = ModelConfig::new(Arch::from(self.arch), Backbone::from(self.backbone));
         model.encoding = match self.encoding {
             EncodingArg::SinCos => Encoding::SinCos,
             EncodingArg::Angle => Encoding::Angle,

@@ -7,6 +7,8 @@ pub mod check;
 pub mod eval;
 #[cfg(feature = "torch")]
 pub mod learn;
+#[cfg(feature = "torch")]
+pub mod model;
 pub mod render;
 pub mod scene;
 pub mod synth;
@@ -90,6 +92,10 @@ pub enum Command {
     /// draw them.
     #[cfg(feature = "torch")]
     Predict(learn::PredictArgs),
+    /// Checkpoints for device checks: `model init` (randomly initialised, from a seed) and `model
+    /// probe` (one checkpoint's raw outputs and speed on one device; see scripts/gpu-check).
+    #[cfg(feature = "torch")]
+    Model(model::ModelArgs),
     /// Make physics-labelled grasp data in the Cornell layout from randomised scenes.
     ///
     /// Each image: a scene of the library with its objects moved, turned, recoloured and their

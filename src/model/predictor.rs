@@ -84,6 +84,29 @@ impl NetPredictor {
     pub fn device(&self) -> Device {
         self.device
     }
+
+    /// Whether it runs in half precision.
+    pub fn half(&self) -> bool {
+        self.half
+    }
+
+    /// The network's raw outputs (one row per image, before decoding) for a [B, 4, S, S] input
+    /// batch (any device; moved to the network's and cast to its precision), in eval mode.
+    pub fn raw_outputs(&self, x: &tch::Tensor) -> Result<Vec<Vec<f32>>> {
+        let mut x = x.to_device(self.device);
+        if self.half {
+            x = x.to_kind(Kind::Half);
+        }
+        let output = {
+            let guard = self.net.lock().map_err(|_| Error::Predictor {
+                predictor: self.name.clone(),
+                image: String::new(),
+                message: "an earlier forward pass panicked".into(),
+            })?;
+            tch::no_grad(|| guard.1.forward_t(&x, false))
+        };
+        rows(&output)
+    }
 }
 
 impl Predictor for NetPredictor {
@@ -120,19 +143,9 @@ impl Predictor for NetPredictor {
             .zip(&frames)
             .map(|(r, f)| input_planes(&r.rgb, &r.depth, f))
             .collect();
-        let mut x = stack_planes(&planes, model.input_px, self.device);
-        if self.half {
-            x = x.to_kind(Kind::Half);
-        }
-        let output = {
-            let guard = self.net.lock().map_err(|_| Error::Predictor {
-                predictor: self.name.clone(),
-                image: String::new(),
-                message: "an earlier forward pass panicked".into(),
-            })?;
-            tch::no_grad(|| guard.1.forward_t(&x, false))
-        };
-        Ok(rows(&output)?
+        let x = stack_planes(&planes, model.input_px, Device::Cpu);
+        Ok(self
+            .raw_outputs(&x)?
             .iter()
             .zip(&frames)
             .map(|(row, frame)| {

@@ -437,3 +437,47 @@ fn checkpoint_settings_out_of_range_are_refused_naming_the_field() {
         );
     }
 }
+
+#[test]
+fn seeded_checkpoints_and_probes_give_what_a_direct_forward_pass_gives() {
+    let _rng = TORCH_RNG.lock().unwrap_or_else(|e| e.into_inner());
+    let dirs: Vec<tempfile::TempDir> = (0..3).map(|_| tempfile::tempdir().unwrap()).collect();
+    let model = ModelConfig::new(Arch::Multimodal, Backbone::Tiny);
+    for (dir, seed) in dirs.iter().zip([5, 5, 6]) {
+        simgrasp::model::init_checkpoint(dir.path(), model, seed).unwrap();
+    }
+    let bytes =
+        |d: &tempfile::TempDir| std::fs::read(d.path().join("checkpoint.safetensors")).unwrap();
+    assert_eq!(bytes(&dirs[0]), bytes(&dirs[1]), "one seed, one checkpoint");
+    assert_ne!(
+        bytes(&dirs[0]),
+        bytes(&dirs[2]),
+        "another seed, other weights"
+    );
+    let report =
+        simgrasp::model::probe(dirs[0].path(), DeviceRequest::Cpu, false, 3, 1, 1, true).unwrap();
+    assert_eq!(
+        (report.batch, report.outputs.len(), report.outputs[0].len()),
+        (3, 3, 5)
+    );
+    assert_eq!(report.device, "Cpu");
+    assert!(report.train_step_s.is_some());
+    // The same numbers from the file's tensors copied into a fresh network by hand.
+    let vs = VarStore::new(Device::Cpu);
+    let net = GraspNet::new(&vs.root(), model);
+    let saved: HashMap<String, Tensor> =
+        Tensor::read_safetensors(dirs[0].path().join("checkpoint.safetensors"))
+            .unwrap()
+            .into_iter()
+            .filter_map(|(n, t)| n.strip_prefix("model.").map(|n| (n.to_string(), t)))
+            .collect();
+    tch::no_grad(|| {
+        for (name, mut var) in vs.variables() {
+            var.copy_(&saved[&name]);
+        }
+    });
+    let x = simgrasp::model::seeded_inputs(3, model.input_px, 1);
+    let direct = tch::no_grad(|| net.forward_t(&x, false));
+    let direct: Vec<Vec<f32>> = Vec::<Vec<f32>>::try_from(&direct).unwrap();
+    assert_eq!(report.outputs, direct);
+}

@@ -1,0 +1,127 @@
+//! `simgrasp model init` and `simgrasp model probe`: the pieces `scripts/gpu-check` runs (a
+//! randomly initialised checkpoint from a seed; one checkpoint's outputs and speed on one device).
+
+use super::learn::{ArchArg, BackboneArg, DeviceArg};
+use anyhow::Result;
+use std::path::PathBuf;
+
+/// The flags of `model`.
+#[derive(clap::Args)]
+pub struct ModelArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: ModelCommand,
+}
+
+/// The `model` subcommands.
+#[derive(clap::Subcommand)]
+pub enum ModelCommand {
+    /// Write a randomly initialised checkpoint (for speed and device checks: nothing large has to
+    /// travel with them).
+    Init(InitArgs),
+    /// Run a checkpoint on seeded inputs on one device: its raw outputs, images per second, and
+    /// optionally one training step's time, as JSON.
+    Probe(ProbeArgs),
+}
+
+/// The flags of `model init`.
+#[derive(clap::Args)]
+pub struct InitArgs {
+    /// The kind of network.
+    #[arg(long, value_enum, default_value = "multimodal")]
+    pub arch: ArchArg,
+    /// The backbone of each stream.
+    #[arg(long, value_enum, default_value = "resnet50")]
+    pub backbone: BackboneArg,
+    /// Seed of the initialisation.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The checkpoint folder to write.
+    #[arg(long, value_name = "CKPT_DIR")]
+    pub out: PathBuf,
+}
+
+/// The flags of `model probe`.
+#[derive(clap::Args)]
+pub struct ProbeArgs {
+    /// The checkpoint folder.
+    #[arg(long, value_name = "CKPT_DIR")]
+    pub model: PathBuf,
+    /// Where to run.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub device: DeviceArg,
+    /// Half precision (CUDA only).
+    #[arg(long)]
+    pub half: bool,
+    /// Images per forward pass.
+    #[arg(long, default_value_t = 1)]
+    pub batch: usize,
+    /// Seed of the inputs.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Timed forward passes (after one untimed).
+    #[arg(long, default_value_t = 5)]
+    pub repeats: usize,
+    /// Also time one training step at this batch.
+    #[arg(long)]
+    pub train_step: bool,
+    /// Write the report here (else to standard output).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+}
+
+/// `simgrasp model ...`.
+pub fn run(args: ModelArgs) -> Result<()> {
+    match args.command {
+        ModelCommand::Init(a) => {
+            let model = simgrasp::model::ModelConfig::new(a.arch.into(), a.backbone.into());
+            simgrasp::model::init_checkpoint(&a.out, model, a.seed)?;
+            println!(
+                "wrote {} ({}-{}, seed {})",
+                a.out.display(),
+                model.arch.as_str(),
+                model.backbone.as_str(),
+                a.seed
+            );
+            Ok(())
+        }
+        ModelCommand::Probe(a) => {
+            if a.batch == 0 || a.repeats == 0 {
+                return Err(simgrasp::Error::invalid(
+                    "batch",
+                    "--batch and --repeats must be at least 1",
+                )
+                .into());
+            }
+            let report = simgrasp::model::probe(
+                &a.model,
+                a.device.into(),
+                a.half,
+                a.batch,
+                a.seed,
+                a.repeats,
+                a.train_step,
+            )?;
+            match &a.json {
+                Some(path) => simgrasp::fsutil::write_json(path, &report)?,
+                None => println!(
+                    "{}",
+                    serde_json::to_string_pretty(&report)
+                        .map_err(|e| simgrasp::Error::serialise("the probe report", e))?
+                ),
+            }
+            eprintln!(
+                "{} on {} ({}), batch {}: {:.1} images/s{}",
+                report.network,
+                report.device,
+                report.precision,
+                report.batch,
+                report.images_per_s,
+                report
+                    .train_step_s
+                    .map_or_else(String::new, |s| format!(", one training step {s:.3} s"))
+            );
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,175 @@
+//! What `scripts/gpu-check` measures, without a dataset or large files: checkpoints made on the
+//! spot from a seed ([`init_checkpoint`]), and a probe of one checkpoint on one device
+//! ([`probe`]): its raw outputs on seeded inputs (so CPU and CUDA can be compared number by
+//! number), images per second at a batch size, and optionally the time of one training step.
+//!
+//! The inputs are drawn from SplitMix64 on the CPU (not libtorch's generator, whose streams differ
+//! between devices), so every device sees the same bits. Timings wait for the device
+//! (`cudaDeviceSynchronize`) before the clock stops, after one untimed warm-up pass.
+
+use super::checkpoint::{
+    CheckpointMeta, TrainState, TrainingRecord, load_checkpoint, restore_variables, save_checkpoint,
+};
+use super::config::{Augment, ModelConfig, PositiveRule};
+use super::net::GraspNet;
+use super::predictor::NetPredictor;
+use super::sgd::Sgd;
+use crate::cornell::SplitKind;
+use crate::error::Result;
+use crate::rng::SplitMix64;
+use crate::torch::{DeviceRequest, device};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::time::Instant;
+use tch::nn::{ModuleT, VarStore};
+use tch::{Device, Kind, Tensor};
+
+/// Writes a randomly initialised checkpoint of `model` into `dir` (libtorch seeded with `seed`:
+/// the same seed gives the same weights on the same libtorch build).
+pub fn init_checkpoint(dir: &Path, model: ModelConfig, seed: u64) -> Result<()> {
+    crate::torch::init();
+    tch::manual_seed(seed as i64);
+    let vs = VarStore::new(Device::Cpu);
+    let _net = GraspNet::new(&vs.root(), model);
+    let meta = CheckpointMeta {
+        format: 1,
+        model,
+        training: TrainingRecord {
+            dataset: "(none: randomly initialised by `simgrasp model init`)".into(),
+            dataset_images: 0,
+            dataset_hash: String::new(),
+            split: SplitKind::Image,
+            folds: 0,
+            fold: 0,
+            seed,
+            epochs: 0,
+            finetune_epochs: 0,
+            batch: 0,
+            lr: 0.0,
+            finetune_lr: 0.0,
+            momentum: 0.9,
+            weight_decay: 1e-6,
+            augment: Augment::default(),
+            positive: PositiveRule::Random,
+            backbone_weights: None,
+            frozen_stage1: false,
+        },
+        state: TrainState {
+            epochs_done: 0,
+            lr: 0.0,
+            best_val_loss: None,
+            epochs_since_best: 0,
+            history: Vec::new(),
+        },
+    };
+    save_checkpoint(dir, &meta, &vs, &[])
+}
+
+/// `batch` seeded input images, [B, 4, S, S] in [0, 1) on the CPU.
+pub fn seeded_inputs(batch: usize, input_px: u32, seed: u64) -> Tensor {
+    let s = input_px as usize;
+    let mut rng = SplitMix64::new(seed);
+    let values: Vec<f32> = (0..batch * 4 * s * s)
+        .map(|_| rng.unit_f64() as f32)
+        .collect();
+    Tensor::from_slice(&values).view([batch as i64, 4, s as i64, s as i64])
+}
+
+/// What one probe measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProbeReport {
+    /// The network (`multimodal-resnet50`).
+    pub network: String,
+    /// The device it ran on (`Cpu`, `Cuda(0)`).
+    pub device: String,
+    /// fp16 or fp32.
+    pub precision: String,
+    /// Images per forward pass.
+    pub batch: usize,
+    /// The raw outputs for the batch, one row per image.
+    pub outputs: Vec<Vec<f32>>,
+    /// Forward passes timed.
+    pub repeats: usize,
+    /// Images per second over the timed passes (inference mode, inputs already on the device).
+    pub images_per_s: f64,
+    /// One SGD step at this batch (forward, MSE backward, update; everything training), s, when
+    /// asked for.
+    pub train_step_s: Option<f64>,
+}
+
+fn synchronize(device: Device) {
+    if let Device::Cuda(i) = device {
+        tch::Cuda::synchronize(i as i64);
+    }
+}
+
+/// Probes the checkpoint in `dir` on `request` (see the module docs).
+pub fn probe(
+    dir: &Path,
+    request: DeviceRequest,
+    half: bool,
+    batch: usize,
+    seed: u64,
+    repeats: usize,
+    train_step: bool,
+) -> Result<ProbeReport> {
+    let net = NetPredictor::load(dir, request, half)?;
+    let model = net.meta().model;
+    let x = seeded_inputs(batch.max(1), model.input_px, seed).to_device(net.device());
+    let outputs = net.raw_outputs(&x)?;
+    synchronize(net.device());
+    let start = Instant::now();
+    for _ in 0..repeats.max(1) {
+        net.raw_outputs(&x)?;
+    }
+    synchronize(net.device());
+    let seconds = start.elapsed().as_secs_f64();
+    let train_step_s = if train_step {
+        Some(train_step_seconds(dir, net.device(), &x)?)
+    } else {
+        None
+    };
+    Ok(ProbeReport {
+        network: format!("{}-{}", model.arch.as_str(), model.backbone.as_str()),
+        device: format!("{:?}", net.device()),
+        precision: if net.half() { "fp16" } else { "fp32" }.into(),
+        batch: batch.max(1),
+        outputs,
+        repeats: repeats.max(1),
+        images_per_s: (batch.max(1) * repeats.max(1)) as f64 / seconds,
+        train_step_s,
+    })
+}
+
+/// The time of one training step on `x` (after one untimed step), s.
+fn train_step_seconds(dir: &Path, device: Device, x: &Tensor) -> Result<f64> {
+    let saved = load_checkpoint(dir)?;
+    let vs = VarStore::new(device);
+    let net = GraspNet::new(&vs.root(), saved.meta.model);
+    restore_variables(&vs, &saved.model, dir)?;
+    let params: Vec<(String, Tensor)> = vs
+        .variables()
+        .into_iter()
+        .filter(|(_, t)| t.requires_grad())
+        .collect();
+    let mut sgd = Sgd::new(params, 1e-4, 0.9, 1e-6);
+    let x = x.to_kind(Kind::Float);
+    let mut step = || {
+        sgd.zero_grad();
+        let y = net.forward_t(&x, true);
+        let loss = y.square().mean(Kind::Float);
+        loss.backward();
+        sgd.step();
+    };
+    step();
+    synchronize(device);
+    let start = Instant::now();
+    step();
+    synchronize(device);
+    Ok(start.elapsed().as_secs_f64())
+}
+
+/// The device a request resolves to, as the probe names it (`Cpu`, `Cuda(0)`).
+pub fn resolved_device(request: DeviceRequest) -> Result<String> {
+    Ok(format!("{:?}", device(request)?))
+}
