@@ -1,15 +1,22 @@
 //! Batch regression runs: many perturbed closed-loop trials over a scene library, resumable JSONL
 //! results, shards, and reports with confidence intervals and a baseline check.
 
+mod gate;
+mod output;
 mod perturb;
 mod report;
 mod run;
 mod settings;
 
+pub use gate::{
+    Flip, Gate, LIFT_TOLERANCE_M, POWER, Row, SLIP_TOLERANCE_M, Test, binomial_upper,
+    detectable_drop, gate, mcnemar_p, normal_quantile_upper, paired_flips_needed, power_paired,
+    power_unpaired, trials_needed,
+};
 pub use perturb::{PerturbPolicy, perturb, trial_seed};
 pub use report::{
-    BatchReport, REGRESSION_LEVEL, Regression, Summary, normal_upper_tail, p_value_below,
-    success_chart, wilson_95,
+    BatchReport, REGRESSION_LEVEL, Recorded, Summary, TrialOutcome, normal_upper_tail,
+    p_value_below, success_chart, wilson_95,
 };
 pub use run::{
     BatchConfig, PlannedTrial, TrialKey, TrialRecord, batch_settings, check_same_batch, plan,

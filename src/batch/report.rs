@@ -1,15 +1,14 @@
 //! Batch reports: per scene and overall, the success rate with a 95% Wilson score interval, the
 //! outcome counts, mean lift and slip; as JSON (for machines and as a later `--baseline`), JUnit XML
-//! (one test case per scene) and Markdown (a pull-request comment). A baseline comparison flags a
-//! scene whose success rate is significantly below the baseline's: a one-sided two-proportion z-test
-//! at level 0.01 (p < 0.01 with the rate lower), so run-to-run noise does not fail builds.
+//! (one test case per scene) and Markdown (a pull-request comment). The report keeps every trial's
+//! key and outcome, so a later run of the same trials can be compared with it one by one (the
+//! gate: [`super::gate`]).
 
 use super::run::TrialRecord;
 use crate::error::{Error, Result};
 use crate::outcome::OutcomeKind;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::Path;
 
 /// The significance level of the regression test.
@@ -47,35 +46,37 @@ pub struct BatchReport {
     pub scenes: Vec<Summary>,
     /// All trials together.
     pub overall: Summary,
+    /// Every trial's key and outcome, in key order (absent in reports written before 2026-12-17:
+    /// such a baseline is compared unpaired).
+    #[serde(default)]
+    pub trials: Vec<TrialOutcome>,
+    /// Why and by which simgrasp this report was recorded as a baseline (`--write-baseline`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recorded: Option<Recorded>,
 }
 
-/// One scene found significantly worse than the baseline.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Regression {
+/// One trial of a report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialOutcome {
     /// The scene.
     pub scene: String,
-    /// Its success rate now and its trials.
-    pub now: (f64, usize),
-    /// The baseline's rate and trials.
-    pub baseline: (f64, usize),
-    /// The one-sided p-value.
-    pub p_value: f64,
+    /// Its index in the scene.
+    pub index: usize,
+    /// Its seed (the batch seed, the scene and the index: the perturbed scene).
+    pub seed: u64,
+    /// Whether it lifted the object.
+    pub success: bool,
+    /// Its outcome (snake_case).
+    pub outcome: String,
 }
 
-impl std::fmt::Display for Regression {
-    /// `box: 20.0% of 5 trials vs baseline 100.0% of 5 (one-sided p = 0.0049 < 0.01)`.
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "`{}`: {:.1}% of {} trials vs baseline {:.1}% of {} (one-sided p = {:.4} < {REGRESSION_LEVEL})",
-            self.scene,
-            100.0 * self.now.0,
-            self.now.1,
-            100.0 * self.baseline.0,
-            self.baseline.1,
-            self.p_value
-        )
-    }
+/// How a baseline came to be.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Recorded {
+    /// The simgrasp version that ran it.
+    pub simgrasp_version: String,
+    /// The reason given (`--reason`).
+    pub reason: String,
 }
 
 /// The 95% Wilson score interval of `k` successes in `n` trials ([0, 1] for n = 0).
@@ -183,6 +184,17 @@ impl BatchReport {
         Self {
             scenes: by_scene.iter().map(|(s, rs)| summarise(s, rs)).collect(),
             overall: summarise("all", &sorted),
+            trials: sorted
+                .iter()
+                .map(|r| TrialOutcome {
+                    scene: r.scene.clone(),
+                    index: r.index,
+                    seed: r.seed,
+                    success: r.success,
+                    outcome: r.outcome.as_str().to_string(),
+                })
+                .collect(),
+            recorded: None,
         }
     }
 
@@ -203,110 +215,6 @@ impl BatchReport {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         serde_json::from_str(&text)
             .map_err(|e| Error::parse(path, e.line(), format!("not a batch report: {e}")))
-    }
-
-    /// Scenes significantly below `baseline` (see the module docs); scenes missing from either side
-    /// are not compared.
-    pub fn regressions(&self, baseline: &BatchReport) -> Vec<Regression> {
-        self.scenes
-            .iter()
-            .filter_map(|now| {
-                let base = baseline.scenes.iter().find(|b| b.scene == now.scene)?;
-                let p = p_value_below(now.successes, now.trials, base.successes, base.trials);
-                (now.success_rate < base.success_rate && p < REGRESSION_LEVEL).then(|| Regression {
-                    scene: now.scene.clone(),
-                    now: (now.success_rate, now.trials),
-                    baseline: (base.success_rate, base.trials),
-                    p_value: p,
-                })
-            })
-            .collect()
-    }
-
-    /// A Markdown table.
-    pub fn markdown(&self, regressions: &[Regression]) -> String {
-        let with_ceiling = self.scenes.iter().any(|s| s.ceiling.is_some());
-        let mut t = if with_ceiling {
-            String::from(
-                "| scene | trials | success | ceiling | 95% interval | outcomes | mean lift |\n|---|---|---|---|---|---|---|\n",
-            )
-        } else {
-            String::from(
-                "| scene | trials | success | 95% interval | outcomes | mean lift |\n|---|---|---|---|---|---|\n",
-            )
-        };
-        for s in self.scenes.iter().chain(std::iter::once(&self.overall)) {
-            let outcomes: Vec<String> =
-                s.outcomes.iter().map(|(k, v)| format!("{k} {v}")).collect();
-            let flag = if regressions.iter().any(|r| r.scene == s.scene) {
-                " (regressed)"
-            } else {
-                ""
-            };
-            let ceiling = if with_ceiling {
-                s.ceiling
-                    .map_or_else(|| " - |".to_string(), |c| format!(" {:.0}% |", 100.0 * c))
-            } else {
-                String::new()
-            };
-            let _ = writeln!(
-                t,
-                "| {}{flag} | {} | {:.1}% |{ceiling} {:.1}-{:.1}% | {} | {:.3} m |",
-                s.scene,
-                s.trials,
-                100.0 * s.success_rate,
-                100.0 * s.wilson_95[0],
-                100.0 * s.wilson_95[1],
-                outcomes.join(", "),
-                s.mean_lift_m
-            );
-        }
-        for r in regressions {
-            let _ = writeln!(t, "\n**Regression** {r}");
-        }
-        t
-    }
-
-    /// JUnit XML: one test case per scene, failed when the scene regressed.
-    pub fn junit(&self, regressions: &[Regression]) -> String {
-        let esc = |s: &str| {
-            s.replace('&', "&amp;")
-                .replace('<', "&lt;")
-                .replace('>', "&gt;")
-                .replace('"', "&quot;")
-        };
-        let mut x = format!(
-            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"simgrasp batch\" tests=\"{}\" failures=\"{}\">\n",
-            self.scenes.len(),
-            regressions.len()
-        );
-        for s in &self.scenes {
-            let _ = write!(
-                x,
-                "  <testcase classname=\"simgrasp.batch\" name=\"{}\">",
-                esc(&s.scene)
-            );
-            if let Some(r) = regressions.iter().find(|r| r.scene == s.scene) {
-                let _ = write!(
-                    x,
-                    "<failure message=\"success {:.1}% vs baseline {:.1}% (p = {:.4})\"/>",
-                    100.0 * r.now.0,
-                    100.0 * r.baseline.0,
-                    r.p_value
-                );
-            }
-            let _ = writeln!(
-                x,
-                "<system-out>{} of {} succeeded ({:.1}%, 95% interval {:.1}-{:.1}%)</system-out></testcase>",
-                s.successes,
-                s.trials,
-                100.0 * s.success_rate,
-                100.0 * s.wilson_95[0],
-                100.0 * s.wilson_95[1]
-            );
-        }
-        x.push_str("</testsuite>\n");
-        x
     }
 }
 

@@ -23,9 +23,17 @@ pub struct ReportArgs {
     /// Write the Markdown table (for a pull-request comment).
     #[arg(long, value_name = "FILE")]
     pub markdown: Option<PathBuf>,
-    /// A previous --json report: exit 1 when a scene is significantly worse than it.
+    /// A previous --json (or --write-baseline) report: exit 1 when a scene, the overall rate, the
+    /// mean lift or slip is significantly worse than it, or a scene is missing on either side
+    /// (trial by trial when the trials are the same; see docs/batch.md).
     #[arg(long, value_name = "FILE")]
     pub baseline: Option<PathBuf>,
+    /// Record this run's report as a baseline, with the simgrasp version and --reason.
+    #[arg(long, value_name = "FILE", requires = "reason")]
+    pub write_baseline: Option<PathBuf>,
+    /// Why the baseline is recorded (kept in it).
+    #[arg(long, value_name = "TEXT")]
+    pub reason: Option<String>,
     /// Draw the success rate by scene as a PNG, one bar per predictor in the results (and the
     /// ceiling's, with --ceiling).
     #[arg(long, value_name = "FILE")]
@@ -39,11 +47,18 @@ pub struct ReportArgs {
 #[derive(clap::Args)]
 pub struct BatchArgs {
     /// The folder of scene files (*.ron).
-    #[arg(long, value_name = "DIR")]
-    pub scenes: PathBuf,
+    #[arg(long, value_name = "DIR", required_unless_present = "plan_power")]
+    pub scenes: Option<PathBuf>,
     /// Trials per scene.
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
     pub trials_per_scene: u32,
+    /// Print the trials per scene the gate needs to catch a drop of --detect-drop with 80% power
+    /// (from each --baseline scene's rate, or for rates 50-100% without one), and run nothing.
+    #[arg(long, requires = "detect_drop")]
+    pub plan_power: bool,
+    /// The drop in success rate --plan-power plans for (0.3: 90% falling to 60%).
+    #[arg(long, value_name = "FRACTION")]
+    pub detect_drop: Option<f64>,
     /// How each trial varies its scene.
     #[arg(long, value_enum, default_value = "standard")]
     pub perturb: PerturbArg,
@@ -68,8 +83,8 @@ pub struct BatchArgs {
     #[arg(long, value_enum, default_value = "top")]
     pub view: ViewArg,
     /// The JSONL results file: one line per finished trial, appended; an existing file resumes.
-    #[arg(long, value_name = "FILE")]
-    pub results: PathBuf,
+    #[arg(long, value_name = "FILE", required_unless_present = "plan_power")]
+    pub results: Option<PathBuf>,
     /// Run only shard I of N (0-based): the trials whose position in the batch is I modulo N.
     #[arg(long, value_name = "I/N", value_parser = parse_shard)]
     pub shard: Option<(usize, usize)>,
@@ -141,9 +156,15 @@ struct ReportInputs {
 }
 
 fn report_inputs(args: &ReportArgs) -> Result<ReportInputs> {
-    for path in [&args.json, &args.junit, &args.markdown, &args.plot]
-        .into_iter()
-        .flatten()
+    for path in [
+        &args.json,
+        &args.junit,
+        &args.markdown,
+        &args.plot,
+        &args.write_baseline,
+    ]
+    .into_iter()
+    .flatten()
     {
         check_writable(path)?;
     }
@@ -159,24 +180,34 @@ fn report_inputs(args: &ReportArgs) -> Result<ReportInputs> {
     })
 }
 
-/// Prints and writes the reports; true when a scene regressed against the baseline.
+/// Prints and writes the reports; true when the run fails the baseline's gate.
 fn report(records: &[TrialRecord], args: &ReportArgs, inputs: &ReportInputs) -> Result<bool> {
     let mut report = BatchReport::new(records);
     let ceilings = inputs.ceilings.as_ref();
     if let Some(c) = ceilings {
         report = report.with_ceilings(c);
     }
-    let regressions = match &inputs.baseline {
-        Some(baseline) => report.regressions(baseline),
-        None => Vec::new(),
-    };
-    let markdown = report.markdown(&regressions);
+    let gate = inputs
+        .baseline
+        .as_ref()
+        .map(|baseline| simgrasp::batch::gate(&report, baseline));
+    let markdown = report.markdown(gate.as_ref());
     print!("{markdown}");
     if let Some(path) = &args.json {
         write_json(path, &report)?;
     }
+    if let Some(path) = &args.write_baseline {
+        let recorded = BatchReport {
+            recorded: Some(simgrasp::batch::Recorded {
+                simgrasp_version: env!("CARGO_PKG_VERSION").to_string(),
+                reason: args.reason.clone().unwrap_or_default(),
+            }),
+            ..report.clone()
+        };
+        write_json(path, &recorded)?;
+    }
     if let Some(path) = &args.junit {
-        write_atomic(path, report.junit(&regressions).as_bytes())?;
+        write_atomic(path, report.junit(gate.as_ref()).as_bytes())?;
     }
     if let Some(path) = &args.markdown {
         write_atomic(path, markdown.as_bytes())?;
@@ -184,16 +215,74 @@ fn report(records: &[TrialRecord], args: &ReportArgs, inputs: &ReportInputs) -> 
     if let Some(path) = &args.plot {
         write_png(path, &simgrasp::batch::success_chart(records, ceilings))?;
     }
-    for r in &regressions {
-        eprintln!("regression: {r}");
+    let failures = gate.as_ref().map_or_else(Vec::new, |g| g.failures());
+    for f in &failures {
+        eprintln!("regression: {f}");
     }
-    Ok(!regressions.is_empty())
+    Ok(!failures.is_empty())
+}
+
+/// `batch --plan-power`: the trials per scene the gate needs (see docs/batch.md).
+fn plan_power(args: &BatchArgs, inputs: &ReportInputs) -> Result<bool> {
+    let drop = args.detect_drop.unwrap_or(0.3);
+    if !(drop > 0.0 && drop <= 1.0) {
+        return Err(simgrasp::Error::invalid(
+            "detect-drop",
+            format!("must be in (0, 1], found {drop}"),
+        )
+        .into());
+    }
+    let rates: Vec<(String, f64)> = match &inputs.baseline {
+        Some(b) => b
+            .scenes
+            .iter()
+            .map(|s| (s.scene.clone(), s.success_rate))
+            .collect(),
+        None => [0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
+            .iter()
+            .map(|r| (format!("a scene at {:.0}%", 100.0 * r), *r))
+            .collect(),
+    };
+    println!(
+        "| scene | baseline rate | trials per scene, unpaired | trials per scene, paired (same trials rerun) |\n|---|---|---|---|"
+    );
+    for (scene, rate) in rates {
+        let show = |n: Option<usize>| n.map_or_else(|| "-".to_string(), |n| n.to_string());
+        let (unpaired, paired) = if rate >= drop - 1e-12 {
+            simgrasp::batch::trials_needed(rate, drop)
+        } else {
+            (None, None)
+        };
+        println!(
+            "| {scene} | {:.0}% | {} | {} |",
+            100.0 * rate,
+            show(unpaired),
+            show(paired)
+        );
+    }
+    println!(
+        "\nTo catch a drop of {:.0} points with {:.0}% power at p < {} (one-sided); `-`: the rate cannot fall that far.",
+        100.0 * drop,
+        100.0 * simgrasp::batch::POWER,
+        simgrasp::batch::REGRESSION_LEVEL
+    );
+    Ok(false)
 }
 
 /// `simgrasp batch`; true when a scene regressed against the baseline.
 pub fn run(args: BatchArgs) -> Result<bool> {
     let inputs = report_inputs(&args.report)?;
-    let (scenes, grippers) = load_library(&args.scenes)?;
+    if args.plan_power {
+        return plan_power(&args, &inputs);
+    }
+    let (Some(scene_dir), Some(results)) = (&args.scenes, &args.results) else {
+        return Err(simgrasp::Error::invalid(
+            "scenes",
+            "--scenes and --results are needed to run a batch",
+        )
+        .into());
+    };
+    let (scenes, grippers) = load_library(scene_dir)?;
     let config = BatchConfig {
         trials_per_scene: args.trials_per_scene as usize,
         policy: args.perturb.into(),
@@ -210,14 +299,9 @@ pub fn run(args: BatchArgs) -> Result<bool> {
     let predictor = predictor.as_ref();
     let bar = progress_bar(plan(&scenes, &config).len(), "batch");
     let records = with_jobs(args.jobs, || {
-        run_batch(
-            &scenes,
-            &grippers,
-            predictor,
-            &config,
-            &args.results,
-            &|| bar.inc(1),
-        )
+        run_batch(&scenes, &grippers, predictor, &config, results, &|| {
+            bar.inc(1)
+        })
     })?;
     bar.finish_and_clear();
     report(&records, &args.report, &inputs)

@@ -210,7 +210,7 @@ fn a_regression_against_the_baseline_exits_1_and_the_same_numbers_exit_0() {
     );
     let xml = std::fs::read_to_string(&junit).unwrap();
     assert!(
-        xml.contains("<testsuite name=\"simgrasp batch\" tests=\"2\" failures=\"2\">")
+        xml.contains("<testsuite name=\"simgrasp batch\" tests=\"3\" failures=\"2\">")
             && xml.contains("<failure"),
         "{xml}"
     );
@@ -363,4 +363,152 @@ fn ceiling_reports_each_scene_and_batch_shows_it_beside_the_rate() {
     ]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("bad.json"));
+}
+
+/// `results` with the first `k` successful box trials turned into drops (as if a physics change
+/// had made them fail), in a new file.
+fn with_drops(results: &Path, k: usize, out: &Path) -> Vec<(u64, u64)> {
+    let mut changed = Vec::new();
+    let text: Vec<String> = std::fs::read_to_string(results)
+        .unwrap()
+        .lines()
+        .map(|line| {
+            let mut r: serde_json::Value = serde_json::from_str(line).unwrap();
+            if changed.len() < k && r["scene"] == "box" && r["success"] == true {
+                r["success"] = false.into();
+                r["outcome"] = "dropped".into();
+                changed.push((r["index"].as_u64().unwrap(), r["seed"].as_u64().unwrap()));
+            }
+            r.to_string()
+        })
+        .collect();
+    std::fs::write(out, text.join("\n") + "\n").unwrap();
+    changed
+}
+
+#[test]
+fn the_paired_gate_names_each_flip_and_fails_on_enough_of_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = two_scenes(dir.path());
+    let results = dir.path().join("r.jsonl");
+    let base = dir.path().join("base.json");
+    let mut args = vec![
+        "batch",
+        "--scenes",
+        scenes.to_str().unwrap(),
+        "--trials-per-scene",
+        "8",
+    ];
+    args.extend([
+        "--seed",
+        "11",
+        "--results",
+        results.to_str().unwrap(),
+        "--json",
+        base.to_str().unwrap(),
+    ]);
+    let out = simgrasp(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&base).unwrap()).unwrap();
+    let box_row = report["scenes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["scene"] == "box")
+        .unwrap();
+    assert_eq!(
+        box_row["successes"], 8,
+        "the box lifts in every trial: {box_row}"
+    );
+    assert_eq!(report["trials"].as_array().unwrap().len(), 16);
+    let merge = |results: &Path, md: &Path| {
+        simgrasp(&[
+            "merge",
+            results.to_str().unwrap(),
+            "--baseline",
+            base.to_str().unwrap(),
+            "--markdown",
+            md.to_str().unwrap(),
+        ])
+    };
+    // One trial flips: listed by key, not significant (p = 1/2).
+    let one = dir.path().join("one.jsonl");
+    let flipped = with_drops(&results, 1, &one);
+    let md = dir.path().join("one.md");
+    let out = merge(&one, &md);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&md).unwrap();
+    let (index, seed) = flipped[0];
+    assert!(
+        text.contains(&format!("| box | {index} | {seed} | success | dropped |")),
+        "{text}"
+    );
+    assert!(
+        text.contains("| box | paired | 7/8 | 8/8 | 1 / 0 | 0.5000 |"),
+        "{text}"
+    );
+    // Seven flip: p = 1/128 < 0.01, the paired gate fails and says why.
+    let seven = dir.path().join("seven.jsonl");
+    with_drops(&results, 7, &seven);
+    let out = merge(&seven, &dir.path().join("seven.md"));
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("regression: `box`: 1 of 8 now vs 8 of 8")
+            && stderr.contains("paired McNemar test, one-sided p = 0.0078"),
+        "{stderr}"
+    );
+    // Another seed: other trials, so the unpaired test; the same scenes pass.
+    let other = dir.path().join("other.jsonl");
+    let md = dir.path().join("other.md");
+    let mut args = vec![
+        "batch",
+        "--scenes",
+        scenes.to_str().unwrap(),
+        "--trials-per-scene",
+        "8",
+    ];
+    args.extend([
+        "--seed",
+        "12",
+        "--results",
+        other.to_str().unwrap(),
+        "--baseline",
+        base.to_str().unwrap(),
+        "--markdown",
+        md.to_str().unwrap(),
+    ]);
+    let out = simgrasp(&args);
+    let text = std::fs::read_to_string(&md).unwrap();
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains("| box | unpaired |")
+            && text.contains("the trials differ from the baseline's"),
+        "{text}"
+    );
+    // A scene missing from this run fails by name.
+    let only_ball = dir.path().join("ball.jsonl");
+    let ball: Vec<String> = std::fs::read_to_string(&results)
+        .unwrap()
+        .lines()
+        .filter(|l| l.contains("\"scene\":\"ball\""))
+        .map(str::to_string)
+        .collect();
+    std::fs::write(&only_ball, ball.join("\n") + "\n").unwrap();
+    let out = merge(&only_ball, &dir.path().join("ball.md"));
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&out.stderr)
+            .contains("scene `box` is in the baseline but not in this run")
+    );
 }

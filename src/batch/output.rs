@@ -1,0 +1,137 @@
+//! The report's text forms: a Markdown table (with the gate's comparison when there is a
+//! baseline) for a pull-request comment, and JUnit XML (a test case per scene and one for the
+//! whole report) for CI.
+
+use super::gate::{Gate, Row};
+use super::report::BatchReport;
+use std::fmt::Write as _;
+
+impl BatchReport {
+    /// A Markdown table, and the gate's comparison when there is one.
+    pub fn markdown(&self, gate: Option<&Gate>) -> String {
+        let regressed = |scene: &str| {
+            gate.is_some_and(|g| {
+                g.scenes
+                    .iter()
+                    .chain(std::iter::once(&g.overall))
+                    .any(|r| r.scene == scene && r.regressed())
+            })
+        };
+        let with_ceiling = self.scenes.iter().any(|s| s.ceiling.is_some());
+        let mut t = if with_ceiling {
+            String::from(
+                "| scene | trials | success | ceiling | 95% interval | outcomes | mean lift |\n|---|---|---|---|---|---|---|\n",
+            )
+        } else {
+            String::from(
+                "| scene | trials | success | 95% interval | outcomes | mean lift |\n|---|---|---|---|---|---|\n",
+            )
+        };
+        for s in self.scenes.iter().chain(std::iter::once(&self.overall)) {
+            let outcomes: Vec<String> =
+                s.outcomes.iter().map(|(k, v)| format!("{k} {v}")).collect();
+            let flag = if regressed(&s.scene) {
+                " (regressed)"
+            } else {
+                ""
+            };
+            let ceiling = if with_ceiling {
+                s.ceiling
+                    .map_or_else(|| " - |".to_string(), |c| format!(" {:.0}% |", 100.0 * c))
+            } else {
+                String::new()
+            };
+            let _ = writeln!(
+                t,
+                "| {}{flag} | {} | {:.1}% |{ceiling} {:.1}-{:.1}% | {} | {:.3} m |",
+                s.scene,
+                s.trials,
+                100.0 * s.success_rate,
+                100.0 * s.wilson_95[0],
+                100.0 * s.wilson_95[1],
+                outcomes.join(", "),
+                s.mean_lift_m
+            );
+        }
+        if let Some(g) = gate {
+            t.push_str(&g.markdown());
+        }
+        t
+    }
+
+    /// JUnit XML: one test case per scene, failed when the scene regressed, and one for the
+    /// whole report (the overall rate, the mean lift and slip, scenes missing on a side).
+    pub fn junit(&self, gate: Option<&Gate>) -> String {
+        let rows: Vec<&Row> = gate.map_or_else(Vec::new, |g| g.scenes.iter().collect());
+        let overall_failures: Vec<String> = gate.map_or_else(Vec::new, |g| {
+            let mut f = g.other_failures.clone();
+            if g.overall.regressed() {
+                f.insert(
+                    0,
+                    format!(
+                        "overall: {} of {} vs {} of {} (p = {:.4})",
+                        g.overall.now.0,
+                        g.overall.now.1,
+                        g.overall.baseline.0,
+                        g.overall.baseline.1,
+                        g.overall.p_drop
+                    ),
+                );
+            }
+            f
+        });
+        let failed_scenes = rows.iter().filter(|r| r.regressed()).count();
+        let esc = |s: &str| {
+            s.replace('&', "&amp;")
+                .replace('<', "&lt;")
+                .replace('>', "&gt;")
+                .replace('"', "&quot;")
+        };
+        let mut x = format!(
+            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"simgrasp batch\" tests=\"{}\" failures=\"{}\">\n",
+            self.scenes.len() + 1,
+            failed_scenes + usize::from(!overall_failures.is_empty())
+        );
+        for s in &self.scenes {
+            let _ = write!(
+                x,
+                "  <testcase classname=\"simgrasp.batch\" name=\"{}\">",
+                esc(&s.scene)
+            );
+            if let Some(r) = rows.iter().find(|r| r.scene == s.scene && r.regressed()) {
+                let _ = write!(
+                    x,
+                    "<failure message=\"{} of {} vs baseline {} of {} ({:?} test, p = {:.4})\"/>",
+                    r.now.0, r.now.1, r.baseline.0, r.baseline.1, r.test, r.p_drop
+                );
+            }
+            let _ = writeln!(
+                x,
+                "<system-out>{} of {} succeeded ({:.1}%, 95% interval {:.1}-{:.1}%)</system-out></testcase>",
+                s.successes,
+                s.trials,
+                100.0 * s.success_rate,
+                100.0 * s.wilson_95[0],
+                100.0 * s.wilson_95[1]
+            );
+        }
+        let _ = write!(
+            x,
+            "  <testcase classname=\"simgrasp.batch\" name=\"whole report\">"
+        );
+        if !overall_failures.is_empty() {
+            let _ = write!(
+                x,
+                "<failure message=\"{}\"/>",
+                esc(&overall_failures.join("; "))
+            );
+        }
+        let _ = writeln!(
+            x,
+            "<system-out>{} of {} succeeded overall</system-out></testcase>",
+            self.overall.successes, self.overall.trials
+        );
+        x.push_str("</testsuite>\n");
+        x
+    }
+}
