@@ -38,7 +38,7 @@ fn main() -> ExitCode {
         .init();
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::CornellEval(args) => cli::eval::run(args).map(|()| false),
+        Command::CornellEval(args) => cli::eval::run(args),
         Command::Scene(args) => cli::scene::run(args).map(|()| false),
         Command::Check(args) => cli::check::run(args).map(|()| false),
         Command::Trial(args) => cli::trial::run(args).map(|()| false),

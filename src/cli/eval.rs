@@ -79,10 +79,18 @@ pub struct CornellEvalArgs {
     /// Write the report as JSON to this file.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// A CI floor: exit 1 when the pooled accuracy is below this fraction (after writing the
+    /// reports).
+    #[arg(long, value_name = "FRACTION")]
+    pub min_accuracy: Option<f64>,
+    /// A CI pin for a deterministic predictor: exit 1 when the number of images that hit is not
+    /// exactly this (after writing the reports).
+    #[arg(long, value_name = "N")]
+    pub expect_hits: Option<usize>,
 }
 
-/// `simgrasp cornell-eval`.
-pub fn run(args: CornellEvalArgs) -> Result<()> {
+/// `simgrasp cornell-eval`; true when a --min-accuracy or --expect-hits check failed.
+pub fn run(args: CornellEvalArgs) -> Result<bool> {
     let dataset = Dataset::open(&args.dataset)?;
     let counts = dataset.label_counts();
     tracing::info!(
@@ -163,5 +171,28 @@ pub fn run(args: CornellEvalArgs) -> Result<()> {
     if let Some(path) = &args.json {
         write_json(path, &value)?;
     }
-    Ok(())
+    let mut failed = false;
+    if let Some(floor) = args.min_accuracy {
+        let accuracy = report.accuracy.unwrap_or(0.0);
+        if accuracy < floor {
+            eprintln!(
+                "check failed: accuracy {:.1}% ({} of {}) is below the floor of {:.1}% (--min-accuracy)",
+                100.0 * accuracy,
+                report.hits,
+                report.images_scored,
+                100.0 * floor
+            );
+            failed = true;
+        }
+    }
+    if let Some(expected) = args.expect_hits
+        && report.hits != expected
+    {
+        eprintln!(
+            "check failed: {} of {} images hit, expected exactly {expected} (--expect-hits): the predictor's results changed",
+            report.hits, report.images_scored
+        );
+        failed = true;
+    }
+    Ok(failed)
 }

@@ -392,3 +392,46 @@ fn an_io_error_states_its_cause_once() {
         "{stderr}"
     );
 }
+
+#[test]
+fn cornell_eval_checks_fail_with_exit_1_and_pass_on_the_measured_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("r.json");
+    let samples = crate::common::bundled_samples();
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "cornell-eval",
+            "--dataset",
+            crate::common::path(&samples),
+            "--predictor",
+            "analytic",
+            "--json",
+            crate::common::path(&json),
+        ];
+        args.extend_from_slice(extra);
+        crate::common::simgrasp(&args)
+    };
+    assert_eq!(run(&[]).status.code(), Some(0));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let hits = report["hits"].as_u64().unwrap();
+    let accuracy = report["accuracy"].as_f64().unwrap();
+    assert_eq!(
+        run(&["--expect-hits", &hits.to_string()]).status.code(),
+        Some(0)
+    );
+    let wrong = run(&["--expect-hits", &(hits + 1).to_string()]);
+    assert_eq!(wrong.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&wrong.stderr).contains(&format!("expected exactly {}", hits + 1))
+    );
+    assert_eq!(
+        run(&["--min-accuracy", &format!("{accuracy}")])
+            .status
+            .code(),
+        Some(0)
+    );
+    let above = run(&["--min-accuracy", &format!("{}", accuracy + 0.01)]);
+    assert_eq!(above.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&above.stderr).contains("is below the floor"));
+}
