@@ -71,6 +71,15 @@ pub fn binomial_upper(k: usize, n: usize, p: f64) -> f64 {
 }
 
 /// The exact one-sided McNemar p-value that `b` flips down against `c` flips up are a real drop.
+///
+/// Seven trials turned failures and none back: each discordant pair is a fair coin under no
+/// change, so p = (1/2)^7 = 1/128; one flip back makes it 9/256.
+///
+/// ```
+/// use simgrasp::batch::mcnemar_p;
+/// assert!((mcnemar_p(7, 0) - 1.0 / 128.0).abs() < 1e-15);
+/// assert!((mcnemar_p(7, 1) - 9.0 / 256.0).abs() < 1e-15);
+/// ```
 pub fn mcnemar_p(b: usize, c: usize) -> f64 {
     binomial_upper(b, b + c, 0.5)
 }

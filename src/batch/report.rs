@@ -80,6 +80,13 @@ pub struct Recorded {
 }
 
 /// The 95% Wilson score interval of `k` successes in `n` trials ([0, 1] for n = 0).
+///
+/// Five of five: the interval's low end is n / (n + z^2) = 5 / (5 + 1.96^2) = 0.5655.
+///
+/// ```
+/// let [low, high] = simgrasp::batch::wilson_95(5, 5);
+/// assert!((low - 5.0 / (5.0 + 1.959_964f64.powi(2))).abs() < 1e-6 && high == 1.0);
+/// ```
 pub fn wilson_95(k: usize, n: usize) -> [f64; 2] {
     if n == 0 {
         return [0.0, 1.0];

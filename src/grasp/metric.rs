@@ -76,6 +76,16 @@ fn intersection_area(subject: &[PointPx; 4], clip: &[PointPx; 4]) -> f64 {
 
 /// The exact Jaccard index (intersection over union) of two rotated rectangles, in [0, 1].
 /// Degenerate rectangles (zero or non-finite area) have Jaccard 0 with anything.
+///
+/// Two 40 x 20 px rectangles, one moved 20 px along its opening: they share 20 x 20 of
+/// 40 x 20 + 40 x 20 - 20 x 20 = 1200 px^2, a Jaccard of 1/3.
+///
+/// ```
+/// use simgrasp::grasp::{Grasp5, jaccard};
+/// let a = Grasp5::new(100.0, 80.0, 0.0, 40.0, 20.0);
+/// let b = Grasp5::new(120.0, 80.0, 0.0, 40.0, 20.0);
+/// assert!((jaccard(&a, &b) - 400.0 / 1200.0).abs() < 1e-12);
+/// ```
 pub fn jaccard(a: &Grasp5, b: &Grasp5) -> f64 {
     let (area_a, area_b) = (a.area_px2(), b.area_px2());
     if !(area_a > 0.0 && area_b > 0.0 && area_a.is_finite() && area_b.is_finite()) {

@@ -599,6 +599,21 @@ fn gl_fallback_renders_the_same_scene_and_no_adapter_says_what_to_install() {
         .count();
     // Rasterisation rules may differ on a few silhouette pixels, never in the depth of a surface.
     assert!(differ < 200, "{differ} pixels differ between Vulkan and GL");
+    // The colour images are the same: lavapipe and llvmpipe share Mesa's rasteriser and run the
+    // same shader, so no pixel may differ by more than 2 of 255 levels in any channel (measured:
+    // none differs at all on the clutter scene).
+    let colour = |d: &tempfile::TempDir| image::open(d.path().join("rgb.png")).unwrap().to_rgb8();
+    let (a, b) = (colour(&vk), colour(&gl));
+    assert_eq!(a.dimensions(), b.dimensions());
+    let differ = a
+        .pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| p.0.iter().zip(q.0).any(|(x, y)| x.abs_diff(y) > 2))
+        .count();
+    assert_eq!(
+        differ, 0,
+        "{differ} colour pixels differ between Vulkan and GL"
+    );
 
     let none = Command::new(env!("CARGO_BIN_EXE_simgrasp"))
         .args(["render", "--scene", &clutter, "--out", path(vk.path())])

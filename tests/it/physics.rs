@@ -98,10 +98,10 @@ fn grip_holds_above_and_slips_below_the_coulomb_friction() {
         "closing_effort_n: Some(2.5)",
     );
     let r = run(&below, &grasp);
-    assert!(
-        matches!(r.outcome, OutcomeKind::Dropped | OutcomeKind::Slipped),
-        "{r:?}"
-    );
+    // Below the critical coefficient (0.32 here) the grip cannot even hang the cube at rest
+    // (2 mu F = 1.6 N < m g = 1.96 N), so it must fall out of the hand: dropped, not slipped.
+    assert!(2.0 * critical * 0.75 * 2.5 < 0.2 * 9.81);
+    assert_eq!(r.outcome, OutcomeKind::Dropped, "{r:?}");
     assert!(r.lift_height_m < 0.15, "{r:?}");
     // It did squeeze at its effort before letting go.
     assert!(
