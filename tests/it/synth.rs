@@ -123,15 +123,22 @@ fn a_tiny_set_reads_back_and_its_labels_are_honest() {
 fn synth_is_deterministic_and_resumes() {
     let (library, grippers) = library();
     let projection = ProjectionConfig::default();
+    // Six images on two threads, against the same set made two, then four more on one thread.
     let whole = tempfile::tempdir().unwrap();
-    run_synth(
-        &library,
-        &grippers,
-        whole.path(),
-        &config(&library, 3),
-        &projection,
-        &|| {},
-    )
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    two.install(|| {
+        run_synth(
+            &library,
+            &grippers,
+            whole.path(),
+            &config(&library, 6),
+            &projection,
+            &|| {},
+        )
+    })
     .unwrap();
     // Interrupted after two images, then run to the end, on one thread.
     let resumed = tempfile::tempdir().unwrap();
@@ -155,7 +162,7 @@ fn synth_is_deterministic_and_resumes() {
                 &library,
                 &grippers,
                 resumed.path(),
-                &config(&library, 3),
+                &config(&library, 6),
                 &projection,
                 &|| {
                     counted.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -163,15 +170,45 @@ fn synth_is_deterministic_and_resumes() {
             )
         })
         .unwrap();
-    assert_eq!((summary.made, summary.images), (1, 3));
-    assert_eq!(counted.into_inner(), 1);
+    assert_eq!((summary.made, summary.images), (4, 6));
+    assert_eq!(counted.into_inner(), 4);
     let (a, b) = (files(whole.path()), files(resumed.path()));
     assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
     for (name, bytes) in &a {
         assert!(b[name] == *bytes, "{name} differs");
     }
+    // A run killed while writing its last record: the line torn in half and that image's files
+    // gone. The next run cuts the torn line, makes that image again, and the set is the same bytes.
+    let manifest = resumed.path().join("synth.jsonl");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    let last = text.lines().last().unwrap().to_string();
+    let id = serde_json::from_str::<serde_json::Value>(&last).unwrap()["id"]
+        .as_u64()
+        .unwrap();
+    let kept = &text[..text.len() - last.len() - 1];
+    std::fs::write(&manifest, format!("{kept}{}", &last[..last.len() / 2])).unwrap();
+    let stem = format!("pcd{id:04}");
+    let mut removed = 0;
+    for name in files(resumed.path()).keys() {
+        if name.contains(&stem) {
+            std::fs::remove_file(resumed.path().join(name)).unwrap();
+            removed += 1;
+        }
+    }
+    assert!(removed >= 4, "{removed} files of {stem}");
+    let summary = run_synth(
+        &library,
+        &grippers,
+        resumed.path(),
+        &config(&library, 6),
+        &projection,
+        &|| {},
+    )
+    .unwrap();
+    assert_eq!((summary.made, summary.images), (1, 6));
+    assert_eq!(files(whole.path()), files(resumed.path()));
     // Another seed in the same folder is refused.
-    let mut other = config(&library, 3);
+    let mut other = config(&library, 6);
     other.seed = 12;
     let err = run_synth(
         &library,
@@ -211,7 +248,7 @@ fn synth_is_deterministic_and_resumes() {
         &library,
         &grippers,
         resumed.path(),
-        &config(&library, 3),
+        &config(&library, 6),
         &other_projection,
         &|| {},
     )
@@ -235,7 +272,7 @@ fn synth_is_deterministic_and_resumes() {
         &library,
         &grippers,
         resumed.path(),
-        &config(&library, 3),
+        &config(&library, 6),
         &projection,
         &|| {},
     )
