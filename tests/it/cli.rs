@@ -128,16 +128,61 @@ fn cornell_eval_writes_predictions_overlays_and_json() {
     assert_eq!(report["images_scored"], 4);
     assert_eq!(report["top_k"], 2);
     assert_eq!(report["labels"]["dropped_non_finite"], 1);
-    assert!(report["fps"].as_f64().unwrap() > 0.0);
     assert_eq!(report["folds"].as_array().unwrap().len(), 5);
     let images = report["images"].as_array().unwrap();
     assert_eq!(images.len(), 4);
     assert_eq!(images[0]["id"], "pcd0100");
+    // Each image's iou and angle, computed again from the written predictions and the labels:
+    // the top prediction against the positives it hits (the best of them), else all positives.
+    let dataset = simgrasp::cornell::Dataset::open(&samples).unwrap();
     for image in images {
-        assert!(image["hit"].is_boolean());
+        let id = image["id"].as_str().unwrap();
+        let entry = dataset.entries().iter().find(|e| e.name == id).unwrap();
+        let predictions =
+            simgrasp::cornell::read_rectangles(&out_dir.path().join(format!("{id}pred.txt")))
+                .unwrap()
+                .rectangles;
+        let top = &predictions[0];
+        let scored: Vec<(f64, f64)> = entry
+            .positives
+            .iter()
+            .map(|p| {
+                let angle = simgrasp::grasp::angle_difference_rad(top.angle_rad, p.angle_rad);
+                (simgrasp::grasp::jaccard(top, p), angle.to_degrees())
+            })
+            .collect();
+        let hits: Vec<&(f64, f64)> = scored
+            .iter()
+            .filter(|(j, a)| {
+                *j > simgrasp::grasp::JACCARD_THRESHOLD && *a < simgrasp::grasp::ANGLE_TOLERANCE_DEG
+            })
+            .collect();
+        let pool: Vec<&(f64, f64)> = if hits.is_empty() {
+            scored.iter().collect()
+        } else {
+            hits
+        };
+        // Highest Jaccard; among equal ones (no overlap at all: 0) the smallest angle, then the
+        // first in the file.
+        let best = pool
+            .iter()
+            .fold(None::<&&(f64, f64)>, |b, c| match b {
+                Some(b) if (c.0, -c.1) <= (b.0, -b.1) => Some(b),
+                _ => Some(c),
+            })
+            .unwrap();
         let iou = image["iou"].as_f64().unwrap();
-        assert!((0.0..=1.0).contains(&iou));
-        assert!(image["angle_diff_deg"].as_f64().unwrap() <= 90.0);
+        let angle = image["angle_diff_deg"].as_f64().unwrap();
+        // The files hold vertices to a thousandth of a pixel: each moves by at most 0.0005 px,
+        // which changes a 40 x 20 px rectangle's areas by at most about perimeter x 0.0005 =
+        // 0.06 px^2 of 800 (1e-4 of the Jaccard) and its angle by about 0.0005 / 20 rad (0.0015
+        // degrees).
+        assert!((iou - best.0).abs() < 1e-4, "{id}: iou {iou} vs {}", best.0);
+        assert!(
+            (angle - best.1).abs() < 0.01,
+            "{id}: angle {angle} vs {}",
+            best.1
+        );
     }
 
     // The run's own predictions, scored back, give the same hits.

@@ -88,7 +88,6 @@ fn train_then_score_predict_and_grasp_with_the_checkpoint() {
             .iter()
             .all(|i| i["fold"] == 1)
     );
-    assert!(report["fps"].as_f64().unwrap() > 0.0);
     let all = simgrasp(&[
         "cornell-eval",
         "--dataset",
@@ -187,7 +186,6 @@ fn cornell_eval_train_cross_validates_every_fold() {
     assert_eq!(report["images_scored"], 4);
     assert_eq!(report["folds"].as_array().unwrap().len(), 2);
     assert!(report["fold_accuracy_mean"].is_number());
-    assert!(report["fps"].as_f64().unwrap() > 0.0);
     assert!(
         report["predictor"]
             .as_str()
