@@ -162,11 +162,21 @@ mod tests {
     }
 
     #[test]
-    fn unit_f64_is_in_the_unit_interval() {
-        let mut rng = SplitMix64::new(11);
-        for _ in 0..1000 {
-            let x = rng.unit_f64();
-            assert!((0.0..1.0).contains(&x));
+    fn unit_f64_is_the_top_53_bits_of_the_next_word() {
+        // The value is the next u64's top 53 bits over 2^53: derived from a second generator with
+        // the same seed, and its mean over many draws near 1/2 (standard error 0.29 / sqrt(n)).
+        let (mut a, mut b) = (SplitMix64::new(11), SplitMix64::new(11));
+        let n = 100_000;
+        let mut sum = 0.0;
+        for _ in 0..n {
+            let x = a.unit_f64();
+            assert_eq!(x, (b.next_u64() >> 11) as f64 / 9_007_199_254_740_992.0);
+            sum += x;
         }
+        let mean = sum / f64::from(n);
+        assert!(
+            (mean - 0.5).abs() < 5.0 * 0.2887 / f64::from(n).sqrt(),
+            "{mean}"
+        );
     }
 }

@@ -185,7 +185,14 @@ fn cornell_eval_train_cross_validates_every_fold() {
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(report["images_scored"], 4);
     assert_eq!(report["folds"].as_array().unwrap().len(), 2);
-    assert!(report["fold_accuracy_mean"].is_number());
+    // The mean of the folds' accuracies, recomputed from the folds listed.
+    let folds = report["folds"].as_array().unwrap();
+    let accuracies: Vec<f64> = folds
+        .iter()
+        .filter_map(|f| f["accuracy"].as_f64())
+        .collect();
+    let mean = accuracies.iter().sum::<f64>() / accuracies.len() as f64;
+    assert!((report["fold_accuracy_mean"].as_f64().unwrap() - mean).abs() < 1e-12);
     assert!(
         report["predictor"]
             .as_str()
