@@ -34,10 +34,8 @@ pub struct SceneCheck {
 /// Loads and checks the scene file at `path` (an error is what the loader would refuse), then
 /// looks for overlaps, objects off the table and objects in the air.
 pub fn check_scene_file(path: &Path) -> Result<SceneCheck> {
+    // The loader builds and checks every view's camera, not only the selected one.
     let scene = load_scene(path)?;
-    for view in scene.scene.views() {
-        scene.with_view(view)?;
-    }
     let gripper = GripperModel::load(&scene.gripper_urdf)?;
     Ok(SceneCheck {
         path: path.to_path_buf(),

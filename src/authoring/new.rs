@@ -246,7 +246,7 @@ fn object_text(p: &Prepared, pose: &Isometry3<f64>, comment: String) -> MeshObje
 
 /// The pose a written scene reads back as (positions and angles rounded as written).
 fn as_written(pose: &Isometry3<f64>) -> Isometry3<f64> {
-    let round = |v: f64| (v * 1e6).round() / 1e6;
+    let round = super::text::rounded;
     let (r, p, y) = pose.rotation.euler_angles();
     let t = pose.translation.vector;
     Isometry3::from_parts(
@@ -294,10 +294,6 @@ fn scene_of(config: &NewSceneConfig, gripper: &str, objects: Vec<MeshObjectText>
     }
 }
 
-fn load(text: &str, out: &Path) -> Result<LoadedScene> {
-    parse_scene(text, out)
-}
-
 /// Settles `scene` for `seconds`; each object's pose at the end.
 fn settle(scene: &LoadedScene, seconds: f64) -> Result<Vec<Isometry3<f64>>> {
     let mut world = SimWorld::build(scene)?;
@@ -340,7 +336,7 @@ fn rest(
             continue;
         }
         let text = scene_of(config, gripper, vec![object_text(p, &start, String::new())]).render();
-        let scene = load(&text, &config.out)?;
+        let scene = parse_scene(&text, &config.out)?;
         let mut settled = settle(&scene, SETTLE_S)?[0];
         // The loader wants the object's origin at or above the table top: a mesh whose origin
         // is on its bottom face sinks a few micrometres into the contact; one whose origin ends
@@ -476,7 +472,7 @@ pub fn new_scene(config: &NewSceneConfig) -> Result<NewScene> {
     let mut scene = scene_of(config, &gripper, texts);
     (scene.top, scene.tilted) = views(half, height);
     let text = scene.render();
-    let loaded = load(&text, &config.out)?;
+    let loaded = parse_scene(&text, &config.out)?;
     // What was written must stay where it is.
     let end = settle(&loaded, SETTLE_S)?;
     for ((p, start), end) in prepared.iter().zip(&poses).zip(&end) {

@@ -21,7 +21,7 @@ use nalgebra::Vector3;
 
 /// A grasp as a scene file writes it, read back (micrometre, microradian rounding).
 fn written(name: &str, expected: OutcomeKind, pose: &Pose7) -> ReferenceText {
-    let round = |v: f64| (v * 1e6).round() / 1e6;
+    let round = super::text::rounded;
     let t = pose.position_m;
     let (r, p, y) = pose.orientation.euler_angles();
     ReferenceText {

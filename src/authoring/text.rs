@@ -4,10 +4,15 @@
 
 use crate::outcome::OutcomeKind;
 
-/// A number as a scene file writes it: rounded to a micrometre (or a microradian), always with a
-/// decimal point so it reads as a float.
+/// `value` rounded to a millionth (a micrometre, a microradian): what a scene file keeps of it.
+pub fn rounded(value: f64) -> f64 {
+    (value * 1e6).round() / 1e6
+}
+
+/// A number as a scene file writes it: [`rounded`], always with a decimal point so it reads as a
+/// float.
 pub fn num(value: f64) -> String {
-    let rounded = (value * 1e6).round() / 1e6;
+    let rounded = rounded(value);
     let rounded = if rounded == 0.0 { 0.0 } else { rounded };
     let text = format!("{rounded:.6}");
     let text = text.trim_end_matches('0');

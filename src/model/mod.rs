@@ -24,7 +24,7 @@ pub use config::{Arch, Augment, Backbone, Encoding, ModelConfig, PositiveRule};
 pub use input::{CropFrame, choose_positive, decode, encode, input_planes};
 pub use net::{GraspNet, IMAGENET_MEAN, IMAGENET_STD};
 pub use predictor::NetPredictor;
-pub use probe::{ProbeReport, init_checkpoint, probe, resolved_device, seeded_inputs};
+pub use probe::{ProbeReport, init_checkpoint, probe, seeded_inputs};
 pub use resnet::ResNet;
 pub use sgd::Sgd;
 pub use train::{TrainConfig, TrainEvent, train};

@@ -17,7 +17,7 @@ use super::sgd::Sgd;
 use crate::cornell::SplitKind;
 use crate::error::Result;
 use crate::rng::SplitMix64;
-use crate::torch::{DeviceRequest, device};
+use crate::torch::DeviceRequest;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
@@ -167,9 +167,4 @@ fn train_step_seconds(dir: &Path, device: Device, x: &Tensor) -> Result<f64> {
     step();
     synchronize(device);
     Ok(start.elapsed().as_secs_f64())
-}
-
-/// The device a request resolves to, as the probe names it (`Cpu`, `Cuda(0)`).
-pub fn resolved_device(request: DeviceRequest) -> Result<String> {
-    Ok(format!("{:?}", device(request)?))
 }

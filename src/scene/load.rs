@@ -2,7 +2,7 @@
 //! parses but cannot be right names the field and the reason (mass <= 0, a mesh file missing, the
 //! camera looking away from the table, two reference grasps with one name...).
 
-use super::schema::{CameraPose, CameraSpec, Object, Scene, Shape, View};
+use super::schema::{CameraPose, CameraSpec, Object, Scene, Shape, View, is_unset};
 use crate::camera::Camera;
 use crate::error::{Error, Result};
 use crate::frames::look_at;
@@ -157,18 +157,18 @@ fn check_object(
             let read = super::urdf_object::read_urdf_object(&resolved)?;
             fill(&mut object.mass_kg, read.mass_kg);
             fill(&mut object.friction, read.friction);
-            if object.colour.0.is_nan() {
+            if is_unset(object.colour.0) {
                 object.colour = read.colour.unwrap_or(DEFAULT_OBJECT_COLOUR);
             }
             Some(read)
         }
         _ => None,
     };
-    if object.colour.0.is_nan() {
+    if is_unset(object.colour.0) {
         object.colour = DEFAULT_OBJECT_COLOUR;
     }
     for (value, name) in [(object.mass_kg, "mass_kg"), (object.friction, "friction")] {
-        if value.is_nan() {
+        if is_unset(value) {
             return Err(c.fail(
                 field(name),
                 if urdf.is_some() {
@@ -244,9 +244,10 @@ fn check_object(
     Ok(None)
 }
 
-/// A value the scene left out (NaN) taken from the object's file, when the file has it.
+/// A value the scene left out ([`super::schema::UNSET`]) taken from the object's file, when the
+/// file has it.
 fn fill(value: &mut f64, from_file: Option<f64>) {
-    if value.is_nan()
+    if is_unset(*value)
         && let Some(v) = from_file
     {
         *value = v;

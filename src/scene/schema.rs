@@ -163,7 +163,7 @@ pub struct Object {
     /// Initial pose of the object's frame in the world.
     pub pose: PoseSpec,
     /// Mass, kilograms (> 0). Required, except for a `Urdf` object, which takes its `<inertial>`
-    /// mass when this is left out (left out reads as NaN until the loader fills it in).
+    /// mass when this is left out (left out reads as [`UNSET`] until the loader fills it in).
     #[serde(default = "unset")]
     pub mass_kg: f64,
     /// Coulomb friction coefficient (>= 0). Required, except for a `Urdf` object, which takes its
@@ -179,12 +179,22 @@ pub struct Object {
     pub colour: (f64, f64, f64),
 }
 
+/// What a left-out `mass_kg`, `friction` or `colour` reads as until the loader fills it in: a NaN
+/// with a payload of its own, so a `NaN` written in the file (which parses as the standard NaN)
+/// is still refused as not finite instead of taken for "left out".
+pub const UNSET: f64 = f64::from_bits(0x7ff8_0000_5e75_e700);
+
+/// Whether `value` is [`UNSET`] (bit for bit: not any NaN).
+pub fn is_unset(value: f64) -> bool {
+    value.to_bits() == UNSET.to_bits()
+}
+
 fn unset() -> f64 {
-    f64::NAN
+    UNSET
 }
 
 fn unset_colour() -> (f64, f64, f64) {
-    (f64::NAN, f64::NAN, f64::NAN)
+    (UNSET, UNSET, UNSET)
 }
 
 /// Where the camera is.

@@ -110,6 +110,17 @@ fn a_box_too_big_for_f32_and_a_colour_out_of_range_are_refused() {
         err.contains("table.colour.2: must be a finite number in [0, 1], found NaN"),
         "{err}"
     );
+    // A NaN written for a field that may be left out is refused, not taken for "left out".
+    let err = refusal(|t| t.replace("colour: (0.8, 0.4, 0.2)", "colour: (NaN, 0.4, 0.2)"));
+    assert!(
+        err.contains("objects[0].colour.0: must be a finite number in [0, 1], found NaN"),
+        "{err}"
+    );
+    let err = refusal(|t| t.replace("mass_kg: 0.2", "mass_kg: NaN"));
+    assert!(
+        err.contains("objects[0].mass_kg: must be a finite number in (0, 1000], found NaN"),
+        "{err}"
+    );
 }
 
 #[test]
