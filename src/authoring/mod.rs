@@ -8,8 +8,8 @@ mod references;
 mod text;
 
 pub use new::{
-    DEFAULT_DENSITY_KG_M3, DEFAULT_FRICTION, GAP_M, MassSpec, MeshSize, NewObject, NewScene,
-    NewSceneConfig, PlacedObject, SETTLE_S, TABLE_HEIGHT_M, new_scene,
+    DEFAULT_DENSITY_KG_M3, DEFAULT_FRICTION, GAP_M, MAX_ACROSS_M, MassSpec, MeshSize, NewObject,
+    NewScene, NewSceneConfig, PlacedObject, SETTLE_S, TABLE_HEIGHT_M, new_scene,
 };
 pub use paths::{relative_to, scene_text};
 pub use references::{ceiling_references, with_references};

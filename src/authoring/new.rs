@@ -2,7 +2,7 @@
 //!
 //! - **Size**: meshes are taken in metres unless a scale or the longest side is given; a mesh more
 //!   than 1 m or less than 5 mm across is warned about (a unit mistake is likelier than such an
-//!   object).
+//!   object), and one more than [`MAX_ACROSS_M`] across is refused, naming the likely mistake.
 //! - **Mass**: given, or the density (default [`DEFAULT_DENSITY_KG_M3`]) times the volume the mesh
 //!   bounds.
 //! - **Resting pose**: each object is dropped from just above the table in up to twelve
@@ -34,6 +34,8 @@ pub const DEFAULT_FRICTION: f64 = 0.6;
 pub const SETTLE_S: f64 = 2.0;
 /// The space between neighbouring objects, m.
 pub const GAP_M: f64 = 0.04;
+/// The largest a placed mesh may be across, m (the largest box a scene may hold).
+pub const MAX_ACROSS_M: f64 = 10.0;
 /// The table top's height, m (as the library's scenes).
 pub const TABLE_HEIGHT_M: f64 = 0.72;
 
@@ -184,6 +186,17 @@ fn prepare(
         ));
     }
     let across_m = longest * scale;
+    if across_m > MAX_ACROSS_M {
+        // Refused here, with the likely unit mistake named, rather than later by a camera placed
+        // too far away to frame it.
+        return Err(Error::invalid(
+            "scale",
+            format!(
+                "{} is {across_m:.3} m across, more than the {MAX_ACROSS_M} m a scene object may be: if it is in millimetres, use --scale 0.001 (or --size-m)",
+                object.mesh.display()
+            ),
+        ));
+    }
     if across_m > 1.0 {
         warnings.push(format!(
             "{} is {across_m:.3} m across: if it is in millimetres, use --scale 0.001 (or --size-m)",

@@ -121,19 +121,22 @@ fn scene_new_warns_about_a_mesh_in_millimetres_and_weighs_by_density() {
     let mm = dir.path().join("cube_mm.obj");
     let text = "v 0 0 0\nv 40 0 0\nv 40 40 0\nv 0 40 0\nv 0 0 40\nv 40 0 40\nv 40 40 40\nv 0 40 40\nf 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
     std::fs::write(&mm, text).unwrap();
-    let config = |size| simgrasp::authoring::NewSceneConfig {
+    let config = |size, mass| simgrasp::authoring::NewSceneConfig {
         name: "cube".into(),
         objects: vec![simgrasp::authoring::NewObject {
             mesh: mm.clone(),
             size,
-            mass: simgrasp::authoring::MassSpec::DensityKgM3(1000.0),
+            mass,
             friction: 0.6,
         }],
         gripper_urdf: gripper(),
         out: dir.path().join("cube.ron"),
     };
-    let made = simgrasp::authoring::new_scene(&config(simgrasp::authoring::MeshSize::Scale(0.001)))
-        .unwrap();
+    let made = simgrasp::authoring::new_scene(&config(
+        simgrasp::authoring::MeshSize::Scale(0.001),
+        simgrasp::authoring::MassSpec::DensityKgM3(1000.0),
+    ))
+    .unwrap();
     assert!(made.warnings.is_empty(), "{:?}", made.warnings);
     // A 40 mm water cube: 64 cm^3, 64 g.
     let placed = &made.objects[0];
@@ -143,16 +146,32 @@ fn scene_new_warns_about_a_mesh_in_millimetres_and_weighs_by_density() {
         placed.volume_m3
     );
     assert!((placed.mass_kg - 0.064).abs() < 1e-6);
-    // The same file read as metres is 40 m across: warned (and the placement still works).
-    let err = simgrasp::authoring::new_scene(&config(simgrasp::authoring::MeshSize::Scale(1.0)));
-    match err {
-        Ok(made) => assert!(
-            made.warnings.iter().any(|w| w.contains("--scale 0.001")),
-            "{:?}",
-            made.warnings
-        ),
-        Err(e) => assert!(e.is_user_input(), "{e}"),
-    }
+    // Read at a twentieth it is 2 m across: placed, and warned.
+    let made = simgrasp::authoring::new_scene(&config(
+        simgrasp::authoring::MeshSize::Scale(0.05),
+        simgrasp::authoring::MassSpec::Kg(1.0),
+    ))
+    .unwrap();
+    assert!(
+        made.warnings
+            .iter()
+            .any(|w| w.contains("is 2.000 m across") && w.contains("--scale 0.001")),
+        "{:?}",
+        made.warnings
+    );
+    // Read as metres it is 40 m across, beyond what a scene may hold: refused, naming the unit
+    // mistake (not, later, the camera that could not frame it).
+    let err = simgrasp::authoring::new_scene(&config(
+        simgrasp::authoring::MeshSize::Scale(1.0),
+        simgrasp::authoring::MassSpec::Kg(1.0),
+    ))
+    .unwrap_err();
+    assert!(err.is_user_input());
+    let err = err.to_string();
+    assert!(
+        err.contains("is 40.000 m across, more than the 10 m") && err.contains("--scale 0.001"),
+        "{err}"
+    );
 }
 
 #[test]
