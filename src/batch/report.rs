@@ -287,8 +287,11 @@ mod tests {
         assert!((normal_upper_tail(0.0) - 0.5).abs() < 1e-7);
         // 2 of 10 now vs 9 of 10 before: clearly worse.
         assert!(p_value_below(2, 10, 9, 10) < 0.01);
-        // 8 of 10 vs 9 of 10: noise.
-        assert!(p_value_below(8, 10, 9, 10) > 0.2);
+        // 8 of 10 vs 9 of 10: noise. By hand: pooled p = 17/20, SE = sqrt(p (1 - p) (1/10 +
+        // 1/10)) = 0.15969, z = 0.1 / SE = 0.62622, upper tail 0.26558.
+        assert!((p_value_below(8, 10, 9, 10) - 0.265_584).abs() < 1e-5);
+        // 2 of 10 vs 9 of 10: pooled p = 11/20, z = 0.7 / 0.22249 = 3.14627, tail 0.000827.
+        assert!((p_value_below(2, 10, 9, 10) - 0.000_826_85).abs() < 1e-7);
         assert!((p_value_below(5, 10, 5, 10) - 0.5).abs() < 1e-7);
     }
 }

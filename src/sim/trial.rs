@@ -69,9 +69,10 @@ pub struct TrialResult {
     pub lift_height_m: f64,
     /// How far the object moved relative to the palm between the end of closing and the end, m.
     pub slip_m: f64,
-    /// Largest mean normal force of the two fingers on the object, N.
+    /// Largest grip force: the mean of the two fingers' squeeze on the object (contact force
+    /// along each finger's closing axis), N.
     pub peak_grip_force_n: f64,
-    /// Mean normal force of the two fingers on the object at the end, N.
+    /// The grip force at the end (as `peak_grip_force_n`), N.
     pub final_grip_force_n: f64,
     /// Fingertip opening when closing ended, m.
     pub closed_opening_m: f64,
@@ -200,6 +201,17 @@ fn touching(world: &SimWorld, a: ColliderHandle, b: ColliderHandle) -> Option<f6
     (impulse > 0.0 || close).then(|| impulse / f64::from(world.physics.integration_parameters.dt))
 }
 
+/// The contact impulse of a pair over the last step, world, N s, as a vector (impulses of the
+/// pair's manifolds summed with their normals, so opposite ones cancel), with the sign of the
+/// impulse on `a`.
+fn contact_impulse(world: &SimWorld, a: ColliderHandle, b: ColliderHandle) -> Vector3<f64> {
+    let Some(pair) = world.physics.narrow_phase.contact_pair(a, b) else {
+        return Vector3::zeros();
+    };
+    let sign = if pair.collider1 == a { -1.0 } else { 1.0 };
+    super::convert::from_vector(pair.total_impulse()) * sign
+}
+
 /// The deepest solver contact of a touching pair: the midpoint of its two surface points, world, m.
 fn contact_point(world: &SimWorld, a: ColliderHandle, b: ColliderHandle) -> Option<[f64; 3]> {
     let pair = world.physics.narrow_phase.contact_pair(a, b)?;
@@ -258,20 +270,26 @@ impl Run<'_, '_> {
     /// Mean finger force on the object, and how many fingers touch it.
     fn grip(&self) -> (f64, usize) {
         let object = &self.world.objects[0].colliders;
+        let palm = self.bodies.palm_pose(&self.world);
+        let dt = f64::from(self.world.physics.integration_parameters.dt);
         let mut total = 0.0;
         let mut touching_fingers = 0;
-        for colliders in &self.bodies.finger_colliders {
-            let forces: Vec<f64> = colliders
-                .iter()
-                .flat_map(|&c| {
-                    object
-                        .iter()
-                        .filter_map(move |&o| touching(&self.world, c, o))
-                })
-                .collect();
-            if !forces.is_empty() {
+        for (colliders, finger) in self.bodies.finger_colliders.iter().zip(&self.model.fingers) {
+            let closing_world =
+                palm.rotation * finger.palm_from_joint.rotation * finger.axis.as_ref();
+            let mut touches = false;
+            let mut impulse_world = Vector3::zeros();
+            for &c in colliders {
+                for &o in object {
+                    if touching(&self.world, c, o).is_some() {
+                        touches = true;
+                        impulse_world += contact_impulse(&self.world, c, o);
+                    }
+                }
+            }
+            if touches {
                 touching_fingers += 1;
-                total += forces.iter().sum::<f64>();
+                total += impulse_world.dot(&closing_world).abs() / dt;
             }
         }
         (total / 2.0, touching_fingers)

@@ -79,8 +79,17 @@ fn train_then_score_predict_and_grasp_with_the_checkpoint() {
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(report["fold_count"], 2);
     assert_eq!(report["seed"], 3);
-    let scored = report["images_scored"].as_u64().unwrap();
-    assert!((1..4).contains(&scored), "{scored} images scored");
+    // The held-out fold dealt again from the checkpoint's own split settings.
+    let split: simgrasp::cornell::SplitKind =
+        serde_json::from_value(meta["training"]["split"].clone()).unwrap();
+    let held_out = simgrasp::cornell::Dataset::open(&samples)
+        .unwrap()
+        .folds(split, 2, 3)
+        .unwrap()
+        .members(1)
+        .len();
+    assert!(held_out > 0);
+    assert_eq!(report["images_scored"], held_out as u64);
     assert!(
         report["images"]
             .as_array()

@@ -34,6 +34,25 @@ fn stack(planes: &[Vec<f32>], s: i64) -> Tensor {
     Tensor::from_slice(&flat).view([planes.len() as i64, 4, s, s])
 }
 
+/// A fresh network of `model`'s shape holding the weights saved in `dir`'s checkpoint, copied in
+/// by name (not through the crate's loader).
+fn saved_net(dir: &Path, model: ModelConfig) -> (VarStore, GraspNet) {
+    let vs = VarStore::new(Device::Cpu);
+    let net = GraspNet::new(&vs.root(), model);
+    let saved: HashMap<String, Tensor> =
+        Tensor::read_safetensors(dir.join("checkpoint.safetensors"))
+            .unwrap()
+            .into_iter()
+            .filter_map(|(n, t)| n.strip_prefix("model.").map(|n| (n.to_string(), t)))
+            .collect();
+    tch::no_grad(|| {
+        for (name, mut var) in vs.variables() {
+            var.copy_(&saved[&name]);
+        }
+    });
+    (vs, net)
+}
+
 /// A small, quick training run on the four bundled images (two folds).
 fn quick_config(out: &Path, epochs: usize, finetune: usize) -> TrainConfig {
     let mut config = TrainConfig::paper(tiny(Arch::Multimodal), out.to_path_buf());
@@ -354,7 +373,57 @@ fn graspability_and_unimodal_networks_train_and_validate() {
         };
         let meta = train(&dataset, &config, &mut |_| {}).unwrap();
         let accuracy = meta.state.history[0].val_accuracy.unwrap();
-        assert!((0.0..=1.0).contains(&accuracy));
+        // The held-out fold, dealt again from the dataset: the accuracy is a count over it.
+        let folds = dataset
+            .folds(config.split, config.folds, config.seed)
+            .unwrap();
+        let held_out: Vec<_> = folds
+            .members(config.fold)
+            .into_iter()
+            .map(|i| &dataset.entries()[i])
+            .collect();
+        assert!(!held_out.is_empty());
+        if arch == Arch::Graspability {
+            // One case per labelled rectangle of the held-out images, classified by the saved
+            // weights copied into a fresh network: right when the graspable logit wins on a
+            // positive or loses on a negative.
+            let (_vs, net) = saved_net(&dir.path().join(arch.as_str()), config.model);
+            let (mut right, mut cases) = (0usize, 0usize);
+            for e in &held_out {
+                let rgbd = Dataset::load_rgbd(e).unwrap();
+                for (rects, good) in [(&e.positives, true), (&e.negatives, false)] {
+                    for r in rects {
+                        let frame = CropFrame::around(r, &config.model);
+                        let x = stack(
+                            &[input_planes(&rgbd.rgb, &rgbd.depth, &frame)],
+                            config.model.input_px as i64,
+                        );
+                        let out = tch::no_grad(|| net.forward_t(&x, false));
+                        let logits = Vec::<f32>::try_from(out.view([-1])).unwrap();
+                        right += usize::from((logits[1] > logits[0]) == good);
+                        cases += 1;
+                    }
+                }
+            }
+            assert_eq!(accuracy, right as f64 / cases as f64);
+        } else {
+            // The saved network, loaded as a predictor and scored with the rectangle metric.
+            let predictor =
+                NetPredictor::load(&dir.path().join(arch.as_str()), DeviceRequest::Cpu, false)
+                    .unwrap();
+            let hits = held_out
+                .iter()
+                .filter(|e| {
+                    let rgbd = Dataset::load_rgbd(e).unwrap();
+                    predictor
+                        .predict(&rgbd)
+                        .unwrap()
+                        .first()
+                        .is_some_and(|g| simgrasp::grasp::is_hit(g, &e.positives))
+                })
+                .count();
+            assert_eq!(accuracy, hits as f64 / held_out.len() as f64);
+        }
     }
     let err = NetPredictor::load(&dir.path().join("graspability"), DeviceRequest::Cpu, false)
         .err()
@@ -463,19 +532,7 @@ fn seeded_checkpoints_and_probes_give_what_a_direct_forward_pass_gives() {
     assert_eq!(report.device, "Cpu");
     assert!(report.train_step_s.is_some());
     // The same numbers from the file's tensors copied into a fresh network by hand.
-    let vs = VarStore::new(Device::Cpu);
-    let net = GraspNet::new(&vs.root(), model);
-    let saved: HashMap<String, Tensor> =
-        Tensor::read_safetensors(dirs[0].path().join("checkpoint.safetensors"))
-            .unwrap()
-            .into_iter()
-            .filter_map(|(n, t)| n.strip_prefix("model.").map(|n| (n.to_string(), t)))
-            .collect();
-    tch::no_grad(|| {
-        for (name, mut var) in vs.variables() {
-            var.copy_(&saved[&name]);
-        }
-    });
+    let (_vs, net) = saved_net(dirs[0].path(), model);
     let x = simgrasp::model::seeded_inputs(3, model.input_px, 1);
     let direct = tch::no_grad(|| net.forward_t(&x, false));
     let direct: Vec<Vec<f32>> = Vec::<Vec<f32>>::try_from(&direct).unwrap();

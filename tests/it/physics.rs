@@ -103,9 +103,18 @@ fn grip_holds_above_and_slips_below_the_coulomb_friction() {
     assert!(2.0 * critical * 0.75 * 2.5 < 0.2 * 9.81);
     assert_eq!(r.outcome, OutcomeKind::Dropped, "{r:?}");
     assert!(r.lift_height_m < 0.15, "{r:?}");
-    // It did squeeze at its effort before letting go.
+    // It did squeeze at its effort before letting go. A stalled finger's motor pushes with at
+    // most its effort; the most the pad can read above that is the step in which the closing
+    // finger stops: its momentum m_f v given up in one step, m_f v / dt (0.05 kg x 0.08 m/s
+    // x 240 /s = 0.96 N).
+    let scene = load_scene(&below).unwrap();
+    let finger = &GripperModel::load(&scene.gripper_urdf).unwrap().fingers[0];
+    let trial = &scene.scene.trial;
+    let impact_n = finger.link.mass_kg * trial.close_speed_m_s / trial.dt_s;
+    assert!((impact_n - 0.96).abs() < 1e-9, "{impact_n}");
     assert!(
-        r.peak_grip_force_n > 2.3 && r.peak_grip_force_n < 4.0,
+        r.peak_grip_force_n >= 2.5 - finger_inertia_n(finger.link.mass_kg, a)
+            && r.peak_grip_force_n <= 2.5 + impact_n,
         "{r:?}"
     );
     let above = write_box_scene(
@@ -119,7 +128,20 @@ fn grip_holds_above_and_slips_below_the_coulomb_friction() {
     let r = run(&above, &grasp);
     assert_eq!(r.outcome, OutcomeKind::Success, "{r:?}");
     assert!(r.lift_height_m > 0.19 && r.slip_m < 0.005, "{r:?}");
-    assert!((r.final_grip_force_n - 2.5).abs() < 0.2, "{r:?}");
+    // Held still at the end, each finger's motor (capped at the effort) is the only force along
+    // its axis besides the pad's; what the solver leaves is bounded by the finger's inertia
+    // under the lift's peak acceleration.
+    let bound_n = finger_inertia_n(finger.link.mass_kg, a);
+    assert!(
+        (r.final_grip_force_n - 2.5).abs() <= bound_n,
+        "{bound_n} {r:?}"
+    );
+}
+
+/// The force a finger of `mass_kg` needs to follow the palm's peak acceleration `a_m_s2`, N:
+/// the most its pad's reading may differ from the motor's effort while the finger is stalled.
+fn finger_inertia_n(mass_kg: f64, a_m_s2: f64) -> f64 {
+    mass_kg * a_m_s2
 }
 
 #[test]
@@ -179,13 +201,21 @@ fn the_second_gripper_loads_with_its_meshes_and_lifts() {
     let scene = write_box_scene(dir.path(), 0.03, 0.1, 0.6, &small_gripper_urdf(), "");
     let r = run(&scene, &top_down(0.0, 0.0, 0.735, 0.05));
     assert_eq!(r.outcome, OutcomeKind::Success, "{r:?}");
-    // Each pad squeezes with at least its 8 N effort. With convex-hull (mesh) pads the contact
-    // impulses read higher than the motor's cap (12.8 N here; box pads of the same size read
-    // 7.9 N): the solver's penetration correction on the hull's five contact points adds to them.
-    assert!(
-        r.final_grip_force_n > 7.0 && r.final_grip_force_n < 16.0,
-        "{r:?}"
-    );
+    // The squeeze that acts is the 8 N effort: Coulomb's threshold for this cube,
+    // 2 mu F = m (g + a), lies at mu = 0.1 x 10.64 / 16 = 0.0665: below it the cube falls out,
+    // above it it is held. (What mesh pads *read* is not asserted: it rises with friction past
+    // what the motor can push, 13 N at mu = 0.6, a solver artefact: see docs/trial.md.)
+    let h: f64 = 0.2;
+    let a = 6.0 * h / (1.5 * h / 0.25_f64).powi(2);
+    let critical = 0.1 * (9.81 + a) / (2.0 * 8.0);
+    for (mu, expected) in [
+        (critical * 0.75, OutcomeKind::Dropped),
+        (critical * 1.3, OutcomeKind::Success),
+    ] {
+        let scene = write_box_scene(dir.path(), 0.03, 0.1, mu, &small_gripper_urdf(), "");
+        let r = run(&scene, &top_down(0.0, 0.0, 0.735, 0.05));
+        assert_eq!(r.outcome, expected, "mu {mu}: {r:?}");
+    }
     assert_eq!(
         run(&scene, &top_down(0.0, 0.0, 0.735, 0.08)).outcome,
         OutcomeKind::Unreachable
@@ -319,6 +349,14 @@ fn collision_reports_name_the_touched_body() {
         assert_eq!(contact.touched, body, "{file} {name}: {}", r.reason);
         assert_eq!(contact.phase, simgrasp::sim::Phase::Approach);
         assert!(contact.point_m.iter().all(|v| v.is_finite()), "{contact:?}");
+        if body == "table" {
+            // The midpoint of two surface points at most 0.5 mm apart: on the table's top.
+            let top_m = scene.scene.table.height_m;
+            assert!(
+                (contact.point_m[2] - top_m).abs() <= 0.5e-3,
+                "{top_m} {contact:?}"
+            );
+        }
         assert!(r.reason.contains(&format!("`{body}`")), "{}", r.reason);
         // The fingertips were still short of their target.
         assert!(

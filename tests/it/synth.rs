@@ -352,7 +352,21 @@ fn the_command_line_makes_a_set_and_scores_it_both_ways() {
     .map(|k| a[k].as_u64().unwrap())
     .sum();
     assert_eq!(total, 2);
-    for png in ["agreement.png", "lift_by_scene.png", "folds.png"] {
+    // The 2 x 2 chart written is the chart of the counts reported.
+    let count = |k: &str| a[k].as_u64().unwrap() as usize;
+    let counts = simgrasp::eval::Agreement {
+        hit_lifted: count("hit_lifted"),
+        hit_not_lifted: count("hit_not_lifted"),
+        miss_lifted: count("miss_lifted"),
+        miss_not_lifted: count("miss_not_lifted"),
+    };
+    let expected = simgrasp::charts::agreement_chart("METRIC VS PHYSICS", &counts);
+    let written = image::open(out.join("agreement.png")).unwrap().to_rgb8();
+    assert!(
+        written == expected,
+        "agreement.png is not the chart of the reported counts"
+    );
+    for png in ["lift_by_scene.png", "folds.png"] {
         assert!(image::open(out.join(png)).is_ok(), "{png}");
     }
     // A set scored against the wrong library is refused with the scene names.
