@@ -46,6 +46,7 @@ fn synth(c: &mut Criterion) {
                 library: library.iter().map(|s| s.scene.name.clone()).collect(),
                 view: simgrasp::scene::View::Top,
                 content_hash: None,
+                shard: None,
             };
             run_synth(
                 &library,

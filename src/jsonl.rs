@@ -87,6 +87,18 @@ pub mod nan_as_null {
     }
 }
 
+/// `records` as the lines an [`Appender`] writes for them, in the order given (to rewrite a
+/// finished file in a fixed order).
+pub fn lines<T: Serialize>(records: &[T]) -> Result<Vec<u8>> {
+    let mut out = Vec::new();
+    for record in records {
+        let line = serde_json::to_string(record).map_err(|e| Error::serialise("a record", e))?;
+        out.extend_from_slice(line.as_bytes());
+        out.push(b'\n');
+    }
+    Ok(out)
+}
+
 /// Appends whole records to a JSON Lines file, holding its lock (see the module docs).
 pub struct Appender {
     path: PathBuf,
@@ -156,12 +168,10 @@ impl Appender {
 
     /// Appends `record` as one line.
     pub fn append<T: Serialize>(&self, record: &T) -> Result<()> {
-        let mut line = serde_json::to_string(record)
-            .map_err(|e| Error::serialise(self.path.display().to_string(), e))?;
-        line.push('\n');
+        let line = lines(std::slice::from_ref(record))?;
         let mut out = self.lock();
         out.file
-            .write_all(line.as_bytes())
+            .write_all(&line)
             .map_err(|e| Error::write(&self.path, e))?;
         if out.last_sync.elapsed() >= SYNC_INTERVAL {
             out.file

@@ -17,6 +17,8 @@
 //! - [`candidates`] and [`ceiling`]: candidate rectangles from a known scene (antipodal pairs, wall
 //!   and rim pinches, random), and each scene's ceiling: whether some rectangle lifts it at all;
 //! - [`synth`]: physics-labelled data in the Cornell layout;
+//! - [`shard`]: which part of a batch or synth run one process does, from the command line or
+//!   the job engine (Slurm, Kubernetes, a CI matrix);
 //! - [`mesh`], [`frames`], [`depth_tiff`], [`fsutil`], [`rng`]: file formats, frame conventions,
 //!   atomic writes and the seeded generator;
 //! - [`torch`] (feature `torch`, on by default): libtorch start-up and device selection.
@@ -54,6 +56,7 @@ pub mod rgbd;
 pub mod rng;
 pub mod scene;
 pub mod scene_check;
+pub mod shard;
 pub mod sim;
 pub mod snapshot;
 pub mod synth;

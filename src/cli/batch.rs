@@ -85,9 +85,11 @@ pub struct BatchArgs {
     /// The JSONL results file: one line per finished trial, appended; an existing file resumes.
     #[arg(long, value_name = "FILE", required_unless_present = "plan_power")]
     pub results: Option<PathBuf>,
-    /// Run only shard I of N (0-based): the trials whose position in the batch is I modulo N.
-    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
-    pub shard: Option<(usize, usize)>,
+    /// Run only shard I of N (0-based): the trials whose position in the batch is I modulo N;
+    /// `auto` takes it from the job engine (Slurm array, Kubernetes Indexed Job, SIMGRASP_SHARD;
+    /// see docs/scale-out.md).
+    #[arg(long, value_name = "I/N|auto", value_parser = super::parse_shard)]
+    pub shard: Option<super::ShardArg>,
     #[command(flatten)]
     pub report: ReportArgs,
 }
@@ -95,9 +97,13 @@ pub struct BatchArgs {
 /// The flags of `merge`.
 #[derive(clap::Args)]
 pub struct MergeArgs {
-    /// Results files (JSONL) of the shards.
-    #[arg(required = true, value_name = "RESULTS")]
+    /// Results files (JSONL) of the batch's shards; with --synth, the synth shards' folders.
+    #[arg(required = true, value_name = "RESULTS|DIR")]
     pub results: Vec<PathBuf>,
+    /// Join the folders of a sharded `synth` run into this one set (byte for byte what an
+    /// unsharded run writes) instead of merging batch results.
+    #[arg(long, value_name = "OUT")]
+    pub synth: Option<PathBuf>,
     #[command(flatten)]
     pub report: ReportArgs,
 }
@@ -132,20 +138,6 @@ pub struct CeilingArgs {
     /// Write the report as JSON (for `batch --ceiling`).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-}
-
-/// `I/N` with 0 <= I < N.
-fn parse_shard(text: &str) -> std::result::Result<(usize, usize), String> {
-    let bad = || format!("`{text}` is not I/N with 0 <= I < N");
-    let (i, n) = text.split_once('/').ok_or_else(bad)?;
-    let (i, n): (usize, usize) = (
-        i.trim().parse().map_err(|_| bad())?,
-        n.trim().parse().map_err(|_| bad())?,
-    );
-    if n == 0 || i >= n {
-        return Err(bad());
-    }
-    Ok((i, n))
 }
 
 /// What a report reads besides the results, read (and the output paths checked) before any trial
@@ -282,12 +274,13 @@ pub fn run(args: BatchArgs) -> Result<bool> {
         )
         .into());
     };
+    let shard = super::resolve_shard(args.shard)?;
     let (scenes, grippers) = load_library(scene_dir)?;
     let config = BatchConfig {
         trials_per_scene: args.trials_per_scene as usize,
         policy: args.perturb.into(),
         seed: args.seed,
-        shard: args.shard.unwrap_or((0, 1)),
+        shard: (shard.index, shard.count),
         loop_config: loop_config(1, args.approach),
         view: args.view.into(),
     };
@@ -309,6 +302,27 @@ pub fn run(args: BatchArgs) -> Result<bool> {
 
 /// `simgrasp merge`; true when a scene regressed against the baseline.
 pub fn merge(args: MergeArgs) -> Result<bool> {
+    if let Some(out) = &args.synth {
+        let r = &args.report;
+        let report_flags = [
+            r.json.is_some(),
+            r.junit.is_some(),
+            r.markdown.is_some(),
+            r.baseline.is_some(),
+            r.write_baseline.is_some(),
+            r.plot.is_some(),
+            r.ceiling.is_some(),
+        ];
+        if report_flags.into_iter().any(|set| set) {
+            return Err(simgrasp::Error::invalid(
+                "synth",
+                "merge --synth joins synth folders; the report flags (--json, --junit, --markdown, --baseline, --write-baseline, --plot, --ceiling) are for batch results",
+            )
+            .into());
+        }
+        super::synth::merge(out, &args.results)?;
+        return Ok(false);
+    }
     let inputs = report_inputs(&args.report)?;
     let mut numbered = Vec::new();
     for path in &args.results {

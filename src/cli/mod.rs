@@ -104,7 +104,8 @@ pub enum Command {
     /// cpos, else cneg. Writes folders of 100 (pcdNNNNr.png, d.tiff, cpos.txt, cneg.txt,
     /// camera.json), z.txt (object id = library scene) and synth.jsonl (resumes a killed run).
     Synth(synth::SynthArgs),
-    /// Combine the results files of several shards into one report.
+    /// Combine the results files of a batch's shards into one report, or (--synth) a sharded
+    /// synth run's folders into one set.
     Merge(batch::MergeArgs),
     /// Measure each scene's ceiling: in every perturbed trial, try many candidate rectangles
     /// (antipodal pairs, wall and rim pinches, random) through the same projection and physics.
@@ -254,6 +255,40 @@ pub fn with_jobs<T: Send>(
             .context("starting the worker threads")?
             .install(work)?,
         None => work()?,
+    })
+}
+
+/// `--shard`: `I/N`, or `auto` to take it from the job engine.
+#[derive(Debug, Clone, Copy)]
+pub enum ShardArg {
+    /// Given on the command line.
+    Fixed(simgrasp::shard::Shard),
+    /// From the engine's environment variables.
+    Auto,
+}
+
+/// Parses `--shard` (clap's value parser).
+pub fn parse_shard(text: &str) -> std::result::Result<ShardArg, String> {
+    if text.trim() == "auto" {
+        return Ok(ShardArg::Auto);
+    }
+    simgrasp::shard::Shard::parse(text)
+        .map(ShardArg::Fixed)
+        .map_err(|e| format!("{e}, or `auto`"))
+}
+
+/// The shard this process runs (the whole run when none is given); `auto` prints on stderr
+/// which engine it came from.
+pub fn resolve_shard(arg: Option<ShardArg>) -> Result<simgrasp::shard::Shard> {
+    use simgrasp::shard::Shard;
+    Ok(match arg {
+        None => Shard::WHOLE,
+        Some(ShardArg::Fixed(shard)) => shard,
+        Some(ShardArg::Auto) => {
+            let (shard, engine) = Shard::from_engine(|name| std::env::var(name).ok())?;
+            eprintln!("shard {shard} (from the {engine})");
+            shard
+        }
     })
 }
 

@@ -30,10 +30,16 @@ pub struct SynthArgs {
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "J")]
     pub jobs: Option<usize>,
+    /// Make only shard I of N (0-based) of the set into --out: the images whose position
+    /// (id - 100) is I modulo N; `auto` takes it from the job engine. Join the shards' folders
+    /// with `simgrasp merge --synth OUT DIR...` (see docs/scale-out.md).
+    #[arg(long, value_name = "I/N|auto", value_parser = super::parse_shard)]
+    pub shard: Option<super::ShardArg>,
 }
 
 /// `simgrasp synth`.
 pub fn run(args: SynthArgs) -> Result<()> {
+    let shard = Some(super::resolve_shard(args.shard)?).filter(|s| s.count > 1);
     let (library, grippers) = load_library(&args.scenes)?;
     let config = SynthConfig {
         images: args.images,
@@ -42,8 +48,9 @@ pub fn run(args: SynthArgs) -> Result<()> {
         library: library.iter().map(|s| s.scene.name.clone()).collect(),
         view: args.view.into(),
         content_hash: None,
+        shard,
     };
-    let bar = progress_bar(args.images, "synth");
+    let bar = progress_bar(config.ids().len(), "synth");
     let summary = with_jobs(args.jobs, || {
         run_synth(
             &library,
@@ -56,5 +63,18 @@ pub fn run(args: SynthArgs) -> Result<()> {
     })?;
     bar.finish_and_clear();
     print!("{}", summary.text(&args.out));
+    Ok(())
+}
+
+/// `simgrasp merge --synth OUT DIR...`.
+pub fn merge(out: &std::path::Path, dirs: &[PathBuf]) -> Result<()> {
+    let merged = simgrasp::synth::merge_synth(out, dirs)?;
+    println!(
+        "{} images from {} shards in {} ({} files copied)",
+        merged.images,
+        merged.shards,
+        out.display(),
+        merged.files
+    );
     Ok(())
 }

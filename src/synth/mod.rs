@@ -1,9 +1,12 @@
 //! Physics-labelled grasp data: randomised scenes of the library, rendered, with candidate
-//! rectangles each tried in simulation and written in the Cornell layout (`simgrasp synth`).
+//! rectangles each tried in simulation and written in the Cornell layout (`simgrasp synth`), in
+//! one process or in shards joined by [`merge_synth`].
 
+mod merge;
 mod randomise;
 mod run;
 
+pub use merge::{SynthMerge, merge_synth};
 pub use randomise::randomised_scene;
 pub use run::{
     FIRST_ID, KindCount, LabelledImage, MAX_DRAWS, SynthConfig, SynthRecord, SynthSummary,

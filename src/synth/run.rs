@@ -62,6 +62,22 @@ pub struct SynthConfig {
     /// by name rather than extended with labels that might not match.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub content_hash: Option<String>,
+    /// This folder's shard of the set (absent for the whole set): the images whose position
+    /// (id - 100) is the shard's index modulo its count. `simgrasp merge --synth` joins the
+    /// shards' folders into the set an unsharded run writes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<crate::shard::Shard>,
+}
+
+impl SynthConfig {
+    /// The ids this folder holds when complete, in order.
+    pub fn ids(&self) -> Vec<u32> {
+        let shard = self.shard.unwrap_or(crate::shard::Shard::WHOLE);
+        (0..self.images)
+            .filter(|&p| shard.holds(p))
+            .map(|p| FIRST_ID + p as u32)
+            .collect()
+    }
 }
 
 fn tilted() -> View {
@@ -354,8 +370,11 @@ pub fn run_synth(
     };
     let (done, manifest) = accept_run(out_dir, config)?;
     let have: std::collections::HashSet<u32> = done.iter().map(|r| r.id).collect();
-    let last = FIRST_ID + config.images as u32;
-    let todo: Vec<u32> = (FIRST_ID..last).filter(|id| !have.contains(id)).collect();
+    let todo: Vec<u32> = config
+        .ids()
+        .into_iter()
+        .filter(|id| !have.contains(id))
+        .collect();
     let start = Instant::now();
     let made: Vec<SynthRecord> = todo
         .par_iter()
@@ -366,18 +385,30 @@ pub fn run_synth(
             Ok(record)
         })
         .collect::<Result<_>>()?;
-    manifest.finish()?;
     let seconds = start.elapsed().as_secs_f64();
     let mut all: BTreeMap<u32, SynthRecord> = done.into_iter().map(|r| (r.id, r)).collect();
     for r in &made {
         all.insert(r.id, r.clone());
     }
+    // Appended as images finished (in no fixed order); a finished set keeps them by id, so the
+    // folder is the same bytes for any thread count, shard layout or interruption.
+    let records: Vec<&SynthRecord> = all.values().collect();
+    write_atomic(
+        &out_dir.join("synth.jsonl"),
+        &crate::jsonl::lines(&records)?,
+    )?;
+    manifest.finish()?;
+    write_index(out_dir, &all)?;
+    Ok(summarise(&all, made.len(), seconds))
+}
+
+/// Writes `z.txt`, the object id of each image of `all`.
+pub(super) fn write_index(out_dir: &Path, all: &BTreeMap<u32, SynthRecord>) -> Result<()> {
     let z: String = all
         .values()
         .map(|r| format!("{} {} {}\n", r.id, r.object_id, r.scene))
         .collect();
-    write_atomic(&out_dir.join("z.txt"), z.as_bytes())?;
-    Ok(summarise(&all, made.len(), seconds))
+    write_atomic(&out_dir.join("z.txt"), z.as_bytes())
 }
 
 /// The fingerprint of [`SynthConfig::content_hash`].
@@ -427,6 +458,19 @@ fn accept_run(
                 "holds a set made with another seed, candidate count, view or scene library: choose another --out",
             ));
         }
+        if old.shard != config.shard {
+            let name = |s: Option<crate::shard::Shard>| {
+                s.map_or("the whole set".to_string(), |s| format!("shard {s}"))
+            };
+            return Err(Error::dataset(
+                &settings_path,
+                format!(
+                    "holds {} and this run is {}: give the same --shard, or another --out",
+                    name(old.shard),
+                    name(config.shard)
+                ),
+            ));
+        }
         match &old.content_hash {
             None => {
                 return Err(Error::dataset(
@@ -454,6 +498,16 @@ fn accept_run(
             format!(
                 "already holds pcd{:04}, beyond --images {}",
                 r.id, config.images
+            ),
+        ));
+    }
+    let mine: std::collections::HashSet<u32> = config.ids().into_iter().collect();
+    if let Some(r) = done.iter().find(|r| !mine.contains(&r.id)) {
+        return Err(Error::dataset(
+            &manifest_path,
+            format!(
+                "holds pcd{:04}, which is not one of this shard's images",
+                r.id
             ),
         ));
     }

@@ -97,6 +97,7 @@ fn a_small_batch_and_a_tiny_synth_set_are_pinned() {
         library: library.iter().map(|s| s.scene.name.clone()).collect(),
         view: simgrasp::scene::View::Top,
         content_hash: None,
+        shard: None,
     };
     simgrasp::synth::run_synth(
         &library,

@@ -21,6 +21,7 @@ mod physics;
 mod projection;
 mod render;
 mod results_files;
+mod scale_out;
 mod scenes;
 mod scoring;
 mod synth;

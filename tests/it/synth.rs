@@ -27,10 +27,11 @@ fn config(library: &[simgrasp::scene::LoadedScene], images: usize) -> SynthConfi
         library: library.iter().map(|s| s.scene.name.clone()).collect(),
         view: simgrasp::scene::View::Top,
         content_hash: None,
+        shard: None,
     }
 }
 
-/// Every file of a set except the manifest (whose line order follows the threads), by path.
+/// Every file of a set, by path (the manifest too: a finished set keeps it by id).
 fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut out = BTreeMap::new();
     let mut stack = vec![dir.to_path_buf()];
@@ -39,7 +40,7 @@ fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
             let p = e.unwrap().path();
             if p.is_dir() {
                 stack.push(p);
-            } else if p.file_name().unwrap() != "synth.jsonl" {
+            } else {
                 let key = p.strip_prefix(dir).unwrap().display().to_string();
                 out.insert(key, std::fs::read(&p).unwrap());
             }
@@ -177,6 +178,87 @@ fn synth_is_deterministic_and_resumes() {
     for (name, bytes) in &a {
         assert!(b[name] == *bytes, "{name} differs");
     }
+    // The same set in three shards (two images each, one thread each), merged: the same bytes.
+    let shards = tempfile::tempdir().unwrap();
+    let dirs: Vec<std::path::PathBuf> = (0..3)
+        .map(|index| {
+            let dir = shards.path().join(format!("shard{index}"));
+            let sharded = SynthConfig {
+                shard: Some(simgrasp::shard::Shard { index, count: 3 }),
+                ..config(&library, 6)
+            };
+            let summary = pool
+                .install(|| run_synth(&library, &grippers, &dir, &sharded, &projection, &|| {}))
+                .unwrap();
+            assert_eq!((summary.made, summary.images), (2, 2));
+            dir
+        })
+        .collect();
+    // Shard 1 holds positions 1 and 4: pcd0101 and pcd0104.
+    let ids: Vec<u64> = read_manifest(&dirs[1].join("synth.jsonl"))
+        .unwrap()
+        .iter()
+        .map(|r| u64::from(r.id))
+        .collect();
+    assert_eq!(ids, vec![101, 104]);
+    let merged = shards.path().join("merged");
+    let summary = simgrasp::synth::merge_synth(&merged, &dirs).unwrap();
+    assert_eq!((summary.shards, summary.images), (3, 6));
+    assert_eq!(
+        files(&merged),
+        a,
+        "the merged shards are not the whole set's bytes"
+    );
+    // A shard left out, given twice, or unfinished is refused by name; nothing is written.
+    let refused = |dirs: &[std::path::PathBuf]| {
+        let out = shards.path().join("refused");
+        let err = simgrasp::synth::merge_synth(&out, dirs)
+            .unwrap_err()
+            .to_string();
+        assert!(!out.exists(), "{err}");
+        err
+    };
+    assert!(refused(&dirs[..2]).contains("shard 2/3 not given"));
+    let twice = [dirs[0].clone(), dirs[1].clone(), dirs[1].clone()];
+    assert!(refused(&twice).contains("holds shard 1/3, as"));
+    let manifest = dirs[2].join("synth.jsonl");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    std::fs::write(&manifest, text.lines().next().unwrap().to_string() + "\n").unwrap();
+    let err = refused(&dirs);
+    assert!(
+        err.contains("shard 2/3 is not finished") && err.contains("pcd0105"),
+        "{err}"
+    );
+    // Rerun, the shard makes its missing image only; resuming it as another shard is refused.
+    let sharded = |index| SynthConfig {
+        shard: Some(simgrasp::shard::Shard { index, count: 3 }),
+        ..config(&library, 6)
+    };
+    let again = run_synth(
+        &library,
+        &grippers,
+        &dirs[2],
+        &sharded(2),
+        &projection,
+        &|| {},
+    )
+    .unwrap();
+    assert_eq!(again.made, 1);
+    let err = run_synth(
+        &library,
+        &grippers,
+        &dirs[2],
+        &sharded(1),
+        &projection,
+        &|| {},
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("holds shard 2/3 and this run is shard 1/3"),
+        "{err}"
+    );
+    assert!(refused(std::slice::from_ref(&merged)).contains("a whole set, not a shard"));
     // A run killed while writing its last record: the line torn in half and that image's files
     // gone. The next run cuts the torn line, makes that image again, and the set is the same bytes.
     let manifest = resumed.path().join("synth.jsonl");

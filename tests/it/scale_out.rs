@@ -1,0 +1,190 @@
+//! Shards from the command line: `--shard auto` takes the shard from a job engine's variables
+//! (Slurm here, with an array that starts at 1) and the merged shards give the whole batch's report
+//! byte for byte; bad engine settings and misplaced flags exit 2 naming what was expected. (The
+//! real Slurm run is scripts/slurm/local-test; the synth merge, tests/it/synth.rs.)
+
+use crate::common::{path, scenes_dir};
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// The engines' variables, all cleared, so the machine running the tests cannot leak its own.
+const ENGINE_VARS: [&str; 7] = [
+    "SLURM_ARRAY_TASK_ID",
+    "SLURM_ARRAY_TASK_MIN",
+    "SLURM_ARRAY_TASK_MAX",
+    "SLURM_ARRAY_TASK_COUNT",
+    "JOB_COMPLETION_INDEX",
+    "SIMGRASP_SHARD_COUNT",
+    "SIMGRASP_SHARD",
+];
+
+fn simgrasp_with(env: &[(&str, String)], args: &[&str]) -> Output {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_simgrasp"));
+    command.args(args).env("RUST_LOG", "warn");
+    for name in ENGINE_VARS {
+        command.env_remove(name);
+    }
+    for (name, value) in env {
+        command.env(name, value);
+    }
+    command.output().expect("the simgrasp binary runs")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// One trial per library scene, seed 4, one thread, into `results`.
+fn batch_args<'a>(scenes: &'a Path, results: &'a Path) -> Vec<&'a str> {
+    vec![
+        "batch",
+        "--scenes",
+        path(scenes),
+        "--trials-per-scene",
+        "1",
+        "--seed",
+        "4",
+        "--jobs",
+        "1",
+        "--results",
+        path(results),
+    ]
+}
+
+#[test]
+fn slurm_array_shards_merge_to_the_whole_batch() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = scenes_dir();
+    let whole = dir.path().join("whole.jsonl");
+    let whole_json = dir.path().join("whole.json");
+    let mut args = batch_args(&scenes, &whole);
+    args.extend(["--json", path(&whole_json)]);
+    let out = simgrasp_with(&[], &args);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let trials = std::fs::read_to_string(&whole).unwrap().lines().count();
+    // `sbatch --array=1-2`: tasks 1 and 2 run shards 0/2 and 1/2.
+    let mut shard_files = Vec::new();
+    for task in 1..=2 {
+        let results = dir.path().join(format!("batch_{task}.jsonl"));
+        let slurm = [
+            ("SLURM_ARRAY_TASK_ID", task.to_string()),
+            ("SLURM_ARRAY_TASK_MIN", "1".to_string()),
+            ("SLURM_ARRAY_TASK_MAX", "2".to_string()),
+            ("SLURM_ARRAY_TASK_COUNT", "2".to_string()),
+        ];
+        let mut args = batch_args(&scenes, &results);
+        args.extend(["--shard", "auto"]);
+        let out = simgrasp_with(&slurm, &args);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        let said = format!("shard {}/2 (from the Slurm array job)", task - 1);
+        assert!(text(&out.stderr).contains(&said), "{}", text(&out.stderr));
+        // Positions task - 1, task + 1, ...: half the trials, the first shard the odd one out.
+        let lines = std::fs::read_to_string(&results).unwrap().lines().count();
+        assert_eq!(lines, (trials + 2 - task) / 2);
+        shard_files.push(results);
+    }
+    let merged = dir.path().join("merged.json");
+    let mut args = vec!["merge"];
+    args.extend(shard_files.iter().map(|p| path(p)));
+    args.extend(["--json", path(&merged)]);
+    let out = simgrasp_with(&[], &args);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(
+        std::fs::read(&merged).unwrap() == std::fs::read(&whole_json).unwrap(),
+        "the merged shards' report is not the whole batch's"
+    );
+}
+
+#[test]
+fn engines_without_their_shard_and_misplaced_flags_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = scenes_dir();
+    let results = dir.path().join("r.jsonl");
+    let cases: [(&[(&str, &str)], &str); 4] = [
+        (
+            &[],
+            "none of SLURM_ARRAY_TASK_ID (Slurm), JOB_COMPLETION_INDEX (Kubernetes)",
+        ),
+        (
+            &[("JOB_COMPLETION_INDEX", "1")],
+            "SIMGRASP_SHARD_COUNT is not",
+        ),
+        (
+            &[("JOB_COMPLETION_INDEX", "4"), ("SIMGRASP_SHARD_COUNT", "4")],
+            "Kubernetes gave shard 4/4",
+        ),
+        (
+            &[("SIMGRASP_SHARD", "2/2")],
+            "SIMGRASP_SHARD: `2/2` is not I/N",
+        ),
+    ];
+    for (env, expected) in cases {
+        let env: Vec<(&str, String)> = env.iter().map(|(k, v)| (*k, v.to_string())).collect();
+        let mut args = batch_args(&scenes, &results);
+        args.extend(["--shard", "auto"]);
+        let out = simgrasp_with(&env, &args);
+        assert_eq!(out.status.code(), Some(2), "{env:?}: {}", text(&out.stderr));
+        assert!(
+            text(&out.stderr).contains(expected),
+            "{env:?}: {}",
+            text(&out.stderr)
+        );
+        // Refused before any trial ran.
+        assert!(!results.exists(), "{env:?}");
+    }
+    // `--shard` on the command line wins over the engine's.
+    let k8s = [
+        ("JOB_COMPLETION_INDEX", "0".to_string()),
+        ("SIMGRASP_SHARD_COUNT", "1".to_string()),
+    ];
+    let mut args = batch_args(&scenes, &results);
+    args.extend(["--shard", "1/9"]);
+    let out = simgrasp_with(&k8s, &args);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let lines = std::fs::read_to_string(&results).unwrap().lines().count();
+    // One trial per scene; shard 1 of 9 holds positions 1, 10, 19, ... of the library's scenes.
+    let scene_count = std::fs::read_dir(&scenes)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "ron")
+        })
+        .count();
+    assert_eq!(lines, (scene_count + 7) / 9);
+    // merge --synth takes folders, not the report flags.
+    let out = simgrasp_with(
+        &[],
+        &[
+            "merge",
+            "--synth",
+            path(&dir.path().join("set")),
+            path(dir.path()),
+            "--json",
+            "x.json",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("the report flags"),
+        "{}",
+        text(&out.stderr)
+    );
+    let out = simgrasp_with(
+        &[],
+        &[
+            "merge",
+            "--synth",
+            path(&dir.path().join("set")),
+            path(dir.path()),
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("is not a synth set"),
+        "{}",
+        text(&out.stderr)
+    );
+}
