@@ -26,16 +26,7 @@ fn the_bundled_scenes_check_clean() {
     let out = simgrasp(&["check", path(&scenes_dir())]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{stdout}");
-    let scenes = std::fs::read_dir(scenes_dir())
-        .unwrap()
-        .filter(|e| {
-            e.as_ref()
-                .unwrap()
-                .path()
-                .extension()
-                .is_some_and(|x| x == "ron")
-        })
-        .count();
+    let scenes = crate::common::scene_file_count();
     assert_eq!(
         stdout.lines().filter(|l| l.starts_with("ok ")).count(),
         scenes

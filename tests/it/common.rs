@@ -37,6 +37,20 @@ pub fn scenes_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")
 }
 
+/// How many scene files (`*.ron`) the project's scene folder holds.
+pub fn scene_file_count() -> usize {
+    std::fs::read_dir(scenes_dir())
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "ron")
+        })
+        .count()
+}
+
 /// The project's gripper URDF.
 pub fn gripper_urdf() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/parallel_gripper.urdf")

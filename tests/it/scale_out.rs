@@ -51,6 +51,15 @@ fn batch_args<'a>(scenes: &'a Path, results: &'a Path) -> Vec<&'a str> {
     ]
 }
 
+/// `batch_args` with `--shard shard` under the variables `env`; it must succeed.
+fn sharded_batch(env: &[(&str, String)], scenes: &Path, results: &Path, shard: &str) -> Output {
+    let mut args = batch_args(scenes, results);
+    args.extend(["--shard", shard]);
+    let out = simgrasp_with(env, &args);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    out
+}
+
 #[test]
 fn slurm_array_shards_merge_to_the_whole_batch() {
     let dir = tempfile::tempdir().unwrap();
@@ -72,10 +81,7 @@ fn slurm_array_shards_merge_to_the_whole_batch() {
             ("SLURM_ARRAY_TASK_MAX", "2".to_string()),
             ("SLURM_ARRAY_TASK_COUNT", "2".to_string()),
         ];
-        let mut args = batch_args(&scenes, &results);
-        args.extend(["--shard", "auto"]);
-        let out = simgrasp_with(&slurm, &args);
-        assert!(out.status.success(), "{}", text(&out.stderr));
+        let out = sharded_batch(&slurm, &scenes, &results, "auto");
         let said = format!("shard {}/2 (from the Slurm array job)", task - 1);
         assert!(text(&out.stderr).contains(&said), "{}", text(&out.stderr));
         // Positions task - 1, task + 1, ...: half the trials, the first shard the odd one out.
@@ -137,23 +143,10 @@ fn engines_without_their_shard_and_misplaced_flags_exit_2() {
         ("JOB_COMPLETION_INDEX", "0".to_string()),
         ("SIMGRASP_SHARD_COUNT", "1".to_string()),
     ];
-    let mut args = batch_args(&scenes, &results);
-    args.extend(["--shard", "1/9"]);
-    let out = simgrasp_with(&k8s, &args);
-    assert!(out.status.success(), "{}", text(&out.stderr));
+    sharded_batch(&k8s, &scenes, &results, "1/9");
     let lines = std::fs::read_to_string(&results).unwrap().lines().count();
     // One trial per scene; shard 1 of 9 holds positions 1, 10, 19, ... of the library's scenes.
-    let scene_count = std::fs::read_dir(&scenes)
-        .unwrap()
-        .filter(|e| {
-            e.as_ref()
-                .unwrap()
-                .path()
-                .extension()
-                .is_some_and(|x| x == "ron")
-        })
-        .count();
-    assert_eq!(lines, (scene_count + 7) / 9);
+    assert_eq!(lines, (crate::common::scene_file_count() + 7) / 9);
     // merge --synth takes folders, not the report flags.
     let out = simgrasp_with(
         &[],
