@@ -17,6 +17,8 @@
 //! - [`candidates`] and [`ceiling`]: candidate rectangles from a known scene (antipodal pairs, wall
 //!   and rim pinches, random), and each scene's ceiling: whether some rectangle lifts it at all;
 //! - [`synth`]: physics-labelled data in the Cornell layout;
+//! - [`objects`]: generated object libraries (solids of revolution, extrusions, superquadrics,
+//!   compounds) as watertight meshes with their metadata;
 //! - [`shard`]: which part of a batch or synth run one process does, from the command line or
 //!   the job engine (Slurm, Kubernetes, a CI matrix);
 //! - [`mesh`], [`frames`], [`depth_tiff`], [`fsutil`], [`rng`]: file formats, frame conventions,
@@ -47,6 +49,7 @@ pub mod jsonl;
 pub mod mesh;
 #[cfg(feature = "torch")]
 pub mod model;
+pub mod objects;
 pub mod outcome;
 pub mod overlay;
 pub mod plot;

@@ -53,6 +53,7 @@ fn main() -> ExitCode {
         Command::Model(args) => cli::model::run(args).map(|()| false),
         #[cfg(feature = "torch")]
         Command::Predict(args) => cli::learn::predict_command(args).map(|()| false),
+        Command::Objects(args) => cli::objects::run(args).map(|()| false),
         Command::Info => cli::info().map(|()| false),
     };
     match result {

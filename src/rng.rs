@@ -67,6 +67,8 @@ pub mod tags {
     pub const SYNTH_CANDIDATES: u64 = 0x005E_EDCA_4D1D_A7E5;
     /// The candidates of a ceiling trial, from the trial's seed.
     pub const CEILING_CANDIDATES: u64 = 0xCE11_1A9E_5EA2_C4E5;
+    /// A generated object library's draws, from its seed (`simgrasp objects`).
+    pub const GENERATED_OBJECTS: u64 = 0x0B1E_C75E_ED5A_A1E5;
 }
 
 /// The generator of the sub-stream of `seed` at `path`: SplitMix64 from `seed` XOR each `path[k]`

@@ -9,6 +9,7 @@ pub mod eval;
 pub mod learn;
 #[cfg(feature = "torch")]
 pub mod model;
+pub mod objects;
 pub mod render;
 pub mod scene;
 pub mod synth;
@@ -76,8 +77,9 @@ pub enum Command {
     /// Each trial perturbs its scene (seeded per trial), renders it, predicts, projects the best
     /// rectangle and tries it. Each finished trial is appended to the JSONL results file, so a killed
     /// batch resumes and a finished one adds nothing. Prints a Markdown table; writes JSON, JUnit and
-    /// Markdown reports; with --baseline, exits 1 when a scene's success rate is significantly below
-    /// the baseline's (one-sided two-proportion z-test, p < 0.01).
+    /// Markdown reports; with --baseline, exits 1 when a scene or the whole batch is significantly
+    /// worse than the baseline (trial by trial, an exact McNemar test, when the trials are the
+    /// same; else a two-proportion z-test; see docs/batch.md).
     Batch(batch::BatchArgs),
     /// Train a grasp network on a Cornell-layout dataset, one fold held out for validation.
     ///
@@ -114,6 +116,11 @@ pub enum Command {
     /// best rectangle found; the trials are those of `batch` with the same --seed, --perturb and
     /// --view. Give the JSON to `batch --ceiling` to show each ceiling beside a predictor's rate.
     Ceiling(batch::CeilingArgs),
+    /// Generate a library of objects: watertight OBJ meshes of sixteen kinds (bottles, cups,
+    /// vases, bowls; blocks, bars, L and T shapes, plates, polygons; eggs, pears, rounded boxes;
+    /// mugs, hammers, spray bottles), each with its metadata (size, mass, friction, difficulty),
+    /// their decompositions cached beside them. The same seed gives the same bytes.
+    Objects(objects::ObjectsArgs),
     /// Show the build, libtorch and device information.
     Info,
 }

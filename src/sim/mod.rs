@@ -2,6 +2,7 @@
 //! lift trial.
 
 pub mod convert;
+mod decomposition_cache;
 mod gripper;
 mod report;
 mod shapes;
@@ -11,7 +12,10 @@ mod world;
 
 pub use gripper::{GripperBodies, MOTOR_GAIN, PAD_FRICTION};
 pub use report::{GraspTrialReport, Recorder};
-pub use shapes::{ObjectShape, PATCH_CELL_M, SHELL_DEPTH_M, decompose, decomposed_mesh};
+pub use shapes::{
+    ObjectShape, PATCH_CELL_M, SHELL_DEPTH_M, cached_decomposition, decompose, decomposed_mesh,
+    decomposition_cache_file,
+};
 pub use snapshot::{GRIPPER_COLOUR, ROUND_SEGMENTS, tessellate};
 pub use trial::{
     ContactReport, ObjectSample, Phase, TOUCH_DISTANCE_M, Trial, TrialResult, TrialSample, classify,

@@ -40,7 +40,7 @@ pub const PATCH_CELL_M: f64 = 0.015;
 /// The deepest a part reaches under the surface, m.
 pub const SHELL_DEPTH_M: f64 = 0.01;
 /// The thinnest a part is, m.
-const MIN_THICKNESS_M: f64 = 0.0005;
+pub const THINNEST_PART_M: f64 = 0.0005;
 
 /// An object's collision geometry: convex parts (one collider each on the object's body) and
 /// the mass properties of the solid at density 1, in the object's frame.
@@ -79,19 +79,60 @@ fn find(parent: &mut [usize], mut i: usize) -> usize {
 
 /// The shell decomposition of a mesh (see the module docs).
 pub fn decompose(mesh: &TriangleMesh) -> ObjectShape {
+    assemble(mesh, &part_point_sets(mesh))
+}
+
+use super::decomposition_cache::PointSet;
+
+/// What the decomposition depends on besides the mesh, for the disk cache's key.
+const PARAMETERS: [f64; 3] = [PATCH_CELL_M, SHELL_DEPTH_M, THINNEST_PART_M];
+
+/// The disk-cache file of the mesh at `path` scaled by `scale` (see
+/// [`super::decomposition_cache`]): where it is, or would be.
+pub fn decomposition_cache_file(path: &Path, scale: [f64; 3]) -> Result<PathBuf> {
+    super::decomposition_cache::cache_file(path, scale, &PARAMETERS)
+}
+
+/// The disk cache's point sets of the mesh at `path`, when it has a valid file.
+pub fn cached_decomposition(path: &Path, scale: [f64; 3]) -> Result<Option<Vec<PointSet>>> {
+    super::decomposition_cache::read(path, scale, &PARAMETERS)
+}
+
+/// The point sets of the shell parts (see the module docs): the slow half of the decomposition,
+/// what the disk cache keeps.
+fn part_point_sets(mesh: &TriangleMesh) -> Vec<PointSet> {
     let (vertices, triangles) = mesh_arrays(mesh);
-    let signed_volume = signed_volume_m3(mesh);
     // Outward normals need the winding: a negative signed volume means inward-wound faces.
-    let outward = if signed_volume < 0.0 { -1.0 } else { 1.0 };
+    let outward = if signed_volume_m3(mesh) < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
     let shells = shell_triangles(mesh, &vertices, &triangles, outward);
     let (vertex_id, vertex_count) = merged_vertex_ids(mesh);
     let mut parent: Vec<usize> = (0..vertex_count).collect();
-    let mut parts = Vec::new();
+    let mut sets = Vec::new();
     for members in cells(mesh, &shells) {
         for points in cell_patches(mesh, &members, &shells, &vertex_id, &mut parent) {
-            parts.extend(centred_hull(&points));
+            let centre = points.iter().fold(Vector::ZERO, |a, p| a + *p) / points.len() as f32;
+            let local: Vec<Vector> = points.iter().map(|p| *p - centre).collect();
+            sets.push((centre, local));
         }
     }
+    sets
+}
+
+/// The parts' hulls (each stored about its own centre: parry's f32 GJK misjudges a hull a few
+/// centimetres from its local origin) and the solid's mass properties.
+fn assemble(mesh: &TriangleMesh, sets: &[PointSet]) -> ObjectShape {
+    let (vertices, triangles) = mesh_arrays(mesh);
+    let signed_volume = signed_volume_m3(mesh);
+    let mut parts: Vec<(Pose, SharedShape)> = sets
+        .iter()
+        .filter_map(|(centre, local)| {
+            SharedShape::convex_hull(local).map(|hull| (Pose::from_translation(*centre), hull))
+        })
+        .collect();
     if parts.is_empty() {
         // Nothing usable: the hull of the whole mesh, or a millimetre ball for no mesh at all.
         let hull = SharedShape::convex_hull(&vertices).unwrap_or_else(|| SharedShape::ball(1e-3));
@@ -133,7 +174,7 @@ fn signed_volume_m3(mesh: &TriangleMesh) -> f64 {
 }
 
 /// Each triangle's outward normal and the depth of its shell (to the surface behind it, within
-/// [`MIN_THICKNESS_M`], [`SHELL_DEPTH_M`]); `None` for a degenerate triangle.
+/// [`THINNEST_PART_M`], [`SHELL_DEPTH_M`]); `None` for a degenerate triangle.
 fn shell_triangles(
     mesh: &TriangleMesh,
     vertices: &[Vector],
@@ -157,7 +198,7 @@ fn shell_triangles(
                     m.cast_local_ray(&ray, SHELL_DEPTH_M as f32, false)
                 })
                 .map_or(SHELL_DEPTH_M, f64::from)
-                .clamp(MIN_THICKNESS_M, SHELL_DEPTH_M);
+                .clamp(THINNEST_PART_M, SHELL_DEPTH_M);
             Some((n, depth))
         })
         .collect()
@@ -245,24 +286,23 @@ fn cell_patches(
     patches.into_iter().map(|(_, points)| points).collect()
 }
 
-/// The convex hull of `points` about their centre, with its pose: parry's GJK (f32) misjudges a
-/// small hull far from its local origin (a point 18 mm outside a tape roll's part tested as
-/// inside it). `None` for a degenerate set.
-fn centred_hull(points: &[Vector]) -> Option<(Pose, SharedShape)> {
-    let centre = points.iter().fold(Vector::ZERO, |a, p| a + *p) / points.len() as f32;
-    let local: Vec<Vector> = points.iter().map(|p| *p - centre).collect();
-    SharedShape::convex_hull(&local).map(|hull| (Pose::from_translation(centre), hull))
-}
-
-/// The decomposition of the mesh file at `path` scaled by `scale`, from the cache when it was
-/// made before in this process.
+/// The decomposition of the mesh file at `path` scaled by `scale`: from this process's cache
+/// when it was made before, else from the disk cache beside the mesh when that matches (see
+/// [`super::decomposition_cache`]), else made (and written there).
 pub fn decomposed_mesh(path: &Path, scale: [f64; 3]) -> Result<ObjectShape> {
     let key = (path.to_path_buf(), scale.map(f64::to_bits));
     if let Some(shape) = cache().lock().expect("the shape cache lock").get(&key) {
         return Ok(shape.clone());
     }
     let mesh = load_mesh(path, scale)?;
-    let shape = decompose(&mesh);
+    let shape = match cached_decomposition(path, scale)? {
+        Some(sets) => assemble(&mesh, &sets),
+        None => {
+            let sets = part_point_sets(&mesh);
+            super::decomposition_cache::write(path, scale, &PARAMETERS, &sets);
+            assemble(&mesh, &sets)
+        }
+    };
     cache()
         .lock()
         .expect("the shape cache lock")
@@ -308,4 +348,62 @@ pub fn object_shape(shape: &Shape, mesh: Option<&MeshFile>) -> Result<ObjectShap
         unit_mass: primitive.mass_properties(1.0).transform_by(&pose),
         parts: vec![(pose, primitive)],
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every part's hull vertices, as bits.
+    fn bits(shape: &ObjectShape) -> Vec<Vec<u32>> {
+        shape
+            .parts
+            .iter()
+            .map(|(pose, part)| {
+                let hull = part.as_convex_polyhedron().expect("a hull");
+                let mut v: Vec<u32> = pose.translation.to_array().map(f32::to_bits).to_vec();
+                v.extend(
+                    hull.points()
+                        .iter()
+                        .flat_map(|p| p.to_array().map(f32::to_bits)),
+                );
+                v
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_decomposition_from_the_disk_cache_is_the_same_bits() {
+        let dir = tempfile::tempdir().unwrap();
+        let mesh_path = dir.path().join("mug.obj");
+        let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/meshes/mug.obj");
+        std::fs::copy(&source, &mesh_path).unwrap();
+        let mesh = load_mesh(&mesh_path, [1.0; 3]).unwrap();
+        let fresh = decompose(&mesh);
+        // The first call decomposes and writes the cache file; the file then gives the same parts.
+        let first = decomposed_mesh(&mesh_path, [1.0; 3]).unwrap();
+        let file = decomposition_cache_file(&mesh_path, [1.0; 3]).unwrap();
+        assert!(file.is_file());
+        let sets = cached_decomposition(&mesh_path, [1.0; 3])
+            .unwrap()
+            .expect("the cache file reads back");
+        let cached = assemble(&mesh, &sets);
+        assert_eq!(bits(&fresh), bits(&first));
+        assert_eq!(bits(&fresh), bits(&cached));
+        assert_eq!(
+            fresh.unit_mass.mass().to_bits(),
+            cached.unit_mass.mass().to_bits()
+        );
+        // Another scale is another key; an edited mesh is another key (the old file unread).
+        let other = decomposition_cache_file(&mesh_path, [2.0; 3]).unwrap();
+        assert_ne!(file, other);
+        let mut text = std::fs::read_to_string(&mesh_path).unwrap();
+        text.push_str("\n# edited\n");
+        std::fs::write(&mesh_path, text).unwrap();
+        assert!(
+            cached_decomposition(&mesh_path, [1.0; 3])
+                .unwrap()
+                .is_none()
+        );
+    }
 }

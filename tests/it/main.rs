@@ -16,6 +16,7 @@ mod hostile_inputs;
 mod layout;
 #[cfg(feature = "torch")]
 mod model;
+mod objects;
 mod own_objects;
 mod physics;
 mod projection;

@@ -1,0 +1,341 @@
+//! Generated objects (`simgrasp objects`): hundreds of watertight, outward-facing OBJ meshes of
+//! sixteen kinds in four families, each with a metadata file, drawn from a seed.
+//!
+//! Object `i` of a library (0-based) draws everything from its own stream of the seed: its kind
+//! (uniform over the kinds asked for), whether it is **wide** (10%, for kinds that come wide: its
+//! width across is 1.1-1.6 x the gripper's widest opening, so it is graspable only by a wall, a rim
+//! or an edge), else its width across at 0.25-0.85 x the opening (cups and mugs from 0.5, bowls
+//! from 0.6, bottles from 0.4, vases from 0.35; a hammer's handle 22-32 mm, a bar 20-40 mm); its shape (see `kinds.rs`); its density (uniform 300-800 kg/m^3; mass = density x
+//! the mesh's volume) and friction (uniform 0.4-0.9). The same seed gives the same bytes.
+//!
+//! **Difficulty**, a figure of the shape alone: over 36 horizontal closing directions (every 5
+//! degrees of a half turn), the fraction in which a parallel gripper, its pads [`PAD_WIDTH_M`]
+//! wide, closing over the top [`GRASP_BAND_M`] of the object (where a top-down grasp's fingers
+//! reach), finds a place along the object where what lies between its pads fits inside the widest
+//! opening less 1 cm of clearance: `graspable_fraction`; `difficulty` is 1 - that. 0 for a narrow
+//! cylinder; a long bar is graspable across its width, not along its length; a box wider than the
+//! gripper both ways only diagonally, across a corner; 1 for a wide bowl or cup (the ceiling,
+//! `simgrasp ceiling`, measures what a rim or wall pinch can still lift in physics).
+//!
+//! Files, for object `NNNN_KIND`: `NNNN_KIND.obj` (metres, Z up, resting on z = 0, its base
+//! centred on the origin) and `NNNN_KIND.json` ([`ObjectMeta`]); `library.json` lists the settings
+//! and the objects.
+
+mod build;
+mod kinds;
+
+pub use build::{check_closed, volume_m3};
+pub use kinds::{Family, Kind};
+
+use crate::error::{Error, Result};
+use crate::mesh::TriangleMesh;
+use crate::rng::SplitMix64;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The top of an object over which [`ObjectMeta::graspable_fraction`] measures its width, m (the
+/// default gripper's fingers reach 0.7 x their 60 mm below the top).
+pub const GRASP_BAND_M: f64 = 0.042;
+/// The width of the pads [`ObjectMeta::graspable_fraction`] closes, m (the default gripper's).
+pub const PAD_WIDTH_M: f64 = 0.03;
+/// The most objects a library holds.
+pub const MAX_OBJECTS: usize = 100_000;
+
+/// The settings of a library (`library.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LibraryConfig {
+    /// Objects to make.
+    pub count: usize,
+    /// The seed.
+    pub seed: u64,
+    /// The kinds drawn from.
+    pub kinds: Vec<Kind>,
+    /// The gripper's widest opening the sizes are drawn against, m.
+    pub max_opening_m: f64,
+}
+
+/// One generated object (its `.json` file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectMeta {
+    /// `NNNN_KIND`, the stem of its files.
+    pub name: String,
+    /// Its mesh file, beside this one.
+    pub mesh: String,
+    /// What it is.
+    pub kind: Kind,
+    /// Its kind's family.
+    pub family: Family,
+    /// Its position in the library.
+    pub index: usize,
+    /// Whether it has a cavity (a cup's, a bowl's).
+    pub hollow: bool,
+    /// Whether it is wider than the gripper opens (graspable only by a wall, rim or edge).
+    pub wide: bool,
+    /// The width across it that its size was drawn for, m.
+    pub across_m: f64,
+    /// Its bounding box, m.
+    pub size_m: [f64; 3],
+    /// The volume its mesh bounds, m^3.
+    pub volume_m3: f64,
+    /// Its density, kg/m^3.
+    pub density_kg_m3: f64,
+    /// Its mass, kg.
+    pub mass_kg: f64,
+    /// Its friction coefficient.
+    pub friction: f64,
+    /// The fraction of closing directions its top fits across the gripper (module docs).
+    pub graspable_fraction: f64,
+    /// 1 - `graspable_fraction`.
+    pub difficulty: f64,
+    /// Triangles in its mesh.
+    pub triangles: usize,
+}
+
+/// A made object: its metadata and mesh.
+pub struct GeneratedObject {
+    /// What was written to its `.json`.
+    pub meta: ObjectMeta,
+    /// What was written to its `.obj`.
+    pub mesh: TriangleMesh,
+}
+
+/// Draws object `index` of a library (see the module docs).
+pub fn generate_object(config: &LibraryConfig, index: usize) -> Result<GeneratedObject> {
+    if config.kinds.is_empty() {
+        return Err(Error::invalid("kinds", "give at least one kind"));
+    }
+    let mut rng = crate::rng::substream(
+        config.seed ^ crate::rng::tags::GENERATED_OBJECTS,
+        &[index as u64 + 1],
+    );
+    let kind = config.kinds[rng.below(config.kinds.len() as u64) as usize];
+    let wide = kind.can_be_wide() && rng.unit_f64() < 0.1;
+    let open = config.max_opening_m;
+    let across = match kind {
+        Kind::Hammer => uniform(&mut rng, 0.022, 0.032),
+        Kind::Bar => uniform(&mut rng, 0.02, 0.04),
+        _ if wide => open * uniform(&mut rng, 1.1, 1.6),
+        _ => {
+            let (lo, hi) = kind.across_fraction();
+            open * uniform(&mut rng, lo, hi)
+        }
+    };
+    let drawn = kinds::draw(kind, across, &mut rng);
+    let density = uniform(&mut rng, 300.0, 800.0);
+    let friction = uniform(&mut rng, 0.4, 0.9);
+    let mesh = drawn.mesh.finish();
+    if let Some(why) = check_closed(&mesh) {
+        return Err(Error::invalid(
+            "objects",
+            format!(
+                "object {index} ({}) came out open: {why} (a generator bug: please report it with the seed)",
+                kind.as_str()
+            ),
+        ));
+    }
+    let volume = volume_m3(&mesh);
+    let (lo, hi) = bounds(&mesh);
+    let graspable = graspable_fraction(&mesh, open);
+    let name = format!("{index:04}_{}", kind.as_str());
+    let round = |v: f64, digits: i32| (v * 10f64.powi(digits)).round() / 10f64.powi(digits);
+    let meta = ObjectMeta {
+        mesh: format!("{name}.obj"),
+        name,
+        kind,
+        family: kind.family(),
+        index,
+        hollow: drawn.hollow,
+        wide,
+        across_m: round(across, 6),
+        size_m: [0, 1, 2].map(|k| round(hi[k] - lo[k], 6)),
+        volume_m3: volume,
+        density_kg_m3: round(density, 3),
+        mass_kg: round(density * volume, 6),
+        friction: round(friction, 3),
+        graspable_fraction: graspable,
+        difficulty: 1.0 - graspable,
+        triangles: mesh.triangles.len(),
+    };
+    Ok(GeneratedObject { meta, mesh })
+}
+
+/// A uniform draw in `[lo, hi)`.
+fn uniform(rng: &mut SplitMix64, lo: f64, hi: f64) -> f64 {
+    lo + (hi - lo) * rng.unit_f64()
+}
+
+fn bounds(mesh: &TriangleMesh) -> ([f64; 3], [f64; 3]) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for v in &mesh.vertices {
+        for k in 0..3 {
+            lo[k] = lo[k].min(v[k]);
+            hi[k] = hi[k].max(v[k]);
+        }
+    }
+    (lo, hi)
+}
+
+/// Points on the surface of `mesh` at most `spacing_m` apart along each triangle's edges (its
+/// vertices and a barycentric grid over each triangle).
+fn surface_points(mesh: &TriangleMesh, spacing_m: f64) -> Vec<[f64; 3]> {
+    let mut points = mesh.vertices.clone();
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| nalgebra::Vector3::from(mesh.vertices[i as usize]));
+        let longest = (b - a).norm().max((c - b).norm()).max((a - c).norm());
+        let n = (longest / spacing_m).ceil().max(1.0) as usize;
+        for i in 0..=n {
+            for j in 0..=(n - i) {
+                let (u, v) = (i as f64 / n as f64, j as f64 / n as f64);
+                let p = a + (b - a) * u + (c - a) * v;
+                points.push([p.x, p.y, p.z]);
+            }
+        }
+    }
+    points
+}
+
+/// The fraction of 36 horizontal closing directions (every 5 degrees of a half turn) in which a
+/// parallel gripper with pads [`PAD_WIDTH_M`] wide, closing over the top [`GRASP_BAND_M`] of the
+/// mesh, finds some place where the material between its pads is at most `max_opening_m` less
+/// 1 cm across (module docs). The surface is sampled every 2 mm.
+pub fn graspable_fraction(mesh: &TriangleMesh, max_opening_m: f64) -> f64 {
+    let fits = graspable_directions(mesh, max_opening_m);
+    fits.iter().filter(|&&f| f).count() as f64 / fits.len() as f64
+}
+
+/// For each of the 36 closing directions of [`graspable_fraction`] (direction k closes along
+/// k x 5 degrees from X), whether the gripper finds a place to close there.
+pub fn graspable_directions(mesh: &TriangleMesh, max_opening_m: f64) -> [bool; 36] {
+    let top = bounds(mesh).1[2];
+    let band: Vec<[f64; 3]> = surface_points(mesh, 0.002)
+        .into_iter()
+        .filter(|v| v[2] >= top - GRASP_BAND_M)
+        .collect();
+    std::array::from_fn(|k| {
+        let a = std::f64::consts::PI * k as f64 / 36.0;
+        let (c, s) = (a.cos(), a.sin());
+        // Along the closing direction (u) and across it (v, where the pads sit).
+        let mut uv: Vec<(f64, f64)> = band
+            .iter()
+            .map(|p| (p[0] * c + p[1] * s, -p[0] * s + p[1] * c))
+            .collect();
+        uv.sort_by(|x, y| x.1.total_cmp(&y.1));
+        let (v_lo, v_hi) = (uv[0].1, uv[uv.len() - 1].1);
+        // Pad positions every 5 mm whose whole width lies on the object (or the one centre
+        // position, for an object narrower than a pad).
+        let span = v_hi - v_lo;
+        let steps = ((span - PAD_WIDTH_M).max(0.0) / 0.005).floor() as usize;
+        (0..=steps).any(|step| {
+            let from = if span <= PAD_WIDTH_M {
+                v_lo
+            } else {
+                v_lo + 0.005 * step as f64
+            };
+            let to = from + PAD_WIDTH_M;
+            let first = uv.partition_point(|p| p.1 < from);
+            let (lo, hi) = uv[first..]
+                .iter()
+                .take_while(|p| p.1 <= to)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    (lo.min(p.0), hi.max(p.0))
+                });
+            hi - lo <= max_opening_m - 0.01
+        })
+    })
+}
+
+/// What [`generate_library`] wrote.
+pub struct Library {
+    /// The objects, by index.
+    pub objects: Vec<ObjectMeta>,
+    /// Their mesh files.
+    pub meshes: Vec<PathBuf>,
+}
+
+/// Writes a library into `out` (see the module docs); objects are made in parallel, the same
+/// bytes for any thread count. A folder holding a library of other settings is refused.
+pub fn generate_library(out: &Path, config: &LibraryConfig) -> Result<Library> {
+    use rayon::prelude::*;
+    if config.count == 0 || config.count > MAX_OBJECTS {
+        return Err(Error::invalid(
+            "count",
+            format!("must be 1 to {MAX_OBJECTS}"),
+        ));
+    }
+    if !(config.max_opening_m.is_finite() && config.max_opening_m > 0.0) {
+        return Err(Error::invalid(
+            "max_opening_m",
+            "must be a positive number of metres",
+        ));
+    }
+    let index_path = out.join("library.json");
+    if index_path.is_file() {
+        let text = std::fs::read_to_string(&index_path).map_err(|e| Error::io(&index_path, e))?;
+        let old: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| Error::dataset(&index_path, format!("not a library index: {e}")))?;
+        let same = serde_json::to_value(config)
+            .ok()
+            .is_some_and(|now| old.get("settings") == Some(&now));
+        if !same {
+            return Err(Error::dataset(
+                &index_path,
+                "holds a library made with other settings (count, seed, kinds or gripper): choose another --out",
+            ));
+        }
+    }
+    crate::fsutil::create_dir_all(out)?;
+    let made: Vec<(ObjectMeta, PathBuf)> = (0..config.count)
+        .into_par_iter()
+        .map(|index| {
+            let object = generate_object(config, index)?;
+            let mesh_path = out.join(&object.meta.mesh);
+            let comment = format!(
+                "simgrasp objects: {} (object {index} of seed {}), metres, Z up",
+                object.meta.kind.as_str(),
+                config.seed
+            );
+            crate::fsutil::write_atomic(
+                &mesh_path,
+                build::obj_text(&object.mesh, &comment).as_bytes(),
+            )?;
+            crate::fsutil::write_json(
+                &out.join(format!("{}.json", object.meta.name)),
+                &object.meta,
+            )?;
+            Ok((object.meta, mesh_path))
+        })
+        .collect::<Result<_>>()?;
+    let (objects, meshes): (Vec<ObjectMeta>, Vec<PathBuf>) = made.into_iter().unzip();
+    let names: Vec<&str> = objects.iter().map(|o| o.name.as_str()).collect();
+    crate::fsutil::write_json(
+        &index_path,
+        &serde_json::json!({ "settings": config, "objects": names }),
+    )?;
+    Ok(Library { objects, meshes })
+}
+
+/// Reads a library's objects from its folder (`library.json` and each object's `.json`).
+pub fn read_library(dir: &Path) -> Result<Vec<ObjectMeta>> {
+    let index_path = dir.join("library.json");
+    let text = std::fs::read_to_string(&index_path).map_err(|e| Error::io(&index_path, e))?;
+    let index: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| Error::dataset(&index_path, format!("not a library index: {e}")))?;
+    let names = index["objects"]
+        .as_array()
+        .ok_or_else(|| Error::dataset(&index_path, "has no `objects` list: not a library index"))?;
+    names
+        .iter()
+        .map(|name| {
+            let name = name
+                .as_str()
+                .ok_or_else(|| Error::dataset(&index_path, "an object name is not a string"))?;
+            let path = dir.join(format!("{name}.json"));
+            let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+            serde_json::from_str(&text)
+                .map_err(|e| Error::dataset(&path, format!("not an object's metadata: {e}")))
+        })
+        .collect()
+}
