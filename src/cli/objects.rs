@@ -30,6 +30,11 @@ pub struct ObjectsArgs {
     /// Skip the decompositions (they are then made, and cached, on first use).
     #[arg(long)]
     pub no_decompose: bool,
+    /// Also write a scene per object into DIR/scenes (as `scene new --mesh` does: the object on
+    /// its most stable face, both views framed, the gripper), so `batch`, `ceiling`, `synth` and
+    /// `trial` take the library as they take scenes/.
+    #[arg(long)]
+    pub scenes: bool,
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "J")]
     pub jobs: Option<usize>,
@@ -72,6 +77,25 @@ pub fn run(args: ObjectsArgs) -> Result<()> {
     let max_opening_m = match &args.gripper {
         Some(urdf) => simgrasp::gripper_model::GripperModel::load(urdf)?.max_opening_m(),
         None => DEFAULT_MAX_OPENING_M,
+    };
+    let scene_gripper = if args.scenes {
+        let urdf = args
+            .gripper
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("robots/parallel_gripper.urdf"));
+        if !urdf.is_file() {
+            return Err(simgrasp::Error::invalid(
+                "gripper",
+                format!(
+                    "{} is not a file: --scenes needs the gripper URDF the scenes name (give --gripper, or run from the project folder)",
+                    urdf.display()
+                ),
+            )
+            .into());
+        }
+        Some(urdf)
+    } else {
+        None
     };
     let mut kinds: Vec<Kind> = args.kinds.iter().flatten().copied().collect();
     if kinds.is_empty() {
@@ -130,5 +154,63 @@ pub fn run(args: ObjectsArgs) -> Result<()> {
     for (kind, (n, wide, difficulty)) in &by_kind {
         println!("| {kind} | {n} | {wide} | {:.2} |", difficulty / *n as f64);
     }
+    if let Some(gripper) = &scene_gripper {
+        let start = std::time::Instant::now();
+        let warnings = with_jobs(args.jobs, || write_scenes(&args.out, &library, gripper))?;
+        println!(
+            "{} scenes in {} ({:.1} s{})",
+            library.objects.len(),
+            args.out.join("scenes").display(),
+            start.elapsed().as_secs_f64(),
+            if warnings > 0 {
+                format!(", {warnings} warning(s): `simgrasp check` shows them")
+            } else {
+                String::new()
+            }
+        );
+    }
     Ok(())
+}
+
+/// Writes `out/scenes/NAME.ron` for each object (an existing one is kept: its object may have
+/// been edited); the warnings `scene new` gave, counted.
+fn write_scenes(
+    out: &std::path::Path,
+    library: &simgrasp::objects::Library,
+    gripper: &std::path::Path,
+) -> simgrasp::Result<usize> {
+    use rayon::prelude::*;
+    use simgrasp::authoring::{MassSpec, MeshSize, NewObject, NewSceneConfig, new_scene};
+    let dir = out.join("scenes");
+    simgrasp::fsutil::create_dir_all(&dir)?;
+    let bar = progress_bar(library.objects.len(), "scenes");
+    let warnings = library
+        .objects
+        .par_iter()
+        .zip(&library.meshes)
+        .map(|(meta, mesh)| {
+            let name = format!("gen_{}", meta.name.replace('-', "_"));
+            let path = dir.join(format!("{name}.ron"));
+            if path.is_file() {
+                bar.inc(1);
+                return Ok(0);
+            }
+            let made = new_scene(&NewSceneConfig {
+                name,
+                objects: vec![NewObject {
+                    mesh: mesh.clone(),
+                    size: MeshSize::Scale(1.0),
+                    mass: MassSpec::Kg(meta.mass_kg),
+                    friction: meta.friction,
+                }],
+                gripper_urdf: gripper.to_path_buf(),
+                out: path.clone(),
+            })?;
+            simgrasp::fsutil::write_atomic(&path, made.text.as_bytes())?;
+            bar.inc(1);
+            Ok(made.warnings.len())
+        })
+        .collect::<simgrasp::Result<Vec<usize>>>()?;
+    bar.finish_and_clear();
+    Ok(warnings.iter().sum())
 }

@@ -214,6 +214,7 @@ fn the_command_line_writes_the_library_and_caches_its_decompositions() {
         "2",
         "--kinds",
         "revolution,hammer",
+        "--scenes",
     ]);
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(
@@ -245,6 +246,40 @@ fn the_command_line_writes_the_library_and_caches_its_decompositions() {
                 .is_some()
         );
     }
+    // A scene per object, which `batch` takes as it takes scenes/: one trial each.
+    let results = dir.path().join("r.jsonl");
+    let json = dir.path().join("r.json");
+    let batch = simgrasp(&[
+        "batch",
+        "--scenes",
+        path(&out.join("scenes")),
+        "--trials-per-scene",
+        "1",
+        "--results",
+        path(&results),
+        "--json",
+        path(&json),
+    ]);
+    assert!(
+        batch.status.success(),
+        "{}",
+        String::from_utf8_lossy(&batch.stderr)
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let mut scenes: Vec<String> = report["scenes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["scene"].as_str().unwrap().to_string())
+        .collect();
+    scenes.sort();
+    let expected: Vec<String> = objects
+        .iter()
+        .map(|o| format!("gen_{}", o.name.replace('-', "_")))
+        .collect();
+    assert_eq!(scenes, expected);
+    assert_eq!(report["overall"]["trials"], 6);
     let bad = simgrasp(&[
         "objects",
         "--out",
