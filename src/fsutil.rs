@@ -13,8 +13,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let file_name = path
         .file_name()
         .ok_or_else(|| Error::invalid(path.display().to_string(), "not a file path"))?;
+    // One temporary name per call (process and call number), so two threads writing the same
+    // file cannot truncate each other's temporary file: the last rename wins, whole.
+    static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let tmp = dir.join(format!(
-        ".{}.tmp{}",
+        ".{}.tmp{}-{call}",
         file_name.to_string_lossy(),
         std::process::id()
     ));

@@ -41,15 +41,7 @@ impl MeshBuilder {
 
     /// The lowest and highest corner of the vertices' bounding box.
     pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
-        for v in &self.vertices {
-            for k in 0..3 {
-                lo[k] = lo[k].min(v[k]);
-                hi[k] = hi[k].max(v[k]);
-            }
-        }
-        (lo, hi)
+        bounds(&self.vertices)
     }
 
     /// The mesh, each part turned outward (a part whose signed volume is negative is flipped).
@@ -70,6 +62,19 @@ impl MeshBuilder {
             triangles: self.triangles,
         }
     }
+}
+
+/// The lowest and highest corner of the bounding box of `vertices`.
+pub fn bounds(vertices: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for v in vertices {
+        for k in 0..3 {
+            lo[k] = lo[k].min(v[k]);
+            hi[k] = hi[k].max(v[k]);
+        }
+    }
+    (lo, hi)
 }
 
 /// The signed volume of the tetrahedron a triangle makes with the origin, m^3.

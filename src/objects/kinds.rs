@@ -141,6 +141,23 @@ pub struct Drawn {
     pub hollow: bool,
 }
 
+/// A shape without a cavity.
+fn solid(mesh: MeshBuilder) -> Drawn {
+    Drawn {
+        mesh,
+        hollow: false,
+    }
+}
+
+/// A solid profile: from the axis at z = 0 along `outer` and back to the axis at its top.
+fn solid_profile(outer: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let top = outer.last().expect("a profile").1;
+    let mut profile = vec![(0.0, 0.0)];
+    profile.extend_from_slice(outer);
+    profile.push((0.0, top));
+    profile
+}
+
 /// A uniform draw in `[lo, hi)`.
 fn uniform(rng: &mut SplitMix64, lo: f64, hi: f64) -> f64 {
     lo + (hi - lo) * rng.unit_f64()
@@ -198,10 +215,7 @@ pub fn draw(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
                     (0.0, 0.004),
                 ]
             } else {
-                let mut p = vec![(0.0, 0.0)];
-                p.extend_from_slice(&outer);
-                p.push((0.0, h));
-                p
+                solid_profile(&outer)
             };
             Drawn {
                 mesh: revolve(&profile, super::build::SEGMENTS),
@@ -236,10 +250,7 @@ pub fn draw(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
                 let min_r = outer.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
                 hollow_profile(&outer, (0.4 * min_r).min(0.003), 0.006)
             } else {
-                let mut p = vec![(0.0, 0.0)];
-                p.extend_from_slice(&outer);
-                p.push((0.0, h));
-                p
+                solid_profile(&outer)
             };
             Drawn {
                 mesh: revolve(&profile, super::build::SEGMENTS),
@@ -264,26 +275,17 @@ pub fn draw(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
         Kind::Block => {
             let long = across * uniform(rng, 1.0, 1.6);
             let h = uniform(rng, 0.03, 0.1);
-            Drawn {
-                mesh: cuboid([long, across, h], [0.0, 0.0, h / 2.0]),
-                hollow: false,
-            }
+            solid(cuboid([long, across, h], [0.0, 0.0, h / 2.0]))
         }
         Kind::Bar => {
             let long = uniform(rng, 0.12, 0.22);
             let h = uniform(rng, 0.015, 0.03);
-            Drawn {
-                mesh: cuboid([long, across, h], [0.0, 0.0, h / 2.0]),
-                hollow: false,
-            }
+            solid(cuboid([long, across, h], [0.0, 0.0, h / 2.0]))
         }
         Kind::Plate => {
             let long = across * uniform(rng, 1.0, 1.8);
             let h = uniform(rng, 0.006, 0.012);
-            Drawn {
-                mesh: cuboid([long, across, h], [0.0, 0.0, h / 2.0]),
-                hollow: false,
-            }
+            solid(cuboid([long, across, h], [0.0, 0.0, h / 2.0]))
         }
         Kind::LShape | Kind::TShape => {
             // Arms `across` wide; the long side 2-3 arm widths (at most 20 cm).
@@ -315,10 +317,7 @@ pub fn draw(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
             };
             let mut mesh = extrude(&polygon, h);
             centre_xy(&mut mesh, &polygon);
-            Drawn {
-                mesh,
-                hollow: false,
-            }
+            solid(mesh)
         }
         Kind::Polygon => {
             let n = 5 + rng.below(5) as usize;
@@ -335,10 +334,7 @@ pub fn draw(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
             let h = uniform(rng, 0.025, 0.08);
             let mut mesh = extrude(&polygon, h);
             centre_xy(&mut mesh, &polygon);
-            Drawn {
-                mesh,
-                hollow: false,
-            }
+            solid(mesh)
         }
         Kind::Egg => {
             let long = r * uniform(rng, 1.25, 1.6);
@@ -349,10 +345,7 @@ pub fn draw(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
                 [x, y * s, z * s]
             });
             rest_on_table(&mut mesh);
-            Drawn {
-                mesh,
-                hollow: false,
-            }
+            solid(mesh)
         }
         Kind::Pear => {
             let tall = r * uniform(rng, 1.3, 1.8);
@@ -363,10 +356,7 @@ pub fn draw(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
                 [x * s, y * s, z]
             });
             rest_on_table(&mut mesh);
-            Drawn {
-                mesh,
-                hollow: false,
-            }
+            solid(mesh)
         }
         Kind::RoundedBox => {
             let long = across * uniform(rng, 1.0, 1.5);
@@ -375,10 +365,7 @@ pub fn draw(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
             let e2 = uniform(rng, 0.15, 0.4);
             let mut mesh = superquadric([long / 2.0, r, h / 2.0], e1, e2, 16, |p| p);
             rest_on_table(&mut mesh);
-            Drawn {
-                mesh,
-                hollow: false,
-            }
+            solid(mesh)
         }
         Kind::Hammer => {
             let handle_r = r;
@@ -397,10 +384,7 @@ pub fn draw(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
             );
             mesh.append(cuboid(head, [length + head[0] / 2.0, 0.0, axis_z]));
             mesh.translate([-(length + head[0]) / 2.0, 0.0, 0.0]);
-            Drawn {
-                mesh,
-                hollow: false,
-            }
+            solid(mesh)
         }
         Kind::SprayBottle => {
             let h = uniform(rng, 0.14, 0.22);
@@ -418,10 +402,7 @@ pub fn draw(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
                 head,
                 [head[0] / 2.0 - 0.6 * r, 0.0, h - 0.0005 + head[2] / 2.0],
             ));
-            Drawn {
-                mesh,
-                hollow: false,
-            }
+            solid(mesh)
         }
     }
 }

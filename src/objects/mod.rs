@@ -167,15 +167,7 @@ fn uniform(rng: &mut SplitMix64, lo: f64, hi: f64) -> f64 {
 }
 
 fn bounds(mesh: &TriangleMesh) -> ([f64; 3], [f64; 3]) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for v in &mesh.vertices {
-        for k in 0..3 {
-            lo[k] = lo[k].min(v[k]);
-            hi[k] = hi[k].max(v[k]);
-        }
-    }
-    (lo, hi)
+    build::bounds(&mesh.vertices)
 }
 
 /// Points on the surface of `mesh` at most `spacing_m` apart along each triangle's edges (its

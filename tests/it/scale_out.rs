@@ -147,37 +147,21 @@ fn engines_without_their_shard_and_misplaced_flags_exit_2() {
     let lines = std::fs::read_to_string(&results).unwrap().lines().count();
     // One trial per scene; shard 1 of 9 holds positions 1, 10, 19, ... of the library's scenes.
     assert_eq!(lines, (crate::common::scene_file_count() + 7) / 9);
-    // merge --synth takes folders, not the report flags.
-    let out = simgrasp_with(
-        &[],
-        &[
-            "merge",
-            "--synth",
-            path(&dir.path().join("set")),
-            path(dir.path()),
-            "--json",
-            "x.json",
-        ],
-    );
-    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
-    assert!(
-        text(&out.stderr).contains("the report flags"),
-        "{}",
-        text(&out.stderr)
-    );
-    let out = simgrasp_with(
-        &[],
-        &[
-            "merge",
-            "--synth",
-            path(&dir.path().join("set")),
-            path(dir.path()),
-        ],
-    );
-    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
-    assert!(
-        text(&out.stderr).contains("is not a synth set"),
-        "{}",
-        text(&out.stderr)
-    );
+    // merge --synth takes folders, not the report flags; and a folder must be a synth shard.
+    let set = dir.path().join("set");
+    let cases: [(&[&str], &str); 2] = [
+        (&["--json", "x.json"], "the report flags"),
+        (&[], "is not a synth set"),
+    ];
+    for (extra, expected) in cases {
+        let mut args = vec!["merge", "--synth", path(&set), path(dir.path())];
+        args.extend_from_slice(extra);
+        let out = simgrasp_with(&[], &args);
+        assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+        assert!(
+            text(&out.stderr).contains(expected),
+            "{}",
+            text(&out.stderr)
+        );
+    }
 }
