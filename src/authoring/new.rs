@@ -9,7 +9,9 @@
 //!   orientations (each of the mesh's axes and of its principal axes of inertia pointing down) and
 //!   left to settle for [`SETTLE_S`] in the same physics as a trial; the pose whose centre of mass
 //!   ends lowest is kept (ties: the first), so the object rests on its most stable face.
-//! - **Layout**: the objects side by side along X, [`GAP_M`] apart, centred on the table.
+//! - **Layout**: the objects side by side along X, [`GAP_M`] apart, centred on the table; the
+//!   table is the library's 0.8 m square, or longer when the row needs it (10 cm beyond the row
+//!   at each end, to the decimetre).
 //! - **Views**: `top` straight down from at least 0.6 m above the table, higher when needed so the
 //!   objects fill at most 60% of the image; `tilted` from the front, as the library's scenes, at the
 //!   same scale.
@@ -268,6 +270,20 @@ fn as_written(pose: &Isometry3<f64>) -> Isometry3<f64> {
     )
 }
 
+/// The table's side when the objects fit on it, m (as the library's scenes).
+pub const TABLE_SIDE_M: f64 = 0.8;
+
+/// The table side for objects spanning +-`half_m` along it: [`TABLE_SIDE_M`], or the span and
+/// 10 cm beyond it on each side, rounded up to a decimetre.
+fn table_side_m(half_m: f64) -> f64 {
+    let needed = 2.0 * half_m + 0.2;
+    if needed <= TABLE_SIDE_M {
+        TABLE_SIDE_M
+    } else {
+        (needed * 10.0 - 1e-9).ceil() / 10.0
+    }
+}
+
 /// The views framed to objects spanning +-`half_m` (x, y) and `height_m` above the table.
 fn views(half_m: (f64, f64), height_m: f64) -> (ViewText, ViewText) {
     let needed = (525.0 * half_m.0 / (0.6 * 320.0)).max(525.0 * half_m.1 / (0.6 * 240.0));
@@ -300,6 +316,7 @@ fn scene_of(config: &NewSceneConfig, gripper: &str, objects: Vec<MeshObjectText>
             names.join(", ")
         ),
         table_height_m: TABLE_HEIGHT_M,
+        table_size_m: (TABLE_SIDE_M, TABLE_SIDE_M),
         objects,
         top,
         tilted,
@@ -476,14 +493,10 @@ pub fn new_scene(config: &NewSceneConfig) -> Result<NewScene> {
             ),
         ));
     }
-    if half.0 > 0.38 || half.1 > 0.38 {
-        warnings.push(format!(
-            "the objects span +-{:.2} x +-{:.2} m: more than the 0.8 m table holds comfortably",
-            half.0, half.1
-        ));
-    }
     let mut scene = scene_of(config, &gripper, texts);
     (scene.top, scene.tilted) = views(half, height);
+    // A row longer than the table would push objects off it: the table grows to the row.
+    scene.table_size_m = (table_side_m(half.0), table_side_m(half.1));
     let text = scene.render();
     let loaded = parse_scene(&text, &config.out)?;
     // What was written must stay where it is.
@@ -517,5 +530,31 @@ mod tests {
         );
         assert_eq!(object_name(Path::new("Banana.OBJ")), "banana");
         assert!(is_snake_case(&object_name(Path::new("__x  y__.stl"))));
+    }
+
+    #[test]
+    fn the_table_grows_to_a_long_row() {
+        // Objects within +-0.3 m fit the 0.8 m table (0.6 + 2 x 0.1); +-0.55 m need 1.3 m, and
+        // +-0.51 m 1.3 m too (1.22, to the decimetre above).
+        assert_eq!(table_side_m(0.1), 0.8);
+        assert_eq!(table_side_m(0.3), 0.8);
+        assert_eq!(table_side_m(0.55), 1.3);
+        assert_eq!(table_side_m(0.51), 1.3);
+        let mut scene = scene_of(
+            &NewSceneConfig {
+                name: "row".into(),
+                objects: Vec::new(),
+                gripper_urdf: "g.urdf".into(),
+                out: "row.ron".into(),
+            },
+            "\"g.urdf\"",
+            Vec::new(),
+        );
+        scene.table_size_m = (table_side_m(0.55), table_side_m(0.1));
+        assert!(
+            scene
+                .render()
+                .contains("table: (size_m: (1.3, 0.8), height_m: 0.72")
+        );
     }
 }

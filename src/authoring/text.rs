@@ -94,6 +94,8 @@ pub struct SceneText {
     pub description: String,
     /// Table top height, m.
     pub table_height_m: f64,
+    /// The table top's size along X and Y, m.
+    pub table_size_m: (f64, f64),
     /// The objects.
     pub objects: Vec<MeshObjectText>,
     /// The `top` view.
@@ -150,9 +152,11 @@ impl SceneText {
     /// The scene file's text.
     pub fn render(&self) -> String {
         let mut out = format!(
-            "// Written by `simgrasp scene new`; edit freely (`simgrasp check` it after).\nScene(\n    name: {},\n    description: {},\n    table: (size_m: (0.8, 0.8), height_m: {}, friction: 0.6),\n    objects: [\n",
+            "// Written by `simgrasp scene new`; edit freely (`simgrasp check` it after).\nScene(\n    name: {},\n    description: {},\n    table: (size_m: ({}, {}), height_m: {}, friction: 0.6),\n    objects: [\n",
             string(&self.name),
             string(&self.description),
+            num(self.table_size_m.0),
+            num(self.table_size_m.1),
             num(self.table_height_m)
         );
         for o in &self.objects {
