@@ -188,17 +188,22 @@ struct Run<'a, 'r> {
 /// until they push (an impulse) or close to this distance.
 pub const TOUCH_DISTANCE_M: f64 = 0.0005;
 
-/// The normal force between two colliders, N, when they touch (see [`TOUCH_DISTANCE_M`]).
-fn touching(world: &SimWorld, a: ColliderHandle, b: ColliderHandle) -> Option<f64> {
-    let pair = world.physics.narrow_phase.contact_pair(a, b)?;
-    let impulse = f64::from(pair.total_impulse_magnitude());
-    let close = pair.solver_manifolds().iter().any(|m| {
-        m.data
-            .solver_contacts
-            .iter()
-            .any(|c| f64::from(c.dist) <= TOUCH_DISTANCE_M)
-    });
-    (impulse > 0.0 || close).then(|| impulse / f64::from(world.physics.integration_parameters.dt))
+/// Whether two colliders touch: they pushed in the last step, or a solver contact is within
+/// [`TOUCH_DISTANCE_M`].
+fn touching(world: &SimWorld, a: ColliderHandle, b: ColliderHandle) -> bool {
+    world
+        .physics
+        .narrow_phase
+        .contact_pair(a, b)
+        .is_some_and(|pair| {
+            pair.total_impulse_magnitude() > 0.0
+                || pair.solver_manifolds().iter().any(|m| {
+                    m.data
+                        .solver_contacts
+                        .iter()
+                        .any(|c| f64::from(c.dist) <= TOUCH_DISTANCE_M)
+                })
+        })
 }
 
 /// The contact impulse of a pair over the last step, world, N s, as a vector (impulses of the
@@ -281,7 +286,7 @@ impl Run<'_, '_> {
             let mut impulse_world = Vector3::zeros();
             for &c in colliders {
                 for &o in object {
-                    if touching(&self.world, c, o).is_some() {
+                    if touching(&self.world, c, o) {
                         touches = true;
                         impulse_world += contact_impulse(&self.world, c, o);
                     }
@@ -320,8 +325,7 @@ impl Run<'_, '_> {
         others.push((self.world.table, "table"));
         gripper.iter().find_map(|&g| {
             others.iter().find_map(|&(o, name)| {
-                touching(&self.world, g, o)?;
-                Some(ContactReport {
+                touching(&self.world, g, o).then(|| ContactReport {
                     phase,
                     t_s: self.world.time_s,
                     gripper_link: self.link_name(g).to_string(),

@@ -392,22 +392,23 @@ fn the_paired_gate_names_each_flip_and_fails_on_enough_of_them() {
     let scenes = two_scenes(dir.path());
     let results = dir.path().join("r.jsonl");
     let base = dir.path().join("base.json");
-    let mut args = vec![
-        "batch",
-        "--scenes",
-        scenes.to_str().unwrap(),
-        "--trials-per-scene",
-        "8",
-    ];
-    args.extend([
-        "--seed",
-        "11",
-        "--results",
-        results.to_str().unwrap(),
-        "--json",
-        base.to_str().unwrap(),
-    ]);
-    let out = simgrasp(&args);
+    // Eight trials of each scene with `seed` into `results`, and the report flags `extra`.
+    let batch = |seed: &str, results: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "batch",
+            "--scenes",
+            scenes.to_str().unwrap(),
+            "--trials-per-scene",
+            "8",
+            "--seed",
+            seed,
+            "--results",
+            results.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        simgrasp(&args)
+    };
+    let out = batch("11", &results, &["--json", base.to_str().unwrap()]);
     assert!(
         out.status.success(),
         "{}",
@@ -471,24 +472,16 @@ fn the_paired_gate_names_each_flip_and_fails_on_enough_of_them() {
     // Another seed: other trials, so the unpaired test; the same scenes pass.
     let other = dir.path().join("other.jsonl");
     let md = dir.path().join("other.md");
-    let mut args = vec![
-        "batch",
-        "--scenes",
-        scenes.to_str().unwrap(),
-        "--trials-per-scene",
-        "8",
-    ];
-    args.extend([
-        "--seed",
+    let out = batch(
         "12",
-        "--results",
-        other.to_str().unwrap(),
-        "--baseline",
-        base.to_str().unwrap(),
-        "--markdown",
-        md.to_str().unwrap(),
-    ]);
-    let out = simgrasp(&args);
+        &other,
+        &[
+            "--baseline",
+            base.to_str().unwrap(),
+            "--markdown",
+            md.to_str().unwrap(),
+        ],
+    );
     let text = std::fs::read_to_string(&md).unwrap();
     assert_eq!(out.status.code(), Some(0), "{text}");
     assert!(

@@ -278,44 +278,29 @@ fn synth_is_deterministic_and_resumes() {
         }
     }
     assert!(removed >= 4, "{removed} files of {stem}");
-    let summary = run_synth(
-        &library,
-        &grippers,
-        resumed.path(),
-        &config(&library, 6),
-        &projection,
-        &|| {},
-    )
-    .unwrap();
+    // The runs below all go to the resumed folder; the refused ones must leave it as it is.
+    let into_resumed = |config: &SynthConfig, projection: &ProjectionConfig| {
+        run_synth(
+            &library,
+            &grippers,
+            resumed.path(),
+            config,
+            projection,
+            &|| {},
+        )
+    };
+    let summary = into_resumed(&config(&library, 6), &projection).unwrap();
     assert_eq!((summary.made, summary.images), (1, 6));
     assert_eq!(files(whole.path()), files(resumed.path()));
     // Another seed in the same folder is refused.
     let mut other = config(&library, 6);
     other.seed = 12;
-    let err = run_synth(
-        &library,
-        &grippers,
-        resumed.path(),
-        &other,
-        &projection,
-        &|| {},
-    )
-    .unwrap_err()
-    .to_string();
+    let err = into_resumed(&other, &projection).unwrap_err().to_string();
     assert!(err.contains("another seed"), "{err}");
     // Fewer images than the set holds is refused, and leaves synth.json as it was.
     let settings = std::fs::read(resumed.path().join("synth.json")).unwrap();
     let fewer = config(&library, 2);
-    let err = run_synth(
-        &library,
-        &grippers,
-        resumed.path(),
-        &fewer,
-        &projection,
-        &|| {},
-    )
-    .unwrap_err()
-    .to_string();
+    let err = into_resumed(&fewer, &projection).unwrap_err().to_string();
     assert!(err.contains("beyond --images 2"), "{err}");
     assert_eq!(
         std::fs::read(resumed.path().join("synth.json")).unwrap(),
@@ -326,16 +311,9 @@ fn synth_is_deterministic_and_resumes() {
         clearance_m: projection.clearance_m * 2.0,
         ..projection
     };
-    let err = run_synth(
-        &library,
-        &grippers,
-        resumed.path(),
-        &config(&library, 6),
-        &other_projection,
-        &|| {},
-    )
-    .unwrap_err()
-    .to_string();
+    let err = into_resumed(&config(&library, 6), &other_projection)
+        .unwrap_err()
+        .to_string();
     assert!(
         err.contains("synth.json")
             && err.contains("other scene, mesh, gripper or projection settings"),
@@ -350,16 +328,9 @@ fn synth_is_deterministic_and_resumes() {
             .is_some()
     );
     std::fs::write(resumed.path().join("synth.json"), old.to_string()).unwrap();
-    let err = run_synth(
-        &library,
-        &grippers,
-        resumed.path(),
-        &config(&library, 6),
-        &projection,
-        &|| {},
-    )
-    .unwrap_err()
-    .to_string();
+    let err = into_resumed(&config(&library, 6), &projection)
+        .unwrap_err()
+        .to_string();
     assert!(
         err.contains("made before synth.json recorded its scenes' content"),
         "{err}"
