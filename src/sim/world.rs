@@ -42,9 +42,10 @@ pub struct SimWorld {
 pub const CONTACT_CHECK_TOLERANCE_M: f32 = 0.001;
 
 /// Drops solver contacts the geometry does not support, between a convex part of a mesh object
-/// and anything: a
-/// manifold whose contacts claim a separation more than [`CONTACT_CHECK_TOLERANCE_M`] below the
-/// two colliders' exact distance (parry's distance query at their current poses). rapier's
+/// and anything: a manifold whose contacts claim a separation more than
+/// [`CONTACT_CHECK_TOLERANCE_M`] below the two colliders' exact distance (parry's distance query
+/// at their current poses; for overlapping colliders, minus the overlap's depth from its contact
+/// query, so that an overlap deeper than the tolerance keeps the contacts that undo it). rapier's
 /// persistent convex-convex manifolds now and then held such contacts between a finger and a convex
 /// part of a mesh object, 6 to 30 mm from it, and pushed objects the gripper never reached (an
 /// exact query at the same poses finds no contact).
@@ -62,12 +63,19 @@ impl PhysicsHooks for CheckedContacts {
         {
             return;
         }
-        let distance =
-            rapier3d::parry::query::distance(c1.position(), c1.shape(), c2.position(), c2.shape())
-                .map(|d| d.distance);
-        let Ok(distance) = distance else {
+        let (p1, s1, p2, s2) = (c1.position(), c1.shape(), c2.position(), c2.shape());
+        let Ok(mut distance) = rapier3d::parry::query::distance(p1, s1, p2, s2).map(|d| d.distance)
+        else {
             return;
         };
+        if distance <= 0.0 {
+            // Overlapping: the distance query says 0; the contact query gives the depth (as a
+            // negative distance), so contacts of a deeper overlap are kept and push it apart.
+            match rapier3d::parry::query::contact(p1, s1, p2, s2, 0.0) {
+                Ok(Some(contact)) => distance = distance.min(contact.dist),
+                _ => return,
+            }
+        }
         if let Some(manifold) = context.rigid_mut() {
             manifold
                 .solver_contacts
@@ -191,6 +199,11 @@ impl SimWorld {
     /// The world pose of object `i`.
     pub fn object_pose(&self, i: usize) -> Isometry3<f64> {
         from_pose(self.physics.bodies[self.objects[i].body].position())
+    }
+
+    /// The linear speed of object `i`, m/s.
+    pub fn object_speed(&self, i: usize) -> f64 {
+        from_vector(self.physics.bodies[self.objects[i].body].linvel()).norm()
     }
 
     /// The largest linear speed of any object, m/s (NaN if a body is not finite).
