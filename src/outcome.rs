@@ -33,6 +33,9 @@ pub enum OutcomeKind {
     /// under them (nothing simulated).
     #[serde(alias = "jaws_blocked")]
     JawsBlocked,
+    /// Two or more objects rose with the gripper (the clearing scenarios: a failed attempt).
+    #[serde(alias = "double_pick")]
+    DoublePick,
     /// The simulation produced non-finite numbers or runaway velocities.
     #[serde(alias = "physics_unstable")]
     PhysicsUnstable,
@@ -53,13 +56,14 @@ impl OutcomeKind {
             OutcomeKind::CollisionOnApproach => "collision_on_approach",
             OutcomeKind::Unreachable => "unreachable",
             OutcomeKind::JawsBlocked => "jaws_blocked",
+            OutcomeKind::DoublePick => "double_pick",
             OutcomeKind::PhysicsUnstable => "physics_unstable",
             OutcomeKind::NoGrasp => "no_grasp",
         }
     }
 
     /// Every kind, in check order.
-    pub const ALL: [OutcomeKind; 9] = [
+    pub const ALL: [OutcomeKind; 10] = [
         OutcomeKind::Success,
         OutcomeKind::Dropped,
         OutcomeKind::Slipped,
@@ -67,6 +71,7 @@ impl OutcomeKind {
         OutcomeKind::CollisionOnApproach,
         OutcomeKind::Unreachable,
         OutcomeKind::JawsBlocked,
+        OutcomeKind::DoublePick,
         OutcomeKind::PhysicsUnstable,
         OutcomeKind::NoGrasp,
     ];

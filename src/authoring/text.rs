@@ -116,6 +116,7 @@ pub fn outcome_name(kind: OutcomeKind) -> &'static str {
         OutcomeKind::CollisionOnApproach => "CollisionOnApproach",
         OutcomeKind::Unreachable => "Unreachable",
         OutcomeKind::JawsBlocked => "JawsBlocked",
+        OutcomeKind::DoublePick => "DoublePick",
         OutcomeKind::PhysicsUnstable => "PhysicsUnstable",
         OutcomeKind::NoGrasp => "NoGrasp",
     }

@@ -18,6 +18,7 @@ pub use shapes::{
 };
 pub use snapshot::{GRIPPER_COLOUR, ROUND_SEGMENTS, tessellate};
 pub use trial::{
-    ContactReport, ObjectSample, Phase, TOUCH_DISTANCE_M, Trial, TrialResult, TrialSample, classify,
+    ClutterTrial, ContactReport, ObjectSample, Phase, TOUCH_DISTANCE_M, TargetRule, Trial,
+    TrialResult, TrialSample, classify,
 };
 pub use world::{ObjectBody, SimWorld, pose_of};

@@ -3,12 +3,15 @@
 //!
 //! The approach runs at constant speed; the lift follows a smoothstep (peak speed
 //! `lift_speed_m_s`, peak acceleration 6 h / T^2 with T = 1.5 h / v), so the load a grasp must
-//! carry is known: m (g + a). The object of interest is the scene's first object. What the outcomes mean, checked in this
-//! order (see [`classify`], the one place success is defined):
+//! carry is known: m (g + a). The object of interest is the scene's first object, or in the
+//! clearing scenarios the one the fingers close on ([`TargetRule`]). What the outcomes mean,
+//! checked in this order (see [`classify`], the one place success is defined):
 //! - `Unreachable`: the grasp's opening is wider than the gripper's widest (nothing simulated);
 //! - `PhysicsUnstable`: a non-finite pose or an object faster than `runaway_speed_m_s`;
 //! - `CollisionOnApproach`: any gripper collider touched an object or the table before closing;
 //! - `Missed`: after closing, neither finger touches the object;
+//! - `DoublePick` (clearing scenarios only): two or more objects rose with the gripper by at
+//!   least the success fraction of the lift height;
 //! - `Success`: the object rose at least `success_lift_fraction` x `lift_height_m` and both
 //!   fingers still touch it at the end of the hold;
 //! - `Slipped`: both fingers still touch it, but it moved in the hand by more than
@@ -151,6 +154,31 @@ pub struct ObjectSample {
 pub struct Trial<'a> {
     scene: &'a LoadedScene,
     gripper: &'a GripperModel,
+    target: TargetRule,
+}
+
+/// Which object a trial is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TargetRule {
+    /// The scene's first object (single-object scenes, and clutter scenes with one target).
+    First,
+    /// Whichever object the fingers close on (the most fingers on it; the clearing scenarios):
+    /// closing on none is `Missed`, and two or more objects risen with the gripper at the end
+    /// is `DoublePick`.
+    Grasped,
+}
+
+/// A trial in clutter: the result, the object it was about and where everything ended.
+#[derive(Debug, Clone)]
+pub struct ClutterTrial {
+    /// What the trial measured (about `target`).
+    pub result: TrialResult,
+    /// The object the fingers closed on (index into the scene's objects), if any.
+    pub target: Option<usize>,
+    /// Objects that rose at least the success fraction of the lift height with the gripper.
+    pub lifted: Vec<usize>,
+    /// Every object's pose when the trial ended, world.
+    pub final_poses: Vec<Isometry3<f64>>,
 }
 
 /// The outcome from the measured facts (the one place success is defined).
@@ -175,8 +203,16 @@ struct Run<'a, 'r> {
     bodies: GripperBodies,
     model: &'a GripperModel,
     config: &'a crate::scene::TrialConfig,
-    /// The object's settled height, m.
-    start_z: f64,
+    /// The object the trial is about: the first for [`TargetRule::First`]; for
+    /// [`TargetRule::Grasped`], none until closing ends.
+    target: Option<usize>,
+    /// Every object's settled height, m.
+    start_z: Vec<f64>,
+    /// [`TargetRule::Grasped`]: two objects lifted is a double pick, and an object that fell off
+    /// the table does not count as a runaway.
+    clearing: bool,
+    /// The scene's table.
+    scene_table: crate::scene::Table,
     steps: usize,
     record: Option<&'r mut dyn FnMut(TrialSample)>,
     record_every: usize,
@@ -266,15 +302,53 @@ impl Run<'_, '_> {
             });
         }
         let palm = self.bodies.palm_pose(&self.world);
-        let speed = self.world.max_object_speed();
+        let speed = if self.clearing {
+            // In clutter an object may be pushed off the table: it falls out of the trial.
+            let table = &self.scene_table;
+            (0..self.world.objects.len())
+                .filter(|&i| self.world.object_pose(i).translation.z >= table.height_m - 0.02)
+                .map(|i| self.world.object_speed(i))
+                .fold(
+                    0.0,
+                    |a: f64, b| if b.is_nan() { f64::NAN } else { a.max(b) },
+                )
+        } else {
+            self.world.max_object_speed()
+        };
         palm.translation.vector.iter().all(|v| v.is_finite())
             && speed.is_finite()
             && speed <= self.config.runaway_speed_m_s
     }
 
-    /// Mean finger force on the object, and how many fingers touch it.
+    /// Mean finger force on the target, and how many fingers touch it; with no target yet, on the
+    /// object the most fingers touch (the larger force breaking a tie).
     fn grip(&self) -> (f64, usize) {
-        let object = &self.world.objects[0].colliders;
+        match self.target {
+            Some(i) => self.grip_on(i),
+            None => self
+                .grasped()
+                .map_or((0.0, 0), |(_, force, fingers)| (force, fingers)),
+        }
+    }
+
+    /// The object the most fingers touch, with [`Run::grip_on`]'s figures; none when no finger
+    /// touches any.
+    fn grasped(&self) -> Option<(usize, f64, usize)> {
+        let mut best: Option<(usize, f64, usize)> = None;
+        for i in 0..self.world.objects.len() {
+            let (force, fingers) = self.grip_on(i);
+            if fingers > 0
+                && best.is_none_or(|(_, f, n)| fingers > n || (fingers == n && force > f))
+            {
+                best = Some((i, force, fingers));
+            }
+        }
+        best
+    }
+
+    /// Mean finger force on object `i`, and how many fingers touch it.
+    fn grip_on(&self, i: usize) -> (f64, usize) {
+        let object = &self.world.objects[i].colliders;
         let palm = self.bodies.palm_pose(&self.world);
         let dt = f64::from(self.world.physics.integration_parameters.dt);
         let mut total = 0.0;
@@ -367,9 +441,22 @@ impl Run<'_, '_> {
         }
     }
 
-    /// How far the object has risen from its settled height, m.
+    /// How far the target has risen from its settled height, m (0 without a target).
     fn rise(&self) -> f64 {
-        self.world.object_pose(0).translation.vector.z - self.start_z
+        self.target.map_or(0.0, |i| self.rise_of(i))
+    }
+
+    /// How far object `i` has risen from its settled height, m.
+    fn rise_of(&self, i: usize) -> f64 {
+        self.world.object_pose(i).translation.vector.z - self.start_z[i]
+    }
+
+    /// The objects risen at least the success fraction of the lift height.
+    fn lifted(&self) -> Vec<usize> {
+        let needed = self.config.success_lift_fraction * self.config.lift_height_m;
+        (0..self.world.objects.len())
+            .filter(|&i| self.rise_of(i) >= needed)
+            .collect()
     }
 
     /// One step; a runaway simulation ends the trial (`physics_unstable`).
@@ -400,7 +487,16 @@ impl Run<'_, '_> {
 impl<'a> Trial<'a> {
     /// A trial of `scene` with `gripper`.
     pub fn new(scene: &'a LoadedScene, gripper: &'a GripperModel) -> Self {
-        Self { scene, gripper }
+        Self {
+            scene,
+            gripper,
+            target: TargetRule::First,
+        }
+    }
+
+    /// The same trial about another object (see [`TargetRule`]).
+    pub fn with_target(self, target: TargetRule) -> Self {
+        Self { target, ..self }
     }
 
     /// Runs the protocol for `grasp` (the tool frame's pose and opening, world). `record`, when
@@ -410,12 +506,24 @@ impl<'a> Trial<'a> {
         grasp: &Pose7,
         record: Option<&mut dyn FnMut(TrialSample)>,
     ) -> Result<TrialResult> {
+        Ok(self.run_in_clutter(grasp, record)?.result)
+    }
+
+    /// [`Trial::run`], also saying which object the trial was about, which rose with the
+    /// gripper, and where every object ended.
+    pub fn run_in_clutter(
+        &self,
+        grasp: &Pose7,
+        record: Option<&mut dyn FnMut(TrialSample)>,
+    ) -> Result<ClutterTrial> {
         let config = &self.scene.scene.trial;
         let model = self.gripper;
         let mut world = SimWorld::build(self.scene)?;
         world.run_for(config.settle_s);
         let settle_steps = (config.settle_s / config.dt_s).round() as usize;
-        let start_z = world.object_pose(0).translation.vector.z;
+        let start_z = (0..world.objects.len())
+            .map(|i| world.object_pose(i).translation.vector.z)
+            .collect();
         let tool_from_palm = model.palm_from_tool.inverse();
         let grasp_palm = grasp.world_from_tool() * tool_from_palm;
         let pre_palm = grasp
@@ -430,15 +538,26 @@ impl<'a> Trial<'a> {
             bodies,
             model,
             config,
+            target: (self.target == TargetRule::First).then_some(0),
             start_z,
+            clearing: self.target == TargetRule::Grasped,
+            scene_table: self.scene.scene.table.clone(),
             steps: settle_steps,
             record,
             record_every: ((1.0 / 60.0) / config.dt_s).round().max(1.0) as usize,
             peak_grip_n: 0.0,
         };
-        Ok(run
+        let result = run
             .protocol(grasp, &pre_palm, &grasp_palm)
-            .unwrap_or_else(|ended| *ended))
+            .unwrap_or_else(|ended| *ended);
+        Ok(ClutterTrial {
+            result,
+            target: run.target,
+            lifted: run.lifted(),
+            final_poses: (0..run.world.objects.len())
+                .map(|i| run.world.object_pose(i))
+                .collect(),
+        })
     }
 }
 
@@ -566,11 +685,16 @@ impl Run<'_, '_> {
         let opening_m = self
             .model
             .opening_at(self.bodies.joint_positions(&self.world));
+        if self.target.is_none() {
+            self.target = self.grasped().map(|(i, ..)| i);
+        }
         let on_object = self.grip().1;
         if on_object == 0 {
-            let object = &self.world.objects[0].name;
+            let object = self.target.map_or("any object".to_string(), |i| {
+                format!("`{}`", self.world.objects[i].name)
+            });
             let mut reason =
-                format!("the fingers closed to {opening_m:.3} m without touching `{object}`");
+                format!("the fingers closed to {opening_m:.3} m without touching {object}");
             if let Some(c) = &first_contact {
                 reason.push_str(&format!(" ({})", c.describe()));
             }
@@ -588,7 +712,7 @@ impl Run<'_, '_> {
             fingers: on_object,
             first_contact,
             palm_from_object: self.bodies.palm_pose(&self.world).inverse()
-                * self.world.object_pose(0),
+                * self.world.object_pose(self.target.unwrap_or(0)),
         })
     }
 
@@ -633,18 +757,36 @@ impl Run<'_, '_> {
     /// The outcome at the end of the hold (see [`classify`]) and why, in words.
     fn verdict(&self, closed: Closed, lost: Option<Lost>) -> TrialResult {
         let config = self.config;
-        let object = &self.world.objects[0].name;
-        let end = self.world.object_pose(0);
+        // Closing found the target (a trial without one ended as missed).
+        let target = self.target.unwrap_or(0);
+        let object = &self.world.objects[target].name;
+        let end = self.world.object_pose(target);
         let rise = self.rise();
         let palm_from_object_end = self.bodies.palm_pose(&self.world).inverse() * end;
         let slip = (palm_from_object_end.translation.vector
             - closed.palm_from_object.translation.vector)
             .norm();
         let (final_grip, held_by) = self.grip();
-        let outcome = classify(config, rise, slip, held_by);
+        let lifted = self.lifted();
+        let outcome = if self.clearing && lifted.len() >= 2 {
+            OutcomeKind::DoublePick
+        } else {
+            classify(config, rise, slip, held_by)
+        };
         let needed = config.success_lift_fraction * config.lift_height_m;
         let closed_opening = closed.opening_m;
         let reason = match outcome {
+            OutcomeKind::DoublePick => {
+                let names: Vec<String> = lifted
+                    .iter()
+                    .map(|&i| format!("`{}`", self.world.objects[i].name))
+                    .collect();
+                format!(
+                    "{} objects rose with the gripper ({}; at least {needed:.3} m each): a double pick",
+                    lifted.len(),
+                    names.join(", ")
+                )
+            }
             OutcomeKind::Success => format!(
                 "`{object}` rose {rise:.3} m (at least {needed:.3} m needed) and both fingers held it to the end ({final_grip:.1} N)"
             ),
