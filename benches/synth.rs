@@ -47,6 +47,7 @@ fn synth(c: &mut Criterion) {
                 view: simgrasp::scene::View::Top,
                 content_hash: None,
                 shard: None,
+                objects: None,
             };
             run_synth(
                 &library,

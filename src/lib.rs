@@ -57,11 +57,13 @@ pub mod predictor;
 pub mod render;
 pub mod rgbd;
 pub mod rng;
+pub mod scenario;
 pub mod scene;
 pub mod scene_check;
 pub mod shard;
 pub mod sim;
 pub mod snapshot;
+pub mod stats;
 pub mod synth;
 #[cfg(feature = "torch")]
 pub mod torch;

@@ -54,6 +54,7 @@ fn main() -> ExitCode {
         #[cfg(feature = "torch")]
         Command::Predict(args) => cli::learn::predict_command(args).map(|()| false),
         Command::Objects(args) => cli::objects::run(args).map(|()| false),
+        Command::Bench(args) => cli::bench::run(args),
         Command::Info => cli::info().map(|()| false),
     };
     match result {

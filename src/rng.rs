@@ -69,6 +69,8 @@ pub mod tags {
     pub const CEILING_CANDIDATES: u64 = 0xCE11_1A9E_5EA2_C4E5;
     /// A generated object library's draws, from its seed (`simgrasp objects`).
     pub const GENERATED_OBJECTS: u64 = 0x0B1E_C75E_ED5A_A1E5;
+    /// A benchmark scenario's rounds, from the bench seed (`simgrasp bench`).
+    pub const SCENARIO_ROUNDS: u64 = 0x5CE4_A410_0C1E_A405;
 }
 
 /// The generator of the sub-stream of `seed` at `path`: SplitMix64 from `seed` XOR each `path[k]`

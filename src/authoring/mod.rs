@@ -9,8 +9,8 @@ mod text;
 
 pub use new::{
     DEFAULT_DENSITY_KG_M3, DEFAULT_FRICTION, GAP_M, MAX_ACROSS_M, MassSpec, MeshSize, NewObject,
-    NewScene, NewSceneConfig, PlacedObject, SETTLE_S, TABLE_HEIGHT_M, new_scene,
+    NewScene, NewSceneConfig, PlacedObject, SETTLE_S, TABLE_HEIGHT_M, new_scene, placed_scene_text,
 };
 pub use paths::{relative_to, scene_text};
 pub use references::{ceiling_references, with_references};
-pub use text::{ReferenceText, insert_field, num, references_field};
+pub use text::{MeshObjectText, ReferenceText, insert_field, num, references_field};

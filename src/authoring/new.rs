@@ -324,6 +324,26 @@ fn scene_of(config: &NewSceneConfig, gripper: &str, objects: Vec<MeshObjectText>
     }
 }
 
+/// The text of a scene holding `objects` as given (neither settled nor checked here) on the
+/// library's table, with its `top` and `tilted` views framed to the middle 40 x 30 cm: what the
+/// benchmark scenarios build their table states from. `gripper` is the URDF as the scene names it.
+pub fn placed_scene_text(
+    name: &str,
+    description: &str,
+    gripper: &str,
+    objects: Vec<MeshObjectText>,
+) -> String {
+    let config = NewSceneConfig {
+        name: name.to_string(),
+        objects: Vec::new(),
+        gripper_urdf: PathBuf::new(),
+        out: PathBuf::new(),
+    };
+    let mut scene = scene_of(&config, gripper, objects);
+    scene.description = description.to_string();
+    scene.render()
+}
+
 /// Settles `scene` for `seconds`; each object's pose at the end.
 fn settle(scene: &LoadedScene, seconds: f64) -> Result<Vec<Isometry3<f64>>> {
     let mut world = SimWorld::build(scene)?;

@@ -19,7 +19,8 @@
 //!   Binomial(n, d) reaches the flips a significant McNemar result needs (with no flip back) with
 //!   probability 0.8.
 
-use super::report::{BatchReport, REGRESSION_LEVEL, normal_upper_tail, p_value_below};
+use super::report::BatchReport;
+use crate::stats::{REGRESSION_LEVEL, normal_upper_tail, p_value_below};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;

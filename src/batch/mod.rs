@@ -14,10 +14,7 @@ pub use gate::{
     power_unpaired, trials_needed,
 };
 pub use perturb::{PerturbPolicy, perturb, trial_seed};
-pub use report::{
-    BatchReport, REGRESSION_LEVEL, Recorded, Summary, TrialOutcome, normal_upper_tail,
-    p_value_below, success_chart, wilson_95,
-};
+pub use report::{BatchReport, Recorded, Summary, TrialOutcome, success_chart};
 pub use run::{
     BatchConfig, PlannedTrial, TrialKey, TrialRecord, batch_settings, check_same_batch, plan,
     read_results, run_batch, run_one,

@@ -97,7 +97,8 @@ pub struct BatchArgs {
 /// The flags of `merge`.
 #[derive(clap::Args)]
 pub struct MergeArgs {
-    /// Results files (JSONL) of the batch's shards; with --synth, the synth shards' folders.
+    /// Results files (JSONL) of the batch's shards (or of a `bench` run's: told apart by their
+    /// records); with --synth, the synth shards' folders.
     #[arg(required = true, value_name = "RESULTS|DIR")]
     pub results: Vec<PathBuf>,
     /// Join the folders of a sharded `synth` run into this one set (byte for byte what an
@@ -256,7 +257,7 @@ fn plan_power(args: &BatchArgs, inputs: &ReportInputs) -> Result<bool> {
         "\nTo catch a drop of {:.0} points with {:.0}% power at p < {} (one-sided); `-`: the rate cannot fall that far.",
         100.0 * drop,
         100.0 * simgrasp::batch::POWER,
-        simgrasp::batch::REGRESSION_LEVEL
+        simgrasp::stats::REGRESSION_LEVEL
     );
     Ok(false)
 }
@@ -322,6 +323,27 @@ pub fn merge(args: MergeArgs) -> Result<bool> {
         }
         super::synth::merge(out, &args.results)?;
         return Ok(false);
+    }
+    if args
+        .results
+        .first()
+        .is_some_and(|p| super::bench::is_bench_results(p))
+    {
+        let r = &args.report;
+        if r.write_baseline.is_some() || r.plot.is_some() || r.ceiling.is_some() {
+            return Err(simgrasp::Error::invalid(
+                "results",
+                "these are `bench` results: --write-baseline, --plot and --ceiling are for batch results (a `bench --json` report is its baseline)",
+            )
+            .into());
+        }
+        let flags = super::bench::BenchReportArgs {
+            json: r.json.clone(),
+            junit: r.junit.clone(),
+            markdown: r.markdown.clone(),
+            baseline: r.baseline.clone(),
+        };
+        return super::bench::merge(&args.results, &flags);
     }
     let inputs = report_inputs(&args.report)?;
     let mut numbered = Vec::new();

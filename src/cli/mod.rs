@@ -3,6 +3,7 @@
 //! The binary (`src/main.rs`) only parses and dispatches.
 
 pub mod batch;
+pub mod bench;
 pub mod check;
 pub mod eval;
 #[cfg(feature = "torch")]
@@ -121,6 +122,18 @@ pub enum Command {
     /// mugs, hammers, spray bottles), each with its metadata (size, mass, friction, difficulty),
     /// their decompositions cached beside them. The same seed gives the same bytes.
     Objects(objects::ObjectsArgs),
+    /// Run the field's benchmark scenarios on a generated object library (`simgrasp objects`):
+    /// isolated, packed or pile.
+    ///
+    /// Isolated: each object alone, --attempts tries from fresh random poses. Packed and pile: each
+    /// round puts --objects-per-round objects on the table (a tight grid; or dropped into a heap)
+    /// and clears it attempt by attempt: render, predict, project, try the best grasp; an attempt
+    /// succeeds when exactly one object is lifted and held; what was lifted goes to the bin, the
+    /// rest stay where they settled; the round ends when the table is clear or after
+    /// --max-consecutive-failures. Reports grasp success and clearance with Wilson intervals; each
+    /// finished round is appended to --results (resumable, shardable, mergeable with `merge`);
+    /// with --baseline, exits 1 on a significant drop (see docs/bench.md).
+    Bench(bench::BenchArgs),
     /// Show the build, libtorch and device information.
     Info,
 }

@@ -2,15 +2,38 @@
 
 use super::{ViewArg, load_library, progress_bar, with_jobs};
 use anyhow::Result;
-use simgrasp::synth::{SynthConfig, run_synth};
+use simgrasp::synth::{SceneSource, SynthConfig, SynthObjects, run_synth, run_synth_from};
 use std::path::PathBuf;
 
 /// The flags of `synth`.
 #[derive(clap::Args)]
 pub struct SynthArgs {
     /// The scene library: a folder of *.ron scene files.
+    #[arg(
+        long,
+        value_name = "DIR",
+        required_unless_present = "objects",
+        conflicts_with = "objects"
+    )]
+    pub scenes: Option<PathBuf>,
+    /// Draw the scenes from a generated object library (`simgrasp objects`) instead: each image
+    /// a fresh table of --scenario; a candidate is positive when exactly one object is lifted
+    /// and held.
     #[arg(long, value_name = "DIR")]
-    pub scenes: PathBuf,
+    pub objects: Option<PathBuf>,
+    /// With --objects: how the objects are put on the table (as `simgrasp bench` does).
+    #[arg(long, value_enum, default_value = "isolated", requires = "objects")]
+    pub scenario: super::bench::ScenarioArg,
+    /// With --objects: objects per packed or pile table.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=50))]
+    pub objects_per_scene: u32,
+    /// With --objects: the gripper URDF.
+    #[arg(
+        long,
+        value_name = "URDF",
+        default_value = "robots/parallel_gripper.urdf"
+    )]
+    pub gripper: PathBuf,
     /// Images to write (exactly; ids pcd0100 onwards).
     #[arg(long, value_name = "N")]
     pub images: usize,
@@ -40,27 +63,72 @@ pub struct SynthArgs {
 /// `simgrasp synth`.
 pub fn run(args: SynthArgs) -> Result<()> {
     let shard = Some(super::resolve_shard(args.shard)?).filter(|s| s.count > 1);
-    let (library, grippers) = load_library(&args.scenes)?;
-    let config = SynthConfig {
+    let projection = simgrasp::grasp::ProjectionConfig::default();
+    let mut config = SynthConfig {
         images: args.images,
         candidates: args.candidates,
         seed: args.seed,
-        library: library.iter().map(|s| s.scene.name.clone()).collect(),
+        library: Vec::new(),
         view: args.view.into(),
         content_hash: None,
         shard,
+        objects: None,
     };
     let bar = progress_bar(config.ids().len(), "synth");
-    let summary = with_jobs(args.jobs, || {
-        run_synth(
-            &library,
-            &grippers,
-            &args.out,
-            &config,
-            &simgrasp::grasp::ProjectionConfig::default(),
-            &|| bar.inc(1),
-        )
-    })?;
+    let summary = match (&args.objects, &args.scenes) {
+        (Some(dir), _) => {
+            let library = simgrasp::scenario::ObjectLibrary::open(dir, &args.gripper)?;
+            let gripper = simgrasp::gripper_model::GripperModel::load(&library.gripper_urdf)?;
+            let settings = SynthObjects {
+                dir: dir.display().to_string(),
+                scenario: args.scenario.into(),
+                objects_per_scene: args.objects_per_scene as usize,
+            };
+            if settings.scenario != simgrasp::scenario::Scenario::Isolated
+                && library.objects.len() < settings.objects_per_scene
+            {
+                return Err(simgrasp::Error::invalid(
+                    "objects-per-scene",
+                    format!(
+                        "{} holds {} objects, fewer than the {} a scene places",
+                        dir.display(),
+                        library.objects.len(),
+                        settings.objects_per_scene
+                    ),
+                )
+                .into());
+            }
+            config.library = library
+                .objects
+                .iter()
+                .map(|o| o.meta.name.clone())
+                .collect();
+            config.objects = Some(settings.clone());
+            let source = SceneSource::Objects {
+                library: &library,
+                gripper: &gripper,
+                settings: &settings,
+            };
+            with_jobs(args.jobs, || {
+                run_synth_from(&source, &args.out, &config, &projection, &|| bar.inc(1))
+            })?
+        }
+        (None, Some(scenes)) => {
+            let (library, grippers) = load_library(scenes)?;
+            config.library = library.iter().map(|s| s.scene.name.clone()).collect();
+            with_jobs(args.jobs, || {
+                run_synth(
+                    &library,
+                    &grippers,
+                    &args.out,
+                    &config,
+                    &projection,
+                    &|| bar.inc(1),
+                )
+            })?
+        }
+        (None, None) => unreachable!("clap requires --scenes or --objects"),
+    };
     bar.finish_and_clear();
     print!("{}", summary.text(&args.out));
     Ok(())

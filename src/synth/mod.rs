@@ -9,7 +9,7 @@ mod run;
 pub use merge::{SynthMerge, merge_synth};
 pub use randomise::randomised_scene;
 pub use run::{
-    FIRST_ID, KindCount, LabelledImage, MAX_DRAWS, SynthConfig, SynthRecord, SynthSummary,
-    as_written, draw_seed, image_location, image_scene, label_draw, read_manifest, read_settings,
-    run_synth,
+    FIRST_ID, KindCount, LabelledImage, MAX_DRAWS, SceneSource, SynthConfig, SynthObjects,
+    SynthRecord, SynthSummary, as_written, draw_seed, image_location, image_scene, label_draw,
+    objects_scene, read_manifest, read_settings, run_synth, run_synth_from,
 };

@@ -28,7 +28,7 @@ use crate::render::camera_json;
 use crate::rgbd::Rgbd;
 use crate::rng::SplitMix64;
 use crate::scene::{LoadedScene, View};
-use crate::sim::Trial;
+use crate::sim::{TargetRule, Trial};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -67,6 +67,80 @@ pub struct SynthConfig {
     /// shards' folders into the set an unsharded run writes.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shard: Option<crate::shard::Shard>,
+    /// Scenes drawn from a generated object library instead of a scene library (`synth
+    /// --objects`); `library` then lists the library's objects.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objects: Option<SynthObjects>,
+}
+
+/// How `synth --objects` draws its scenes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SynthObjects {
+    /// The library's folder, as given.
+    pub dir: String,
+    /// How the objects are put on the table (as `simgrasp bench` does).
+    pub scenario: crate::scenario::Scenario,
+    /// Objects per packed or pile scene.
+    pub objects_per_scene: usize,
+}
+
+/// Where a synth run's scenes come from.
+pub enum SceneSource<'a> {
+    /// A scene library, each scene randomised ([`image_scene`]); trials about each scene's first
+    /// object.
+    Library {
+        /// The scenes.
+        scenes: &'a [LoadedScene],
+        /// Their grippers.
+        grippers: &'a [GripperModel],
+    },
+    /// A generated object library: each draw a fresh table state of a scenario ([`objects_scene`]);
+    /// a candidate is positive when exactly one object is lifted and held.
+    Objects {
+        /// The library.
+        library: &'a crate::scenario::ObjectLibrary,
+        /// The gripper.
+        gripper: &'a GripperModel,
+        /// The scenario and scene size.
+        settings: &'a SynthObjects,
+    },
+}
+
+/// The table state of a draw from an object library: the library objects (isolated: one; packed
+/// and pile: `objects_per_scene` distinct ones) drawn from the seed, put on the table as the
+/// scenario does and settled; the first object's index is the image's object id.
+pub fn objects_scene(
+    library: &crate::scenario::ObjectLibrary,
+    settings: &SynthObjects,
+    view: View,
+    draw_seed: u64,
+) -> Result<(usize, String, LoadedScene)> {
+    use crate::scenario::Scenario;
+    let mut rng = SplitMix64::new(draw_seed);
+    let count = library.objects.len();
+    let members: Vec<usize> = if settings.scenario == Scenario::Isolated {
+        vec![rng.below(count as u64) as usize]
+    } else {
+        let mut all: Vec<usize> = (0..count).collect();
+        rng.shuffle(&mut all);
+        all.truncate(settings.objects_per_scene.max(1));
+        all
+    };
+    let name = format!("synth_{}", settings.scenario.as_str());
+    let template = library.scene(
+        &name,
+        &members,
+        &vec![nalgebra::Isometry3::identity(); members.len()],
+        view,
+    )?;
+    let (scene, _) =
+        crate::scenario::table_state(library, &template, settings.scenario, &members, &mut rng)?;
+    let names: Vec<&str> = members
+        .iter()
+        .map(|&m| library.objects[m].meta.name.as_str())
+        .collect();
+    Ok((members[0], names.join("+"), scene))
 }
 
 impl SynthConfig {
@@ -182,10 +256,32 @@ pub fn label_draw(
 ) -> Result<LabelledImage> {
     let (scene_index, scene) = image_scene(library, draw_seed)?;
     let gripper = &grippers[scene_index];
+    label_scene(
+        scene,
+        scene_index,
+        gripper,
+        TargetRule::First,
+        draw_seed,
+        candidate_count,
+        projection,
+    )
+}
+
+/// Renders and labels one settled-to-be scene (see [`label_draw`]), its trials about the objects
+/// `target` says.
+fn label_scene(
+    scene: LoadedScene,
+    scene_index: usize,
+    gripper: &GripperModel,
+    target: TargetRule,
+    draw_seed: u64,
+    candidate_count: usize,
+    projection: &ProjectionConfig,
+) -> Result<LabelledImage> {
     let geometry = gripper.geometry();
     let rgbd = render_settled(&scene)?;
     let mut rng = SplitMix64::new(draw_seed ^ crate::rng::tags::SYNTH_CANDIDATES);
-    let trial = Trial::new(&scene, gripper);
+    let trial = Trial::new(&scene, gripper).with_target(target);
     let config = CandidateConfig {
         pad_width_m: geometry.pad_width_m(),
         ..CandidateConfig::default()
@@ -359,13 +455,56 @@ pub fn run_synth(
     projection: &ProjectionConfig,
     on_image: &(dyn Fn() + Sync),
 ) -> Result<SynthSummary> {
-    let library: Vec<LoadedScene> = library
-        .iter()
-        .map(|s| s.with_view(config.view))
-        .collect::<Result<_>>()?;
-    let library = library.as_slice();
+    let source = SceneSource::Library {
+        scenes: library,
+        grippers,
+    };
+    run_synth_from(&source, out_dir, config, projection, on_image)
+}
+
+/// [`run_synth`] from any [`SceneSource`].
+pub fn run_synth_from(
+    source: &SceneSource,
+    out_dir: &Path,
+    config: &SynthConfig,
+    projection: &ProjectionConfig,
+    on_image: &(dyn Fn() + Sync),
+) -> Result<SynthSummary> {
+    let viewed: Vec<LoadedScene>;
+    let source = match source {
+        SceneSource::Library { scenes, grippers } => {
+            viewed = scenes
+                .iter()
+                .map(|s| s.with_view(config.view))
+                .collect::<Result<_>>()?;
+            SceneSource::Library {
+                scenes: &viewed,
+                grippers,
+            }
+        }
+        SceneSource::Objects {
+            library,
+            gripper,
+            settings,
+        } => SceneSource::Objects {
+            library,
+            gripper,
+            settings,
+        },
+    };
+    let source = &source;
+    let hash = match source {
+        SceneSource::Library { scenes, .. } => content_hash(scenes, projection)?,
+        SceneSource::Objects { library, .. } => {
+            let mut text = serde_json::to_string(projection)
+                .map_err(|e| Error::serialise("the projection settings", e))?;
+            text.push_str(&library.content_hash);
+            text.push_str(&crate::gripper_model::content_hash(&library.gripper_urdf)?);
+            format!("{:016x}", crate::rng::fnv1a(text.into_bytes()))
+        }
+    };
     let config = &SynthConfig {
-        content_hash: Some(content_hash(library, projection)?),
+        content_hash: Some(hash),
         ..config.clone()
     };
     let (done, manifest) = accept_run(out_dir, config)?;
@@ -379,7 +518,7 @@ pub fn run_synth(
     let made: Vec<SynthRecord> = todo
         .par_iter()
         .map(|&id| {
-            let record = make_image(library, grippers, out_dir, config, projection, id)?;
+            let record = make_image(source, out_dir, config, projection, id)?;
             manifest.append(&record)?;
             on_image();
             Ok(record)
@@ -451,7 +590,8 @@ fn accept_run(
         let same = old.seed == config.seed
             && old.candidates == config.candidates
             && old.library == config.library
-            && old.view == config.view;
+            && old.view == config.view
+            && old.objects == config.objects;
         if !same {
             return Err(Error::dataset(
                 &settings_path,
@@ -519,8 +659,7 @@ fn accept_run(
 /// Draws image `id` until a draw has a positive (at most [`MAX_DRAWS`]), writes it, and returns
 /// its record.
 fn make_image(
-    library: &[LoadedScene],
-    grippers: &[GripperModel],
+    source: &SceneSource,
     out_dir: &Path,
     config: &SynthConfig,
     projection: &ProjectionConfig,
@@ -528,7 +667,30 @@ fn make_image(
 ) -> Result<SynthRecord> {
     for draw in 0..MAX_DRAWS {
         let seed = draw_seed(config.seed, id, draw);
-        let image = label_draw(library, grippers, seed, config.candidates, projection)?;
+        let (image, scene_name) = match source {
+            SceneSource::Library { scenes, grippers } => {
+                let image = label_draw(scenes, grippers, seed, config.candidates, projection)?;
+                let name = scenes[image.scene_index].scene.name.clone();
+                (image, name)
+            }
+            SceneSource::Objects {
+                library,
+                gripper,
+                settings,
+            } => {
+                let (object_id, name, scene) = objects_scene(library, settings, config.view, seed)?;
+                let image = label_scene(
+                    scene,
+                    object_id,
+                    gripper,
+                    TargetRule::Grasped,
+                    seed,
+                    config.candidates,
+                    projection,
+                )?;
+                (image, name)
+            }
+        };
         if image.positives.is_empty() {
             continue;
         }
@@ -536,7 +698,7 @@ fn make_image(
         return Ok(SynthRecord {
             id,
             seed,
-            scene: library[image.scene_index].scene.name.clone(),
+            scene: scene_name,
             object_id: image.scene_index,
             redrawn: draw,
             tried: image.positives.len() + image.negatives.len(),

@@ -98,6 +98,7 @@ fn a_small_batch_and_a_tiny_synth_set_are_pinned() {
         view: simgrasp::scene::View::Top,
         content_hash: None,
         shard: None,
+        objects: None,
     };
     simgrasp::synth::run_synth(
         &library,

@@ -23,6 +23,7 @@ mod projection;
 mod render;
 mod results_files;
 mod scale_out;
+mod scenario;
 mod scenes;
 mod scoring;
 mod synth;

@@ -28,6 +28,7 @@ fn config(library: &[simgrasp::scene::LoadedScene], images: usize) -> SynthConfi
         view: simgrasp::scene::View::Top,
         content_hash: None,
         shard: None,
+        objects: None,
     }
 }
 

@@ -1,0 +1,94 @@
+//! The field's benchmark scenarios (`simgrasp bench`), after the PyBullet UR5 benchmark for planar
+//! grasp detectors (see docs/bench.md): **isolated** (each object alone, `attempts` tries from
+//! fresh random poses), **packed** (objects stood on a tight grid) and **pile** (objects dropped
+//! into a heap), the last two cleared attempt by attempt until the table is clear or too many
+//! attempts in a row failed. An attempt succeeds when exactly one object is lifted and held; two
+//! at once is its own outcome (`double_pick`), a failure.
+//!
+//! Objects come from a generated library (`simgrasp objects`). Every random choice derives from
+//! the bench seed, the scenario and the round's index, so a round is the same bits in any run,
+//! shard or thread count.
+
+mod place;
+mod report;
+mod results;
+mod round;
+
+pub use place::{
+    ISOLATED_RADIUS_M, LibraryObject, ObjectLibrary, PACKED_GAP_M, PILE_DROP_M, PILE_REGION_M,
+    isolated_poses, packed_poses, pile_poses, pose_spec, random_rotation, settle, with_objects,
+};
+pub use report::{GateCheck, GroupRow, Rate, ScenarioGate, ScenarioReport, gate};
+pub use results::{
+    Outputs, RoundRecord, ScenarioSettings, merge_results, plan, run_scenario, settings,
+};
+pub use round::{
+    AttemptRecord, Pictures, RoundEnd, RoundOutcome, attempt, clear_table, round_members,
+    round_seed, run_round, table_state,
+};
+
+use crate::grasp::ProjectionConfig;
+use crate::scene::View;
+use serde::{Deserialize, Serialize};
+
+/// Packed and pile rounds when `--rounds` is not given.
+pub const DEFAULT_ROUNDS: usize = 10;
+
+/// A benchmark scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scenario {
+    /// Each object alone on the table.
+    Isolated,
+    /// Objects stood upright on a tight grid.
+    Packed,
+    /// Objects dropped into a heap.
+    Pile,
+}
+
+impl Scenario {
+    /// The lowercase name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Scenario::Isolated => "isolated",
+            Scenario::Packed => "packed",
+            Scenario::Pile => "pile",
+        }
+    }
+}
+
+/// Settings of a scenario run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScenarioConfig {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Rounds (isolated: objects, default all of the library; else default [`DEFAULT_ROUNDS`]).
+    pub rounds: Option<usize>,
+    /// Objects per packed or pile round (default 5).
+    pub objects_per_round: usize,
+    /// Tries per object, isolated (default 3).
+    pub attempts: usize,
+    /// Failed attempts in a row that end a packed or pile round (default 3).
+    pub max_consecutive_failures: usize,
+    /// The bench seed (default 0).
+    pub seed: u64,
+    /// The view the table is rendered from (default `top`).
+    pub view: View,
+    /// How rectangles become gripper poses.
+    pub projection: ProjectionConfig,
+}
+
+impl Default for ScenarioConfig {
+    fn default() -> Self {
+        Self {
+            scenario: Scenario::Isolated,
+            rounds: None,
+            objects_per_round: 5,
+            attempts: 3,
+            max_consecutive_failures: 3,
+            seed: 0,
+            view: View::Top,
+            projection: ProjectionConfig::default(),
+        }
+    }
+}
