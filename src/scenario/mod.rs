@@ -16,7 +16,8 @@ mod round;
 
 pub use place::{
     ISOLATED_RADIUS_M, LibraryObject, ObjectLibrary, PACKED_GAP_M, PILE_DROP_M, PILE_REGION_M,
-    isolated_poses, packed_poses, pile_poses, pose_spec, random_rotation, settle, with_objects,
+    STATE_SETTLE_S, isolated_poses, packed_poses, pile_poses, pose_spec, random_rotation, settle,
+    with_objects,
 };
 pub use report::{GateCheck, GroupRow, Rate, ScenarioGate, ScenarioReport, gate};
 pub use results::{

@@ -29,6 +29,10 @@ pub const SETTLED_SPEED_M_S: f64 = 0.005;
 pub const SETTLE_CHECK_S: f64 = 0.1;
 /// ...and at the latest after this long, s.
 pub const MAX_SETTLE_S: f64 = 3.0;
+/// The settle of a table state's render and trial, s (a scene file's default is 0.5 s): every
+/// state is settled by [`settle`] before anyone looks at it, so the render and the trial, which
+/// each settle the same state for this long, need only a moment more.
+pub const STATE_SETTLE_S: f64 = 0.1;
 /// The angular damping of objects while they are placed and settled between attempts (a stand-in
 /// for the rolling resistance rapier lacks), 1/s: a roll slows to 5% in a second.
 pub const PLACING_ANGULAR_DAMPING_PER_S: f64 = 3.0;
@@ -139,7 +143,9 @@ impl ObjectLibrary {
             objects,
         );
         let path = self.dir.join(format!("{name}.ron"));
-        parse_scene(&text, &path)?.with_view(view)
+        let mut scene = parse_scene(&text, &path)?.with_view(view)?;
+        scene.scene.trial.settle_s = STATE_SETTLE_S;
+        Ok(scene)
     }
 
     fn object_text(&self, member: usize, pose: &Isometry3<f64>) -> MeshObjectText {
