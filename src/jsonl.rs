@@ -18,6 +18,8 @@
 //!   power cut at most the last second of lines (and a torn last line, which reading cuts).
 //! - **Numbers**: a figure that was not measured or is not finite is written as `null`; fields
 //!   marked with [`nan_as_null`] read it back as NaN.
+//! - **Settings**: a record carries the settings that made it and [`settings_hash`] of them; a
+//!   resume or merge names the first setting that differs ([`first_difference`]).
 
 use crate::error::{Error, Result};
 use serde::Serialize;
@@ -85,6 +87,42 @@ pub mod nan_as_null {
     pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<f64, D::Error> {
         Ok(Option::<f64>::deserialize(deserializer)?.unwrap_or(f64::NAN))
     }
+}
+
+/// FNV-1a of `settings`' JSON, as hex: the `settings_hash` a record carries beside its settings.
+pub fn settings_hash<T: Serialize>(settings: &T) -> String {
+    let json = serde_json::to_vec(settings).expect("settings serialise");
+    format!("{:016x}", crate::rng::fnv1a(json))
+}
+
+/// The first leaf where the JSON of two settings differs, with its dotted path (`projection.approach`):
+/// `(path, a's value, b's value)`; top-level fields named in `skip` are not compared.
+pub fn first_difference<T: Serialize>(
+    a: &T,
+    b: &T,
+    skip: &[&str],
+) -> Option<(String, String, String)> {
+    use serde_json::Value;
+    fn leaf(path: &str, a: &Value, b: &Value) -> Option<(String, String, String)> {
+        match (a, b) {
+            (Value::Object(a), Value::Object(b)) => a.iter().find_map(|(key, value)| {
+                leaf(
+                    &format!("{path}.{key}"),
+                    value,
+                    b.get(key).unwrap_or(&Value::Null),
+                )
+            }),
+            _ if a == b => None,
+            _ => Some((path.to_string(), a.to_string(), b.to_string())),
+        }
+    }
+    let value = |s: &T| serde_json::to_value(s).expect("settings serialise");
+    let (Value::Object(a), Value::Object(b)) = (value(a), value(b)) else {
+        return None;
+    };
+    a.iter()
+        .filter(|(key, _)| !skip.contains(&key.as_str()))
+        .find_map(|(key, value)| leaf(key, value, b.get(key).unwrap_or(&Value::Null)))
 }
 
 /// `records` as the lines an [`Appender`] writes for them, in the order given (to rewrite a

@@ -12,7 +12,6 @@ use super::perturb::PerturbPolicy;
 use crate::grasp::ProjectionConfig;
 use crate::scene::View;
 use serde::{Deserialize, Serialize};
-use serde_json::Value;
 
 /// The settings a trial record was made with (see the module docs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -36,8 +35,7 @@ pub struct TrialSettings {
 impl TrialSettings {
     /// FNV-1a of the settings' JSON, as hex.
     pub fn hash(&self) -> String {
-        let json = serde_json::to_vec(self).expect("settings serialise");
-        format!("{:016x}", crate::rng::fnv1a(json))
+        crate::jsonl::settings_hash(self)
     }
 
     /// The first batch setting that differs from `other`'s, and, when `same_scene`, the first scene
@@ -47,36 +45,12 @@ impl TrialSettings {
         other: &TrialSettings,
         same_scene: bool,
     ) -> Option<(String, String, String)> {
-        let (a, b) = (to_value(self), to_value(other));
-        let scene_keys = ["scene_hash", "gripper_hash"];
-        let (Value::Object(a), Value::Object(b)) = (a, b) else {
-            return None;
+        let skip: &[&str] = if same_scene {
+            &[]
+        } else {
+            &["scene_hash", "gripper_hash"]
         };
-        a.iter().find_map(|(key, value)| {
-            if !same_scene && scene_keys.contains(&key.as_str()) {
-                return None;
-            }
-            first_difference(key, value, b.get(key).unwrap_or(&Value::Null))
-        })
-    }
-}
-
-fn to_value(settings: &TrialSettings) -> Value {
-    serde_json::to_value(settings).expect("settings serialise")
-}
-
-/// The first leaf where `a` and `b` differ, with its dotted path.
-fn first_difference(path: &str, a: &Value, b: &Value) -> Option<(String, String, String)> {
-    match (a, b) {
-        (Value::Object(a), Value::Object(b)) => a.iter().find_map(|(key, value)| {
-            first_difference(
-                &format!("{path}.{key}"),
-                value,
-                b.get(key).unwrap_or(&Value::Null),
-            )
-        }),
-        _ if a == b => None,
-        _ => Some((path.to_string(), a.to_string(), b.to_string())),
+        crate::jsonl::first_difference(self, other, skip)
     }
 }
 

@@ -125,18 +125,11 @@ pub fn run(args: BenchArgs) -> Result<bool> {
         let empty = ScenarioReport::new(scenario, &[]);
         gate(&empty, base, path)?;
     }
-    if scenario != Scenario::Isolated && library.objects.len() < args.objects_per_round as usize {
-        return Err(simgrasp::Error::invalid(
-            "objects-per-round",
-            format!(
-                "{} holds {} objects, fewer than the {} a round places",
-                args.objects.display(),
-                library.objects.len(),
-                args.objects_per_round
-            ),
-        )
-        .into());
-    }
+    library.check_table_size(
+        scenario,
+        args.objects_per_round as usize,
+        "objects-per-round",
+    )?;
     let config = ScenarioConfig {
         scenario,
         rounds: args.rounds.map(|r| r as usize),
@@ -234,12 +227,16 @@ fn report(
 }
 
 /// Whether `path` names a `bench` results file (its first record is a round record), for
-/// `merge` to say what to pass.
+/// `merge` to tell them from batch results; only the first non-blank line is read.
 pub fn is_bench_results(path: &Path) -> bool {
-    std::fs::read_to_string(path).ok().is_some_and(|text| {
-        text.lines()
-            .find(|l| !l.trim().is_empty())
-            .and_then(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-            .is_some_and(|v| v.get("round").is_some() && v.get("settings_hash").is_some())
-    })
+    use std::io::BufRead;
+    let Ok(file) = std::fs::File::open(path) else {
+        return false;
+    };
+    std::io::BufReader::new(file)
+        .lines()
+        .map_while(std::result::Result::ok)
+        .find(|l| !l.trim().is_empty())
+        .and_then(|l| serde_json::from_str::<serde_json::Value>(&l).ok())
+        .is_some_and(|v| v.get("round").is_some() && v.get("settings_hash").is_some())
 }

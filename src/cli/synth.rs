@@ -84,20 +84,11 @@ pub fn run(args: SynthArgs) -> Result<()> {
                 scenario: args.scenario.into(),
                 objects_per_scene: args.objects_per_scene as usize,
             };
-            if settings.scenario != simgrasp::scenario::Scenario::Isolated
-                && library.objects.len() < settings.objects_per_scene
-            {
-                return Err(simgrasp::Error::invalid(
-                    "objects-per-scene",
-                    format!(
-                        "{} holds {} objects, fewer than the {} a scene places",
-                        dir.display(),
-                        library.objects.len(),
-                        settings.objects_per_scene
-                    ),
-                )
-                .into());
-            }
+            library.check_table_size(
+                settings.scenario,
+                settings.objects_per_scene,
+                "objects-per-scene",
+            )?;
             config.library = library
                 .objects
                 .iter()

@@ -121,6 +121,28 @@ impl ObjectLibrary {
         })
     }
 
+    /// Refuses a table of `per_table` distinct objects (packed, pile) when the library holds
+    /// fewer, naming `flag`.
+    pub fn check_table_size(
+        &self,
+        scenario: super::Scenario,
+        per_table: usize,
+        flag: &str,
+    ) -> Result<()> {
+        if scenario != super::Scenario::Isolated && self.objects.len() < per_table {
+            return Err(Error::invalid(
+                flag,
+                format!(
+                    "{} holds {} objects, fewer than the {per_table} a {} table places",
+                    self.dir.display(),
+                    self.objects.len(),
+                    scenario.as_str()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// The scene of `members` (library indices; distinct) at `poses`, in `view`; its name names
     /// it in errors (`DIR/NAME.ron`, not written).
     pub fn scene(
@@ -235,13 +257,7 @@ fn settle_within(scene: &LoadedScene, walls_m: Option<f64>) -> Result<Vec<Isomet
     for _ in 0..checks {
         world.run_for(SETTLE_CHECK_S);
         // What fell off the table keeps falling: it is left out (and removed by the caller).
-        let speed = (0..scene.scene.objects.len())
-            .filter(|&i| !off_table(scene, &world.object_pose(i)))
-            .map(|i| world.object_speed(i))
-            .fold(
-                0.0,
-                |a: f64, b| if b.is_nan() { f64::NAN } else { a.max(b) },
-            );
+        let speed = world.max_speed_on(Some(&scene.scene.table));
         if speed.is_nan() {
             return Err(Error::invalid(
                 "scene",
@@ -291,12 +307,9 @@ fn add_walls(world: &mut SimWorld, side_m: f64, table_top_m: f64) {
     }
 }
 
-/// Whether a pose is off the table of `scene`: its origin more than 2 cm below the table top,
-/// or beyond the table's edge.
+/// Whether a pose is off the table of `scene` ([`crate::scene::Table::is_off`]).
 pub fn off_table(scene: &LoadedScene, pose: &Isometry3<f64>) -> bool {
-    let t = &scene.scene.table;
-    let p = pose.translation.vector;
-    p.z < t.height_m - 0.02 || p.x.abs() > t.size_m.0 / 2.0 || p.y.abs() > t.size_m.1 / 2.0
+    scene.scene.table.is_off(&pose.translation.vector)
 }
 
 /// A rotation drawn uniformly over all orientations (Shoemake's method).

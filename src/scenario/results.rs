@@ -46,24 +46,12 @@ pub struct ScenarioSettings {
 impl ScenarioSettings {
     /// FNV-1a of the settings' JSON, as hex.
     pub fn hash(&self) -> String {
-        let json = serde_json::to_vec(self).expect("settings serialise");
-        format!("{:016x}", crate::rng::fnv1a(json))
+        crate::jsonl::settings_hash(self)
     }
 
-    /// The first field whose value differs from `other`'s: (name, ours, theirs).
+    /// The first setting (dotted path) whose value differs from `other`'s: (name, ours, theirs).
     pub fn first_difference(&self, other: &Self) -> Option<(String, String, String)> {
-        let ours = serde_json::to_value(self).expect("settings serialise");
-        let theirs = serde_json::to_value(other).expect("settings serialise");
-        let (ours, theirs) = (ours.as_object()?, theirs.as_object()?);
-        ours.iter().find_map(|(name, value)| {
-            (theirs.get(name) != Some(value)).then(|| {
-                (
-                    name.clone(),
-                    value.to_string(),
-                    theirs.get(name).map_or("nothing".into(), |v| v.to_string()),
-                )
-            })
-        })
+        crate::jsonl::first_difference(self, other, &[])
     }
 }
 

@@ -86,6 +86,20 @@ pub struct Table {
     pub colour: (f64, f64, f64),
 }
 
+/// How far below the table top an object's origin counts as off the table, m.
+pub const OFF_TABLE_DROP_M: f64 = 0.02;
+
+impl Table {
+    /// Whether a position (an object's origin, world, m) is off the table: more than
+    /// [`OFF_TABLE_DROP_M`] below its top, or beyond its edge.
+    pub fn is_off(&self, position_m: &nalgebra::Vector3<f64>) -> bool {
+        let p = position_m;
+        p.z < self.height_m - OFF_TABLE_DROP_M
+            || p.x.abs() > self.size_m.0 / 2.0
+            || p.y.abs() > self.size_m.1 / 2.0
+    }
+}
+
 fn default_table_thickness() -> f64 {
     0.04
 }

@@ -302,19 +302,10 @@ impl Run<'_, '_> {
             });
         }
         let palm = self.bodies.palm_pose(&self.world);
-        let speed = if self.clearing {
-            // In clutter an object may be pushed off the table: it falls out of the trial.
-            let table = &self.scene_table;
-            (0..self.world.objects.len())
-                .filter(|&i| self.world.object_pose(i).translation.z >= table.height_m - 0.02)
-                .map(|i| self.world.object_speed(i))
-                .fold(
-                    0.0,
-                    |a: f64, b| if b.is_nan() { f64::NAN } else { a.max(b) },
-                )
-        } else {
-            self.world.max_object_speed()
-        };
+        // In clutter an object may be pushed off the table: it falls out of the trial.
+        let speed = self
+            .world
+            .max_speed_on(self.clearing.then_some(&self.scene_table));
         palm.translation.vector.iter().all(|v| v.is_finite())
             && speed.is_finite()
             && speed <= self.config.runaway_speed_m_s

@@ -201,16 +201,17 @@ impl SimWorld {
         from_pose(self.physics.bodies[self.objects[i].body].position())
     }
 
-    /// The linear speed of object `i`, m/s.
-    pub fn object_speed(&self, i: usize) -> f64 {
-        from_vector(self.physics.bodies[self.objects[i].body].linvel()).norm()
-    }
-
     /// The largest linear speed of any object, m/s (NaN if a body is not finite).
     pub fn max_object_speed(&self) -> f64 {
-        self.objects
-            .iter()
-            .map(|o| from_vector(self.physics.bodies[o.body].linvel()).norm())
+        self.max_speed_on(None)
+    }
+
+    /// The largest linear speed of the objects still on `table` (all of them with `None`), m/s
+    /// (NaN if a body is not finite): an object that fell off keeps falling, and is left out.
+    pub fn max_speed_on(&self, table: Option<&crate::scene::Table>) -> f64 {
+        (0..self.objects.len())
+            .filter(|&i| table.is_none_or(|t| !t.is_off(&self.object_pose(i).translation.vector)))
+            .map(|i| from_vector(self.physics.bodies[self.objects[i].body].linvel()).norm())
             .fold(
                 0.0,
                 |a: f64, b| if b.is_nan() { f64::NAN } else { a.max(b) },

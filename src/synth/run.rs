@@ -86,6 +86,7 @@ pub struct SynthObjects {
 }
 
 /// Where a synth run's scenes come from.
+#[derive(Clone, Copy)]
 pub enum SceneSource<'a> {
     /// A scene library, each scene randomised ([`image_scene`]); trials about each scene's first
     /// object.
@@ -482,15 +483,7 @@ pub fn run_synth_from(
                 grippers,
             }
         }
-        SceneSource::Objects {
-            library,
-            gripper,
-            settings,
-        } => SceneSource::Objects {
-            library,
-            gripper,
-            settings,
-        },
+        objects => *objects,
     };
     let source = &source;
     let hash = match source {

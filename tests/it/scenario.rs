@@ -416,7 +416,10 @@ fn the_command_line_report_adds_up_from_the_results_file() {
     let refused = simgrasp(&base);
     let stderr = String::from_utf8_lossy(&refused.stderr);
     assert_eq!(refused.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("holds 4 objects"), "{stderr}");
+    assert!(
+        stderr.contains("holds 4 objects, fewer than the 5"),
+        "{stderr}"
+    );
 }
 
 #[test]
