@@ -133,7 +133,7 @@ impl ClosedLoopResult {
         let drawn = crate::overlay::overlay(&self.rgbd.rgb, &[], &[], &self.rectangles, top_k);
         crate::fsutil::write_png(&dir.join("overlay.png"), &drawn)?;
         for a in &self.attempts {
-            if let Some(picture) = crate::plot::height_plot(&a.samples, &scene.scene.trial) {
+            if let Some(picture) = crate::sim::height_chart(&a.samples, &scene.scene.trial)? {
                 crate::fsutil::write_png(&dir.join(format!("height_{}.png", a.rank)), &picture)?;
             }
         }

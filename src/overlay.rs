@@ -5,6 +5,7 @@
 //! yellow, further top-K predictions orange. The two plate edges of each rectangle (p1p2 and p3p0,
 //! where the gripper's plates sit) are drawn thicker than its closing edges (p0p1, p2p3).
 
+use crate::draw::line as draw_line;
 use crate::grasp::Grasp5;
 use image::{Rgb, RgbImage, imageops};
 
@@ -16,37 +17,6 @@ pub const NEGATIVE: Rgb<u8> = Rgb([230, 40, 40]);
 pub const TOP_PREDICTION: Rgb<u8> = Rgb([255, 230, 0]);
 /// Further predictions within the top K.
 pub const OTHER_PREDICTION: Rgb<u8> = Rgb([255, 140, 0]);
-
-fn stamp(image: &mut RgbImage, x: f64, y: f64, radius: i64, colour: Rgb<u8>) {
-    let (cx, cy) = (x.round() as i64, y.round() as i64);
-    for py in cy - radius..=cy + radius {
-        for px in cx - radius..=cx + radius {
-            if px >= 0 && py >= 0 && (px as u32) < image.width() && (py as u32) < image.height() {
-                image.put_pixel(px as u32, py as u32, colour);
-            }
-        }
-    }
-}
-
-/// Draws a line of half-width `radius` pixels (0: one pixel wide), clipped to the image.
-pub fn draw_line(image: &mut RgbImage, a: (f64, f64), b: (f64, f64), radius: i64, colour: Rgb<u8>) {
-    if !(a.0.is_finite() && a.1.is_finite() && b.0.is_finite() && b.1.is_finite()) {
-        return;
-    }
-    let length = (b.0 - a.0).hypot(b.1 - a.1);
-    // Bounded: a line far longer than the image is not worth drawing pixel by pixel.
-    let steps = ((length * 2.0).ceil() as usize).clamp(1, 20_000);
-    for i in 0..=steps {
-        let t = i as f64 / steps as f64;
-        stamp(
-            image,
-            a.0 + t * (b.0 - a.0),
-            a.1 + t * (b.1 - a.1),
-            radius,
-            colour,
-        );
-    }
-}
 
 /// Draws one rectangle: plates thick, closing edges thin.
 pub fn draw_rectangle(image: &mut RgbImage, rect: &Grasp5, colour: Rgb<u8>, plate_radius: i64) {

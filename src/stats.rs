@@ -24,6 +24,16 @@ pub fn wilson_95(k: usize, n: usize) -> [f64; 2] {
     [(centre - half).max(0.0), (centre + half).min(1.0)]
 }
 
+/// k of n as a proportion with its 95% Wilson interval (0 of 0: value 0, interval [0, 1]).
+pub fn proportion(k: usize, n: usize) -> crate::draw::Proportion {
+    let [low, high] = wilson_95(k, n);
+    crate::draw::Proportion {
+        value: if n == 0 { 0.0 } else { k as f64 / n as f64 },
+        low,
+        high,
+    }
+}
+
 /// The standard normal upper tail, 1 - Phi(z) (Abramowitz and Stegun 26.2.17, error < 7.5e-8).
 pub fn normal_upper_tail(z: f64) -> f64 {
     if z < 0.0 {

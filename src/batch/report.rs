@@ -5,6 +5,7 @@
 //! gate: [`super::gate`]).
 
 use super::run::TrialRecord;
+use crate::draw::Proportion;
 use crate::error::{Error, Result};
 use crate::outcome::OutcomeKind;
 use crate::stats::wilson_95;
@@ -181,7 +182,7 @@ impl BatchReport {
 pub fn success_chart(
     records: &[TrialRecord],
     ceilings: Option<&BTreeMap<String, f64>>,
-) -> image::RgbImage {
+) -> crate::error::Result<image::RgbImage> {
     let mut predictors: Vec<String> = records.iter().map(|r| r.predictor.clone()).collect();
     predictors.sort();
     predictors.dedup();
@@ -199,18 +200,27 @@ pub fn success_chart(
         e.0 += 1;
         e.1 += usize::from(r.success);
     }
-    let groups: Vec<(String, Vec<Option<f64>>)> = counts
+    let groups: Vec<(String, Vec<Option<Proportion>>)> = counts
         .into_iter()
         .map(|(scene, by)| {
-            let mut values: Vec<Option<f64>> = predictors
+            let mut values: Vec<Option<Proportion>> = predictors
                 .iter()
-                .map(|p| by.get(p).map(|&(n, k)| k as f64 / n as f64))
+                .map(|p| by.get(p).map(|&(n, k)| crate::stats::proportion(k, n)))
                 .collect();
             if let Some(c) = ceilings {
-                values.push(c.get(&scene).copied());
+                values.push(c.get(&scene).map(|&v| Proportion {
+                    value: v,
+                    low: v,
+                    high: v,
+                }));
             }
             (scene, values)
         })
         .collect();
-    crate::charts::bar_chart("LIFT SUCCESS BY SCENE", &series, &groups)
+    crate::draw::bar_chart(&crate::draw::BarChart {
+        title: "Lift success by scene".into(),
+        value_label: "lift success (%), whiskers: 95% Wilson interval".into(),
+        series,
+        groups,
+    })
 }

@@ -206,7 +206,7 @@ fn report(records: &[TrialRecord], args: &ReportArgs, inputs: &ReportInputs) -> 
         write_atomic(path, markdown.as_bytes())?;
     }
     if let Some(path) = &args.plot {
-        write_png(path, &simgrasp::batch::success_chart(records, ceilings))?;
+        write_png(path, &simgrasp::batch::success_chart(records, ceilings)?)?;
     }
     let failures = gate.as_ref().map_or_else(Vec::new, |g| g.failures());
     for f in &failures {

@@ -138,10 +138,7 @@ pub fn run(args: CornellEvalArgs) -> Result<bool> {
     print!("{}", report.table());
     let mut value = serde_json::to_value(&report).context("serialising the report")?;
     if let Some(dir) = &args.out {
-        write_png(
-            &dir.join("folds.png"),
-            &simgrasp::charts::fold_chart(&report),
-        )?;
+        write_png(&dir.join("folds.png"), &report.fold_chart()?)?;
     }
     if let Some(scenes) = &args.physics {
         let (library, grippers) = load_library(scenes)?;
@@ -154,8 +151,7 @@ pub fn run(args: CornellEvalArgs) -> Result<bool> {
         )?;
         print!("{}", physics.text());
         if let Some(dir) = &args.out {
-            let (agreement, by_scene) =
-                simgrasp::charts::physics_charts(&physics, &report.predictor);
+            let (agreement, by_scene) = physics.charts(&report.predictor)?;
             write_png(&dir.join("agreement.png"), &agreement)?;
             write_png(&dir.join("lift_by_scene.png"), &by_scene)?;
         }

@@ -212,3 +212,41 @@ pub fn physical_scores(
         images,
     })
 }
+
+impl Agreement {
+    /// The 2 x 2 table as a picture (`agreement.png`).
+    pub fn chart(&self) -> crate::error::Result<image::RgbImage> {
+        crate::draw::agreement_table(
+            "Rectangle metric vs physical lift",
+            ["metric hit", "metric miss"],
+            ["lifted", "not lifted"],
+            [
+                [self.hit_lifted, self.hit_not_lifted],
+                [self.miss_lifted, self.miss_not_lifted],
+            ],
+        )
+    }
+}
+
+impl PhysicsReport {
+    /// `agreement.png` (the 2 x 2 table of the two scores) and `lift_by_scene.png` (one bar per
+    /// scene with its Wilson interval, labelled with `predictor`).
+    pub fn charts(
+        &self,
+        predictor: &str,
+    ) -> crate::error::Result<(image::RgbImage, image::RgbImage)> {
+        let agreement = self.agreement.chart()?;
+        let groups = self
+            .by_scene
+            .iter()
+            .map(|(s, n, k)| (s.clone(), vec![Some(crate::stats::proportion(*k, *n))]))
+            .collect();
+        let by_scene = crate::draw::bar_chart(&crate::draw::BarChart {
+            title: "Lift success by scene".into(),
+            value_label: "lift success (%), whiskers: 95% Wilson interval".into(),
+            series: vec![predictor.to_string()],
+            groups,
+        })?;
+        Ok((agreement, by_scene))
+    }
+}

@@ -184,6 +184,25 @@ impl Report {
     }
 }
 
+impl Report {
+    /// `folds.png`: the accuracy of each fold as a box plot, labelled with the predictor.
+    pub fn fold_chart(&self) -> crate::error::Result<image::RgbImage> {
+        let folds: Vec<f64> = self.folds.iter().filter_map(|f| f.accuracy).collect();
+        crate::draw::box_plot(
+            &format!(
+                "Accuracy per fold ({} folds, {}-wise)",
+                self.fold_count,
+                match self.split {
+                    crate::cornell::SplitKind::Image => "image",
+                    crate::cornell::SplitKind::Object => "object",
+                }
+            ),
+            "rectangle-metric accuracy (%)",
+            &[(self.predictor.chars().take(24).collect(), folds)],
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

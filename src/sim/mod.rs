@@ -4,6 +4,7 @@
 pub mod convert;
 mod decomposition_cache;
 mod gripper;
+mod height_chart;
 mod report;
 mod shapes;
 mod snapshot;
@@ -11,6 +12,7 @@ mod trial;
 mod world;
 
 pub use gripper::{GripperBodies, MOTOR_GAIN, PAD_FRICTION};
+pub use height_chart::height_chart;
 pub use report::{GraspTrialReport, Recorder};
 pub use shapes::{
     ObjectShape, PATCH_CELL_M, SHELL_DEPTH_M, cached_decomposition, decompose, decomposed_mesh,

@@ -121,3 +121,38 @@ fn modules_import_each_other_without_a_circle() {
     circle.insert("b".to_string(), BTreeSet::from(["a".to_string()]));
     assert!(cycle(&circle).is_some());
 }
+
+#[test]
+fn all_drawing_lives_in_draw_which_imports_only_the_error_type() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    for entry in std::fs::read_dir(src.join("draw")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "rs") {
+            let code = code_of(&std::fs::read_to_string(&path).unwrap());
+            let deps = identifiers_after(&code, "crate::");
+            assert!(
+                deps.iter().all(|d| d == "error"),
+                "{} imports {deps:?}",
+                path.display()
+            );
+        }
+    }
+    // Nobody else links the plotting library, and the hand-written raster font is gone.
+    for module in ["glyphs.rs", "charts.rs", "plot.rs"] {
+        assert!(!src.join(module).exists(), "{module} is back");
+    }
+    let mut stack = vec![src.clone()];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                if !path.ends_with("draw") {
+                    stack.push(path);
+                }
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                let text = std::fs::read_to_string(&path).unwrap();
+                assert!(!text.contains("plotters::"), "{} uses plotters", path.display());
+            }
+        }
+    }
+}

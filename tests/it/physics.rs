@@ -575,7 +575,8 @@ fn a_recording_holds_one_sample_per_sixtieth_of_a_second() {
     assert_eq!(json["reference"], "top_down_centre");
     assert_eq!(json["outcome"], "success");
     assert_eq!(json["steps"], result.steps);
-    // The height plot of the recording's samples is a 640 x 360 picture.
+    // The height chart of the recording's samples is a 720 x 400 picture whose rise line ends
+    // higher than it starts (the object was lifted).
     let samples: Vec<simgrasp::sim::TrialSample> = {
         let mut v = Vec::new();
         let mut sink = |s| v.push(s);
@@ -584,7 +585,24 @@ fn a_recording_holds_one_sample_per_sixtieth_of_a_second() {
             .unwrap();
         v
     };
-    let plot = simgrasp::plot::height_plot(&samples, &scene.scene.trial).unwrap();
-    assert_eq!(plot.dimensions(), (640, 360));
-    assert!(simgrasp::plot::height_plot(&[], &scene.scene.trial).is_none());
+    let plot = simgrasp::sim::height_chart(&samples, &scene.scene.trial)
+        .unwrap()
+        .unwrap();
+    assert_eq!(plot.dimensions(), (720, 400));
+    let line = simgrasp::draw::SERIES[0];
+    let rows_at = |x: u32| -> Vec<u32> {
+        (0..plot.height())
+            .filter(|&y| plot.get_pixel(x, y).0 == line)
+            .collect()
+    };
+    // Columns just inside the plot's left and right ends (the legend sits top left, so the
+    // left column is taken below it).
+    let (left, right) = (rows_at(120), rows_at(690));
+    assert!(!left.is_empty() && !right.is_empty());
+    assert!(right[0] + 50 < *left.last().unwrap(), "{left:?} {right:?}");
+    assert!(
+        simgrasp::sim::height_chart(&[], &scene.scene.trial)
+            .unwrap()
+            .is_none()
+    );
 }

@@ -414,7 +414,7 @@ fn the_command_line_makes_a_set_and_scores_it_both_ways() {
         miss_lifted: count("miss_lifted"),
         miss_not_lifted: count("miss_not_lifted"),
     };
-    let expected = simgrasp::charts::agreement_chart("METRIC VS PHYSICS", &counts);
+    let expected = counts.chart().unwrap();
     let written = image::open(out.join("agreement.png")).unwrap().to_rgb8();
     assert!(
         written == expected,
