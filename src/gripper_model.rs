@@ -66,6 +66,9 @@ pub struct LinkModel {
     pub inertia_diag: Vector3<f64>,
     /// Collision shapes with their poses in the link frame.
     pub shapes: Vec<(Isometry3<f64>, CollisionShape)>,
+    /// The colour of its first visual's material (inline `<color rgba>`, or the robot-level
+    /// `<material>` of that name), RGB in [0, 1]; `None` when the URDF gives none.
+    pub colour_rgb: Option<[f32; 3]>,
 }
 
 /// A finger on a prismatic joint.
@@ -174,7 +177,36 @@ fn shape_of(path: &Path, link: &str, geometry: &urdf_rs::Geometry) -> Result<Col
     })
 }
 
-fn link_model(path: &Path, link: &urdf_rs::Link) -> Result<LinkModel> {
+/// The robot-level materials' colours by name.
+fn material_colours(robot: &urdf_rs::Robot) -> HashMap<&str, [f32; 3]> {
+    robot
+        .materials
+        .iter()
+        .filter_map(|m| Some((m.name.as_str(), rgb_of(m.color.as_ref()?))))
+        .collect()
+}
+
+fn rgb_of(c: &urdf_rs::Color) -> [f32; 3] {
+    let [r, g, b, _] = c.rgba.0;
+    [r, g, b].map(|v| v.clamp(0.0, 1.0) as f32)
+}
+
+/// The colour of the link's first visual with a material that has one.
+fn link_colour(link: &urdf_rs::Link, materials: &HashMap<&str, [f32; 3]>) -> Option<[f32; 3]> {
+    link.visual.iter().find_map(|v| {
+        let m = v.material.as_ref()?;
+        m.color
+            .as_ref()
+            .map(rgb_of)
+            .or_else(|| materials.get(m.name.as_str()).copied())
+    })
+}
+
+fn link_model(
+    path: &Path,
+    link: &urdf_rs::Link,
+    materials: &HashMap<&str, [f32; 3]>,
+) -> Result<LinkModel> {
     let shapes = link
         .collision
         .iter()
@@ -198,6 +230,7 @@ fn link_model(path: &Path, link: &urdf_rs::Link) -> Result<LinkModel> {
         centre_of_mass: Point3::from(pose(&i.origin).translation.vector),
         inertia_diag,
         shapes,
+        colour_rgb: link_colour(link, materials),
     })
 }
 
@@ -435,11 +468,12 @@ fn link_models(
             )
         })
     };
+    let materials = material_colours(robot);
     let palm_name = &prismatic[0].parent.link;
-    let mut palm = link_model(path, find(palm_name)?)?;
+    let mut palm = link_model(path, find(palm_name)?, &materials)?;
     let mut fingers = [
-        link_model(path, find(&prismatic[0].child.link)?)?,
-        link_model(path, find(&prismatic[1].child.link)?)?,
+        link_model(path, find(&prismatic[0].child.link)?, &materials)?,
+        link_model(path, find(&prismatic[1].child.link)?, &materials)?,
     ];
     let mut palm_from_tool_link = None;
     for joint in robot
@@ -447,7 +481,7 @@ fn link_models(
         .iter()
         .filter(|j| matches!(j.joint_type, urdf_rs::JointType::Fixed))
     {
-        let child = link_model(path, find(&joint.child.link)?)?;
+        let child = link_model(path, find(&joint.child.link)?, &materials)?;
         let parent_from_child = pose(&joint.origin);
         if joint.parent.link == *palm_name {
             if TOOL_LINK_NAMES.contains(&child.name.as_str()) {

@@ -327,8 +327,20 @@ impl Renderer {
         }
     }
 
-    /// Renders `snapshot` from `camera`.
+    /// Renders `snapshot` from `camera` (black where nothing was hit).
     pub fn render(&self, snapshot: &Snapshot, camera: &Camera, clip: ClipRange) -> Result<Rgbd> {
+        self.render_on(snapshot, camera, clip, [0.0; 3])
+    }
+
+    /// [`Renderer::render`] with `background` (RGB in [0, 1]) where nothing was hit; depth is
+    /// NaN there either way.
+    pub fn render_on(
+        &self,
+        snapshot: &Snapshot,
+        camera: &Camera,
+        clip: ClipRange,
+        background: [f32; 3],
+    ) -> Result<Rgbd> {
         let size = (camera.intrinsics.width, camera.intrinsics.height);
         self.check_request(size, clip)?;
         let vertices = flatten(snapshot);
@@ -348,6 +360,7 @@ impl Renderer {
             &bind_group,
             &vertex_buffer,
             vertices.len(),
+            background,
         );
         let bytes_per_row = padded_row(size.0 * 4);
         encode_readback(&mut encoder, targets, bytes_per_row);
@@ -436,7 +449,9 @@ impl Renderer {
         &pool[index]
     }
 
-    /// Clears the targets (black colour, zero Z bits, far depth) and draws the triangles.
+    /// Clears the targets (the background colour, zero Z bits, far depth) and draws the
+    /// triangles.
+    #[allow(clippy::too_many_arguments)]
     fn encode_pass(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -444,6 +459,7 @@ impl Renderer {
         bind_group: &wgpu::BindGroup,
         vertex_buffer: &wgpu::Buffer,
         vertex_count: usize,
+        background: [f32; 3],
     ) {
         let colour_view = targets.colour.create_view(&Default::default());
         let z_view = targets.z_camera.create_view(&Default::default());
@@ -462,7 +478,15 @@ impl Renderer {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("scene"),
             color_attachments: &[
-                cleared(&colour_view, wgpu::Color::BLACK),
+                cleared(
+                    &colour_view,
+                    wgpu::Color {
+                        r: f64::from(background[0]),
+                        g: f64::from(background[1]),
+                        b: f64::from(background[2]),
+                        a: 1.0,
+                    },
+                ),
                 cleared(&z_view, wgpu::Color::TRANSPARENT),
             ],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {

@@ -5,6 +5,7 @@ pub mod convert;
 mod decomposition_cache;
 mod gripper;
 mod height_chart;
+mod meshes;
 mod report;
 mod shapes;
 mod snapshot;
@@ -13,6 +14,7 @@ mod world;
 
 pub use gripper::{GripperBodies, MOTOR_GAIN, PAD_FRICTION};
 pub use height_chart::height_chart;
+pub use meshes::{BodyMeshes, Shown, TrialMeshes, sample_pose};
 pub use report::{GraspTrialReport, Recorder};
 pub use shapes::{
     ObjectShape, PATCH_CELL_M, SHELL_DEPTH_M, cached_decomposition, decompose, decomposed_mesh,

@@ -18,6 +18,7 @@
 //!   `slip_threshold_m` (so it did not rise enough);
 //! - `Dropped`: anything else: the fingers closed on the object and lost it.
 
+use super::convert::from_pose;
 use super::gripper::GripperBodies;
 use super::world::SimWorld;
 use crate::error::Result;
@@ -137,9 +138,14 @@ pub struct TrialSample {
     pub tool: Pose7,
     /// Every object's pose.
     pub objects: Vec<ObjectSample>,
+    /// The gripper's link bodies (the palm, then the two fingers, by URDF link name), world.
+    pub gripper_links: Vec<ObjectSample>,
+    /// The grip force now (the mean squeeze of the two fingers, as
+    /// [`TrialResult::peak_grip_force_n`]), N.
+    pub grip_force_n: f64,
 }
 
-/// One object's pose in a recorded instant.
+/// One body's pose in a recorded instant (an object, or a gripper link).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ObjectSample {
     /// The scene's name for it.
@@ -274,9 +280,7 @@ impl Run<'_, '_> {
     fn step(&mut self, phase: Phase) -> bool {
         self.world.step();
         self.steps += 1;
-        if self.steps.is_multiple_of(self.record_every)
-            && let Some(record) = self.record.as_mut()
-        {
+        if self.steps.is_multiple_of(self.record_every) && self.record.is_some() {
             let world_from_tool = self.bodies.palm_pose(&self.world) * self.model.palm_from_tool;
             let q = self.bodies.joint_positions(&self.world);
             let objects = (0..self.world.objects.len())
@@ -290,7 +294,31 @@ impl Run<'_, '_> {
                     }
                 })
                 .collect();
-            record(TrialSample {
+            let links = [
+                self.bodies.palm,
+                self.bodies.fingers[0],
+                self.bodies.fingers[1],
+            ];
+            let names = [
+                &self.model.palm.name,
+                &self.model.fingers[0].link.name,
+                &self.model.fingers[1].link.name,
+            ];
+            let gripper_links = links
+                .iter()
+                .zip(names)
+                .map(|(&body, name)| {
+                    let p = from_pose(self.world.physics.bodies[body].position());
+                    let q = p.rotation.quaternion();
+                    ObjectSample {
+                        name: name.clone(),
+                        position_m: p.translation.vector.into(),
+                        orientation_xyzw: [q.i, q.j, q.k, q.w],
+                    }
+                })
+                .collect();
+            let grip_force_n = self.grip().0;
+            let sample = TrialSample {
                 t_s: self.world.time_s,
                 phase,
                 tool: Pose7::new(
@@ -299,7 +327,12 @@ impl Run<'_, '_> {
                     self.model.opening_at(q),
                 ),
                 objects,
-            });
+                gripper_links,
+                grip_force_n,
+            };
+            if let Some(record) = self.record.as_mut() {
+                record(sample);
+            }
         }
         let palm = self.bodies.palm_pose(&self.world);
         // In clutter an object may be pushed off the table: it falls out of the trial.
