@@ -54,6 +54,21 @@ pub struct Attempt {
 }
 
 impl Attempt {
+    /// The replay of the attempt's trial (`None` when no trial ran); the trial is about the
+    /// scene's first object.
+    pub fn replay(
+        &self,
+        meshes: &crate::sim::TrialMeshes,
+        scene: &LoadedScene,
+    ) -> Result<Option<crate::replay::Replay>> {
+        match (&self.projection, &self.trial) {
+            (Some(p), Some(_)) if !self.samples.is_empty() => Ok(Some(
+                crate::replay::render_replay(meshes, scene, &self.samples, &p.pose, 0)?,
+            )),
+            _ => Ok(None),
+        }
+    }
+
     /// What the attempt came to: the trial's outcome, or what its rejection counts as.
     pub fn outcome(&self) -> OutcomeKind {
         match (&self.trial, &self.rejection) {
@@ -121,11 +136,12 @@ impl ClosedLoopResult {
 impl ClosedLoopResult {
     /// Writes `trial --out DIR`'s files: the RGB-D input (`rgb.png`, `depth.tiff`, `depth.png`,
     /// `camera.json`), `overlay.png` (the first `top_k` rectangles drawn on the input),
-    /// `height_K.png` per attempt that ran, and `trial.json` (`report`).
+    /// `height_K.png` and `replay_K.gif` per attempt K that ran, and `trial.json` (`report`).
     pub fn write_files(
         &self,
         dir: &std::path::Path,
         scene: &LoadedScene,
+        gripper: &GripperModel,
         report: &ClosedLoopReport,
         top_k: usize,
     ) -> Result<()> {
@@ -135,6 +151,15 @@ impl ClosedLoopResult {
         for a in &self.attempts {
             if let Some(picture) = crate::sim::height_chart(&a.samples, &scene.scene.trial)? {
                 crate::fsutil::write_png(&dir.join(format!("height_{}.png", a.rank)), &picture)?;
+            }
+        }
+        let meshes = crate::sim::TrialMeshes::new(scene, gripper)?;
+        for a in &self.attempts {
+            if let Some(replay) = a.replay(&meshes, scene)? {
+                crate::fsutil::write_atomic(
+                    &dir.join(format!("replay_{}.gif", a.rank)),
+                    &replay.gif()?,
+                )?;
             }
         }
         crate::fsutil::write_json(&dir.join("trial.json"), report)

@@ -53,6 +53,7 @@ pub mod outcome;
 pub mod overlay;
 pub mod predictor;
 pub mod render;
+pub mod replay;
 pub mod rgbd;
 pub mod rng;
 pub mod scenario;

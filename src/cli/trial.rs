@@ -50,8 +50,8 @@ pub struct TrialArgs {
     /// Without a given grasp: the scene's view the predictor looks from.
     #[arg(long, value_enum, default_value = "top")]
     pub view: ViewArg,
-    /// Without a given grasp: write the RGB-D input, the predicted rectangles drawn on it, a plot of
-    /// the object's height over each trial and the JSON here.
+    /// Without a given grasp: write the RGB-D input, the predicted rectangles drawn on it, a chart of
+    /// the object's height over each trial, each trial's replay (`replay_K.gif`) and the JSON here.
     #[arg(long, value_name = "DIR", conflicts_with = "which")]
     pub out: Option<PathBuf>,
     /// Write the outcome and figures as JSON (inputs and results only: two runs write the same bytes).
@@ -61,6 +61,17 @@ pub struct TrialArgs {
     /// pose and opening, object poses).
     #[arg(long, value_name = "FILE", requires = "which")]
     pub record: Option<PathBuf>,
+    /// Write the trial's replay here as an animated GIF: the scene's camera and a side view, every
+    /// 1/30 s of simulated time, the gripper drawn (without a given grasp: the first attempt that
+    /// ran a trial).
+    #[arg(long, value_name = "FILE")]
+    pub video: Option<PathBuf>,
+    /// Record the trial for the Rerun viewer (meshes and poses over time, the camera with its RGB-D
+    /// image and the rectangle, the grasp pose, grip force, object height and finger opening; see
+    /// docs/replays.md). Needs the `rerun` cargo feature.
+    #[cfg(feature = "rerun")]
+    #[arg(long, value_name = "FILE.rrd")]
+    pub rerun: Option<PathBuf>,
     /// Vary the scene first as a batch does (see `batch --help`); none when not given.
     #[arg(long, value_enum)]
     pub perturb: Option<PerturbArg>,
@@ -91,20 +102,34 @@ pub fn run(args: TrialArgs) -> Result<()> {
         let r = scene.reference(args.reference.as_deref().unwrap_or_default())?;
         (r.pose.pose7(), Some(r))
     };
-    for path in [&args.json, &args.record].into_iter().flatten() {
+    for path in [&args.json, &args.record, &args.video]
+        .into_iter()
+        .flatten()
+        .chain(rerun_path(&args))
+    {
         simgrasp::fsutil::check_writable(path)?;
     }
     let trial = Trial::new(&scene, &gripper);
-    let result = match &args.record {
-        Some(path) => {
-            let mut recorder = Recorder::create(path)?;
-            let mut sink = |sample| recorder.push(sample);
-            let result = trial.run(&grasp, Some(&mut sink))?;
-            recorder.finish()?;
-            result
+    let mut recorder = args.record.as_deref().map(Recorder::create).transpose()?;
+    let mut samples = Vec::new();
+    let keep = args.video.is_some() || rerun_path(&args).is_some();
+    let record = keep || recorder.is_some();
+    let mut sink = |sample: simgrasp::sim::TrialSample| {
+        if keep {
+            samples.push(sample.clone());
         }
-        None => trial.run(&grasp, None)?,
+        if let Some(r) = recorder.as_mut() {
+            r.push(sample);
+        }
     };
+    let result = if record {
+        trial.run(&grasp, Some(&mut sink))?
+    } else {
+        trial.run(&grasp, None)?
+    };
+    if let Some(r) = recorder {
+        r.finish()?;
+    }
     println!(
         "scene: {} ({}), gripper: {}",
         scene.scene.name,
@@ -116,6 +141,62 @@ pub fn run(args: TrialArgs) -> Result<()> {
     if let Some(path) = &args.json {
         write_json(path, &report)?;
     }
+    write_recordings(&args, &scene, &gripper, &grasp, &samples, None)?;
+    Ok(())
+}
+
+/// `--rerun`'s file, when the feature is built and the flag given.
+fn rerun_path(args: &TrialArgs) -> Option<&PathBuf> {
+    #[cfg(feature = "rerun")]
+    return args.rerun.as_ref();
+    #[cfg(not(feature = "rerun"))]
+    {
+        let _ = args;
+        None
+    }
+}
+
+/// Writes `--video` and `--rerun` of one trial of `grasp` recorded as `samples`; `input` is what
+/// the predictor saw and the rectangle it tried, in the closed loop.
+fn write_recordings(
+    args: &TrialArgs,
+    scene: &LoadedScene,
+    gripper: &GripperModel,
+    grasp: &simgrasp::Pose7,
+    samples: &[simgrasp::sim::TrialSample],
+    input: Option<(&simgrasp::rgbd::Rgbd, &simgrasp::grasp::Grasp5)>,
+) -> Result<()> {
+    if args.video.is_none() && rerun_path(args).is_none() {
+        return Ok(());
+    }
+    let meshes = simgrasp::sim::TrialMeshes::new(scene, gripper)?;
+    if let Some(path) = &args.video {
+        let replay = simgrasp::replay::render_replay(&meshes, scene, samples, grasp, 0)?;
+        simgrasp::fsutil::write_atomic(path, &replay.gif()?)?;
+        println!(
+            "replay ({} frames) written to {}",
+            replay.frames.len(),
+            path.display()
+        );
+    }
+    #[cfg(feature = "rerun")]
+    if let Some(path) = &args.rerun {
+        simgrasp::replay::record_rerun(
+            path,
+            &simgrasp::replay::RerunTrial {
+                name: &scene.scene.name,
+                meshes: &meshes,
+                scene,
+                input,
+                grasp,
+                samples,
+                focus: 0,
+            },
+        )?;
+        println!("Rerun recording written to {}", path.display());
+    }
+    #[cfg(not(feature = "rerun"))]
+    let _ = input;
     Ok(())
 }
 
@@ -126,7 +207,12 @@ fn closed_loop(args: &TrialArgs, scene: &LoadedScene, gripper: &GripperModel) ->
     let model = None;
     let predictor = choose_predictor(model, args.predictor)?;
     let config = loop_config(args.top_k as usize, args.approach);
-    for path in args.json.iter() {
+    for path in args
+        .json
+        .iter()
+        .chain(args.video.iter())
+        .chain(rerun_path(args))
+    {
         simgrasp::fsutil::check_writable(path)?;
     }
     let result =
@@ -144,11 +230,29 @@ fn closed_loop(args: &TrialArgs, scene: &LoadedScene, gripper: &GripperModel) ->
         write_json(path, &report)?;
     }
     if let Some(dir) = &args.out {
-        result.write_files(dir, scene, &report, config.top_k)?;
+        result.write_files(dir, scene, gripper, &report, config.top_k)?;
         println!(
-            "RGB-D input, overlay.png, height_K.png and trial.json written to {}",
+            "RGB-D input, overlay.png, height_K.png, replay_K.gif and trial.json written to {}",
             dir.display()
         );
+    }
+    let ran = result
+        .attempts
+        .iter()
+        .find(|a| a.trial.is_some() && a.projection.is_some());
+    match ran {
+        Some(a) => write_recordings(
+            args,
+            scene,
+            gripper,
+            &a.projection.as_ref().expect("checked above").pose,
+            &a.samples,
+            Some((&result.rgbd, &a.rectangle)),
+        )?,
+        None if args.video.is_some() || rerun_path(args).is_some() => {
+            eprintln!("no trial ran (every rectangle was refused): no replay or recording written");
+        }
+        None => {}
     }
     Ok(())
 }

@@ -21,6 +21,7 @@ mod own_objects;
 mod physics;
 mod projection;
 mod render;
+mod replay;
 mod results_files;
 mod scale_out;
 mod scenario;
