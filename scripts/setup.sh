@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Installs everything simgrasp needs on a fresh Debian 12 machine, idempotently.
 #
-#   - Debian packages: a C++ compiler for the libtorch wrapper, and Mesa's Vulkan drivers (lavapipe)
-#     so that the renderer works headless on machines without a GPU;
+#   - Debian packages: a C++ compiler for the libtorch wrapper, Mesa's Vulkan drivers (lavapipe)
+#     so that the renderer works headless on machines without a GPU, and Chromium, in which a test
+#     loads the batch report page headless (and `docs/` screenshots are taken);
 #   - libtorch 2.11.0, taken from the PyPI wheel `torch==2.11.0` (tch 0.24 needs exactly 2.11.0), into
 #     .deps/torch-2.11.0 inside the project, and the stable link `.libtorch` that .cargo/config.toml
 #     points LIBTORCH at.
@@ -27,7 +28,7 @@ stamp="$deps_dir/.installed"
 say() { echo "setup: $*" >&2; }
 
 # --- Debian packages -------------------------------------------------------------------------------
-apt_packages=(g++ python3 python3-pip ca-certificates mesa-vulkan-drivers)
+apt_packages=(g++ python3 python3-pip ca-certificates mesa-vulkan-drivers chromium)
 missing=()
 for pkg in "${apt_packages[@]}"; do
   # python3/pip may come from elsewhere (pyenv); only what cannot be found is installed.

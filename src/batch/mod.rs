@@ -2,6 +2,8 @@
 //! results, shards, and reports with confidence intervals and a baseline check.
 
 mod gate;
+mod html;
+mod media;
 mod output;
 mod perturb;
 mod report;
@@ -13,6 +15,8 @@ pub use gate::{
     detectable_drop, gate, mcnemar_p, normal_quantile_upper, paired_flips_needed, power_paired,
     power_unpaired, trials_needed,
 };
+pub use html::html_report;
+pub use media::{TrialMedia, media_stem, rerun_trial, trial_media};
 pub use perturb::{PerturbPolicy, perturb, trial_seed};
 pub use report::{BatchReport, Recorded, Summary, TrialOutcome, success_chart};
 pub use run::{

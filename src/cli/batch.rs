@@ -6,9 +6,10 @@ use super::{
     progress_bar, with_jobs,
 };
 use anyhow::Result;
-use simgrasp::batch::{BatchConfig, BatchReport, TrialRecord, plan, run_batch};
+use rayon::prelude::*;
+use simgrasp::batch::{BatchConfig, BatchReport, TrialMedia, TrialRecord, plan, run_batch};
 use simgrasp::fsutil::{check_writable, write_atomic, write_json, write_png};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;
 
 /// The report flags shared by `batch` and `merge`.
@@ -41,6 +42,11 @@ pub struct ReportArgs {
     /// A `simgrasp ceiling --json` report: show each scene's ceiling beside its success rate.
     #[arg(long, value_name = "FILE")]
     pub ceiling: Option<PathBuf>,
+    /// Write one self-contained HTML page: the summary with intervals and ceilings, success by
+    /// scene and predictor, the outcomes, and every failed trial with its reason, its input image
+    /// with the rectangle and its replay (see docs/replays.md).
+    #[arg(long, value_name = "FILE")]
+    pub html: Option<PathBuf>,
 }
 
 /// The flags of `batch`.
@@ -90,6 +96,18 @@ pub struct BatchArgs {
     /// see docs/scale-out.md).
     #[arg(long, value_name = "I/N|auto", value_parser = super::parse_shard)]
     pub shard: Option<super::ShardArg>,
+    /// Write each failed trial's replay (`SCENE_INDEX.gif`) and input image with the rectangle
+    /// (`SCENE_INDEX_input.png`) here; each trial is run again from its seed to draw them.
+    #[arg(long, value_name = "DIR")]
+    pub videos: Option<PathBuf>,
+    /// With --videos, --html or --rerun: every trial, not only the failed ones.
+    #[arg(long)]
+    pub videos_all: bool,
+    /// Record each failed trial (every trial with --videos-all) for the Rerun viewer here
+    /// (`SCENE_INDEX.rrd`). Needs the `rerun` cargo feature.
+    #[cfg(feature = "rerun")]
+    #[arg(long, value_name = "DIR")]
+    pub rerun: Option<PathBuf>,
     #[command(flatten)]
     pub report: ReportArgs,
 }
@@ -105,6 +123,10 @@ pub struct MergeArgs {
     /// unsharded run writes) instead of merging batch results.
     #[arg(long, value_name = "OUT")]
     pub synth: Option<PathBuf>,
+    /// With --html: folders the shards' `batch --videos DIR` wrote (repeatable); the page
+    /// inlines each failed trial's pictures from them.
+    #[arg(long, value_name = "DIR")]
+    pub videos: Vec<PathBuf>,
     #[command(flatten)]
     pub report: ReportArgs,
 }
@@ -155,6 +177,7 @@ fn report_inputs(args: &ReportArgs) -> Result<ReportInputs> {
         &args.markdown,
         &args.plot,
         &args.write_baseline,
+        &args.html,
     ]
     .into_iter()
     .flatten()
@@ -173,8 +196,14 @@ fn report_inputs(args: &ReportArgs) -> Result<ReportInputs> {
     })
 }
 
-/// Prints and writes the reports; true when the run fails the baseline's gate.
-fn report(records: &[TrialRecord], args: &ReportArgs, inputs: &ReportInputs) -> Result<bool> {
+/// Prints and writes the reports; true when the run fails the baseline's gate. `media` holds the
+/// pictures of trials, by media stem, for --html.
+fn report(
+    records: &[TrialRecord],
+    args: &ReportArgs,
+    inputs: &ReportInputs,
+    media: &HashMap<String, TrialMedia>,
+) -> Result<bool> {
     let mut report = BatchReport::new(records);
     let ceilings = inputs.ceilings.as_ref();
     if let Some(c) = ceilings {
@@ -207,6 +236,21 @@ fn report(records: &[TrialRecord], args: &ReportArgs, inputs: &ReportInputs) -> 
     }
     if let Some(path) = &args.plot {
         write_png(path, &simgrasp::batch::success_chart(records, ceilings)?)?;
+    }
+    if let Some(path) = &args.html {
+        let chart = simgrasp::batch::success_chart(records, ceilings)?;
+        let mut png = Vec::new();
+        chart
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .map_err(|e| anyhow::anyhow!("encoding the chart: {e}"))?;
+        let page =
+            simgrasp::batch::html_report("simgrasp batch report", &report, records, &png, media);
+        write_atomic(path, page.as_bytes())?;
+        println!(
+            "report page written to {} ({:.1} MB)",
+            path.display(),
+            page.len() as f64 / 1e6
+        );
     }
     let failures = gate.as_ref().map_or_else(Vec::new, |g| g.failures());
     for f in &failures {
@@ -298,7 +342,90 @@ pub fn run(args: BatchArgs) -> Result<bool> {
         })
     })?;
     bar.finish_and_clear();
-    report(&records, &args.report, &inputs)
+    let view_scenes: Vec<simgrasp::scene::LoadedScene> = scenes
+        .iter()
+        .map(|s| s.with_view(config.view))
+        .collect::<simgrasp::Result<_>>()?;
+    let media = with_jobs(args.jobs, || {
+        batch_media(&args, &view_scenes, &grippers, predictor, &config, &records)
+    })?;
+    report(&records, &args.report, &inputs, &media)
+}
+
+/// `--videos`, `--rerun` and the pictures `--html` shows: each failed trial (every one with
+/// --videos-all) run again from its seed, recorded and drawn; returned by media stem when the
+/// page needs them.
+fn batch_media(
+    args: &BatchArgs,
+    scenes: &[simgrasp::scene::LoadedScene],
+    grippers: &[simgrasp::gripper_model::GripperModel],
+    predictor: &dyn simgrasp::predictor::Predictor,
+    config: &BatchConfig,
+    records: &[TrialRecord],
+) -> simgrasp::Result<HashMap<String, TrialMedia>> {
+    #[cfg(feature = "rerun")]
+    let rerun_dir = args.rerun.as_deref();
+    #[cfg(not(feature = "rerun"))]
+    let rerun_dir: Option<&std::path::Path> = None;
+    let keep = args.report.html.is_some();
+    if args.videos.is_none() && rerun_dir.is_none() && !keep {
+        return Ok(HashMap::new());
+    }
+    for dir in args.videos.iter().map(PathBuf::as_path).chain(rerun_dir) {
+        simgrasp::fsutil::create_dir_all(dir)?;
+    }
+    let chosen: Vec<&TrialRecord> = records
+        .iter()
+        .filter(|r| args.videos_all || !r.success)
+        .collect();
+    let bar = progress_bar(chosen.len(), "replays");
+    let made = chosen
+        .par_iter()
+        .map(|record| -> simgrasp::Result<Option<(String, TrialMedia)>> {
+            let Some(s) = scenes.iter().position(|s| s.scene.name == record.scene) else {
+                return Ok(None);
+            };
+            let (varied, result) = simgrasp::batch::rerun_trial(
+                &scenes[s],
+                &grippers[s],
+                predictor,
+                record,
+                &config.loop_config,
+            )?;
+            let media = simgrasp::batch::trial_media(&varied, &grippers[s], record, &result)?;
+            if media.reproduced == Some(false) {
+                eprintln!(
+                    "warning: {} #{} did not come to its recorded outcome ({}) when run again for its pictures",
+                    record.scene, record.index, record.outcome
+                );
+            }
+            if let Some(dir) = &args.videos {
+                media.write(dir)?;
+            }
+            #[cfg(feature = "rerun")]
+            if let (Some(dir), Some(a)) = (rerun_dir, result.attempts.first())
+                && let (Some(p), Some(_)) = (&a.projection, &a.trial)
+            {
+                let meshes = simgrasp::sim::TrialMeshes::new(&varied, &grippers[s])?;
+                simgrasp::replay::record_rerun(
+                    &dir.join(format!("{}.rrd", media.stem)),
+                    &simgrasp::replay::RerunTrial {
+                        name: &media.stem,
+                        meshes: &meshes,
+                        scene: &varied,
+                        input: Some((&result.rgbd, &a.rectangle)),
+                        grasp: &p.pose,
+                        samples: &a.samples,
+                        focus: 0,
+                    },
+                )?;
+            }
+            bar.inc(1);
+            Ok(keep.then(|| (media.stem.clone(), media)))
+        })
+        .collect::<simgrasp::Result<Vec<_>>>()?;
+    bar.finish_and_clear();
+    Ok(made.into_iter().flatten().collect())
 }
 
 /// `simgrasp merge`; true when a scene regressed against the baseline.
@@ -313,11 +440,13 @@ pub fn merge(args: MergeArgs) -> Result<bool> {
             r.write_baseline.is_some(),
             r.plot.is_some(),
             r.ceiling.is_some(),
+            r.html.is_some(),
+            !args.videos.is_empty(),
         ];
         if report_flags.into_iter().any(|set| set) {
             return Err(simgrasp::Error::invalid(
                 "synth",
-                "merge --synth joins synth folders; the report flags (--json, --junit, --markdown, --baseline, --write-baseline, --plot, --ceiling) are for batch results",
+                "merge --synth joins synth folders; the report flags (--json, --junit, --markdown, --baseline, --write-baseline, --plot, --ceiling, --html, --videos) are for batch results",
             )
             .into());
         }
@@ -330,10 +459,15 @@ pub fn merge(args: MergeArgs) -> Result<bool> {
         .is_some_and(|p| super::bench::is_bench_results(p))
     {
         let r = &args.report;
-        if r.write_baseline.is_some() || r.plot.is_some() || r.ceiling.is_some() {
+        if r.write_baseline.is_some()
+            || r.plot.is_some()
+            || r.ceiling.is_some()
+            || r.html.is_some()
+            || !args.videos.is_empty()
+        {
             return Err(simgrasp::Error::invalid(
                 "results",
-                "these are `bench` results: --write-baseline, --plot and --ceiling are for batch results (a `bench --json` report is its baseline)",
+                "these are `bench` results: --write-baseline, --plot, --ceiling, --html and --videos are for batch results (a `bench --json` report is its baseline)",
             )
             .into());
         }
@@ -362,7 +496,16 @@ pub fn merge(args: MergeArgs) -> Result<bool> {
         .map(|(_, _, r)| r)
         .filter(|r| seen.insert(r.key()))
         .collect();
-    report(&records, &args.report, &inputs)
+    let mut media = HashMap::new();
+    if args.report.html.is_some() {
+        for r in records.iter().filter(|r| !r.success) {
+            let stem = simgrasp::batch::media_stem(r);
+            if let Some(m) = TrialMedia::find(&args.videos, &stem)? {
+                media.insert(stem, m);
+            }
+        }
+    }
+    report(&records, &args.report, &inputs, &media)
 }
 
 /// `simgrasp ceiling`.
