@@ -105,14 +105,22 @@ pub fn bar_chart(chart: &BarChart) -> Result<RgbImage> {
         .max()
         .unwrap_or(0)
         .max(40);
+    let legend_px = chart
+        .series
+        .iter()
+        .map(|n| super::text_width(n, 13.0))
+        .max()
+        .unwrap_or(0)
+        + 50;
     let height = 110 + (n_groups * (n_series * 18 + 12)) as u32 + 20 * n_series as u32;
-    let width = 560 + label_px;
+    let width = 560 + label_px + legend_px;
     picture(&chart.title, (width, height), |root| {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let top = n_groups as f64;
         let mut c = ChartBuilder::on(root)
             .caption(&chart.title, font(20.0))
             .margin(12)
+            .margin_right(12 + legend_px)
             .x_label_area_size(44)
             .y_label_area_size(label_px + 16)
             .build_cartesian_2d(0f64..105f64, 0f64..top)
@@ -136,7 +144,7 @@ pub fn bar_chart(chart: &BarChart) -> Result<RgbImage> {
                 .map_err(|e| e.to_string())?;
         }
         let band = 0.8 / n_series as f64;
-        for (s, name) in chart.series.iter().enumerate() {
+        for s in 0..chart.series.len() {
             let col = colour(s);
             let bars = chart
                 .groups
@@ -154,9 +162,7 @@ pub fn bar_chart(chart: &BarChart) -> Result<RgbImage> {
                     col.filled(),
                 )
             }))
-            .map_err(|e| e.to_string())?
-            .label(name)
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], col.filled()));
+            .map_err(|e| e.to_string())?;
             c.draw_series(bars.iter().map(|(v, y1, y0)| {
                 ErrorBar::new_horizontal(
                     (y0 + y1) / 2.0,
@@ -180,13 +186,20 @@ pub fn bar_chart(chart: &BarChart) -> Result<RgbImage> {
             }))
             .map_err(|e| e.to_string())?;
         }
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font(font(13.0))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| e.to_string())
+        // The legend right of the plot, clear of the bars (the plotting area clips, so it is drawn
+        // on the whole picture).
+        let (right, plot_top) = c.backend_coord(&(105.0, top));
+        for (i, name) in chart.series.iter().enumerate() {
+            let (x, y) = (right + 16, plot_top + 4 + 20 * i as i32);
+            root.draw(&Rectangle::new(
+                [(x, y), (x + 14, y + 12)],
+                colour(i).filled(),
+            ))
+            .map_err(|e| e.to_string())?;
+            root.draw(&Text::new(name.clone(), (x + 20, y - 1), font(13.0)))
+                .map_err(|e| e.to_string())?;
+        }
+        Ok(())
     })
 }
 

@@ -151,7 +151,11 @@ fn all_drawing_lives_in_draw_which_imports_only_the_error_type() {
                 }
             } else if path.extension().is_some_and(|e| e == "rs") {
                 let text = std::fs::read_to_string(&path).unwrap();
-                assert!(!text.contains("plotters::"), "{} uses plotters", path.display());
+                assert!(
+                    !text.contains("plotters::"),
+                    "{} uses plotters",
+                    path.display()
+                );
             }
         }
     }
