@@ -58,7 +58,7 @@ pub struct TrialArgs {
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
     /// With a given grasp: write one JSON line per 1/60 s of simulated time (time, phase, tool
-    /// pose and opening, object poses).
+    /// pose and opening, object and gripper-link poses, grip force).
     #[arg(long, value_name = "FILE", requires = "which")]
     pub record: Option<PathBuf>,
     /// Write the trial's replay here as an animated GIF: the scene's camera and a side view, every
