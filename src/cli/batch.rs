@@ -51,6 +51,14 @@ pub struct ReportArgs {
 
 /// The flags of `batch`.
 #[derive(clap::Args)]
+#[cfg_attr(
+    feature = "rerun",
+    command(group(clap::ArgGroup::new("videos_or_rerun").args(["videos", "rerun"]).multiple(true)))
+)]
+#[cfg_attr(
+    not(feature = "rerun"),
+    command(group(clap::ArgGroup::new("videos_or_rerun").args(["videos"])))
+)]
 pub struct BatchArgs {
     /// The folder of scene files (*.ron).
     #[arg(long, value_name = "DIR", required_unless_present = "plan_power")]
@@ -100,8 +108,9 @@ pub struct BatchArgs {
     /// (`SCENE_INDEX_input.png`) here; each trial is run again from its seed to draw them.
     #[arg(long, value_name = "DIR")]
     pub videos: Option<PathBuf>,
-    /// With --videos, --html or --rerun: every trial, not only the failed ones.
-    #[arg(long)]
+    /// With --videos or --rerun: every trial, not only the failed ones (the --html page shows the
+    /// failed ones).
+    #[arg(long, requires = "videos_or_rerun")]
     pub videos_all: bool,
     /// Record each failed trial (every trial with --videos-all) for the Rerun viewer here
     /// (`SCENE_INDEX.rrd`). Needs the `rerun` cargo feature.
@@ -196,13 +205,14 @@ fn report_inputs(args: &ReportArgs) -> Result<ReportInputs> {
     })
 }
 
-/// Prints and writes the reports; true when the run fails the baseline's gate. `media` holds the
-/// pictures of trials, by media stem, for --html.
+/// Prints and writes the reports; true when the run fails the baseline's gate. `media` makes the
+/// trials' pictures (by media stem, for --html; writing --videos and --rerun on the way): it runs
+/// after every other report is written, so a failure there loses none of them.
 fn report(
     records: &[TrialRecord],
     args: &ReportArgs,
     inputs: &ReportInputs,
-    media: &HashMap<String, TrialMedia>,
+    media: impl FnOnce() -> Result<HashMap<String, TrialMedia>>,
 ) -> Result<bool> {
     let mut report = BatchReport::new(records);
     let ceilings = inputs.ceilings.as_ref();
@@ -237,6 +247,7 @@ fn report(
     if let Some(path) = &args.plot {
         write_png(path, &simgrasp::batch::success_chart(records, ceilings)?)?;
     }
+    let media = media()?;
     if let Some(path) = &args.html {
         let chart = simgrasp::batch::success_chart(records, ceilings)?;
         let mut png = Vec::new();
@@ -244,7 +255,7 @@ fn report(
             .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
             .map_err(|e| anyhow::anyhow!("encoding the chart: {e}"))?;
         let page =
-            simgrasp::batch::html_report("simgrasp batch report", &report, records, &png, media);
+            simgrasp::batch::html_report("simgrasp batch report", &report, records, &png, &media);
         write_atomic(path, page.as_bytes())?;
         println!(
             "report page written to {} ({:.1} MB)",
@@ -346,10 +357,11 @@ pub fn run(args: BatchArgs) -> Result<bool> {
         .iter()
         .map(|s| s.with_view(config.view))
         .collect::<simgrasp::Result<_>>()?;
-    let media = with_jobs(args.jobs, || {
-        batch_media(&args, &view_scenes, &grippers, predictor, &config, &records)
-    })?;
-    report(&records, &args.report, &inputs, &media)
+    report(&records, &args.report, &inputs, || {
+        with_jobs(args.jobs, || {
+            batch_media(&args, &view_scenes, &grippers, predictor, &config, &records)
+        })
+    })
 }
 
 /// `--videos`, `--rerun` and the pictures `--html` shows: each failed trial (every one with
@@ -496,16 +508,18 @@ pub fn merge(args: MergeArgs) -> Result<bool> {
         .map(|(_, _, r)| r)
         .filter(|r| seen.insert(r.key()))
         .collect();
-    let mut media = HashMap::new();
-    if args.report.html.is_some() {
-        for r in records.iter().filter(|r| !r.success) {
-            let stem = simgrasp::batch::media_stem(r);
-            if let Some(m) = TrialMedia::find(&args.videos, &stem)? {
-                media.insert(stem, m);
+    report(&records, &args.report, &inputs, || {
+        let mut media = HashMap::new();
+        if args.report.html.is_some() {
+            for r in records.iter().filter(|r| !r.success) {
+                let stem = simgrasp::batch::media_stem(r);
+                if let Some(m) = TrialMedia::find(&args.videos, &stem)? {
+                    media.insert(stem, m);
+                }
             }
         }
-    }
-    report(&records, &args.report, &inputs, &media)
+        Ok(media)
+    })
 }
 
 /// `simgrasp ceiling`.
