@@ -58,6 +58,33 @@ where
     })
 }
 
+/// An RGB image as PNG bytes (for pages that inline their pictures).
+pub fn png_bytes(image: &image::RgbImage) -> Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    image
+        .write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| Error::Render {
+            message: format!("encoding a PNG: {e}"),
+        })?;
+    Ok(bytes)
+}
+
+/// `name` safe as a file stem or a path part: every character outside `[A-Za-z0-9_-]` as `_`.
+pub fn safe_name(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
 /// Checks, before long work starts, that a file can later be written at `path`: its folder
 /// exists and `path` is not a folder (so a typo does not lose a finished run's results).
 pub fn check_writable(path: &Path) -> Result<()> {

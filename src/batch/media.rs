@@ -10,6 +10,7 @@ use crate::error::{Error, Result};
 use crate::gripper_model::GripperModel;
 use crate::predictor::Predictor;
 use crate::scene::LoadedScene;
+use crate::sim::TrialMeshes;
 use std::path::{Path, PathBuf};
 
 /// One trial's pictures.
@@ -29,18 +30,11 @@ pub struct TrialMedia {
 /// The file stem of a record's media: its scene (characters outside `[A-Za-z0-9_-]` as `_`) and
 /// its index, three digits.
 pub fn media_stem(record: &TrialRecord) -> String {
-    let scene: String = record
-        .scene
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    format!("{scene}_{:03}", record.index)
+    format!(
+        "{}_{:03}",
+        crate::fsutil::safe_name(&record.scene),
+        record.index
+    )
 }
 
 /// Reruns `record`'s trial (`scene` in the batch's view) and returns it with the perturbed scene
@@ -61,34 +55,26 @@ pub fn rerun_trial(
     Ok((varied, result))
 }
 
-/// The media of `record` from its rerun (see [`rerun_trial`]).
+/// The media of `record` from its rerun (see [`rerun_trial`]) in `varied`, whose bodies `meshes`
+/// holds.
 pub fn trial_media(
     varied: &LoadedScene,
-    gripper: &GripperModel,
+    meshes: &TrialMeshes,
     record: &TrialRecord,
     result: &ClosedLoopResult,
 ) -> Result<TrialMedia> {
     let attempt = result.attempts.first();
     let tried: Vec<_> = attempt.map(|a| a.rectangle).into_iter().collect();
-    let input = crate::overlay::overlay(&result.rgbd.rgb, &[], &[], &tried, 1);
-    let mut input_png = Vec::new();
-    input
-        .write_to(
-            &mut std::io::Cursor::new(&mut input_png),
-            image::ImageFormat::Png,
-        )
-        .map_err(|e| Error::Render {
-            message: format!("encoding the input image: {e}"),
-        })?;
-    let replay_gif = match attempt {
-        Some(a) => {
-            let meshes = crate::sim::TrialMeshes::new(varied, gripper)?;
-            match a.replay(&meshes, varied)? {
-                Some(replay) => Some(replay.gif()?),
-                None => None,
-            }
-        }
-        None => None,
+    let input_png = crate::fsutil::png_bytes(&crate::overlay::overlay(
+        &result.rgbd.rgb,
+        &[],
+        &[],
+        &tried,
+        1,
+    ))?;
+    let replay_gif = match attempt.map(|a| a.replay(meshes, varied)).transpose()? {
+        Some(Some(replay)) => Some(replay.gif()?),
+        _ => None,
     };
     let outcome = attempt.map_or(crate::outcome::OutcomeKind::NoGrasp, |a| a.outcome());
     Ok(TrialMedia {

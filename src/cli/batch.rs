@@ -249,11 +249,7 @@ fn report(
     }
     let media = media()?;
     if let Some(path) = &args.html {
-        let chart = simgrasp::batch::success_chart(records, ceilings)?;
-        let mut png = Vec::new();
-        chart
-            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-            .map_err(|e| anyhow::anyhow!("encoding the chart: {e}"))?;
+        let png = simgrasp::fsutil::png_bytes(&simgrasp::batch::success_chart(records, ceilings)?)?;
         let page =
             simgrasp::batch::html_report("simgrasp batch report", &report, records, &png, &media);
         write_atomic(path, page.as_bytes())?;
@@ -404,7 +400,8 @@ fn batch_media(
                 record,
                 &config.loop_config,
             )?;
-            let media = simgrasp::batch::trial_media(&varied, &grippers[s], record, &result)?;
+            let meshes = simgrasp::sim::TrialMeshes::new(&varied, &grippers[s])?;
+            let media = simgrasp::batch::trial_media(&varied, &meshes, record, &result)?;
             if media.reproduced == Some(false) {
                 eprintln!(
                     "warning: {} #{} did not come to its recorded outcome ({}) when run again for its pictures",
@@ -418,7 +415,6 @@ fn batch_media(
             if let (Some(dir), Some(a)) = (rerun_dir, result.attempts.first())
                 && let (Some(p), Some(_)) = (&a.projection, &a.trial)
             {
-                let meshes = simgrasp::sim::TrialMeshes::new(&varied, &grippers[s])?;
                 simgrasp::replay::record_rerun(
                     &dir.join(format!("{}.rrd", media.stem)),
                     &simgrasp::replay::RerunTrial {

@@ -141,7 +141,7 @@ pub fn run(args: TrialArgs) -> Result<()> {
     if let Some(path) = &args.json {
         write_json(path, &report)?;
     }
-    write_recordings(&args, &scene, &gripper, &grasp, &samples, None)?;
+    write_recordings(&args, &scene, &gripper, &grasp, &samples, None, None)?;
     Ok(())
 }
 
@@ -157,7 +157,8 @@ fn rerun_path(args: &TrialArgs) -> Option<&PathBuf> {
 }
 
 /// Writes `--video` and `--rerun` of one trial of `grasp` recorded as `samples`; `input` is what
-/// the predictor saw and the rectangle it tried, in the closed loop.
+/// the predictor saw and the rectangle it tried, in the closed loop; `drawn` is that trial's replay
+/// when `--out` already wrote it (copied, not drawn again).
 fn write_recordings(
     args: &TrialArgs,
     scene: &LoadedScene,
@@ -165,19 +166,22 @@ fn write_recordings(
     grasp: &simgrasp::Pose7,
     samples: &[simgrasp::sim::TrialSample],
     input: Option<(&simgrasp::rgbd::Rgbd, &simgrasp::grasp::Grasp5)>,
+    drawn: Option<&std::path::Path>,
 ) -> Result<()> {
     if args.video.is_none() && rerun_path(args).is_none() {
         return Ok(());
     }
     let meshes = simgrasp::sim::TrialMeshes::new(scene, gripper)?;
     if let Some(path) = &args.video {
-        let replay = simgrasp::replay::render_replay(&meshes, scene, samples, grasp, 0)?;
-        simgrasp::fsutil::write_atomic(path, &replay.gif()?)?;
-        println!(
-            "replay ({} frames) written to {}",
-            replay.frames.len(),
-            path.display()
-        );
+        let gif = match drawn {
+            Some(written) => std::fs::read(written).map_err(|e| simgrasp::Error::Io {
+                path: written.to_path_buf(),
+                cause: e,
+            })?,
+            None => simgrasp::replay::render_replay(&meshes, scene, samples, grasp, 0)?.gif()?,
+        };
+        simgrasp::fsutil::write_atomic(path, &gif)?;
+        println!("replay written to {}", path.display());
     }
     #[cfg(feature = "rerun")]
     if let Some(path) = &args.rerun {
@@ -248,6 +252,10 @@ fn closed_loop(args: &TrialArgs, scene: &LoadedScene, gripper: &GripperModel) ->
             &a.projection.as_ref().expect("checked above").pose,
             &a.samples,
             Some((&result.rgbd, &a.rectangle)),
+            args.out
+                .as_ref()
+                .map(|dir| dir.join(format!("replay_{}.gif", a.rank)))
+                .as_deref(),
         )?,
         None if args.video.is_some() || rerun_path(args).is_some() => {
             eprintln!("no trial ran (every rectangle was refused): no replay or recording written");

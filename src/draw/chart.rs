@@ -5,7 +5,8 @@
 //! units, and a legend when it has more than one series.
 
 use super::SERIES;
-use super::font::{FONT_FAMILY, draw_error, ensure_font};
+use super::draw_error;
+use super::font::{FONT_FAMILY, ensure_font};
 use crate::error::Result;
 use image::RgbImage;
 use plotters::coord::Shift;

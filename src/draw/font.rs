@@ -2,7 +2,8 @@
 //! registered with plotters once per process under [`FONT_FAMILY`] and as plotters' default
 //! `sans-serif`, so charts and image labels use the same face.
 
-use crate::error::{Error, Result};
+use super::draw_error;
+use crate::error::Result;
 use image::{Rgb, RgbImage};
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
@@ -23,12 +24,6 @@ pub(super) fn ensure_font() {
                 .unwrap_or_else(|_| panic!("the embedded font is not a TrueType font"));
         }
     });
-}
-
-pub(super) fn draw_error(what: &str, e: impl std::fmt::Display) -> Error {
-    Error::Render {
-        message: format!("drawing {what}: {e}"),
-    }
 }
 
 /// The width of `text` at `size_px`, pixels.
@@ -113,7 +108,7 @@ mod tests {
     }
 
     #[test]
-    fn the_embedded_font_is_the_committed_dejavu_sans() {
+    fn the_embedded_font_is_a_truetype_font_plotters_can_measure() {
         // A TrueType outline font (sfnt version 1.0) that plotters could register and measure.
         assert_eq!(&FONT_BYTES[..4], &[0, 1, 0, 0]);
         assert!(text_width("x", 10.0) > 0);

@@ -21,3 +21,10 @@ pub const SERIES: [[u8; 3]; 5] = [
     [213, 94, 0],
     [204, 121, 167],
 ];
+
+/// A drawing failure (the backend's or the font's), naming what was being drawn.
+fn draw_error(what: &str, e: impl std::fmt::Display) -> crate::error::Error {
+    crate::error::Error::Render {
+        message: format!("drawing {what}: {e}"),
+    }
+}

@@ -77,19 +77,6 @@ fn transform(pose: &Isometry3<f64>) -> rerun::Transform3D {
     )
 }
 
-/// Entity-path-safe: characters outside `[A-Za-z0-9_-]` become `_`.
-fn part(name: &str) -> String {
-    name.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
-
 fn log_static(
     rec: &rerun::RecordingStream,
     path: &Path,
@@ -197,13 +184,13 @@ pub fn record_rerun(path: &Path, trial: &RerunTrial) -> Result<()> {
         .meshes
         .objects
         .iter()
-        .map(|m| format!("world/objects/{}", part(&m.name)))
+        .map(|m| format!("world/objects/{}", crate::fsutil::safe_name(&m.name)))
         .collect();
     let links: Vec<String> = trial
         .meshes
         .gripper_links
         .iter()
-        .map(|m| format!("world/gripper/{}", part(&m.name)))
+        .map(|m| format!("world/gripper/{}", crate::fsutil::safe_name(&m.name)))
         .collect();
     for (entity, mesh) in objects
         .iter()
