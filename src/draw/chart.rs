@@ -205,7 +205,7 @@ pub fn bar_chart(chart: &BarChart) -> Result<RgbImage> {
 }
 
 /// A line chart: the series in the series colours, grey labelled marks, and the reference line in
-/// red, dashed; a legend names the series and the reference.
+/// red, dashed; a legend (middle right) names the series and the reference.
 pub fn line_chart(chart: &LineChart) -> Result<RgbImage> {
     picture(&chart.title, chart.size, |root| {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
@@ -262,8 +262,10 @@ pub fn line_chart(chart: &LineChart) -> Result<RgbImage> {
             .label(&s.name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
         }
+        // Middle right: clear of the mark labels along the top, and of a trial's rise line both
+        // when it ends high (lifted) and when it stays low.
         c.configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
+            .position(SeriesLabelPosition::MiddleRight)
             .label_font(font(13.0))
             .background_style(WHITE.mix(0.9))
             .border_style(BLACK)

@@ -595,8 +595,7 @@ fn a_recording_holds_one_sample_per_sixtieth_of_a_second() {
             .filter(|&y| plot.get_pixel(x, y).0 == line)
             .collect()
     };
-    // Columns just inside the plot's left and right ends (the legend sits top left, so the
-    // left column is taken below it).
+    // Columns just inside the plot's left and right ends, clear of the legend (middle right).
     let (left, right) = (rows_at(120), rows_at(690));
     assert!(!left.is_empty() && !right.is_empty());
     assert!(right[0] + 50 < *left.last().unwrap(), "{left:?} {right:?}");
