@@ -1,12 +1,18 @@
 //! Speed of the tch grasp networks on the CPU: frames per second of each architecture and
 //! backbone at batch 1 and 32 (forward pass in inference mode on prepared 224 x 224 inputs), the
-//! input pipeline per image, and one SGD training step (multi-modal, batch 32).
+//! grasp-map networks at batch 1 on their own inputs (GG-CNN 1 x 300 x 300, GR-ConvNet
+//! 4 x 224 x 224) and the decoding of their maps, the input pipeline per image, and one SGD
+//! training step (multi-modal, batch 32). libtorch uses its default threads (2 here).
 //!
 //! `cargo bench --bench model` runs everything (about 10 minutes on 2 cores);
-//! `cargo bench --bench model -- resnet50` only the paper's backbone.
+//! `cargo bench --bench model -- resnet50` only the paper's backbone, `-- maps` the map networks.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use simgrasp::model::{Arch, Backbone, CropFrame, GraspNet, ModelConfig, Sgd, input_planes};
+use simgrasp::model::maps::GraspMaps;
+use simgrasp::model::maps::decode::{DecodeConfig, decode_maps};
+use simgrasp::model::{
+    Arch, Backbone, CropFrame, GraspNet, MAP_GRASPS, ModelConfig, Network, Sgd, input_planes,
+};
 use std::time::Duration;
 use tch::nn::{ModuleT, VarStore};
 use tch::{Device, Kind, Reduction, Tensor};
@@ -41,6 +47,41 @@ fn forward(c: &mut Criterion) {
             }
         }
     }
+    group.finish();
+}
+
+fn maps(c: &mut Criterion) {
+    simgrasp::torch::init();
+    tch::manual_seed(0);
+    let mut group = c.benchmark_group("maps");
+    group.sample_size(20);
+    group.warm_up_time(Duration::from_secs(1));
+    group.measurement_time(Duration::from_secs(10));
+    group.throughput(Throughput::Elements(1));
+    for arch in [Arch::Ggcnn, Arch::Grconvnet] {
+        let config = ModelConfig::new(arch, Backbone::Tiny);
+        let vs = VarStore::new(Device::Cpu);
+        let net = Network::new(&vs.root(), config);
+        let s = i64::from(config.input_px);
+        let x = Tensor::rand(
+            [1, config.input_channels() as i64, s, s],
+            (Kind::Float, Device::Cpu),
+        );
+        group.bench_function(format!("{}/1", config.label()), |b| {
+            b.iter(|| tch::no_grad(|| net.forward_t(&x, false)).size())
+        });
+    }
+    // The reference post-processing of one 300 x 300 output with a few peaks.
+    let mut maps = GraspMaps::zeros(300, 300);
+    for (i, q) in maps.quality.iter_mut().enumerate() {
+        let (x, y) = ((i % 300) as f32, (i / 300) as f32);
+        *q = ((x * 0.05).sin() * (y * 0.07).cos()).max(0.0);
+    }
+    maps.cos2.fill(1.0);
+    maps.width.fill(0.3);
+    group.bench_function("decode/300x300", |b| {
+        b.iter(|| decode_maps(&maps, &DecodeConfig::default(), MAP_GRASPS).len())
+    });
     group.finish();
 }
 
@@ -92,5 +133,5 @@ fn training_step(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, pipeline, forward, training_step);
+criterion_group!(benches, maps, pipeline, forward, training_step);
 criterion_main!(benches);

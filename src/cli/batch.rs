@@ -1,9 +1,11 @@
 //! `simgrasp batch`, `merge` and `ceiling`: perturbed closed-loop trials over a scene library, their
 //! reports (and the baseline check), and each scene's ceiling.
 
+#[cfg(feature = "torch")]
+use super::choose_predictor;
 use super::{
-    ApproachArg, PerturbArg, PredictorArg, ViewArg, choose_predictor, load_library, loop_config,
-    progress_bar, with_jobs,
+    ApproachArg, PerturbArg, PredictorArg, ViewArg, load_library, loop_config, progress_bar,
+    with_jobs,
 };
 use anyhow::Result;
 use rayon::prelude::*;
@@ -90,6 +92,9 @@ pub struct BatchArgs {
     #[cfg(feature = "torch")]
     #[arg(long, value_name = "CKPT_DIR|FILE", conflicts_with = "predictor")]
     pub model: Option<PathBuf>,
+    #[cfg(feature = "torch")]
+    #[command(flatten)]
+    pub script: super::learn::ScriptInputArgs,
     /// How the gripper approaches the projected grasps.
     #[arg(long, value_enum, default_value = "support-normal")]
     pub approach: ApproachArg,
@@ -337,10 +342,9 @@ pub fn run(args: BatchArgs) -> Result<bool> {
         view: args.view.into(),
     };
     #[cfg(feature = "torch")]
-    let model = args.model.as_deref();
+    let predictor = choose_predictor(args.model.as_deref(), &args.script, args.predictor)?;
     #[cfg(not(feature = "torch"))]
-    let model = None;
-    let predictor = choose_predictor(model, args.predictor)?;
+    let predictor = args.predictor.build();
     let predictor = predictor.as_ref();
     let bar = progress_bar(plan(&scenes, &config).len(), "batch");
     let records = with_jobs(args.jobs, || {

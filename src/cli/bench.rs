@@ -1,7 +1,9 @@
 //! `simgrasp bench`: the isolated, packed and pile scenarios on a generated object library, and
 //! `merge` of their results files, which joins a run's shards into one report.
 
-use super::{ApproachArg, PredictorArg, ViewArg, choose_predictor, progress_bar, with_jobs};
+#[cfg(feature = "torch")]
+use super::choose_predictor;
+use super::{ApproachArg, PredictorArg, ViewArg, progress_bar, with_jobs};
 use anyhow::Result;
 use simgrasp::fsutil::{check_writable, write_atomic, write_json};
 use simgrasp::scenario::{
@@ -87,6 +89,9 @@ pub struct BenchArgs {
     #[cfg(feature = "torch")]
     #[arg(long, value_name = "CKPT_DIR|FILE", conflicts_with = "predictor")]
     pub model: Option<PathBuf>,
+    #[cfg(feature = "torch")]
+    #[command(flatten)]
+    pub script: super::learn::ScriptInputArgs,
     /// The gripper URDF.
     #[arg(
         long,
@@ -142,10 +147,9 @@ pub fn run(args: BenchArgs) -> Result<bool> {
     };
     let shard = super::resolve_shard(args.shard)?;
     #[cfg(feature = "torch")]
-    let model = args.model.as_deref();
+    let predictor = choose_predictor(args.model.as_deref(), &args.script, args.predictor)?;
     #[cfg(not(feature = "torch"))]
-    let model = None;
-    let predictor = choose_predictor(model, args.predictor)?;
+    let predictor = args.predictor.build();
     let predictor = predictor.as_ref();
     let bar = progress_bar(plan(&library, &config, shard).len(), scenario.as_str());
     let records = with_jobs(args.jobs, || {

@@ -38,6 +38,9 @@ pub struct CornellEvalArgs {
     #[cfg(feature = "torch")]
     #[arg(long, value_name = "CKPT_DIR|FILE", conflicts_with_all = ["predictions", "train"])]
     pub model: Option<PathBuf>,
+    #[cfg(feature = "torch")]
+    #[command(flatten)]
+    pub script: super::learn::ScriptInputArgs,
     /// With a checkpoint folder: score every image, not only its held-out fold.
     #[cfg(feature = "torch")]
     #[arg(long, requires = "model")]

@@ -39,6 +39,35 @@ pub enum ArchArg {
     UnimodalRgd,
     /// The multi-modal network with a 2-way softmax: is this rectangle a good grasp?
     Graspability,
+    /// GG-CNN (Morrison et al. 2018): four grasp maps from a 300 x 300 crop, 62 k parameters.
+    Ggcnn,
+    /// GR-ConvNet (Kumra et al. 2020, grconvnet3): four grasp maps from a 224 x 224 crop.
+    Grconvnet,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum ModalityArg {
+    /// Depth only.
+    Depth,
+    /// Depth, then RGB.
+    Rgbd,
+}
+
+impl From<ModalityArg> for simgrasp::model::Modality {
+    fn from(m: ModalityArg) -> Self {
+        match m {
+            ModalityArg::Depth => simgrasp::model::Modality::Depth,
+            ModalityArg::Rgbd => simgrasp::model::Modality::Rgbd,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum OptimizerArg {
+    /// SGD, momentum 0.9, weight decay 1e-6 (the paper's).
+    Sgd,
+    /// Adam (the map networks' references').
+    Adam,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -61,6 +90,8 @@ impl From<ArchArg> for simgrasp::model::Arch {
             ArchArg::UnimodalRgb => Arch::UnimodalRgb,
             ArchArg::UnimodalRgd => Arch::UnimodalRgd,
             ArchArg::Graspability => Arch::Graspability,
+            ArchArg::Ggcnn => Arch::Ggcnn,
+            ArchArg::Grconvnet => Arch::Grconvnet,
         }
     }
 }
@@ -91,14 +122,24 @@ pub struct RecipeArgs {
     /// The kind of network.
     #[arg(long, value_enum, default_value = "multimodal")]
     pub arch: ArchArg,
-    /// The backbone of each stream.
+    /// The backbone of each stream (the map networks have none).
     #[arg(long, value_enum, default_value = "resnet50")]
     pub backbone: BackboneArg,
+    /// The map networks' input channels. Default: depth for ggcnn (the original), rgbd for
+    /// grconvnet.
+    #[arg(long, value_enum)]
+    pub modality: Option<ModalityArg>,
+    /// GR-ConvNet's channel width.
+    #[arg(long, default_value_t = 32, value_name = "N")]
+    pub channel_width: i64,
+    /// The optimiser. Default: sgd for the paper's networks, adam for ggcnn and grconvnet.
+    #[arg(long, value_enum)]
+    pub optimizer: Option<OptimizerArg>,
     /// How rectangles are regressed.
     #[arg(long, value_enum, default_value = "angle")]
     pub encoding: EncodingArg,
     /// Stage-1 epochs (backbones frozen when pretrained weights are given). Default: 50
-    /// multi-modal, 30 uni-modal.
+    /// multi-modal and map networks, 30 uni-modal.
     #[arg(long)]
     pub epochs: Option<usize>,
     /// Stage-2 epochs: everything fine-tunes at --finetune-lr, halved on plateau.
@@ -107,7 +148,7 @@ pub struct RecipeArgs {
     /// Batch size.
     #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u32).range(2..))]
     pub batch: u32,
-    /// Stage-1 learning rate. Default: 6e-4 multi-modal, 1e-3 uni-modal.
+    /// Stage-1 learning rate. Default: 6e-4 multi-modal, 1e-3 uni-modal and map networks.
     #[arg(long)]
     pub lr: Option<f64>,
     /// Stage-2 starting learning rate. Default: a tenth of --lr.
@@ -156,7 +197,17 @@ impl RecipeArgs {
             EncodingArg::SinCos => Encoding::SinCos,
             EncodingArg::Angle => Encoding::Angle,
         };
+        if let Some(m) = self.modality {
+            model.modality = m.into();
+        }
+        model.channel_width = self.channel_width;
         let mut config = TrainConfig::paper(model, out_dir);
+        if let Some(o) = self.optimizer {
+            config.optimizer = match o {
+                OptimizerArg::Sgd => simgrasp::model::OptimizerKind::Sgd,
+                OptimizerArg::Adam => simgrasp::model::OptimizerKind::Adam,
+            };
+        }
         if let Some(e) = self.epochs {
             config.epochs = e;
         }
@@ -289,10 +340,9 @@ pub fn train_command(args: TrainArgs) -> Result<()> {
     let meta = train_one(&dataset, &config, &format!("fold {}", args.fold))?;
     let last = meta.state.history.last();
     println!(
-        "checkpoint {} ({} {} after {} epochs): validation accuracy on fold {}: {}",
+        "checkpoint {} ({} after {} epochs): validation accuracy on fold {}: {}",
         args.out.display(),
-        meta.model.arch.as_str(),
-        meta.model.backbone.as_str(),
+        meta.model.label(),
         meta.state.epochs_done,
         meta.training.fold,
         last.and_then(|e| e.val_accuracy)
@@ -302,8 +352,20 @@ pub fn train_command(args: TrainArgs) -> Result<()> {
 }
 
 /// A predictor from `--model`: a checkpoint folder (made by `train`) or a TorchScript file.
-pub fn load_model(path: &Path, device: DeviceArg, half: bool) -> Result<Box<dyn Predictor>> {
+pub fn load_model(
+    path: &Path,
+    device: DeviceArg,
+    half: bool,
+    script: &ScriptInputArgs,
+) -> Result<Box<dyn Predictor>> {
     if path.is_dir() {
+        if script.input_preset.is_some() || script.input_modality.is_some() {
+            return Err(simgrasp::Error::invalid(
+                "--input-preset",
+                "applies to TorchScript files; a checkpoint folder records its own input",
+            )
+            .into());
+        }
         return Ok(Box::new(simgrasp::model::NetPredictor::load(
             path,
             device.into(),
@@ -317,10 +379,49 @@ pub fn load_model(path: &Path, device: DeviceArg, half: bool) -> Result<Box<dyn 
         )
         .into());
     }
-    Ok(Box::new(simgrasp::predictor::TorchScriptPredictor::load(
+    Ok(Box::new(simgrasp::model::TorchScriptPredictor::load_with(
         path,
         device.into(),
+        script.input(),
     )?))
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum PresetArg {
+    /// The whole image, [1, 4, H, W]: RGB in [0, 1], then depth in metres.
+    Simgrasp,
+    /// GR-ConvNet's: the 224 px centre crop, depth then RGB, each minus its mean.
+    Grconvnet,
+    /// GG-CNN's: the 300 px centre crop, depth (clipped to ±1 m about its mean).
+    Ggcnn,
+}
+
+/// How a TorchScript `--model`'s input is made.
+#[derive(clap::Args, Clone, Copy, Default)]
+pub struct ScriptInputArgs {
+    /// For a TorchScript --model: the input its network expects: crop, channel order and
+    /// normalisation, each as the reference code makes it (docs/file-formats.md). Default: simgrasp.
+    #[arg(long, value_enum, value_name = "PRESET")]
+    pub input_preset: Option<PresetArg>,
+    /// For a TorchScript --model with the ggcnn or grconvnet preset: its channels. Default: depth
+    /// for ggcnn, rgbd for grconvnet.
+    #[arg(long, value_enum, value_name = "MODALITY")]
+    pub input_modality: Option<ModalityArg>,
+}
+
+impl ScriptInputArgs {
+    /// The library's form.
+    pub fn input(&self) -> simgrasp::model::ScriptInput {
+        use simgrasp::model::maps::input::InputPreset;
+        simgrasp::model::ScriptInput {
+            preset: match self.input_preset {
+                None | Some(PresetArg::Simgrasp) => InputPreset::Simgrasp,
+                Some(PresetArg::Grconvnet) => InputPreset::Grconvnet,
+                Some(PresetArg::Ggcnn) => InputPreset::Ggcnn,
+            },
+            modality: self.input_modality.map(Into::into),
+        }
+    }
 }
 
 #[derive(clap::Args)]
@@ -335,6 +436,8 @@ pub struct PredictArgs {
     /// millimetres (render's depth.png), or a Cornell point cloud (pcdNNNN.txt).
     #[arg(long, value_name = "FILE")]
     pub depth: PathBuf,
+    #[command(flatten)]
+    pub script: ScriptInputArgs,
     /// Where to draw the rectangles (PNG). Default: beside the colour image, STEM_pred.png.
     #[arg(long, value_name = "FILE")]
     pub overlay: Option<PathBuf>,
@@ -385,7 +488,7 @@ fn read_depth(path: &Path, width: u32, height: u32) -> Result<simgrasp::rgbd::De
 }
 
 pub fn predict_command(args: PredictArgs) -> Result<()> {
-    let predictor = load_model(&args.model, args.device, args.half)?;
+    let predictor = load_model(&args.model, args.device, args.half, &args.script)?;
     let rgb = image::open(&args.rgb)
         .map_err(|e| simgrasp::Error::Image {
             path: args.rgb.clone(),
@@ -478,11 +581,7 @@ pub fn eval_networks(
     if args.train {
         let recipe = &args.recipe;
         let probe = recipe.config(config.split, config.folds, 0, config.seed, PathBuf::new());
-        let name = format!(
-            "{}-{}",
-            probe.model.arch.as_str(),
-            probe.model.backbone.as_str()
-        );
+        let name = probe.model.label();
         let root = args.checkpoints.clone().unwrap_or_else(|| {
             let split = match config.split {
                 SplitKind::Image => "image",
@@ -514,7 +613,12 @@ pub fn eval_networks(
     if !path.is_dir() || args.all_images {
         return Ok(Some(EvalNetworks {
             per_fold: Vec::new(),
-            everything: Some(load_model(path, args.recipe.device, args.half)?),
+            everything: Some(load_model(
+                path,
+                args.recipe.device,
+                args.half,
+                &args.script,
+            )?),
             label: String::new(),
         }));
     }

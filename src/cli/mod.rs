@@ -229,13 +229,23 @@ impl From<PerturbArg> for simgrasp::batch::PerturbPolicy {
     }
 }
 
-/// The predictor for `--model` (a checkpoint folder or a TorchScript file) or else `--predictor`.
-pub fn choose_predictor(model: Option<&Path>, arg: PredictorArg) -> Result<Box<dyn Predictor>> {
+/// The predictor for `--model` (a checkpoint folder or a TorchScript file, fed as `script`
+/// says) or else `--predictor`.
+#[cfg(feature = "torch")]
+pub fn choose_predictor(
+    model: Option<&Path>,
+    script: &learn::ScriptInputArgs,
+    arg: PredictorArg,
+) -> Result<Box<dyn Predictor>> {
     match model {
-        #[cfg(feature = "torch")]
-        Some(path) => learn::load_model(path, learn::DeviceArg::Auto, false),
-        #[cfg(not(feature = "torch"))]
-        Some(_) => unreachable!("--model exists only in builds with the torch feature"),
+        Some(path) => learn::load_model(path, learn::DeviceArg::Auto, false, script),
+        None if script.input_preset.is_some() || script.input_modality.is_some() => {
+            Err(simgrasp::Error::invalid(
+                "--input-preset",
+                "applies to a TorchScript --model; none was given",
+            )
+            .into())
+        }
         None => Ok(arg.build()),
     }
 }

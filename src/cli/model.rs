@@ -77,10 +77,9 @@ pub fn run(args: ModelArgs) -> Result<()> {
             let model = simgrasp::model::ModelConfig::new(a.arch.into(), a.backbone.into());
             simgrasp::model::init_checkpoint(&a.out, model, a.seed)?;
             println!(
-                "wrote {} ({}-{}, seed {})",
+                "wrote {} ({}, seed {})",
                 a.out.display(),
-                model.arch.as_str(),
-                model.backbone.as_str(),
+                model.label(),
                 a.seed
             );
             Ok(())

@@ -1,7 +1,9 @@
 //! `simgrasp trial`: one physics trial of a given grasp (or a reference grasp), or the whole closed
 //! loop (render, predict, project, try) when no grasp is given.
 
-use super::{ApproachArg, PerturbArg, PredictorArg, ViewArg, choose_predictor, loop_config};
+#[cfg(feature = "torch")]
+use super::choose_predictor;
+use super::{ApproachArg, PerturbArg, PredictorArg, ViewArg, loop_config};
 use anyhow::Result;
 use simgrasp::fsutil::write_json;
 use simgrasp::gripper_model::GripperModel;
@@ -36,6 +38,9 @@ pub struct TrialArgs {
     #[cfg(feature = "torch")]
     #[arg(long, value_name = "CKPT_DIR|FILE", conflicts_with_all = ["which", "predictor"])]
     pub model: Option<PathBuf>,
+    #[cfg(feature = "torch")]
+    #[command(flatten)]
+    pub script: super::learn::ScriptInputArgs,
     /// Without a given grasp: try the K best rectangles in turn, each in a fresh copy of the scene.
     #[arg(long = "top", value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "which")]
     pub top_k: u32,
@@ -206,10 +211,9 @@ fn write_recordings(
 
 fn closed_loop(args: &TrialArgs, scene: &LoadedScene, gripper: &GripperModel) -> Result<()> {
     #[cfg(feature = "torch")]
-    let model = args.model.as_deref();
+    let predictor = choose_predictor(args.model.as_deref(), &args.script, args.predictor)?;
     #[cfg(not(feature = "torch"))]
-    let model = None;
-    let predictor = choose_predictor(model, args.predictor)?;
+    let predictor = args.predictor.build();
     let config = loop_config(args.top_k as usize, args.approach);
     for path in args
         .json

@@ -48,10 +48,13 @@ pub struct TrainingRecord {
     pub lr: f64,
     /// Stage-2 starting learning rate.
     pub finetune_lr: f64,
-    /// SGD momentum.
+    /// SGD momentum (0 with Adam).
     pub momentum: f64,
-    /// SGD weight decay.
+    /// SGD weight decay (0 with Adam).
     pub weight_decay: f64,
+    /// The optimiser (absent in checkpoints written before the map networks: SGD).
+    #[serde(default)]
+    pub optimizer: super::optimizer::OptimizerKind,
     /// How training crops varied.
     pub augment: super::config::Augment,
     /// Which positive an image trained on in a step (absent in the first checkpoints: random).

@@ -1,6 +1,7 @@
 //! What a network is: its kind, backbone, output encoding and input geometry. Stored in every
 //! checkpoint, so a checkpoint folder rebuilds its own network.
 
+pub use super::maps::input::Modality;
 use serde::{Deserialize, Serialize};
 
 /// The kind of network (`--arch`).
@@ -16,6 +17,12 @@ pub enum Arch {
     UnimodalRgd,
     /// The multi-modal network with a 2-way softmax head: is this rectangle a good grasp?
     Graspability,
+    /// GG-CNN (Morrison et al. 2018), the original: a fully convolutional network from a 300 x 300
+    /// crop to four grasp maps (see `ggcnn`).
+    Ggcnn,
+    /// GR-ConvNet (Kumra et al. 2020, `grconvnet3`): a residual fully convolutional network from a
+    /// 224 x 224 crop to four grasp maps (see `grconvnet`).
+    Grconvnet,
 }
 
 impl Arch {
@@ -26,7 +33,15 @@ impl Arch {
             Arch::UnimodalRgb => "unimodal-rgb",
             Arch::UnimodalRgd => "unimodal-rgd",
             Arch::Graspability => "graspability",
+            Arch::Ggcnn => "ggcnn",
+            Arch::Grconvnet => "grconvnet",
         }
+    }
+
+    /// Whether it outputs grasp maps (quality, cos 2θ, sin 2θ, width per pixel) rather than one
+    /// rectangle.
+    pub fn is_map(self) -> bool {
+        matches!(self, Arch::Ggcnn | Arch::Grconvnet)
     }
 
     /// Whether the network has an RGB and a depth backbone.
@@ -35,9 +50,12 @@ impl Arch {
     }
 
     /// The paper's stage-1 learning rate and epochs: 6e-4 and 50 for the multi-modal networks,
-    /// 1e-3 and 30 for the uni-modal ones.
+    /// 1e-3 and 30 for the uni-modal ones; for the map networks their references' Adam rate and
+    /// epochs, 1e-3 and 50.
     pub fn paper_stage1(self) -> (f64, usize) {
-        if self.is_two_stream() {
+        if self.is_map() {
+            (1e-3, 50)
+        } else if self.is_two_stream() {
             (6e-4, 50)
         } else {
             (1e-3, 30)
@@ -109,21 +127,63 @@ pub struct ModelConfig {
     pub crop_fraction: f64,
     /// Width of the hidden fully connected layers (512).
     pub hidden: i64,
-    /// Dropout probability after the hidden layers (0.5).
+    /// Dropout probability after the hidden layers (0.5); GR-ConvNet's before its heads (0.1).
     pub dropout: f64,
+    /// The map networks' input channels (GG-CNN depth by default, GR-ConvNet RGB-D; the other
+    /// networks always take RGB-D and ignore it).
+    #[serde(default)]
+    pub modality: Modality,
+    /// GR-ConvNet's channel width (32; the others ignore it).
+    #[serde(default = "default_channel_width")]
+    pub channel_width: i64,
+}
+
+fn default_channel_width() -> i64 {
+    32
 }
 
 impl ModelConfig {
-    /// The defaults for an architecture and backbone.
+    /// The defaults for an architecture and backbone (the backbone means nothing to the map
+    /// networks). GG-CNN takes its reference's crop, 300 pixels of a 480-row image, not resized;
+    /// GR-ConvNet the regressors' 2/3 (320 px of 480, resized to 224) where its reference takes
+    /// 224 px unresized: the library's clutter spreads wider than a 224 px square.
     pub fn new(arch: Arch, backbone: Backbone) -> Self {
+        let (input_px, crop_fraction, dropout, modality) = match arch {
+            Arch::Ggcnn => (300, 300.0 / 480.0, 0.0, Modality::Depth),
+            Arch::Grconvnet => (224, 2.0 / 3.0, 0.1, Modality::Rgbd),
+            _ => (224, 2.0 / 3.0, 0.5, Modality::Rgbd),
+        };
         Self {
             arch,
             backbone,
             encoding: Encoding::Angle,
-            input_px: 224,
-            crop_fraction: 2.0 / 3.0,
+            input_px,
+            crop_fraction,
             hidden: 512,
-            dropout: 0.5,
+            dropout,
+            modality,
+            channel_width: 32,
+        }
+    }
+
+    /// Channels of the network's input: the modality's for the map networks, else 4 (RGB-D).
+    pub fn input_channels(&self) -> usize {
+        if self.arch.is_map() {
+            self.modality.channels()
+        } else {
+            4
+        }
+    }
+
+    /// The network's name in reports: `ARCH-BACKBONE`, or the map network's own
+    /// (`ggcnn-depth`, `grconvnet32-rgbd`).
+    pub fn label(&self) -> String {
+        match self.arch {
+            Arch::Ggcnn => format!("ggcnn-{}", self.modality.as_str()),
+            Arch::Grconvnet => {
+                format!("grconvnet{}-{}", self.channel_width, self.modality.as_str())
+            }
+            _ => format!("{}-{}", self.arch.as_str(), self.backbone.as_str()),
         }
     }
 
@@ -146,15 +206,35 @@ impl ModelConfig {
             ))
         } else if !(d.is_finite() && (0.0..1.0).contains(&d)) {
             Some(("dropout", "a number in [0, 1)", d.to_string()))
+        } else if self.arch == Arch::Ggcnn && !px.is_multiple_of(12) {
+            Some((
+                "input_px",
+                "a multiple of 12 for GG-CNN (its maps then come out the input's size)",
+                px.to_string(),
+            ))
+        } else if self.arch == Arch::Grconvnet && !px.is_multiple_of(4) {
+            Some((
+                "input_px",
+                "a multiple of 4 for GR-ConvNet (its maps then come out the input's size)",
+                px.to_string(),
+            ))
+        } else if !(1..=1024).contains(&self.channel_width) {
+            Some((
+                "channel_width",
+                "a whole number in [1, 1024]",
+                self.channel_width.to_string(),
+            ))
         } else {
             None
         }
     }
 
-    /// Outputs of the head: 2 logits for graspability, else the encoding's size.
+    /// Outputs of the head: 2 logits for graspability, 4 maps for the map networks, else the
+    /// encoding's size.
     pub fn outputs(&self) -> i64 {
         match self.arch {
             Arch::Graspability => 2,
+            Arch::Ggcnn | Arch::Grconvnet => 4,
             _ => self.encoding.outputs(),
         }
     }

@@ -136,7 +136,8 @@ impl CropFrame {
     }
 }
 
-fn bilinear(rgb: &RgbImage, x: f64, y: f64, c: usize) -> f32 {
+/// Colour channel `c` of `rgb` at (x, y), bilinear, in [0, 1]; black outside the image.
+pub(crate) fn bilinear(rgb: &RgbImage, x: f64, y: f64, c: usize) -> f32 {
     let (w, h) = (i64::from(rgb.width()), i64::from(rgb.height()));
     let (x0, y0) = (x.floor(), y.floor());
     let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);

@@ -1,31 +1,46 @@
-//! The learned grasp predictors in tch (feature `torch`), after Kumra & Kanan (2017): a
+//! The learned grasp predictors in tch (feature `torch`). After Kumra & Kanan (2017): a
 //! multi-modal network (ResNet on RGB beside ResNet on depth, L2-normalised features concatenated,
-//! three fully connected layers), uni-modal RGB and RGD variants, and a graspability classifier;
-//! their input pipeline, the two-stage training recipe, checkpoints, torchvision weight loading and
-//! the [`Predictor`](crate::predictor::Predictor) they implement.
+//! three fully connected layers), uni-modal RGB and RGD variants, and a graspability classifier.
+//! The fully convolutional grasp-map networks GG-CNN and GR-ConvNet ([`maps`] for their maps'
+//! decoding, targets and inputs). Their input pipelines, the training recipe, checkpoints,
+//! torchvision weight loading and the [`Predictor`](crate::predictor::Predictor) they implement;
+//! and networks exported from Python as TorchScript files ([`TorchScriptPredictor`]).
 
+mod adam;
 mod checkpoint;
 mod config;
+mod ggcnn;
+mod grconvnet;
 mod input;
+pub mod maps;
 mod net;
+mod network;
+mod optimizer;
 mod predictor;
 mod probe;
 mod resnet;
 mod sgd;
 mod tensors;
+mod torchscript;
 mod train;
 mod weights;
 
+pub use adam::Adam;
 pub use checkpoint::{
     Checkpoint, CheckpointMeta, EpochRecord, META_FILE, TrainState, TrainingRecord, WEIGHTS_FILE,
     dataset_hash, load_checkpoint, parse_meta,
 };
-pub use config::{Arch, Augment, Backbone, Encoding, ModelConfig, PositiveRule};
+pub use config::{Arch, Augment, Backbone, Encoding, Modality, ModelConfig, PositiveRule};
+pub use ggcnn::Ggcnn;
+pub use grconvnet::GrConvNet;
 pub use input::{CropFrame, choose_positive, decode, encode, input_planes};
 pub use net::{GraspNet, IMAGENET_MEAN, IMAGENET_STD};
-pub use predictor::NetPredictor;
+pub use network::Network;
+pub use optimizer::{Optimizer, OptimizerKind};
+pub use predictor::{MAP_GRASPS, NetPredictor};
 pub use probe::{ProbeReport, init_checkpoint, probe, seeded_inputs};
 pub use resnet::ResNet;
 pub use sgd::Sgd;
+pub use torchscript::{ScriptInput, TorchScriptPredictor, input_tensor};
 pub use train::{TrainConfig, TrainEvent, train};
 pub use weights::{LoadedWeights, load_backbone_weights};

@@ -105,7 +105,9 @@ impl GraspNet {
                     normalise(&depth.expand([-1, 3, -1, -1], false)),
                 ]
             }
-            Arch::UnimodalRgb => vec![normalise(&rgb)],
+            // The map networks are built by `Network`, never as a `GraspNet`; asked to, it reads
+            // them as the RGB network.
+            Arch::UnimodalRgb | Arch::Ggcnn | Arch::Grconvnet => vec![normalise(&rgb)],
             Arch::UnimodalRgd => vec![normalise(&Tensor::cat(&[xs.narrow(1, 0, 2), depth], 1))],
         }
     }

@@ -1,12 +1,15 @@
 //! A trained checkpoint as a [`Predictor`]: the fixed centre crop, one forward pass, the decoded
-//! rectangle mapped back to the image. Batched; CUDA when asked for or found (`auto`), optionally in
-//! half precision there.
+//! rectangle mapped back to the image (for a map network, its [`MAP_GRASPS`] best peaks, decoded
+//! by [`super::maps::decode`]). Batched; CUDA when asked for or found (`auto`), optionally in half
+//! precision there.
 
 use super::checkpoint::{CheckpointMeta, checkpoint_file, load_checkpoint, restore_variables};
 use super::config::Arch;
 use super::input::{CropFrame, decode, input_planes};
-use super::net::GraspNet;
-use super::tensors::{rows, stack_planes};
+use super::maps::decode::{DecodeConfig, decode_maps};
+use super::maps::input::reference_planes;
+use super::network::Network;
+use super::tensors::{map_rows, rows, stack_planes};
 use crate::error::{Error, Result};
 use crate::grasp::Grasp5;
 use crate::predictor::Predictor;
@@ -18,9 +21,12 @@ use std::sync::Mutex;
 use tch::nn::{ModuleT, VarStore};
 use tch::{Device, Kind};
 
+/// How many rectangles a map network proposes per image (its best peaks).
+pub const MAP_GRASPS: usize = 10;
+
 /// A grasp network loaded from a checkpoint folder.
 pub struct NetPredictor {
-    net: Mutex<(VarStore, GraspNet)>,
+    net: Mutex<(VarStore, Network)>,
     meta: CheckpointMeta,
     device: Device,
     half: bool,
@@ -48,15 +54,14 @@ impl NetPredictor {
             ));
         }
         let mut vs = VarStore::new(device);
-        let net = GraspNet::new(&vs.root(), saved.meta.model);
+        let net = Network::new(&vs.root(), saved.meta.model);
         restore_variables(&vs, &saved.model, &file)?;
         if half {
             vs.half();
         }
         let name = format!(
-            "{}-{}:{}",
-            saved.meta.model.arch.as_str(),
-            saved.meta.model.backbone.as_str(),
+            "{}:{}",
+            saved.meta.model.label(),
             dir.file_name()
                 .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
         );
@@ -80,6 +85,18 @@ impl NetPredictor {
         &self.meta
     }
 
+    /// Its trainable parameters (weights and biases; not batch norm's running statistics).
+    pub fn parameters(&self) -> u64 {
+        self.net.lock().map_or(0, |guard| {
+            guard
+                .0
+                .trainable_variables()
+                .iter()
+                .map(|t| t.numel() as u64)
+                .sum()
+        })
+    }
+
     /// The device it runs on.
     pub fn device(&self) -> Device {
         self.device
@@ -90,9 +107,16 @@ impl NetPredictor {
         self.half
     }
 
-    /// The network's raw outputs (one row per image, before decoding) for a [B, 4, S, S] input
-    /// batch (any device; moved to the network's and cast to its precision), in eval mode.
+    /// The network's raw outputs (one row per image, before decoding; a map network's four maps
+    /// flattened) for a [B, C, S, S] input batch (any device; moved to the network's and cast to
+    /// its precision), in eval mode.
     pub fn raw_outputs(&self, x: &tch::Tensor) -> Result<Vec<Vec<f32>>> {
+        let output = self.forward(x)?;
+        rows(&output.flatten(1, -1))
+    }
+
+    /// The network's output tensor for an input batch, in eval mode, on the CPU.
+    fn forward(&self, x: &tch::Tensor) -> Result<tch::Tensor> {
         let mut x = x.to_device(self.device);
         if self.half {
             x = x.to_kind(Kind::Half);
@@ -105,7 +129,7 @@ impl NetPredictor {
             })?;
             tch::no_grad(|| guard.1.forward_t(&x, false))
         };
-        rows(&output)
+        Ok(output.to_kind(Kind::Float).to_device(Device::Cpu))
     }
 }
 
@@ -141,9 +165,29 @@ impl Predictor for NetPredictor {
         let planes: Vec<Vec<f32>> = images
             .par_iter()
             .zip(&frames)
-            .map(|(r, f)| input_planes(&r.rgb, &r.depth, f))
+            .map(|(r, f)| {
+                if model.arch.is_map() {
+                    reference_planes(&r.rgb, &r.depth, f, model.modality)
+                } else {
+                    input_planes(&r.rgb, &r.depth, f)
+                }
+            })
             .collect();
         let x = stack_planes(&planes, model.input_px, Device::Cpu);
+        if model.arch.is_map() {
+            let maps = map_rows(&self.forward(&x)?)?;
+            return Ok(maps
+                .iter()
+                .zip(&frames)
+                .map(|(m, frame)| {
+                    decode_maps(m, &DecodeConfig::default(), MAP_GRASPS)
+                        .into_iter()
+                        .map(|g| frame.grasp_to_image(&g.grasp))
+                        .filter(Grasp5::is_valid)
+                        .collect()
+                })
+                .collect());
+        }
         Ok(self
             .raw_outputs(&x)?
             .iter()

@@ -11,7 +11,7 @@ use super::checkpoint::{
     CheckpointMeta, TrainState, TrainingRecord, load_checkpoint, restore_variables, save_checkpoint,
 };
 use super::config::{Augment, ModelConfig, PositiveRule};
-use super::net::GraspNet;
+use super::network::Network;
 use super::predictor::NetPredictor;
 use super::sgd::Sgd;
 use crate::cornell::SplitKind;
@@ -30,7 +30,7 @@ pub fn init_checkpoint(dir: &Path, model: ModelConfig, seed: u64) -> Result<()> 
     crate::torch::init();
     tch::manual_seed(seed as i64);
     let vs = VarStore::new(Device::Cpu);
-    let _net = GraspNet::new(&vs.root(), model);
+    let _net = Network::new(&vs.root(), model);
     let meta = CheckpointMeta {
         format: 1,
         model,
@@ -49,6 +49,7 @@ pub fn init_checkpoint(dir: &Path, model: ModelConfig, seed: u64) -> Result<()> 
             finetune_lr: 0.0,
             momentum: 0.9,
             weight_decay: 1e-6,
+            optimizer: Default::default(),
             augment: Augment::default(),
             positive: PositiveRule::Random,
             backbone_weights: None,
@@ -65,14 +66,14 @@ pub fn init_checkpoint(dir: &Path, model: ModelConfig, seed: u64) -> Result<()> 
     save_checkpoint(dir, &meta, &vs, &[])
 }
 
-/// `batch` seeded input images, [B, 4, S, S] in [0, 1) on the CPU.
-pub fn seeded_inputs(batch: usize, input_px: u32, seed: u64) -> Tensor {
+/// `batch` seeded input images of `channels` channels, [B, C, S, S] in [0, 1) on the CPU.
+pub fn seeded_inputs(batch: usize, channels: usize, input_px: u32, seed: u64) -> Tensor {
     let s = input_px as usize;
     let mut rng = SplitMix64::new(seed);
-    let values: Vec<f32> = (0..batch * 4 * s * s)
+    let values: Vec<f32> = (0..batch * channels * s * s)
         .map(|_| rng.unit_f64() as f32)
         .collect();
-    Tensor::from_slice(&values).view([batch as i64, 4, s as i64, s as i64])
+    Tensor::from_slice(&values).view([batch as i64, channels as i64, s as i64, s as i64])
 }
 
 /// What one probe measured.
@@ -92,6 +93,9 @@ pub struct ProbeReport {
     pub repeats: usize,
     /// Images per second over the timed passes (inference mode, inputs already on the device).
     pub images_per_s: f64,
+    /// Trainable parameters of the network (absent in reports written before the map networks).
+    #[serde(default)]
+    pub parameters: u64,
     /// One SGD step at this batch (forward, MSE backward, update; everything training), s, when
     /// asked for.
     pub train_step_s: Option<f64>,
@@ -115,7 +119,8 @@ pub fn probe(
 ) -> Result<ProbeReport> {
     let net = NetPredictor::load(dir, request, half)?;
     let model = net.meta().model;
-    let x = seeded_inputs(batch.max(1), model.input_px, seed).to_device(net.device());
+    let x = seeded_inputs(batch.max(1), model.input_channels(), model.input_px, seed)
+        .to_device(net.device());
     let outputs = net.raw_outputs(&x)?;
     synchronize(net.device());
     let start = Instant::now();
@@ -130,7 +135,8 @@ pub fn probe(
         None
     };
     Ok(ProbeReport {
-        network: format!("{}-{}", model.arch.as_str(), model.backbone.as_str()),
+        network: model.label(),
+        parameters: net.parameters(),
         device: format!("{:?}", net.device()),
         precision: if net.half() { "fp16" } else { "fp32" }.into(),
         batch: batch.max(1),
@@ -145,7 +151,7 @@ pub fn probe(
 fn train_step_seconds(dir: &Path, device: Device, x: &Tensor) -> Result<f64> {
     let saved = load_checkpoint(dir)?;
     let vs = VarStore::new(device);
-    let net = GraspNet::new(&vs.root(), saved.meta.model);
+    let net = Network::new(&vs.root(), saved.meta.model);
     restore_variables(&vs, &saved.model, dir)?;
     let params: Vec<(String, Tensor)> = vs
         .variables()

@@ -24,9 +24,12 @@ use super::checkpoint::{
 };
 use super::config::{Arch, Augment, ModelConfig, PositiveRule};
 use super::input::{CropFrame, choose_positive, decode, encode, input_planes};
-use super::net::GraspNet;
-use super::sgd::Sgd;
-use super::tensors::{rows, stack_planes};
+use super::maps::decode::{DecodeConfig, decode_maps};
+use super::maps::input::reference_planes;
+use super::maps::targets::target_maps;
+use super::network::Network;
+use super::optimizer::{Optimizer, OptimizerKind};
+use super::tensors::{map_rows, rows, stack_planes};
 use super::weights::load_backbone_weights;
 use crate::cornell::{Dataset, SplitKind};
 use crate::error::{Error, Result};
@@ -70,6 +73,8 @@ pub struct TrainConfig {
     pub augment: Augment,
     /// Which positive an image trains on in a step.
     pub positive: PositiveRule,
+    /// The optimiser (SGD for the regressors and the classifier, Adam for the map networks).
+    pub optimizer: OptimizerKind,
     /// Leave the optimiser's momentum out of the final checkpoint (half the size; training it
     /// further then restarts the momentum from zero).
     pub slim: bool,
@@ -98,6 +103,11 @@ impl TrainConfig {
             device: DeviceRequest::Auto,
             augment: Augment::default(),
             positive: PositiveRule::Random,
+            optimizer: if model.arch.is_map() {
+                OptimizerKind::Adam
+            } else {
+                OptimizerKind::Sgd
+            },
             slim: false,
             backbone_weights: None,
             out_dir,
@@ -161,7 +171,7 @@ struct Data<'a> {
 struct Run<'a> {
     data: Data<'a>,
     device: Device,
-    net: GraspNet,
+    net: Network,
     vs: VarStore,
 }
 
@@ -186,6 +196,12 @@ impl Data<'_> {
             return graspability_item(sample, item.good, model, &mut rng);
         }
         let frame = CropFrame::augmented(w, h, model, &self.config.augment, &mut rng);
+        if model.arch.is_map() {
+            return (
+                reference_planes(&sample.rgb, &sample.depth, &frame, model.modality),
+                vec![map_targets(&sample.positives, &frame)],
+            );
+        }
         let encode_local =
             |g: &Grasp5| encode(&frame.grasp_to_input(g), model.encoding, model.input_px);
         let targets = match self.config.positive {
@@ -213,6 +229,13 @@ impl Data<'_> {
         let planes = input_planes(&sample.rgb, &sample.depth, &frame);
         (planes, targets)
     }
+}
+
+/// The target maps of `positives` (image frame) in `frame`'s input, as one [4, S, S] block.
+fn map_targets(positives: &[Grasp5], frame: &CropFrame) -> Vec<f32> {
+    let local: Vec<Grasp5> = positives.iter().map(|g| frame.grasp_to_input(g)).collect();
+    let s = frame.input_px as usize;
+    target_maps(&local, s, s).to_planes()
 }
 
 /// A graspability item: a crop around one positive (`good`) or negative rectangle of `sample`,
@@ -249,8 +272,25 @@ impl Run<'_> {
         &self.data.config.model
     }
 
+    /// The loss of a batch: cross-entropy (graspability); for the map networks the sum over the
+    /// four maps of each map's mean error, squared (GG-CNN) or smooth L1 (GR-ConvNet), as their
+    /// references' `compute_loss`; else the mean squared error.
     fn loss(&self, output: &Tensor, targets: &[Vec<f32>]) -> Tensor {
-        if self.model().arch == Arch::Graspability {
+        let arch = self.model().arch;
+        if arch.is_map() {
+            let flat: Vec<f32> = targets.iter().flatten().copied().collect();
+            let y = Tensor::from_slice(&flat)
+                .view(output.size().as_slice())
+                .to_device(self.device);
+            let mean = if arch == Arch::Grconvnet {
+                output.smooth_l1_loss(&y, Reduction::Mean, 1.0)
+            } else {
+                output.mse_loss(&y, Reduction::Mean)
+            };
+            // Four equal-sized maps: the sum of their means is four times the overall mean.
+            return mean * 4.0;
+        }
+        if arch == Arch::Graspability {
             let labels: Vec<i64> = targets.iter().map(|t| i64::from(t[0] > 0.5)).collect();
             output.cross_entropy_for_logits(&Tensor::from_slice(&labels).to_device(self.device))
         } else {
@@ -266,7 +306,7 @@ impl Run<'_> {
     fn train_epoch(
         &mut self,
         epoch: usize,
-        optimizer: &mut Sgd,
+        optimizer: &mut Optimizer,
         frozen: bool,
         on_event: &mut dyn FnMut(TrainEvent<'_>),
     ) -> Result<f64> {
@@ -287,26 +327,31 @@ impl Run<'_> {
             let (planes, candidates): (Vec<Vec<f32>>, Vec<Vec<Vec<f32>>>) =
                 items.into_iter().unzip();
             let x = stack_planes(&planes, self.model().input_px, self.device);
-            let output = if frozen {
-                let features = tch::no_grad(|| self.net.features_t(&x, false));
-                self.net.head_t(&features, true)
-            } else {
-                self.net.forward_t(&x, true)
+            let output = match (frozen, self.net.as_rect()) {
+                (true, Some(net)) => {
+                    let features = tch::no_grad(|| net.features_t(&x, false));
+                    net.head_t(&features, true)
+                }
+                _ => self.net.forward_t(&x, true),
             };
             // Each image's target: its one candidate, or the one nearest this step's output.
-            let now = rows(&output.detach())?;
-            let targets: Vec<Vec<f32>> = candidates
-                .into_iter()
-                .zip(&now)
-                .map(|(c, row)| {
-                    let distance = |t: &Vec<f32>| -> f32 {
-                        t.iter().zip(row).map(|(a, b)| (a - b) * (a - b)).sum()
-                    };
-                    c.into_iter()
-                        .min_by(|a, b| distance(a).total_cmp(&distance(b)))
-                        .expect("at least one candidate")
-                })
-                .collect();
+            let targets: Vec<Vec<f32>> = if candidates.iter().all(|c| c.len() == 1) {
+                candidates.into_iter().flatten().collect()
+            } else {
+                let now = rows(&output.detach())?;
+                candidates
+                    .into_iter()
+                    .zip(&now)
+                    .map(|(c, row)| {
+                        let distance = |t: &Vec<f32>| -> f32 {
+                            t.iter().zip(row).map(|(a, b)| (a - b) * (a - b)).sum()
+                        };
+                        c.into_iter()
+                            .min_by(|a, b| distance(a).total_cmp(&distance(b)))
+                            .expect("at least one candidate")
+                    })
+                    .collect()
+            };
             let loss = self.loss(&output, &targets);
             optimizer.zero_grad();
             loss.f_backward()?;
@@ -336,7 +381,7 @@ impl Run<'_> {
     fn epochs(
         &mut self,
         mut meta: CheckpointMeta,
-        optimizer: &mut Sgd,
+        optimizer: &mut Optimizer,
         on_event: &mut dyn FnMut(TrainEvent<'_>),
     ) -> Result<CheckpointMeta> {
         let config = self.data.config;
@@ -359,7 +404,7 @@ impl Run<'_> {
             if stage == 2 && epoch == config.epochs {
                 meta.state.lr = config.finetune_lr;
             }
-            optimizer.lr = meta.state.lr;
+            optimizer.set_lr(meta.state.lr);
             let frozen = stage == 1 && meta.training.frozen_stage1;
             let train_loss = self.train_epoch(epoch, optimizer, frozen, on_event)?;
             let (val_loss, val_accuracy) = self.validate()?;
@@ -395,6 +440,9 @@ impl Run<'_> {
             return Ok((None, None));
         }
         let model = *self.model();
+        if model.arch.is_map() {
+            return self.validate_maps();
+        }
         let mut cases: Vec<(usize, CropFrame, Option<bool>)> = Vec::new();
         for &i in &self.data.val {
             let sample = &self.data.samples[i];
@@ -460,6 +508,44 @@ impl Run<'_> {
     }
 }
 
+impl Run<'_> {
+    /// The map networks' validation: the loss on the fixed centre crop's targets and the top-1
+    /// decoded rectangle's rectangle metric.
+    fn validate_maps(&self) -> Result<(Option<f64>, Option<f64>)> {
+        let model = *self.model();
+        let samples = &self.data.samples;
+        let mut loss_sum = 0.0;
+        let mut correct = 0usize;
+        for chunk in self.data.val.chunks(self.data.config.batch.max(1)) {
+            let items: Vec<(CropFrame, Vec<f32>, Vec<f32>)> = chunk
+                .par_iter()
+                .map(|&i| {
+                    let s = &samples[i];
+                    let (w, h) = s.rgb.dimensions();
+                    let frame = CropFrame::centred(w, h, &model);
+                    let planes = reference_planes(&s.rgb, &s.depth, &frame, model.modality);
+                    (frame, planes, map_targets(&s.positives, &frame))
+                })
+                .collect();
+            let planes: Vec<Vec<f32>> = items.iter().map(|i| i.1.clone()).collect();
+            let targets: Vec<Vec<f32>> = items.iter().map(|i| i.2.clone()).collect();
+            let x = stack_planes(&planes, model.input_px, self.device);
+            let output = tch::no_grad(|| self.net.forward_t(&x, false));
+            loss_sum += self.loss(&output, &targets).double_value(&[]) * chunk.len() as f64;
+            for ((&i, (frame, _, _)), maps) in chunk.iter().zip(&items).zip(map_rows(&output)?) {
+                let hit = decode_maps(&maps, &DecodeConfig::default(), 1)
+                    .first()
+                    .map(|m| frame.grasp_to_image(&m.grasp))
+                    .and_then(|g| best_match(&g, &samples[i].positives))
+                    .is_some_and(|m| m.is_hit());
+                correct += usize::from(hit);
+            }
+        }
+        let n = self.data.val.len().max(1) as f64;
+        Ok((Some(loss_sum / n), Some(correct as f64 / n)))
+    }
+}
+
 /// Trains (or resumes training) as `config` says; returns the final checkpoint's record.
 pub fn train(
     dataset: &Dataset,
@@ -474,13 +560,19 @@ pub fn train(
 
     tch::manual_seed(config.seed as i64);
     let vs = VarStore::new(device);
-    let net = GraspNet::new(&vs.root(), config.model);
+    let net = Network::new(&vs.root(), config.model);
     let params: Vec<(String, Tensor)> = vs
         .variables()
         .into_iter()
         .filter(|(_, t)| t.requires_grad())
         .collect();
-    let mut optimizer = Sgd::new(params, config.lr, record.momentum, record.weight_decay);
+    let mut optimizer = Optimizer::new(
+        config.optimizer,
+        params,
+        config.lr,
+        record.momentum,
+        record.weight_decay,
+    );
     let state = start_state(config, &record, &vs, &mut optimizer, on_event)?;
 
     // Everything stays in memory: 7 bytes a pixel (the full Cornell set is about 1.9 GB).
@@ -535,6 +627,26 @@ pub fn train(
 
 /// Refuses settings training cannot run with, naming the option.
 fn check_config(config: &TrainConfig) -> Result<()> {
+    if let Some((field, want, found)) = config.model.out_of_range() {
+        return Err(Error::invalid(
+            field.replace('_', "-"),
+            format!("must be {want}, found {found}"),
+        ));
+    }
+    if config.model.arch.is_map() {
+        if config.backbone_weights.is_some() {
+            return Err(Error::invalid(
+                "backbone-weights",
+                "the map networks (ggcnn, grconvnet) have no ResNet backbone to load: leave it out",
+            ));
+        }
+        if config.positive == PositiveRule::Nearest {
+            return Err(Error::invalid(
+                "positive",
+                "the map networks train on every positive at once (their maps); `nearest` applies to the rectangle regressors",
+            ));
+        }
+    }
     if config.folds < 2 {
         return Err(Error::invalid(
             "folds",
@@ -594,8 +706,17 @@ fn training_record(dataset: &Dataset, config: &TrainConfig) -> TrainingRecord {
         batch: config.batch,
         lr: config.lr,
         finetune_lr: config.finetune_lr,
-        momentum: 0.9,
-        weight_decay: 1e-6,
+        momentum: if config.optimizer == OptimizerKind::Sgd {
+            0.9
+        } else {
+            0.0
+        },
+        weight_decay: if config.optimizer == OptimizerKind::Sgd {
+            1e-6
+        } else {
+            0.0
+        },
+        optimizer: config.optimizer,
         augment: config.augment,
         positive: config.positive,
         backbone_weights: config
@@ -613,7 +734,7 @@ fn start_state(
     config: &TrainConfig,
     record: &TrainingRecord,
     vs: &VarStore,
-    optimizer: &mut Sgd,
+    optimizer: &mut Optimizer,
     on_event: &mut dyn FnMut(TrainEvent<'_>),
 ) -> Result<TrainState> {
     let existing = config.out_dir.join(WEIGHTS_FILE);
@@ -628,6 +749,7 @@ fn start_state(
         Some(path) => {
             load_backbone_weights(vs, config.model.arch, path)?;
         }
+        None if config.model.arch.is_map() => {}
         None => on_event(TrainEvent::Warning(
             "no --backbone-weights: training from scratch (every layer trains in stage 1; the paper's accuracy needs ImageNet weights, see docs/learning.md)".into(),
         )),

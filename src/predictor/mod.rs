@@ -1,19 +1,15 @@
 //! Grasp predictors: the [`Predictor`] trait every stage downstream takes, and the non-learned
 //! baselines (`center`, the chance row; `analytic`, a depth-geometry baseline). Scored predictions
-//! made elsewhere are read by [`PredictionFiles`]; TorchScript networks run through
-//! `TorchScriptPredictor` (feature `torch`). The learned tch models implement the same trait.
+//! made elsewhere are read by [`PredictionFiles`]. The learned models (feature `torch`, in
+//! `crate::model`: the tch networks and TorchScript files) implement the same trait.
 
 mod analytic;
 mod center;
 mod files;
-#[cfg(feature = "torch")]
-mod torchscript;
 
 pub use analytic::{AnalyticConfig, AnalyticPredictor};
 pub use center::CenterPredictor;
 pub use files::PredictionFiles;
-#[cfg(feature = "torch")]
-pub use torchscript::{TorchScriptPredictor, input_tensor};
 
 use crate::error::Result;
 use crate::grasp::{Grasp5, GraspLimits};

@@ -15,6 +15,8 @@ mod golden;
 mod hostile_inputs;
 mod layout;
 #[cfg(feature = "torch")]
+mod maps;
+#[cfg(feature = "torch")]
 mod model;
 mod objects;
 mod own_objects;

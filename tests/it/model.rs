@@ -533,7 +533,7 @@ fn seeded_checkpoints_and_probes_give_what_a_direct_forward_pass_gives() {
     assert!(report.train_step_s.is_some());
     // The same numbers from the file's tensors copied into a fresh network by hand.
     let (_vs, net) = saved_net(dirs[0].path(), model);
-    let x = simgrasp::model::seeded_inputs(3, model.input_px, 1);
+    let x = simgrasp::model::seeded_inputs(3, model.input_channels(), model.input_px, 1);
     let direct = tch::no_grad(|| net.forward_t(&x, false));
     let direct: Vec<Vec<f32>> = Vec::<Vec<f32>>::try_from(&direct).unwrap();
     assert_eq!(report.outputs, direct);

@@ -3,7 +3,8 @@
 //! error.
 
 use crate::common::scenes_dir;
-use simgrasp::predictor::{AnalyticPredictor, Predictor, TorchScriptPredictor};
+use simgrasp::model::TorchScriptPredictor;
+use simgrasp::predictor::{AnalyticPredictor, Predictor};
 use simgrasp::torch::DeviceRequest;
 use std::process::Command;
 use tch::{CModule, Kind, Tensor};
