@@ -22,6 +22,30 @@ pub enum ModelCommand {
     /// Run a checkpoint on seeded inputs on one device: its raw outputs, images per second, and
     /// optionally one training step's time, as JSON.
     Probe(ProbeArgs),
+    /// Make a checkpoint of a map network (ggcnn, grconvnet) from a state dict saved as
+    /// safetensors by Python (`safetensors.torch.save_file(net.state_dict(), FILE)`): the
+    /// variables carry the reference code's names.
+    Import(ImportArgs),
+}
+
+/// The flags of `model import`.
+#[derive(clap::Args)]
+pub struct ImportArgs {
+    /// The network: ggcnn or grconvnet.
+    #[arg(long, value_enum)]
+    pub arch: ArchArg,
+    /// Its input channels. Default: depth for ggcnn, rgbd for grconvnet.
+    #[arg(long, value_enum)]
+    pub modality: Option<super::learn::ModalityArg>,
+    /// GR-ConvNet's channel width.
+    #[arg(long, default_value_t = 32, value_name = "N")]
+    pub channel_width: i64,
+    /// The state dict (safetensors).
+    #[arg(long, value_name = "FILE")]
+    pub state_dict: PathBuf,
+    /// The checkpoint folder to write.
+    #[arg(long, value_name = "CKPT_DIR")]
+    pub out: PathBuf,
 }
 
 /// The flags of `model init`.
@@ -81,6 +105,29 @@ pub fn run(args: ModelArgs) -> Result<()> {
                 a.out.display(),
                 model.label(),
                 a.seed
+            );
+            Ok(())
+        }
+        ModelCommand::Import(a) => {
+            let mut model =
+                simgrasp::model::ModelConfig::new(a.arch.into(), simgrasp::model::Backbone::Tiny);
+            if let Some(m) = a.modality {
+                model.modality = m.into();
+            }
+            model.channel_width = a.channel_width;
+            if let Some((field, want, found)) = model.out_of_range() {
+                return Err(simgrasp::Error::invalid(
+                    field.replace('_', "-"),
+                    format!("must be {want}, found {found}"),
+                )
+                .into());
+            }
+            simgrasp::model::import_state_dict(&a.out, model, &a.state_dict)?;
+            println!(
+                "wrote {} ({}, from {})",
+                a.out.display(),
+                model.label(),
+                a.state_dict.display()
             );
             Ok(())
         }

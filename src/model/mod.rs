@@ -38,7 +38,7 @@ pub use net::{GraspNet, IMAGENET_MEAN, IMAGENET_STD};
 pub use network::Network;
 pub use optimizer::{Optimizer, OptimizerKind};
 pub use predictor::{MAP_GRASPS, NetPredictor};
-pub use probe::{ProbeReport, init_checkpoint, probe, seeded_inputs};
+pub use probe::{ProbeReport, import_state_dict, init_checkpoint, probe, seeded_inputs};
 pub use resnet::ResNet;
 pub use sgd::Sgd;
 pub use torchscript::{ScriptInput, TorchScriptPredictor, input_tensor};

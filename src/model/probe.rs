@@ -15,7 +15,7 @@ use super::network::Network;
 use super::predictor::NetPredictor;
 use super::sgd::Sgd;
 use crate::cornell::SplitKind;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::rng::SplitMix64;
 use crate::torch::DeviceRequest;
 use serde::{Deserialize, Serialize};
@@ -24,18 +24,13 @@ use std::time::Instant;
 use tch::nn::{ModuleT, VarStore};
 use tch::{Device, Kind, Tensor};
 
-/// Writes a randomly initialised checkpoint of `model` into `dir` (libtorch seeded with `seed`:
-/// the same seed gives the same weights on the same libtorch build).
-pub fn init_checkpoint(dir: &Path, model: ModelConfig, seed: u64) -> Result<()> {
-    crate::torch::init();
-    tch::manual_seed(seed as i64);
-    let vs = VarStore::new(Device::Cpu);
-    let _net = Network::new(&vs.root(), model);
-    let meta = CheckpointMeta {
+/// The record of a checkpoint that was not trained here.
+fn untrained_meta(model: ModelConfig, seed: u64, dataset: String) -> CheckpointMeta {
+    CheckpointMeta {
         format: 1,
         model,
         training: TrainingRecord {
-            dataset: "(none: randomly initialised by `simgrasp model init`)".into(),
+            dataset,
             dataset_images: 0,
             dataset_hash: String::new(),
             split: SplitKind::Image,
@@ -62,7 +57,48 @@ pub fn init_checkpoint(dir: &Path, model: ModelConfig, seed: u64) -> Result<()> 
             epochs_since_best: 0,
             history: Vec::new(),
         },
-    };
+    }
+}
+
+/// Writes a randomly initialised checkpoint of `model` into `dir` (libtorch seeded with `seed`:
+/// the same seed gives the same weights on the same libtorch build).
+pub fn init_checkpoint(dir: &Path, model: ModelConfig, seed: u64) -> Result<()> {
+    crate::torch::init();
+    tch::manual_seed(seed as i64);
+    let vs = VarStore::new(Device::Cpu);
+    let _net = Network::new(&vs.root(), model);
+    let meta = untrained_meta(
+        model,
+        seed,
+        "(none: randomly initialised by `simgrasp model init`)".into(),
+    );
+    save_checkpoint(dir, &meta, &vs, &[])
+}
+
+/// Writes a checkpoint of a map network (`ggcnn`, `grconvnet`) holding the weights of a state
+/// dict saved as safetensors, e.g. a Python model's `state_dict()` through
+/// `safetensors.torch.save_file`: every variable of the network must be there under its reference
+/// name (`conv1.weight`, `res1.bn1.running_mean`, ...) with its shape; other entries (batch norm's
+/// `num_batches_tracked`) are ignored.
+pub fn import_state_dict(dir: &Path, model: ModelConfig, file: &Path) -> Result<()> {
+    if !model.arch.is_map() {
+        return Err(Error::invalid(
+            "arch",
+            "state dicts import into the map networks (ggcnn, grconvnet), whose variables carry their reference code's names",
+        ));
+    }
+    crate::torch::init();
+    let vs = VarStore::new(Device::Cpu);
+    let _net = Network::new(&vs.root(), model);
+    if !file.is_file() {
+        return Err(Error::dataset(file, "no such state-dict file"));
+    }
+    let saved: std::collections::HashMap<String, Tensor> = Tensor::read_safetensors(file)
+        .map_err(|e| Error::dataset(file, format!("not a readable safetensors file: {e}")))?
+        .into_iter()
+        .collect();
+    restore_variables(&vs, &saved, file)?;
+    let meta = untrained_meta(model, 0, format!("(imported from {})", file.display()));
     save_checkpoint(dir, &meta, &vs, &[])
 }
 

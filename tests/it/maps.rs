@@ -561,3 +561,76 @@ fn train_makes_map_checkpoints_that_predict() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("positive"));
 }
+
+#[test]
+fn a_state_dict_with_the_reference_names_imports_unchanged() {
+    simgrasp::torch::init();
+    let dir = tempfile::tempdir().unwrap();
+    tch::manual_seed(11);
+    let mut config = ModelConfig::new(Arch::Grconvnet, Backbone::Tiny);
+    config.channel_width = 8;
+    let vs = VarStore::new(Device::Cpu);
+    let net = Network::new(&vs.root(), config);
+    // What Python's `safetensors.torch.save_file(net.state_dict(), ...)` writes: the plain
+    // names, batch norm's counters included.
+    let mut entries: Vec<(String, Tensor)> = vs.variables().into_iter().collect();
+    entries.push((
+        "bn1.num_batches_tracked".into(),
+        Tensor::from_slice(&[7i64]),
+    ));
+    let state = dir.path().join("grconvnet8.safetensors");
+    Tensor::write_safetensors(&entries, &state).unwrap();
+    let ckpt = dir.path().join("imported");
+    let out = simgrasp_cmd()
+        .args([
+            "model",
+            "import",
+            "--arch",
+            "grconvnet",
+            "--channel-width",
+            "8",
+            "--state-dict",
+        ])
+        .arg(&state)
+        .arg("--out")
+        .arg(&ckpt)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let predictor =
+        simgrasp::model::NetPredictor::load(&ckpt, simgrasp::torch::DeviceRequest::Cpu, false)
+            .unwrap();
+    let x = simgrasp::model::seeded_inputs(2, 4, 224, 5);
+    let direct = tch::no_grad(|| net.forward_t(&x, false)).flatten(1, -1);
+    let imported = Tensor::from_slice2(&predictor.raw_outputs(&x).unwrap());
+    assert_eq!(imported.size(), direct.size());
+    let diff = (imported - direct).abs().max().double_value(&[]);
+    assert!(diff < 1e-6, "{diff}");
+    // A state dict of another network names the first variable it lacks.
+    let partial: Vec<(String, Tensor)> = entries
+        .into_iter()
+        .filter(|(n, _)| n != "res2.conv1.weight")
+        .collect();
+    Tensor::write_safetensors(&partial, &state).unwrap();
+    let out = simgrasp_cmd()
+        .args([
+            "model",
+            "import",
+            "--arch",
+            "grconvnet",
+            "--channel-width",
+            "8",
+            "--state-dict",
+        ])
+        .arg(&state)
+        .arg("--out")
+        .arg(dir.path().join("partial"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("res2.conv1.weight"));
+}
