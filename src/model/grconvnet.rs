@@ -8,15 +8,19 @@
 //! w, 2w, 4w down, 4w in the residual blocks, 2w, w up; 1.9 M parameters at 32 on RGB-D. A side
 //! that is a multiple of 4 comes out its own size (224 -> 224).
 //!
+//! conv4 and conv5 run as sub-pixel convolutions and the heads as one convolution outside training
+//! ([`super::subpixel`]): the same numbers, faster.
+//!
 //! A residual block (`inference/models/grasp_model.py` `ResidualBlock`): conv-bn-ReLU-conv-bn plus
 //! the input, no activation after the sum. Variables carry the reference's names (`conv1`, `bn1`,
 //! `res1.conv1`, ..., `width_output`) at the root of the var store; batch norm's
 //! `num_batches_tracked` is the only reference variable without a counterpart (it is not used with
 //! the default momentum).
 
-use super::ggcnn::{conv, deconv, heads};
+use super::ggcnn::{conv, deconv, fused_heads, heads};
+use super::subpixel::Transposed;
 use tch::Tensor;
-use tch::nn::{self, Module, ModuleT};
+use tch::nn::{self, ModuleT};
 
 /// One residual block.
 #[derive(Debug)]
@@ -48,7 +52,7 @@ impl Residual {
 pub struct GrConvNet {
     down: [(nn::Conv2D, nn::BatchNorm); 3],
     residuals: Vec<Residual>,
-    up: [(nn::ConvTranspose2D, nn::BatchNorm); 2],
+    up: [(nn::ConvTranspose2D, nn::BatchNorm, Transposed); 2],
     conv6: nn::ConvTranspose2D,
     heads: [nn::Conv2D; 4],
     dropout: f64,
@@ -76,14 +80,22 @@ impl GrConvNet {
         let residuals = (1..=5)
             .map(|i| Residual::new(root / format!("res{i}"), 4 * width))
             .collect();
+        let layer = |padding: i64| Transposed {
+            kernel: 4,
+            stride: 2,
+            padding,
+            output_padding: 1,
+        };
         let up = [
             (
                 deconv(root / "conv4", 4 * width, 2 * width, 4, 2, 1, 1),
                 bn("bn4", 2 * width),
+                layer(1),
             ),
             (
                 deconv(root / "conv5", 2 * width, width, 4, 2, 2, 1),
                 bn("bn5", width),
+                layer(2),
             ),
         ];
         Self {
@@ -115,14 +127,18 @@ impl ModuleT for GrConvNet {
         for r in &self.residuals {
             x = r.forward_t(&x, train);
         }
-        for (c, b) in &self.up {
-            x = x.apply(c).apply_t(b, train).relu();
+        for (c, b, t) in &self.up {
+            x = t.forward(c, &x).apply_t(b, train).relu();
         }
         let x = x.apply(&self.conv6);
-        let maps = self
-            .heads
-            .each_ref()
-            .map(|h| h.forward(&x.dropout(self.dropout, train)));
-        Tensor::cat(&maps, 1)
+        if train && self.dropout > 0.0 {
+            // A separate dropout mask for each head, as the reference's four `nn.Dropout`s.
+            let maps = self
+                .heads
+                .each_ref()
+                .map(|h| x.dropout(self.dropout, train).apply(h));
+            return Tensor::cat(&maps, 1);
+        }
+        fused_heads(&self.heads, &x)
     }
 }

@@ -20,6 +20,7 @@ mod predictor;
 mod probe;
 mod resnet;
 mod sgd;
+mod subpixel;
 mod tensors;
 mod torchscript;
 mod train;
