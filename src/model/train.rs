@@ -527,12 +527,18 @@ impl Run<'_> {
                     (frame, planes, map_targets(&s.positives, &frame))
                 })
                 .collect();
-            let planes: Vec<Vec<f32>> = items.iter().map(|i| i.1.clone()).collect();
-            let targets: Vec<Vec<f32>> = items.iter().map(|i| i.2.clone()).collect();
+            let mut frames = Vec::with_capacity(items.len());
+            let mut planes = Vec::with_capacity(items.len());
+            let mut targets = Vec::with_capacity(items.len());
+            for (frame, p, t) in items {
+                frames.push(frame);
+                planes.push(p);
+                targets.push(t);
+            }
             let x = stack_planes(&planes, model.input_px, self.device);
             let output = tch::no_grad(|| self.net.forward_t(&x, false));
             loss_sum += self.loss(&output, &targets).double_value(&[]) * chunk.len() as f64;
-            for ((&i, (frame, _, _)), maps) in chunk.iter().zip(&items).zip(map_rows(&output)?) {
+            for ((&i, frame), maps) in chunk.iter().zip(&frames).zip(map_rows(&output)?) {
                 let hit = decode_maps(&maps, &DecodeConfig::default(), 1)
                     .first()
                     .map(|m| frame.grasp_to_image(&m.grasp))
