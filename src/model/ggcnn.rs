@@ -5,9 +5,9 @@
 //! 3-2-2-2-2-3; 62 k parameters on depth alone. At 300 x 300 the maps come out 300 x 300 (any side
 //! that is a multiple of 12 comes out its own size).
 //!
-//! The last transposed convolution runs as sub-pixel convolutions and the four heads as one
-//! convolution ([`super::subpixel`], `fused_heads`): the same numbers, 46 ms faster per 300 x 300
-//! image on 2 cores.
+//! The last transposed convolution runs as sub-pixel convolutions, and its ReLU and the four heads
+//! follow in the phase domain ([`super::subpixel`], `relu_then_conv`): the same numbers, 46 ms
+//! (the sub-pixel form) and a further ~4 ms (the tail) faster per 300 x 300 image on 2 cores.
 //!
 //! Variables carry the reference's names (`conv1.weight`, ..., `width_output.bias`) at the root of
 //! the var store, so a state dict saved from the Python model loads onto it. Weights are
@@ -104,20 +104,20 @@ pub struct Ggcnn {
     heads: [nn::Conv2D; 4],
 }
 
-/// The four 2 x 2 heads as one convolution with four output channels (the same numbers as four
-/// separate ones, a quarter of the passes over the features).
-pub(crate) fn fused_heads(heads: &[nn::Conv2D; 4], x: &Tensor) -> Tensor {
+/// The four 2 x 2 heads' weights and biases as those of one convolution with four output
+/// channels (the same numbers as four separate ones).
+pub(crate) fn stacked_heads(heads: &[nn::Conv2D; 4]) -> (Tensor, Option<Tensor>) {
     let weights: Vec<&Tensor> = heads.iter().map(|h| &h.ws).collect();
     let biases: Vec<&Tensor> = heads.iter().filter_map(|h| h.bs.as_ref()).collect();
     let bias = (biases.len() == 4).then(|| Tensor::cat(&biases, 0));
-    x.conv2d(
-        &Tensor::cat(&weights, 0),
-        bias.as_ref(),
-        [1, 1],
-        [0, 0],
-        [1, 1],
-        1,
-    )
+    (Tensor::cat(&weights, 0), bias)
+}
+
+/// The four 2 x 2 heads as one convolution with four output channels (a quarter of the passes
+/// over the features).
+pub(crate) fn fused_heads(heads: &[nn::Conv2D; 4], x: &Tensor) -> Tensor {
+    let (weight, bias) = stacked_heads(heads);
+    x.conv2d(&weight, bias.as_ref(), [1, 1], [0, 0], [1, 1], 1)
 }
 
 impl Ggcnn {
@@ -176,9 +176,11 @@ impl Ggcnn {
         for c in &self.down {
             x = x.apply(c).relu();
         }
-        for (c, t) in &self.up {
-            x = t.forward(c, &x).relu();
-        }
-        fused_heads(&self.heads, &x)
+        let [(c1, t1), (c2, t2), (c3, t3)] = &self.up;
+        x = t1.forward(c1, &x).relu();
+        x = t2.forward(c2, &x).relu();
+        // The last transposed convolution, its ReLU and the heads in one (`relu_then_conv`).
+        let (weight, bias) = stacked_heads(&self.heads);
+        t3.relu_then_conv(c3, &x, &weight, bias.as_ref())
     }
 }
