@@ -1,6 +1,7 @@
 //! Rendering speed on this machine's adapter (lavapipe on CPU machines): frames per second at
 //! 640x480 and 224x224 including the colour and depth readback (target: 60 fps at 640x480), and a
-//! new device plus its first frame (target: first frame within 200 ms of process start).
+//! new device plus its first frame (target: first frame within 200 ms of process start); the sensor
+//! models on a 640x480 frame, each stream alone and both (what `synth` adds to every image).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use simgrasp::render::Renderer;
@@ -49,6 +50,32 @@ fn bench_render(c: &mut Criterion) {
                 .valid_count()
         })
     });
+    group.finish();
+    let frame = renderer.render(&snapshot, &scene.camera, clip).unwrap();
+    let mut group = c.benchmark_group("sensor_640x480");
+    group.sample_size(20);
+    let models = [
+        (
+            "rgb",
+            simgrasp::sensor::SensorModel {
+                depth: None,
+                ..simgrasp::sensor::SensorModel::kinect_v1()
+            },
+        ),
+        (
+            "depth",
+            simgrasp::sensor::SensorModel {
+                rgb: None,
+                ..simgrasp::sensor::SensorModel::kinect_v1()
+            },
+        ),
+        ("both", simgrasp::sensor::SensorModel::kinect_v1()),
+    ];
+    for (name, model) in models {
+        group.bench_function(name, |b| {
+            b.iter(|| model.apply(&frame, 7).unwrap().depth.valid_count())
+        });
+    }
     group.finish();
 }
 

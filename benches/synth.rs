@@ -27,6 +27,7 @@ fn synth(c: &mut Criterion) {
                 draw_seed(0, 100, draw),
                 20,
                 &projection,
+                &simgrasp::sensor::SensorModel::kinect_v1(),
             )
             .unwrap()
             .positives
@@ -48,6 +49,8 @@ fn synth(c: &mut Criterion) {
                 content_hash: None,
                 shard: None,
                 objects: None,
+                // `simgrasp synth`'s default.
+                sensor: simgrasp::sensor::SensorModel::kinect_v1(),
             };
             run_synth(
                 &library,

@@ -13,6 +13,7 @@ use crate::outcome::OutcomeKind;
 use crate::predictor::Predictor;
 use crate::rgbd::Rgbd;
 use crate::scene::LoadedScene;
+use crate::sensor::SensorModel;
 use crate::sim::{Trial, TrialResult, TrialSample};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -24,6 +25,11 @@ pub struct ClosedLoopConfig {
     pub projection: ProjectionConfig,
     /// How many of the best rectangles to try, each in a fresh copy of the scene (default 1).
     pub top_k: usize,
+    /// The sensor models the rendering passes through before the predictor sees it and the
+    /// projection reads its depth (default none).
+    pub sensor: SensorModel,
+    /// Their seed.
+    pub sensor_seed: u64,
 }
 
 impl Default for ClosedLoopConfig {
@@ -31,6 +37,8 @@ impl Default for ClosedLoopConfig {
         Self {
             projection: ProjectionConfig::default(),
             top_k: 1,
+            sensor: SensorModel::default(),
+            sensor_seed: 0,
         }
     }
 }
@@ -281,7 +289,10 @@ pub fn run_closed_loop(
     predictor: &dyn Predictor,
     config: &ClosedLoopConfig,
 ) -> Result<ClosedLoopResult> {
-    let rgbd = crate::capture::render_settled(scene)?;
+    let mut rgbd = crate::capture::render_settled(scene)?;
+    if config.sensor.is_active() {
+        rgbd = config.sensor.apply(&rgbd, config.sensor_seed)?;
+    }
     let geometry = gripper.geometry();
     let limits = GraspLimits::new(&geometry, config.projection.opening_margin_m);
     let rectangles = predictor.predict_for(&rgbd, &limits)?;

@@ -59,6 +59,7 @@ pub mod rng;
 pub mod scenario;
 pub mod scene;
 pub mod scene_check;
+pub mod sensor;
 pub mod shard;
 pub mod sim;
 pub mod snapshot;

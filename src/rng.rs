@@ -71,6 +71,8 @@ pub mod tags {
     pub const GENERATED_OBJECTS: u64 = 0x0B1E_C75E_ED5A_A1E5;
     /// A benchmark scenario's rounds, from the bench seed (`simgrasp bench`).
     pub const SCENARIO_ROUNDS: u64 = 0x5CE4_A410_0C1E_A405;
+    /// The sensor models' noise on a synth image or a trial's input, from its seed.
+    pub const SENSOR: u64 = 0x5E45_0A4D_0153_E5A1;
 }
 
 /// The generator of the sub-stream of `seed` at `path`: SplitMix64 from `seed` XOR each `path[k]`

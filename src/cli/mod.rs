@@ -258,6 +258,7 @@ pub fn loop_config(top_k: usize, approach: ApproachArg) -> simgrasp::closed_loop
             approach: approach.into(),
             ..Default::default()
         },
+        ..Default::default()
     }
 }
 

@@ -19,20 +19,42 @@ pub struct RenderArgs {
     /// Write pcdNNNNr.png and pcdNNNNd.tiff with this id instead of the four files.
     #[arg(long, value_name = "NNNN")]
     pub cornell_id: Option<u32>,
-    /// Add the structured-light sensor model to the depth: Gaussian noise growing with distance,
-    /// readings missing at steep angles and beside edges (see docs/render.md).
+    /// Pass the depth through the structured-light camera model: the projector's shadow, lost
+    /// readings beside edges and on steep surfaces, noise growing with distance, disparity steps
+    /// (docs/render.md#sensor-models).
+    #[arg(long, alias = "depth-noise")]
+    pub depth_sensor: bool,
+    /// Pass the colour through the camera model: blur, exposure, white balance, sensor noise.
     #[arg(long)]
-    pub depth_noise: bool,
-    /// Seed of the depth noise.
-    #[arg(long, default_value_t = 0, requires = "depth_noise")]
+    pub rgb_sensor: bool,
+    /// Seed of the sensor models.
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
+}
+
+impl RenderArgs {
+    /// The sensor model the flags ask for.
+    fn sensor(&self) -> simgrasp::sensor::SensorModel {
+        simgrasp::sensor::SensorModel {
+            rgb: self.rgb_sensor.then(simgrasp::sensor::RgbSensor::default),
+            depth: self
+                .depth_sensor
+                .then(simgrasp::sensor::DepthSensor::default),
+        }
+    }
 }
 
 /// `simgrasp render`; `process_start` times the first frame from the start of `main`.
 pub fn run(args: RenderArgs, process_start: std::time::Instant) -> Result<()> {
-    use simgrasp::render::{
-        DepthNoise, Renderer, apply_depth_noise, write_cornell_pair, write_render_files,
-    };
+    use simgrasp::render::{Renderer, write_cornell_pair, write_render_files};
+    let sensor = args.sensor();
+    if !sensor.is_active() && args.seed != 0 {
+        return Err(simgrasp::Error::invalid(
+            "seed",
+            "seeds the sensor models: give --depth-sensor or --rgb-sensor with it",
+        )
+        .into());
+    }
     let scene = simgrasp::scene::load_scene(&args.scene)?.with_view(args.view.into())?;
     let mut world = simgrasp::sim::SimWorld::build(&scene)?;
     world.run_for(scene.scene.trial.settle_s);
@@ -43,12 +65,8 @@ pub fn run(args: RenderArgs, process_start: std::time::Instant) -> Result<()> {
     let frame_start = std::time::Instant::now();
     let mut rgbd = renderer.render(&snapshot, &scene.camera, clip)?;
     let frame_ms = frame_start.elapsed().as_secs_f64() * 1000.0;
-    if args.depth_noise {
-        rgbd.depth = apply_depth_noise(
-            &rgbd.depth,
-            &scene.camera.intrinsics,
-            &DepthNoise::with_seed(args.seed),
-        );
+    if sensor.is_active() {
+        rgbd = sensor.apply(&rgbd, args.seed)?;
     }
     match args.cornell_id {
         Some(id) => write_cornell_pair(&args.out, id, &rgbd)?,

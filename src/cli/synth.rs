@@ -58,6 +58,14 @@ pub struct SynthArgs {
     /// with `simgrasp merge --synth OUT DIR...` (see docs/scale-out.md).
     #[arg(long, value_name = "I/N|auto", value_parser = super::parse_shard)]
     pub shard: Option<super::ShardArg>,
+    /// Write the colour as rendered, without the camera model (blur, exposure, white balance and
+    /// sensor noise; on by default, docs/render.md#sensor-models).
+    #[arg(long)]
+    pub no_rgb_sensor: bool,
+    /// Write the depth as rendered, without the structured-light model (projector shadow, lost
+    /// readings, noise, disparity steps; on by default).
+    #[arg(long)]
+    pub no_depth_sensor: bool,
 }
 
 /// `simgrasp synth`.
@@ -73,6 +81,10 @@ pub fn run(args: SynthArgs) -> Result<()> {
         content_hash: None,
         shard,
         objects: None,
+        sensor: simgrasp::sensor::SensorModel {
+            rgb: (!args.no_rgb_sensor).then(simgrasp::sensor::RgbSensor::default),
+            depth: (!args.no_depth_sensor).then(simgrasp::sensor::DepthSensor::default),
+        },
     };
     let bar = progress_bar(config.ids().len(), "synth");
     let summary = match (&args.objects, &args.scenes) {

@@ -83,6 +83,16 @@ pub struct TrialArgs {
     /// The perturbation's seed (a batch trial's recorded seed reruns it alone, bit for bit).
     #[arg(long, default_value_t = 0, requires = "perturb")]
     pub seed: u64,
+    /// Pass the rendered depth through the structured-light camera model before the predictor
+    /// sees it (docs/render.md#sensor-models); off by default.
+    #[arg(long)]
+    pub depth_sensor: bool,
+    /// Pass the rendered colour through the camera model; off by default.
+    #[arg(long)]
+    pub rgb_sensor: bool,
+    /// The sensor models' seed.
+    #[arg(long, default_value_t = 0)]
+    pub sensor_seed: u64,
 }
 
 /// `simgrasp trial`.
@@ -214,7 +224,16 @@ fn closed_loop(args: &TrialArgs, scene: &LoadedScene, gripper: &GripperModel) ->
     let predictor = choose_predictor(args.model.as_deref(), &args.script, args.predictor)?;
     #[cfg(not(feature = "torch"))]
     let predictor = args.predictor.build();
-    let config = loop_config(args.top_k as usize, args.approach);
+    let config = simgrasp::closed_loop::ClosedLoopConfig {
+        sensor: simgrasp::sensor::SensorModel {
+            rgb: args.rgb_sensor.then(simgrasp::sensor::RgbSensor::default),
+            depth: args
+                .depth_sensor
+                .then(simgrasp::sensor::DepthSensor::default),
+        },
+        sensor_seed: args.sensor_seed,
+        ..loop_config(args.top_k as usize, args.approach)
+    };
     for path in args
         .json
         .iter()

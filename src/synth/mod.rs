@@ -11,5 +11,5 @@ pub use randomise::randomised_scene;
 pub use run::{
     FIRST_ID, KindCount, LabelledImage, MAX_DRAWS, SceneSource, SynthConfig, SynthObjects,
     SynthRecord, SynthSummary, as_written, draw_seed, image_location, image_scene, label_draw,
-    objects_scene, read_manifest, read_settings, run_synth, run_synth_from,
+    objects_scene, read_manifest, read_settings, run_synth, run_synth_from, sensor_seed,
 };

@@ -28,6 +28,7 @@ use crate::render::camera_json;
 use crate::rgbd::Rgbd;
 use crate::rng::SplitMix64;
 use crate::scene::{LoadedScene, View};
+use crate::sensor::SensorModel;
 use crate::sim::{TargetRule, Trial};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -71,6 +72,10 @@ pub struct SynthConfig {
     /// --objects`); `library` then lists the library's objects.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub objects: Option<SynthObjects>,
+    /// The sensor models the rendered images pass through before candidates are drawn from them
+    /// and labelled (absent in sets made before 2026-12-18: none).
+    #[serde(default)]
+    pub sensor: SensorModel,
 }
 
 /// How `synth --objects` draws its scenes.
@@ -241,6 +246,11 @@ pub fn draw_seed(seed: u64, id: u32, draw: usize) -> u64 {
     crate::rng::derive_seed(seed, &[0, u64::from(id), draw as u64 + 1])
 }
 
+/// The seed of the sensor models' noise on the image of the draw with `draw_seed`.
+pub fn sensor_seed(draw_seed: u64) -> u64 {
+    crate::rng::derive_seed(draw_seed, &[crate::rng::tags::SENSOR])
+}
+
 /// The randomised scene of a draw: the scene an image's labels were tried in.
 pub fn image_scene(library: &[LoadedScene], draw_seed: u64) -> Result<(usize, LoadedScene)> {
     randomised_scene(library, draw_seed)
@@ -254,6 +264,7 @@ pub fn label_draw(
     draw_seed: u64,
     candidate_count: usize,
     projection: &ProjectionConfig,
+    sensor: &SensorModel,
 ) -> Result<LabelledImage> {
     let (scene_index, scene) = image_scene(library, draw_seed)?;
     let gripper = &grippers[scene_index];
@@ -265,11 +276,14 @@ pub fn label_draw(
         draw_seed,
         candidate_count,
         projection,
+        sensor,
     )
 }
 
 /// Renders and labels one settled-to-be scene (see [`label_draw`]), its trials about the objects
-/// `target` says.
+/// `target` says. The rendering passes through `sensor` (seeded from the draw's seed) before the
+/// candidates are drawn from it and projected with its depth, as a camera's image would be.
+#[allow(clippy::too_many_arguments)]
 fn label_scene(
     scene: LoadedScene,
     scene_index: usize,
@@ -278,9 +292,13 @@ fn label_scene(
     draw_seed: u64,
     candidate_count: usize,
     projection: &ProjectionConfig,
+    sensor: &SensorModel,
 ) -> Result<LabelledImage> {
     let geometry = gripper.geometry();
-    let rgbd = render_settled(&scene)?;
+    let mut rgbd = render_settled(&scene)?;
+    if sensor.is_active() {
+        rgbd = sensor.apply(&rgbd, sensor_seed(draw_seed))?;
+    }
     let mut rng = SplitMix64::new(draw_seed ^ crate::rng::tags::SYNTH_CANDIDATES);
     let trial = Trial::new(&scene, gripper).with_target(target);
     let config = CandidateConfig {
@@ -584,11 +602,12 @@ fn accept_run(
             && old.candidates == config.candidates
             && old.library == config.library
             && old.view == config.view
-            && old.objects == config.objects;
+            && old.objects == config.objects
+            && old.sensor == config.sensor;
         if !same {
             return Err(Error::dataset(
                 &settings_path,
-                "holds a set made with another seed, candidate count, view or scene library: choose another --out",
+                "holds a set made with another seed, candidate count, view, scene library or sensor model (sets made before 2026-12-18 have none: resume them with --no-rgb-sensor --no-depth-sensor): choose another --out",
             ));
         }
         if old.shard != config.shard {
@@ -662,7 +681,14 @@ fn make_image(
         let seed = draw_seed(config.seed, id, draw);
         let (image, scene_name) = match source {
             SceneSource::Library { scenes, grippers } => {
-                let image = label_draw(scenes, grippers, seed, config.candidates, projection)?;
+                let image = label_draw(
+                    scenes,
+                    grippers,
+                    seed,
+                    config.candidates,
+                    projection,
+                    &config.sensor,
+                )?;
                 let name = scenes[image.scene_index].scene.name.clone();
                 (image, name)
             }
@@ -680,6 +706,7 @@ fn make_image(
                     seed,
                     config.candidates,
                     projection,
+                    &config.sensor,
                 )?;
                 (image, name)
             }

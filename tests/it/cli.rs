@@ -574,28 +574,46 @@ fn render_writes_the_four_files_and_the_cornell_pair() {
 }
 
 #[test]
-fn depth_noise_is_seeded() {
-    let (a, b, c) = (
+fn sensor_models_are_seeded_in_render_and_trial() {
+    let (a, b, c, ideal) = (
+        tempfile::tempdir().unwrap(),
         tempfile::tempdir().unwrap(),
         tempfile::tempdir().unwrap(),
         tempfile::tempdir().unwrap(),
     );
-    for (dir, seed) in [(&a, "1"), (&b, "1"), (&c, "2")] {
+    // `--depth-noise` is the old name of `--depth-sensor`.
+    for (dir, depth_flag, seed) in [
+        (&a, "--depth-noise", "1"),
+        (&b, "--depth-sensor", "1"),
+        (&c, "--depth-sensor", "2"),
+    ] {
         let out = simgrasp(&[
             "render",
             "--scene",
             &scene("ball.ron"),
             "--out",
             path(dir.path()),
-            "--depth-noise",
+            depth_flag,
+            "--rgb-sensor",
             "--seed",
             seed,
         ]);
         assert!(out.status.success(), "{}", stderr(&out));
     }
-    let read = |d: &tempfile::TempDir| std::fs::read(d.path().join("depth.tiff")).unwrap();
-    assert_eq!(read(&a), read(&b));
-    assert_ne!(read(&a), read(&c));
+    let out = simgrasp(&[
+        "render",
+        "--scene",
+        &scene("ball.ron"),
+        "--out",
+        path(ideal.path()),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let read = |d: &tempfile::TempDir, f: &str| std::fs::read(d.path().join(f)).unwrap();
+    for file in ["depth.tiff", "rgb.png"] {
+        assert_eq!(read(&a, file), read(&b, file), "{file}: same seed");
+        assert_ne!(read(&a, file), read(&c, file), "{file}: another seed");
+        assert_ne!(read(&a, file), read(&ideal, file), "{file}: as rendered");
+    }
     assert_bad_input(
         &[
             "render",
@@ -606,8 +624,25 @@ fn depth_noise_is_seeded() {
             "--seed",
             "3",
         ],
-        &["--depth-noise"],
+        &["--depth-sensor"],
     );
+    // The loop's predictor sees the modelled image: the trial writes it.
+    let noisy = tempfile::tempdir().unwrap();
+    let out = simgrasp(&[
+        "trial",
+        "--scene",
+        &scene("ball.ron"),
+        "--out",
+        path(noisy.path()),
+        "--depth-sensor",
+        "--rgb-sensor",
+        "--sensor-seed",
+        "1",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    // The trial's scene is render's default view unperturbed: the same image as render's seed 1.
+    assert_eq!(read(&noisy, "rgb.png"), read(&a, "rgb.png"));
+    assert_eq!(read(&noisy, "depth.tiff"), read(&a, "depth.tiff"));
 }
 
 #[test]

@@ -99,6 +99,7 @@ fn a_small_batch_and_a_tiny_synth_set_are_pinned() {
         content_hash: None,
         shard: None,
         objects: None,
+        sensor: simgrasp::sensor::SensorModel::default(),
     };
     simgrasp::synth::run_synth(
         &library,

@@ -29,6 +29,8 @@ fn config(library: &[simgrasp::scene::LoadedScene], images: usize) -> SynthConfi
         content_hash: None,
         shard: None,
         objects: None,
+        // What `simgrasp synth` uses unless told otherwise.
+        sensor: simgrasp::sensor::SensorModel::kinect_v1(),
     }
 }
 
@@ -102,9 +104,35 @@ fn a_tiny_set_reads_back_and_its_labels_are_honest() {
         // Re-try every label in its scene.
         let (index, scene) = image_scene(&library, record.seed).unwrap();
         assert_eq!(library[index].scene.name, record.scene);
-        let rgbd = render_settled(&scene).unwrap();
+        // The image is the rendering through the sensor models with the draw's sensor seed.
+        let ideal = render_settled(&scene).unwrap();
+        let rgbd = config
+            .sensor
+            .apply(&ideal, simgrasp::synth::sensor_seed(record.seed))
+            .unwrap();
+        assert_ne!(
+            rgbd.rgb, ideal.rgb,
+            "{}: the colour model changed nothing",
+            entry.name
+        );
+        assert!(
+            rgbd.depth.valid_count() < ideal.depth.valid_count(),
+            "{}: the depth model lost no reading",
+            entry.name
+        );
         let read_back = Dataset::load_rgbd(entry).unwrap();
         assert_eq!(read_back.rgb, rgbd.rgb, "{}: colour differs", entry.name);
+        let same_bits = |a: &simgrasp::DepthImage, b: &simgrasp::DepthImage| {
+            a.as_slice()
+                .iter()
+                .zip(b.as_slice())
+                .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+        };
+        assert!(
+            same_bits(&read_back.depth, &rgbd.depth),
+            "{}: depth differs",
+            entry.name
+        );
         let gripper = &grippers[index];
         let trial = Trial::new(&scene, gripper);
         let geometry = gripper.geometry();
