@@ -9,6 +9,7 @@
 //! Adapters: Vulkan first (Mesa's lavapipe on CPU machines, any GPU), then GL. No adapter at all is
 //! an error that says what to install.
 
+use super::lighting::{Lighting, SHADOW_MAP_PX};
 use crate::camera::Camera;
 use crate::error::{Error, Result};
 use crate::rgbd::{DepthImage, DepthKind, Rgbd};
@@ -40,7 +41,11 @@ struct Vertex {
 struct FrameUniforms {
     clip_from_camera: [[f32; 4]; 4],
     camera_from_world: [[f32; 4]; 4],
-    light: [f32; 4],
+    shadow_clip_from_world: [[f32; 4]; 4],
+    key: [f32; 4],
+    fill: [f32; 4],
+    eye: [f32; 4],
+    material: [f32; 4],
 }
 
 /// Targets for one image size, kept for reuse.
@@ -49,6 +54,8 @@ struct Targets {
     colour: wgpu::Texture,
     z_camera: wgpu::Texture,
     depth: wgpu::Texture,
+    /// The key light's shadow map ([`SHADOW_MAP_PX`]²).
+    shadow: wgpu::Texture,
     colour_readback: wgpu::Buffer,
     z_readback: wgpu::Buffer,
 }
@@ -70,6 +77,9 @@ pub struct Renderer {
     queue: wgpu::Queue,
     pipeline: wgpu::RenderPipeline,
     bind_group_layout: wgpu::BindGroupLayout,
+    shadow_pipeline: wgpu::RenderPipeline,
+    shadow_bind_group_layout: wgpu::BindGroupLayout,
+    shadow_sampler: wgpu::Sampler,
     adapter: AdapterSummary,
     targets: Mutex<Vec<Targets>>,
 }
@@ -77,8 +87,6 @@ pub struct Renderer {
 const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const Z_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-/// The light: travelling down and away from a camera in front of the table, and 35% ambient.
-const LIGHT: [f32; 4] = [0.30, 0.45, -0.84, 0.35];
 
 fn render_error(message: impl Into<String>) -> Error {
     Error::Render {
@@ -166,50 +174,89 @@ fn open_device(backends: wgpu::Backends) -> Result<(wgpu::AdapterInfo, wgpu::Dev
     Ok((info, device, queue))
 }
 
-/// The scene pipeline (flat-shaded triangles into the colour and Z targets, depth tested) and the
-/// layout of its one uniform binding.
-fn make_pipeline(device: &wgpu::Device) -> (wgpu::RenderPipeline, wgpu::BindGroupLayout) {
+/// A uniform buffer's layout entry at `binding`.
+fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// The pipelines: the scene (lit triangles into the colour and Z targets, depth tested) with its
+/// bindings (the frame's uniforms, the shadow map and its comparison sampler), and the shadow
+/// pass (depth only, from the key light, with a slope-scaled bias) with its one uniform binding.
+struct Pipelines {
+    scene: wgpu::RenderPipeline,
+    scene_layout: wgpu::BindGroupLayout,
+    shadow: wgpu::RenderPipeline,
+    shadow_layout: wgpu::BindGroupLayout,
+}
+
+fn make_pipelines(device: &wgpu::Device) -> Pipelines {
     let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("simgrasp scene shader"),
         source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
     });
-    let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+    let scene_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("frame"),
-        entries: &[wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
+        entries: &[
+            uniform_entry(0),
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Depth,
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
             },
-            count: None,
-        }],
+            wgpu::BindGroupLayoutEntry {
+                binding: 2,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                count: None,
+            },
+        ],
     });
-    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("scene"),
-        bind_group_layouts: &[Some(&bind_group_layout)],
-        immediate_size: 0,
+    let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("shadow frame"),
+        entries: &[uniform_entry(0)],
     });
     let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3];
-    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+    let buffers = [Some(wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<Vertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &attributes,
+    })];
+    let primitive = wgpu::PrimitiveState {
+        topology: wgpu::PrimitiveTopology::TriangleList,
+        cull_mode: None,
+        ..Default::default()
+    };
+    let layout = |label, bind: &wgpu::BindGroupLayout| {
+        device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(label),
+            bind_group_layouts: &[Some(bind)],
+            immediate_size: 0,
+        })
+    };
+    let scene = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some("scene"),
-        layout: Some(&layout),
+        layout: Some(&layout("scene", &scene_layout)),
         vertex: wgpu::VertexState {
             module: &shader,
             entry_point: Some("vs_main"),
             compilation_options: Default::default(),
-            buffers: &[Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<Vertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &attributes,
-            })],
+            buffers: &buffers,
         },
-        primitive: wgpu::PrimitiveState {
-            topology: wgpu::PrimitiveTopology::TriangleList,
-            cull_mode: None,
-            ..Default::default()
-        },
+        primitive,
         depth_stencil: Some(wgpu::DepthStencilState {
             format: DEPTH_FORMAT,
             depth_write_enabled: Some(true),
@@ -238,7 +285,38 @@ fn make_pipeline(device: &wgpu::Device) -> (wgpu::RenderPipeline, wgpu::BindGrou
         multiview_mask: None,
         cache: None,
     });
-    (pipeline, bind_group_layout)
+    let shadow = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("shadow"),
+        layout: Some(&layout("shadow", &shadow_layout)),
+        vertex: wgpu::VertexState {
+            module: &shader,
+            entry_point: Some("vs_shadow"),
+            compilation_options: Default::default(),
+            buffers: &buffers,
+        },
+        primitive,
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: wgpu::DepthBiasState {
+                constant: 2,
+                slope_scale: 2.0,
+                clamp: 0.0,
+            },
+        }),
+        multisample: Default::default(),
+        fragment: None,
+        multiview_mask: None,
+        cache: None,
+    });
+    Pipelines {
+        scene,
+        scene_layout,
+        shadow,
+        shadow_layout,
+    }
 }
 
 impl Renderer {
@@ -261,7 +339,14 @@ impl Renderer {
     pub fn new() -> Result<Self> {
         let (info, device, queue) = open_device(chosen_backends()?)?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let (pipeline, bind_group_layout) = make_pipeline(&device);
+        let pipelines = make_pipelines(&device);
+        let shadow_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("shadow"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(render_error(format!(
                 "the adapter {} ({:?}) cannot run simgrasp's pipeline: {e}",
@@ -271,8 +356,11 @@ impl Renderer {
         Ok(Self {
             device,
             queue,
-            pipeline,
-            bind_group_layout,
+            pipeline: pipelines.scene,
+            bind_group_layout: pipelines.scene_layout,
+            shadow_pipeline: pipelines.shadow,
+            shadow_bind_group_layout: pipelines.shadow_layout,
+            shadow_sampler,
             adapter: AdapterSummary {
                 name: info.name.clone(),
                 backend: format!("{:?}", info.backend),
@@ -322,12 +410,27 @@ impl Renderer {
                 wgpu::TextureUsages::RENDER_ATTACHMENT,
                 "depth",
             ),
+            shadow: self.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("shadow map"),
+                size: wgpu::Extent3d {
+                    width: SHADOW_MAP_PX,
+                    height: SHADOW_MAP_PX,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: DEPTH_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            }),
             colour_readback: readback("colour readback"),
             z_readback: readback("z readback"),
         }
     }
 
-    /// Renders `snapshot` from `camera` (black where nothing was hit).
+    /// Renders `snapshot` from `camera` (black where nothing was hit) in the default lighting.
     pub fn render(&self, snapshot: &Snapshot, camera: &Camera, clip: ClipRange) -> Result<Rgbd> {
         self.render_on(snapshot, camera, clip, [0.0; 3])
     }
@@ -341,19 +444,67 @@ impl Renderer {
         clip: ClipRange,
         background: [f32; 3],
     ) -> Result<Rgbd> {
+        self.render_lit(snapshot, camera, clip, background, &Lighting::default())
+    }
+
+    /// [`Renderer::render_on`] in `lighting`.
+    pub fn render_lit(
+        &self,
+        snapshot: &Snapshot,
+        camera: &Camera,
+        clip: ClipRange,
+        background: [f32; 3],
+        lighting: &Lighting,
+    ) -> Result<Rgbd> {
         let size = (camera.intrinsics.width, camera.intrinsics.height);
         self.check_request(size, clip)?;
         let vertices = flatten(snapshot);
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let bind_group = self.frame_bind_group(camera, clip);
+        let uniforms = self.frame_uniforms(camera, clip, lighting, &vertices);
         let vertex_buffer = self.vertex_buffer(&vertices);
         let mut pool = self.targets.lock().expect("the target pool lock");
         let targets = self.targets_for(&mut pool, size);
+        let shadow_view = targets.shadow.create_view(&Default::default());
+        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame"),
+            layout: &self.bind_group_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: uniforms.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&shadow_view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&self.shadow_sampler),
+                },
+            ],
+        });
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
+        let shadow_bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("shadow frame"),
+            layout: &self.shadow_bind_group_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniforms.as_entire_binding(),
+            }],
+        });
+        if lighting.shadows {
+            self.encode_shadow_pass(
+                &mut encoder,
+                &shadow_view,
+                &shadow_bind_group,
+                &vertex_buffer,
+                vertices.len(),
+            );
+        }
         self.encode_pass(
             &mut encoder,
             targets,
@@ -396,28 +547,92 @@ impl Renderer {
         Ok(())
     }
 
-    /// The frame's uniforms (projection, view, light) bound for the pipeline.
-    fn frame_bind_group(&self, camera: &Camera, clip: ClipRange) -> wgpu::BindGroup {
+    /// The frame's uniforms (projection, view, shadow view, lights) in a buffer.
+    fn frame_uniforms(
+        &self,
+        camera: &Camera,
+        clip: ClipRange,
+        lighting: &Lighting,
+        vertices: &[Vertex],
+    ) -> wgpu::Buffer {
+        let points = vertices.iter().map(|v| {
+            Point3::new(
+                f64::from(v.position[0]),
+                f64::from(v.position[1]),
+                f64::from(v.position[2]),
+            )
+        });
+        let eye = camera.world_from_camera.translation.vector;
+        let (key, fill) = (lighting.key_unit(), lighting.fill_unit());
+        let shadows = if lighting.shadows { 1.0 } else { -1.0 };
         let uniforms = FrameUniforms {
             clip_from_camera: columns(&clip_from_camera(camera, clip)),
             camera_from_world: columns(&camera.world_from_camera.inverse().to_homogeneous()),
-            light: LIGHT,
+            shadow_clip_from_world: columns(&lighting.shadow_clip_from_world(points)),
+            key: [
+                key.x as f32,
+                key.y as f32,
+                key.z as f32,
+                lighting.key_intensity as f32,
+            ],
+            fill: [
+                fill.x as f32,
+                fill.y as f32,
+                fill.z as f32,
+                lighting.fill_intensity as f32,
+            ],
+            eye: [
+                eye.x as f32,
+                eye.y as f32,
+                eye.z as f32,
+                lighting.ambient as f32,
+            ],
+            material: [
+                lighting.specular as f32,
+                lighting.shininess() as f32,
+                1.0 / SHADOW_MAP_PX as f32,
+                shadows,
+            ],
         };
-        let uniform_buffer = self
-            .device
+        self.device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("frame"),
                 contents: bytemuck::bytes_of(&uniforms),
                 usage: wgpu::BufferUsages::UNIFORM,
-            });
-        self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("frame"),
-            layout: &self.bind_group_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniform_buffer.as_entire_binding(),
-            }],
-        })
+            })
+    }
+
+    /// Clears the shadow map to the far plane and draws `vertex_count` vertices into it from the
+    /// key light (none: the map stays clear and everything is lit).
+    fn encode_shadow_pass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        shadow_view: &wgpu::TextureView,
+        bind_group: &wgpu::BindGroup,
+        vertex_buffer: &wgpu::Buffer,
+        vertex_count: usize,
+    ) {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("shadow"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: shadow_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        if vertex_count > 0 {
+            pass.set_pipeline(&self.shadow_pipeline);
+            pass.set_bind_group(0, bind_group, &[]);
+            pass.set_vertex_buffer(0, vertex_buffer.slice(..));
+            pass.draw(0..vertex_count as u32, 0..1);
+        }
     }
 
     /// The vertex buffer; one zero vertex's worth of bytes when there is nothing to draw (wgpu

@@ -1,16 +1,27 @@
-// simgrasp's scene shader: Lambertian shading with one directional light and an ambient term into
+// simgrasp's scene shader (render/lighting.rs has the model): a key light with a shadow map
+// read through a comparison sampler (2 x 2 percentage-closer filtering), a fill light, ambient and a Blinn-Phong highlight into
 // an RGBA8 target, and the bits of each fragment's camera-frame Z (an f32, metres) into an R32Uint
 // target, so depth is read back metric, linear and exact on every backend (GL can neither copy
-// depth textures nor render to R32Float).
+// depth textures nor render to R32Float). `vs_shadow` draws the shadow map from the key light.
 
 struct Frame {
     clip_from_camera: mat4x4<f32>,
     camera_from_world: mat4x4<f32>,
-    // xyz: direction the light travels, world frame, unit; w: ambient fraction.
-    light: vec4<f32>,
+    shadow_clip_from_world: mat4x4<f32>,
+    // xyz: direction the key light travels, world frame, unit; w: its strength.
+    key: vec4<f32>,
+    // The same for the fill light.
+    fill: vec4<f32>,
+    // xyz: the camera's position, world frame; w: the ambient term.
+    eye: vec4<f32>,
+    // x: highlight strength; y: its exponent; z: one shadow-map texel in map coordinates;
+    // w: 1 with shadows, -1 without.
+    material: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var shadow_map: texture_depth_2d;
+@group(0) @binding(2) var shadow_sampler: sampler_comparison;
 
 struct VertexIn {
     @location(0) position_world: vec3<f32>,
@@ -23,6 +34,7 @@ struct VertexOut {
     @location(0) normal_world: vec3<f32>,
     @location(1) colour: vec3<f32>,
     @location(2) z_camera: f32,
+    @location(3) position_world: vec3<f32>,
 };
 
 @vertex
@@ -33,7 +45,28 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.normal_world = v.normal_world;
     out.colour = v.colour;
     out.z_camera = p_camera.z;
+    out.position_world = v.position_world;
     return out;
+}
+
+@vertex
+fn vs_shadow(v: VertexIn) -> @builtin(position) vec4<f32> {
+    return frame.shadow_clip_from_world * vec4<f32>(v.position_world, 1.0);
+}
+
+// The fraction of the key light that reaches `p` (1 outside the map or without shadows).
+fn key_visibility(p: vec3<f32>) -> f32 {
+    if frame.material.w < 0.0 {
+        return 1.0;
+    }
+    let c = frame.shadow_clip_from_world * vec4<f32>(p, 1.0);
+    let uv = vec2<f32>(c.x * 0.5 + 0.5, 0.5 - c.y * 0.5);
+    // One comparison through the bilinear comparison sampler: the 2 x 2 texels about the point,
+    // each compared with the fragment's distance, weighted by its overlap (percentage-closer
+    // filtering in hardware; more taps cost more than the rest of the shading on a CPU rasteriser).
+    let lit = textureSampleCompare(shadow_map, shadow_sampler, uv, c.z);
+    let inside = all(uv >= vec2<f32>(0.0)) && all(uv <= vec2<f32>(1.0)) && c.z <= 1.0;
+    return select(1.0, lit, inside);
 }
 
 struct FragmentOut {
@@ -43,12 +76,26 @@ struct FragmentOut {
 
 @fragment
 fn fs_main(f: VertexOut) -> FragmentOut {
-    let n = normalize(f.normal_world);
-    // Two-sided: a face seen from behind is lit like its front.
-    let diffuse = abs(dot(n, -frame.light.xyz));
-    let ambient = frame.light.w;
+    // Flat shading: every vertex of a triangle carries its unit face normal, so this is unit too.
+    let face = f.normal_world;
+    let to_eye = normalize(frame.eye.xyz - f.position_world);
+    // Two-sided: a face seen from behind is lit as if it faced the camera.
+    let n = select(-face, face, dot(face, to_eye) >= 0.0);
+    let to_key = -frame.key.xyz;
+    // Sampled 1 mm off the surface along its normal, so a lit face does not shadow itself.
+    let visible = key_visibility(f.position_world + n * 0.001);
+    let key = max(dot(n, to_key), 0.0);
+    let fill = max(dot(n, -frame.fill.xyz), 0.0);
+    let half_way = normalize(to_key + to_eye);
+    // x^s by Schlick's rational approximation, x / (s - s x + x) ("An inexpensive BRDF model for
+    // physically-based rendering", 1994): no power per fragment.
+    let x = max(dot(n, half_way), 0.0);
+    let s = frame.material.y;
+    let highlight = select(0.0, x / (s - s * x + x), key > 0.0);
+    let light = frame.eye.w + frame.key.w * key * visible + frame.fill.w * fill;
+    let shine = frame.material.x * frame.key.w * highlight * visible;
     var out: FragmentOut;
-    out.colour = vec4<f32>(f.colour * (ambient + (1.0 - ambient) * diffuse), 1.0);
+    out.colour = vec4<f32>(clamp(f.colour * light + vec3<f32>(shine), vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
     out.z_camera_bits = bitcast<u32>(f.z_camera);
     return out;
 }

@@ -268,3 +268,149 @@ fn renders_other_sizes_with_the_same_device() {
     assert_eq!((rgbd.width(), rgbd.height()), (224, 224));
     assert!(rgbd.depth.valid_count() > 10_000);
 }
+
+/// The convex hull of `points` (x, y), counter-clockwise (Andrew's monotone chain).
+fn convex_hull(mut points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    points.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(f64, f64)> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let ordered: Vec<(f64, f64)> = if pass == 0 {
+            points.clone()
+        } else {
+            points.iter().rev().copied().collect()
+        };
+        for p in ordered {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// Signed distance from `p` to a counter-clockwise convex polygon: negative inside.
+fn signed_distance(hull: &[(f64, f64)], p: (f64, f64)) -> f64 {
+    let mut inside = f64::NEG_INFINITY;
+    let mut outside: f64 = f64::INFINITY;
+    for i in 0..hull.len() {
+        let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
+        let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+        let len = (ex * ex + ey * ey).sqrt();
+        // Outward normal of a counter-clockwise edge: (ey, -ex).
+        inside = inside.max(((p.0 - a.0) * ey - (p.1 - a.1) * ex) / len);
+        let t = (((p.0 - a.0) * ex + (p.1 - a.1) * ey) / (len * len)).clamp(0.0, 1.0);
+        outside = outside.min(((p.0 - a.0 - t * ex).powi(2) + (p.1 - a.1 - t * ey).powi(2)).sqrt());
+    }
+    if inside <= 0.0 { inside } else { outside }
+}
+
+#[test]
+fn the_key_light_shadows_the_table_where_the_geometry_says_and_nowhere_else() {
+    use simgrasp::render::Lighting;
+    let (scene, world) = settled_in("box.ron", View::Tilted);
+    let snapshot = world.snapshot(&scene, &[]);
+    let clip = scene.clip();
+    let renderer = Renderer::shared().unwrap();
+    let lighting = Lighting::default();
+    let lit = renderer
+        .render_lit(&snapshot, &scene.camera, clip, [0.0; 3], &lighting)
+        .unwrap();
+    let unshadowed = Lighting {
+        shadows: false,
+        ..lighting
+    };
+    let plain = renderer
+        .render_lit(&snapshot, &scene.camera, clip, [0.0; 3], &unshadowed)
+        .unwrap();
+    // The table is the widest instance; the box, the other. Its shadow on the table top is the
+    // hull of its vertices carried along the light to the table's plane.
+    let table_top = scene.scene.table.height_m;
+    let world_points = |i: &simgrasp::snapshot::Instance| -> Vec<nalgebra::Point3<f64>> {
+        i.geometry
+            .vertices
+            .iter()
+            .map(|v| {
+                i.world_from_geometry
+                    * nalgebra::Point3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2]))
+            })
+            .collect()
+    };
+    let top_of = |i: &simgrasp::snapshot::Instance| {
+        world_points(i)
+            .iter()
+            .map(|p| p.z)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let table = snapshot
+        .instances
+        .iter()
+        .find(|i| (top_of(i) - table_top).abs() < 1e-6)
+        .expect("the table");
+    let boxed = snapshot
+        .instances
+        .iter()
+        .find(|i| top_of(i) > table_top + 0.05)
+        .expect("the box");
+    let d = lighting.key_unit();
+    let shadow = convex_hull(
+        world_points(boxed)
+            .iter()
+            .map(|v| {
+                let t = (table_top - v.z) / d.z;
+                (v.x + t * d.x, v.y + t * d.y)
+            })
+            .collect(),
+    );
+    // In shadow the table gets the ambient and the fill light only: its colour times that.
+    let fill = lighting.fill_unit();
+    let shade = lighting.ambient + lighting.fill_intensity * (-fill.z).max(0.0);
+    let expected: Vec<u8> = table
+        .colour
+        .iter()
+        .map(|c| ((f64::from(*c) * shade).clamp(0.0, 1.0) * 255.0).round() as u8)
+        .collect();
+    let (mut shadowed, mut open) = (0, 0);
+    let w = lit.width();
+    for v in 0..lit.height() {
+        for u in 0..w {
+            let z = lit.depth.get(u, v);
+            if !z.is_finite() {
+                continue;
+            }
+            let p = scene
+                .camera
+                .back_project_world(f64::from(u), f64::from(v), f64::from(z));
+            if (p.z - table_top).abs() > 1e-3 {
+                continue;
+            }
+            let distance = signed_distance(&shadow, (p.x, p.y));
+            let (a, b) = (lit.rgb.get_pixel(u, v).0, plain.rgb.get_pixel(u, v).0);
+            if distance < -0.003 {
+                shadowed += 1;
+                for c in 0..3 {
+                    assert!(
+                        (i32::from(a[c]) - i32::from(expected[c])).abs() <= 1,
+                        "({u}, {v}) in the shadow: {a:?}, expected {expected:?}"
+                    );
+                    assert!(a[c] + 40 < b[c], "({u}, {v}): {a:?} not darker than {b:?}");
+                }
+            } else if distance > 0.003 {
+                open += 1;
+                assert_eq!(a, b, "({u}, {v}) is {distance} m outside the shadow");
+            }
+        }
+    }
+    // The box is 5 cm square and 10 cm tall, so its shadow covers some cm² of visible table.
+    assert!(
+        shadowed > 500 && open > 100_000,
+        "{shadowed} shadowed, {open} open pixels"
+    );
+}
