@@ -4,7 +4,9 @@
 //!
 //! - **Heights**: each pixel's back-projected point's height above the table top (NaN: no reading).
 //! - **The object mask**: pixels more than `object_min_height_m` (1 mm, so a 2 mm card shows)
-//!   above the table.
+//!   above the table, or, in a noisy image, more than 4 sigma of its readings' noise
+//!   ([`crate::depth_noise`]: 5 mm for a Kinect-class camera at 0.6 m), so the table's scatter is
+//!   not taken for objects.
 //! - **Antipodal pairs across the object mask**: a boundary pixel of the mask, its inward normal
 //!   (the direction to the centre of the mask pixels within 3 px), the line followed along it
 //!   across the mask to where it leaves (gaps of up to 2 px crossed); kept when the normal there
@@ -118,6 +120,9 @@ pub fn heights_above(rgbd: &Rgbd, table_top_m: f64) -> Vec<f64> {
         })
         .collect()
 }
+
+/// How many sigmas of the image's depth noise an object pixel must stand above the table.
+pub const MASK_NOISE_SIGMAS: f64 = 4.0;
 
 /// Which pixels are object: more than `min_height_m` above the table.
 pub fn object_mask(heights: &[f64], min_height_m: f64) -> Vec<bool> {
@@ -272,7 +277,11 @@ pub fn candidates(
     rng: &mut SplitMix64,
 ) -> Vec<Candidate> {
     let heights = heights_above(rgbd, table_top_m);
-    let mask = object_mask(&heights, config.object_min_height_m);
+    let noise_m = crate::depth_noise::image_noise_m(&rgbd.depth);
+    let mask = object_mask(
+        &heights,
+        config.object_min_height_m.max(MASK_NOISE_SIGMAS * noise_m),
+    );
     let grid = Grid {
         width: i64::from(rgbd.width()),
         height: i64::from(rgbd.height()),

@@ -36,6 +36,7 @@ pub mod capture;
 pub mod ceiling;
 pub mod closed_loop;
 pub mod cornell;
+pub mod depth_noise;
 pub mod depth_tiff;
 pub mod draw;
 pub mod error;

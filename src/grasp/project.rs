@@ -20,13 +20,19 @@
 //!    closing direction, across it, height). The object's nearest surface is the 99th percentile
 //!    height between the jaws (inner faces apart by the opening, across the pads' width): for a
 //!    mug, its rim. The support under the jaws is the 2nd percentile height of the whole
-//!    footprint (the table around the object).
+//!    footprint (the table around the object), raised by 2.05 sigma, where sigma is the depth
+//!    readings' noise estimated from the footprint's pixels themselves (the spread of each
+//!    row's second differences, which a plane's own slope does not reach): the 2nd percentile
+//!    of a surface read with noise sigma lies 2.05 sigma below it. A rendered, exact image has
+//!    sigma ~0, and nothing changes.
 //! 5. **Grasp height.** The fingertips go `insertion_fraction` x the finger length below the
 //!    nearest surface, but no lower than `clearance_m` above the support (so a 2 mm card can be
 //!    pinched at its edges). Hollow objects are grasped around their wall: the height comes from
 //!    the rim, never from the cavity.
 //! 6. **Landing check.** Each finger's box, and each palm box, at that height must be free: every
-//!    depth point in its footprint (grown sideways by `footprint_margin_m`) stays below the box's
+//!    depth point in its footprint (grown sideways by `footprint_margin_m`), lowered by
+//!    sqrt(2 ln n) sigma for the box's n points (how far the highest of n noisy readings of one
+//!    surface lies above it), stays below the box's
 //!    lowest point by `clearance_m` where it is the support (within `clearance_m` of it) and by
 //!    `object_clearance_m` elsewhere. When one is not free, the fingertips go up until all are, as
 //!    long as at least `min_insertion_fraction` x the finger length of insertion remains below the
@@ -115,6 +121,9 @@ impl Default for ProjectionConfig {
 pub const SURFACE_QUANTILE: f64 = 0.99;
 /// The quantile of the heights around the grasp taken as the support surface.
 pub const SUPPORT_QUANTILE: f64 = 0.02;
+/// How many noise sigmas [`SUPPORT_QUANTILE`] of a surface's readings lies below the surface
+/// (the standard normal's 2nd percentile).
+pub const SUPPORT_QUANTILE_SIGMAS: f64 = 2.054;
 
 /// Why a rectangle was not turned into a pose.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -290,6 +299,9 @@ struct Profile {
     surface_m: f64,
     /// The support around the grasp, m.
     support_m: f64,
+    /// The depth readings' noise in the footprint, one sigma, m
+    /// ([`crate::depth_noise::reading_noise_m`]).
+    noise_m: f64,
 }
 
 /// Projects `rect` to a gripper pose (see the module docs), or says why it cannot be executed.
@@ -505,12 +517,16 @@ fn depth_profile(
             "no depth reading between the jaws".into(),
         )
     })?;
+    let (x0, y0, x1, y1) = footprint_pixels(view, &corners);
+    let noise_m = crate::depth_noise::reading_noise_m(view.depth, (x0, y0, x1, y1));
     let mut all: Vec<f64> = points.iter().map(|p| p.h).collect();
-    let support_m = quantile(&mut all, SUPPORT_QUANTILE).unwrap_or(surface_m);
+    let support_m = quantile(&mut all, SUPPORT_QUANTILE)
+        .map_or(surface_m, |q| q + SUPPORT_QUANTILE_SIGMAS * noise_m);
     Ok(Profile {
         points,
         surface_m,
         support_m,
+        noise_m,
     })
 }
 
@@ -531,21 +547,29 @@ fn landing(
     for (name, b) in boxes {
         // The box's lowest point (largest tool Z) is this far above the fingertips.
         let above_tips = tip_z - b.max_m[2];
-        for p in &profile.points {
-            if p.u >= b.min_m[0] - grow
-                && p.u <= b.max_m[0] + grow
-                && p.v >= b.min_m[1] - grow
-                && p.v <= b.max_m[1] + grow
-            {
-                let gap = if p.h <= profile.support_m + config.clearance_m {
-                    config.clearance_m
-                } else {
-                    config.object_clearance_m
-                };
-                let tip = p.h + gap - above_tips;
-                if needed.is_none_or(|(t, _, _)| tip > t) {
-                    needed = Some((tip, name.as_str(), p.world));
-                }
+        let under: Vec<&Local> = profile
+            .points
+            .iter()
+            .filter(|p| {
+                p.u >= b.min_m[0] - grow
+                    && p.u <= b.max_m[0] + grow
+                    && p.v >= b.min_m[1] - grow
+                    && p.v <= b.max_m[1] + grow
+            })
+            .collect();
+        // The highest of n readings of one surface lies about sqrt(2 ln n) sigma above it.
+        let n = under.len().max(2) as f64;
+        let lowered_m = profile.noise_m * (2.0 * n.ln()).sqrt();
+        for p in under {
+            let h = p.h - lowered_m;
+            let gap = if h <= profile.support_m + config.clearance_m {
+                config.clearance_m
+            } else {
+                config.object_clearance_m
+            };
+            let tip = h + gap - above_tips;
+            if needed.is_none_or(|(t, _, _)| tip > t) {
+                needed = Some((tip, name.as_str(), p.world));
             }
         }
     }
@@ -579,14 +603,9 @@ fn landing(
     }
 }
 
-/// The depth points `keep` accepts, read from the part of the image where the footprint
-/// (`corners`, world points) can appear: the bounding box of the corners' pixels (the whole image
-/// when one is behind the camera).
-fn footprint_points(
-    view: &View<'_>,
-    corners: &[Point3<f64>],
-    keep: impl Fn(Point3<f64>) -> Option<Local>,
-) -> Vec<Local> {
+/// The pixel box where the footprint (`corners`, world points) can appear: the bounding box of
+/// the corners' pixels (the whole image when one is behind the camera), inclusive.
+fn footprint_pixels(view: &View<'_>, corners: &[Point3<f64>]) -> (i64, i64, i64, i64) {
     let (w, h) = view.size();
     let mut bounds = Some((
         f64::INFINITY,
@@ -602,7 +621,7 @@ fn footprint_points(
             _ => bounds = None,
         }
     }
-    let (x0, y0, x1, y1) = match bounds {
+    match bounds {
         Some((x0, y0, x1, y1)) => (
             (x0.floor() as i64).clamp(0, w - 1),
             (y0.floor() as i64).clamp(0, h - 1),
@@ -610,7 +629,17 @@ fn footprint_points(
             (y1.ceil() as i64).clamp(0, h - 1),
         ),
         None => (0, 0, w - 1, h - 1),
-    };
+    }
+}
+
+/// The depth points `keep` accepts, read from the part of the image where the footprint
+/// (`corners`, world points) can appear ([`footprint_pixels`]).
+fn footprint_points(
+    view: &View<'_>,
+    corners: &[Point3<f64>],
+    keep: impl Fn(Point3<f64>) -> Option<Local>,
+) -> Vec<Local> {
+    let (x0, y0, x1, y1) = footprint_pixels(view, corners);
     let mut out = Vec::new();
     for y in y0..=y1 {
         for x in x0..=x1 {

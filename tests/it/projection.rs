@@ -420,3 +420,48 @@ fn images_without_a_camera_or_with_cornell_depth_are_errors_and_off_image_has_no
         other => panic!("{other:?}"),
     }
 }
+
+/// `rgbd` with Gaussian noise of `sigma_m` on every reading (seeded, Box-Muller).
+fn with_noise(rgbd: &Rgbd, sigma_m: f64, seed: u64) -> Rgbd {
+    let mut rng = simgrasp::rng::SplitMix64::new(seed);
+    let mut out = rgbd.clone();
+    for d in out.depth.as_mut_slice() {
+        let u1 = 1.0 - rng.unit_f64();
+        let u2 = rng.unit_f64();
+        let n = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+        *d = (f64::from(*d) + sigma_m * n) as f32;
+    }
+    out
+}
+
+#[test]
+fn noisy_depth_finds_the_table_where_it_is_and_a_low_block_is_still_grasped() {
+    // A 20 mm block: the fingertips go to the support, 1 mm above the table, and the landing
+    // check must tell the table's noisy readings from an object under the fingers.
+    let top = TABLE_Z + 0.02;
+    let exact = synthetic(&[Block {
+        x: (-0.02, 0.02),
+        y: (-0.02, 0.02),
+        top_m: top,
+    }]);
+    let config = ProjectionConfig::default();
+    let rect = across_x(0.0, 0.0, 0.04, top);
+    let g = grasp(project(&rect, &exact, &parallel_gripper(), &config).unwrap());
+    assert!((g.fingertip_m - (TABLE_Z + 0.001)).abs() < 1e-4, "{g:?}");
+    for (sigma, seed) in [(0.0015, 1), (0.0025, 2)] {
+        let noisy = with_noise(&exact, sigma, seed);
+        let g = grasp(project(&rect, &noisy, &parallel_gripper(), &config).unwrap());
+        // The 2nd percentile of the footprint alone lies 2.05 sigma (3.1 and 5.1 mm) below the
+        // table; corrected by the noise the image shows, the support is the table's height.
+        assert!(
+            (g.support_m - TABLE_Z).abs() < 0.25 * sigma,
+            "{sigma}: {g:?}"
+        );
+        // The fingertips stay just above the table (not raised by the readings' scatter, nor
+        // sent into the table), and the block is grasped, not refused.
+        assert!(
+            g.fingertip_m > TABLE_Z && g.fingertip_m < TABLE_Z + 0.001 + sigma,
+            "{sigma}: {g:?}"
+        );
+    }
+}
