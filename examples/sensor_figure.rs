@@ -6,7 +6,6 @@
 //! ```
 
 use image::{Rgb, RgbImage, imageops};
-use simgrasp::render::Renderer;
 use simgrasp::sensor::SensorModel;
 
 /// Depth as grey (near light, far dark, over the image's own range), red where it is missing.
@@ -38,10 +37,7 @@ fn main() -> anyhow::Result<()> {
     };
     let scene = simgrasp::scene::load_scene(std::path::Path::new(scene_path))?
         .with_view(simgrasp::scene::View::Tilted)?;
-    let mut world = simgrasp::sim::SimWorld::build(&scene)?;
-    world.run_for(scene.scene.trial.settle_s);
-    let ideal =
-        Renderer::shared()?.render(&world.snapshot(&scene, &[]), &scene.camera, scene.clip())?;
+    let ideal = simgrasp::capture::render_settled(&scene)?;
     let sensed = SensorModel::kinect_v1().apply(&ideal, 1)?;
     let (w, h) = (ideal.width() / 2, ideal.height() / 2);
     let half = |im: &RgbImage| imageops::resize(im, w, h, imageops::FilterType::Triangle);

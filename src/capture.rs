@@ -6,11 +6,24 @@ use crate::render::Renderer;
 use crate::rgbd::Rgbd;
 use crate::scene::LoadedScene;
 use crate::sim::SimWorld;
+use crate::snapshot::Snapshot;
 
 /// Settles `scene` for its `trial.settle_s` and renders it from its selected view's camera. The
 /// physics is deterministic, so the image is the same for the same scene, bit for bit.
 pub fn render_settled(scene: &LoadedScene) -> Result<Rgbd> {
     let mut world = SimWorld::build(scene)?;
     world.run_for(scene.scene.trial.settle_s);
-    Renderer::shared()?.render(&world.snapshot(scene, &[]), &scene.camera, scene.clip())
+    render_snapshot(scene, &world.snapshot(scene, &[]))
+}
+
+/// `snapshot` (a state of `scene`'s world) from the scene's selected view, in its lighting: how
+/// every picture of a scene as its camera sees it is made.
+pub fn render_snapshot(scene: &LoadedScene, snapshot: &Snapshot) -> Result<Rgbd> {
+    Renderer::shared()?.render_lit(
+        snapshot,
+        &scene.camera,
+        scene.clip(),
+        [0.0; 3],
+        &scene.scene.lighting,
+    )
 }

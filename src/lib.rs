@@ -66,6 +66,7 @@ pub mod sim;
 pub mod snapshot;
 pub mod stats;
 pub mod synth;
+pub mod texture;
 #[cfg(feature = "torch")]
 pub mod torch;
 

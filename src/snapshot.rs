@@ -23,6 +23,11 @@ pub struct Instance {
     pub world_from_geometry: Isometry3<f64>,
     /// Linear RGB in [0, 1].
     pub colour: [f32; 3],
+    /// Its texture, in the geometry's frame.
+    pub texture: crate::texture::Texture,
+    /// Whether it casts shadows (the room's floor and walls do not: the shadow map covers only
+    /// what casts, so it stays fine where the objects are).
+    pub casts_shadow: bool,
 }
 
 /// Everything to draw, in the world frame.

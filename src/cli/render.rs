@@ -63,7 +63,7 @@ pub fn run(args: RenderArgs, process_start: std::time::Instant) -> Result<()> {
     let ready_ms = process_start.elapsed().as_secs_f64() * 1000.0;
     let clip = scene.clip();
     let frame_start = std::time::Instant::now();
-    let mut rgbd = renderer.render(&snapshot, &scene.camera, clip)?;
+    let mut rgbd = simgrasp::capture::render_snapshot(&scene, &snapshot)?;
     let frame_ms = frame_start.elapsed().as_secs_f64() * 1000.0;
     if sensor.is_active() {
         rgbd = sensor.apply(&rgbd, args.seed)?;

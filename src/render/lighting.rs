@@ -80,11 +80,14 @@ impl Lighting {
     }
 
     /// The shadow map's clip space from world: an orthographic view along the key light that holds
-    /// every point of `points` (x and y to [-1, 1], distance along the light to [0, 1]) with a
-    /// margin of 1% of each extent.
+    /// every point of `casters` (x and y to [-1, 1], distance along the light to [0, 1]) with a
+    /// margin of 1% of each extent, and reaches along the light as far as the farthest of
+    /// `receivers` (what only receives shadows, across the map or not: a floor farther from the
+    /// light than every caster still finds their shadows).
     pub fn shadow_clip_from_world(
         &self,
-        points: impl Iterator<Item = Point3<f64>>,
+        casters: impl Iterator<Item = Point3<f64>>,
+        receivers: impl Iterator<Item = Point3<f64>>,
     ) -> Matrix4<f64> {
         let d = self.key_unit();
         let helper = if d.z.abs() < 0.9 {
@@ -96,7 +99,7 @@ impl Lighting {
         let up = right.cross(&d);
         let mut lo = Vector3::repeat(f64::INFINITY);
         let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-        for p in points {
+        for p in casters {
             let q = Vector3::new(right.dot(&p.coords), up.dot(&p.coords), d.dot(&p.coords));
             lo = lo.inf(&q);
             hi = hi.sup(&q);
@@ -104,6 +107,9 @@ impl Lighting {
         if !(lo.x.is_finite() && hi.x.is_finite()) {
             lo = Vector3::repeat(-1.0);
             hi = Vector3::repeat(1.0);
+        }
+        for p in receivers {
+            hi.z = hi.z.max(d.dot(&p.coords));
         }
         let margin = (hi - lo).map(|e| e.max(1e-3) * 0.01);
         let (lo, hi) = (lo - margin, hi + margin);
@@ -151,12 +157,22 @@ mod tests {
             Point3::new(0.0, 0.0, 0.9),
             Point3::new(0.1, -0.3, 0.0),
         ];
-        let m = lighting.shadow_clip_from_world(points.iter().copied());
+        let m = lighting.shadow_clip_from_world(points.iter().copied(), std::iter::empty());
         for p in &points {
             let c = m * p.to_homogeneous();
             assert!(c.x.abs() < 1.0 && c.y.abs() < 1.0, "{c:?}");
             assert!(c.z > 0.0 && c.z < 1.0, "{c:?}");
             assert_eq!(c.w, 1.0);
+        }
+        // A receiver far along the light is inside the map's depth range; the casters keep their
+        // map positions.
+        let floor = Point3::new(0.5, 0.8, -2.0);
+        let n = lighting.shadow_clip_from_world(points.iter().copied(), std::iter::once(floor));
+        let c = n * floor.to_homogeneous();
+        assert!(c.z > 0.0 && c.z <= 1.0, "{c:?}");
+        for p in &points {
+            let (a, b) = (m * p.to_homogeneous(), n * p.to_homogeneous());
+            assert!((a.x - b.x).abs() < 1e-12 && (a.y - b.y).abs() < 1e-12);
         }
         // A point moved along the light keeps its map position and gets farther.
         let p = Point3::new(0.0, 0.0, 0.9);

@@ -34,6 +34,10 @@ struct Vertex {
     position: [f32; 3],
     normal: [f32; 3],
     colour: [f32; 3],
+    /// The position in the instance's own frame (where its texture is computed).
+    local: [f32; 3],
+    /// The texture's shader parameters (`Texture::shader_params`).
+    texture: [f32; 4],
 }
 
 #[repr(C)]
@@ -76,6 +80,8 @@ pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
     pipeline: wgpu::RenderPipeline,
+    /// The same for textured surfaces (its fragment shader computes the pattern).
+    textured_pipeline: wgpu::RenderPipeline,
     bind_group_layout: wgpu::BindGroupLayout,
     shadow_pipeline: wgpu::RenderPipeline,
     shadow_bind_group_layout: wgpu::BindGroupLayout,
@@ -193,6 +199,7 @@ fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
 /// pass (depth only, from the key light, with a slope-scaled bias) with its one uniform binding.
 struct Pipelines {
     scene: wgpu::RenderPipeline,
+    textured: wgpu::RenderPipeline,
     scene_layout: wgpu::BindGroupLayout,
     shadow: wgpu::RenderPipeline,
     shadow_layout: wgpu::BindGroupLayout,
@@ -229,7 +236,13 @@ fn make_pipelines(device: &wgpu::Device) -> Pipelines {
         label: Some("shadow frame"),
         entries: &[uniform_entry(0)],
     });
-    let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x3];
+    let attributes = wgpu::vertex_attr_array![
+        0 => Float32x3,
+        1 => Float32x3,
+        2 => Float32x3,
+        3 => Float32x3,
+        4 => Float32x4
+    ];
     let buffers = [Some(wgpu::VertexBufferLayout {
         array_stride: std::mem::size_of::<Vertex>() as u64,
         step_mode: wgpu::VertexStepMode::Vertex,
@@ -247,44 +260,49 @@ fn make_pipelines(device: &wgpu::Device) -> Pipelines {
             immediate_size: 0,
         })
     };
-    let scene = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("scene"),
-        layout: Some(&layout("scene", &scene_layout)),
-        vertex: wgpu::VertexState {
-            module: &shader,
-            entry_point: Some("vs_main"),
-            compilation_options: Default::default(),
-            buffers: &buffers,
-        },
-        primitive,
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::Less),
-            stencil: Default::default(),
-            bias: Default::default(),
-        }),
-        multisample: Default::default(),
-        fragment: Some(wgpu::FragmentState {
-            module: &shader,
-            entry_point: Some("fs_main"),
-            compilation_options: Default::default(),
-            targets: &[
-                Some(wgpu::ColorTargetState {
-                    format: COLOUR_FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                }),
-                Some(wgpu::ColorTargetState {
-                    format: Z_FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                }),
-            ],
-        }),
-        multiview_mask: None,
-        cache: None,
-    });
+    let scene_layout_object = layout("scene", &scene_layout);
+    let scene_pipeline = |label, fragment_entry| {
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(label),
+            layout: Some(&scene_layout_object),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &buffers,
+            },
+            primitive,
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some(fragment_entry),
+                compilation_options: Default::default(),
+                targets: &[
+                    Some(wgpu::ColorTargetState {
+                        format: COLOUR_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    }),
+                    Some(wgpu::ColorTargetState {
+                        format: Z_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    }),
+                ],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
+    };
+    let scene = scene_pipeline("scene", "fs_main");
+    let textured = scene_pipeline("scene, textured", "fs_textured");
     let shadow = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some("shadow"),
         layout: Some(&layout("shadow", &shadow_layout)),
@@ -313,6 +331,7 @@ fn make_pipelines(device: &wgpu::Device) -> Pipelines {
     });
     Pipelines {
         scene,
+        textured,
         scene_layout,
         shadow,
         shadow_layout,
@@ -357,6 +376,7 @@ impl Renderer {
             device,
             queue,
             pipeline: pipelines.scene,
+            textured_pipeline: pipelines.textured,
             bind_group_layout: pipelines.scene_layout,
             shadow_pipeline: pipelines.shadow,
             shadow_bind_group_layout: pipelines.shadow_layout,
@@ -458,9 +478,14 @@ impl Renderer {
     ) -> Result<Rgbd> {
         let size = (camera.intrinsics.width, camera.intrinsics.height);
         self.check_request(size, clip)?;
-        let vertices = flatten(snapshot);
+        let (vertices, ranges) = flatten(snapshot);
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let uniforms = self.frame_uniforms(camera, clip, lighting, &vertices);
+        let uniforms = self.frame_uniforms(
+            camera,
+            clip,
+            lighting,
+            vertices.split_at(ranges.casters.end as usize),
+        );
         let vertex_buffer = self.vertex_buffer(&vertices);
         let mut pool = self.targets.lock().expect("the target pool lock");
         let targets = self.targets_for(&mut pool, size);
@@ -502,7 +527,7 @@ impl Renderer {
                 &shadow_view,
                 &shadow_bind_group,
                 &vertex_buffer,
-                vertices.len(),
+                ranges.casters.end as usize,
             );
         }
         self.encode_pass(
@@ -510,7 +535,7 @@ impl Renderer {
             targets,
             &bind_group,
             &vertex_buffer,
-            vertices.len(),
+            &ranges,
             background,
         );
         let bytes_per_row = padded_row(size.0 * 4);
@@ -553,22 +578,25 @@ impl Renderer {
         camera: &Camera,
         clip: ClipRange,
         lighting: &Lighting,
-        vertices: &[Vertex],
+        (casters, receivers): (&[Vertex], &[Vertex]),
     ) -> wgpu::Buffer {
-        let points = vertices.iter().map(|v| {
+        let point = |v: &Vertex| {
             Point3::new(
                 f64::from(v.position[0]),
                 f64::from(v.position[1]),
                 f64::from(v.position[2]),
             )
-        });
+        };
         let eye = camera.world_from_camera.translation.vector;
         let (key, fill) = (lighting.key_unit(), lighting.fill_unit());
         let shadows = if lighting.shadows { 1.0 } else { -1.0 };
         let uniforms = FrameUniforms {
             clip_from_camera: columns(&clip_from_camera(camera, clip)),
             camera_from_world: columns(&camera.world_from_camera.inverse().to_homogeneous()),
-            shadow_clip_from_world: columns(&lighting.shadow_clip_from_world(points)),
+            shadow_clip_from_world: columns(
+                &lighting
+                    .shadow_clip_from_world(casters.iter().map(point), receivers.iter().map(point)),
+            ),
             key: [
                 key.x as f32,
                 key.y as f32,
@@ -665,7 +693,7 @@ impl Renderer {
     }
 
     /// Clears the targets (the background colour, zero Z bits, far depth) and draws the
-    /// triangles.
+    /// triangles: the plain ones, then the textured ones with their own pipeline.
     #[allow(clippy::too_many_arguments)]
     fn encode_pass(
         &self,
@@ -673,7 +701,7 @@ impl Renderer {
         targets: &Targets,
         bind_group: &wgpu::BindGroup,
         vertex_buffer: &wgpu::Buffer,
-        vertex_count: usize,
+        ranges: &DrawRanges,
         background: [f32; 3],
     ) {
         let colour_view = targets.colour.create_view(&Default::default());
@@ -716,11 +744,17 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        if vertex_count > 0 {
+        pass.set_bind_group(0, bind_group, &[]);
+        pass.set_vertex_buffer(0, vertex_buffer.slice(..));
+        if !ranges.plain.is_empty() {
             pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, bind_group, &[]);
-            pass.set_vertex_buffer(0, vertex_buffer.slice(..));
-            pass.draw(0..vertex_count as u32, 0..1);
+            pass.draw(ranges.plain.clone(), 0..1);
+        }
+        if ranges.textured.iter().any(|r| !r.is_empty()) {
+            pass.set_pipeline(&self.textured_pipeline);
+            for run in ranges.textured.iter().filter(|r| !r.is_empty()) {
+                pass.draw(run.clone(), 0..1);
+            }
         }
     }
 
@@ -807,32 +841,66 @@ fn decode(size: (u32, u32), colour: &[u8], z: &[u8], camera: &Camera) -> Rgbd {
     }
 }
 
-/// World-space vertices, three per triangle, with the face normal and the colour.
-fn flatten(snapshot: &Snapshot) -> Vec<Vertex> {
+/// Where each kind of triangle lies in the flattened vertices.
+struct DrawRanges {
+    /// What casts shadows (the shadow pass draws these).
+    casters: std::ops::Range<u32>,
+    /// The untextured surfaces.
+    plain: std::ops::Range<u32>,
+    /// The textured ones, in two runs.
+    textured: [std::ops::Range<u32>; 2],
+}
+
+/// World-space vertices, three per triangle, with the face normal and the colour, in four runs:
+/// textured casters, plain casters, plain receivers, textured receivers (so that the casters and
+/// the plain surfaces are each one run); and the runs.
+fn flatten(snapshot: &Snapshot) -> (Vec<Vertex>, DrawRanges) {
     let mut out = Vec::with_capacity(snapshot.triangle_count() * 3);
-    for instance in &snapshot.instances {
-        let t = &instance.world_from_geometry;
-        let world: Vec<Point3<f64>> = instance
-            .geometry
-            .vertices
-            .iter()
-            .map(|v| t * Point3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2])))
-            .collect();
-        for tri in &instance.geometry.triangles {
-            let [a, b, c] = tri.map(|i| world[i as usize]);
-            let normal = (b - a)
-                .cross(&(c - a))
-                .try_normalize(1e-18)
-                .unwrap_or_else(Vector3::z);
-            let n = [normal.x as f32, normal.y as f32, normal.z as f32];
-            for p in [a, b, c] {
-                out.push(Vertex {
-                    position: [p.x as f32, p.y as f32, p.z as f32],
-                    normal: n,
-                    colour: instance.colour,
-                });
-            }
+    let mut ends = [0u32; 4];
+    let runs = [(true, true), (true, false), (false, false), (false, true)];
+    for (k, (casts, textured)) in runs.into_iter().enumerate() {
+        for instance in snapshot.instances.iter().filter(|i| {
+            i.casts_shadow == casts
+                && (i.texture.pattern != crate::texture::Pattern::Plain) == textured
+        }) {
+            push_triangles(&mut out, instance);
+        }
+        ends[k] = out.len() as u32;
+    }
+    let ranges = DrawRanges {
+        casters: 0..ends[1],
+        plain: ends[0]..ends[2],
+        textured: [0..ends[0], ends[2]..ends[3]],
+    };
+    (out, ranges)
+}
+
+/// One instance's triangles as world-space vertices.
+fn push_triangles(out: &mut Vec<Vertex>, instance: &crate::snapshot::Instance) {
+    let t = &instance.world_from_geometry;
+    let texture = instance.texture.shader_params();
+    let world: Vec<Point3<f64>> = instance
+        .geometry
+        .vertices
+        .iter()
+        .map(|v| t * Point3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2])))
+        .collect();
+    for tri in &instance.geometry.triangles {
+        let [a, b, c] = tri.map(|i| world[i as usize]);
+        let local = tri.map(|i| instance.geometry.vertices[i as usize]);
+        let normal = (b - a)
+            .cross(&(c - a))
+            .try_normalize(1e-18)
+            .unwrap_or_else(Vector3::z);
+        let n = [normal.x as f32, normal.y as f32, normal.z as f32];
+        for (p, local) in [a, b, c].into_iter().zip(local) {
+            out.push(Vertex {
+                position: [p.x as f32, p.y as f32, p.z as f32],
+                normal: n,
+                colour: instance.colour,
+                local,
+                texture,
+            });
         }
     }
-    out
 }

@@ -27,6 +27,9 @@ struct VertexIn {
     @location(0) position_world: vec3<f32>,
     @location(1) normal_world: vec3<f32>,
     @location(2) colour: vec3<f32>,
+    @location(3) position_local: vec3<f32>,
+    // texture.rs's `shader_params`: pattern code, 1 / scale (per metre), contrast, seed offset.
+    @location(4) texture: vec4<f32>,
 };
 
 struct VertexOut {
@@ -35,6 +38,8 @@ struct VertexOut {
     @location(1) colour: vec3<f32>,
     @location(2) z_camera: f32,
     @location(3) position_world: vec3<f32>,
+    @location(4) position_local: vec3<f32>,
+    @location(5) @interpolate(flat) texture: vec4<f32>,
 };
 
 @vertex
@@ -46,6 +51,8 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.colour = v.colour;
     out.z_camera = p_camera.z;
     out.position_world = v.position_world;
+    out.position_local = v.position_local;
+    out.texture = v.texture;
     return out;
 }
 
@@ -69,13 +76,82 @@ fn key_visibility(p: vec3<f32>) -> f32 {
     return select(1.0, lit, inside);
 }
 
+// Procedural textures (texture.rs has the patterns). An integer hash of a lattice point to [0, 1].
+fn lattice(c: vec3<i32>) -> f32 {
+    let h = ((bitcast<u32>(c.x) * 73856093u) ^ (bitcast<u32>(c.y) * 19349663u) ^ (bitcast<u32>(c.z) * 83492791u)) * 1274126177u;
+    return f32(h >> 8u) / 16777215.0;
+}
+
+// Smooth value noise in [0, 1]: the lattice values blended by a cubic.
+fn value_noise(p: vec3<f32>) -> f32 {
+    let i = floor(p);
+    let f = p - i;
+    let u = f * f * (3.0 - 2.0 * f);
+    let c = vec3<i32>(i);
+    let x00 = mix(lattice(c), lattice(c + vec3<i32>(1, 0, 0)), u.x);
+    let x10 = mix(lattice(c + vec3<i32>(0, 1, 0)), lattice(c + vec3<i32>(1, 1, 0)), u.x);
+    let x01 = mix(lattice(c + vec3<i32>(0, 0, 1)), lattice(c + vec3<i32>(1, 0, 1)), u.x);
+    let x11 = mix(lattice(c + vec3<i32>(0, 1, 1)), lattice(c + vec3<i32>(1, 1, 1)), u.x);
+    return mix(mix(x00, x10, u.y), mix(x01, x11, u.y), u.z);
+}
+
+// Three octaves of value noise, in [0, 1] (each octave costs a CPU rasteriser as much as the rest
+// of the shading).
+fn fbm(p: vec3<f32>) -> f32 {
+    let q = p * 2.03 + vec3<f32>(17.0, 31.0, 7.0);
+    let r = q * 2.03 + vec3<f32>(17.0, 31.0, 7.0);
+    return (0.5 * value_noise(p) + 0.25 * value_noise(q) + 0.125 * value_noise(r)) / 0.875;
+}
+
+// The colour factor of a texture at a point of its own frame (1 for `Plain`).
+fn texture_factor(params: vec4<f32>, local: vec3<f32>) -> f32 {
+    let kind = i32(params.x + 0.5);
+    if kind == 0 {
+        return 1.0;
+    }
+    let p = local * params.y + vec3<f32>(params.w);
+    var t = 0.5;
+    if kind == 1 {
+        t = fbm(p);
+    } else if kind == 2 {
+        t = fbm(vec3<f32>(p.x * 4.0, p.y * 24.0, p.z * 4.0));
+    } else if kind == 3 {
+        let r = length(p.xy) + 0.6 * value_noise(p * 0.5);
+        let a = abs(fract(r) - 0.5) * 2.0;
+        let a2 = a * a;
+        t = 1.0 - a2 * a2;
+    } else if kind == 4 {
+        let warp = vec3<f32>(value_noise(p * 8.0) * 0.15);
+        let q = (p + warp) * 10.0;
+        let along = step(0.5, fract(q.x));
+        let across = step(0.5, fract(q.y + 0.25));
+        // Thread over thread: light where a warp thread is on top, dark where a weft one is, and
+        // fibres' noise along each.
+        let over = along * across + (1.0 - along) * (1.0 - across);
+        t = 0.2 + 0.5 * over + 0.3 * fbm(q * 3.0);
+    }
+    return 1.0 + params.z * (t - 0.5) * 2.0;
+}
+
 struct FragmentOut {
     @location(0) colour: vec4<f32>,
     @location(1) z_camera_bits: u32,
 };
 
+// The plain surfaces' shader; `fs_textured` is the textured ones' (two pipelines: a CPU rasteriser
+// runs every branch of a fragment shader, so the texture code would cost plain surfaces as much).
 @fragment
 fn fs_main(f: VertexOut) -> FragmentOut {
+    return shade(f, f.colour);
+}
+
+@fragment
+fn fs_textured(f: VertexOut) -> FragmentOut {
+    return shade(f, f.colour * texture_factor(f.texture, f.position_local));
+}
+
+// Lights a fragment of diffuse colour `albedo`.
+fn shade(f: VertexOut, albedo: vec3<f32>) -> FragmentOut {
     // Flat shading: every vertex of a triangle carries its unit face normal, so this is unit too.
     let face = f.normal_world;
     let to_eye = normalize(frame.eye.xyz - f.position_world);
@@ -95,7 +171,7 @@ fn fs_main(f: VertexOut) -> FragmentOut {
     let light = frame.eye.w + frame.key.w * key * visible + frame.fill.w * fill;
     let shine = frame.material.x * frame.key.w * highlight * visible;
     var out: FragmentOut;
-    out.colour = vec4<f32>(clamp(f.colour * light + vec3<f32>(shine), vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
+    out.colour = vec4<f32>(clamp(albedo * light + vec3<f32>(shine), vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
     out.z_camera_bits = bitcast<u32>(f.z_camera);
     return out;
 }

@@ -48,6 +48,7 @@ pub struct ReplayViews<'a> {
     scene_camera: Camera,
     side_camera: Camera,
     clip: ClipRange,
+    lighting: crate::render::Lighting,
 }
 
 /// The samples a replay shows: the first, then each one at least [`FRAME_INTERVAL_S`] after the
@@ -101,6 +102,7 @@ impl<'a> ReplayViews<'a> {
                 near_m: 0.01,
                 far_m: 20.0,
             },
+            lighting: scene.scene.lighting,
         }
     }
 
@@ -114,11 +116,12 @@ impl<'a> ReplayViews<'a> {
 
     /// `view` of the instant `sample`, with the bodies `shown` (the table always).
     pub fn render(&self, sample: &TrialSample, view: ViewKind, shown: Shown) -> Result<Rgbd> {
-        Renderer::shared()?.render_on(
+        Renderer::shared()?.render_lit(
             &self.meshes.snapshot(sample, shown),
             self.camera(view),
             self.clip,
             BACKGROUND,
+            &self.lighting,
         )
     }
 }

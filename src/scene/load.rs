@@ -126,6 +126,20 @@ impl Checks<'_> {
         Ok(())
     }
 
+    /// A texture's scale and contrast, under the limits keyed `{key}.scale_m` and so on.
+    fn texture(&self, t: &crate::texture::Texture, key: &str, field: &str) -> Result<()> {
+        self.limited(
+            t.scale_m,
+            &format!("{key}.scale_m"),
+            format!("{field}.scale_m"),
+        )?;
+        self.limited(
+            t.contrast,
+            &format!("{key}.contrast"),
+            format!("{field}.contrast"),
+        )
+    }
+
     /// A file the scene names, relative to its folder, must exist.
     fn file(&self, resolved: &Path, field: impl Into<String>, what: &str) -> Result<()> {
         if resolved.is_file() {
@@ -195,6 +209,7 @@ fn check_object(
     }
     let (r, g, b) = object.colour;
     c.limited_all(&[r, g, b], &key("colour"), &field("colour"))?;
+    c.texture(&object.texture, &key("texture"), &field("texture"))?;
     let (x, y, z) = object.pose.position_m;
     c.limited_all(
         &[x, y, z],
@@ -347,6 +362,8 @@ pub fn check_scene_in_view(path: &Path, mut scene: Scene, view: View) -> Result<
         .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
     let c = Checks { path };
     check_table(&c, &scene.table)?;
+    check_room(&c, &scene.room, &scene.table)?;
+    check_lighting(&c, &scene.lighting)?;
     let meshes = check_objects(&c, &dir, &mut scene)?;
     let views = check_views(&c, &scene)?;
     let gripper_urdf = dir.join(&scene.gripper.urdf);
@@ -384,7 +401,61 @@ fn check_table(c: &Checks, t: &super::schema::Table) -> Result<()> {
     c.limited(t.thickness_m, "table.thickness_m", "table.thickness_m")?;
     c.limited(t.friction, "table.friction", "table.friction")?;
     let (r, g, b) = t.colour;
-    c.limited_all(&[r, g, b], "table.colour", "table.colour")
+    c.limited_all(&[r, g, b], "table.colour", "table.colour")?;
+    c.texture(&t.texture, "table.texture", "table.texture")
+}
+
+/// The room's numbers, and that its floor holds the table.
+fn check_room(c: &Checks, room: &super::schema::Room, table: &super::schema::Table) -> Result<()> {
+    let (x, y) = room.size_m;
+    c.limited_all(&[x, y], "room.size_m", "room.size_m")?;
+    c.limited(
+        room.wall_height_m,
+        "room.wall_height_m",
+        "room.wall_height_m",
+    )?;
+    for (name, (r, g, b)) in [("floor", room.floor_colour), ("wall", room.wall_colour)] {
+        let key = format!("room.{name}_colour");
+        c.limited_all(&[r, g, b], &key, &key)?;
+    }
+    c.texture(
+        &room.floor_texture,
+        "room.floor_texture",
+        "room.floor_texture",
+    )?;
+    c.texture(&room.wall_texture, "room.wall_texture", "room.wall_texture")?;
+    if room.shown && (x < table.size_m.0 || y < table.size_m.1) {
+        return Err(c.fail(
+            "room.size_m",
+            format!(
+                "the floor ({x} x {y} m) must hold the table ({} x {} m)",
+                table.size_m.0, table.size_m.1
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The lights' numbers.
+fn check_lighting(c: &Checks, l: &crate::render::Lighting) -> Result<()> {
+    for (name, direction) in [("key", l.key_direction), ("fill", l.fill_direction)] {
+        let key = format!("lighting.{name}_direction");
+        c.limited_all(&direction, &key, &key)?;
+        if direction.iter().map(|v| v * v).sum::<f64>() < 1e-12 {
+            return Err(c.fail(key, "must be a direction, not zero"));
+        }
+    }
+    for (name, value) in [
+        ("key_intensity", l.key_intensity),
+        ("fill_intensity", l.fill_intensity),
+        ("ambient", l.ambient),
+        ("specular", l.specular),
+        ("roughness", l.roughness),
+    ] {
+        let key = format!("lighting.{name}");
+        c.limited(value, &key, key.clone())?;
+    }
+    Ok(())
 }
 
 /// Each object checked, names unique, none below the table; their resolved mesh paths.
@@ -611,6 +682,41 @@ impl LoadedScene {
             return Ok(self.clone());
         }
         check_scene_in_view(&self.path, self.scene.clone(), view)
+    }
+
+    /// This scene with `scene`'s lights, surfaces, room and selected view's camera (what a
+    /// picture of it depends on and physics does not), checked as a scene file's are; its objects'
+    /// poses are taken as they are, not checked again (a settled table state may rest a hair below
+    /// the table top).
+    pub fn restyled(&self, scene: Scene) -> Result<LoadedScene> {
+        let c = Checks { path: &self.path };
+        check_table(&c, &scene.table)?;
+        check_room(&c, &scene.room, &scene.table)?;
+        check_lighting(&c, &scene.lighting)?;
+        for (index, object) in scene.objects.iter().enumerate() {
+            let (r, g, b) = object.colour;
+            let field = format!("objects[{index}]");
+            c.limited_all(&[r, g, b], "objects[].colour", &format!("{field}.colour"))?;
+            c.texture(
+                &object.texture,
+                "objects[].texture",
+                &format!("{field}.texture"),
+            )?;
+        }
+        let spec = scene.view_spec(self.view).ok_or_else(|| {
+            Error::invalid("view", format!("the scene has no `{}` view", self.view))
+        })?;
+        let camera = build_camera(
+            &self.path,
+            &scene.table,
+            self.view.field(scene.camera.is_some()),
+            spec,
+        )?;
+        Ok(LoadedScene {
+            scene,
+            camera,
+            ..self.clone()
+        })
     }
 
     /// The camera settings of the selected view.

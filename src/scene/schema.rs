@@ -57,6 +57,12 @@ pub struct Scene {
     /// `--view` picks one.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub cameras: BTreeMap<View, CameraSpec>,
+    /// What surrounds the table in renders (default: a floor and four walls, and the table's legs).
+    #[serde(default)]
+    pub room: Room,
+    /// How renders are lit (default `simgrasp::render::Lighting::default()`).
+    #[serde(default)]
+    pub lighting: crate::render::Lighting,
     /// The gripper used for trials.
     pub gripper: GripperSpec,
     /// Trial parameters; every field has a documented default.
@@ -84,6 +90,59 @@ pub struct Table {
     /// Linear RGB colour in [0, 1] (default light grey).
     #[serde(default = "default_table_colour")]
     pub colour: (f64, f64, f64),
+    /// Its texture (default plain; see `simgrasp::texture`).
+    #[serde(default)]
+    pub texture: crate::texture::Texture,
+}
+
+/// What surrounds the table: drawn, not simulated (nothing collides with it). A floor whose top
+/// is the world origin's height (z = 0), four walls standing on it around the table, and four legs
+/// under the table's corners, so a view past the table's edge sees a room rather than a black
+/// void (and, in depth, the floor at its distance rather than no reading).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Room {
+    /// Whether it is drawn (default true; false: black and no depth beyond the table, as renders
+    /// were before 2026-12-18).
+    pub shown: bool,
+    /// The floor's extent along world X and Y, centred on the origin; the walls stand at its
+    /// edges, m (default 4 x 4; must hold the table).
+    pub size_m: (f64, f64),
+    /// The walls' height, m (default 2.6).
+    pub wall_height_m: f64,
+    /// The floor's linear RGB colour (default a mid grey-brown).
+    pub floor_colour: (f64, f64, f64),
+    /// The floor's texture (default `Noise` at 10 cm).
+    pub floor_texture: crate::texture::Texture,
+    /// The walls' linear RGB colour (default off-white).
+    pub wall_colour: (f64, f64, f64),
+    /// The walls' texture (default `Noise` at 30 cm, faint).
+    pub wall_texture: crate::texture::Texture,
+}
+
+impl Default for Room {
+    fn default() -> Self {
+        use crate::texture::{Pattern, Texture};
+        Self {
+            shown: true,
+            size_m: (4.0, 4.0),
+            wall_height_m: 2.6,
+            floor_colour: (0.30, 0.27, 0.24),
+            floor_texture: Texture {
+                pattern: Pattern::Noise,
+                scale_m: 0.1,
+                contrast: 0.25,
+                seed: 0,
+            },
+            wall_colour: (0.72, 0.71, 0.67),
+            wall_texture: Texture {
+                pattern: Pattern::Noise,
+                scale_m: 0.3,
+                contrast: 0.1,
+                seed: 1,
+            },
+        }
+    }
 }
 
 /// How far below the table top an object's origin counts as off the table, m.
@@ -191,6 +250,9 @@ pub struct Object {
     /// brown).
     #[serde(default = "unset_colour")]
     pub colour: (f64, f64, f64),
+    /// Its texture (default plain; see `simgrasp::texture`).
+    #[serde(default)]
+    pub texture: crate::texture::Texture,
 }
 
 /// What a left-out `mass_kg`, `friction` or `colour` reads as until the loader fills it in: a NaN

@@ -23,6 +23,8 @@ pub struct BodyMeshes {
     pub name: String,
     /// Its colour, RGB in [0, 1].
     pub colour: [f32; 3],
+    /// Its texture.
+    pub texture: crate::texture::Texture,
     /// Its parts: body_from_part (world_from_part for the table) and the triangles.
     pub parts: Vec<(Isometry3<f64>, Arc<Geometry>)>,
 }
@@ -58,7 +60,7 @@ impl Shown {
 fn body_meshes(
     world: &SimWorld,
     name: &str,
-    colour: [f32; 3],
+    (colour, texture): ([f32; 3], crate::texture::Texture),
     colliders: &[ColliderHandle],
     in_world: bool,
 ) -> BodyMeshes {
@@ -78,6 +80,7 @@ fn body_meshes(
     BodyMeshes {
         name: name.to_string(),
         colour,
+        texture,
         parts,
     }
 }
@@ -102,6 +105,8 @@ impl BodyMeshes {
                 geometry: geometry.clone(),
                 world_from_geometry: world_from_body * body_from_part,
                 colour: self.colour,
+                texture: self.texture,
+                casts_shadow: true,
             });
         }
     }
@@ -116,7 +121,7 @@ impl TrialMeshes {
         let table = body_meshes(
             &world,
             "table",
-            rgb(scene.scene.table.colour),
+            (rgb(scene.scene.table.colour), scene.scene.table.texture),
             &[world.table],
             true,
         );
@@ -124,7 +129,15 @@ impl TrialMeshes {
             .objects
             .iter()
             .zip(&scene.scene.objects)
-            .map(|(o, spec)| body_meshes(&world, &o.name, rgb(spec.colour), &o.colliders, false))
+            .map(|(o, spec)| {
+                body_meshes(
+                    &world,
+                    &o.name,
+                    (rgb(spec.colour), spec.texture),
+                    &o.colliders,
+                    false,
+                )
+            })
             .collect();
         let palm: Vec<ColliderHandle> = bodies
             .colliders
@@ -149,7 +162,10 @@ impl TrialMeshes {
                 body_meshes(
                     &world,
                     &link.name,
-                    link.colour_rgb.unwrap_or(GRIPPER_COLOUR),
+                    (
+                        link.colour_rgb.unwrap_or(GRIPPER_COLOUR),
+                        Default::default(),
+                    ),
                     cs,
                     false,
                 )

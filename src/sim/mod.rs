@@ -7,6 +7,7 @@ mod gripper;
 mod height_chart;
 mod meshes;
 mod report;
+mod room;
 mod shapes;
 mod snapshot;
 mod trial;
@@ -16,6 +17,7 @@ pub use gripper::{GripperBodies, MOTOR_GAIN, PAD_FRICTION};
 pub use height_chart::height_chart;
 pub use meshes::{BodyMeshes, Shown, TrialMeshes, sample_pose};
 pub use report::{GraspTrialReport, Recorder};
+pub use room::{LEG_INSET_M, LEG_SIDE_M, ROOM_SLAB_M, room_instances};
 pub use shapes::{
     ObjectShape, PATCH_CELL_M, SHELL_DEPTH_M, cached_decomposition, decompose, decomposed_mesh,
     decomposition_cache_file,

@@ -58,6 +58,7 @@ fn push_collider(
     world: &SimWorld,
     collider: ColliderHandle,
     colour: [f32; 3],
+    texture: crate::texture::Texture,
 ) {
     let c = &world.physics.colliders[collider];
     let world_from_collider = *c.position();
@@ -66,6 +67,8 @@ fn push_collider(
             geometry: Arc::new(g),
             world_from_geometry: from_pose(&(world_from_collider * pose)),
             colour,
+            texture,
+            casts_shadow: true,
         });
     }
 }
@@ -79,7 +82,7 @@ pub const GRIPPER_COLOUR: [f32; 3] = [0.25, 0.25, 0.28];
 
 impl SimWorld {
     /// The table and objects as they are now, coloured as in `scene`; `gripper` colliders too,
-    /// when given.
+    /// when given; and the scene's room around them.
     pub fn snapshot(&self, scene: &LoadedScene, gripper: &[ColliderHandle]) -> Snapshot {
         let mut snapshot = Snapshot::default();
         push_collider(
@@ -87,15 +90,19 @@ impl SimWorld {
             self,
             self.table,
             rgb(scene.scene.table.colour),
+            scene.scene.table.texture,
         );
         for (object, spec) in self.objects.iter().zip(&scene.scene.objects) {
             for &c in &object.colliders {
-                push_collider(&mut snapshot, self, c, rgb(spec.colour));
+                push_collider(&mut snapshot, self, c, rgb(spec.colour), spec.texture);
             }
         }
         for &c in gripper {
-            push_collider(&mut snapshot, self, c, GRIPPER_COLOUR);
+            push_collider(&mut snapshot, self, c, GRIPPER_COLOUR, Default::default());
         }
+        snapshot
+            .instances
+            .extend(super::room::room_instances(&scene.scene));
         snapshot
     }
 }

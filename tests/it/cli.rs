@@ -526,7 +526,11 @@ fn render_writes_the_four_files_and_the_cornell_pair() {
     let rgb = image::open(dir.path().join("rgb.png")).unwrap();
     assert_eq!((rgb.width(), rgb.height()), (640, 480));
     let depth = simgrasp::depth_tiff::read_depth_tiff(&dir.path().join("depth.tiff")).unwrap();
-    assert!(depth.valid_count() > 100_000 && depth.get(0, 0).is_nan());
+    // The table, and beyond it the room's floor: from the tilted view (0.63 m above the table,
+    // looking 54 degrees down) the top corners' rays meet the floor 2.46 m along, inside the
+    // 4 m room and the 3 m far plane, so every pixel reads.
+    assert_eq!(depth.valid_count(), 640 * 480);
+    assert!((depth.get(0, 0) - 2.46).abs() < 0.02, "{}", depth.get(0, 0));
     let mm = image::open(dir.path().join("depth.png"))
         .unwrap()
         .into_luma16();

@@ -446,3 +446,53 @@ fn cornell_eval_checks_fail_with_exit_1_and_pass_on_the_measured_numbers() {
     assert_eq!(above.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&above.stderr).contains("is below the floor"));
 }
+
+/// The realism settings (textures, the room, the lights) are refused by name like every other
+/// number, and so is a room too small for its table or a light with no direction.
+#[test]
+fn realism_settings_out_of_range_are_refused_by_name() {
+    let extra = |fields: &str| {
+        refusal(|t| t.replace("    gripper:", &format!("    {fields}\n    gripper:")))
+    };
+    for (fields, expected) in [
+        (
+            "room: (floor_texture: (contrast: 2.0)),",
+            "room.floor_texture.contrast: must be a finite number in [0, 1], found 2",
+        ),
+        (
+            "lighting: (key_intensity: -1.0),",
+            "lighting.key_intensity: must be a finite number in [0, 10], found -1",
+        ),
+        (
+            "lighting: (fill_direction: (0.0, 0.0, 0.0)),",
+            "lighting.fill_direction: must be a direction, not zero",
+        ),
+        (
+            "room: (size_m: (0.5, 3.0)),",
+            "room.size_m: the floor (0.5 x 3 m) must hold the table (0.8 x 0.8 m)",
+        ),
+    ] {
+        let err = extra(fields);
+        assert!(err.contains(expected), "{fields}: {err}");
+    }
+    let err = refusal(|t| {
+        t.replace(
+            "friction: 0.6),\n",
+            "friction: 0.6, texture: (pattern: Wood, scale_m: 0.0)),\n",
+        )
+    });
+    assert!(
+        err.contains("table.texture.scale_m: must be a finite number in (0, 10], found 0"),
+        "{err}"
+    );
+    let err = refusal(|t| {
+        t.replace(
+            "colour: (0.8, 0.4, 0.2))",
+            "colour: (0.8, 0.4, 0.2), texture: (pattern: Cloth, contrast: NaN))",
+        )
+    });
+    assert!(
+        err.contains("objects[0].texture.contrast: must be a finite number in [0, 1]"),
+        "{err}"
+    );
+}

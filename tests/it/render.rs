@@ -134,7 +134,10 @@ fn ray_z(
 }
 
 fn check_depth_against_ray_casts(name: &str, view: View) {
-    let (scene, world) = settled_in(name, view);
+    let (mut scene, world) = settled_in(name, view);
+    // The room is drawn, not simulated: the casts see the physics alone (the room's own depth is
+    // checked against its planes below).
+    scene.scene.room.shown = false;
     let rgbd = render(&scene, &world);
     let (w, h) = (rgbd.width(), rgbd.height());
     let (mut compared, mut on_objects, mut worst) = (0, 0, 0.0f64);
@@ -248,8 +251,9 @@ fn frames_are_deterministic_and_not_blank() {
         *a.rgb.get_pixel(fu.round() as u32, fv.round() as u32),
         object
     );
-    // Beyond the table: no reading.
-    assert!(a.depth.get(5, 5).is_nan());
+    // Beyond the table: the room's floor, some 2.4 m along the ray (the room's own test checks
+    // its depth exactly).
+    assert!(a.depth.get(5, 5) > 2.0, "{}", a.depth.get(5, 5));
 }
 
 #[test]
@@ -412,5 +416,125 @@ fn the_key_light_shadows_the_table_where_the_geometry_says_and_nowhere_else() {
     assert!(
         shadowed > 500 && open > 100_000,
         "{shadowed} shadowed, {open} open pixels"
+    );
+}
+
+#[test]
+fn textures_are_seeded_change_the_colour_only_and_stay_plain_by_default() {
+    use simgrasp::texture::{Pattern, Texture};
+    let (plain, world) = settled_in("box.ron", View::Top);
+    let draw = |table: Texture| {
+        let mut scene = plain.clone();
+        scene.scene.table.texture = table;
+        render(&scene, &world)
+    };
+    let base = render(&plain, &world);
+    let wood = |seed| Texture {
+        pattern: Pattern::Wood,
+        seed,
+        ..Texture::default()
+    };
+    let (a, b, c) = (draw(wood(1)), draw(wood(1)), draw(wood(2)));
+    assert_eq!(a.rgb, b.rgb, "same seed, same bytes");
+    assert_ne!(a.rgb, c.rgb, "another seed, another piece of wood");
+    assert_eq!(
+        draw(Texture::default()).rgb,
+        base.rgb,
+        "plain is the default"
+    );
+    let bits =
+        |d: &simgrasp::DepthImage| d.as_slice().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(
+        bits(&a.depth),
+        bits(&base.depth),
+        "a texture leaves depth alone"
+    );
+    // The table's pixels (the image's top-left quarter, away from the box): a few values
+    // untextured (the highlight moves across it), several times as many textured, every pattern.
+    let distinct = |im: &image::RgbImage| {
+        let mut seen = std::collections::BTreeSet::new();
+        for v in 0..120 {
+            for u in 0..160 {
+                seen.insert(im.get_pixel(u, v).0);
+            }
+        }
+        seen.len()
+    };
+    let untextured = distinct(&base.rgb);
+    for pattern in [
+        Pattern::Noise,
+        Pattern::Paper,
+        Pattern::Wood,
+        Pattern::Cloth,
+    ] {
+        let im = draw(Texture {
+            pattern,
+            ..Texture::default()
+        });
+        assert!(
+            distinct(&im.rgb) >= 4 * untextured,
+            "{pattern:?}: {} values against {untextured}",
+            distinct(&im.rgb)
+        );
+    }
+}
+
+#[test]
+fn the_room_floor_reads_where_the_ray_meets_it_and_hiding_the_room_brings_back_the_void() {
+    let (scene, world) = settled("box.ron");
+    let rgbd = render(&scene, &world);
+    let mut hidden = scene.clone();
+    hidden.scene.room.shown = false;
+    let void = render(&hidden, &world);
+    let camera = &scene.camera;
+    let k = &camera.intrinsics;
+    let eye = camera.world_from_camera.translation.vector;
+    let table = &scene.scene.table;
+    let room = &scene.scene.room;
+    // Outside the table's footprint by `margin`.
+    let clear_of_table = |x: f64, y: f64, margin: f64| {
+        x.abs() > table.size_m.0 / 2.0 + margin || y.abs() > table.size_m.1 / 2.0 + margin
+    };
+    let mut floor_pixels = 0;
+    for v in (0..k.height).step_by(8) {
+        for u in (0..k.width).step_by(8) {
+            let ray_camera = nalgebra::Vector3::new(
+                (f64::from(u) - k.cx) / k.fx,
+                (f64::from(v) - k.cy) / k.fy,
+                1.0,
+            );
+            let ray = camera.world_from_camera.rotation * ray_camera;
+            if ray.z >= 0.0 {
+                continue;
+            }
+            // Where it meets the floor (z = 0); camera Z is the ray's parameter (its camera z is 1).
+            let t_floor = -eye.z / ray.z;
+            let at = |t: f64| eye + ray * t;
+            let floor = at(t_floor);
+            let inside_room = floor.x.abs() < room.size_m.0 / 2.0 - 0.05
+                && floor.y.abs() < room.size_m.1 / 2.0 - 0.05;
+            // Clear of the table, its legs and the box all the way down from the table top.
+            let t_top = (table.height_m + 0.01 - eye.z) / ray.z;
+            let clear = (0..=20).all(|i| {
+                let p = at(t_top + (t_floor - t_top) * f64::from(i) / 20.0);
+                clear_of_table(p.x, p.y, 0.03)
+            });
+            if !(inside_room && clear) {
+                continue;
+            }
+            floor_pixels += 1;
+            let read = f64::from(rgbd.depth.get(u, v));
+            assert!(
+                (read - t_floor).abs() < 1e-3 * t_floor,
+                "({u}, {v}): {read} m against the floor's {t_floor} m"
+            );
+            assert!(void.depth.get(u, v).is_nan(), "({u}, {v}) without the room");
+            assert_eq!(void.rgb.get_pixel(u, v).0, [0, 0, 0]);
+            assert_ne!(rgbd.rgb.get_pixel(u, v).0, [0, 0, 0], "({u}, {v})");
+        }
+    }
+    assert!(
+        floor_pixels > 100,
+        "{floor_pixels} floor pixels in the tilted view"
     );
 }
