@@ -27,7 +27,10 @@ fn synth(c: &mut Criterion) {
                 draw_seed(0, 100, draw),
                 20,
                 &projection,
-                &simgrasp::sensor::SensorModel::kinect_v1(),
+                (
+                    &simgrasp::sensor::SensorModel::kinect_v1(),
+                    Some(&simgrasp::synth::Randomisation::default()),
+                ),
             )
             .unwrap()
             .positives
@@ -51,6 +54,7 @@ fn synth(c: &mut Criterion) {
                 objects: None,
                 // `simgrasp synth`'s default.
                 sensor: simgrasp::sensor::SensorModel::kinect_v1(),
+                randomisation: Some(simgrasp::synth::Randomisation::default()),
             };
             run_synth(
                 &library,

@@ -73,6 +73,9 @@ pub mod tags {
     pub const SCENARIO_ROUNDS: u64 = 0x5CE4_A410_0C1E_A405;
     /// The sensor models' noise on a synth image or a trial's input, from its seed.
     pub const SENSOR: u64 = 0x5E45_0A4D_0153_E5A1;
+    /// A synth draw's domain randomisation (lights, surfaces, camera, sensor noise), from the
+    /// draw's seed.
+    pub const DOMAIN: u64 = 0xD0A1_4A4D_0A11_5ED5;
 }
 
 /// The generator of the sub-stream of `seed` at `path`: SplitMix64 from `seed` XOR each `path[k]`

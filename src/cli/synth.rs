@@ -66,6 +66,10 @@ pub struct SynthArgs {
     /// readings, noise, disparity steps; on by default).
     #[arg(long)]
     pub no_depth_sensor: bool,
+    /// Keep every image in its library scene's own lights, surfaces and camera, and the sensor
+    /// models at their nominal noise (domain randomisation is on by default: docs/synth.md#domain-randomisation).
+    #[arg(long)]
+    pub no_randomise: bool,
 }
 
 /// `simgrasp synth`.
@@ -85,6 +89,7 @@ pub fn run(args: SynthArgs) -> Result<()> {
             rgb: (!args.no_rgb_sensor).then(simgrasp::sensor::RgbSensor::default),
             depth: (!args.no_depth_sensor).then(simgrasp::sensor::DepthSensor::default),
         },
+        randomisation: (!args.no_randomise).then(simgrasp::synth::Randomisation::default),
     };
     let bar = progress_bar(config.ids().len(), "synth");
     let summary = match (&args.objects, &args.scenes) {

@@ -147,7 +147,8 @@ pub fn physical_scores(
             "has no synth.jsonl: physical outcomes need a set made by `simgrasp synth`",
         ));
     }
-    let view = read_settings(&dataset_root.join("synth.json"))?.view;
+    let settings = read_settings(&dataset_root.join("synth.json"))?;
+    let view = settings.view;
     let library: Vec<LoadedScene> = library
         .iter()
         .map(|s| s.with_view(view))
@@ -164,7 +165,7 @@ pub fn physical_scores(
             let record = records.get(&image.id).ok_or_else(|| {
                 Error::dataset(&manifest_path, format!("has no line for {}", image.id))
             })?;
-            let (index, scene) = image_scene(library, record.seed)?;
+            let (index, scene) = image_scene(library, record.seed, settings.randomisation.as_ref())?;
             if library[index].scene.name != record.scene {
                 return Err(Error::dataset(
                     &manifest_path,

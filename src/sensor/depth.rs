@@ -45,6 +45,10 @@ pub struct DepthSensor {
     pub dropout_full_deg: f64,
     /// Whether the axial Gaussian noise is added (default true).
     pub axial_noise: bool,
+    /// What the axial noise's sigma(z) is multiplied by: a noisier or quieter unit of the same
+    /// kind (default 1; `synth`'s randomisation draws it).
+    #[serde(default = "unit_scale")]
+    pub noise_scale: f64,
     /// The disparity step, pixels; 0 leaves depth unquantised (default 1/8).
     pub disparity_step_px: f64,
 }
@@ -57,9 +61,14 @@ impl Default for DepthSensor {
             dropout_start_deg: 60.0,
             dropout_full_deg: 85.0,
             axial_noise: true,
+            noise_scale: 1.0,
             disparity_step_px: 0.125,
         }
     }
+}
+
+fn unit_scale() -> f64 {
+    1.0
 }
 
 /// sigma(z) of the axial noise, metres.
@@ -98,7 +107,7 @@ impl DepthSensor {
     /// noise and the quantisation's uniform error together.
     pub fn reading_sd_m(&self, z_m: f64, focal_px: f64) -> f64 {
         let axial = if self.axial_noise {
-            axial_sigma_m(z_m)
+            self.noise_scale * axial_sigma_m(z_m)
         } else {
             0.0
         };
@@ -227,7 +236,7 @@ impl DepthSensor {
         }
         let mut reading = z;
         if self.axial_noise {
-            reading += axial_sigma_m(z) * gaussian(&mut rng);
+            reading += self.noise_scale * axial_sigma_m(z) * gaussian(&mut rng);
         }
         let fb = intrinsics.fx * self.baseline_m;
         if self.disparity_step_px > 0.0 && fb > 0.0 && reading > 0.0 {
@@ -279,7 +288,15 @@ mod tests {
             // A plane facing the camera: depth z everywhere (the rays' incidence stays under 14
             // degrees at this field of view, so nothing drops).
             let flat = DepthImage::from_vec(w, h, vec![z as f32; (w * h) as usize]).unwrap();
-            for sensor in [DepthSensor::without_projector(), DepthSensor::default()] {
+            let louder = DepthSensor {
+                noise_scale: 2.5,
+                ..DepthSensor::without_projector()
+            };
+            for sensor in [
+                DepthSensor::without_projector(),
+                DepthSensor::default(),
+                louder,
+            ] {
                 let a = sensor.apply(&flat, &k, 5);
                 assert_eq!(bits(&a), bits(&sensor.apply(&flat, &k, 5)));
                 assert_ne!(bits(&a), bits(&sensor.apply(&flat, &k, 6)));

@@ -15,6 +15,7 @@
 //! a scene's images together). Images are made in parallel; each depends only on its id and the
 //! seed, so the set is the same for any thread count, and a killed run resumes where it stopped.
 
+use super::domain::{DrawnDomain, Randomisation, randomise_scene, randomise_sensor};
 use super::randomise::randomised_scene;
 use crate::candidates::{CandidateConfig, CandidateKind, candidates};
 use crate::capture::render_settled;
@@ -76,6 +77,11 @@ pub struct SynthConfig {
     /// and labelled (absent in sets made before 2026-12-18: none).
     #[serde(default)]
     pub sensor: SensorModel,
+    /// The domain randomisation of lights, surfaces, camera and sensor noise
+    /// ([`super::domain`]; absent in sets made before 2026-12-18 and with `--no-randomise`:
+    /// none, every image in the library scene's own lights, surfaces and camera).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub randomisation: Option<Randomisation>,
 }
 
 /// How `synth --objects` draws its scenes.
@@ -217,6 +223,9 @@ pub struct SynthRecord {
     pub positives: usize,
     /// Negative rectangles written.
     pub negatives: usize,
+    /// What the domain randomisation drew for it (absent without one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub domain: Option<DrawnDomain>,
 }
 
 /// A labelled image.
@@ -239,6 +248,8 @@ pub struct LabelledImage {
     pub scene_index: usize,
     /// The randomised scene.
     pub scene: LoadedScene,
+    /// What the domain randomisation drew (none without one).
+    pub domain: Option<DrawnDomain>,
 }
 
 /// The seed of draw `draw` of image `id`.
@@ -251,9 +262,39 @@ pub fn sensor_seed(draw_seed: u64) -> u64 {
     crate::rng::derive_seed(draw_seed, &[crate::rng::tags::SENSOR])
 }
 
-/// The randomised scene of a draw: the scene an image's labels were tried in.
-pub fn image_scene(library: &[LoadedScene], draw_seed: u64) -> Result<(usize, LoadedScene)> {
-    randomised_scene(library, draw_seed)
+/// The seed of the domain randomisation of the draw with `draw_seed`.
+pub fn domain_seed(draw_seed: u64) -> u64 {
+    crate::rng::derive_seed(draw_seed, &[crate::rng::tags::DOMAIN])
+}
+
+/// `scene` in the lights, surfaces and camera the draw's domain randomisation gives it, and
+/// `sensor` at its noise levels, with what was drawn; both unchanged without a randomisation.
+pub fn randomised_domain(
+    scene: LoadedScene,
+    sensor: &SensorModel,
+    randomisation: Option<&Randomisation>,
+    draw_seed: u64,
+) -> Result<(LoadedScene, SensorModel, Option<DrawnDomain>)> {
+    let Some(r) = randomisation else {
+        return Ok((scene, *sensor, None));
+    };
+    let seed = domain_seed(draw_seed);
+    let (scene, mut drawn) = randomise_scene(&scene, r, seed)?;
+    drawn.sensor = randomise_sensor(sensor, r, seed);
+    Ok((scene, drawn.sensor, Some(drawn)))
+}
+
+/// The randomised scene of a draw: the scene an image's labels were tried in (its objects varied,
+/// then its domain when the set randomises one).
+pub fn image_scene(
+    library: &[LoadedScene],
+    draw_seed: u64,
+    randomisation: Option<&Randomisation>,
+) -> Result<(usize, LoadedScene)> {
+    let (index, scene) = randomised_scene(library, draw_seed)?;
+    let (scene, _, _) =
+        randomised_domain(scene, &SensorModel::default(), randomisation, draw_seed)?;
+    Ok((index, scene))
 }
 
 /// Renders and labels one draw: every candidate is projected and, when it projects, tried in
@@ -264,35 +305,33 @@ pub fn label_draw(
     draw_seed: u64,
     candidate_count: usize,
     projection: &ProjectionConfig,
-    sensor: &SensorModel,
+    (sensor, randomisation): (&SensorModel, Option<&Randomisation>),
 ) -> Result<LabelledImage> {
-    let (scene_index, scene) = image_scene(library, draw_seed)?;
+    let (scene_index, scene) = randomised_scene(library, draw_seed)?;
     let gripper = &grippers[scene_index];
     label_scene(
-        scene,
+        randomised_domain(scene, sensor, randomisation, draw_seed)?,
         scene_index,
         gripper,
         TargetRule::First,
         draw_seed,
         candidate_count,
         projection,
-        sensor,
     )
 }
 
-/// Renders and labels one settled-to-be scene (see [`label_draw`]), its trials about the objects
-/// `target` says. The rendering passes through `sensor` (seeded from the draw's seed) before the
-/// candidates are drawn from it and projected with its depth, as a camera's image would be.
-#[allow(clippy::too_many_arguments)]
+/// Renders and labels one settled-to-be scene (see [`label_draw`]) with its sensor model and
+/// domain draw ([`randomised_domain`]), its trials about the objects `target` says. The rendering
+/// passes through the sensor model (seeded from the draw's seed) before the candidates are drawn
+/// from it and projected with its depth, as a camera's image would be.
 fn label_scene(
-    scene: LoadedScene,
+    (scene, sensor, domain): (LoadedScene, SensorModel, Option<DrawnDomain>),
     scene_index: usize,
     gripper: &GripperModel,
     target: TargetRule,
     draw_seed: u64,
     candidate_count: usize,
     projection: &ProjectionConfig,
-    sensor: &SensorModel,
 ) -> Result<LabelledImage> {
     let geometry = gripper.geometry();
     let mut rgbd = render_settled(&scene)?;
@@ -346,6 +385,7 @@ fn label_scene(
         by_kind,
         scene_index,
         scene,
+        domain,
     })
 }
 
@@ -603,11 +643,12 @@ fn accept_run(
             && old.library == config.library
             && old.view == config.view
             && old.objects == config.objects
-            && old.sensor == config.sensor;
+            && old.sensor == config.sensor
+            && old.randomisation == config.randomisation;
         if !same {
             return Err(Error::dataset(
                 &settings_path,
-                "holds a set made with another seed, candidate count, view, scene library or sensor model (sets made before 2026-12-18 have none: resume them with --no-rgb-sensor --no-depth-sensor): choose another --out",
+                "holds a set made with another seed, candidate count, view, scene library sensor model or domain randomisation (sets made before 2026-12-18 have none: resume them with --no-rgb-sensor --no-depth-sensor --no-randomise): choose another --out",
             ));
         }
         if old.shard != config.shard {
@@ -687,7 +728,7 @@ fn make_image(
                     seed,
                     config.candidates,
                     projection,
-                    &config.sensor,
+                    (&config.sensor, config.randomisation.as_ref()),
                 )?;
                 let name = scenes[image.scene_index].scene.name.clone();
                 (image, name)
@@ -699,14 +740,13 @@ fn make_image(
             } => {
                 let (object_id, name, scene) = objects_scene(library, settings, config.view, seed)?;
                 let image = label_scene(
-                    scene,
+                    randomised_domain(scene, &config.sensor, config.randomisation.as_ref(), seed)?,
                     object_id,
                     gripper,
                     TargetRule::Grasped,
                     seed,
                     config.candidates,
                     projection,
-                    &config.sensor,
                 )?;
                 (image, name)
             }
@@ -728,6 +768,7 @@ fn make_image(
             by_kind: image.by_kind,
             positives: image.positives.len(),
             negatives: image.negatives.len(),
+            domain: image.domain,
         });
     }
     Err(Error::dataset(

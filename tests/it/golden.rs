@@ -100,6 +100,7 @@ fn a_small_batch_and_a_tiny_synth_set_are_pinned() {
         shard: None,
         objects: None,
         sensor: simgrasp::sensor::SensorModel::default(),
+        randomisation: None,
     };
     simgrasp::synth::run_synth(
         &library,

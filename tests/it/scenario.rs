@@ -470,12 +470,25 @@ fn synth_from_objects_writes_positives_that_lift_one_object_again() {
             (record.object_id, record.scene.as_str())
         );
         assert_eq!(scene.scene.objects.len(), 2);
+        // In the lights, surfaces and camera the set's randomisation drew, through its sensor.
+        let (scene, sensor, _) = simgrasp::synth::randomised_domain(
+            scene,
+            &settings.sensor,
+            settings.randomisation.as_ref(),
+            record.seed,
+        )
+        .unwrap();
         let (folder, stem) = simgrasp::synth::image_location(&out, record.id);
         let cpos = std::fs::read_to_string(folder.join(format!("{stem}cpos.txt"))).unwrap();
         let rect = simgrasp::cornell::parse_rectangles(&cpos, Path::new("cpos"))
             .unwrap()
             .rectangles[0];
-        let rgbd = simgrasp::capture::render_settled(&scene).unwrap();
+        let rgbd = sensor
+            .apply(
+                &simgrasp::capture::render_settled(&scene).unwrap(),
+                simgrasp::synth::sensor_seed(record.seed),
+            )
+            .unwrap();
         let Projection::Grasp(g) =
             project(&rect, &rgbd, &geometry, &ProjectionConfig::default()).unwrap()
         else {

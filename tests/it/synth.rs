@@ -31,6 +31,7 @@ fn config(library: &[simgrasp::scene::LoadedScene], images: usize) -> SynthConfi
         objects: None,
         // What `simgrasp synth` uses unless told otherwise.
         sensor: simgrasp::sensor::SensorModel::kinect_v1(),
+        randomisation: Some(simgrasp::synth::Randomisation::default()),
     }
 }
 
@@ -102,11 +103,41 @@ fn a_tiny_set_reads_back_and_its_labels_are_honest() {
             other => panic!("no object mapping read: {other:?}"),
         }
         // Re-try every label in its scene.
-        let (index, scene) = image_scene(&library, record.seed).unwrap();
+        let (index, scene) =
+            image_scene(&library, record.seed, config.randomisation.as_ref()).unwrap();
         assert_eq!(library[index].scene.name, record.scene);
-        // The image is the rendering through the sensor models with the draw's sensor seed.
+        // The record says what the randomisation drew, and the scene's camera is there: its
+        // height above the table top, its tilt (the optical axis from straight down) and the
+        // named sensor's focal length.
+        let domain = record
+            .domain
+            .as_ref()
+            .expect("a randomised set records its draws");
+        let world_from_camera = scene.camera.world_from_camera;
+        let eye = world_from_camera.translation.vector;
+        let table_top = scene.scene.table.height_m;
+        assert!((eye.z - table_top - domain.camera_height_m).abs() < 1e-9);
+        let axis = world_from_camera.rotation * nalgebra::Vector3::z();
+        let tilt_deg = (-axis.z).clamp(-1.0, 1.0).acos().to_degrees();
+        assert!(
+            (tilt_deg - domain.camera_tilt_deg).abs() < 1e-6,
+            "{}: tilt {tilt_deg} against {}",
+            entry.name,
+            domain.camera_tilt_deg
+        );
+        let model = config
+            .randomisation
+            .as_ref()
+            .unwrap()
+            .cameras
+            .iter()
+            .find(|c| c.name == domain.camera)
+            .expect("a listed camera");
+        assert_eq!(scene.camera.intrinsics.fx, model.fx);
+        assert_eq!(scene.scene.lighting, domain.lighting);
+        // The image is the rendering through the draw's sensor model with its sensor seed.
         let ideal = render_settled(&scene).unwrap();
-        let rgbd = config
+        let rgbd = domain
             .sensor
             .apply(&ideal, simgrasp::synth::sensor_seed(record.seed))
             .unwrap();
