@@ -3,7 +3,7 @@
 //! sensor's scatter from geometry without being told which sensor made the image.
 //!
 //! The estimate: each row's second differences z(x - 1) - 2 z(x) + z(x + 1) over valid readings
-//! within 1 cm of each other (a plane's slope cancels, and surface edges are left out); for
+//! within [`EDGE_M`] of each other (a plane's slope cancels, and surface edges are left out); for
 //! independent noise of sigma their spread is sqrt(6) sigma. The mean of the smallest 80% of their
 //! magnitudes keeps out what edges and curvature leave in, and is 0.5586 sqrt(6) sigma for normal
 //! noise (the mean of a half-normal below its 80th percentile, q = 1.2816: sqrt(2 / pi)
@@ -13,6 +13,10 @@ use crate::rgbd::DepthImage;
 
 /// The mean of the smallest 80% of |X| for X standard normal.
 const TRIMMED_HALF_NORMAL_MEAN: f64 = 0.5586;
+
+/// Neighbours farther apart than this are an edge, not noise, m: 5 sigma of the difference of two
+/// readings of the noisiest camera `synth` draws (4 mm sigma).
+pub const EDGE_M: f64 = 0.03;
 
 /// The fewest second differences an estimate is made from (fewer: 0).
 pub const MIN_SAMPLES: usize = 20;
@@ -31,8 +35,8 @@ pub fn reading_noise_m(depth: &DepthImage, (x0, y0, x1, y1): (i64, i64, i64, i64
     for y in y0..=y1 {
         for x in (x0 + 1)..x1 {
             if let (Some(a), Some(b), Some(c)) = (z(x - 1, y), z(x, y), z(x + 1, y))
-                && (a - b).abs() < 0.01
-                && (c - b).abs() < 0.01
+                && (a - b).abs() < EDGE_M
+                && (c - b).abs() < EDGE_M
             {
                 second.push((a - 2.0 * b + c).abs());
             }
