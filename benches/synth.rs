@@ -5,7 +5,7 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use simgrasp::grasp::ProjectionConfig;
 use simgrasp::scene::load_scene_dir;
-use simgrasp::synth::{SynthConfig, draw_seed, label_draw, run_synth};
+use simgrasp::synth::{Labelling, SynthConfig, draw_seed, label_draw, run_synth};
 use std::path::Path;
 use std::time::Duration;
 
@@ -25,12 +25,12 @@ fn synth(c: &mut Criterion) {
                 &library,
                 &grippers,
                 draw_seed(0, 100, draw),
-                20,
-                &projection,
-                (
-                    &simgrasp::sensor::SensorModel::kinect_v1(),
-                    Some(&simgrasp::synth::Randomisation::default()),
-                ),
+                &Labelling {
+                    candidate_count: 20,
+                    projection: &projection,
+                    sensor: &simgrasp::sensor::SensorModel::kinect_v1(),
+                    randomisation: Some(&simgrasp::synth::Randomisation::default()),
+                },
             )
             .unwrap()
             .positives

@@ -9,7 +9,7 @@
 use image::{Rgb, RgbImage, imageops};
 use simgrasp::scene::View;
 use simgrasp::sensor::SensorModel;
-use simgrasp::synth::{Randomisation, draw_seed, randomised_domain, randomised_scene};
+use simgrasp::synth::{DomainScene, Randomisation, draw_seed, randomised_domain, randomised_scene};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -28,8 +28,11 @@ fn main() -> anyhow::Result<()> {
     for i in 0..columns * rows {
         let seed = draw_seed(0, 100 + i, 0);
         let (_, scene) = randomised_scene(&library, seed)?;
-        let (scene, sensor, drawn) =
-            randomised_domain(scene, &SensorModel::kinect_v1(), Some(&randomisation), seed)?;
+        let DomainScene {
+            scene,
+            sensor,
+            domain: drawn,
+        } = randomised_domain(scene, &SensorModel::kinect_v1(), Some(&randomisation), seed)?;
         let image = sensor.apply(
             &simgrasp::capture::render_settled(&scene)?,
             simgrasp::synth::sensor_seed(seed),

@@ -76,9 +76,7 @@ mod tests {
         let values = (0..w * h)
             .map(|i| {
                 let (x, y) = (f64::from(i % w), f64::from(i / w));
-                let u1 = 1.0 - rng.unit_f64();
-                let n = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * rng.unit_f64()).cos();
-                (0.6 + 0.001 * x + 0.0005 * y + sigma * n) as f32
+                (0.6 + 0.001 * x + 0.0005 * y + sigma * rng.normal()) as f32
             })
             .collect();
         DepthImage::from_vec(w, h, values).unwrap()

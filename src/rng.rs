@@ -44,6 +44,22 @@ impl SplitMix64 {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
+    /// Two independent standard normal deviates, both halves of one Box-Muller draw from two
+    /// uniforms u1 = 1 - [`Self::unit_f64`] (in (0, 1], so its logarithm is finite) and u2:
+    /// sqrt(-2 ln u1) (cos 2 pi u2, sin 2 pi u2).
+    pub fn normal_pair(&mut self) -> (f64, f64) {
+        let u1 = 1.0 - self.unit_f64();
+        let u2 = self.unit_f64();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (sin, cos) = (std::f64::consts::TAU * u2).sin_cos();
+        (r * cos, r * sin)
+    }
+
+    /// One standard normal deviate: the first of [`Self::normal_pair`] (two uniforms drawn).
+    pub fn normal(&mut self) -> f64 {
+        self.normal_pair().0
+    }
+
     /// Fisher-Yates shuffle in place.
     pub fn shuffle<T>(&mut self, items: &mut [T]) {
         for i in (1..items.len()).rev() {
@@ -168,6 +184,26 @@ mod tests {
         let mut sorted = a.clone();
         sorted.sort_unstable();
         assert_eq!(sorted, (0..100).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn normal_deviates_are_box_muller_of_two_uniforms() {
+        let mut a = SplitMix64::new(5);
+        let mut b = a.clone();
+        for _ in 0..100 {
+            let (u1, u2) = (1.0 - b.unit_f64(), b.unit_f64());
+            let r = (-2.0 * u1.ln()).sqrt();
+            let angle = 2.0 * std::f64::consts::PI * u2;
+            let (n0, n1) = a.normal_pair();
+            assert!((n0 - r * angle.cos()).abs() < 1e-12);
+            assert!((n1 - r * angle.sin()).abs() < 1e-12);
+        }
+        // 20,000 draws: mean 0 and variance 1 within 4 standard errors (0.028 and 0.04).
+        let draws: Vec<f64> = (0..20_000).map(|_| a.normal()).collect();
+        let mean = draws.iter().sum::<f64>() / draws.len() as f64;
+        let var = draws.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / draws.len() as f64;
+        assert!(mean.abs() < 0.028, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.04, "variance {var}");
     }
 
     #[test]

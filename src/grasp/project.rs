@@ -492,7 +492,8 @@ fn depth_profile(
             }
         }
     }
-    let points = footprint_points(view, &corners, |p| {
+    let pixels = footprint_pixels(view, &corners);
+    let points = footprint_points(view, pixels, |p| {
         let r = p - plane.centre;
         let local = Local {
             u: r.dot(&plane.x_axis),
@@ -517,8 +518,7 @@ fn depth_profile(
             "no depth reading between the jaws".into(),
         )
     })?;
-    let (x0, y0, x1, y1) = footprint_pixels(view, &corners);
-    let noise_m = crate::depth_noise::reading_noise_m(view.depth, (x0, y0, x1, y1));
+    let noise_m = crate::depth_noise::reading_noise_m(view.depth, pixels);
     let mut all: Vec<f64> = points.iter().map(|p| p.h).collect();
     let support_m = quantile(&mut all, SUPPORT_QUANTILE)
         .map_or(surface_m, |q| q + SUPPORT_QUANTILE_SIGMAS * noise_m);
@@ -632,14 +632,13 @@ fn footprint_pixels(view: &View<'_>, corners: &[Point3<f64>]) -> (i64, i64, i64,
     }
 }
 
-/// The depth points `keep` accepts, read from the part of the image where the footprint
-/// (`corners`, world points) can appear ([`footprint_pixels`]).
+/// The depth points `keep` accepts, read from the pixel box (inclusive) where the footprint can
+/// appear ([`footprint_pixels`]).
 fn footprint_points(
     view: &View<'_>,
-    corners: &[Point3<f64>],
+    (x0, y0, x1, y1): (i64, i64, i64, i64),
     keep: impl Fn(Point3<f64>) -> Option<Local>,
 ) -> Vec<Local> {
-    let (x0, y0, x1, y1) = footprint_pixels(view, corners);
     let mut out = Vec::new();
     for y in y0..=y1 {
         for x in x0..=x1 {

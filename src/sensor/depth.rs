@@ -26,7 +26,6 @@
 
 use crate::camera::Intrinsics;
 use crate::rgbd::DepthImage;
-use crate::rng::SplitMix64;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -74,13 +73,6 @@ fn unit_scale() -> f64 {
 /// sigma(z) of the axial noise, metres.
 pub fn axial_sigma_m(z_m: f64) -> f64 {
     0.0012 + 0.0019 * (z_m - 0.4).powi(2)
-}
-
-/// A standard normal deviate (Box-Muller; 1 - u keeps the logarithm finite).
-fn gaussian(rng: &mut SplitMix64) -> f64 {
-    let u1 = 1.0 - rng.unit_f64();
-    let u2 = rng.unit_f64();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 impl DepthSensor {
@@ -236,7 +228,7 @@ impl DepthSensor {
         }
         let mut reading = z;
         if self.axial_noise {
-            reading += self.noise_scale * axial_sigma_m(z) * gaussian(&mut rng);
+            reading += self.noise_scale * axial_sigma_m(z) * rng.normal();
         }
         let fb = intrinsics.fx * self.baseline_m;
         if self.disparity_step_px > 0.0 && fb > 0.0 && reading > 0.0 {

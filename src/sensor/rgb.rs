@@ -146,8 +146,8 @@ impl RgbSensor {
                 for x in 0..w {
                     let index = y * w + x;
                     let mut rng = crate::rng::substream(seed, &[index as u64]);
-                    let (n0, n1) = gaussian_pair(&mut rng);
-                    let n2 = gaussian_pair(&mut rng).0;
+                    let (n0, n1) = rng.normal_pair();
+                    let n2 = rng.normal_pair().0;
                     for (c, n) in [n0, n1, n2].into_iter().enumerate() {
                         let y = planes[c][index] * gain * self.white_balance[c];
                         let noisy = y + self.noise_sd(y) * n;
@@ -157,15 +157,6 @@ impl RgbSensor {
             });
         RgbImage::from_raw(rgb.width(), rgb.height(), bytes).expect("sized to the image")
     }
-}
-
-/// Two independent standard normal deviates (both halves of one Box-Muller draw).
-fn gaussian_pair(rng: &mut crate::rng::SplitMix64) -> (f64, f64) {
-    let u1 = 1.0 - rng.unit_f64();
-    let u2 = rng.unit_f64();
-    let r = (-2.0 * u1.ln()).sqrt();
-    let (sin, cos) = (std::f64::consts::TAU * u2).sin_cos();
-    (r * cos, r * sin)
 }
 
 /// Linear light to the nearest 8-bit sRGB code: the code is the number of the 255 linear

@@ -11,8 +11,8 @@ pub use domain::{CameraModel, DrawnDomain, Randomisation, randomise_scene, rando
 pub use merge::{SynthMerge, merge_synth};
 pub use randomise::randomised_scene;
 pub use run::{
-    FIRST_ID, KindCount, LabelledImage, MAX_DRAWS, SceneSource, SynthConfig, SynthObjects,
-    SynthRecord, SynthSummary, as_written, domain_seed, draw_seed, image_location, image_scene,
-    label_draw, objects_scene, randomised_domain, read_manifest, read_settings, run_synth,
-    run_synth_from, sensor_seed,
+    DomainScene, FIRST_ID, KindCount, LabelledImage, Labelling, MAX_DRAWS, SceneSource,
+    SynthConfig, SynthObjects, SynthRecord, SynthSummary, as_written, domain_seed, draw_seed,
+    image_location, image_scene, label_draw, objects_scene, randomised_domain, read_manifest,
+    read_settings, run_synth, run_synth_from, sensor_seed,
 };

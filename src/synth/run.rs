@@ -267,6 +267,17 @@ pub fn domain_seed(draw_seed: u64) -> u64 {
     crate::rng::derive_seed(draw_seed, &[crate::rng::tags::DOMAIN])
 }
 
+/// A scene in its drawn domain: what an image is rendered from and through.
+#[derive(Debug, Clone)]
+pub struct DomainScene {
+    /// The scene in the drawn lights, surfaces and camera.
+    pub scene: LoadedScene,
+    /// The sensor model at the drawn noise levels.
+    pub sensor: SensorModel,
+    /// What was drawn (`None` without a randomisation).
+    pub domain: Option<DrawnDomain>,
+}
+
 /// `scene` in the lights, surfaces and camera the draw's domain randomisation gives it, and
 /// `sensor` at its noise levels, with what was drawn; both unchanged without a randomisation.
 pub fn randomised_domain(
@@ -274,14 +285,36 @@ pub fn randomised_domain(
     sensor: &SensorModel,
     randomisation: Option<&Randomisation>,
     draw_seed: u64,
-) -> Result<(LoadedScene, SensorModel, Option<DrawnDomain>)> {
+) -> Result<DomainScene> {
     let Some(r) = randomisation else {
-        return Ok((scene, *sensor, None));
+        return Ok(DomainScene {
+            scene,
+            sensor: *sensor,
+            domain: None,
+        });
     };
     let seed = domain_seed(draw_seed);
     let (scene, mut drawn) = randomise_scene(&scene, r, seed)?;
     drawn.sensor = randomise_sensor(sensor, r, seed);
-    Ok((scene, drawn.sensor, Some(drawn)))
+    Ok(DomainScene {
+        scene,
+        sensor: drawn.sensor,
+        domain: Some(drawn),
+    })
+}
+
+/// How a draw is labelled: candidates per image, the projection they go through, and the sensor
+/// model and domain randomisation its image is made with.
+#[derive(Debug, Clone, Copy)]
+pub struct Labelling<'a> {
+    /// Candidate rectangles drawn from each image.
+    pub candidate_count: usize,
+    /// The 5-D to 7-D projection.
+    pub projection: &'a ProjectionConfig,
+    /// The sensor model before the randomisation's noise levels.
+    pub sensor: &'a SensorModel,
+    /// The domain randomisation, or `None` for the scene as written.
+    pub randomisation: Option<&'a Randomisation>,
 }
 
 /// The randomised scene of a draw: the scene an image's labels were tried in (its objects varied,
@@ -292,9 +325,8 @@ pub fn image_scene(
     randomisation: Option<&Randomisation>,
 ) -> Result<(usize, LoadedScene)> {
     let (index, scene) = randomised_scene(library, draw_seed)?;
-    let (scene, _, _) =
-        randomised_domain(scene, &SensorModel::default(), randomisation, draw_seed)?;
-    Ok((index, scene))
+    let drawn = randomised_domain(scene, &SensorModel::default(), randomisation, draw_seed)?;
+    Ok((index, drawn.scene))
 }
 
 /// Renders and labels one draw: every candidate is projected and, when it projects, tried in
@@ -303,20 +335,17 @@ pub fn label_draw(
     library: &[LoadedScene],
     grippers: &[GripperModel],
     draw_seed: u64,
-    candidate_count: usize,
-    projection: &ProjectionConfig,
-    (sensor, randomisation): (&SensorModel, Option<&Randomisation>),
+    labelling: &Labelling<'_>,
 ) -> Result<LabelledImage> {
     let (scene_index, scene) = randomised_scene(library, draw_seed)?;
     let gripper = &grippers[scene_index];
     label_scene(
-        randomised_domain(scene, sensor, randomisation, draw_seed)?,
+        randomised_domain(scene, labelling.sensor, labelling.randomisation, draw_seed)?,
         scene_index,
         gripper,
         TargetRule::First,
         draw_seed,
-        candidate_count,
-        projection,
+        labelling,
     )
 }
 
@@ -325,14 +354,19 @@ pub fn label_draw(
 /// passes through the sensor model (seeded from the draw's seed) before the candidates are drawn
 /// from it and projected with its depth, as a camera's image would be.
 fn label_scene(
-    (scene, sensor, domain): (LoadedScene, SensorModel, Option<DrawnDomain>),
+    drawn: DomainScene,
     scene_index: usize,
     gripper: &GripperModel,
     target: TargetRule,
     draw_seed: u64,
-    candidate_count: usize,
-    projection: &ProjectionConfig,
+    labelling: &Labelling<'_>,
 ) -> Result<LabelledImage> {
+    let DomainScene {
+        scene,
+        sensor,
+        domain,
+    } = drawn;
+    let (candidate_count, projection) = (labelling.candidate_count, labelling.projection);
     let geometry = gripper.geometry();
     let mut rgbd = render_settled(&scene)?;
     if sensor.is_active() {
@@ -718,18 +752,17 @@ fn make_image(
     projection: &ProjectionConfig,
     id: u32,
 ) -> Result<SynthRecord> {
+    let labelling = Labelling {
+        candidate_count: config.candidates,
+        projection,
+        sensor: &config.sensor,
+        randomisation: config.randomisation.as_ref(),
+    };
     for draw in 0..MAX_DRAWS {
         let seed = draw_seed(config.seed, id, draw);
         let (image, scene_name) = match source {
             SceneSource::Library { scenes, grippers } => {
-                let image = label_draw(
-                    scenes,
-                    grippers,
-                    seed,
-                    config.candidates,
-                    projection,
-                    (&config.sensor, config.randomisation.as_ref()),
-                )?;
+                let image = label_draw(scenes, grippers, seed, &labelling)?;
                 let name = scenes[image.scene_index].scene.name.clone();
                 (image, name)
             }
@@ -745,8 +778,7 @@ fn make_image(
                     gripper,
                     TargetRule::Grasped,
                     seed,
-                    config.candidates,
-                    projection,
+                    &labelling,
                 )?;
                 (image, name)
             }

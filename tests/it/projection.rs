@@ -426,10 +426,7 @@ fn with_noise(rgbd: &Rgbd, sigma_m: f64, seed: u64) -> Rgbd {
     let mut rng = simgrasp::rng::SplitMix64::new(seed);
     let mut out = rgbd.clone();
     for d in out.depth.as_mut_slice() {
-        let u1 = 1.0 - rng.unit_f64();
-        let u2 = rng.unit_f64();
-        let n = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
-        *d = (f64::from(*d) + sigma_m * n) as f32;
+        *d = (f64::from(*d) + sigma_m * rng.normal()) as f32;
     }
     out
 }

@@ -471,13 +471,14 @@ fn synth_from_objects_writes_positives_that_lift_one_object_again() {
         );
         assert_eq!(scene.scene.objects.len(), 2);
         // In the lights, surfaces and camera the set's randomisation drew, through its sensor.
-        let (scene, sensor, _) = simgrasp::synth::randomised_domain(
-            scene,
-            &settings.sensor,
-            settings.randomisation.as_ref(),
-            record.seed,
-        )
-        .unwrap();
+        let simgrasp::synth::DomainScene { scene, sensor, .. } =
+            simgrasp::synth::randomised_domain(
+                scene,
+                &settings.sensor,
+                settings.randomisation.as_ref(),
+                record.seed,
+            )
+            .unwrap();
         let (folder, stem) = simgrasp::synth::image_location(&out, record.id);
         let cpos = std::fs::read_to_string(folder.join(format!("{stem}cpos.txt"))).unwrap();
         let rect = simgrasp::cornell::parse_rectangles(&cpos, Path::new("cpos"))
