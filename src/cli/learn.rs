@@ -63,6 +63,23 @@ impl From<ModalityArg> for simgrasp::model::Modality {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
+pub enum DepthReferenceArg {
+    /// The crop's mean (the reference code's).
+    Mean,
+    /// The support surface fitted under the objects: depth becomes height over the table.
+    Support,
+}
+
+impl From<DepthReferenceArg> for simgrasp::model::DepthReference {
+    fn from(d: DepthReferenceArg) -> Self {
+        match d {
+            DepthReferenceArg::Mean => simgrasp::model::DepthReference::Mean,
+            DepthReferenceArg::Support => simgrasp::model::DepthReference::Support,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
 pub enum OptimizerArg {
     /// SGD, momentum 0.9, weight decay 1e-6 (the paper's).
     Sgd,
@@ -132,6 +149,12 @@ pub struct RecipeArgs {
     /// GR-ConvNet's channel width.
     #[arg(long, default_value_t = 32, value_name = "N")]
     pub channel_width: i64,
+    /// What depth is measured from: the crop's own rule (the map networks' mean, as the reference
+    /// code; the regressors' nearest-to-farthest range) or the support surface fitted under the
+    /// objects (height over the table, whatever the depth's definition or the camera's pose;
+    /// docs/grasp-maps.md).
+    #[arg(long, value_enum, default_value = "mean")]
+    pub depth_reference: DepthReferenceArg,
     /// The optimiser. Default: sgd for the paper's networks, adam for ggcnn and grconvnet.
     #[arg(long, value_enum)]
     pub optimizer: Option<OptimizerArg>,
@@ -201,6 +224,7 @@ impl RecipeArgs {
             model.modality = m.into();
         }
         model.channel_width = self.channel_width;
+        model.depth_reference = self.depth_reference.into();
         let mut config = TrainConfig::paper(model, out_dir);
         if let Some(o) = self.optimizer {
             config.optimizer = match o {

@@ -1,7 +1,7 @@
 //! What a network is: its kind, backbone, output encoding and input geometry. Stored in every
 //! checkpoint, so a checkpoint folder rebuilds its own network.
 
-pub use super::maps::input::Modality;
+pub use super::maps::input::{DepthReference, Modality};
 use serde::{Deserialize, Serialize};
 
 /// The kind of network (`--arch`).
@@ -136,6 +136,11 @@ pub struct ModelConfig {
     /// GR-ConvNet's channel width (32; the others ignore it).
     #[serde(default = "default_channel_width")]
     pub channel_width: i64,
+    /// What depth is measured from: the per-crop rule (the default: the map networks' mean, the
+    /// regressors' nearest-to-farthest range) or the fitted support surface (see
+    /// [`super::maps::input`] and [`super::input`]).
+    #[serde(default)]
+    pub depth_reference: DepthReference,
 }
 
 fn default_channel_width() -> i64 {
@@ -163,6 +168,7 @@ impl ModelConfig {
             dropout,
             modality,
             channel_width: 32,
+            depth_reference: DepthReference::Mean,
         }
     }
 
@@ -176,14 +182,21 @@ impl ModelConfig {
     }
 
     /// The network's name in reports: `ARCH-BACKBONE`, or the map network's own
-    /// (`ggcnn-depth`, `grconvnet32-rgbd`).
+    /// (`ggcnn-depth`, `grconvnet32-rgbd`); `-support` after either when depth is measured from
+    /// the support.
     pub fn label(&self) -> String {
+        let support = match self.depth_reference {
+            DepthReference::Support => "-support",
+            DepthReference::Mean => "",
+        };
         match self.arch {
-            Arch::Ggcnn => format!("ggcnn-{}", self.modality.as_str()),
-            Arch::Grconvnet => {
-                format!("grconvnet{}-{}", self.channel_width, self.modality.as_str())
-            }
-            _ => format!("{}-{}", self.arch.as_str(), self.backbone.as_str()),
+            Arch::Ggcnn => format!("ggcnn-{}{support}", self.modality.as_str()),
+            Arch::Grconvnet => format!(
+                "grconvnet{}-{}{support}",
+                self.channel_width,
+                self.modality.as_str()
+            ),
+            _ => format!("{}-{}{support}", self.arch.as_str(), self.backbone.as_str()),
         }
     }
 

@@ -8,6 +8,12 @@
 //!   pixels (finite and positive): `(max - d) / (max - min)`, so the nearest surface is 1 and the
 //!   farthest 0; a pixel with no reading (NaN or 0) is 0; a crop with no depth range is 0.5
 //!   where valid. The network replicates it to 3 channels (see [`super::net`]).
+//! - **Depth from the support** ([`DepthReference::Support`], chosen when training and kept in
+//!   the checkpoint): the height of each reading over the surface fitted under the crop's objects
+//!   ([`super::maps::support`]), divided by [`SUPPORT_HEIGHT_SCALE_M`] and clipped to [0, 1]: the
+//!   table is 0 and anything 0.15 m or more above it is 1, in metres rather than per image, whatever
+//!   the depth's definition (Cornell's distance from the robot's base, or camera Z) and the
+//!   camera's pose. No reading is 0; a crop where no surface can be fitted takes the rule above.
 //! - **Training augmentation** ([`Augment`]). The crop is rotated by an angle uniform in ±15° and
 //!   its centre moved by up to ±10% of its side in x and y (the defaults); the rectangles go
 //!   through the same map. (Any angle, ±180°, is one flag away; on the 50 shared samples it left
@@ -17,7 +23,7 @@
 //!   drawn from the step's seeded generator; `train`'s `nearest` rule is the alternative.
 //! - **Encoding** of the target in the input's frame: see [`super::config::Encoding`].
 
-use super::config::{Augment, Encoding, ModelConfig};
+use super::config::{Augment, DepthReference, Encoding, ModelConfig};
 use crate::grasp::{Grasp5, PointPx};
 use crate::rgbd::DepthImage;
 use crate::rng::SplitMix64;
@@ -154,9 +160,23 @@ pub(crate) fn bilinear(rgb: &RgbImage, x: f64, y: f64, c: usize) -> f32 {
     (top * (1.0 - fy) + bottom * fy) / 255.0
 }
 
+/// Height over the support that reads as 1 in the depth plane ([`DepthReference::Support`]), m.
+pub const SUPPORT_HEIGHT_SCALE_M: f32 = 0.15;
+
 /// The network input for one image and crop: 4 x S x S floats, channel-major (R, G, B in [0, 1],
-/// depth by the module's rule).
+/// depth by the module's per-image rule).
 pub fn input_planes(rgb: &RgbImage, depth: &DepthImage, frame: &CropFrame) -> Vec<f32> {
+    input_planes_from(rgb, depth, frame, DepthReference::Mean)
+}
+
+/// [`input_planes`] with depth measured from `reference` ([`DepthReference::Mean`]: the per-image
+/// rule; [`DepthReference::Support`]: height over the fitted support, see the module docs).
+pub fn input_planes_from(
+    rgb: &RgbImage,
+    depth: &DepthImage,
+    frame: &CropFrame,
+    reference: DepthReference,
+) -> Vec<f32> {
     let s = frame.input_px as usize;
     let plane = s * s;
     let mut out = vec![0f32; 4 * plane];
@@ -176,6 +196,21 @@ pub fn input_planes(rgb: &RgbImage, depth: &DepthImage, frame: &CropFrame) -> Ve
         }
     }
     let valid = |d: f32| d.is_finite() && d > 0.0;
+    let support = match reference {
+        DepthReference::Support => super::maps::support::fit_support(&raw_depth, s),
+        DepthReference::Mean => None,
+    };
+    if let Some(surface) = support {
+        for (i, &d) in raw_depth.iter().enumerate() {
+            let under = surface.depth_m((i % s) as f64, (i / s) as f64) as f32;
+            out[3 * plane + i] = if valid(d) {
+                ((under - d) / SUPPORT_HEIGHT_SCALE_M).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+        }
+        return out;
+    }
     let (lo, hi) = raw_depth
         .iter()
         .filter(|d| valid(**d))
@@ -329,5 +364,63 @@ mod tests {
                 .iter()
                 .all(|v| *v == 0.0)
         );
+    }
+
+    #[test]
+    fn depth_from_the_support_is_height_over_the_table_in_metres() {
+        // A table falling away 2 mm a column and rising 1 mm a row (Cornell-like slopes), with a
+        // block 30 mm above it over 12 x 10 pixels and one pixel without a reading.
+        let (w, h) = (64u32, 48u32);
+        let table = |x: u32, y: u32| 0.9 + 0.002 * f64::from(x) - 0.001 * f64::from(y);
+        let block = |x: u32, y: u32| (20..32).contains(&x) && (10..20).contains(&y);
+        let values = (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                let d = table(x, y) - if block(x, y) { 0.03 } else { 0.0 };
+                if (x, y) == (40, 30) {
+                    f32::NAN
+                } else {
+                    d as f32
+                }
+            })
+            .collect();
+        let depth = DepthImage::from_vec(w, h, values).unwrap();
+        let frame = CropFrame {
+            centre_px: (31.5, 23.5),
+            side_px: 48.0,
+            angle_rad: 0.0,
+            input_px: 48,
+        };
+        let planes = input_planes_from(
+            &RgbImage::new(w, h),
+            &depth,
+            &frame,
+            DepthReference::Support,
+        );
+        // Input pixel (u, v) reads image pixel (u + 8, v).
+        let at = |x: u32, y: u32| planes[3 * 48 * 48 + (y as usize) * 48 + (x as usize - 8)];
+        let block_value = 0.03 / SUPPORT_HEIGHT_SCALE_M;
+        for y in 0..h {
+            for x in 8..56 {
+                let want = if (x, y) == (40, 30) {
+                    0.0
+                } else if block(x, y) {
+                    block_value
+                } else {
+                    0.0
+                };
+                assert!(
+                    (at(x, y) - want).abs() < 1e-4,
+                    "({x}, {y}): {} against {want}",
+                    at(x, y)
+                );
+            }
+        }
+        // The per-image rule reads it by the crop's range instead, where the table's slope
+        // spans more than the block: at (25, 15), (1.01 - 0.905) / (1.01 - 0.869), the farthest
+        // reading at (55, 0) and the nearest at (8, 47).
+        let by_range = input_planes(&RgbImage::new(w, h), &depth, &frame);
+        let want = (1.01 - 0.905) / (1.01 - 0.869);
+        assert!((by_range[3 * 48 * 48 + 15 * 48 + 17] - want).abs() < 1e-4);
     }
 }

@@ -5,7 +5,7 @@
 
 use super::checkpoint::{CheckpointMeta, checkpoint_file, load_checkpoint, restore_variables};
 use super::config::Arch;
-use super::input::{CropFrame, decode, input_planes};
+use super::input::{CropFrame, decode, input_planes_from};
 use super::maps::decode::{DecodeConfig, decode_maps};
 use super::maps::input::reference_planes;
 use super::network::Network;
@@ -167,9 +167,9 @@ impl Predictor for NetPredictor {
             .zip(&frames)
             .map(|(r, f)| {
                 if model.arch.is_map() {
-                    reference_planes(&r.rgb, &r.depth, f, model.modality)
+                    reference_planes(&r.rgb, &r.depth, f, model.modality, model.depth_reference)
                 } else {
-                    input_planes(&r.rgb, &r.depth, f)
+                    input_planes_from(&r.rgb, &r.depth, f, model.depth_reference)
                 }
             })
             .collect();

@@ -24,7 +24,7 @@
 use super::input::CropFrame;
 use super::maps::GraspMaps;
 use super::maps::decode::{DecodeConfig, decode_maps};
-use super::maps::input::{InputPreset, Modality, centre_crop, reference_planes};
+use super::maps::input::{DepthReference, InputPreset, Modality, centre_crop, reference_planes};
 use super::predictor::MAP_GRASPS;
 use crate::error::{Error, Result};
 use crate::grasp::Grasp5;
@@ -108,7 +108,13 @@ impl TorchScriptPredictor {
                     .modality
                     .unwrap_or_else(|| self.input.preset.default_modality());
                 let frame = centre_crop(rgbd.width(), rgbd.height(), side);
-                let planes = reference_planes(&rgbd.rgb, &rgbd.depth, &frame, modality);
+                let planes = reference_planes(
+                    &rgbd.rgb,
+                    &rgbd.depth,
+                    &frame,
+                    modality,
+                    DepthReference::Mean,
+                );
                 let s = i64::from(side);
                 let x = Tensor::from_slice(&planes).view([1, modality.channels() as i64, s, s]);
                 (x, Some(frame))

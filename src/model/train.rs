@@ -23,7 +23,7 @@ use super::checkpoint::{
     load_checkpoint, restore_variables, save_checkpoint,
 };
 use super::config::{Arch, Augment, ModelConfig, PositiveRule};
-use super::input::{CropFrame, choose_positive, decode, encode, input_planes};
+use super::input::{CropFrame, choose_positive, decode, encode, input_planes_from};
 use super::maps::decode::{DecodeConfig, decode_maps};
 use super::maps::input::reference_planes;
 use super::maps::targets::target_maps;
@@ -198,7 +198,13 @@ impl Data<'_> {
         let frame = CropFrame::augmented(w, h, model, &self.config.augment, &mut rng);
         if model.arch.is_map() {
             return (
-                reference_planes(&sample.rgb, &sample.depth, &frame, model.modality),
+                reference_planes(
+                    &sample.rgb,
+                    &sample.depth,
+                    &frame,
+                    model.modality,
+                    model.depth_reference,
+                ),
                 vec![map_targets(&sample.positives, &frame)],
             );
         }
@@ -226,7 +232,7 @@ impl Data<'_> {
                 }
             }
         };
-        let planes = input_planes(&sample.rgb, &sample.depth, &frame);
+        let planes = input_planes_from(&sample.rgb, &sample.depth, &frame, model.depth_reference);
         (planes, targets)
     }
 }
@@ -263,7 +269,7 @@ fn graspability_item(
     let shift = 0.05 * frame.side_px;
     frame.centre_px.0 += (rng.unit_f64() * 2.0 - 1.0) * shift;
     frame.centre_px.1 += (rng.unit_f64() * 2.0 - 1.0) * shift;
-    let planes = input_planes(&sample.rgb, &sample.depth, &frame);
+    let planes = input_planes_from(&sample.rgb, &sample.depth, &frame, model.depth_reference);
     (planes, vec![vec![f32::from(u8::from(good))]])
 }
 
@@ -465,7 +471,7 @@ impl Run<'_> {
                 .par_iter()
                 .map(|(i, frame, _)| {
                     let s = &samples[*i];
-                    input_planes(&s.rgb, &s.depth, frame)
+                    input_planes_from(&s.rgb, &s.depth, frame, model.depth_reference)
                 })
                 .collect();
             let x = stack_planes(&planes, model.input_px, self.device);
@@ -523,7 +529,13 @@ impl Run<'_> {
                     let s = &samples[i];
                     let (w, h) = s.rgb.dimensions();
                     let frame = CropFrame::centred(w, h, &model);
-                    let planes = reference_planes(&s.rgb, &s.depth, &frame, model.modality);
+                    let planes = reference_planes(
+                        &s.rgb,
+                        &s.depth,
+                        &frame,
+                        model.modality,
+                        model.depth_reference,
+                    );
                     (frame, planes, map_targets(&s.positives, &frame))
                 })
                 .collect();

@@ -9,7 +9,7 @@ use simgrasp::cornell::Dataset;
 use simgrasp::grasp::{angle_difference_rad, is_hit};
 use simgrasp::model::maps::GraspMaps;
 use simgrasp::model::maps::decode::{DecodeConfig, decode_maps};
-use simgrasp::model::maps::input::{Modality, centre_crop, reference_planes};
+use simgrasp::model::maps::input::{DepthReference, Modality, centre_crop, reference_planes};
 use simgrasp::model::maps::targets::target_maps;
 use simgrasp::model::{Adam, Arch, Backbone, CropFrame, Ggcnn, GrConvNet, ModelConfig, Network};
 use std::path::Path;
@@ -134,7 +134,13 @@ fn eight_samples(config: &ModelConfig) -> (Vec<Vec<f32>>, Vec<Vec<f32>>, Vec<Gra
         };
         let g = Grasp5::new(f64::from(cx) - 0.5, f64::from(cy) - 0.5, angle, 30.0, 36.0);
         let frame = CropFrame::centred(SIDE, SIDE, config);
-        planes.push(reference_planes(&rgb, &depth, &frame, config.modality));
+        planes.push(reference_planes(
+            &rgb,
+            &depth,
+            &frame,
+            config.modality,
+            config.depth_reference,
+        ));
         let s = config.input_px as usize;
         targets.push(target_maps(&[frame.grasp_to_input(&g)], s, s).to_planes());
         positives.push(g);
@@ -229,12 +235,19 @@ fn overfits(mut config: ModelConfig, steps: usize, lr: f64) {
                 &rgbd.depth,
                 &real,
                 config.modality,
+                config.depth_reference,
             )],
             c,
             s,
         ),
         batch(
-            &[reference_planes(&rgbd.rgb, &holed, &real, config.modality)],
+            &[reference_planes(
+                &rgbd.rgb,
+                &holed,
+                &real,
+                config.modality,
+                config.depth_reference,
+            )],
             c,
             s,
         ),
@@ -341,7 +354,13 @@ fn committed_map_module() -> std::path::PathBuf {
 /// the centroid of the 300 px centre crop's pixels at least 1 cm nearer than the crop's mean.
 fn raised_centroid(rgbd: &simgrasp::Rgbd) -> (f64, f64) {
     let frame = centre_crop(rgbd.width(), rgbd.height(), 300);
-    let planes = reference_planes(&rgbd.rgb, &rgbd.depth, &frame, Modality::Depth);
+    let planes = reference_planes(
+        &rgbd.rgb,
+        &rgbd.depth,
+        &frame,
+        Modality::Depth,
+        DepthReference::Mean,
+    );
     let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
     for (i, d) in planes.iter().enumerate() {
         if *d < -0.01 {

@@ -13,6 +13,11 @@
 //!   `utils/dataset_processing/image.py` of both repositories). The reference inpaints missing
 //!   readings first (OpenCV `inpaint`); here a pixel without a reading (NaN or not positive) takes
 //!   the crop's mean, i.e. 0.
+//! - **Depth relative to the support** ([`DepthReference::Support`], simgrasp's own networks only,
+//!   chosen when training and kept in the checkpoint): depth minus the surface the objects stand on,
+//!   fitted to the crop ([`super::support`]), instead of minus the mean, then clipped the same way;
+//!   a pixel without a reading is 0 (the table's level). It makes depth mean height over the table
+//!   whatever the depth's definition and the camera's pose.
 //! - **RGB**: `rgb / 255 - mean` with one mean over the crop's three channels (`Image.normalise`).
 //! - **Channel order**: depth first, then R, G, B (`np.concatenate((depth, rgb), 0)` in
 //!   `GraspDatasetBase.__getitem__` and `CameraData.get_data`); depth alone for the original GG-CNN.
@@ -47,6 +52,27 @@ impl Modality {
         match self {
             Modality::Depth => "depth",
             Modality::Rgbd => "rgbd",
+        }
+    }
+}
+
+/// What a map network's depth is measured from (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DepthReference {
+    /// The crop's mean depth: the reference code's, and the only one a TorchScript file gets.
+    #[default]
+    Mean,
+    /// The fitted support surface; the mean where none can be fitted.
+    Support,
+}
+
+impl DepthReference {
+    /// The name used on the command line and in reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DepthReference::Mean => "mean",
+            DepthReference::Support => "support",
         }
     }
 }
@@ -107,13 +133,14 @@ pub fn centre_crop(width: u32, height: u32, side_px: u32) -> CropFrame {
 }
 
 /// The input of a map network for one image and crop: `modality.channels()` planes of S x S
-/// floats, channel-major (see the module docs). Pixels outside the image have no reading and are
-/// black.
+/// floats, channel-major (see the module docs), depth measured from `reference`. Pixels outside
+/// the image have no reading and are black.
 pub fn reference_planes(
     rgb: &RgbImage,
     depth: &DepthImage,
     frame: &CropFrame,
     modality: Modality,
+    reference: DepthReference,
 ) -> Vec<f32> {
     let s = frame.input_px as usize;
     let plane = s * s;
@@ -140,6 +167,10 @@ pub fn reference_planes(
         }
     }
     let valid = |d: f32| d.is_finite() && d > 0.0;
+    let support = match reference {
+        DepthReference::Support => super::support::fit_support(&raw, s),
+        DepthReference::Mean => None,
+    };
     let (sum, count) = raw
         .iter()
         .filter(|d| valid(**d))
@@ -151,9 +182,14 @@ pub fn reference_planes(
     };
     let mut out: Vec<f32> = raw
         .iter()
-        .map(|&d| {
+        .enumerate()
+        .map(|(i, &d)| {
+            let under = match &support {
+                Some(surface) => surface.depth_m((i % s) as f64, (i / s) as f64) as f32,
+                None => mean,
+            };
             if valid(d) {
-                (d - mean).clamp(-1.0, 1.0)
+                (d - under).clamp(-1.0, 1.0)
             } else {
                 0.0
             }
@@ -181,7 +217,7 @@ mod tests {
         values[2 * 6 + 3] = f32::NAN; // (3, 2): no reading
         let depth = DepthImage::from_vec(6, 4, values).unwrap();
         let frame = centre_crop(6, 4, 4);
-        let planes = reference_planes(&rgb, &depth, &frame, Modality::Rgbd);
+        let planes = reference_planes(&rgb, &depth, &frame, Modality::Rgbd, DepthReference::Mean);
         assert_eq!(planes.len(), 4 * 16);
         // The mean of the 15 readings: (14 x 0.8 + 0.6) / 15.
         let mean = (14.0 * 0.8 + 0.6) / 15.0;
@@ -192,7 +228,41 @@ mod tests {
         // One red pixel of 48 colour values: the mean is 1/48.
         assert!((at(1, 2, 1) - (1.0 - 1.0 / 48.0)).abs() < 1e-6);
         assert!((at(2, 2, 1) + 1.0 / 48.0).abs() < 1e-6);
-        let depth_only = reference_planes(&rgb, &depth, &frame, Modality::Depth);
+        let depth_only =
+            reference_planes(&rgb, &depth, &frame, Modality::Depth, DepthReference::Mean);
         assert_eq!(depth_only, planes[..16].to_vec());
+    }
+
+    #[test]
+    fn depth_from_the_support_is_the_block_over_a_sloping_table() {
+        // A table rising 3 mm a column, a block 25 mm nearer over 10 x 10 pixels, a missing pixel.
+        let side = 60u32;
+        let block = |x: u32, y: u32| (30..40).contains(&x) && (5..15).contains(&y);
+        let values = (0..side * side)
+            .map(|i| {
+                let (x, y) = (i % side, i / side);
+                let d = 1.1 - 0.003 * f64::from(x) - if block(x, y) { 0.025 } else { 0.0 };
+                if (x, y) == (3, 50) {
+                    f32::NAN
+                } else {
+                    d as f32
+                }
+            })
+            .collect();
+        let depth = DepthImage::from_vec(side, side, values).unwrap();
+        let frame = centre_crop(side, side, side);
+        let rgb = RgbImage::new(side, side);
+        let planes = reference_planes(
+            &rgb,
+            &depth,
+            &frame,
+            Modality::Depth,
+            DepthReference::Support,
+        );
+        for (i, &p) in planes.iter().enumerate() {
+            let (x, y) = (i as u32 % side, i as u32 / side);
+            let want = if block(x, y) { -0.025 } else { 0.0 };
+            assert!((p - want).abs() < 1e-5, "({x}, {y}): {p} against {want}");
+        }
     }
 }

@@ -1,7 +1,8 @@
 //! Grasp maps: what the fully convolutional networks (GG-CNN, GR-ConvNet) output, one value per
 //! input pixel for each of four maps, and the pieces around them that need no libtorch: the
 //! reference post-processing into rectangles ([`decode`]), the training targets drawn from
-//! rectangles ([`targets`]) and the input presets of the reference code ([`input`]).
+//! rectangles ([`targets`]), the input presets of the reference code ([`input`]) and the support
+//! surface depth can be measured from instead ([`support`]).
 //!
 //! The four maps, in order: grasp quality (1 where a grasp centred there is good), cos 2θ, sin 2θ
 //! (θ the closing direction, simgrasp's convention: counter-clockwise on screen from +x, which is
@@ -9,6 +10,7 @@
 
 pub mod decode;
 pub mod input;
+pub mod support;
 pub mod targets;
 
 /// The width map's unit: a value of 1 is an opening of 150 pixels **of the network input**. The
