@@ -15,8 +15,10 @@
 //!   the floor's and walls' colours (`floor_colour`, `wall_colour`) and texture seeds;
 //! - the camera: one of `cameras` (the intrinsics of a common RGB-D sensor at 640 x 480), its
 //!   height above the table top in `camera_height_m`, its tilt from straight down in
-//!   `camera_tilt_deg`, from any side, looking at the first object's foot, image up pointing away
-//!   from the camera (straight down: the same, so the image's turn is random too);
+//!   `camera_tilt_deg`, from any side, looking at a point on the table top `aim_offset_m` (length;
+//!   direction any) from the first object's foot, so the object is not always in the middle of
+//!   the image, image up pointing away from the camera (straight down: the same, so the image's
+//!   turn is random too);
 //! - the sensor, where the set models one: the depth noise's scale in `depth_noise_scale`; the
 //!   colour camera's exposure in `exposure_ev`, each white-balance gain in `white_balance`, both
 //!   noise terms' standard deviations scaled by one factor in `rgb_noise_scale`, blur in `blur_sigma_px`.
@@ -80,6 +82,10 @@ pub struct Randomisation {
     pub camera_height_m: (f64, f64),
     /// Its tilt from straight down, degrees.
     pub camera_tilt_deg: (f64, f64),
+    /// How far from the first object's foot the camera's axis meets the table top, m (absent from
+    /// a file: none, as sets were made before it existed).
+    #[serde(default)]
+    pub aim_offset_m: (f64, f64),
     /// The depth noise's scale.
     pub depth_noise_scale: (f64, f64),
     /// The colour camera's exposure change, stops.
@@ -123,6 +129,9 @@ impl Default for Randomisation {
             ],
             camera_height_m: (0.5, 0.9),
             camera_tilt_deg: (0.0, 30.0),
+            // Up to 8 cm: about 60-80 px at 0.6-0.7 m, the spread of real Cornell grasps about
+            // their images' centre.
+            aim_offset_m: (0.0, 0.08),
             depth_noise_scale: (0.5, 2.0),
             exposure_ev: (-0.7, 0.7),
             white_balance: (0.85, 1.15),
@@ -156,6 +165,9 @@ pub struct DrawnDomain {
     pub camera_tilt_deg: f64,
     /// The camera's eye, world, m.
     pub eye_m: (f64, f64, f64),
+    /// Where its axis meets the table top, world x and y, m (absent: the first object's foot).
+    #[serde(default)]
+    pub aim_m: Option<(f64, f64)>,
     /// The sensor model the image passed through.
     pub sensor: SensorModel,
 }
@@ -243,15 +255,21 @@ pub fn randomise_scene(
     let height_m = d.range(r.camera_height_m);
     let tilt_deg = d.range(r.camera_tilt_deg);
     let side = d.range((0.0, std::f64::consts::TAU));
+    let aim_length_m = d.range(r.aim_offset_m);
+    let aim_direction = d.range((0.0, std::f64::consts::TAU));
     let table_top = s.table.height_m;
     let foot = s
         .objects
         .first()
         .map_or((0.0, 0.0), |o| (o.pose.position_m.0, o.pose.position_m.1));
+    let aim = (
+        foot.0 + aim_length_m * aim_direction.cos(),
+        foot.1 + aim_length_m * aim_direction.sin(),
+    );
     let reach = height_m * tilt_deg.to_radians().tan();
     let eye_m = (
-        foot.0 + reach * side.cos(),
-        foot.1 + reach * side.sin(),
+        aim.0 + reach * side.cos(),
+        aim.1 + reach * side.sin(),
         table_top + height_m,
     );
     let spec = s
@@ -259,7 +277,7 @@ pub fn randomise_scene(
         .expect("a loaded scene has its selected view");
     spec.pose = CameraPose::LookAt {
         eye_m,
-        target_m: (foot.0, foot.1, table_top),
+        target_m: (aim.0, aim.1, table_top),
         up: (-side.cos(), -side.sin(), 0.0),
     };
     if let Some(m) = model {
@@ -277,6 +295,7 @@ pub fn randomise_scene(
         camera_height_m: height_m,
         camera_tilt_deg: tilt_deg,
         eye_m,
+        aim_m: Some(aim),
         sensor: SensorModel::default(),
     };
     Ok((scene.restyled(s)?, drawn))
@@ -331,7 +350,8 @@ mod tests {
                 "{elevation}"
             );
             // The camera: at the drawn height above the table, tilted by the drawn angle, its
-            // axis through the first object's foot on the table top.
+            // axis through the drawn aim on the table top, within the offset's range of the
+            // first object's foot.
             let t = s.camera.world_from_camera;
             let eye = t.translation.vector;
             let top = s.scene.table.height_m;
@@ -341,8 +361,14 @@ mod tests {
             assert!((tilt - d.camera_tilt_deg).abs() < 1e-6, "{tilt} vs {d:?}");
             let along = (top - eye.z) / axis.z;
             let hit = eye + axis * along;
+            let (ax, ay) = d.aim_m.unwrap();
+            assert!((hit.x - ax).abs() < 1e-9 && (hit.y - ay).abs() < 1e-9);
             let (fx, fy, _) = s.scene.objects[0].pose.position_m;
-            assert!((hit.x - fx).abs() < 1e-9 && (hit.y - fy).abs() < 1e-9);
+            let offset = (ax - fx).hypot(ay - fy);
+            assert!(
+                (r.aim_offset_m.0 - 1e-12..=r.aim_offset_m.1 + 1e-12).contains(&offset),
+                "{offset}"
+            );
             let model = r.cameras.iter().find(|c| c.name == d.camera).unwrap();
             assert_eq!(s.camera.intrinsics.fx, model.fx);
             assert_eq!(s.scene.objects.len(), d.object_textures.len());
