@@ -1,4 +1,4 @@
-//! The surface a crop's objects stand on, fitted to its depth, so that a map network can read
+//! The surface a crop's objects stand on, fitted to its depth, so that a network can read
 //! depth as height above that surface instead of as distance from a particular sensor.
 //!
 //! Why: the reference input, depth minus the crop's mean, carries whatever the depth's definition
