@@ -22,7 +22,9 @@ pub use shapes::{
     ObjectShape, PATCH_CELL_M, SHELL_DEPTH_M, cached_decomposition, decompose, decomposed_mesh,
     decomposition_cache_file,
 };
-pub use snapshot::{GRIPPER_COLOUR, ROUND_SEGMENTS, tessellate};
+pub use snapshot::{
+    GRIPPER_COLOUR, ROUND_TOLERANCE_M, cylinder_segments, sphere_segments, tessellate,
+};
 pub use trial::{
     ClutterTrial, ContactReport, ObjectSample, Phase, TOUCH_DISTANCE_M, TargetRule, Trial,
     TrialResult, TrialSample, classify,
