@@ -1,9 +1,12 @@
 //! Rendering speed on this machine's adapter (lavapipe on CPU machines): frames per second at
 //! 640x480 and 224x224 including the colour and depth readback, with every realism feature on
 //! (shadows, a textured table and objects, the room around them; target: 60 fps at 640x480), the
-//! same untextured (what the textures cost), and a
-//! new device plus its first frame (target: first frame within 200 ms of process start); the sensor
-//! models on a 640x480 frame, each stream alone and both (what `synth` adds to every image).
+//! same untextured (what the textures cost), without shadows (what the shadow pass and the
+//! per-pixel lookup cost), at 64x48 (what a frame costs whatever its size: the shadow pass, the
+//! geometry, the submission), and of nothing at all at 640x480 (clearing, reading back and
+//! decoding); a new device plus its first frame (target: first frame within 200 ms of process
+//! start); the sensor models on a 640x480 frame, each stream alone and both (what `synth` adds to
+//! every image).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use simgrasp::render::Renderer;
@@ -41,24 +44,41 @@ fn bench_render(c: &mut Criterion) {
     let renderer = Renderer::shared().unwrap();
     let mut group = c.benchmark_group(format!("render_{}_triangles", snapshot.triangle_count()));
     group.throughput(Throughput::Elements(1));
-    let mut small = scene.camera;
-    small.intrinsics = simgrasp::Intrinsics {
-        fx: 183.75,
-        fy: 183.75,
-        cx: 111.5,
-        cy: 111.5,
-        width: 224,
-        height: 224,
+    // The scene's camera with another image size and the focal length scaled to keep its view.
+    let sized = |width: u32, height: u32| {
+        let mut camera = scene.camera;
+        let f = scene.camera.intrinsics.fx * f64::from(width)
+            / f64::from(scene.camera.intrinsics.width);
+        camera.intrinsics = simgrasp::Intrinsics {
+            fx: f,
+            fy: f,
+            cx: (f64::from(width) - 1.0) / 2.0,
+            cy: (f64::from(height) - 1.0) / 2.0,
+            width,
+            height,
+        };
+        camera
     };
-    for (name, camera, snapshot) in [
-        ("640x480", scene.camera, &snapshot),
-        ("224x224", small, &snapshot),
-        ("640x480_untextured", scene.camera, &plain),
+    let small = sized(224, 224);
+    let tiny = sized(64, 48);
+    let nothing = simgrasp::snapshot::Snapshot::default();
+    let lit = simgrasp::render::Lighting::default();
+    let unshadowed = simgrasp::render::Lighting {
+        shadows: false,
+        ..lit
+    };
+    for (name, camera, snapshot, lighting) in [
+        ("640x480", scene.camera, &snapshot, &lit),
+        ("224x224", small, &snapshot, &lit),
+        ("640x480_untextured", scene.camera, &plain, &lit),
+        ("640x480_no_shadows", scene.camera, &snapshot, &unshadowed),
+        ("64x48", tiny, &snapshot, &lit),
+        ("640x480_nothing_drawn", scene.camera, &nothing, &lit),
     ] {
         group.bench_function(name, |b| {
             b.iter(|| {
                 renderer
-                    .render(snapshot, &camera, clip)
+                    .render_lit(snapshot, &camera, clip, [0.0; 3], lighting)
                     .unwrap()
                     .depth
                     .valid_count()

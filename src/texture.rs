@@ -34,7 +34,16 @@ pub enum Pattern {
 }
 
 impl Pattern {
-    /// The shader's code for the pattern.
+    /// Every pattern, in the order of their codes.
+    pub const ALL: [Pattern; 5] = [
+        Pattern::Plain,
+        Pattern::Noise,
+        Pattern::Paper,
+        Pattern::Wood,
+        Pattern::Cloth,
+    ];
+
+    /// The shader's code for the pattern (its index in [`Pattern::ALL`]).
     pub fn code(self) -> f32 {
         match self {
             Pattern::Plain => 0.0,

@@ -14,6 +14,7 @@ use crate::camera::Camera;
 use crate::error::{Error, Result};
 use crate::rgbd::{DepthImage, DepthKind, Rgbd};
 use crate::snapshot::Snapshot;
+use crate::texture::Pattern;
 use bytemuck::{Pod, Zeroable};
 use nalgebra::{Matrix4, Point3, Vector3};
 use std::sync::{Mutex, OnceLock};
@@ -79,9 +80,9 @@ pub struct AdapterSummary {
 pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
-    pipeline: wgpu::RenderPipeline,
-    /// The same for textured surfaces (its fragment shader computes the pattern).
-    textured_pipeline: wgpu::RenderPipeline,
+    /// The scene pipelines, one per texture pattern in the order of [`Pattern::ALL`] (each
+    /// fragment shader computes only its own pattern).
+    pipelines: [wgpu::RenderPipeline; 5],
     bind_group_layout: wgpu::BindGroupLayout,
     shadow_pipeline: wgpu::RenderPipeline,
     shadow_bind_group_layout: wgpu::BindGroupLayout,
@@ -198,8 +199,7 @@ fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
 /// bindings (the frame's uniforms, the shadow map and its comparison sampler), and the shadow
 /// pass (depth only, from the key light, with a slope-scaled bias) with its one uniform binding.
 struct Pipelines {
-    scene: wgpu::RenderPipeline,
-    textured: wgpu::RenderPipeline,
+    scene: [wgpu::RenderPipeline; 5],
     scene_layout: wgpu::BindGroupLayout,
     shadow: wgpu::RenderPipeline,
     shadow_layout: wgpu::BindGroupLayout,
@@ -301,8 +301,16 @@ fn make_pipelines(device: &wgpu::Device) -> Pipelines {
             cache: None,
         })
     };
-    let scene = scene_pipeline("scene", "fs_main");
-    let textured = scene_pipeline("scene, textured", "fs_textured");
+    let scene = Pattern::ALL.map(|pattern| {
+        let (label, entry) = match pattern {
+            Pattern::Plain => ("scene", "fs_main"),
+            Pattern::Noise => ("scene, noise", "fs_noise"),
+            Pattern::Paper => ("scene, paper", "fs_paper"),
+            Pattern::Wood => ("scene, wood", "fs_wood"),
+            Pattern::Cloth => ("scene, cloth", "fs_cloth"),
+        };
+        scene_pipeline(label, entry)
+    });
     let shadow = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some("shadow"),
         layout: Some(&layout("shadow", &shadow_layout)),
@@ -331,7 +339,6 @@ fn make_pipelines(device: &wgpu::Device) -> Pipelines {
     });
     Pipelines {
         scene,
-        textured,
         scene_layout,
         shadow,
         shadow_layout,
@@ -375,8 +382,7 @@ impl Renderer {
         Ok(Self {
             device,
             queue,
-            pipeline: pipelines.scene,
-            textured_pipeline: pipelines.textured,
+            pipelines: pipelines.scene,
             bind_group_layout: pipelines.scene_layout,
             shadow_pipeline: pipelines.shadow,
             shadow_bind_group_layout: pipelines.shadow_layout,
@@ -693,7 +699,7 @@ impl Renderer {
     }
 
     /// Clears the targets (the background colour, zero Z bits, far depth) and draws the
-    /// triangles: the plain ones, then the textured ones with their own pipeline.
+    /// triangles, each run with its pattern's pipeline.
     #[allow(clippy::too_many_arguments)]
     fn encode_pass(
         &self,
@@ -746,15 +752,9 @@ impl Renderer {
         });
         pass.set_bind_group(0, bind_group, &[]);
         pass.set_vertex_buffer(0, vertex_buffer.slice(..));
-        if !ranges.plain.is_empty() {
-            pass.set_pipeline(&self.pipeline);
-            pass.draw(ranges.plain.clone(), 0..1);
-        }
-        if ranges.textured.iter().any(|r| !r.is_empty()) {
-            pass.set_pipeline(&self.textured_pipeline);
-            for run in ranges.textured.iter().filter(|r| !r.is_empty()) {
-                pass.draw(run.clone(), 0..1);
-            }
+        for (pattern, run) in ranges.runs.iter().filter(|(_, r)| !r.is_empty()) {
+            pass.set_pipeline(&self.pipelines[pattern_index(*pattern)]);
+            pass.draw(run.clone(), 0..1);
         }
     }
 
@@ -822,10 +822,11 @@ fn encode_readback(encoder: &mut wgpu::CommandEncoder, targets: &Targets, bytes_
 
 /// The RGB-D image from the read-back RGBA bytes and Z bits (zero bits: nothing hit, NaN).
 fn decode(size: (u32, u32), colour: &[u8], z: &[u8], camera: &Camera) -> Rgbd {
-    let rgb = image::RgbImage::from_fn(size.0, size.1, |x, y| {
-        let i = (y * size.0 + x) as usize * 4;
-        image::Rgb([colour[i], colour[i + 1], colour[i + 2]])
-    });
+    let mut rgb_bytes = Vec::with_capacity(colour.len() / 4 * 3);
+    for rgba in colour.chunks_exact(4) {
+        rgb_bytes.extend_from_slice(&rgba[..3]);
+    }
+    let rgb = image::RgbImage::from_raw(size.0, size.1, rgb_bytes).expect("one RGB per pixel");
     let metres: Vec<f32> = z
         .chunks_exact(4)
         .map(|b| {
@@ -845,32 +846,45 @@ fn decode(size: (u32, u32), colour: &[u8], z: &[u8], camera: &Camera) -> Rgbd {
 struct DrawRanges {
     /// What casts shadows (the shadow pass draws these).
     casters: std::ops::Range<u32>,
-    /// The untextured surfaces.
-    plain: std::ops::Range<u32>,
-    /// The textured ones, in two runs.
-    textured: [std::ops::Range<u32>; 2],
+    /// Every triangle in runs of one pattern: the casters' runs, then the receivers'.
+    runs: Vec<(Pattern, std::ops::Range<u32>)>,
 }
 
-/// World-space vertices, three per triangle, with the face normal and the colour, in four runs:
-/// textured casters, plain casters, plain receivers, textured receivers (so that the casters and
-/// the plain surfaces are each one run); and the runs.
+/// `pattern`'s place in [`Pattern::ALL`] (and so in the renderer's pipelines).
+fn pattern_index(pattern: Pattern) -> usize {
+    Pattern::ALL
+        .iter()
+        .position(|p| *p == pattern)
+        .expect("every pattern is in Pattern::ALL")
+}
+
+/// World-space vertices, three per triangle, with the face normal and the colour: the casters
+/// first (so the shadow pass draws one run), each side in one run per pattern; and the runs.
+/// Casters come first in the scene pass too: they are in front of the room's floor and walls,
+/// which the depth test then skips.
 fn flatten(snapshot: &Snapshot) -> (Vec<Vertex>, DrawRanges) {
     let mut out = Vec::with_capacity(snapshot.triangle_count() * 3);
-    let mut ends = [0u32; 4];
-    let runs = [(true, true), (true, false), (false, false), (false, true)];
-    for (k, (casts, textured)) in runs.into_iter().enumerate() {
-        for instance in snapshot.instances.iter().filter(|i| {
-            i.casts_shadow == casts
-                && (i.texture.pattern != crate::texture::Pattern::Plain) == textured
-        }) {
-            push_triangles(&mut out, instance);
+    let mut runs = Vec::new();
+    let mut casters_end = 0;
+    for casts in [true, false] {
+        for pattern in Pattern::ALL {
+            let start = out.len() as u32;
+            for instance in snapshot
+                .instances
+                .iter()
+                .filter(|i| i.casts_shadow == casts && i.texture.pattern == pattern)
+            {
+                push_triangles(&mut out, instance);
+            }
+            runs.push((pattern, start..out.len() as u32));
         }
-        ends[k] = out.len() as u32;
+        if casts {
+            casters_end = out.len() as u32;
+        }
     }
     let ranges = DrawRanges {
-        casters: 0..ends[1],
-        plain: ends[0]..ends[2],
-        textured: [0..ends[0], ends[2]..ends[3]],
+        casters: 0..casters_end,
+        runs,
     };
     (out, ranges)
 }

@@ -28,7 +28,8 @@ struct VertexIn {
     @location(1) normal_world: vec3<f32>,
     @location(2) colour: vec3<f32>,
     @location(3) position_local: vec3<f32>,
-    // texture.rs's `shader_params`: pattern code, 1 / scale (per metre), contrast, seed offset.
+    // texture.rs's `shader_params`: pattern code, 1 / scale (per metre), contrast, seed offset
+    // (the code picks the pipeline; the shader does not read it).
     @location(4) texture: vec4<f32>,
 };
 
@@ -103,34 +104,43 @@ fn fbm(p: vec3<f32>) -> f32 {
     return (0.5 * value_noise(p) + 0.25 * value_noise(q) + 0.125 * value_noise(r)) / 0.875;
 }
 
-// The colour factor of a texture at a point of its own frame (1 for `Plain`).
-fn texture_factor(params: vec4<f32>, local: vec3<f32>) -> f32 {
-    let kind = i32(params.x + 0.5);
-    if kind == 0 {
-        return 1.0;
-    }
-    let p = local * params.y + vec3<f32>(params.w);
-    var t = 0.5;
-    if kind == 1 {
-        t = fbm(p);
-    } else if kind == 2 {
-        t = fbm(vec3<f32>(p.x * 4.0, p.y * 24.0, p.z * 4.0));
-    } else if kind == 3 {
-        let r = length(p.xy) + 0.6 * value_noise(p * 0.5);
-        let a = abs(fract(r) - 0.5) * 2.0;
-        let a2 = a * a;
-        t = 1.0 - a2 * a2;
-    } else if kind == 4 {
-        let warp = vec3<f32>(value_noise(p * 8.0) * 0.15);
-        let q = (p + warp) * 10.0;
-        let along = step(0.5, fract(q.x));
-        let across = step(0.5, fract(q.y + 0.25));
-        // Thread over thread: light where a warp thread is on top, dark where a weft one is, and
-        // fibres' noise along each.
-        let over = along * across + (1.0 - along) * (1.0 - across);
-        t = 0.2 + 0.5 * over + 0.3 * fbm(q * 3.0);
-    }
-    return 1.0 + params.z * (t - 0.5) * 2.0;
+// The patterns, each a value in [0, 1] at a point `p` of the pattern's own frame, scaled and
+// offset (texture.rs's `Pattern`). Each has its own fragment entry point and pipeline below.
+fn noise_pattern(p: vec3<f32>) -> f32 {
+    return fbm(p);
+}
+
+fn paper_pattern(p: vec3<f32>) -> f32 {
+    return fbm(vec3<f32>(p.x * 4.0, p.y * 24.0, p.z * 4.0));
+}
+
+fn wood_pattern(p: vec3<f32>) -> f32 {
+    let r = length(p.xy) + 0.6 * value_noise(p * 0.5);
+    let a = abs(fract(r) - 0.5) * 2.0;
+    let a2 = a * a;
+    return 1.0 - a2 * a2;
+}
+
+fn cloth_pattern(p: vec3<f32>) -> f32 {
+    let warp = vec3<f32>(value_noise(p * 8.0) * 0.15);
+    let q = (p + warp) * 10.0;
+    let along = step(0.5, fract(q.x));
+    let across = step(0.5, fract(q.y + 0.25));
+    // Thread over thread: light where a warp thread is on top, dark where a weft one is, and
+    // fibres' noise along each.
+    let over = along * across + (1.0 - along) * (1.0 - across);
+    return 0.2 + 0.5 * over + 0.3 * fbm(q * 3.0);
+}
+
+// The point of a fragment in its pattern's frame: texture.rs's `shader_params` are pattern code,
+// 1 / scale (per metre), contrast and seed offset.
+fn pattern_point(f: VertexOut) -> vec3<f32> {
+    return f.position_local * f.texture.y + vec3<f32>(f.texture.w);
+}
+
+// The colour factor of a pattern value `t`: 1 + contrast (2 t - 1).
+fn pattern_factor(f: VertexOut, t: f32) -> f32 {
+    return 1.0 + f.texture.z * (t - 0.5) * 2.0;
 }
 
 struct FragmentOut {
@@ -138,16 +148,32 @@ struct FragmentOut {
     @location(1) z_camera_bits: u32,
 };
 
-// The plain surfaces' shader; `fs_textured` is the textured ones' (two pipelines: a CPU rasteriser
-// runs every branch of a fragment shader, so the texture code would cost plain surfaces as much).
+// The plain surfaces' shader, and one per pattern (a pipeline each: a CPU rasteriser runs every
+// branch of a fragment shader, so one shader choosing its pattern by a branch made every surface
+// pay for all four patterns, and plain ones for them too).
 @fragment
 fn fs_main(f: VertexOut) -> FragmentOut {
     return shade(f, f.colour);
 }
 
 @fragment
-fn fs_textured(f: VertexOut) -> FragmentOut {
-    return shade(f, f.colour * texture_factor(f.texture, f.position_local));
+fn fs_noise(f: VertexOut) -> FragmentOut {
+    return shade(f, f.colour * pattern_factor(f, noise_pattern(pattern_point(f))));
+}
+
+@fragment
+fn fs_paper(f: VertexOut) -> FragmentOut {
+    return shade(f, f.colour * pattern_factor(f, paper_pattern(pattern_point(f))));
+}
+
+@fragment
+fn fs_wood(f: VertexOut) -> FragmentOut {
+    return shade(f, f.colour * pattern_factor(f, wood_pattern(pattern_point(f))));
+}
+
+@fragment
+fn fs_cloth(f: VertexOut) -> FragmentOut {
+    return shade(f, f.colour * pattern_factor(f, cloth_pattern(pattern_point(f))));
 }
 
 // Lights a fragment of diffuse colour `albedo`.
