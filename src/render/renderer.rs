@@ -550,10 +550,30 @@ impl Renderer {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(render_error(format!("drawing the frame: {e}")));
         }
-        let colour = self.read(&targets.colour_readback, size, bytes_per_row)?;
-        let z = self.read(&targets.z_readback, size, bytes_per_row)?;
+        let row_bytes = size.0 as usize * 4;
+        let pixels = (size.0 * size.1) as usize;
+        // Decoded straight from the mapped rows: no copy of the padded readback in between.
+        let rgb = self.read(&targets.colour_readback, bytes_per_row, |rows| {
+            let mut bytes = Vec::with_capacity(pixels * 3);
+            for row in rows.chunks_exact(bytes_per_row as usize) {
+                for rgba in row[..row_bytes].chunks_exact(4) {
+                    bytes.extend_from_slice(&rgba[..3]);
+                }
+            }
+            bytes
+        })?;
+        let metres = self.read(&targets.z_readback, bytes_per_row, |rows| {
+            let mut metres = Vec::with_capacity(pixels);
+            for row in rows.chunks_exact(bytes_per_row as usize) {
+                metres.extend(row[..row_bytes].chunks_exact(4).map(|b| {
+                    let d = f32::from_bits(u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+                    if d > 0.0 { d } else { f32::NAN }
+                }));
+            }
+            metres
+        })?;
         drop(pool);
-        Ok(decode(size, &colour, &z, camera))
+        Ok(decode(size, rgb, metres, camera))
     }
 
     /// Refuses an empty image, a clip range that is not 0 < near < far, and an image larger than
@@ -758,8 +778,13 @@ impl Renderer {
         }
     }
 
-    /// Maps a readback buffer and returns its rows without the padding.
-    fn read(&self, buffer: &wgpu::Buffer, size: (u32, u32), bytes_per_row: u32) -> Result<Vec<u8>> {
+    /// Maps a readback buffer and hands its padded rows (`bytes_per_row` each) to `decode`.
+    fn read<T>(
+        &self,
+        buffer: &wgpu::Buffer,
+        bytes_per_row: u32,
+        decode: impl FnOnce(&[u8]) -> T,
+    ) -> Result<T> {
         let (sender, receiver) = std::sync::mpsc::channel();
         buffer.map_async(wgpu::MapMode::Read, .., move |r| {
             let _ = sender.send(r);
@@ -774,16 +799,13 @@ impl Renderer {
             .recv()
             .map_err(|_| render_error("the readback never completed"))?
             .map_err(|e| render_error(format!("mapping the readback: {e}")))?;
-        let mut out = Vec::with_capacity((size.0 * size.1 * 4) as usize);
-        {
+        let out = {
             let view = buffer
                 .get_mapped_range(..)
                 .map_err(|e| render_error(format!("reading the readback: {e}")))?;
-            for row in 0..size.1 as usize {
-                let start = row * bytes_per_row as usize;
-                out.extend_from_slice(&view[start..start + size.0 as usize * 4]);
-            }
-        }
+            debug_assert_eq!(view.len() % bytes_per_row as usize, 0);
+            decode(&view)
+        };
         buffer.unmap();
         Ok(out)
     }
@@ -820,20 +842,10 @@ fn encode_readback(encoder: &mut wgpu::CommandEncoder, targets: &Targets, bytes_
     }
 }
 
-/// The RGB-D image from the read-back RGBA bytes and Z bits (zero bits: nothing hit, NaN).
-fn decode(size: (u32, u32), colour: &[u8], z: &[u8], camera: &Camera) -> Rgbd {
-    let mut rgb_bytes = Vec::with_capacity(colour.len() / 4 * 3);
-    for rgba in colour.chunks_exact(4) {
-        rgb_bytes.extend_from_slice(&rgba[..3]);
-    }
+/// The RGB-D image from the read-back colour (RGB bytes) and camera-frame Z (metres, NaN where
+/// nothing was hit).
+fn decode(size: (u32, u32), rgb_bytes: Vec<u8>, metres: Vec<f32>, camera: &Camera) -> Rgbd {
     let rgb = image::RgbImage::from_raw(size.0, size.1, rgb_bytes).expect("one RGB per pixel");
-    let metres: Vec<f32> = z
-        .chunks_exact(4)
-        .map(|b| {
-            let d = f32::from_bits(u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
-            if d > 0.0 { d } else { f32::NAN }
-        })
-        .collect();
     Rgbd {
         rgb,
         depth: DepthImage::from_vec(size.0, size.1, metres).expect("one value per pixel"),

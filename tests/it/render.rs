@@ -139,8 +139,33 @@ fn check_depth_against_ray_casts(name: &str, view: View) {
     // checked against its planes below).
     scene.scene.room.shown = false;
     let rgbd = render(&scene, &world);
+    let compared = compare_with_ray_casts(name, &scene, &world, &rgbd);
+    assert!(
+        compared.pixels > 2000 && compared.on_objects > 20,
+        "{name}: {} pixels compared, {} on objects",
+        compared.pixels,
+        compared.on_objects
+    );
+}
+
+/// What [`compare_with_ray_casts`] compared.
+struct Compared {
+    pixels: usize,
+    on_objects: usize,
+    /// The pixels compared whose ray hit an object, with their colour.
+    object_colours: Vec<[u8; 3]>,
+}
+
+/// Every 5th pixel's depth, away from silhouette edges, against an exact ray cast through it
+/// (within 1 mm, else a panic naming the pixel).
+fn compare_with_ray_casts(
+    name: &str,
+    scene: &LoadedScene,
+    world: &SimWorld,
+    rgbd: &Rgbd,
+) -> Compared {
     let (w, h) = (rgbd.width(), rgbd.height());
-    let (mut compared, mut on_objects, mut worst) = (0, 0, 0.0f64);
+    let (mut pixels, mut object_colours, mut worst) = (0, Vec::new(), 0.0f64);
     let objects: Vec<_> = world
         .objects
         .iter()
@@ -162,7 +187,7 @@ fn check_depth_against_ray_casts(name: &str, view: View) {
                 continue;
             }
             let (z, collider) =
-                ray_z(&scene, &world, f64::from(u), f64::from(v)).unwrap_or_else(|| {
+                ray_z(scene, world, f64::from(u), f64::from(v)).unwrap_or_else(|| {
                     panic!("{name}: pixel ({u}, {v}) renders {d} but the ray hits nothing")
                 });
             worst = worst.max((z - d).abs());
@@ -170,18 +195,22 @@ fn check_depth_against_ray_casts(name: &str, view: View) {
                 (z - d).abs() < 1e-3,
                 "{name}: pixel ({u}, {v}) renders {d} m, ray cast {z} m"
             );
-            compared += 1;
-            on_objects += usize::from(objects.contains(&collider));
+            pixels += 1;
+            if objects.contains(&collider) {
+                object_colours.push(rgbd.rgb.get_pixel(u, v).0);
+            }
         }
     }
-    assert!(
-        compared > 2000 && on_objects > 20,
-        "{name}: {compared} pixels compared, {on_objects} on objects"
-    );
     eprintln!(
-        "{name}: {compared} pixels ({on_objects} on objects), worst difference {:.4} mm",
+        "{name}: {pixels} pixels ({} on objects), worst difference {:.4} mm",
+        object_colours.len(),
         worst * 1000.0
     );
+    Compared {
+        pixels,
+        on_objects: object_colours.len(),
+        object_colours,
+    }
 }
 
 #[test]
@@ -258,19 +287,34 @@ fn frames_are_deterministic_and_not_blank() {
 
 #[test]
 fn renders_other_sizes_with_the_same_device() {
+    // 224 px rows (896 bytes) are padded to 1024 in the readback, 640 px ones (2560) are not: the
+    // depth must still agree with ray casts pixel by pixel, and the ball's pixels have its colour.
     let (mut scene, world) = settled("ball.ron");
+    scene.scene.room.shown = false;
+    // The 640 x 480 camera's focal length: the 224 px image is its centre, the ball about 60 px.
     let k = &mut scene.camera.intrinsics;
     *k = simgrasp::Intrinsics {
-        fx: k.fx * 224.0 / 640.0,
-        fy: k.fy * 224.0 / 640.0,
         cx: 111.5,
-        cy: 111.5 * 480.0 / 640.0 + 0.0,
+        cy: 111.5,
         width: 224,
         height: 224,
+        ..*k
     };
     let rgbd = render(&scene, &world);
     assert_eq!((rgbd.width(), rgbd.height()), (224, 224));
-    assert!(rgbd.depth.valid_count() > 10_000);
+    let compared = compare_with_ray_casts("ball at 224 x 224", &scene, &world, &rgbd);
+    assert!(
+        compared.pixels > 1000 && compared.on_objects > 20,
+        "{} pixels compared, {} on the ball",
+        compared.pixels,
+        compared.on_objects
+    );
+    // The ball is yellow-green (blue far below red and green), the table grey (all three equal).
+    let colour = scene.scene.objects[0].colour;
+    assert!(colour.2 < colour.0 && colour.2 < colour.1);
+    for [r, g, b] in compared.object_colours {
+        assert!(b < r && b < g, "a ball pixel reads ({r}, {g}, {b})");
+    }
 }
 
 /// The convex hull of `points` (x, y), counter-clockwise (Andrew's monotone chain).
