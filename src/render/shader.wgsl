@@ -33,14 +33,21 @@ struct VertexIn {
     @location(4) texture: vec4<f32>,
 };
 
+// What a triangle carries the same at every vertex (its face normal, colour, texture) is flat:
+// a CPU rasteriser interpolates every other value per pixel.
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
-    @location(0) normal_world: vec3<f32>,
-    @location(1) colour: vec3<f32>,
+    @location(0) @interpolate(flat) normal_world: vec3<f32>,
+    @location(1) @interpolate(flat) colour: vec3<f32>,
     @location(2) z_camera: f32,
     @location(3) position_world: vec3<f32>,
     @location(4) position_local: vec3<f32>,
     @location(5) @interpolate(flat) texture: vec4<f32>,
+    // The point in the key light's shadow clip space (an affine map of the world point: the light's
+    // view is orthographic, so interpolating it is exact), and the move of 1 mm along the face
+    // normal there.
+    @location(6) shadow_clip: vec3<f32>,
+    @location(7) @interpolate(flat) shadow_offset: vec3<f32>,
 };
 
 @vertex
@@ -54,6 +61,8 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.position_world = v.position_world;
     out.position_local = v.position_local;
     out.texture = v.texture;
+    out.shadow_clip = (frame.shadow_clip_from_world * vec4<f32>(v.position_world, 1.0)).xyz;
+    out.shadow_offset = (frame.shadow_clip_from_world * vec4<f32>(v.normal_world * 0.001, 0.0)).xyz;
     return out;
 }
 
@@ -62,12 +71,12 @@ fn vs_shadow(v: VertexIn) -> @builtin(position) vec4<f32> {
     return frame.shadow_clip_from_world * vec4<f32>(v.position_world, 1.0);
 }
 
-// The fraction of the key light that reaches `p` (1 outside the map or without shadows).
-fn key_visibility(p: vec3<f32>) -> f32 {
+// The fraction of the key light that reaches the point at shadow clip coordinates `c` (1 outside
+// the map or without shadows).
+fn key_visibility(c: vec3<f32>) -> f32 {
     if frame.material.w < 0.0 {
         return 1.0;
     }
-    let c = frame.shadow_clip_from_world * vec4<f32>(p, 1.0);
     let uv = vec2<f32>(c.x * 0.5 + 0.5, 0.5 - c.y * 0.5);
     // One comparison through the bilinear comparison sampler: the 2 x 2 texels about the point,
     // each compared with the fragment's distance, weighted by its overlap (percentage-closer
@@ -185,7 +194,7 @@ fn shade(f: VertexOut, albedo: vec3<f32>) -> FragmentOut {
     let n = select(-face, face, dot(face, to_eye) >= 0.0);
     let to_key = -frame.key.xyz;
     // Sampled 1 mm off the surface along its normal, so a lit face does not shadow itself.
-    let visible = key_visibility(f.position_world + n * 0.001);
+    let visible = key_visibility(f.shadow_clip + select(-f.shadow_offset, f.shadow_offset, dot(face, to_eye) >= 0.0));
     let key = max(dot(n, to_key), 0.0);
     let fill = max(dot(n, -frame.fill.xyz), 0.0);
     let half_way = normalize(to_key + to_eye);
