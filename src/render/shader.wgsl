@@ -37,7 +37,8 @@ struct VertexIn {
 // a CPU rasteriser interpolates every other value per pixel.
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
-    @location(0) @interpolate(flat) normal_world: vec3<f32>,
+    // The face's unit normal, world frame, turned towards the eye.
+    @location(0) @interpolate(flat) facing_normal: vec3<f32>,
     @location(1) @interpolate(flat) colour: vec3<f32>,
     @location(2) z_camera: f32,
     @location(3) position_world: vec3<f32>,
@@ -48,6 +49,8 @@ struct VertexOut {
     // normal there.
     @location(6) shadow_clip: vec3<f32>,
     @location(7) @interpolate(flat) shadow_offset: vec3<f32>,
+    // The face's diffuse terms, key and fill (flat shading: one per face).
+    @location(8) @interpolate(flat) diffuse: vec2<f32>,
 };
 
 @vertex
@@ -55,14 +58,19 @@ fn vs_main(v: VertexIn) -> VertexOut {
     let p_camera = frame.camera_from_world * vec4<f32>(v.position_world, 1.0);
     var out: VertexOut;
     out.clip = frame.clip_from_camera * p_camera;
-    out.normal_world = v.normal_world;
+    // Two-sided: a face seen from behind is lit as if it faced the camera. The eye is on one side
+    // of the face's plane, so one vertex decides for the face.
+    let face = v.normal_world;
+    let n = select(-face, face, dot(face, frame.eye.xyz - v.position_world) >= 0.0);
+    out.facing_normal = n;
+    out.diffuse = vec2<f32>(max(dot(n, -frame.key.xyz), 0.0), max(dot(n, -frame.fill.xyz), 0.0));
     out.colour = v.colour;
     out.z_camera = p_camera.z;
     out.position_world = v.position_world;
     out.position_local = v.position_local;
     out.texture = v.texture;
     out.shadow_clip = (frame.shadow_clip_from_world * vec4<f32>(v.position_world, 1.0)).xyz;
-    out.shadow_offset = (frame.shadow_clip_from_world * vec4<f32>(v.normal_world * 0.001, 0.0)).xyz;
+    out.shadow_offset = (frame.shadow_clip_from_world * vec4<f32>(n * 0.001, 0.0)).xyz;
     return out;
 }
 
@@ -187,16 +195,14 @@ fn fs_cloth(f: VertexOut) -> FragmentOut {
 
 // Lights a fragment of diffuse colour `albedo`.
 fn shade(f: VertexOut, albedo: vec3<f32>) -> FragmentOut {
-    // Flat shading: every vertex of a triangle carries its unit face normal, so this is unit too.
-    let face = f.normal_world;
+    // Flat shading: the face's unit normal, turned towards the eye by the vertex shader.
+    let n = f.facing_normal;
     let to_eye = normalize(frame.eye.xyz - f.position_world);
-    // Two-sided: a face seen from behind is lit as if it faced the camera.
-    let n = select(-face, face, dot(face, to_eye) >= 0.0);
     let to_key = -frame.key.xyz;
     // Sampled 1 mm off the surface along its normal, so a lit face does not shadow itself.
-    let visible = key_visibility(f.shadow_clip + select(-f.shadow_offset, f.shadow_offset, dot(face, to_eye) >= 0.0));
-    let key = max(dot(n, to_key), 0.0);
-    let fill = max(dot(n, -frame.fill.xyz), 0.0);
+    let visible = key_visibility(f.shadow_clip + f.shadow_offset);
+    let key = f.diffuse.x;
+    let fill = f.diffuse.y;
     let half_way = normalize(to_key + to_eye);
     // x^s by Schlick's rational approximation, x / (s - s x + x) ("An inexpensive BRDF model for
     // physically-based rendering", 1994): no power per fragment.
