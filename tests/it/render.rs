@@ -74,44 +74,91 @@ fn cylinder_toi(
     best
 }
 
-/// Distance along a world ray to a collider's exact surface: parry's closed-form casts for boxes and
-/// balls, a closed-form cylinder, and the faces of convex parts (exact for polyhedra). parry's own
-/// cast for cylinders and convex hulls goes through GJK and was measured up to 3 mm off near rims,
-/// which would test parry rather than the renderer.
-fn exact_toi(
-    shape: &dyn rapier3d::parry::shape::Shape,
-    world_from_shape: &rapier3d::prelude::Pose,
-    ray: &Ray,
-) -> Option<f64> {
-    use rapier3d::parry::query::RayCast;
-    if let Some(compound) = shape.as_compound() {
-        return compound
-            .shapes()
+/// A collider's parts, each placed in the world and ready to be cast against exactly: parry's
+/// closed-form casts for boxes and balls, a closed-form cylinder, and the faces of convex parts
+/// (exact for polyhedra). parry's own cast for cylinders and convex hulls goes through GJK and was
+/// measured up to 3 mm off near rims, which would test parry rather than the renderer.
+enum Part {
+    Cylinder(rapier3d::parry::shape::Cylinder),
+    Faces(Box<rapier3d::parry::shape::TriMesh>),
+    Closed(rapier3d::parry::shape::SharedShape),
+}
+
+/// Every collider of a world split into [`Part`]s once (a convex part's faces become a mesh here,
+/// not once per ray).
+struct Casters(
+    Vec<(
+        rapier3d::prelude::ColliderHandle,
+        rapier3d::prelude::Pose,
+        Part,
+    )>,
+);
+
+impl Casters {
+    fn of(world: &SimWorld) -> Self {
+        let mut parts = Vec::new();
+        for (handle, c) in world.physics.colliders.iter() {
+            Self::split(handle, c.shared_shape(), *c.position(), &mut parts);
+        }
+        Self(parts)
+    }
+
+    fn split(
+        handle: rapier3d::prelude::ColliderHandle,
+        shape: &rapier3d::parry::shape::SharedShape,
+        world_from_shape: rapier3d::prelude::Pose,
+        parts: &mut Vec<(
+            rapier3d::prelude::ColliderHandle,
+            rapier3d::prelude::Pose,
+            Part,
+        )>,
+    ) {
+        if let Some(compound) = shape.as_compound() {
+            for (pose, part) in compound.shapes() {
+                Self::split(handle, part, world_from_shape * *pose, parts);
+            }
+        } else if let Some(c) = shape.as_cylinder() {
+            parts.push((handle, world_from_shape, Part::Cylinder(*c)));
+        } else if let Some(p) = shape.as_convex_polyhedron() {
+            let (v, t) = p.to_trimesh();
+            let mesh = rapier3d::parry::shape::TriMesh::new(v, t).expect("a convex part's faces");
+            parts.push((handle, world_from_shape, Part::Faces(Box::new(mesh))));
+        } else {
+            assert!(
+                shape.as_cuboid().is_some() || shape.as_ball().is_some(),
+                "a shape this test cannot cast exactly"
+            );
+            parts.push((handle, world_from_shape, Part::Closed(shape.clone())));
+        }
+    }
+
+    /// Distance along a world ray to the first part hit, and its collider.
+    fn first_hit(&self, ray: &Ray) -> Option<(f64, rapier3d::prelude::ColliderHandle)> {
+        use rapier3d::parry::query::RayCast;
+        self.0
             .iter()
-            .filter_map(|(pose, part)| exact_toi(part.as_ref(), &(*world_from_shape * *pose), ray))
-            .min_by(f64::total_cmp);
+            .filter_map(|(handle, world_from_part, part)| {
+                let local = ray.inverse_transform_by(world_from_part);
+                let t = match part {
+                    Part::Cylinder(c) => {
+                        let v = |p: Vector| {
+                            nalgebra::Vector3::new(f64::from(p.x), f64::from(p.y), f64::from(p.z))
+                        };
+                        cylinder_toi(c, v(local.origin), v(local.dir))
+                    }
+                    Part::Faces(mesh) => mesh.cast_local_ray(&local, 10.0, true).map(f64::from),
+                    Part::Closed(shape) => shape.cast_local_ray(&local, 10.0, true).map(f64::from),
+                }?;
+                Some((t, *handle))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
     }
-    let local = ray.inverse_transform_by(world_from_shape);
-    if let Some(c) = shape.as_cylinder() {
-        let v = |p: Vector| nalgebra::Vector3::new(f64::from(p.x), f64::from(p.y), f64::from(p.z));
-        return cylinder_toi(c, v(local.origin), v(local.dir));
-    }
-    if let Some(p) = shape.as_convex_polyhedron() {
-        let (v, t) = p.to_trimesh();
-        let mesh = rapier3d::parry::shape::TriMesh::new(v, t).ok()?;
-        return mesh.cast_local_ray(&local, 10.0, true).map(f64::from);
-    }
-    assert!(
-        shape.as_cuboid().is_some() || shape.as_ball().is_some(),
-        "a shape this test cannot cast exactly"
-    );
-    shape.cast_local_ray(&local, 10.0, true).map(f64::from)
 }
 
 /// Camera-frame Z of the first collider hit through pixel (u, v), and that collider.
 fn ray_z(
     scene: &LoadedScene,
-    world: &SimWorld,
+    casters: &Casters,
     u: f64,
     v: f64,
 ) -> Option<(f64, rapier3d::prelude::ColliderHandle)> {
@@ -123,14 +170,9 @@ fn ray_z(
         Vector::new(origin.x as f32, origin.y as f32, origin.z as f32),
         Vector::new(dir.x as f32, dir.y as f32, dir.z as f32),
     );
-    world
-        .physics
-        .colliders
-        .iter()
-        .filter_map(|(handle, c)| {
-            exact_toi(c.shape(), c.position(), &ray).map(|t| (t * dir_camera.z, handle))
-        })
-        .min_by(|a, b| a.0.total_cmp(&b.0))
+    casters
+        .first_hit(&ray)
+        .map(|(t, handle)| (t * dir_camera.z, handle))
 }
 
 fn check_depth_against_ray_casts(name: &str, view: View) {
@@ -171,6 +213,7 @@ fn compare_with_ray_casts(
         .iter()
         .flat_map(|o| o.colliders.iter().copied())
         .collect();
+    let casters = Casters::of(world);
     for v in (2..h - 2).step_by(5) {
         for u in (2..w - 2).step_by(5) {
             let d = f64::from(rgbd.depth.get(u, v));
@@ -187,7 +230,7 @@ fn compare_with_ray_casts(
                 continue;
             }
             let (z, collider) =
-                ray_z(scene, world, f64::from(u), f64::from(v)).unwrap_or_else(|| {
+                ray_z(scene, &casters, f64::from(u), f64::from(v)).unwrap_or_else(|| {
                     panic!("{name}: pixel ({u}, {v}) renders {d} but the ray hits nothing")
                 });
             worst = worst.max((z - d).abs());
