@@ -171,18 +171,30 @@ fn bounds(mesh: &TriangleMesh) -> ([f64; 3], [f64; 3]) {
 }
 
 /// Points on the surface of `mesh` at most `spacing_m` apart along each triangle's edges (its
-/// vertices and a barycentric grid over each triangle).
-fn surface_points(mesh: &TriangleMesh, spacing_m: f64) -> Vec<[f64; 3]> {
-    let mut points = mesh.vertices.clone();
+/// vertices and a barycentric grid over each triangle), those at `min_z_m` or above. A triangle
+/// whose vertices all lie more than a nanometre below `min_z_m` is skipped without sampling (no
+/// point of its grid could reach the height), so only the band's triangles cost anything.
+fn surface_points_above(mesh: &TriangleMesh, spacing_m: f64, min_z_m: f64) -> Vec<[f64; 3]> {
+    let mut points: Vec<[f64; 3]> = mesh
+        .vertices
+        .iter()
+        .copied()
+        .filter(|v| v[2] >= min_z_m)
+        .collect();
     for t in &mesh.triangles {
         let [a, b, c] = t.map(|i| nalgebra::Vector3::from(mesh.vertices[i as usize]));
+        if a.z.max(b.z).max(c.z) < min_z_m - 1e-9 {
+            continue;
+        }
         let longest = (b - a).norm().max((c - b).norm()).max((a - c).norm());
         let n = (longest / spacing_m).ceil().max(1.0) as usize;
         for i in 0..=n {
             for j in 0..=(n - i) {
                 let (u, v) = (i as f64 / n as f64, j as f64 / n as f64);
                 let p = a + (b - a) * u + (c - a) * v;
-                points.push([p.x, p.y, p.z]);
+                if p.z >= min_z_m {
+                    points.push([p.x, p.y, p.z]);
+                }
             }
         }
     }
@@ -202,40 +214,52 @@ pub fn graspable_fraction(mesh: &TriangleMesh, max_opening_m: f64) -> f64 {
 /// k x 5 degrees from X), whether the gripper finds a place to close there.
 pub fn graspable_directions(mesh: &TriangleMesh, max_opening_m: f64) -> [bool; 36] {
     let top = bounds(mesh).1[2];
-    let band: Vec<[f64; 3]> = surface_points(mesh, 0.002)
-        .into_iter()
-        .filter(|v| v[2] >= top - GRASP_BAND_M)
-        .collect();
+    let band = surface_points_above(mesh, 0.002, top - GRASP_BAND_M);
     std::array::from_fn(|k| {
         let a = std::f64::consts::PI * k as f64 / 36.0;
         let (c, s) = (a.cos(), a.sin());
         // Along the closing direction (u) and across it (v, where the pads sit).
-        let mut uv: Vec<(f64, f64)> = band
+        let uv: Vec<(f64, f64)> = band
             .iter()
             .map(|p| (p[0] * c + p[1] * s, -p[0] * s + p[1] * c))
             .collect();
-        uv.sort_by(|x, y| x.1.total_cmp(&y.1));
-        let (v_lo, v_hi) = (uv[0].1, uv[uv.len() - 1].1);
+        let (v_lo, v_hi) = uv
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p.1), hi.max(p.1))
+            });
         // Pad positions every 5 mm whose whole width lies on the object (or the one centre
-        // position, for an object narrower than a pad).
+        // position, for an object narrower than a pad): the pads at `from` hold the points with
+        // from <= v <= from + pad width, and fit when those points' extent along u (empty: none)
+        // leaves 1 cm of the opening.
         let span = v_hi - v_lo;
         let steps = ((span - PAD_WIDTH_M).max(0.0) / 0.005).floor() as usize;
-        (0..=steps).any(|step| {
-            let from = if span <= PAD_WIDTH_M {
+        let from = |step: usize| {
+            if span <= PAD_WIDTH_M {
                 v_lo
             } else {
                 v_lo + 0.005 * step as f64
-            };
-            let to = from + PAD_WIDTH_M;
-            let first = uv.partition_point(|p| p.1 < from);
-            let (lo, hi) = uv[first..]
-                .iter()
-                .take_while(|p| p.1 <= to)
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                    (lo.min(p.0), hi.max(p.0))
-                });
-            hi - lo <= max_opening_m - 0.01
-        })
+            }
+        };
+        // Each point lands in the few positions whose window holds it (the division finds them
+        // to within one step of rounding; the comparison decides), instead of a sort per
+        // direction: the band holds up to a few hundred thousand points.
+        let mut extent = vec![(f64::INFINITY, f64::NEG_INFINITY); steps + 1];
+        for &(u, v) in &uv {
+            // (Truncation, not floor and ceil: those are library calls on baseline x86-64; it
+            // only widens the range when negative, and the range is clamped at 0.)
+            let first = (((v - v_lo - PAD_WIDTH_M) / 0.005) as i64 - 1).max(0) as usize;
+            let last = ((((v - v_lo) / 0.005) as i64 + 1).max(0) as usize).min(steps);
+            for (step, e) in extent.iter_mut().enumerate().take(last + 1).skip(first) {
+                let f = from(step);
+                if f <= v && v <= f + PAD_WIDTH_M {
+                    *e = (e.0.min(u), e.1.max(u));
+                }
+            }
+        }
+        extent
+            .iter()
+            .any(|&(lo, hi)| hi - lo <= max_opening_m - 0.01)
     })
 }
 
@@ -330,4 +354,78 @@ pub fn read_library(dir: &Path) -> Result<Vec<ObjectMeta>> {
                 .map_err(|e| Error::dataset(&path, format!("not an object's metadata: {e}")))
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The direct reading of [`graspable_directions`]' rule: per direction, the band's points
+    /// sorted across the closing direction, and each pad position's points found in the sorted
+    /// list (what the function did before it binned the points).
+    fn by_sorting(mesh: &TriangleMesh, max_opening_m: f64) -> [bool; 36] {
+        let top = bounds(mesh).1[2];
+        let band = surface_points_above(mesh, 0.002, top - GRASP_BAND_M);
+        std::array::from_fn(|k| {
+            let a = std::f64::consts::PI * k as f64 / 36.0;
+            let (c, s) = (a.cos(), a.sin());
+            let mut uv: Vec<(f64, f64)> = band
+                .iter()
+                .map(|p| (p[0] * c + p[1] * s, -p[0] * s + p[1] * c))
+                .collect();
+            uv.sort_by(|x, y| x.1.total_cmp(&y.1));
+            let (v_lo, v_hi) = (uv[0].1, uv[uv.len() - 1].1);
+            let span = v_hi - v_lo;
+            let steps = ((span - PAD_WIDTH_M).max(0.0) / 0.005).floor() as usize;
+            (0..=steps).any(|step| {
+                let from = if span <= PAD_WIDTH_M {
+                    v_lo
+                } else {
+                    v_lo + 0.005 * step as f64
+                };
+                let first = uv.partition_point(|p| p.1 < from);
+                let (lo, hi) = uv[first..]
+                    .iter()
+                    .take_while(|p| p.1 <= from + PAD_WIDTH_M)
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                        (lo.min(p.0), hi.max(p.0))
+                    });
+                hi - lo <= max_opening_m - 0.01
+            })
+        })
+    }
+
+    #[test]
+    fn binned_pad_positions_agree_with_sorting_on_every_kind() {
+        let config = LibraryConfig {
+            count: 16,
+            seed: 7,
+            kinds: Kind::ALL.to_vec(),
+            max_opening_m: 0.10,
+        };
+        for index in 0..config.count {
+            let object = generate_object(&config, index).unwrap();
+            // A narrow gripper for every other object, so both outcomes occur.
+            let opening = if index % 2 == 0 { 0.10 } else { 0.06 };
+            assert_eq!(
+                graspable_directions(&object.mesh, opening),
+                by_sorting(&object.mesh, opening),
+                "object {index} ({:?}), opening {opening} m",
+                object.meta.kind
+            );
+        }
+    }
+
+    #[test]
+    fn a_box_fits_across_its_short_side_only() {
+        // 120 x 60 x 40 mm under a 100 mm gripper (90 mm usable): closing along Y (direction
+        // 18) the pads see 60 mm of box at every position; closing along X (direction 0), 120 mm.
+        let mesh = build::cuboid([0.12, 0.06, 0.04], [0.0, 0.0, 0.02]).finish();
+        let fits = graspable_directions(&mesh, 0.10);
+        assert!(fits[18] && !fits[0], "{fits:?}");
+        assert_eq!(fits, by_sorting(&mesh, 0.10));
+        // Under a 130 mm gripper both fit.
+        let wide = graspable_directions(&mesh, 0.13);
+        assert!(wide[18] && wide[0], "{wide:?}");
+    }
 }
