@@ -6,6 +6,7 @@
 //!
 //! `cargo bench --bench model` runs everything (about 10 minutes on 2 cores);
 //! `cargo bench --bench model -- resnet50` only the paper's backbone, `-- maps` the map networks.
+//! Under `cargo test --all-targets` each runs once, the batches of 32 as batches of 2.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use simgrasp::model::maps::GraspMaps;
@@ -16,6 +17,17 @@ use simgrasp::model::{
 use std::time::Duration;
 use tch::nn::{ModuleT, VarStore};
 use tch::{Device, Kind, Reduction, Tensor};
+
+/// The large batch: 32 when criterion measures (`cargo bench` passes `--bench`); 2 when
+/// `cargo test --all-targets` runs each benchmark once to see that it works, where a ResNet-50
+/// pair's forward pass and training step at 32 took most of a minute and test nothing more.
+fn large_batch() -> i64 {
+    if std::env::args().any(|a| a == "--bench") {
+        32
+    } else {
+        2
+    }
+}
 
 fn input(batch: i64) -> Tensor {
     Tensor::rand([batch, 4, 224, 224], (Kind::Float, Device::Cpu))
@@ -36,7 +48,7 @@ fn forward(c: &mut Criterion) {
         for arch in [Arch::Multimodal, Arch::UnimodalRgd] {
             let vs = VarStore::new(Device::Cpu);
             let net = GraspNet::new(&vs.root(), ModelConfig::new(arch, backbone));
-            for batch in [1i64, 32] {
+            for batch in [1, large_batch()] {
                 let x = input(batch);
                 group.throughput(Throughput::Elements(batch as u64));
                 group.measurement_time(Duration::from_secs(if batch == 1 { 5 } else { 20 }));
@@ -118,10 +130,11 @@ fn training_step(c: &mut Criterion) {
             .filter(|(_, t)| t.requires_grad())
             .collect();
         let mut sgd = Sgd::new(params, 1e-4, 0.9, 1e-6);
-        let x = input(32);
-        let y = Tensor::rand([32, config.outputs()], (Kind::Float, Device::Cpu));
-        group.throughput(Throughput::Elements(32));
-        group.bench_function(format!("multimodal-{}/32", backbone.as_str()), |b| {
+        let batch = large_batch();
+        let x = input(batch);
+        let y = Tensor::rand([batch, config.outputs()], (Kind::Float, Device::Cpu));
+        group.throughput(Throughput::Elements(batch as u64));
+        group.bench_function(format!("multimodal-{}/{batch}", backbone.as_str()), |b| {
             b.iter(|| {
                 let loss = net.forward_t(&x, true).mse_loss(&y, Reduction::Mean);
                 sgd.zero_grad();
