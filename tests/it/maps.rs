@@ -267,7 +267,7 @@ fn overfits(mut config: ModelConfig, steps: usize, lr: f64) {
 #[test]
 fn ggcnn_overfits_eight_samples() {
     // At 96 px (a multiple of 12) instead of 300: the layers are the same.
-    overfits(ModelConfig::new(Arch::Ggcnn, Backbone::Tiny), 200, 3e-3);
+    overfits(ModelConfig::new(Arch::Ggcnn, Backbone::Tiny), 100, 1e-2);
 }
 
 #[test]
