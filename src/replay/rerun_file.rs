@@ -20,6 +20,21 @@ use nalgebra::{Isometry3, Point3};
 use std::collections::BTreeMap;
 use std::path::Path;
 
+/// The names this module uses, from the SDK crates themselves (what the `rerun` umbrella crate
+/// re-exports under the same names).
+mod rerun {
+    pub use re_sdk::{RecordingStream, RecordingStreamBuilder, log};
+    pub use re_sdk_types::archetypes::{
+        Arrows3D, DepthImage, Image, LineStrips2D, Mesh3D, Pinhole, Points3D, Scalars, TextLog,
+        Transform3D, ViewCoordinates,
+    };
+    pub use re_sdk_types::datatypes::{ChannelDatatype, Quaternion};
+    pub use re_sdk_types::{AsComponents, components};
+    pub mod external {
+        pub use re_log_encoding;
+    }
+}
+
 /// What one recording holds.
 pub struct RerunTrial<'a> {
     /// The recording's name (the scene's, or the trial's).
