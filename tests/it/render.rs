@@ -86,12 +86,13 @@ enum Part {
 
 /// Every collider of a world split into [`Part`]s once (a convex part's faces become a mesh here,
 /// not once per ray).
-struct Casters(
-    Vec<(
-        rapier3d::prelude::ColliderHandle,
-        rapier3d::prelude::Pose,
-        Part,
-    )>,
+struct Casters(Vec<Placed>);
+
+/// A part, where it is in the world, and the collider it belongs to.
+type Placed = (
+    rapier3d::prelude::ColliderHandle,
+    rapier3d::prelude::Pose,
+    Part,
 );
 
 impl Casters {
@@ -107,11 +108,7 @@ impl Casters {
         handle: rapier3d::prelude::ColliderHandle,
         shape: &rapier3d::parry::shape::SharedShape,
         world_from_shape: rapier3d::prelude::Pose,
-        parts: &mut Vec<(
-            rapier3d::prelude::ColliderHandle,
-            rapier3d::prelude::Pose,
-            Part,
-        )>,
+        parts: &mut Vec<Placed>,
     ) {
         if let Some(compound) = shape.as_compound() {
             for (pose, part) in compound.shapes() {
@@ -183,17 +180,16 @@ fn check_depth_against_ray_casts(name: &str, view: View) {
     let rgbd = render(&scene, &world);
     let compared = compare_with_ray_casts(name, &scene, &world, &rgbd);
     assert!(
-        compared.pixels > 2000 && compared.on_objects > 20,
+        compared.pixels > 2000 && compared.object_colours.len() > 20,
         "{name}: {} pixels compared, {} on objects",
         compared.pixels,
-        compared.on_objects
+        compared.object_colours.len()
     );
 }
 
 /// What [`compare_with_ray_casts`] compared.
 struct Compared {
     pixels: usize,
-    on_objects: usize,
     /// The pixels compared whose ray hit an object, with their colour.
     object_colours: Vec<[u8; 3]>,
 }
@@ -251,7 +247,6 @@ fn compare_with_ray_casts(
     );
     Compared {
         pixels,
-        on_objects: object_colours.len(),
         object_colours,
     }
 }
@@ -347,10 +342,10 @@ fn renders_other_sizes_with_the_same_device() {
     assert_eq!((rgbd.width(), rgbd.height()), (224, 224));
     let compared = compare_with_ray_casts("ball at 224 x 224", &scene, &world, &rgbd);
     assert!(
-        compared.pixels > 1000 && compared.on_objects > 20,
+        compared.pixels > 1000 && compared.object_colours.len() > 20,
         "{} pixels compared, {} on the ball",
         compared.pixels,
-        compared.on_objects
+        compared.object_colours.len()
     );
     // The ball is yellow-green (blue far below red and green), the table grey (all three equal).
     let colour = scene.scene.objects[0].colour;
