@@ -66,79 +66,122 @@ fn kernel(sigma: f64) -> Vec<f32> {
     weights.iter().map(|w| (w / sum) as f32).collect()
 }
 
-/// A separable Gaussian filter with repeated edges; non-finite inputs count as 0.
+/// A separable Gaussian filter with repeated edges; non-finite inputs count as 0. Rows first,
+/// then columns, each output the kernel's taps summed in order (the plain double loop's bits).
 pub fn gaussian(values: &[f32], width: usize, height: usize, sigma: f64) -> Vec<f32> {
     let k = kernel(sigma);
-    let r = (k.len() / 2) as i64;
     let clean: Vec<f32> = values
         .iter()
         .map(|v| if v.is_finite() { *v } else { 0.0 })
         .collect();
-    let clamp = |i: i64, n: usize| i.clamp(0, n as i64 - 1) as usize;
-    let mut rows = vec![0f32; clean.len()];
-    for y in 0..height {
-        for x in 0..width {
-            rows[y * width + x] = k
-                .iter()
-                .enumerate()
-                .map(|(j, w)| w * clean[y * width + clamp(x as i64 + j as i64 - r, width)])
-                .sum();
-        }
-    }
-    let mut out = vec![0f32; clean.len()];
-    for y in 0..height {
-        for x in 0..width {
-            out[y * width + x] = k
-                .iter()
-                .enumerate()
-                .map(|(j, w)| w * rows[clamp(y as i64 + j as i64 - r, height) * width + x])
-                .sum();
+    // The row pass as a column pass of the transpose (height wide, width tall).
+    let rows = transpose(
+        &gaussian_columns(&transpose(&clean, width, height), height, width, &k),
+        height,
+        width,
+    );
+    gaussian_columns(&rows, width, height, &k)
+}
+
+/// `values` (`width` x `height`, row-major) transposed: `height` wide, `width` tall.
+fn transpose(values: &[f32], width: usize, height: usize) -> Vec<f32> {
+    let mut out = vec![0f32; values.len()];
+    const TILE: usize = 32;
+    for y0 in (0..height).step_by(TILE) {
+        for x0 in (0..width).step_by(TILE) {
+            for y in y0..(y0 + TILE).min(height) {
+                for x in x0..(x0 + TILE).min(width) {
+                    out[x * height + y] = values[y * width + x];
+                }
+            }
         }
     }
     out
 }
 
-/// The sliding maximum of `line` over windows of `radius` either side, clamped to the ends (the
-/// same as repeating the edge values), in O(n) with a monotone queue of indices.
-fn sliding_max(line: &[f32], radius: usize, out: &mut [f32]) {
-    let n = line.len();
-    let mut queue: std::collections::VecDeque<usize> = std::collections::VecDeque::new();
-    let mut next = 0;
-    for (i, o) in out.iter_mut().enumerate().take(n) {
-        let last = (i + radius).min(n - 1);
-        while next <= last {
-            while queue.back().is_some_and(|&b| line[b] <= line[next]) {
-                queue.pop_back();
+/// The 1-D filter `k` (odd length, centred) down every column, edges repeated: whole rows at a
+/// time, so the inner loop runs along contiguous memory.
+fn gaussian_columns(values: &[f32], width: usize, height: usize, k: &[f32]) -> Vec<f32> {
+    let r = (k.len() / 2) as i64;
+    let row = |y: i64| {
+        let y = y.clamp(0, height as i64 - 1) as usize;
+        &values[y * width..(y + 1) * width]
+    };
+    let mut out = vec![0f32; values.len()];
+    for (y, acc) in out.chunks_exact_mut(width.max(1)).enumerate().take(height) {
+        let y = y as i64;
+        for (o, v) in acc.iter_mut().zip(row(y - r)) {
+            *o = k[0] * v;
+        }
+        for (j, w) in k.iter().enumerate().skip(1) {
+            for (o, v) in acc.iter_mut().zip(row(y + j as i64 - r)) {
+                *o += w * v;
             }
-            queue.push_back(next);
-            next += 1;
         }
-        while queue.front().is_some_and(|&f| f + radius < i) {
-            queue.pop_front();
-        }
-        *o = queue.front().map_or(f32::NEG_INFINITY, |&f| line[f]);
     }
+    out
 }
 
-/// The maximum over a (2 radius + 1)-square window, edges repeated (separable).
-fn maximum_filter(values: &[f32], width: usize, height: usize, radius: usize) -> Vec<f32> {
-    let mut rows = vec![f32::NEG_INFINITY; values.len()];
-    for y in 0..height {
-        let span = y * width..(y + 1) * width;
-        sliding_max(&values[span.clone()], radius, &mut rows[span]);
+/// The maximum down every column over windows of `radius` either side, clamped to the ends (the
+/// same as repeating the edge values): van Herk and Gil-Werman's three maxima per pixel, whole
+/// rows at a time. The column is cut into blocks of 2 radius + 1 rows, padded with -inf; a window
+/// is the suffix maximum of the block it starts in and the prefix maximum of the one it ends in.
+fn max_columns(values: &[f32], width: usize, height: usize, radius: usize) -> Vec<f32> {
+    let window = 2 * radius + 1;
+    let padded = (height + 2 * radius).div_ceil(window) * window;
+    // Padded row i is original row i - radius.
+    let source = |i: usize| {
+        (i >= radius && i - radius < height).then(|| &values[(i - radius) * width..][..width])
+    };
+    let mut prefix = vec![f32::NEG_INFINITY; padded * width];
+    let mut suffix = vec![f32::NEG_INFINITY; padded * width];
+    for i in 0..padded {
+        let (done, rest) = prefix.split_at_mut(i * width);
+        let current = &mut rest[..width];
+        if let Some(src) = source(i) {
+            current.copy_from_slice(src);
+        }
+        if i % window != 0 {
+            for (c, p) in current.iter_mut().zip(&done[(i - 1) * width..]) {
+                *c = c.max(*p);
+            }
+        }
+    }
+    for i in (0..padded).rev() {
+        let (head, tail) = suffix.split_at_mut((i + 1) * width);
+        let current = &mut head[i * width..];
+        if let Some(src) = source(i) {
+            current.copy_from_slice(src);
+        }
+        if (i + 1) % window != 0 {
+            for (c, n) in current.iter_mut().zip(&tail[..width]) {
+                *c = c.max(*n);
+            }
+        }
     }
     let mut out = vec![f32::NEG_INFINITY; values.len()];
-    let (mut column, mut filtered) = (vec![0f32; height], vec![0f32; height]);
-    for x in 0..width {
-        for y in 0..height {
-            column[y] = rows[y * width + x];
-        }
-        sliding_max(&column, radius, &mut filtered);
-        for y in 0..height {
-            out[y * width + x] = filtered[y];
+    for (y, o) in out.chunks_exact_mut(width.max(1)).enumerate().take(height) {
+        // Output row y spans padded rows y ..= y + 2 radius.
+        let (starts, ends) = (
+            &suffix[y * width..][..width],
+            &prefix[(y + window - 1) * width..][..width],
+        );
+        for ((o, s), e) in o.iter_mut().zip(starts).zip(ends) {
+            *o = s.max(*e);
         }
     }
     out
+}
+
+/// The maximum over a (2 radius + 1)-square window, edges repeated (separable: the columns, then
+/// the rows as the columns of the transpose).
+fn maximum_filter(values: &[f32], width: usize, height: usize, radius: usize) -> Vec<f32> {
+    let columns = max_columns(values, width, height, radius);
+    transpose(
+        &max_columns(&transpose(&columns, width, height), height, width, radius),
+        height,
+        width,
+    )
 }
 
 /// The Gaussian filter of [`gaussian`] at one pixel only.
@@ -264,24 +307,78 @@ mod tests {
         assert!(gaussian(&v, 30, 20, 2.0).iter().all(|x| x.is_finite()));
     }
 
+    /// The filter as a plain double loop: rows, then columns, each tap read through a clamped
+    /// index and the taps summed in order.
+    fn plain_gaussian(values: &[f32], width: usize, height: usize, sigma: f64) -> Vec<f32> {
+        let k = kernel(sigma);
+        let r = (k.len() / 2) as i64;
+        let clean: Vec<f32> = values
+            .iter()
+            .map(|v| if v.is_finite() { *v } else { 0.0 })
+            .collect();
+        let clamp = |i: i64, n: usize| i.clamp(0, n as i64 - 1) as usize;
+        let mut rows = vec![0f32; clean.len()];
+        for y in 0..height {
+            for x in 0..width {
+                rows[y * width + x] = k
+                    .iter()
+                    .enumerate()
+                    .map(|(j, w)| w * clean[y * width + clamp(x as i64 + j as i64 - r, width)])
+                    .sum();
+            }
+        }
+        let mut out = vec![0f32; clean.len()];
+        for y in 0..height {
+            for x in 0..width {
+                out[y * width + x] = k
+                    .iter()
+                    .enumerate()
+                    .map(|(j, w)| w * rows[clamp(y as i64 + j as i64 - r, height) * width + x])
+                    .sum();
+            }
+        }
+        out
+    }
+
     #[test]
     fn the_fast_filters_agree_with_the_plain_ones() {
-        let (w, h) = (37, 23);
-        let v: Vec<f32> = (0..w * h)
-            .map(|i| ((i * 7919) % 101) as f32 / 100.0)
-            .collect();
-        let fast = maximum_filter(&v, w, h, 5);
-        let full = gaussian(&v, w, h, 2.0);
-        for y in 0..h {
-            for x in 0..w {
-                let mut m = f32::NEG_INFINITY;
-                for yy in y.saturating_sub(5)..(y + 6).min(h) {
-                    for xx in x.saturating_sub(5)..(x + 6).min(w) {
-                        m = m.max(v[yy * w + xx]);
+        // Sizes above, at and below the windows (11 for the maximum, 17 and 9 for the kernels),
+        // odd and even, with NaN, infinity and negative values.
+        for (w, h) in [(37, 23), (11, 5), (1, 40), (40, 1), (8, 17), (300, 7)] {
+            let mut v: Vec<f32> = (0..w * h)
+                .map(|i| ((i * 7919) % 101) as f32 / 100.0 - 0.3)
+                .collect();
+            v[(w * h) / 2] = f32::NAN;
+            v[(w * h) / 3] = f32::INFINITY;
+            let fast = maximum_filter(&v, w, h, 5);
+            for sigma in [2.0, 1.0] {
+                let full = gaussian(&v, w, h, sigma);
+                let plain = plain_gaussian(&v, w, h, sigma);
+                let same = full
+                    .iter()
+                    .zip(&plain)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(
+                    same,
+                    "{w} x {h}, sigma {sigma}: not the plain filter's bits"
+                );
+            }
+            let full = gaussian(&v, w, h, 2.0);
+            for y in 0..h {
+                for x in 0..w {
+                    let mut m = f32::NEG_INFINITY;
+                    for yy in y.saturating_sub(5)..(y + 6).min(h) {
+                        for xx in x.saturating_sub(5)..(x + 6).min(w) {
+                            m = m.max(v[yy * w + xx]);
+                        }
                     }
+                    let got = fast[y * w + x];
+                    assert!(
+                        got == m || (got.is_nan() && m.is_nan()),
+                        "({x}, {y}): {got} {m}"
+                    );
+                    assert!((gaussian_at(&v, w, h, 2.0, x, y) - full[y * w + x]).abs() < 1e-5);
                 }
-                assert_eq!(fast[y * w + x], m, "({x}, {y})");
-                assert!((gaussian_at(&v, w, h, 2.0, x, y) - full[y * w + x]).abs() < 1e-5);
             }
         }
     }
