@@ -176,8 +176,9 @@ impl Predictor for NetPredictor {
         let x = stack_planes(&planes, model.input_px, Device::Cpu);
         if model.arch.is_map() {
             let maps = map_rows(&self.forward(&x)?)?;
+            // Each image's maps decode on their own (the same results in any order or thread).
             return Ok(maps
-                .iter()
+                .par_iter()
                 .zip(&frames)
                 .map(|(m, frame)| {
                     decode_maps(m, &DecodeConfig::default(), MAP_GRASPS)
