@@ -73,19 +73,24 @@ impl Transposed {
                 .conv2d(weight, bias, [1, 1], [0, 0], [1, 1], 1);
         }
         let s = self.stride;
-        let mut phases = self.phases(layer, x);
-        let _ = phases.relu_();
-        let size = phases.size();
-        let (n, phase_pixels) = (size[0], size[2] * size[3]);
         let w = weight.size();
         let (c_h, c_out, kh, kw) = (w[0], w[1], w[2], w[3]);
-        // Rows (tap_y, tap_x, head channel); each a 1 x 1 convolution of every phase image.
-        let taps = weight.permute([2, 3, 0, 1]).reshape([kh * kw * c_h, c_out]);
-        let products = taps.matmul(&phases.reshape([n, c_out, s * s * phase_pixels]));
-        let products = self.shuffle(
-            &products.reshape([n, kh * kw * c_h * s * s, size[2], size[3]]),
-            kh * kw * c_h,
-        );
+        // Channels last, phase-major: the phase images' memory is [B, H', W', a_y, a_x, C_out],
+        // so each phase pixel's C_out features are one contiguous row of the heads' product.
+        let mut phases = self.phases_channels_last(layer, x);
+        let _ = phases.relu_();
+        let size = phases.size();
+        let (n, h_phase, w_phase) = (size[0], size[2], size[3]);
+        let rows = phases
+            .permute([0, 2, 3, 1])
+            .reshape([n * h_phase * w_phase * s * s, c_out]);
+        // Columns (tap_y, tap_x, head channel); each a 1 x 1 convolution of every phase image.
+        let taps = weight.permute([1, 2, 3, 0]).reshape([c_out, kh * kw * c_h]);
+        let products = rows
+            .mm(&taps)
+            .view([n, h_phase, w_phase, s, s, kh * kw * c_h])
+            .permute([0, 5, 1, 3, 2, 4])
+            .reshape([n, kh * kw * c_h, h_phase * s, w_phase * s]);
         let (h, w_out) = self.output_sides(x);
         let (h, w_out) = (h - kh + 1, w_out - kw + 1);
         let mut sum: Option<Tensor> = None;
@@ -135,6 +140,22 @@ impl Transposed {
         x.conv2d(&kernels, bias.as_ref(), [1, 1], [t - 1, t - 1], [1, 1], 1)
     }
 
+    /// The s² phase images of `layer` on `x` as [`Transposed::phases`] makes them, but with
+    /// channel (i·s + j)·C_out + c (phase-major) and in channels-last memory.
+    fn phases_channels_last(&self, layer: &ConvTranspose2D, x: &Tensor) -> Tensor {
+        let (s, t) = (self.stride, self.kernel / self.stride);
+        let w = &layer.ws; // [C_in, C_out, k, k]
+        let size = w.size();
+        let (c_in, c_out) = (size[0], size[1]);
+        let kernels = w
+            .view([c_in, c_out, t, s, t, s])
+            .flip([2, 4])
+            .permute([3, 5, 1, 0, 2, 4])
+            .reshape([s * s * c_out, c_in, t, t]);
+        let bias = layer.bs.as_ref().map(|b| b.repeat([s * s]));
+        channels_last(x).conv2d(&kernels, bias.as_ref(), [1, 1], [t - 1, t - 1], [1, 1], 1)
+    }
+
     /// Phase images [B, C·s², H', W'] interleaved into [B, C, H'·s, W'·s] (one copy).
     fn shuffle(&self, phases: &Tensor, channels: i64) -> Tensor {
         let s = self.stride;
@@ -145,6 +166,11 @@ impl Transposed {
             .permute([0, 1, 4, 2, 5, 3])
             .reshape([n, channels, h_phase * s, w_phase * s])
     }
+}
+
+/// `x` ([B, C, H, W]) in channels-last memory (the same values and shape).
+pub(crate) fn channels_last(x: &Tensor) -> Tensor {
+    x.permute([0, 2, 3, 1]).contiguous().permute([0, 3, 1, 2])
 }
 
 #[cfg(test)]
