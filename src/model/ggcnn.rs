@@ -8,7 +8,7 @@
 //! The last transposed convolution runs as sub-pixel convolutions, and its ReLU and the four heads
 //! follow in the phase domain ([`super::subpixel`], `relu_then_conv`): the same numbers, 46 ms
 //! (the sub-pixel form) and a further ~4 ms (the tail) faster per 300 x 300 image on 2 cores;
-//! the tail runs in channels-last memory (a further 3-5% in alternating runs).
+//! the tail runs in channels-last memory (about 4% more: the median ratio of 7 alternating rounds).
 //!
 //! Variables carry the reference's names (`conv1.weight`, ..., `width_output.bias`) at the root of
 //! the var store, so a state dict saved from the Python model loads onto it. Weights are

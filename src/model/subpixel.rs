@@ -45,7 +45,7 @@ impl Transposed {
         if !self.applies() {
             return x.apply(layer);
         }
-        let phases = self.phases(layer, x);
+        let phases = self.phases(layer, x, PhaseOrder::ChannelMajor);
         let c_out = layer.ws.size()[1];
         let (h, w) = self.output_sides(x);
         self.shuffle(&phases, c_out)
@@ -77,7 +77,7 @@ impl Transposed {
         let (c_h, c_out, kh, kw) = (w[0], w[1], w[2], w[3]);
         // Channels last, phase-major: the phase images' memory is [B, H', W', a_y, a_x, C_out],
         // so each phase pixel's C_out features are one contiguous row of the heads' product.
-        let mut phases = self.phases_channels_last(layer, x);
+        let mut phases = self.phases(layer, x, PhaseOrder::PhaseMajorChannelsLast);
         let _ = phases.relu_();
         let size = phases.size();
         let (n, h_phase, w_phase) = (size[0], size[2], size[3]);
@@ -119,41 +119,32 @@ impl Transposed {
         (self.output_side(size[2]), self.output_side(size[3]))
     }
 
-    /// The s² phase images of `layer` on `x`: [B, C_out·s², H', W'], channel c·s² + i·s + j being
-    /// output pixels (y·s + i, x·s + j) of channel c, before the crop of p.
-    fn phases(&self, layer: &ConvTranspose2D, x: &Tensor) -> Tensor {
+    /// The s² phase images of `layer` on `x`: [B, C_out·s², H', W'], phase (i, j) of channel c
+    /// being output pixels (y·s + i, x·s + j) of channel c, before the crop of p. `order` says
+    /// which of channel and phase is the outer index, and the memory layout.
+    fn phases(&self, layer: &ConvTranspose2D, x: &Tensor, order: PhaseOrder) -> Tensor {
         let (s, t) = (self.stride, self.kernel / self.stride);
         let w = &layer.ws; // [C_in, C_out, k, k]
         let size = w.size();
         let (c_in, c_out) = (size[0], size[1]);
         // Tap k = s m + a: split each kernel axis into (m, a), flip m (a correlation runs the
-        // other way), and make (C_out, a_y, a_x) the output channels.
-        let kernels = w
-            .view([c_in, c_out, t, s, t, s])
-            .flip([2, 4])
-            .permute([1, 3, 5, 0, 2, 4])
-            .reshape([c_out * s * s, c_in, t, t]);
-        let bias = layer
-            .bs
-            .as_ref()
-            .map(|b| b.repeat_interleave_self_int(s * s, 0, None));
+        // other way), and make (C_out, a_y, a_x) or (a_y, a_x, C_out) the output channels.
+        let split = w.view([c_in, c_out, t, s, t, s]).flip([2, 4]);
+        let bias = layer.bs.as_ref();
+        let (kernels, bias, x) = match order {
+            PhaseOrder::ChannelMajor => (
+                split.permute([1, 3, 5, 0, 2, 4]),
+                bias.map(|b| b.repeat_interleave_self_int(s * s, 0, None)),
+                x.shallow_clone(),
+            ),
+            PhaseOrder::PhaseMajorChannelsLast => (
+                split.permute([3, 5, 1, 0, 2, 4]),
+                bias.map(|b| b.repeat([s * s])),
+                channels_last(x),
+            ),
+        };
+        let kernels = kernels.reshape([c_out * s * s, c_in, t, t]);
         x.conv2d(&kernels, bias.as_ref(), [1, 1], [t - 1, t - 1], [1, 1], 1)
-    }
-
-    /// The s² phase images of `layer` on `x` as [`Transposed::phases`] makes them, but with
-    /// channel (i·s + j)·C_out + c (phase-major) and in channels-last memory.
-    fn phases_channels_last(&self, layer: &ConvTranspose2D, x: &Tensor) -> Tensor {
-        let (s, t) = (self.stride, self.kernel / self.stride);
-        let w = &layer.ws; // [C_in, C_out, k, k]
-        let size = w.size();
-        let (c_in, c_out) = (size[0], size[1]);
-        let kernels = w
-            .view([c_in, c_out, t, s, t, s])
-            .flip([2, 4])
-            .permute([3, 5, 1, 0, 2, 4])
-            .reshape([s * s * c_out, c_in, t, t]);
-        let bias = layer.bs.as_ref().map(|b| b.repeat([s * s]));
-        channels_last(x).conv2d(&kernels, bias.as_ref(), [1, 1], [t - 1, t - 1], [1, 1], 1)
     }
 
     /// Phase images [B, C·s², H', W'] interleaved into [B, C, H'·s, W'·s] (one copy).
@@ -168,8 +159,19 @@ impl Transposed {
     }
 }
 
+/// How [`Transposed::phases`] lays out its channels.
+#[derive(Debug, Clone, Copy)]
+enum PhaseOrder {
+    /// Channel c·s² + i·s + j, contiguous memory: what the pixel shuffle takes.
+    ChannelMajor,
+    /// Channel (i·s + j)·C_out + c in channels-last memory: each phase pixel's C_out features one
+    /// contiguous row, as the tail's matrix product over them wants (3 ms -> 0.8 ms for GG-CNN's
+    /// heads, and the convolution itself 10-20% faster, 2 cores).
+    PhaseMajorChannelsLast,
+}
+
 /// `x` ([B, C, H, W]) in channels-last memory (the same values and shape).
-pub(crate) fn channels_last(x: &Tensor) -> Tensor {
+fn channels_last(x: &Tensor) -> Tensor {
     x.permute([0, 2, 3, 1]).contiguous().permute([0, 3, 1, 2])
 }
 

@@ -372,11 +372,8 @@ mod tests {
                             m = m.max(v[yy * w + xx]);
                         }
                     }
-                    let got = fast[y * w + x];
-                    assert!(
-                        got == m || (got.is_nan() && m.is_nan()),
-                        "({x}, {y}): {got} {m}"
-                    );
+                    // NaN never wins a maximum, in either filter.
+                    assert_eq!(fast[y * w + x], m, "({x}, {y})");
                     assert!((gaussian_at(&v, w, h, 2.0, x, y) - full[y * w + x]).abs() < 1e-5);
                 }
             }
