@@ -1,8 +1,9 @@
 //! Speed of the tch grasp networks on the CPU: frames per second of each architecture and
 //! backbone at batch 1 and 32 (forward pass in inference mode on prepared 224 x 224 inputs), the
 //! grasp-map networks at batch 1 on their own inputs (GG-CNN 1 x 300 x 300, GR-ConvNet
-//! 4 x 224 x 224) and the decoding of their maps, the input pipeline per image, and one SGD
-//! training step (multi-modal, batch 32). libtorch uses its default threads (2 here).
+//! 4 x 224 x 224) in float32 and in bfloat16 (`--half` on the CPU), the decoding of their maps,
+//! the input pipeline per image, and one SGD training step (multi-modal, batch 32). libtorch uses
+//! its default threads (2 here).
 //!
 //! `cargo bench --bench model` runs everything (about 10 minutes on 2 cores);
 //! `cargo bench --bench model -- resnet50` only the paper's backbone, `-- maps` the map networks.
@@ -81,6 +82,15 @@ fn maps(c: &mut Criterion) {
         );
         group.bench_function(format!("{}/1", config.label()), |b| {
             b.iter(|| tch::no_grad(|| net.forward_t(&x, false)).size())
+        });
+        // `--half` on the CPU: the same network in bfloat16 (`simgrasp::model::half_kind`).
+        let mut vs_half = VarStore::new(Device::Cpu);
+        let net_half = Network::new(&vs_half.root(), config);
+        vs_half.copy(&vs).expect("the same variables");
+        vs_half.bfloat16();
+        let x_half = x.to_kind(simgrasp::model::half_kind(Device::Cpu));
+        group.bench_function(format!("{}-bf16/1", config.label()), |b| {
+            b.iter(|| tch::no_grad(|| net_half.forward_t(&x_half, false)).size())
         });
     }
     // The reference post-processing of one 300 x 300 output with a few peaks.

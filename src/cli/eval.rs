@@ -45,7 +45,7 @@ pub struct CornellEvalArgs {
     #[cfg(feature = "torch")]
     #[arg(long, requires = "model")]
     pub all_images: bool,
-    /// Half precision for --model or --train's networks (CUDA only).
+    /// Half precision for --model or --train's networks: float16 on CUDA, bfloat16 on the CPU.
     #[cfg(feature = "torch")]
     #[arg(long)]
     pub half: bool,

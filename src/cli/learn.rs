@@ -468,7 +468,7 @@ pub struct PredictArgs {
     /// Where to run.
     #[arg(long, value_enum, default_value = "auto")]
     pub device: DeviceArg,
-    /// Half precision (CUDA only).
+    /// Half precision: float16 on CUDA, bfloat16 on the CPU.
     #[arg(long)]
     pub half: bool,
 }

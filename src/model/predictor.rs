@@ -1,7 +1,7 @@
 //! A trained checkpoint as a [`Predictor`]: the fixed centre crop, one forward pass, the decoded
 //! rectangle mapped back to the image (for a map network, its [`MAP_GRASPS`] best peaks, decoded
 //! by [`super::maps::decode`]). Batched; CUDA when asked for or found (`auto`), optionally in half
-//! precision there.
+//! precision: float16 on CUDA, bfloat16 on the CPU (see [`HalfKind`]).
 
 use super::checkpoint::{CheckpointMeta, checkpoint_file, load_checkpoint, restore_variables};
 use super::config::Arch;
@@ -24,6 +24,28 @@ use tch::{Device, Kind};
 /// How many rectangles a map network proposes per image (its best peaks).
 pub const MAP_GRASPS: usize = 10;
 
+/// The half-precision type a device runs: float16 on CUDA; bfloat16 on the CPU, where libtorch
+/// (oneDNN) computes it natively with AVX-512 BF16 or AMX and accumulates in float32. bfloat16
+/// keeps float32's exponent range (no overflow where float16 would) with an 8-bit mantissa: a
+/// relative rounding of 2^-9 per value. GG-CNN's network alone ran 1.8x faster so on 2 cores
+/// (docs/results.md).
+pub fn half_kind(device: Device) -> Kind {
+    if device == Device::Cpu {
+        Kind::BFloat16
+    } else {
+        Kind::Half
+    }
+}
+
+/// The name of a precision in reports: `fp32`, or `fp16` / `bf16` by [`half_kind`].
+pub fn precision_name(device: Device, half: bool) -> &'static str {
+    match (half, half_kind(device)) {
+        (false, _) => "fp32",
+        (true, Kind::BFloat16) => "bf16",
+        (true, _) => "fp16",
+    }
+}
+
 /// A grasp network loaded from a checkpoint folder.
 pub struct NetPredictor {
     net: Mutex<(VarStore, Network)>,
@@ -35,8 +57,8 @@ pub struct NetPredictor {
 }
 
 impl NetPredictor {
-    /// Loads the checkpoint in `dir` onto the requested device; `half` runs it in float16 (CUDA
-    /// only).
+    /// Loads the checkpoint in `dir` onto the requested device; `half` runs it in half precision
+    /// ([`half_kind`]: float16 on CUDA, bfloat16 on the CPU).
     pub fn load(dir: &Path, request: DeviceRequest, half: bool) -> Result<Self> {
         let file = checkpoint_file(dir)?;
         let saved = load_checkpoint(dir)?;
@@ -47,17 +69,15 @@ impl NetPredictor {
             ));
         }
         let device = device(request)?;
-        if half && device == Device::Cpu {
-            return Err(Error::invalid(
-                "half",
-                "half precision runs on CUDA only (this run is on the CPU)",
-            ));
-        }
         let mut vs = VarStore::new(device);
         let net = Network::new(&vs.root(), saved.meta.model);
         restore_variables(&vs, &saved.model, &file)?;
         if half {
-            vs.half();
+            // Float variables only (batch norm's step counter stays an integer).
+            match half_kind(device) {
+                Kind::BFloat16 => vs.bfloat16(),
+                _ => vs.half(),
+            }
         }
         let name = format!(
             "{}:{}",
@@ -68,7 +88,7 @@ impl NetPredictor {
         let fingerprint = format!(
             "{name}@{}:{device:?}:{}",
             crate::fsutil::file_hash(&file)?,
-            if half { "fp16" } else { "fp32" }
+            precision_name(device, half)
         );
         Ok(Self {
             net: Mutex::new((vs, net)),
@@ -102,7 +122,7 @@ impl NetPredictor {
         self.device
     }
 
-    /// Whether it runs in half precision.
+    /// Whether it runs in half precision ([`half_kind`] of its device).
     pub fn half(&self) -> bool {
         self.half
     }
@@ -119,7 +139,7 @@ impl NetPredictor {
     fn forward(&self, x: &tch::Tensor) -> Result<tch::Tensor> {
         let mut x = x.to_device(self.device);
         if self.half {
-            x = x.to_kind(Kind::Half);
+            x = x.to_kind(half_kind(self.device));
         }
         let output = {
             let guard = self.net.lock().map_err(|_| Error::Predictor {

@@ -174,7 +174,7 @@ pub fn probe(
         network: model.label(),
         parameters: net.parameters(),
         device: format!("{:?}", net.device()),
-        precision: if net.half() { "fp16" } else { "fp32" }.into(),
+        precision: super::predictor::precision_name(net.device(), net.half()).into(),
         batch: batch.max(1),
         outputs,
         repeats: repeats.max(1),

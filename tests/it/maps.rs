@@ -653,3 +653,56 @@ fn a_state_dict_with_the_reference_names_imports_unchanged() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("res2.conv1.weight"));
 }
+
+/// `--half` on the CPU runs bfloat16: the committed GG-CNN's four maps on two real depth crops
+/// agree with float32's within bfloat16's rounding, and they are not float32's numbers (the
+/// network did run in bfloat16). The bound, to first order: seven layers, each rounding its input
+/// and its weights to an 8-bit mantissa (up to 2^-9 relative each), 14 x 2^-9 = 2.7% of the maps'
+/// scale; 3% of their largest value (measured 2026-12-20: 1.4%).
+#[test]
+fn half_precision_on_the_cpu_is_bfloat16_within_its_rounding_of_float32() {
+    use simgrasp::predictor::Predictor;
+    simgrasp::torch::init();
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/ggcnn-synth");
+    let load = |half| {
+        simgrasp::model::NetPredictor::load(&model, simgrasp::torch::DeviceRequest::Cpu, half)
+            .unwrap()
+    };
+    let (full, half) = (load(false), load(true));
+    assert!(
+        full.fingerprint().ends_with(":fp32"),
+        "{}",
+        full.fingerprint()
+    );
+    assert!(
+        half.fingerprint().ends_with(":bf16"),
+        "{}",
+        half.fingerprint()
+    );
+    let dataset = Dataset::open(&bundled_samples()).unwrap();
+    let mut planes = Vec::new();
+    for entry in &dataset.entries()[..2] {
+        let rgbd = Dataset::load_rgbd(entry).unwrap();
+        let frame = centre_crop(rgbd.width(), rgbd.height(), 300);
+        planes.extend(reference_planes(
+            &rgbd.rgb,
+            &rgbd.depth,
+            &frame,
+            Modality::Depth,
+            DepthReference::Mean,
+        ));
+    }
+    let x = Tensor::from_slice(&planes).view([2, 1, 300, 300]);
+    let a = Tensor::from_slice2(&full.raw_outputs(&x).unwrap());
+    let b = Tensor::from_slice2(&half.raw_outputs(&x).unwrap());
+    assert_eq!(a.size(), vec![2, 4 * 300 * 300]);
+    assert_eq!(a.size(), b.size());
+    let largest = a.abs().max().double_value(&[]);
+    let diff = (&a - &b).abs();
+    let (worst, mean) = (
+        diff.max().double_value(&[]),
+        diff.mean(Kind::Float).double_value(&[]),
+    );
+    assert!(worst <= 0.03 * largest, "{worst} of {largest}");
+    assert!(mean > 1e-6 * largest, "the same numbers as float32: {mean}");
+}
