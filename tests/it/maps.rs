@@ -658,7 +658,8 @@ fn a_state_dict_with_the_reference_names_imports_unchanged() {
 /// agree with float32's within bfloat16's rounding, and they are not float32's numbers (the
 /// network did run in bfloat16). The bound, to first order: seven layers, each rounding its input
 /// and its weights to an 8-bit mantissa (up to 2^-9 relative each), 14 x 2^-9 = 2.7% of the maps'
-/// scale; 3% of their largest value (measured 2026-12-20: 1.4%).
+/// scale; 3% of their largest value (measured 2026-12-20: 1.4% with the epoch-7 checkpoint, 2.4%
+/// with the epoch-32 one).
 #[test]
 fn half_precision_on_the_cpu_is_bfloat16_within_its_rounding_of_float32() {
     use simgrasp::predictor::Predictor;
