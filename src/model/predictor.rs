@@ -1,7 +1,7 @@
 //! A trained checkpoint as a [`Predictor`]: the fixed centre crop, one forward pass, the decoded
 //! rectangle mapped back to the image (for a map network, its [`MAP_GRASPS`] best peaks, decoded
 //! by [`super::maps::decode`]). Batched; CUDA when asked for or found (`auto`), optionally in half
-//! precision: float16 on CUDA, bfloat16 on the CPU (see [`HalfKind`]).
+//! precision: float16 on CUDA, bfloat16 on the CPU (see [`half_kind`]).
 
 use super::checkpoint::{CheckpointMeta, checkpoint_file, load_checkpoint, restore_variables};
 use super::config::Arch;
@@ -27,7 +27,7 @@ pub const MAP_GRASPS: usize = 10;
 /// The half-precision type a device runs: float16 on CUDA; bfloat16 on the CPU, where libtorch
 /// (oneDNN) computes it natively with AVX-512 BF16 or AMX and accumulates in float32. bfloat16
 /// keeps float32's exponent range (no overflow where float16 would) with an 8-bit mantissa: a
-/// relative rounding of 2^-9 per value. GG-CNN's network alone ran 1.8x faster so on 2 cores
+/// relative rounding of 2^-9 per value. GG-CNN's network alone ran 1.4-2x faster so on 2 cores
 /// (docs/results.md).
 pub fn half_kind(device: Device) -> Kind {
     if device == Device::Cpu {
