@@ -87,7 +87,7 @@ fn maps(c: &mut Criterion) {
         let mut vs_half = VarStore::new(Device::Cpu);
         let net_half = Network::new(&vs_half.root(), config);
         vs_half.copy(&vs).expect("the same variables");
-        vs_half.bfloat16();
+        simgrasp::model::cast_to_half(&mut vs_half);
         let x_half = x.to_kind(simgrasp::model::half_kind(Device::Cpu));
         group.bench_function(format!("{}-bf16/1", config.label()), |b| {
             b.iter(|| tch::no_grad(|| net_half.forward_t(&x_half, false)).size())

@@ -40,7 +40,7 @@ pub use input::{CropFrame, choose_positive, decode, encode, input_planes, input_
 pub use net::{GraspNet, IMAGENET_MEAN, IMAGENET_STD};
 pub use network::Network;
 pub use optimizer::{Optimizer, OptimizerKind};
-pub use predictor::{MAP_GRASPS, NetPredictor, half_kind, precision_name};
+pub use predictor::{MAP_GRASPS, NetPredictor, cast_to_half, half_kind, precision_name};
 pub use probe::{ProbeReport, import_state_dict, init_checkpoint, probe, seeded_inputs};
 pub use resnet::ResNet;
 pub use sgd::Sgd;

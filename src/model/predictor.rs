@@ -37,6 +37,15 @@ pub fn half_kind(device: Device) -> Kind {
     }
 }
 
+/// Casts `vs`'s float variables to [`half_kind`] of its device (batch norm's step counter stays an
+/// integer): what `--half` runs.
+pub fn cast_to_half(vs: &mut VarStore) {
+    match half_kind(vs.device()) {
+        Kind::BFloat16 => vs.bfloat16(),
+        _ => vs.half(),
+    }
+}
+
 /// The name of a precision in reports: `fp32`, or `fp16` / `bf16` by [`half_kind`].
 pub fn precision_name(device: Device, half: bool) -> &'static str {
     match (half, half_kind(device)) {
@@ -73,11 +82,7 @@ impl NetPredictor {
         let net = Network::new(&vs.root(), saved.meta.model);
         restore_variables(&vs, &saved.model, &file)?;
         if half {
-            // Float variables only (batch norm's step counter stays an integer).
-            match half_kind(device) {
-                Kind::BFloat16 => vs.bfloat16(),
-                _ => vs.half(),
-            }
+            cast_to_half(&mut vs);
         }
         let name = format!(
             "{}:{}",
