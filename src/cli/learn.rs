@@ -288,6 +288,11 @@ pub struct TrainArgs {
     /// training it further restarts the momentum from zero).
     #[arg(long)]
     pub slim: bool,
+    /// Start from the weights of another checkpoint of the same kind of network (a map network
+    /// may change --modality: the channels it did not see start at zero; docs/grasp-maps.md).
+    /// Only when --out holds no checkpoint yet; a resumed run keeps its own weights.
+    #[arg(long, value_name = "CKPT_DIR")]
+    pub init_from: Option<PathBuf>,
 }
 
 /// Trains one checkpoint with a progress bar; returns its record.
@@ -361,6 +366,7 @@ pub fn train_command(args: TrainArgs) -> Result<()> {
         args.out.clone(),
     );
     config.slim = args.slim;
+    config.init_from = args.init_from.clone();
     let meta = train_one(&dataset, &config, &format!("fold {}", args.fold))?;
     let last = meta.state.history.last();
     println!(
@@ -373,6 +379,17 @@ pub fn train_command(args: TrainArgs) -> Result<()> {
             .map_or_else(|| "-".into(), |a| format!("{:.2}%", 100.0 * a))
     );
     Ok(())
+}
+
+/// `network` with `--map-width` applied, when given.
+fn with_map_width(
+    network: simgrasp::model::NetPredictor,
+    script: &ScriptInputArgs,
+) -> simgrasp::model::NetPredictor {
+    match script.map_width {
+        Some(reading) => network.with_width_reading(reading.into()),
+        None => network,
+    }
 }
 
 /// A predictor from `--model`: a checkpoint folder (made by `train`) or a TorchScript file.
@@ -390,11 +407,8 @@ pub fn load_model(
             )
             .into());
         }
-        return Ok(Box::new(simgrasp::model::NetPredictor::load(
-            path,
-            device.into(),
-            half,
-        )?));
+        let network = simgrasp::model::NetPredictor::load(path, device.into(), half)?;
+        return Ok(Box::new(with_map_width(network, script)));
     }
     if half {
         return Err(simgrasp::Error::invalid(
@@ -403,11 +417,12 @@ pub fn load_model(
         )
         .into());
     }
-    Ok(Box::new(simgrasp::model::TorchScriptPredictor::load_with(
-        path,
-        device.into(),
-        script.input(),
-    )?))
+    let module =
+        simgrasp::model::TorchScriptPredictor::load_with(path, device.into(), script.input())?;
+    Ok(Box::new(match script.map_width {
+        Some(reading) => module.with_width_reading(reading.into()),
+        None => module,
+    }))
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -420,7 +435,26 @@ pub enum PresetArg {
     Ggcnn,
 }
 
-/// How a TorchScript `--model`'s input is made.
+/// How a map network's width map is read at a peak (docs/grasp-maps.md).
+#[derive(Clone, Copy, ValueEnum)]
+pub enum MapWidthArg {
+    /// The reference post-processing's: the width map as it is.
+    Reference,
+    /// The width map divided by the quality map at the peak: the opening of the grasps found
+    /// there, for networks trained on targets that are 0 where no grasp is.
+    Conditional,
+}
+
+impl From<MapWidthArg> for simgrasp::model::maps::decode::WidthReading {
+    fn from(a: MapWidthArg) -> Self {
+        match a {
+            MapWidthArg::Reference => Self::Reference,
+            MapWidthArg::Conditional => Self::Conditional,
+        }
+    }
+}
+
+/// How a `--model`'s input is made (TorchScript files) and its grasp maps are read.
 #[derive(clap::Args, Clone, Copy, Default)]
 pub struct ScriptInputArgs {
     /// For a TorchScript --model: the input its network expects: crop, channel order and
@@ -431,6 +465,12 @@ pub struct ScriptInputArgs {
     /// for ggcnn, rgbd for grconvnet.
     #[arg(long, value_enum, value_name = "MODALITY")]
     pub input_modality: Option<ModalityArg>,
+    /// For a map network (GG-CNN, GR-ConvNet, a TorchScript module returning maps): how the
+    /// opening is read from its width map. Default: conditional for checkpoint folders (simgrasp
+    /// trained them on its own targets), reference for TorchScript files (their own
+    /// post-processing).
+    #[arg(long, value_enum, value_name = "READING")]
+    pub map_width: Option<MapWidthArg>,
 }
 
 impl ScriptInputArgs {
@@ -619,10 +659,10 @@ pub fn eval_networks(
             let fold_config =
                 recipe.config(config.split, config.folds, k, config.seed, dir.clone());
             train_one(dataset, &fold_config, &format!("fold {k}/{}", config.folds))?;
-            per_fold.push(Some(
-                Box::new(NetPredictor::load(&dir, recipe.device.into(), args.half)?)
-                    as Box<dyn Predictor>,
-            ));
+            per_fold.push(Some(Box::new(with_map_width(
+                NetPredictor::load(&dir, recipe.device.into(), args.half)?,
+                &args.script,
+            )) as Box<dyn Predictor>));
         }
         tracing::info!("checkpoints in {}", root.display());
         return Ok(Some(EvalNetworks {
@@ -646,7 +686,10 @@ pub fn eval_networks(
             label: String::new(),
         }));
     }
-    let network = NetPredictor::load(path, args.recipe.device.into(), args.half)?;
+    let network = with_map_width(
+        NetPredictor::load(path, args.recipe.device.into(), args.half)?,
+        &args.script,
+    );
     let t = network.meta().training.clone();
     let names: Vec<String> = dataset.entries().iter().map(|e| e.name.clone()).collect();
     if simgrasp::model::dataset_hash(&names) != t.dataset_hash {

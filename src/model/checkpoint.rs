@@ -64,6 +64,9 @@ pub struct TrainingRecord {
     pub backbone_weights: Option<String>,
     /// Whether stage 1 kept the backbones frozen (only with pretrained weights).
     pub frozen_stage1: bool,
+    /// The checkpoint whose weights started the run (`--init-from`), if one did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub init_from: Option<super::init_from::InitRecord>,
 }
 
 /// One finished epoch.

@@ -11,6 +11,7 @@ mod checkpoint;
 mod config;
 mod ggcnn;
 mod grconvnet;
+mod init_from;
 mod input;
 pub mod maps;
 mod net;
@@ -36,6 +37,7 @@ pub use config::{
 };
 pub use ggcnn::Ggcnn;
 pub use grconvnet::GrConvNet;
+pub use init_from::{InitRecord, init_from_checkpoint};
 pub use input::{CropFrame, choose_positive, decode, encode, input_planes, input_planes_from};
 pub use net::{GraspNet, IMAGENET_MEAN, IMAGENET_STD};
 pub use network::Network;

@@ -6,7 +6,7 @@
 use super::checkpoint::{CheckpointMeta, checkpoint_file, load_checkpoint, restore_variables};
 use super::config::Arch;
 use super::input::{CropFrame, decode, input_planes_from};
-use super::maps::decode::{DecodeConfig, decode_maps};
+use super::maps::decode::{DecodeConfig, WidthReading, decode_maps};
 use super::maps::input::reference_planes;
 use super::network::Network;
 use super::tensors::{map_rows, rows, stack_planes};
@@ -61,13 +61,16 @@ pub struct NetPredictor {
     meta: CheckpointMeta,
     device: Device,
     half: bool,
+    width_reading: WidthReading,
     name: String,
     fingerprint: String,
 }
 
 impl NetPredictor {
     /// Loads the checkpoint in `dir` onto the requested device; `half` runs it in half precision
-    /// ([`half_kind`]: float16 on CUDA, bfloat16 on the CPU).
+    /// ([`half_kind`]: float16 on CUDA, bfloat16 on the CPU). A map network's width is read
+    /// [`WidthReading::Conditional`]: simgrasp trained it on [`super::maps::targets`], whose width
+    /// is 0 wherever the quality is (see [`Self::with_width_reading`]).
     pub fn load(dir: &Path, request: DeviceRequest, half: bool) -> Result<Self> {
         let file = checkpoint_file(dir)?;
         let saved = load_checkpoint(dir)?;
@@ -90,19 +93,24 @@ impl NetPredictor {
             dir.file_name()
                 .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
         );
-        let fingerprint = format!(
-            "{name}@{}:{device:?}:{}",
-            crate::fsutil::file_hash(&file)?,
-            precision_name(device, half)
-        );
+        let fingerprint = format!("{name}@{}:{device:?}", crate::fsutil::file_hash(&file)?);
         Ok(Self {
             net: Mutex::new((vs, net)),
             meta: saved.meta,
             device,
             half,
+            width_reading: WidthReading::Conditional,
             name,
             fingerprint,
         })
+    }
+
+    /// The same network with a map network's width read as `reading` says
+    /// ([`WidthReading::Reference`] reproduces the reference post-processing). No effect on a
+    /// rectangle regressor.
+    pub fn with_width_reading(mut self, reading: WidthReading) -> Self {
+        self.width_reading = reading;
+        self
     }
 
     /// The checkpoint's record (model, training settings, history).
@@ -164,7 +172,16 @@ impl Predictor for NetPredictor {
     }
 
     fn fingerprint(&self) -> String {
-        self.fingerprint.clone()
+        let precision = precision_name(self.device, self.half);
+        if self.meta.model.arch.is_map() {
+            format!(
+                "{}:width-{}:{precision}",
+                self.fingerprint,
+                self.width_reading.as_str()
+            )
+        } else {
+            format!("{}:{precision}", self.fingerprint)
+        }
     }
 
     fn predict(&self, rgbd: &Rgbd) -> Result<Vec<Grasp5>> {
@@ -206,7 +223,7 @@ impl Predictor for NetPredictor {
                 .par_iter()
                 .zip(&frames)
                 .map(|(m, frame)| {
-                    decode_maps(m, &DecodeConfig::default(), MAP_GRASPS)
+                    decode_maps(m, &DecodeConfig::reading(self.width_reading), MAP_GRASPS)
                         .into_iter()
                         .map(|g| frame.grasp_to_image(&g.grasp))
                         .filter(Grasp5::is_valid)

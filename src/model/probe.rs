@@ -48,6 +48,7 @@ fn untrained_meta(model: ModelConfig, seed: u64, dataset: String) -> CheckpointM
             augment: Augment::default(),
             positive: PositiveRule::Random,
             backbone_weights: None,
+            init_from: None,
             frozen_stage1: false,
         },
         state: TrainState {

@@ -23,7 +23,7 @@
 
 use super::input::CropFrame;
 use super::maps::GraspMaps;
-use super::maps::decode::{DecodeConfig, decode_maps};
+use super::maps::decode::{DecodeConfig, WidthReading, decode_maps};
 use super::maps::input::{DepthReference, InputPreset, Modality, centre_crop, reference_planes};
 use super::predictor::MAP_GRASPS;
 use crate::error::{Error, Result};
@@ -49,6 +49,7 @@ pub struct TorchScriptPredictor {
     path: PathBuf,
     device: Device,
     input: ScriptInput,
+    width_reading: WidthReading,
     name: String,
     fingerprint: String,
 }
@@ -85,9 +86,17 @@ impl TorchScriptPredictor {
             path: path.to_path_buf(),
             device,
             input,
+            width_reading: WidthReading::Reference,
             fingerprint: format!("{name}@{}:{device:?}", crate::fsutil::file_hash(path)?),
             name,
         })
+    }
+
+    /// The same module with its maps' width read as `reading` says (the reference's by default,
+    /// as the field's own post-processing reads it; no effect on a rectangle module).
+    pub fn with_width_reading(mut self, reading: WidthReading) -> Self {
+        self.width_reading = reading;
+        self
     }
 
     fn error(&self, message: impl Into<String>) -> Error {
@@ -228,7 +237,10 @@ impl Predictor for TorchScriptPredictor {
     }
 
     fn fingerprint(&self) -> String {
-        self.fingerprint.clone()
+        match self.width_reading {
+            WidthReading::Reference => self.fingerprint.clone(),
+            reading => format!("{}:width-{}", self.fingerprint, reading.as_str()),
+        }
     }
 
     fn predict(&self, rgbd: &Rgbd) -> Result<Vec<Grasp5>> {
@@ -238,10 +250,14 @@ impl Predictor for TorchScriptPredictor {
             .map_err(|e| self.error(format!("forward failed: {e}")))?;
         let local = match parse_output(output, &self.path)? {
             Output::Rectangles(t) => self.rectangles(&t)?,
-            Output::Maps(maps) => decode_maps(&maps, &DecodeConfig::default(), MAP_GRASPS)
-                .into_iter()
-                .map(|m| m.grasp)
-                .collect(),
+            Output::Maps(maps) => decode_maps(
+                &maps,
+                &DecodeConfig::reading(self.width_reading),
+                MAP_GRASPS,
+            )
+            .into_iter()
+            .map(|m| m.grasp)
+            .collect(),
         };
         Ok(match frame {
             None => local,

@@ -24,7 +24,7 @@ use super::checkpoint::{
 };
 use super::config::{Arch, Augment, ModelConfig, PositiveRule};
 use super::input::{CropFrame, choose_positive, decode, encode, input_planes_from};
-use super::maps::decode::{DecodeConfig, decode_maps};
+use super::maps::decode::{DecodeConfig, WidthReading, decode_maps};
 use super::maps::input::reference_planes;
 use super::maps::targets::target_maps;
 use super::network::Network;
@@ -80,6 +80,9 @@ pub struct TrainConfig {
     pub slim: bool,
     /// Pretrained backbone weights (torchvision layout, safetensors).
     pub backbone_weights: Option<PathBuf>,
+    /// A checkpoint folder whose weights start a fresh run (see [`super::init_from`]); ignored
+    /// when the run resumes.
+    pub init_from: Option<PathBuf>,
     /// The checkpoint folder.
     pub out_dir: PathBuf,
 }
@@ -110,6 +113,7 @@ impl TrainConfig {
             },
             slim: false,
             backbone_weights: None,
+            init_from: None,
             out_dir,
         }
     }
@@ -551,7 +555,8 @@ impl Run<'_> {
             let output = tch::no_grad(|| self.net.forward_t(&x, false));
             loss_sum += self.loss(&output, &targets).double_value(&[]) * chunk.len() as f64;
             for ((&i, frame), maps) in chunk.iter().zip(&frames).zip(map_rows(&output)?) {
-                let hit = decode_maps(&maps, &DecodeConfig::default(), 1)
+                // Read as the predictor reads simgrasp's own map networks.
+                let hit = decode_maps(&maps, &DecodeConfig::reading(WidthReading::Conditional), 1)
                     .first()
                     .map(|m| frame.grasp_to_image(&m.grasp))
                     .and_then(|g| best_match(&g, &samples[i].positives))
@@ -574,7 +579,7 @@ pub fn train(
     let entries = dataset.entries();
     let folds = dataset.folds(config.split, config.folds, config.seed)?;
     let device = device(config.device)?;
-    let record = training_record(dataset, config);
+    let mut record = training_record(dataset, config);
 
     tch::manual_seed(config.seed as i64);
     let vs = VarStore::new(device);
@@ -591,7 +596,7 @@ pub fn train(
         record.momentum,
         record.weight_decay,
     );
-    let state = start_state(config, &record, &vs, &mut optimizer, on_event)?;
+    let state = start_state(config, &mut record, &vs, &mut optimizer, on_event)?;
 
     // Everything stays in memory: 7 bytes a pixel (the full Cornell set is about 1.9 GB).
     let samples: Vec<Sample> = entries
@@ -742,15 +747,17 @@ fn training_record(dataset: &Dataset, config: &TrainConfig) -> TrainingRecord {
             .as_ref()
             .map(|p| p.display().to_string()),
         frozen_stage1: config.backbone_weights.is_some(),
+        init_from: None,
     }
 }
 
 /// The state training starts from: the checkpoint in the output folder when there is one (same
-/// run only; its weights and optimiser state restored), else a fresh start on the backbone
-/// weights given, or from scratch with a warning.
+/// run only; its weights and optimiser state restored, and the record of its first weights
+/// kept), else a fresh start on another checkpoint's weights (`init_from`, recorded), on the
+/// backbone weights given, or from scratch with a warning.
 fn start_state(
     config: &TrainConfig,
-    record: &TrainingRecord,
+    record: &mut TrainingRecord,
     vs: &VarStore,
     optimizer: &mut Optimizer,
     on_event: &mut dyn FnMut(TrainEvent<'_>),
@@ -761,7 +768,28 @@ fn start_state(
         check_same_run(&saved.meta, &config.model, record, &existing)?;
         restore_variables(vs, &saved.model, &existing)?;
         optimizer.load_state(&saved.optimizer);
+        record.init_from = saved.meta.training.init_from;
         return Ok(saved.meta.state);
+    }
+    if let Some(dir) = &config.init_from {
+        if config.backbone_weights.is_some() {
+            return Err(Error::invalid(
+                "init-from",
+                "starts every layer from a checkpoint; leave --backbone-weights out",
+            ));
+        }
+        let init = super::init_from::init_from_checkpoint(vs, &config.model, dir)?;
+        on_event(TrainEvent::Warning(format!(
+            "starting from the weights of {} (epoch {}{})",
+            init.checkpoint,
+            init.epochs_done,
+            if init.widened.is_empty() {
+                String::new()
+            } else {
+                format!("; input channels mapped in {}", init.widened.join(", "))
+            }
+        )));
+        record.init_from = Some(init);
     }
     match &config.backbone_weights {
         Some(path) => {
@@ -860,7 +888,11 @@ fn check_same_run(
             // at any time. Everything else must match.
             let done = saved.state.epochs_done;
             let stage1_untouched = done <= saved.training.epochs && done <= record.epochs;
-            if key == "finetune_epochs" || key == "dataset" || (key == "epochs" && stage1_untouched)
+            // Where the first weights came from mattered only at the start.
+            if key == "finetune_epochs"
+                || key == "dataset"
+                || key == "init_from"
+                || (key == "epochs" && stage1_untouched)
             {
                 continue;
             }

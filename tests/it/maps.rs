@@ -8,7 +8,7 @@ use simgrasp::Grasp5;
 use simgrasp::cornell::Dataset;
 use simgrasp::grasp::{angle_difference_rad, is_hit};
 use simgrasp::model::maps::GraspMaps;
-use simgrasp::model::maps::decode::{DecodeConfig, decode_maps};
+use simgrasp::model::maps::decode::{DecodeConfig, WidthReading, decode_maps, gaussian};
 use simgrasp::model::maps::input::{DepthReference, Modality, centre_crop, reference_planes};
 use simgrasp::model::maps::targets::target_maps;
 use simgrasp::model::{Adam, Arch, Backbone, CropFrame, Ggcnn, GrConvNet, ModelConfig, Network};
@@ -317,6 +317,53 @@ fn decoding_gives_the_peaks_in_order_with_their_angle_and_width() {
     assert!((g1.opening_px - 75.0).abs() < 1e-3 && (g1.plate_px - 37.5).abs() < 1e-3);
     // Only the better one when one is asked for.
     assert_eq!(decode_maps(&maps, &DecodeConfig::default(), 1).len(), 1);
+}
+
+#[test]
+fn the_conditional_reading_recovers_the_opening_from_blurred_maps() {
+    // A ball's labels: twelve rectangles through one centre, opening 60 px, at every 15 degrees.
+    // Their targets blurred (sigma 10 px, a network that cannot draw the labels' small patch sharply) are what
+    // a squared loss drives a network to: the width map is the quality map times 60 / 150.
+    let labels: Vec<Grasp5> = (0..12)
+        .map(|k| Grasp5::new(100.0, 80.0, f64::from(k * 15).to_radians(), 60.0, 30.0))
+        .collect();
+    let t = target_maps(&labels, 200, 160);
+    let blur = |m: &[f32]| gaussian(m, 200, 160, 10.0);
+    let maps = GraspMaps {
+        quality: blur(&t.quality),
+        cos2: blur(&t.cos2),
+        sin2: blur(&t.sin2),
+        width: blur(&t.width),
+        ..t
+    };
+    let top = |reading| decode_maps(&maps, &DecodeConfig::reading(reading), 1)[0].grasp;
+    let conditional = top(WidthReading::Conditional);
+    assert_eq!((conditional.x_px, conditional.y_px), (100.0, 80.0));
+    assert!(
+        (conditional.opening_px - 60.0).abs() < 1e-3,
+        "{conditional:?}"
+    );
+    assert!(
+        (conditional.plate_px - 30.0).abs() < 1e-3,
+        "{conditional:?}"
+    );
+    // The reference reading: 60 px scaled by the quality there, filtered as the width is (1 px).
+    let quality_at_peak = f64::from(gaussian(&maps.quality, 200, 160, 1.0)[80 * 200 + 100]);
+    let reference = top(WidthReading::Reference);
+    assert!(
+        quality_at_peak < 0.95,
+        "the blur must matter: {quality_at_peak}"
+    );
+    assert!(
+        (reference.opening_px - 60.0 * quality_at_peak).abs() < 1e-3,
+        "{reference:?} against {}",
+        60.0 * quality_at_peak
+    );
+    // DecodeConfig's default is the reference post-processing.
+    assert_eq!(
+        DecodeConfig::default().width_reading,
+        WidthReading::Reference
+    );
 }
 
 #[test]
@@ -706,4 +753,83 @@ fn half_precision_on_the_cpu_is_bfloat16_within_its_rounding_of_float32() {
     );
     assert!(worst <= 0.03 * largest, "{worst} of {largest}");
     assert!(mean > 1e-6 * largest, "the same numbers as float32: {mean}");
+}
+
+#[test]
+fn an_rgbd_ggcnn_started_from_a_depth_one_computes_what_the_depth_one_did() {
+    simgrasp::torch::init();
+    let dir = tempfile::tempdir().unwrap();
+    let depth_dir = dir.path().join("depth");
+    let mut depth = ModelConfig::new(Arch::Ggcnn, Backbone::Tiny);
+    depth.modality = Modality::Depth;
+    simgrasp::model::init_checkpoint(&depth_dir, depth, 3).unwrap();
+    let rgbd = ModelConfig {
+        modality: Modality::Rgbd,
+        ..depth
+    };
+    tch::manual_seed(4);
+    let vs = VarStore::new(Device::Cpu);
+    let net = Network::new(&vs.root(), rgbd);
+    let record = simgrasp::model::init_from_checkpoint(&vs, &rgbd, &depth_dir).unwrap();
+    assert_eq!(record.widened, ["conv1.weight"]);
+    assert_eq!(record.epochs_done, 0);
+    // The colour channels of the first layer start at zero, the depth channel as it was.
+    let conv1 = vs.variables()["conv1.weight"].shallow_clone();
+    assert_eq!(conv1.size(), [32, 4, 9, 9]);
+    assert_eq!(conv1.narrow(1, 1, 3).abs().max().double_value(&[]), 0.0);
+    // So on any image the RGB-D network's maps are the depth network's maps of its depth plane.
+    let x = Tensor::rand([2, 4, 300, 300], (Kind::Float, Device::Cpu));
+    let ours = tch::no_grad(|| net.forward_t(&x, false));
+    let reference =
+        simgrasp::model::NetPredictor::load(&depth_dir, simgrasp::torch::DeviceRequest::Cpu, false)
+            .unwrap();
+    let theirs = reference.raw_outputs(&x.narrow(1, 0, 1)).unwrap();
+    let ours: Vec<f32> = Vec::<f32>::try_from(ours.flatten(0, -1)).unwrap();
+    let theirs: Vec<f32> = theirs.concat();
+    assert_eq!(ours.len(), theirs.len());
+    let largest = theirs.iter().fold(0f32, |m, v| m.max(v.abs()));
+    let worst = ours
+        .iter()
+        .zip(&theirs)
+        .fold(0f32, |m, (a, b)| m.max((a - b).abs()));
+    assert!(worst <= 1e-5 * largest.max(1.0), "{worst} of {largest}");
+
+    // Through `train`: a GR-ConvNet cannot start from a GG-CNN (exit 2, naming the flag); a
+    // GG-CNN run records its source and keeps the record when it resumes without the flag.
+    let train = |out: &Path, arch: &str, epochs: &str, init: bool| {
+        let mut c = simgrasp_cmd();
+        c.args(["train", "--dataset"])
+            .arg(bundled_samples())
+            .args(["--arch", arch, "--modality", "rgbd", "--folds", "2"])
+            .args(["--epochs", epochs, "--finetune-epochs", "0", "--batch", "2"])
+            .args(["--device", "cpu", "--seed", "5", "--out"])
+            .arg(out);
+        if init {
+            c.arg("--init-from").arg(&depth_dir);
+        }
+        c.output().unwrap()
+    };
+    let refused = train(&dir.path().join("grc"), "grconvnet", "1", true);
+    assert_eq!(refused.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        stderr.contains("init-from") && stderr.contains("ggcnn"),
+        "{stderr}"
+    );
+    let out = dir.path().join("warm");
+    for (epochs, init) in [("1", true), ("2", false)] {
+        let run = train(&out, "ggcnn", epochs, init);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let meta: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("checkpoint.json")).unwrap())
+                .unwrap();
+        let init = &meta["training"]["init_from"];
+        assert_eq!(init["checkpoint"], depth_dir.display().to_string());
+        assert_eq!(init["widened"], serde_json::json!(["conv1.weight"]));
+        assert_eq!(meta["state"]["epochs_done"], epochs.parse::<u64>().unwrap());
+    }
 }

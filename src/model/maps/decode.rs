@@ -13,9 +13,42 @@
 //!    (ties in raster order), each dropping the lower ones within 20 px.
 //! 3. At each peak: angle = atan2(sin, cos) / 2, opening = width x [`WIDTH_SCALE_PX`], plate size =
 //!    opening / 2. Non-finite values in the maps count as 0.
+//!
+//! Step 3 reads the width one of two ways ([`WidthReading`]). The reference's reads the width map
+//! as it is. Its training targets ([`super::targets`]) are 0 in all four maps wherever no grasp is
+//! centred, so a network trained on them with a squared (or smooth L1) loss learns, at each pixel,
+//! about P(grasp) x E[width | grasp] on the width map and P(grasp) on the quality map. Where the
+//! quality is below 1 (a small object, a few label pixels, a blurred map), the raw width is the
+//! opening scaled down by that probability. The conditional reading divides the width map by the
+//! quality map at the peak, both filtered with the width's sigma, which gives E[width | grasp]:
+//! the opening of the grasps the quality map found there.
+//!
+//! Measured 2026-12-20 (docs/results.md): with `models/ggcnn-synth` it took the ball's median
+//! opening from 33 px to 59 px (its labels open 61).
 
 use super::{GraspMaps, WIDTH_SCALE_PX};
 use crate::grasp::Grasp5;
+
+/// How the opening is read from the width map at a peak (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WidthReading {
+    /// The reference's: the filtered width map x [`WIDTH_SCALE_PX`].
+    #[default]
+    Reference,
+    /// The filtered width map divided by the quality map filtered the same way (at least the
+    /// peak threshold), at most 1, x [`WIDTH_SCALE_PX`].
+    Conditional,
+}
+
+impl WidthReading {
+    /// The name used on the command line and in fingerprints.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            WidthReading::Reference => "reference",
+            WidthReading::Conditional => "conditional",
+        }
+    }
+}
 
 /// The post-processing's settings (the reference values by default).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,6 +63,18 @@ pub struct DecodeConfig {
     pub min_distance_px: usize,
     /// The quality a peak must exceed (0.2).
     pub threshold: f32,
+    /// How the width map is read (the reference's).
+    pub width_reading: WidthReading,
+}
+
+impl DecodeConfig {
+    /// The reference values with the width read as `width_reading` says.
+    pub fn reading(width_reading: WidthReading) -> Self {
+        Self {
+            width_reading,
+            ..Self::default()
+        }
+    }
 }
 
 impl Default for DecodeConfig {
@@ -40,6 +85,7 @@ impl Default for DecodeConfig {
             width_sigma_px: 1.0,
             min_distance_px: 20,
             threshold: 0.2,
+            width_reading: WidthReading::Reference,
         }
     }
 }
@@ -269,7 +315,16 @@ pub fn decode_maps(maps: &GraspMaps, config: &DecodeConfig, top_k: usize) -> Vec
             let angle_rad = 0.5
                 * at(&maps.sin2, config.angle_sigma_px)
                     .atan2(at(&maps.cos2, config.angle_sigma_px));
-            let opening_px = (at(&maps.width, config.width_sigma_px) * WIDTH_SCALE_PX).max(1.0);
+            let width = at(&maps.width, config.width_sigma_px);
+            let width = match config.width_reading {
+                WidthReading::Reference => width,
+                WidthReading::Conditional => {
+                    let quality =
+                        at(&maps.quality, config.width_sigma_px).max(f64::from(config.threshold));
+                    (width / quality).min(1.0)
+                }
+            };
+            let opening_px = (width * WIDTH_SCALE_PX).max(1.0);
             MapGrasp {
                 grasp: Grasp5::new(
                     x as f64,
