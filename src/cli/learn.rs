@@ -305,6 +305,7 @@ pub fn train_one(
     let bar = ProgressBar::hidden();
     let meta = simgrasp::model::train(dataset, config, &mut |event| match event {
         TrainEvent::Warning(text) => tracing::warn!("{text}"),
+        TrainEvent::Note(text) => tracing::info!("{text}"),
         TrainEvent::Started {
             first_epoch,
             epochs_total,

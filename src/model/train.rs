@@ -124,6 +124,8 @@ impl TrainConfig {
 pub enum TrainEvent<'a> {
     /// Something the user should know (training from scratch, no validation fold, ...).
     Warning(String),
+    /// Something worth a line in the log (where the first weights came from).
+    Note(String),
     /// Training starts (or resumes) at `first_epoch` of `epochs_total`.
     Started {
         /// The first epoch to run.
@@ -779,7 +781,7 @@ fn start_state(
             ));
         }
         let init = super::init_from::init_from_checkpoint(vs, &config.model, dir)?;
-        on_event(TrainEvent::Warning(format!(
+        on_event(TrainEvent::Note(format!(
             "starting from the weights of {} (epoch {}{})",
             init.checkpoint,
             init.epochs_done,
