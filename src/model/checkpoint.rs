@@ -66,7 +66,21 @@ pub struct TrainingRecord {
     pub frozen_stage1: bool,
     /// The checkpoint whose weights started the run (`--init-from`), if one did.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub init_from: Option<super::init_from::InitRecord>,
+    pub init_from: Option<InitRecord>,
+}
+
+/// Where a run's first weights came from (`train --init-from`, see `init_from.rs`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitRecord {
+    /// The source checkpoint folder, as given.
+    pub checkpoint: String,
+    /// FNV-1a hash of its weights file, hex.
+    pub weights_hash: String,
+    /// The epochs it had trained.
+    pub epochs_done: usize,
+    /// The variables whose input channels were mapped (the rest were copied whole).
+    pub widened: Vec<String>,
 }
 
 /// One finished epoch.

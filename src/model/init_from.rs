@@ -9,28 +9,13 @@
 //! The optimiser's state starts fresh; the seed still drives the folds, the augmentation and
 //! dropout. The source is recorded in the checkpoint ([`InitRecord`]).
 
-use super::checkpoint::{checkpoint_file, load_checkpoint};
+use super::checkpoint::{InitRecord, checkpoint_file, load_checkpoint};
 use super::config::ModelConfig;
 use super::maps::input::Modality;
 use crate::error::{Error, Result};
-use serde::{Deserialize, Serialize};
 use std::path::Path;
 use tch::Tensor;
 use tch::nn::VarStore;
-
-/// Where a run's first weights came from.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct InitRecord {
-    /// The source checkpoint folder, as given.
-    pub checkpoint: String,
-    /// FNV-1a hash of its weights file, hex.
-    pub weights_hash: String,
-    /// The epochs it had trained.
-    pub epochs_done: usize,
-    /// The variables whose input channels were mapped (the rest were copied whole).
-    pub widened: Vec<String>,
-}
 
 /// What each input channel of a map network carries, in order.
 fn channel_names(modality: Modality) -> &'static [&'static str] {

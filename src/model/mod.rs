@@ -29,15 +29,15 @@ mod weights;
 
 pub use adam::Adam;
 pub use checkpoint::{
-    Checkpoint, CheckpointMeta, EpochRecord, META_FILE, TrainState, TrainingRecord, WEIGHTS_FILE,
-    dataset_hash, load_checkpoint, parse_meta,
+    Checkpoint, CheckpointMeta, EpochRecord, InitRecord, META_FILE, TrainState, TrainingRecord,
+    WEIGHTS_FILE, dataset_hash, load_checkpoint, parse_meta,
 };
 pub use config::{
     Arch, Augment, Backbone, DepthReference, Encoding, Modality, ModelConfig, PositiveRule,
 };
 pub use ggcnn::Ggcnn;
 pub use grconvnet::GrConvNet;
-pub use init_from::{InitRecord, init_from_checkpoint};
+pub use init_from::init_from_checkpoint;
 pub use input::{CropFrame, choose_positive, decode, encode, input_planes, input_planes_from};
 pub use net::{GraspNet, IMAGENET_MEAN, IMAGENET_STD};
 pub use network::Network;
