@@ -8,6 +8,7 @@ use super::config::Arch;
 use super::input::{CropFrame, decode, input_planes_from};
 use super::maps::decode::{DecodeConfig, WidthReading, decode_maps};
 use super::maps::input::reference_planes;
+use super::maps::targets::TRAINED_WIDTH_READING;
 use super::network::Network;
 use super::tensors::{map_rows, rows, stack_planes};
 use crate::error::{Error, Result};
@@ -68,9 +69,9 @@ pub struct NetPredictor {
 
 impl NetPredictor {
     /// Loads the checkpoint in `dir` onto the requested device; `half` runs it in half precision
-    /// ([`half_kind`]: float16 on CUDA, bfloat16 on the CPU). A map network's width is read
-    /// [`WidthReading::Conditional`]: simgrasp trained it on [`super::maps::targets`], whose width
-    /// is 0 wherever the quality is (see [`Self::with_width_reading`]).
+    /// ([`half_kind`]: float16 on CUDA, bfloat16 on the CPU). A map network's width is read as
+    /// [`TRAINED_WIDTH_READING`] says, since simgrasp trained it on [`super::maps::targets`] (see
+    /// [`Self::with_width_reading`]).
     pub fn load(dir: &Path, request: DeviceRequest, half: bool) -> Result<Self> {
         let file = checkpoint_file(dir)?;
         let saved = load_checkpoint(dir)?;
@@ -99,7 +100,7 @@ impl NetPredictor {
             meta: saved.meta,
             device,
             half,
-            width_reading: WidthReading::Conditional,
+            width_reading: TRAINED_WIDTH_READING,
             name,
             fingerprint,
         })

@@ -24,9 +24,9 @@ use super::checkpoint::{
 };
 use super::config::{Arch, Augment, ModelConfig, PositiveRule};
 use super::input::{CropFrame, choose_positive, decode, encode, input_planes_from};
-use super::maps::decode::{DecodeConfig, WidthReading, decode_maps};
+use super::maps::decode::{DecodeConfig, decode_maps};
 use super::maps::input::reference_planes;
-use super::maps::targets::target_maps;
+use super::maps::targets::{TRAINED_WIDTH_READING, target_maps};
 use super::network::Network;
 use super::optimizer::{Optimizer, OptimizerKind};
 use super::tensors::{map_rows, rows, stack_planes};
@@ -558,7 +558,7 @@ impl Run<'_> {
             loss_sum += self.loss(&output, &targets).double_value(&[]) * chunk.len() as f64;
             for ((&i, frame), maps) in chunk.iter().zip(&frames).zip(map_rows(&output)?) {
                 // Read as the predictor reads simgrasp's own map networks.
-                let hit = decode_maps(&maps, &DecodeConfig::reading(WidthReading::Conditional), 1)
+                let hit = decode_maps(&maps, &DecodeConfig::reading(TRAINED_WIDTH_READING), 1)
                     .first()
                     .map(|m| frame.grasp_to_image(&m.grasp))
                     .and_then(|g| best_match(&g, &samples[i].positives))

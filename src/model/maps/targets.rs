@@ -7,8 +7,14 @@
 //! the third's edge is inside. Where rectangles
 //! overlap, the later one wins (the reference's order: the label file's).
 
+use super::decode::WidthReading;
 use super::{GraspMaps, WIDTH_SCALE_PX};
 use crate::grasp::Grasp5;
+
+/// How the width map of a network trained on these targets is read: as the conditional mean,
+/// since the width is 0 wherever the quality is (see [`super::decode`]). The predictor and
+/// training's validation both read simgrasp's own map networks this way.
+pub const TRAINED_WIDTH_READING: WidthReading = WidthReading::Conditional;
 
 /// Whether the pixel centre (u, v) lies inside the centre third of `g`.
 fn in_centre_third(g: &Grasp5, u: f64, v: f64) -> bool {
