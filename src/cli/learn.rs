@@ -80,6 +80,23 @@ impl From<DepthReferenceArg> for simgrasp::model::DepthReference {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
+pub enum WidthLossArg {
+    /// At every pixel, zeros between the grasps included (the reference code's).
+    Everywhere,
+    /// Only at the pixels where a grasp is centred (quality target 1).
+    Grasps,
+}
+
+impl From<WidthLossArg> for simgrasp::model::WidthLoss {
+    fn from(w: WidthLossArg) -> Self {
+        match w {
+            WidthLossArg::Everywhere => simgrasp::model::WidthLoss::Everywhere,
+            WidthLossArg::Grasps => simgrasp::model::WidthLoss::Grasps,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
 pub enum OptimizerArg {
     /// SGD, momentum 0.9, weight decay 1e-6 (the paper's).
     Sgd,
@@ -155,6 +172,11 @@ pub struct RecipeArgs {
     /// docs/grasp-maps.md).
     #[arg(long, value_enum, default_value = "mean")]
     pub depth_reference: DepthReferenceArg,
+    /// Where a map network's width error counts: at every pixel (the reference code's; the map
+    /// is then read as the width over the quality) or only where a grasp is centred (the map is
+    /// then the opening itself). The rectangle regressors ignore it. docs/grasp-maps.md.
+    #[arg(long, value_enum, default_value = "everywhere")]
+    pub width_loss: WidthLossArg,
     /// The optimiser. Default: sgd for the paper's networks, adam for ggcnn and grconvnet.
     #[arg(long, value_enum)]
     pub optimizer: Option<OptimizerArg>,
@@ -225,6 +247,7 @@ impl RecipeArgs {
         }
         model.channel_width = self.channel_width;
         model.depth_reference = self.depth_reference.into();
+        model.width_loss = self.width_loss.into();
         let mut config = TrainConfig::paper(model, out_dir);
         if let Some(o) = self.optimizer {
             config.optimizer = match o {

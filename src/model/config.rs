@@ -2,6 +2,7 @@
 //! checkpoint, so a checkpoint folder rebuilds its own network.
 
 pub use super::maps::input::{DepthReference, Modality};
+pub use super::maps::targets::WidthLoss;
 use serde::{Deserialize, Serialize};
 
 /// The kind of network (`--arch`).
@@ -141,6 +142,10 @@ pub struct ModelConfig {
     /// [`super::maps::input`] and [`super::input`]).
     #[serde(default)]
     pub depth_reference: DepthReference,
+    /// Where a map network's width error counts in training, and so how its width map is read
+    /// (see [`WidthLoss`]; the others ignore it).
+    #[serde(default)]
+    pub width_loss: WidthLoss,
 }
 
 fn default_channel_width() -> i64 {
@@ -169,6 +174,7 @@ impl ModelConfig {
             modality,
             channel_width: 32,
             depth_reference: DepthReference::Mean,
+            width_loss: WidthLoss::Everywhere,
         }
     }
 

@@ -34,6 +34,7 @@ pub use checkpoint::{
 };
 pub use config::{
     Arch, Augment, Backbone, DepthReference, Encoding, Modality, ModelConfig, PositiveRule,
+    WidthLoss,
 };
 pub use ggcnn::Ggcnn;
 pub use grconvnet::GrConvNet;

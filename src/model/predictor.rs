@@ -8,7 +8,6 @@ use super::config::Arch;
 use super::input::{CropFrame, decode, input_planes_from};
 use super::maps::decode::{DecodeConfig, WidthReading, decode_maps};
 use super::maps::input::reference_planes;
-use super::maps::targets::TRAINED_WIDTH_READING;
 use super::network::Network;
 use super::tensors::{map_rows, rows, stack_planes};
 use crate::error::{Error, Result};
@@ -70,8 +69,8 @@ pub struct NetPredictor {
 impl NetPredictor {
     /// Loads the checkpoint in `dir` onto the requested device; `half` runs it in half precision
     /// ([`half_kind`]: float16 on CUDA, bfloat16 on the CPU). A map network's width is read as
-    /// [`TRAINED_WIDTH_READING`] says, since simgrasp trained it on [`super::maps::targets`] (see
-    /// [`Self::with_width_reading`]).
+    /// its training's width loss says ([`super::maps::targets::WidthLoss::reading`]), since
+    /// simgrasp trained it on [`super::maps::targets`] (see [`Self::with_width_reading`]).
     pub fn load(dir: &Path, request: DeviceRequest, half: bool) -> Result<Self> {
         let file = checkpoint_file(dir)?;
         let saved = load_checkpoint(dir)?;
@@ -97,10 +96,10 @@ impl NetPredictor {
         let fingerprint = format!("{name}@{}:{device:?}", crate::fsutil::file_hash(&file)?);
         Ok(Self {
             net: Mutex::new((vs, net)),
+            width_reading: saved.meta.model.width_loss.reading(),
             meta: saved.meta,
             device,
             half,
-            width_reading: TRAINED_WIDTH_READING,
             name,
             fingerprint,
         })

@@ -26,7 +26,7 @@ use super::config::{Arch, Augment, ModelConfig, PositiveRule};
 use super::input::{CropFrame, choose_positive, decode, encode, input_planes_from};
 use super::maps::decode::{DecodeConfig, decode_maps};
 use super::maps::input::reference_planes;
-use super::maps::targets::{TRAINED_WIDTH_READING, target_maps};
+use super::maps::targets::{WidthLoss, target_maps};
 use super::network::Network;
 use super::optimizer::{Optimizer, OptimizerKind};
 use super::tensors::{map_rows, rows, stack_planes};
@@ -250,6 +250,29 @@ fn map_targets(positives: &[Grasp5], frame: &CropFrame) -> Vec<f32> {
     target_maps(&local, s, s).to_planes()
 }
 
+/// A map network's loss over `[N, 4, H, W]` outputs and targets (quality, cos, sin, width): the
+/// sum over the four maps of each one's mean error per pixel, squared (GG-CNN) or smooth L1
+/// (GR-ConvNet). With [`WidthLoss::Grasps`] the width's error is zeroed where the quality target
+/// is not 1 and still divided by every pixel.
+fn map_loss(output: &Tensor, y: &Tensor, arch: Arch, width_loss: WidthLoss) -> Tensor {
+    let error = if arch == Arch::Grconvnet {
+        output.smooth_l1_loss(y, Reduction::None, 1.0)
+    } else {
+        (output - y).square()
+    };
+    let error = match width_loss {
+        WidthLoss::Everywhere => error,
+        WidthLoss::Grasps => {
+            // Weights per map: 1 for quality, cos and sin; the grasp mask for the width.
+            let grasp = y.narrow(1, 0, 1).ge(0.5).to_kind(error.kind());
+            let ones = grasp.ones_like().expand([-1, 3, -1, -1], false);
+            error * Tensor::cat(&[ones, grasp], 1)
+        }
+    };
+    // Four equal-sized maps: the sum of their means is four times the overall mean.
+    error.mean(error.kind()) * 4.0
+}
+
 /// A graspability item: a crop around one positive (`good`) or negative rectangle of `sample`,
 /// turned half the time, rotated by up to 5 degrees and shifted by up to 5% of its side, with its
 /// label.
@@ -286,22 +309,18 @@ impl Run<'_> {
 
     /// The loss of a batch: cross-entropy (graspability); for the map networks the sum over the
     /// four maps of each map's mean error, squared (GG-CNN) or smooth L1 (GR-ConvNet), as their
-    /// references' `compute_loss`; else the mean squared error.
+    /// references' `compute_loss`, the width's counted where [`WidthLoss`] says; else the mean
+    /// squared error.
     fn loss(&self, output: &Tensor, targets: &[Vec<f32>]) -> Tensor {
-        let arch = self.model().arch;
-        if arch.is_map() {
+        let model = self.model();
+        if model.arch.is_map() {
             let flat: Vec<f32> = targets.iter().flatten().copied().collect();
             let y = Tensor::from_slice(&flat)
                 .view(output.size().as_slice())
                 .to_device(self.device);
-            let mean = if arch == Arch::Grconvnet {
-                output.smooth_l1_loss(&y, Reduction::Mean, 1.0)
-            } else {
-                output.mse_loss(&y, Reduction::Mean)
-            };
-            // Four equal-sized maps: the sum of their means is four times the overall mean.
-            return mean * 4.0;
+            return map_loss(output, &y, model.arch, model.width_loss);
         }
+        let arch = model.arch;
         if arch == Arch::Graspability {
             let labels: Vec<i64> = targets.iter().map(|t| i64::from(t[0] > 0.5)).collect();
             output.cross_entropy_for_logits(&Tensor::from_slice(&labels).to_device(self.device))
@@ -558,7 +577,8 @@ impl Run<'_> {
             loss_sum += self.loss(&output, &targets).double_value(&[]) * chunk.len() as f64;
             for ((&i, frame), maps) in chunk.iter().zip(&frames).zip(map_rows(&output)?) {
                 // Read as the predictor reads simgrasp's own map networks.
-                let hit = decode_maps(&maps, &DecodeConfig::reading(TRAINED_WIDTH_READING), 1)
+                let reading = model.width_loss.reading();
+                let hit = decode_maps(&maps, &DecodeConfig::reading(reading), 1)
                     .first()
                     .map(|m| frame.grasp_to_image(&m.grasp))
                     .and_then(|g| best_match(&g, &samples[i].positives))
@@ -909,4 +929,45 @@ fn check_same_run(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tch::{Device, Kind};
+
+    /// One 2 x 2 sample whose only grasp pixel is (0, 0): quality 1, cos 1, sin 0, width 0.4.
+    /// The output is 0.5 in every map at every pixel.
+    fn one_grasp_pixel() -> (Tensor, Tensor) {
+        let y = Tensor::from_slice(&[
+            1.0f32, 0.0, 0.0, 0.0, // quality
+            1.0, 0.0, 0.0, 0.0, // cos
+            0.0, 0.0, 0.0, 0.0, // sin
+            0.4, 0.0, 0.0, 0.0, // width
+        ])
+        .view([1, 4, 2, 2]);
+        (
+            Tensor::full([1, 4, 2, 2], 0.5, (Kind::Float, Device::Cpu)),
+            y,
+        )
+    }
+
+    #[test]
+    fn the_width_error_counts_where_the_width_loss_says() {
+        let (output, y) = one_grasp_pixel();
+        // Squared errors by hand. Quality: 0.25 at the grasp, 0.25 at the three others; cos the
+        // same; sin 0.25 at all four; width 0.01 at the grasp, 0.25 at the three others.
+        let (q, cos, sin) = (4.0 * 0.25, 4.0 * 0.25, 4.0 * 0.25);
+        let everywhere = (q + cos + sin + 0.01 + 3.0 * 0.25) / 16.0 * 4.0;
+        let grasps = (q + cos + sin + 0.01) / 16.0 * 4.0;
+        let loss = |w| map_loss(&output, &y, Arch::Ggcnn, w).double_value(&[]);
+        assert!((loss(WidthLoss::Everywhere) - everywhere).abs() < 1e-6);
+        assert!((loss(WidthLoss::Grasps) - grasps).abs() < 1e-6);
+        // Smooth L1 (beta 1): 0.5 x^2 for |x| < 1, so every term is half the squared one.
+        let smooth = map_loss(&output, &y, Arch::Grconvnet, WidthLoss::Grasps).double_value(&[]);
+        assert!((smooth - grasps / 2.0).abs() < 1e-6);
+        // Everywhere is the reference's own mean loss, summed over the four maps.
+        let reference = output.mse_loss(&y, Reduction::Mean).double_value(&[]) * 4.0;
+        assert!((loss(WidthLoss::Everywhere) - reference).abs() < 1e-6);
+    }
 }

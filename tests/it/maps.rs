@@ -560,9 +560,15 @@ fn a_map_module_of_the_wrong_shape_is_refused_with_exit_2() {
 #[test]
 fn train_makes_map_checkpoints_that_predict() {
     let dir = tempfile::tempdir().unwrap();
-    for (arch, extra) in [
-        ("ggcnn", vec![]),
-        ("grconvnet", vec!["--channel-width", "8"]),
+    // GR-ConvNet also trains its width where grasps are only, so it is read as it is.
+    for (arch, extra, width_loss, reading) in [
+        ("ggcnn", vec![], "everywhere", "conditional"),
+        (
+            "grconvnet",
+            vec!["--channel-width", "8", "--width-loss", "grasps"],
+            "grasps",
+            "reference",
+        ),
     ] {
         let out_dir = dir.path().join(arch);
         let out = simgrasp_cmd()
@@ -595,15 +601,23 @@ fn train_makes_map_checkpoints_that_predict() {
         assert_eq!(meta["model"]["arch"], arch);
         assert_eq!(meta["training"]["optimizer"], "adam");
         assert_eq!(meta["state"]["history"].as_array().unwrap().len(), 3);
+        assert_eq!(meta["model"]["width_loss"], width_loss);
         let predictor = simgrasp::model::NetPredictor::load(
             &out_dir,
             simgrasp::torch::DeviceRequest::Cpu,
             false,
         )
         .unwrap();
+        use simgrasp::predictor::Predictor;
+        assert!(
+            predictor
+                .fingerprint()
+                .ends_with(&format!(":width-{reading}:fp32")),
+            "{}",
+            predictor.fingerprint()
+        );
         let rgbd =
             Dataset::load_rgbd(&Dataset::open(&bundled_samples()).unwrap().entries()[0]).unwrap();
-        use simgrasp::predictor::Predictor;
         for g in predictor.predict(&rgbd).unwrap() {
             assert!(g.is_valid(), "{g:?}");
         }
