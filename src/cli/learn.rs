@@ -416,6 +416,51 @@ fn with_map_width(
     }
 }
 
+/// A loaded `--model`, kept as what it is so that its maps can be drawn.
+enum LoadedModel {
+    Network(Box<simgrasp::model::NetPredictor>),
+    Script(simgrasp::model::TorchScriptPredictor),
+}
+
+/// A map network's maps of one image and where each map pixel's centre falls in the image.
+type ImageMaps = (
+    simgrasp::model::maps::GraspMaps,
+    Box<dyn Fn(f64, f64) -> (f64, f64)>,
+    Box<dyn Fn(&simgrasp::Grasp5) -> simgrasp::Grasp5>,
+);
+
+impl LoadedModel {
+    fn predictor(&self) -> &dyn Predictor {
+        match self {
+            LoadedModel::Network(n) => n.as_ref(),
+            LoadedModel::Script(s) => s,
+        }
+    }
+
+    /// The maps of `rgbd`, with the map-to-image point map and the image-to-map grasp map;
+    /// `None` for a rectangle regressor.
+    fn maps(&self, rgbd: &simgrasp::Rgbd) -> Result<Option<ImageMaps>> {
+        let cropped = |maps, frame: simgrasp::model::CropFrame| -> ImageMaps {
+            (
+                maps,
+                Box::new(move |u, v| frame.to_image(u, v)),
+                Box::new(move |g| frame.grasp_to_input(g)),
+            )
+        };
+        Ok(match self {
+            LoadedModel::Network(n) => n.maps(rgbd)?.map(|(maps, frame)| cropped(maps, frame)),
+            LoadedModel::Script(s) => s.maps(rgbd)?.map(|(maps, frame)| match frame {
+                Some(frame) => cropped(maps, frame),
+                // The `simgrasp` preset: the maps are the image's pixels.
+                None => {
+                    let whole: ImageMaps = (maps, Box::new(|u, v| (u, v)), Box::new(|g| *g));
+                    whole
+                }
+            }),
+        })
+    }
+}
+
 /// A predictor from `--model`: a checkpoint folder (made by `train`) or a TorchScript file.
 pub fn load_model(
     path: &Path,
@@ -423,6 +468,19 @@ pub fn load_model(
     half: bool,
     script: &ScriptInputArgs,
 ) -> Result<Box<dyn Predictor>> {
+    Ok(match load_model_as_is(path, device, half, script)? {
+        LoadedModel::Network(n) => n,
+        LoadedModel::Script(s) => Box::new(s),
+    })
+}
+
+/// [`load_model`], keeping the kind of model.
+fn load_model_as_is(
+    path: &Path,
+    device: DeviceArg,
+    half: bool,
+    script: &ScriptInputArgs,
+) -> Result<LoadedModel> {
     if path.is_dir() {
         if script.input_preset.is_some() || script.input_modality.is_some() {
             return Err(simgrasp::Error::invalid(
@@ -432,7 +490,9 @@ pub fn load_model(
             .into());
         }
         let network = simgrasp::model::NetPredictor::load(path, device.into(), half)?;
-        return Ok(Box::new(with_map_width(network, script)));
+        return Ok(LoadedModel::Network(Box::new(with_map_width(
+            network, script,
+        ))));
     }
     if half {
         return Err(simgrasp::Error::invalid(
@@ -443,7 +503,7 @@ pub fn load_model(
     }
     let module =
         simgrasp::model::TorchScriptPredictor::load_with(path, device.into(), script.input())?;
-    Ok(Box::new(match script.map_width {
+    Ok(LoadedModel::Script(match script.map_width {
         Some(reading) => module.with_width_reading(reading.into()),
         None => module,
     }))
@@ -529,6 +589,10 @@ pub struct PredictArgs {
     /// Where to draw the rectangles (PNG). Default: beside the colour image, STEM_pred.png.
     #[arg(long, value_name = "FILE")]
     pub overlay: Option<PathBuf>,
+    /// For a map network: also draw its four maps here (PNG): the input crop with the five best
+    /// rectangles, quality, angle and opening side by side (docs/grasp-maps.md).
+    #[arg(long, value_name = "FILE")]
+    pub maps: Option<PathBuf>,
     /// Where to run.
     #[arg(long, value_enum, default_value = "auto")]
     pub device: DeviceArg,
@@ -576,7 +640,22 @@ fn read_depth(path: &Path, width: u32, height: u32) -> Result<simgrasp::rgbd::De
 }
 
 pub fn predict_command(args: PredictArgs) -> Result<()> {
-    let predictor = load_model(&args.model, args.device, args.half, &args.script)?;
+    let loaded = load_model_as_is(&args.model, args.device, args.half, &args.script)?;
+    let predictor = loaded.predictor();
+    if args.maps.is_some()
+        && let LoadedModel::Network(n) = &loaded
+        && !n.meta().model.arch.is_map()
+    {
+        return Err(simgrasp::Error::invalid(
+            "--maps",
+            format!(
+                "draws a map network's maps; {} is a rectangle regressor ({})",
+                args.model.display(),
+                n.meta().model.label()
+            ),
+        )
+        .into());
+    }
     let rgb = image::open(&args.rgb)
         .map_err(|e| simgrasp::Error::Image {
             path: args.rgb.clone(),
@@ -634,6 +713,22 @@ pub fn predict_command(args: PredictArgs) -> Result<()> {
     let picture = simgrasp::overlay::overlay(&rgbd.rgb, &[], &[], &grasps, 1);
     simgrasp::fsutil::write_png(&overlay_path, &picture)?;
     println!("overlay written to {}", overlay_path.display());
+    if let Some(path) = &args.maps {
+        let Some((maps, to_image, to_maps)) = loaded.maps(&rgbd)? else {
+            return Err(simgrasp::Error::invalid(
+                "--maps",
+                format!(
+                    "draws a map network's maps; {} returns rectangles",
+                    args.model.display()
+                ),
+            )
+            .into());
+        };
+        let best: Vec<simgrasp::Grasp5> = grasps.iter().take(5).map(to_maps).collect();
+        let figure = simgrasp::model::maps::figure::maps_figure(&rgbd.rgb, to_image, &maps, &best)?;
+        simgrasp::fsutil::write_png(path, &figure)?;
+        println!("maps written to {}", path.display());
+    }
     Ok(())
 }
 

@@ -1,16 +1,19 @@
-//! Every picture simgrasp draws: lines and rectangles on images, text in the embedded TrueType font
+//! Every picture simgrasp draws: lines and rectangles on images, per-pixel values in colour, text in
+//! the embedded TrueType font
 //! (DejaVu Sans, licence in `assets/fonts/`), and charts drawn with plotters (titled, with labelled
 //! axes and units, legends and confidence-interval whiskers). It depends on nothing in the crate but
 //! its error type, so any module may draw.
 
 mod chart;
 mod font;
+mod heat;
 mod raster;
 
 pub use chart::{
     BarChart, LineChart, LineSeries, Proportion, agreement_table, bar_chart, box_plot, line_chart,
 };
 pub use font::{FONT_FAMILY, label_strip, text, text_width};
+pub use heat::{angle_image, heat_image, viridis};
 pub use raster::{fill_rect, line};
 
 /// Series colours, in order (a colour-blind-safe set: blue, orange, green, vermilion, purple).

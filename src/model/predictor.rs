@@ -6,6 +6,7 @@
 use super::checkpoint::{CheckpointMeta, checkpoint_file, load_checkpoint, restore_variables};
 use super::config::Arch;
 use super::input::{CropFrame, decode, input_planes_from};
+use super::maps::GraspMaps;
 use super::maps::decode::{DecodeConfig, WidthReading, decode_maps};
 use super::maps::input::reference_planes;
 use super::network::Network;
@@ -138,6 +139,26 @@ impl NetPredictor {
     /// Whether it runs in half precision ([`half_kind`] of its device).
     pub fn half(&self) -> bool {
         self.half
+    }
+
+    /// A map network's four maps for `rgbd`, with the crop they cover; `None` for a rectangle
+    /// regressor.
+    pub fn maps(&self, rgbd: &Rgbd) -> Result<Option<(GraspMaps, CropFrame)>> {
+        let model = self.meta.model;
+        if !model.arch.is_map() {
+            return Ok(None);
+        }
+        let frame = CropFrame::centred(rgbd.width(), rgbd.height(), &model);
+        let planes = reference_planes(
+            &rgbd.rgb,
+            &rgbd.depth,
+            &frame,
+            model.modality,
+            model.depth_reference,
+        );
+        let x = stack_planes(&[planes], model.input_px, Device::Cpu);
+        let maps = map_rows(&self.forward(&x)?)?;
+        Ok(maps.into_iter().next().map(|m| (m, frame)))
     }
 
     /// The network's raw outputs (one row per image, before decoding; a map network's four maps

@@ -231,6 +231,21 @@ pub fn input_tensor(rgbd: &Rgbd) -> Tensor {
     Tensor::from_slice(&data).reshape([1, 4, h as i64, w as i64])
 }
 
+impl TorchScriptPredictor {
+    /// The module's four maps for `rgbd`, with the crop they cover (`None`: the whole image, the
+    /// `simgrasp` preset); `None` for a module that returns rectangles.
+    pub fn maps(&self, rgbd: &Rgbd) -> Result<Option<(GraspMaps, Option<CropFrame>)>> {
+        let (input, frame) = self.input_for(rgbd);
+        let input = IValue::Tensor(input.to_device(self.device));
+        let output = tch::no_grad(|| self.module.forward_is(&[input]))
+            .map_err(|e| self.error(format!("forward failed: {e}")))?;
+        Ok(match parse_output(output, &self.path)? {
+            Output::Rectangles(_) => None,
+            Output::Maps(maps) => Some((maps, frame)),
+        })
+    }
+}
+
 impl Predictor for TorchScriptPredictor {
     fn name(&self) -> &str {
         &self.name

@@ -847,3 +847,78 @@ fn an_rgbd_ggcnn_started_from_a_depth_one_computes_what_the_depth_one_did() {
         assert_eq!(meta["state"]["epochs_done"], epochs.parse::<u64>().unwrap());
     }
 }
+
+#[test]
+fn predict_draws_the_four_maps_of_a_map_network() {
+    let dir = tempfile::tempdir().unwrap();
+    let sample = bundled_samples().join("01");
+    // `predict` of the first bundled sample with `model`, its maps drawn to `maps`.
+    let predict = |model: &Path, extra: &[&str], maps: &Path| {
+        simgrasp_cmd()
+            .args(["predict", "--model"])
+            .arg(model)
+            .args(extra)
+            .arg("--rgb")
+            .arg(sample.join("pcd0100r.png"))
+            .arg("--depth")
+            .arg(sample.join("pcd0100d.tiff"))
+            .arg("--overlay")
+            .arg(dir.path().join("overlay.png"))
+            .arg("--maps")
+            .arg(maps)
+            .output()
+            .unwrap()
+    };
+    let figure_path = dir.path().join("maps.png");
+    let out = predict(
+        &committed_map_module(),
+        &["--input-preset", "ggcnn"],
+        &figure_path,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let figure = image::open(&figure_path).unwrap().to_rgb8();
+    let caption = simgrasp::model::maps::figure::CAPTION_PX;
+    // Four 300 px panels (the ggcnn preset's crop) under their captions.
+    assert_eq!(figure.dimensions(), (4 * 300, 300 + caption));
+    // The module's opening is 60 px everywhere: 0.4 of the 150 px scale, viridis 0.4 (a fifth of
+    // the way from the table's 0.375 entry, (44, 113, 142), to its 0.5 one, (33, 144, 141)).
+    for (x, y) in [(900, caption), (1050, caption + 150), (1199, caption + 299)] {
+        assert_eq!(figure.get_pixel(x, y).0, [42, 119, 142], "at ({x}, {y})");
+    }
+    // The quality panel is greenest (viridis' green rises with the value) at the module's peak:
+    // the centroid of what stands 1 cm above the crop's mean depth, worked out here.
+    let (mut best, mut at) = (0u8, (0u32, 0u32));
+    for y in 0..300 {
+        for x in 0..300 {
+            let g = figure.get_pixel(300 + x, caption + y)[1];
+            if g > best {
+                (best, at) = (g, (x, y));
+            }
+        }
+    }
+    let rgbd = Dataset::load_rgbd(
+        Dataset::open(&bundled_samples())
+            .unwrap()
+            .entries()
+            .iter()
+            .find(|e| e.name == "pcd0100")
+            .unwrap(),
+    )
+    .unwrap();
+    let (cx, cy) = raised_centroid(&rgbd);
+    let (u, v) = centre_crop(rgbd.width(), rgbd.height(), 300).to_input(cx, cy);
+    assert!(
+        (f64::from(at.0) - u).hypot(f64::from(at.1) - v) < 3.0,
+        "greenest at {at:?}, centroid ({u}, {v})"
+    );
+    // A rectangle regressor has no maps: refused, naming the flag.
+    let regressor = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/synth-tiny");
+    let out = predict(&regressor, &[], &dir.path().join("none.png"));
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--maps"));
+    assert!(!dir.path().join("none.png").exists());
+}

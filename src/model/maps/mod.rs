@@ -1,14 +1,16 @@
 //! Grasp maps: what the fully convolutional networks (GG-CNN, GR-ConvNet) output, one value per
 //! input pixel for each of four maps, and the pieces around them that need no libtorch: the
 //! reference post-processing into rectangles ([`decode`]), the training targets drawn from
-//! rectangles ([`targets`]), the input presets of the reference code ([`input`]) and the support
-//! surface depth can be measured from instead ([`support`]).
+//! rectangles ([`targets`]), the input presets of the reference code ([`input`]), the support
+//! surface depth can be measured from instead ([`support`]) and a picture of the maps
+//! ([`figure`]).
 //!
 //! The four maps, in order: grasp quality (1 where a grasp centred there is good), cos 2θ, sin 2θ
 //! (θ the closing direction, simgrasp's convention: counter-clockwise on screen from +x, which is
 //! also the reference code's), and the opening divided by [`WIDTH_SCALE_PX`].
 
 pub mod decode;
+pub mod figure;
 pub mod input;
 pub mod support;
 pub mod targets;
