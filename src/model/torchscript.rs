@@ -235,14 +235,20 @@ impl TorchScriptPredictor {
     /// The module's four maps for `rgbd`, with the crop they cover (`None`: the whole image, the
     /// `simgrasp` preset); `None` for a module that returns rectangles.
     pub fn maps(&self, rgbd: &Rgbd) -> Result<Option<(GraspMaps, Option<CropFrame>)>> {
+        let (output, frame) = self.run(rgbd)?;
+        Ok(match output {
+            Output::Rectangles(_) => None,
+            Output::Maps(maps) => Some((maps, frame)),
+        })
+    }
+
+    /// The module's output for `rgbd`, with the crop its input was (`None`: the whole image).
+    fn run(&self, rgbd: &Rgbd) -> Result<(Output, Option<CropFrame>)> {
         let (input, frame) = self.input_for(rgbd);
         let input = IValue::Tensor(input.to_device(self.device));
         let output = tch::no_grad(|| self.module.forward_is(&[input]))
             .map_err(|e| self.error(format!("forward failed: {e}")))?;
-        Ok(match parse_output(output, &self.path)? {
-            Output::Rectangles(_) => None,
-            Output::Maps(maps) => Some((maps, frame)),
-        })
+        Ok((parse_output(output, &self.path)?, frame))
     }
 }
 
@@ -259,11 +265,8 @@ impl Predictor for TorchScriptPredictor {
     }
 
     fn predict(&self, rgbd: &Rgbd) -> Result<Vec<Grasp5>> {
-        let (input, frame) = self.input_for(rgbd);
-        let input = IValue::Tensor(input.to_device(self.device));
-        let output = tch::no_grad(|| self.module.forward_is(&[input]))
-            .map_err(|e| self.error(format!("forward failed: {e}")))?;
-        let local = match parse_output(output, &self.path)? {
+        let (output, frame) = self.run(rgbd)?;
+        let local = match output {
             Output::Rectangles(t) => self.rectangles(&t)?,
             Output::Maps(maps) => decode_maps(
                 &maps,
