@@ -789,6 +789,13 @@ fn start_state(
         let saved = load_checkpoint(&config.out_dir)?;
         check_same_run(&saved.meta, &config.model, record, &existing)?;
         restore_variables(vs, &saved.model, &existing)?;
+        if saved.optimizer.is_empty() && saved.meta.state.epochs_done > 0 {
+            // A --slim checkpoint: the run goes on, but not as one never stopped would.
+            on_event(TrainEvent::Note(format!(
+                "{} holds no optimiser state (saved with --slim): the optimiser's moments start again from zero, so this run will not match one never stopped",
+                existing.display()
+            )));
+        }
         optimizer.load_state(&saved.optimizer);
         record.init_from = saved.meta.training.init_from;
         return Ok(saved.meta.state);

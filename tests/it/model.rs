@@ -186,6 +186,25 @@ fn checkpoints_round_trip_and_a_resumed_run_matches_an_unbroken_one() {
     let again = train(&dataset, &quick_config(&whole, 2, 1), &mut |_| {}).unwrap();
     assert_eq!(again.state.history.len(), 3);
     assert_eq!(saved_tensors(&whole), ta);
+    // A slimmed checkpoint holds no optimiser state; training it on says that the optimiser
+    // starts again.
+    let slim = dir.path().join("slim");
+    let mut slimmed = quick_config(&slim, 1, 0);
+    slimmed.slim = true;
+    train(&dataset, &slimmed, &mut |_| {}).unwrap();
+    assert!(!saved_tensors(&slim).keys().any(|k| k.starts_with("optim.")));
+    let mut notes = Vec::new();
+    let on = train(&dataset, &quick_config(&slim, 1, 1), &mut |e| {
+        if let simgrasp::model::TrainEvent::Note(text) = e {
+            notes.push(text);
+        }
+    })
+    .unwrap();
+    assert_eq!(on.state.epochs_done, 2);
+    assert!(
+        notes.iter().any(|n| n.contains("holds no optimiser state")),
+        "{notes:?}"
+    );
     // Another network in the same folder is refused, naming the difference.
     let mut other = quick_config(&whole, 2, 1);
     other.model.backbone = Backbone::Resnet18;
