@@ -13,7 +13,7 @@ pub use chart::{
     BarChart, LineChart, LineSeries, Proportion, agreement_table, bar_chart, box_plot, line_chart,
 };
 pub use font::{FONT_FAMILY, label_strip, text, text_width};
-pub use heat::{angle_image, heat_image, viridis};
+pub use heat::{angle_image, heat_image};
 pub use raster::{fill_rect, line};
 
 /// Series colours, in order (a colour-blind-safe set: blue, orange, green, vermilion, purple).

@@ -32,14 +32,6 @@ pub enum WidthLoss {
 }
 
 impl WidthLoss {
-    /// The name used on the command line and in reports.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            WidthLoss::Everywhere => "everywhere",
-            WidthLoss::Grasps => "grasps",
-        }
-    }
-
     /// How the width map of a network trained this way is read. The predictor and training's
     /// validation both read simgrasp's own map networks this way.
     pub fn reading(self) -> WidthReading {
