@@ -4,6 +4,9 @@
 #   - Debian packages: a C++ compiler for the libtorch wrapper, Mesa's Vulkan drivers (lavapipe)
 #     so that the renderer works headless on machines without a GPU, and Chromium, in which a test
 #     loads the batch report page headless (and `docs/` screenshots are taken);
+#   - on Debian 12, Mesa 25 from bookworm-backports in place of bookworm's 22.3: the same image
+#     bytes, 5-11 % faster frames on lavapipe (docs/render.md#which-mesa); if the backport
+#     cannot be installed, bookworm's Mesa stays and setup says so;
 #   - libtorch 2.11.0, taken from the PyPI wheel `torch==2.11.0` (tch 0.24 needs exactly 2.11.0), into
 #     .deps/torch-2.11.0 inside the project, and the stable link `.libtorch` that .cargo/config.toml
 #     points LIBTORCH at.
@@ -45,6 +48,31 @@ if [ ${#missing[@]} -gt 0 ]; then
   [ "$(id -u)" -ne 0 ] && sudo_cmd=(sudo)
   "${sudo_cmd[@]}" apt-get update -qq
   DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+# --- Mesa 25 from bookworm-backports (Debian 12 only) --------------------------------------------
+# lavapipe 25.0 renders simgrasp's frames bit for bit as 22.3 does, in 5-11 % less time.
+mesa_wanted="25.0"
+mesa_now="$(dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null || true)"
+codename="$(. /etc/os-release 2>/dev/null && echo "${VERSION_CODENAME:-}")"
+if [ "$codename" = bookworm ] && [ -n "$mesa_now" ] && dpkg --compare-versions "$mesa_now" lt "$mesa_wanted"; then
+  sudo_cmd=()
+  [ "$(id -u)" -ne 0 ] && sudo_cmd=(sudo)
+  backports_list=/etc/apt/sources.list.d/simgrasp-bookworm-backports.sources
+  if ! grep -rqs "bookworm-backports" /etc/apt/sources.list /etc/apt/sources.list.d/; then
+    say "adding bookworm-backports to apt's sources ($backports_list)"
+    printf '%s\n' "Types: deb" "URIs: http://deb.debian.org/debian" "Suites: bookworm-backports" \
+      "Components: main" "Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg" |
+      "${sudo_cmd[@]}" tee "$backports_list" >/dev/null
+  fi
+  say "installing mesa-vulkan-drivers from bookworm-backports (now $mesa_now)"
+  if "${sudo_cmd[@]}" apt-get update -qq &&
+    DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends \
+      -t bookworm-backports mesa-vulkan-drivers; then
+    say "mesa-vulkan-drivers $(dpkg-query -W -f='${Version}' mesa-vulkan-drivers)"
+  else
+    say "warning: Mesa from bookworm-backports could not be installed; keeping $mesa_now (the same images, slower frames)"
+  fi
 fi
 
 # --- libtorch from the PyPI wheel ------------------------------------------------------------------
