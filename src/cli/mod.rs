@@ -348,5 +348,16 @@ pub fn info() -> Result<()> {
     println!("{}", simgrasp::torch::describe());
     #[cfg(not(feature = "torch"))]
     println!("libtorch: not built in (the `torch` feature is off)");
+    // The renderer's adapter and driver: frame times on a CPU rasteriser depend on its version.
+    match simgrasp::render::Renderer::shared() {
+        Ok(renderer) => {
+            let a = renderer.adapter();
+            println!(
+                "renderer: {} ({}, {}; {})",
+                a.name, a.backend, a.device_type, a.driver
+            );
+        }
+        Err(e) => println!("renderer: none ({e})"),
+    }
     Ok(())
 }

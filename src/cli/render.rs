@@ -74,7 +74,7 @@ pub fn run(args: RenderArgs, process_start: std::time::Instant) -> Result<()> {
     }
     let a = renderer.adapter();
     println!(
-        "rendered {} ({}x{}, {} triangles) on {} ({}, {}): {:.1} ms for the frame with readback, {:.0} ms from process start to the first frame",
+        "rendered {} ({}x{}, {} triangles) on {} ({}, {}; {}): {:.1} ms for the frame with readback, {:.0} ms from process start to the first frame",
         scene.scene.name,
         rgbd.width(),
         rgbd.height(),
@@ -82,6 +82,7 @@ pub fn run(args: RenderArgs, process_start: std::time::Instant) -> Result<()> {
         a.name,
         a.backend,
         a.device_type,
+        a.driver,
         frame_ms,
         ready_ms + frame_ms
     );

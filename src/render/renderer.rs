@@ -74,6 +74,9 @@ pub struct AdapterSummary {
     pub backend: String,
     /// Cpu, DiscreteGpu, ...
     pub device_type: String,
+    /// The driver and its version (e.g. `llvmpipe, Mesa 25.0.7-2~bpo12+1 (LLVM 15.0.6)`): frame
+    /// times on a CPU rasteriser depend on it.
+    pub driver: String,
 }
 
 /// The renderer (see the module docs).
@@ -391,6 +394,11 @@ impl Renderer {
                 name: info.name.clone(),
                 backend: format!("{:?}", info.backend),
                 device_type: format!("{:?}", info.device_type),
+                driver: [info.driver.as_str(), info.driver_info.as_str()]
+                    .into_iter()
+                    .filter(|s| !s.is_empty())
+                    .collect::<Vec<_>>()
+                    .join(", "),
             },
             targets: Mutex::new(Vec::new()),
         })

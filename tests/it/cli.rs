@@ -65,7 +65,7 @@ fn help_explains_the_commands() {
 }
 
 #[test]
-fn info_reports_libtorch() {
+fn info_reports_libtorch_and_the_renderers_driver() {
     let out = simgrasp(&["info"]);
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
@@ -73,6 +73,14 @@ fn info_reports_libtorch() {
         text.contains("simgrasp ") && text.contains("libtorch"),
         "{text}"
     );
+    // The same adapter this process opens, with its driver's name and version.
+    let a = simgrasp::render::Renderer::shared().unwrap().adapter();
+    assert!(!a.driver.is_empty());
+    let line = format!(
+        "renderer: {} ({}, {}; {})",
+        a.name, a.backend, a.device_type, a.driver
+    );
+    assert!(text.lines().any(|l| l == line), "{line:?} not in:\n{text}");
 }
 
 #[test]
