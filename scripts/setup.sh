@@ -54,7 +54,7 @@ fi
 # lavapipe 25.0 renders simgrasp's frames bit for bit as 22.3 does, in 5-11 % less time.
 mesa_wanted="25.0"
 mesa_now="$(dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null || true)"
-codename="$(. /etc/os-release 2>/dev/null && echo "${VERSION_CODENAME:-}")"
+codename="$( (. /etc/os-release && echo "${VERSION_CODENAME:-}") 2>/dev/null || true)"
 if [ "$codename" = bookworm ] && [ -n "$mesa_now" ] && dpkg --compare-versions "$mesa_now" lt "$mesa_wanted"; then
   sudo_cmd=()
   [ "$(id -u)" -ne 0 ] && sudo_cmd=(sudo)
