@@ -43,11 +43,7 @@ fn bench_render(c: &mut Criterion) {
     let clip = scene.clip();
     let renderer = Renderer::shared().unwrap();
     // Frame times on a CPU rasteriser depend on the driver's version: say which one ran.
-    let adapter = renderer.adapter();
-    eprintln!(
-        "render bench on {} ({}; {})",
-        adapter.name, adapter.backend, adapter.driver
-    );
+    eprintln!("render bench on {}", renderer.adapter());
     let mut group = c.benchmark_group(format!("render_{}_triangles", snapshot.triangle_count()));
     group.throughput(Throughput::Elements(1));
     // The scene's camera with another image size and the focal length scaled to keep its view.

@@ -33,6 +33,8 @@ say() { echo "setup: $*" >&2; }
 # --- Debian packages -------------------------------------------------------------------------------
 apt_packages=(g++ python3 python3-pip ca-certificates mesa-vulkan-drivers chromium)
 missing=()
+sudo_cmd=()
+[ "$(id -u)" -ne 0 ] && sudo_cmd=(sudo)
 for pkg in "${apt_packages[@]}"; do
   # python3/pip may come from elsewhere (pyenv); only what cannot be found is installed.
   case "$pkg" in
@@ -44,8 +46,6 @@ for pkg in "${apt_packages[@]}"; do
 done
 if [ ${#missing[@]} -gt 0 ]; then
   say "installing Debian packages: ${missing[*]}"
-  sudo_cmd=()
-  [ "$(id -u)" -ne 0 ] && sudo_cmd=(sudo)
   "${sudo_cmd[@]}" apt-get update -qq
   DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
@@ -56,8 +56,6 @@ mesa_wanted="25.0"
 mesa_now="$(dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null || true)"
 codename="$( (. /etc/os-release && echo "${VERSION_CODENAME:-}") 2>/dev/null || true)"
 if [ "$codename" = bookworm ] && [ -n "$mesa_now" ] && dpkg --compare-versions "$mesa_now" lt "$mesa_wanted"; then
-  sudo_cmd=()
-  [ "$(id -u)" -ne 0 ] && sudo_cmd=(sudo)
   backports_list=/etc/apt/sources.list.d/simgrasp-bookworm-backports.sources
   if ! grep -rqs "bookworm-backports" /etc/apt/sources.list /etc/apt/sources.list.d/; then
     say "adding bookworm-backports to apt's sources ($backports_list)"

@@ -350,13 +350,7 @@ pub fn info() -> Result<()> {
     println!("libtorch: not built in (the `torch` feature is off)");
     // The renderer's adapter and driver: frame times on a CPU rasteriser depend on its version.
     match simgrasp::render::Renderer::shared() {
-        Ok(renderer) => {
-            let a = renderer.adapter();
-            println!(
-                "renderer: {} ({}, {}; {})",
-                a.name, a.backend, a.device_type, a.driver
-            );
-        }
+        Ok(renderer) => println!("renderer: {}", renderer.adapter()),
         Err(e) => println!("renderer: none ({e})"),
     }
     Ok(())

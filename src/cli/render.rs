@@ -72,17 +72,13 @@ pub fn run(args: RenderArgs, process_start: std::time::Instant) -> Result<()> {
         Some(id) => write_cornell_pair(&args.out, id, &rgbd)?,
         None => write_render_files(&args.out, &rgbd, clip)?,
     }
-    let a = renderer.adapter();
     println!(
-        "rendered {} ({}x{}, {} triangles) on {} ({}, {}; {}): {:.1} ms for the frame with readback, {:.0} ms from process start to the first frame",
+        "rendered {} ({}x{}, {} triangles) on {}: {:.1} ms for the frame with readback, {:.0} ms from process start to the first frame",
         scene.scene.name,
         rgbd.width(),
         rgbd.height(),
         snapshot.triangle_count(),
-        a.name,
-        a.backend,
-        a.device_type,
-        a.driver,
+        renderer.adapter(),
         frame_ms,
         ready_ms + frame_ms
     );

@@ -79,6 +79,17 @@ pub struct AdapterSummary {
     pub driver: String,
 }
 
+impl std::fmt::Display for AdapterSummary {
+    /// `NAME (BACKEND, DEVICE TYPE; DRIVER)`, as `info`, `render` and the render bench print it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} ({}, {}; {})",
+            self.name, self.backend, self.device_type, self.driver
+        )
+    }
+}
+
 /// The renderer (see the module docs).
 pub struct Renderer {
     device: wgpu::Device,
