@@ -13,6 +13,12 @@ use crate::snapshot::Snapshot;
 pub fn render_settled(scene: &LoadedScene) -> Result<Rgbd> {
     let mut world = SimWorld::build(scene)?;
     world.run_for(scene.scene.trial.settle_s);
+    render_world(scene, &world)
+}
+
+/// `world` (a state of `scene`'s world, such as [`crate::sim::Trial::settled`]) from the scene's
+/// selected view: [`render_settled`] without settling again.
+pub fn render_world(scene: &LoadedScene, world: &SimWorld) -> Result<Rgbd> {
     render_snapshot(scene, &world.snapshot(scene, &[]))
 }
 

@@ -289,14 +289,14 @@ pub fn run_closed_loop(
     predictor: &dyn Predictor,
     config: &ClosedLoopConfig,
 ) -> Result<ClosedLoopResult> {
-    let mut rgbd = crate::capture::render_settled(scene)?;
+    let trial = Trial::new(scene, gripper);
+    let mut rgbd = crate::capture::render_world(scene, trial.settled()?)?;
     if config.sensor.is_active() {
         rgbd = config.sensor.apply(&rgbd, config.sensor_seed)?;
     }
     let geometry = gripper.geometry();
     let limits = GraspLimits::new(&geometry, config.projection.opening_margin_m);
     let rectangles = predictor.predict_for(&rgbd, &limits)?;
-    let trial = Trial::new(scene, gripper);
     let mut attempts = Vec::new();
     for (i, rectangle) in rectangles.iter().take(config.top_k.max(1)).enumerate() {
         attempts.push(attempt(

@@ -161,6 +161,8 @@ pub struct Trial<'a> {
     scene: &'a LoadedScene,
     gripper: &'a GripperModel,
     target: TargetRule,
+    /// The scene built and settled once, for every grasp tried (each on its own copy).
+    settled: std::sync::OnceLock<SimWorld>,
 }
 
 /// Which object a trial is about.
@@ -515,7 +517,25 @@ impl<'a> Trial<'a> {
             scene,
             gripper,
             target: TargetRule::First,
+            settled: std::sync::OnceLock::new(),
         }
+    }
+
+    /// The scene's world after its `settle_s`, as every grasp starts from it: built and settled
+    /// on the first call, kept for the next (each trial runs on its own copy,
+    /// [`SimWorld::duplicate`]). Render it to see what the trials start from.
+    pub fn settled(&self) -> Result<&SimWorld> {
+        if let Some(world) = self.settled.get() {
+            return Ok(world);
+        }
+        let mut world = SimWorld::build(self.scene)?;
+        world.run_for(self.scene.scene.trial.settle_s);
+        // Another thread may have settled it first: the same bits either way.
+        Ok(self.settled.get_or_init(|| world))
+    }
+
+    fn settled_world(&self) -> Result<SimWorld> {
+        Ok(self.settled()?.duplicate())
     }
 
     /// The same trial about another object (see [`TargetRule`]).
@@ -540,10 +560,18 @@ impl<'a> Trial<'a> {
         grasp: &Pose7,
         record: Option<&mut dyn FnMut(TrialSample)>,
     ) -> Result<ClutterTrial> {
+        Ok(self.run_on(self.settled_world()?, grasp, record))
+    }
+
+    /// The protocol after settling, on `world` (the scene's world after its `settle_s`).
+    fn run_on(
+        &self,
+        mut world: SimWorld,
+        grasp: &Pose7,
+        record: Option<&mut dyn FnMut(TrialSample)>,
+    ) -> ClutterTrial {
         let config = &self.scene.scene.trial;
         let model = self.gripper;
-        let mut world = SimWorld::build(self.scene)?;
-        world.run_for(config.settle_s);
         let settle_steps = (config.settle_s / config.dt_s).round() as usize;
         let start_z = (0..world.objects.len())
             .map(|i| world.object_pose(i).translation.vector.z)
@@ -574,14 +602,14 @@ impl<'a> Trial<'a> {
         let result = run
             .protocol(grasp, &pre_palm, &grasp_palm)
             .unwrap_or_else(|ended| *ended);
-        Ok(ClutterTrial {
+        ClutterTrial {
             result,
             target: run.target,
             lifted: run.lifted(),
             final_poses: (0..run.world.objects.len())
                 .map(|i| run.world.object_pose(i))
                 .collect(),
-        })
+        }
     }
 }
 
@@ -838,5 +866,43 @@ impl Run<'_, '_> {
             closed.first_contact,
             reason,
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::load_scene_dir;
+
+    /// Every reference grasp of every library scene, tried one after another on one `Trial` (each
+    /// on a copy of the world it settled once), gives the same bits as a trial on a world built
+    /// and settled for that grasp alone: the outcome, every measured figure, every object's final
+    /// pose.
+    #[test]
+    fn a_copy_of_the_settled_world_simulates_as_a_world_settled_afresh() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+        let scenes = load_scene_dir(&dir).unwrap();
+        let mut compared = 0;
+        for scene in &scenes {
+            let gripper = GripperModel::load(&scene.gripper_urdf).unwrap();
+            for target in [TargetRule::First, TargetRule::Grasped] {
+                let trial = Trial::new(scene, &gripper).with_target(target);
+                for g in &scene.scene.reference_grasps {
+                    let grasp = g.pose.pose7();
+                    let copied = trial.run_in_clutter(&grasp, None).unwrap();
+                    let mut fresh_world = SimWorld::build(scene).unwrap();
+                    fresh_world.run_for(scene.scene.trial.settle_s);
+                    let fresh = trial.run_on(fresh_world, &grasp, None);
+                    let name = format!("{} / {} / {target:?}", scene.scene.name, g.name);
+                    assert_eq!(copied.result, fresh.result, "{name}");
+                    assert_eq!(copied.target, fresh.target, "{name}");
+                    assert_eq!(copied.lifted, fresh.lifted, "{name}");
+                    assert_eq!(copied.final_poses, fresh.final_poses, "{name}");
+                    compared += 1;
+                }
+            }
+        }
+        // Every scene has at least one reference grasp.
+        assert!(compared >= 2 * scenes.len(), "{compared}");
     }
 }

@@ -182,6 +182,34 @@ impl SimWorld {
         })
     }
 
+    /// A copy of this world in its current state, to simulate on from here: every body, collider,
+    /// joint, contact (with its warm-start impulses), the broad phase's tree and the islands;
+    /// a fresh pipeline (its buffers are rebuilt each step). Stepping the copy gives the same bits
+    /// as stepping this world would (tested in `trial`: a trial on a copy of the settled world
+    /// equals one that built and settled its own).
+    pub fn duplicate(&self) -> Self {
+        let p = &self.physics;
+        Self {
+            physics: PhysicsWorld {
+                gravity: p.gravity,
+                integration_parameters: p.integration_parameters,
+                islands: p.islands.clone(),
+                broad_phase: p.broad_phase.clone(),
+                narrow_phase: p.narrow_phase.clone(),
+                bodies: p.bodies.clone(),
+                colliders: p.colliders.clone(),
+                impulse_joints: p.impulse_joints.clone(),
+                multibody_joints: p.multibody_joints.clone(),
+                soft_bodies: p.soft_bodies.clone(),
+                ccd_solver: p.ccd_solver.clone(),
+                ..Default::default()
+            },
+            table: self.table,
+            objects: self.objects.clone(),
+            time_s: self.time_s,
+        }
+    }
+
     /// One physics step.
     pub fn step(&mut self) {
         self.physics.step_with_events(&CheckedContacts, &());

@@ -18,7 +18,7 @@
 use super::domain::{DrawnDomain, Randomisation, randomise_scene, randomise_sensor};
 use super::randomise::randomised_scene;
 use crate::candidates::{CandidateConfig, CandidateKind, candidates};
-use crate::capture::render_settled;
+use crate::capture::render_world;
 use crate::cornell::{format_rectangles, parse_rectangles, write_rectangles};
 use crate::depth_tiff::write_depth_tiff;
 use crate::error::{Error, Result};
@@ -368,12 +368,12 @@ fn label_scene(
     } = drawn;
     let (candidate_count, projection) = (labelling.candidate_count, labelling.projection);
     let geometry = gripper.geometry();
-    let mut rgbd = render_settled(&scene)?;
+    let trial = Trial::new(&scene, gripper).with_target(target);
+    let mut rgbd = render_world(&scene, trial.settled()?)?;
     if sensor.is_active() {
         rgbd = sensor.apply(&rgbd, sensor_seed(draw_seed))?;
     }
     let mut rng = SplitMix64::new(draw_seed ^ crate::rng::tags::SYNTH_CANDIDATES);
-    let trial = Trial::new(&scene, gripper).with_target(target);
     let config = CandidateConfig {
         pad_width_m: geometry.pad_width_m(),
         ..CandidateConfig::default()
