@@ -4,14 +4,14 @@
 //! rectangle-metric hit; the 2 x 2 table says how often the two scores agree.
 
 use super::report::Report;
-use crate::capture::render_settled;
+use crate::capture::render_world;
 use crate::error::{Error, Result};
 use crate::grasp::{Projection, ProjectionConfig, project};
 use crate::gripper_model::GripperModel;
 use crate::outcome::OutcomeKind;
 use crate::scene::LoadedScene;
 use crate::sim::Trial;
-use crate::synth::{image_scene, read_manifest, read_settings};
+use crate::synth::{image_domain, read_manifest, read_settings, sensor_seed};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::HashMap;
@@ -165,7 +165,13 @@ pub fn physical_scores(
             let record = records.get(&image.id).ok_or_else(|| {
                 Error::dataset(&manifest_path, format!("has no line for {}", image.id))
             })?;
-            let (index, scene) = image_scene(library, record.seed, settings.randomisation.as_ref())?;
+            let (index, drawn) = image_domain(
+                library,
+                record.seed,
+                &settings.sensor,
+                settings.randomisation.as_ref(),
+            )?;
+            let scene = drawn.scene;
             if library[index].scene.name != record.scene {
                 return Err(Error::dataset(
                     &manifest_path,
@@ -178,10 +184,16 @@ pub fn physical_scores(
             let outcome = match &image.top {
                 None => OutcomeKind::NoGrasp,
                 Some(rect) => {
-                    let rgbd = render_settled(&scene)?;
                     let gripper = &grippers[index];
+                    let trial = Trial::new(&scene, gripper);
+                    // Projected with the image as written (through its sensor model), as synth
+                    // projected its labels and as the predictor saw it.
+                    let mut rgbd = render_world(&scene, trial.settled()?)?;
+                    if drawn.sensor.is_active() {
+                        rgbd = drawn.sensor.apply(&rgbd, sensor_seed(record.seed))?;
+                    }
                     match project(rect, &rgbd, &gripper.geometry(), projection)? {
-                        Projection::Grasp(g) => Trial::new(&scene, gripper).run(&g.pose, None)?.outcome,
+                        Projection::Grasp(g) => trial.run(&g.pose, None)?.outcome,
                         Projection::Rejected(r) => r.kind.into(),
                     }
                 }

@@ -13,6 +13,6 @@ pub use randomise::randomised_scene;
 pub use run::{
     DomainScene, FIRST_ID, KindCount, LabelledImage, Labelling, MAX_DRAWS, SceneSource,
     SynthConfig, SynthObjects, SynthRecord, SynthSummary, as_written, domain_seed, draw_seed,
-    image_location, image_scene, label_draw, objects_scene, randomised_domain, read_manifest,
-    read_settings, run_synth, run_synth_from, sensor_seed,
+    image_domain, image_location, image_scene, label_draw, objects_scene, randomised_domain,
+    read_manifest, read_settings, run_synth, run_synth_from, sensor_seed,
 };

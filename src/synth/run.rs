@@ -324,9 +324,25 @@ pub fn image_scene(
     draw_seed: u64,
     randomisation: Option<&Randomisation>,
 ) -> Result<(usize, LoadedScene)> {
-    let (index, scene) = randomised_scene(library, draw_seed)?;
-    let drawn = randomised_domain(scene, &SensorModel::default(), randomisation, draw_seed)?;
+    let (index, drawn) = image_domain(library, draw_seed, &SensorModel::default(), randomisation)?;
     Ok((index, drawn.scene))
+}
+
+/// [`image_scene`] with the sensor model its image passed through (`sensor`, a set's
+/// [`SynthConfig::sensor`], at the draw's noise levels): apply it with [`sensor_seed`] to a
+/// render of the scene to get the image as written, the one its labels were drawn from and
+/// projected with.
+pub fn image_domain(
+    library: &[LoadedScene],
+    draw_seed: u64,
+    sensor: &SensorModel,
+    randomisation: Option<&Randomisation>,
+) -> Result<(usize, DomainScene)> {
+    let (index, scene) = randomised_scene(library, draw_seed)?;
+    Ok((
+        index,
+        randomised_domain(scene, sensor, randomisation, draw_seed)?,
+    ))
 }
 
 /// Renders and labels one draw: every candidate is projected and, when it projects, tried in

@@ -495,3 +495,59 @@ fn the_command_line_makes_a_set_and_scores_it_both_ways() {
     ]);
     assert_ne!(wrong.status.code(), Some(0));
 }
+
+/// `cornell-eval --physics` tries each image's top prediction in the image's scene, projected with
+/// the image as written (through the set's sensor models): so every image's first positive label,
+/// given back as its prediction, lifts, as it did when `synth` tried it.
+#[test]
+fn physics_scoring_retries_labels_as_synth_tried_them() {
+    let (library, grippers) = library();
+    let dir = tempfile::tempdir().unwrap();
+    let set = dir.path().join("set");
+    let config = config(&library, 6);
+    assert!(config.sensor.is_active());
+    run_synth(
+        &library,
+        &grippers,
+        &set,
+        &config,
+        &ProjectionConfig::default(),
+        &|| {},
+    )
+    .unwrap();
+    let predictions = dir.path().join("pred");
+    std::fs::create_dir(&predictions).unwrap();
+    let dataset = Dataset::open(&set).unwrap();
+    for entry in dataset.entries() {
+        let first = simgrasp::cornell::format_rectangles(&entry.positives[..1]);
+        std::fs::write(predictions.join(format!("{}pred.txt", entry.name)), first).unwrap();
+    }
+    let out = dir.path().join("eval");
+    let scored = std::process::Command::new(env!("CARGO_BIN_EXE_simgrasp"))
+        .args(["cornell-eval", "--dataset"])
+        .arg(&set)
+        .arg("--predictions")
+        .arg(&predictions)
+        .arg("--physics")
+        .arg(scenes_dir())
+        .arg("--out")
+        .arg(&out)
+        .env("RUST_LOG", "warn")
+        .output()
+        .unwrap();
+    assert!(
+        scored.status.success(),
+        "{}",
+        String::from_utf8_lossy(&scored.stderr)
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let images = report["physics"]["images"].as_array().unwrap();
+    assert_eq!(images.len(), 6);
+    let not_lifted: Vec<String> = images
+        .iter()
+        .filter(|i| i["lifted"] != true)
+        .map(|i| format!("{}: {}", i["id"], i["outcome"]))
+        .collect();
+    assert!(not_lifted.is_empty(), "{not_lifted:?}");
+}
