@@ -2,7 +2,7 @@
 //! unchanged, its labels are honest (every cpos rectangle re-tried in physics lifts, every cneg
 //! does not), and it is the same for a seed whether made in one go, resumed, or on one thread.
 
-use crate::common::scenes_dir;
+use crate::common::{path, scenes_dir, simgrasp};
 use simgrasp::capture::render_settled;
 use simgrasp::cornell::Dataset;
 use simgrasp::grasp::{Projection, ProjectionConfig, project};
@@ -523,18 +523,18 @@ fn physics_scoring_retries_labels_as_synth_tried_them() {
         std::fs::write(predictions.join(format!("{}pred.txt", entry.name)), first).unwrap();
     }
     let out = dir.path().join("eval");
-    let scored = std::process::Command::new(env!("CARGO_BIN_EXE_simgrasp"))
-        .args(["cornell-eval", "--dataset"])
-        .arg(&set)
-        .arg("--predictions")
-        .arg(&predictions)
-        .arg("--physics")
-        .arg(scenes_dir())
-        .arg("--out")
-        .arg(&out)
-        .env("RUST_LOG", "warn")
-        .output()
-        .unwrap();
+    let scenes = scenes_dir();
+    let scored = simgrasp(&[
+        "cornell-eval",
+        "--dataset",
+        path(&set),
+        "--predictions",
+        path(&predictions),
+        "--physics",
+        path(&scenes),
+        "--out",
+        path(&out),
+    ]);
     assert!(
         scored.status.success(),
         "{}",
