@@ -3,6 +3,14 @@
 //! settled scene (the physics is deterministic, so a fresh settle is the same state bit for bit).
 //! A rectangle the projection rejects counts as a failed attempt, with its reason; the loop goes
 //! on to the next while K allows.
+//!
+//! **Screening** (`screen` S > 1): before an attempt, the projection checks up to S rectangles in
+//! turn, from the next untried one, and the first it accepts is the one tried. The projection reads
+//! only the rendered (sensor) depth and the gripper's geometry, never the simulator's state, so
+//! this is the check a real planner makes against its point cloud before it moves the arm: the
+//! rectangles it refuses are never executed and cost no attempt. They are kept in the attempt's
+//! `screened`, best first. When none of the S projects, the attempt is the best of them, rejected,
+//! and the others are its `screened`. S = 1 (the default) tries exactly the next rectangle.
 
 use crate::error::Result;
 use crate::grasp::{
@@ -25,6 +33,9 @@ pub struct ClosedLoopConfig {
     pub projection: ProjectionConfig,
     /// How many of the best rectangles to try, each in a fresh copy of the scene (default 1).
     pub top_k: usize,
+    /// How many rectangles the projection may screen for each attempt (see the module docs;
+    /// default 1: no screening).
+    pub screen: usize,
     /// The sensor models the rendering passes through before the predictor sees it and the
     /// projection reads its depth (default none).
     pub sensor: SensorModel,
@@ -37,6 +48,7 @@ impl Default for ClosedLoopConfig {
         Self {
             projection: ProjectionConfig::default(),
             top_k: 1,
+            screen: 1,
             sensor: SensorModel::default(),
             sensor_seed: 0,
         }
@@ -59,6 +71,21 @@ pub struct Attempt {
     /// The recorded trial (1/60 s samples), for plots; not serialised.
     #[serde(skip)]
     pub samples: Vec<TrialSample>,
+    /// The rectangles the projection refused while screening for this attempt, best first
+    /// (empty without screening).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub screened: Vec<Screened>,
+}
+
+/// A rectangle the projection refused while screening, never executed.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct Screened {
+    /// Its rank among the predictor's rectangles (1 = best).
+    pub rank: usize,
+    /// The rectangle in the rendered image.
+    pub rectangle: Grasp5,
+    /// Why the projection refused it.
+    pub rejection: Rejection,
 }
 
 impl Attempt {
@@ -193,9 +220,20 @@ impl Attempt {
     /// Console lines: the rectangle, then the pose, the heights and the outcome with its reason,
     /// or why the projection rejected it.
     pub fn text(&self) -> String {
+        let mut t = String::new();
+        for s in &self.screened {
+            let _ = writeln!(
+                t,
+                "#{}: screened out, not tried ({}): {}",
+                s.rank,
+                s.rejection.kind.as_str(),
+                s.rejection.reason
+            );
+        }
         let r = &self.rectangle;
-        let mut t = format!(
-            "#{}: rectangle centre ({:.1}, {:.1}) px, angle {:.1} deg, opening {:.1} px, plate {:.1} px\n",
+        let _ = writeln!(
+            t,
+            "#{}: rectangle centre ({:.1}, {:.1}) px, angle {:.1} deg, opening {:.1} px, plate {:.1} px",
             self.rank,
             r.x_px,
             r.y_px,
@@ -263,6 +301,7 @@ pub fn attempt(
         rejection: None,
         trial: None,
         samples: Vec::new(),
+        screened: Vec::new(),
     };
     match project(rectangle, rgbd, gripper, projection)? {
         Projection::Grasp(g) => {
@@ -298,20 +337,159 @@ pub fn run_closed_loop(
     let limits = GraspLimits::new(&geometry, config.projection.opening_margin_m);
     let rectangles = predictor.predict_for(&rgbd, &limits)?;
     let mut attempts = Vec::new();
-    for (i, rectangle) in rectangles.iter().take(config.top_k.max(1)).enumerate() {
-        attempts.push(attempt(
-            &trial,
-            &geometry,
-            &rgbd,
-            i + 1,
-            rectangle,
-            &config.projection,
-            true,
-        )?);
+    let mut next = 0;
+    while attempts.len() < config.top_k.max(1) && next < rectangles.len() {
+        let end = (next + config.screen.max(1)).min(rectangles.len());
+        let mut refused: Vec<Attempt> = Vec::new();
+        let mut tried = None;
+        while next < end {
+            let a = attempt(
+                &trial,
+                &geometry,
+                &rgbd,
+                next + 1,
+                &rectangles[next],
+                &config.projection,
+                true,
+            )?;
+            next += 1;
+            if a.rejection.is_none() {
+                tried = Some(a);
+                break;
+            }
+            refused.push(a);
+        }
+        let mut screened: Vec<Screened> = refused
+            .into_iter()
+            .filter_map(|a| {
+                a.rejection.map(|rejection| Screened {
+                    rank: a.rank,
+                    rectangle: a.rectangle,
+                    rejection,
+                })
+            })
+            .collect();
+        let chosen = match tried {
+            Some(mut a) => {
+                a.screened = screened;
+                a
+            }
+            // None projected: the best of them stands for the attempt, the rest are screened.
+            None => {
+                let best = screened.remove(0);
+                Attempt {
+                    rank: best.rank,
+                    rectangle: best.rectangle,
+                    projection: None,
+                    rejection: Some(best.rejection),
+                    trial: None,
+                    samples: Vec::new(),
+                    screened,
+                }
+            }
+        };
+        attempts.push(chosen);
     }
     Ok(ClosedLoopResult {
         rgbd,
         rectangles,
         attempts,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grasp::RejectionKind;
+    use crate::predictor::AnalyticPredictor;
+
+    /// Proposes the same rectangles for any image.
+    struct Fixed(Vec<Grasp5>);
+
+    impl Predictor for Fixed {
+        fn name(&self) -> &str {
+            "fixed"
+        }
+        fn predict(&self, _: &Rgbd) -> Result<Vec<Grasp5>> {
+            Ok(self.0.clone())
+        }
+    }
+
+    /// Screening skips what the projection refuses and tries the first rectangle it accepts, which
+    /// then runs exactly as that rectangle alone would; without screening the best is tried
+    /// whatever the projection says; a screen that finds nothing reports the best's rejection.
+    #[test]
+    fn screening_tries_the_first_rectangle_the_projection_accepts() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let scene = crate::scene::load_scene(&root.join("scenes/mug.ron")).unwrap();
+        let gripper = GripperModel::load(&scene.gripper_urdf).unwrap();
+        let trial = Trial::new(&scene, &gripper);
+        let rgbd = crate::capture::render_world(&scene, trial.settled().unwrap()).unwrap();
+        let geometry = gripper.geometry();
+        let limits = GraspLimits::new(&geometry, ProjectionConfig::default().opening_margin_m);
+        let good = AnalyticPredictor::default()
+            .predict_for(&rgbd, &limits)
+            .unwrap()[0];
+        // 300 px is some 0.29 m at the rim: wider than the gripper opens. 30 px about the same
+        // centre puts both jaws on the 80 mm body.
+        let too_wide = Grasp5 {
+            opening_px: 300.0,
+            ..good
+        };
+        let too_narrow = Grasp5 {
+            opening_px: 30.0,
+            ..good
+        };
+        let predictor = Fixed(vec![too_wide, too_narrow, good]);
+        let projection = ProjectionConfig::default();
+        let refused = |g: &Grasp5| match project(g, &rgbd, &geometry, &projection).unwrap() {
+            Projection::Rejected(r) => r,
+            Projection::Grasp(_) => panic!("{g:?} projected"),
+        };
+        let run = |top_k, screen| {
+            let config = ClosedLoopConfig {
+                top_k,
+                screen,
+                ..ClosedLoopConfig::default()
+            };
+            run_closed_loop(&scene, &gripper, &predictor, &config).unwrap()
+        };
+
+        let plain = run(1, 1);
+        assert_eq!(plain.attempts.len(), 1);
+        let best = &plain.attempts[0];
+        assert_eq!((best.rank, best.trial.is_none()), (1, true));
+        assert_eq!(
+            best.rejection.as_ref().unwrap().kind,
+            RejectionKind::Unreachable
+        );
+        assert!(best.screened.is_empty());
+
+        let screened = run(1, 5);
+        assert_eq!(screened.attempts.len(), 1);
+        let tried = &screened.attempts[0];
+        assert_eq!((tried.rank, tried.rectangle), (3, good));
+        let expected: Vec<Screened> = [(1, too_wide), (2, too_narrow)]
+            .into_iter()
+            .map(|(rank, rectangle)| Screened {
+                rank,
+                rectangle,
+                rejection: refused(&rectangle),
+            })
+            .collect();
+        assert_eq!(tried.screened, expected);
+        let alone = attempt(&trial, &geometry, &rgbd, 3, &good, &projection, false).unwrap();
+        assert_eq!(tried.trial, alone.trial);
+        assert!(tried.trial.as_ref().unwrap().success);
+
+        // A screen of 2 finds nothing: the best stands for the attempt; the next attempt screens
+        // on from rank 3.
+        let short = run(2, 2);
+        assert_eq!(short.attempts.len(), 2);
+        assert_eq!(short.attempts[0].rank, 1);
+        assert_eq!(short.attempts[0].rejection, Some(refused(&too_wide)));
+        assert_eq!(short.attempts[0].screened, expected[1..].to_vec());
+        assert_eq!(short.attempts[1].rank, 3);
+        assert_eq!(short.attempts[1].trial, alone.trial);
+    }
 }

@@ -9,7 +9,7 @@
 
 use super::perturb::{PerturbPolicy, perturb, trial_seed};
 use super::settings::TrialSettings;
-use crate::closed_loop::{ClosedLoopConfig, run_closed_loop};
+use crate::closed_loop::{ClosedLoopConfig, Screened, run_closed_loop};
 use crate::error::{Error, Result};
 use crate::grasp::{Approach, Grasp5, Pose7, Rejection};
 use crate::gripper_model::GripperModel;
@@ -63,12 +63,28 @@ pub struct TrialRecord {
     /// When the projection refused the rectangle: why (the outcome then says what it counts as).
     #[serde(default)]
     pub rejection: Option<Rejection>,
+    /// With `--screen`: the rectangle's rank among the predictor's (1 = best; absent, 1, in
+    /// records without screening).
+    #[serde(default = "first_rank", skip_serializing_if = "is_first_rank")]
+    pub rank: usize,
+    /// With `--screen`: the better-ranked rectangles the projection refused before this one,
+    /// never executed (absent when none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub screened: Vec<Screened>,
     /// The settings the trial was made with (absent in records written before 2026-12-15).
     #[serde(default)]
     pub settings: Option<TrialSettings>,
     /// [`TrialSettings::hash`] of them.
     #[serde(default)]
     pub settings_hash: Option<String>,
+}
+
+fn first_rank() -> usize {
+    1
+}
+
+fn is_first_rank(rank: &usize) -> bool {
+    *rank == 1
 }
 
 fn tilted() -> View {
@@ -193,6 +209,8 @@ pub fn run_one(
         approach: config.projection.approach,
         reason: attempt.map_or_else(|| "the predictor proposed no grasp".into(), |a| a.reason()),
         rejection: attempt.and_then(|a| a.rejection.clone()),
+        rank: attempt.map_or(1, |a| a.rank),
+        screened: attempt.map(|a| a.screened.clone()).unwrap_or_default(),
         settings: None,
         settings_hash: None,
     })
@@ -210,6 +228,7 @@ pub fn batch_settings(
         predictor: predictor.fingerprint(),
         view: config.view,
         projection: config.loop_config.projection,
+        screen: config.loop_config.screen,
         scene_hash: scene.content_hash()?,
         gripper_hash: crate::gripper_model::content_hash(&scene.gripper_urdf)?,
     })

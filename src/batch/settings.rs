@@ -26,10 +26,22 @@ pub struct TrialSettings {
     pub view: View,
     /// The 5-D -> 7-D projection's settings, the approach among them.
     pub projection: ProjectionConfig,
+    /// How many rectangles the projection screens per trial (`--screen`; absent, 1, in records
+    /// without screening, so their hashes are what they were).
+    #[serde(default = "no_screening", skip_serializing_if = "is_no_screening")]
+    pub screen: usize,
     /// The scene's content hash ([`crate::scene::LoadedScene::content_hash`]).
     pub scene_hash: String,
     /// Its gripper's ([`crate::gripper_model::content_hash`]).
     pub gripper_hash: String,
+}
+
+fn no_screening() -> usize {
+    1
+}
+
+fn is_no_screening(screen: &usize) -> bool {
+    *screen == 1
 }
 
 impl TrialSettings {
@@ -65,6 +77,7 @@ mod tests {
             predictor: "analytic".into(),
             view: View::Top,
             projection: ProjectionConfig::default(),
+            screen: 1,
             scene_hash: "00000000000000aa".into(),
             gripper_hash: "00000000000000bb".into(),
         }

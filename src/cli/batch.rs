@@ -98,6 +98,11 @@ pub struct BatchArgs {
     /// How the gripper approaches the projected grasps.
     #[arg(long, value_enum, default_value = "support-normal")]
     pub approach: ApproachArg,
+    /// Screen up to K of the predictor's best rectangles with the projection, which reads only
+    /// the rendered depth, and try the first it accepts; the refused ones are recorded, never
+    /// executed. 1 (the default) tries the best rectangle whatever the projection says.
+    #[arg(long, value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub screen: u32,
     /// The scenes' view the predictor looks from.
     #[arg(long, value_enum, default_value = "top")]
     pub view: ViewArg,
@@ -338,7 +343,10 @@ pub fn run(args: BatchArgs) -> Result<bool> {
         policy: args.perturb.into(),
         seed: args.seed,
         shard: (shard.index, shard.count),
-        loop_config: loop_config(1, args.approach),
+        loop_config: simgrasp::closed_loop::ClosedLoopConfig {
+            screen: args.screen as usize,
+            ..loop_config(1, args.approach)
+        },
         view: args.view.into(),
     };
     #[cfg(feature = "torch")]

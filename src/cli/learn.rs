@@ -410,8 +410,12 @@ fn with_map_width(
     network: simgrasp::model::NetPredictor,
     script: &ScriptInputArgs,
 ) -> simgrasp::model::NetPredictor {
-    match script.map_width {
+    let network = match script.map_width {
         Some(reading) => network.with_width_reading(reading.into()),
+        None => network,
+    };
+    match script.peak_distance {
+        Some(px) => network.with_peak_distance(px as usize),
         None => network,
     }
 }
@@ -503,8 +507,12 @@ fn load_model_as_is(
     }
     let module =
         simgrasp::model::TorchScriptPredictor::load_with(path, device.into(), script.input())?;
-    Ok(LoadedModel::Script(match script.map_width {
+    let module = match script.map_width {
         Some(reading) => module.with_width_reading(reading.into()),
+        None => module,
+    };
+    Ok(LoadedModel::Script(match script.peak_distance {
+        Some(px) => module.with_peak_distance(px as usize),
         None => module,
     }))
 }
@@ -555,6 +563,11 @@ pub struct ScriptInputArgs {
     /// post-processing).
     #[arg(long, value_enum, value_name = "READING")]
     pub map_width: Option<MapWidthArg>,
+    /// For a map network: the least distance between two quality peaks, in the maps' pixels
+    /// (Chebyshev; scikit-image's `min_distance`). Default 20, the reference post-processing's;
+    /// a smaller one proposes more rectangles per object, for `--screen` to choose among.
+    #[arg(long, value_name = "PX", value_parser = clap::value_parser!(u32).range(1..=100))]
+    pub peak_distance: Option<u32>,
 }
 
 impl ScriptInputArgs {

@@ -246,6 +246,11 @@ pub fn choose_predictor(
             )
             .into())
         }
+        None if script.peak_distance.is_some() => Err(simgrasp::Error::invalid(
+            "--peak-distance",
+            "applies to a map network's --model; none was given",
+        )
+        .into()),
         None if script.map_width.is_some() => Err(simgrasp::Error::invalid(
             "--map-width",
             "applies to a map network's --model; none was given",

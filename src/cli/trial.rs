@@ -44,6 +44,11 @@ pub struct TrialArgs {
     /// Without a given grasp: try the K best rectangles in turn, each in a fresh copy of the scene.
     #[arg(long = "top", value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "which")]
     pub top_k: u32,
+    /// Without a given grasp: before each try, screen up to K rectangles with the projection
+    /// (which reads only the rendered depth) and try the first it accepts; the refused ones are
+    /// listed, never executed. 1 (the default): no screening.
+    #[arg(long, value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "which")]
+    pub screen: u32,
     /// Without a given grasp: how the gripper approaches the projected grasp.
     #[arg(
         long,
@@ -232,6 +237,7 @@ fn closed_loop(args: &TrialArgs, scene: &LoadedScene, gripper: &GripperModel) ->
                 .then(simgrasp::sensor::DepthSensor::default),
         },
         sensor_seed: args.sensor_seed,
+        screen: args.screen as usize,
         ..loop_config(args.top_k as usize, args.approach)
     };
     for path in args

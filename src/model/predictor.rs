@@ -63,6 +63,7 @@ pub struct NetPredictor {
     device: Device,
     half: bool,
     width_reading: WidthReading,
+    peak_distance_px: usize,
     name: String,
     fingerprint: String,
 }
@@ -98,6 +99,7 @@ impl NetPredictor {
         Ok(Self {
             net: Mutex::new((vs, net)),
             width_reading: saved.meta.model.width_loss.reading(),
+            peak_distance_px: DecodeConfig::default().min_distance_px,
             meta: saved.meta,
             device,
             half,
@@ -112,6 +114,21 @@ impl NetPredictor {
     pub fn with_width_reading(mut self, reading: WidthReading) -> Self {
         self.width_reading = reading;
         self
+    }
+
+    /// The same network with a map network's peaks at least `px` apart (the reference's 20 by
+    /// default; see [`DecodeConfig::min_distance_px`]). No effect on a rectangle regressor.
+    pub fn with_peak_distance(mut self, px: usize) -> Self {
+        self.peak_distance_px = px;
+        self
+    }
+
+    /// How its maps are decoded.
+    fn decoding(&self) -> DecodeConfig {
+        DecodeConfig {
+            min_distance_px: self.peak_distance_px,
+            ..DecodeConfig::reading(self.width_reading)
+        }
     }
 
     /// The checkpoint's record (model, training settings, history).
@@ -187,6 +204,16 @@ impl NetPredictor {
     }
 }
 
+/// What a map predictor's fingerprint adds for a peak distance other than the reference's
+/// (nothing for it, so fingerprints made before the setting existed stay what they were).
+pub(crate) fn peaks_suffix(px: usize) -> String {
+    if px == DecodeConfig::default().min_distance_px {
+        String::new()
+    } else {
+        format!(":peaks-{px}px")
+    }
+}
+
 impl Predictor for NetPredictor {
     fn name(&self) -> &str {
         &self.name
@@ -196,9 +223,10 @@ impl Predictor for NetPredictor {
         let precision = precision_name(self.device, self.half);
         if self.meta.model.arch.is_map() {
             format!(
-                "{}:width-{}:{precision}",
+                "{}:width-{}{}:{precision}",
                 self.fingerprint,
-                self.width_reading.as_str()
+                self.width_reading.as_str(),
+                peaks_suffix(self.peak_distance_px)
             )
         } else {
             format!("{}:{precision}", self.fingerprint)
@@ -244,7 +272,7 @@ impl Predictor for NetPredictor {
                 .par_iter()
                 .zip(&frames)
                 .map(|(m, frame)| {
-                    decode_maps(m, &DecodeConfig::reading(self.width_reading), MAP_GRASPS)
+                    decode_maps(m, &self.decoding(), MAP_GRASPS)
                         .into_iter()
                         .map(|g| frame.grasp_to_image(&g.grasp))
                         .filter(Grasp5::is_valid)

@@ -50,6 +50,7 @@ pub struct TorchScriptPredictor {
     device: Device,
     input: ScriptInput,
     width_reading: WidthReading,
+    peak_distance_px: usize,
     name: String,
     fingerprint: String,
 }
@@ -87,6 +88,7 @@ impl TorchScriptPredictor {
             device,
             input,
             width_reading: WidthReading::Reference,
+            peak_distance_px: DecodeConfig::default().min_distance_px,
             fingerprint: format!("{name}@{}:{device:?}", crate::fsutil::file_hash(path)?),
             name,
         })
@@ -96,6 +98,13 @@ impl TorchScriptPredictor {
     /// as the field's own post-processing reads it; no effect on a rectangle module).
     pub fn with_width_reading(mut self, reading: WidthReading) -> Self {
         self.width_reading = reading;
+        self
+    }
+
+    /// The same module with a map module's peaks at least `px` apart (the reference's 20 by
+    /// default). No effect on a rectangle module.
+    pub fn with_peak_distance(mut self, px: usize) -> Self {
+        self.peak_distance_px = px;
         self
     }
 
@@ -258,9 +267,10 @@ impl Predictor for TorchScriptPredictor {
     }
 
     fn fingerprint(&self) -> String {
+        let peaks = super::predictor::peaks_suffix(self.peak_distance_px);
         match self.width_reading {
-            WidthReading::Reference => self.fingerprint.clone(),
-            reading => format!("{}:width-{}", self.fingerprint, reading.as_str()),
+            WidthReading::Reference => format!("{}{peaks}", self.fingerprint),
+            reading => format!("{}:width-{}{peaks}", self.fingerprint, reading.as_str()),
         }
     }
 
@@ -270,7 +280,10 @@ impl Predictor for TorchScriptPredictor {
             Output::Rectangles(t) => self.rectangles(&t)?,
             Output::Maps(maps) => decode_maps(
                 &maps,
-                &DecodeConfig::reading(self.width_reading),
+                &DecodeConfig {
+                    min_distance_px: self.peak_distance_px,
+                    ..DecodeConfig::reading(self.width_reading)
+                },
                 MAP_GRASPS,
             )
             .into_iter()
