@@ -221,7 +221,8 @@ impl Attempt {
     /// or why the projection rejected it.
     pub fn text(&self) -> String {
         let mut t = String::new();
-        for s in &self.screened {
+        // Screened ranks above this one's (when nothing projected, they all follow it).
+        for s in self.screened.iter().filter(|s| s.rank < self.rank) {
             let _ = writeln!(
                 t,
                 "#{}: screened out, not tried ({}): {}",
@@ -279,6 +280,15 @@ impl Attempt {
                 );
             }
             _ => t.push_str("    not tried\n"),
+        }
+        for s in self.screened.iter().filter(|s| s.rank > self.rank) {
+            let _ = writeln!(
+                t,
+                "#{}: screened too, not tried ({}): {}",
+                s.rank,
+                s.rejection.kind.as_str(),
+                s.rejection.reason
+            );
         }
         t
     }

@@ -100,7 +100,8 @@ pub struct BatchArgs {
     pub approach: ApproachArg,
     /// Screen up to K of the predictor's best rectangles with the projection, which reads only
     /// the rendered depth, and try the first it accepts; the refused ones are recorded, never
-    /// executed. 1 (the default) tries the best rectangle whatever the projection says.
+    /// executed (docs/batch.md#screening). 1 (the default) tries the best rectangle whatever the
+    /// projection says.
     #[arg(long, value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
     pub screen: u32,
     /// The scenes' view the predictor looks from.
@@ -352,7 +353,7 @@ pub fn run(args: BatchArgs) -> Result<bool> {
     #[cfg(feature = "torch")]
     let predictor = choose_predictor(args.model.as_deref(), &args.script, args.predictor)?;
     #[cfg(not(feature = "torch"))]
-    let predictor = args.predictor.build();
+    let predictor = args.predictor.build()?;
     let predictor = predictor.as_ref();
     let bar = progress_bar(plan(&scenes, &config).len(), "batch");
     let records = with_jobs(args.jobs, || {

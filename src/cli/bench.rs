@@ -149,7 +149,7 @@ pub fn run(args: BenchArgs) -> Result<bool> {
     #[cfg(feature = "torch")]
     let predictor = choose_predictor(args.model.as_deref(), &args.script, args.predictor)?;
     #[cfg(not(feature = "torch"))]
-    let predictor = args.predictor.build();
+    let predictor = args.predictor.build()?;
     let predictor = predictor.as_ref();
     let bar = progress_bar(plan(&library, &config, shard).len(), scenario.as_str());
     let records = with_jobs(args.jobs, || {

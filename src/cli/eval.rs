@@ -115,7 +115,7 @@ pub fn run(args: CornellEvalArgs) -> Result<bool> {
     };
     #[cfg(feature = "torch")]
     let networks = super::learn::eval_networks(&args, &dataset, &mut config)?;
-    let predictor = args.predictor.build();
+    let predictor = args.predictor.build()?;
     let source = match &args.predictions {
         Some(dir) => {
             let files = PredictionFiles::read(dir)?;

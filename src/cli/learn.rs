@@ -420,6 +420,32 @@ fn with_map_width(
     }
 }
 
+/// The committed learned predictor's checkpoint folder: `models/ggcnn-rgbd-synth` of the
+/// repository simgrasp was built from.
+pub const LEARNED_MODEL_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/models/ggcnn-rgbd-synth");
+
+/// The least distance between the learned predictor's peaks, px, unless `--peak-distance` says
+/// otherwise: with `--screen`, more rectangles per object to choose among (models/README.md).
+pub const LEARNED_PEAK_DISTANCE_PX: u32 = 5;
+
+/// `--predictor learned`: the committed map network, read with `script`'s `--map-width` and
+/// `--peak-distance` when given.
+pub fn learned(script: &ScriptInputArgs) -> Result<Box<dyn simgrasp::predictor::Predictor>> {
+    let dir = Path::new(LEARNED_MODEL_DIR);
+    if !dir.is_dir() {
+        return Err(simgrasp::Error::dataset(
+            dir,
+            "is where the learned predictor's checkpoint was when simgrasp was built, and it is not there now: pass --model CKPT_DIR, or --predictor analytic",
+        )
+        .into());
+    }
+    let script = ScriptInputArgs {
+        peak_distance: script.peak_distance.or(Some(LEARNED_PEAK_DISTANCE_PX)),
+        ..*script
+    };
+    load_model(dir, DeviceArg::Auto, false, &script)
+}
+
 /// A loaded `--model`, kept as what it is so that its maps can be drawn.
 enum LoadedModel {
     Network(Box<simgrasp::model::NetPredictor>),

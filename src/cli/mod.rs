@@ -163,15 +163,21 @@ pub enum PredictorArg {
     Center,
     /// A depth-geometry baseline: the blob above the support surface, grasped across its minor axis.
     Analytic,
+    /// The committed learned predictor: the RGB-D GG-CNN of models/ggcnn-rgbd-synth, its quality
+    /// peaks at least 5 px apart, for use with `--screen 5` (models/README.md).
+    #[cfg(feature = "torch")]
+    Learned,
 }
 
 impl PredictorArg {
     /// The predictor this flag names.
-    pub fn build(self) -> Box<dyn Predictor> {
-        match self {
+    pub fn build(self) -> Result<Box<dyn Predictor>> {
+        Ok(match self {
             PredictorArg::Center => Box::new(CenterPredictor::default()),
             PredictorArg::Analytic => Box::new(AnalyticPredictor::default()),
-        }
+            #[cfg(feature = "torch")]
+            PredictorArg::Learned => learn::learned(&learn::ScriptInputArgs::default())?,
+        })
     }
 }
 
@@ -239,6 +245,7 @@ pub fn choose_predictor(
 ) -> Result<Box<dyn Predictor>> {
     match model {
         Some(path) => learn::load_model(path, learn::DeviceArg::Auto, false, script),
+        None if matches!(arg, PredictorArg::Learned) => learn::learned(script),
         None if script.input_preset.is_some() || script.input_modality.is_some() => {
             Err(simgrasp::Error::invalid(
                 "--input-preset",
@@ -256,7 +263,7 @@ pub fn choose_predictor(
             "applies to a map network's --model; none was given",
         )
         .into()),
-        None => Ok(arg.build()),
+        None => arg.build(),
     }
 }
 

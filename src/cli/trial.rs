@@ -46,7 +46,7 @@ pub struct TrialArgs {
     pub top_k: u32,
     /// Without a given grasp: before each try, screen up to K rectangles with the projection
     /// (which reads only the rendered depth) and try the first it accepts; the refused ones are
-    /// listed, never executed. 1 (the default): no screening.
+    /// listed, never executed (docs/batch.md#screening). 1 (the default): no screening.
     #[arg(long, value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "which")]
     pub screen: u32,
     /// Without a given grasp: how the gripper approaches the projected grasp.
@@ -228,7 +228,7 @@ fn closed_loop(args: &TrialArgs, scene: &LoadedScene, gripper: &GripperModel) ->
     #[cfg(feature = "torch")]
     let predictor = choose_predictor(args.model.as_deref(), &args.script, args.predictor)?;
     #[cfg(not(feature = "torch"))]
-    let predictor = args.predictor.build();
+    let predictor = args.predictor.build()?;
     let config = simgrasp::closed_loop::ClosedLoopConfig {
         sensor: simgrasp::sensor::SensorModel {
             rgb: args.rgb_sensor.then(simgrasp::sensor::RgbSensor::default),

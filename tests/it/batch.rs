@@ -505,3 +505,154 @@ fn the_paired_gate_names_each_flip_and_fails_on_enough_of_them() {
             .contains("scene `box` is in the baseline but not in this run")
     );
 }
+
+/// `--screen`: each batch record's rank and refused rectangles are what the unscreened loop finds
+/// when it tries the best five in turn (`trial --top 5`, no screening): the first that projects is
+/// the one the screened batch tried, with the same trial; the ones before it were refused for the
+/// same reasons. A results file holds one screen: resuming it with another is refused, and records
+/// without screening carry no screening fields, so their settings hash is what it was.
+#[test]
+fn a_screened_batch_tries_the_first_rectangle_the_unscreened_loop_finds_projecting() {
+    let dir = tempfile::tempdir().unwrap();
+    let mug = scenes_dir().join("mug.ron");
+    let results = dir.path().join("screened.jsonl");
+    let run = |screen: &str| {
+        simgrasp(&[
+            "batch",
+            "--scenes",
+            mug.to_str().unwrap(),
+            "--trials-per-scene",
+            "4",
+            "--seed",
+            "11",
+            "--predictor",
+            "learned",
+            "--screen",
+            screen,
+            "--results",
+            results.to_str().unwrap(),
+        ])
+    };
+    let out = run("5");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let records: Vec<serde_json::Value> = std::fs::read_to_string(&results)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(records.len(), 4);
+    let mut screened_somewhere = false;
+    for record in &records {
+        assert_eq!(record["settings"]["screen"], 5);
+        // The learned predictor's peaks are 5 px apart, and its fingerprint says so.
+        let fingerprint = record["settings"]["predictor"].as_str().unwrap();
+        assert!(fingerprint.contains(":peaks-5px"), "{fingerprint}");
+        let seed = record["seed"].as_u64().unwrap().to_string();
+        let json = dir.path().join(format!("alone_{seed}.json"));
+        let alone = simgrasp(&[
+            "trial",
+            "--scene",
+            mug.to_str().unwrap(),
+            "--perturb",
+            "standard",
+            "--seed",
+            &seed,
+            "--predictor",
+            "learned",
+            "--top",
+            "5",
+            "--json",
+            json.to_str().unwrap(),
+        ]);
+        assert!(
+            alone.status.success(),
+            "{}",
+            String::from_utf8_lossy(&alone.stderr)
+        );
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let attempts = report["attempts"].as_array().unwrap();
+        let screened = record["screened"].as_array().cloned().unwrap_or_default();
+        let rank = record["rank"].as_u64().unwrap_or(1) as usize;
+        match attempts.iter().position(|a| a["rejection"].is_null()) {
+            Some(i) => {
+                // The first rectangle that projects: the one tried, the ones before it refused.
+                let tried = &attempts[i];
+                assert_eq!(rank, i + 1, "seed {seed}");
+                assert_eq!(record["rectangle"], tried["rectangle"], "seed {seed}");
+                assert_eq!(record["outcome"], tried["trial"]["outcome"], "seed {seed}");
+                assert_eq!(record["lift_height_m"], tried["trial"]["lift_height_m"]);
+                assert_eq!(screened.len(), i, "seed {seed}");
+            }
+            None => {
+                // None of the five projects: the best stands for the trial, the rest follow.
+                assert_eq!(rank, 1, "seed {seed}");
+                assert_eq!(record["rejection"], attempts[0]["rejection"], "seed {seed}");
+                assert_eq!(screened.len(), attempts.len() - 1, "seed {seed}");
+            }
+        }
+        for s in &screened {
+            let r = s["rank"].as_u64().unwrap() as usize;
+            assert_eq!(
+                s["rectangle"],
+                attempts[r - 1]["rectangle"],
+                "seed {seed} rank {r}"
+            );
+            assert_eq!(
+                s["rejection"],
+                attempts[r - 1]["rejection"],
+                "seed {seed} rank {r}"
+            );
+        }
+        screened_somewhere |= !screened.is_empty();
+    }
+    assert!(screened_somewhere, "no trial of these needed the screen");
+    // Another screen is another batch.
+    let other = run("1");
+    let stderr = String::from_utf8_lossy(&other.stderr);
+    assert_eq!(other.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("screen"), "{stderr}");
+    // A peak distance needs a map network.
+    let lone = simgrasp(&[
+        "batch",
+        "--scenes",
+        mug.to_str().unwrap(),
+        "--results",
+        plain_path(&dir).as_str(),
+        "--peak-distance",
+        "5",
+    ]);
+    let stderr = String::from_utf8_lossy(&lone.stderr);
+    assert_eq!(lone.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("--peak-distance"), "{stderr}");
+    // Without screening, nothing of it is written.
+    let plain = PathBuf::from(plain_path(&dir));
+    let out = simgrasp(&[
+        "batch",
+        "--scenes",
+        mug.to_str().unwrap(),
+        "--trials-per-scene",
+        "1",
+        "--results",
+        plain.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let line = std::fs::read_to_string(&plain).unwrap();
+    let record: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
+    for key in ["rank", "screened"] {
+        assert!(record.get(key).is_none(), "{key}: {line}");
+    }
+    assert!(record["settings"].get("screen").is_none(), "{line}");
+}
+
+fn plain_path(dir: &tempfile::TempDir) -> String {
+    dir.path().join("plain.jsonl").to_str().unwrap().to_string()
+}
