@@ -411,19 +411,7 @@ pub fn run_closed_loop(
 mod tests {
     use super::*;
     use crate::grasp::RejectionKind;
-    use crate::predictor::AnalyticPredictor;
-
-    /// Proposes the same rectangles for any image.
-    struct Fixed(Vec<Grasp5>);
-
-    impl Predictor for Fixed {
-        fn name(&self) -> &str {
-            "fixed"
-        }
-        fn predict(&self, _: &Rgbd) -> Result<Vec<Grasp5>> {
-            Ok(self.0.clone())
-        }
-    }
+    use crate::predictor::{AnalyticPredictor, Fixed};
 
     /// Screening skips what the projection refuses and tries the first rectangle it accepts, which
     /// then runs exactly as that rectangle alone would; without screening the best is tried

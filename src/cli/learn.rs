@@ -429,7 +429,8 @@ pub const LEARNED_MODEL_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/models
 pub const LEARNED_PEAK_DISTANCE_PX: u32 = 5;
 
 /// `--predictor learned`: the committed map network, read with `script`'s `--map-width` and
-/// `--peak-distance` when given.
+/// `--peak-distance` when given, each of its rectangles followed by itself opened to the widest
+/// the gripper executes ([`simgrasp::predictor::WidestToo`]).
 pub fn learned(script: &ScriptInputArgs) -> Result<Box<dyn simgrasp::predictor::Predictor>> {
     let dir = Path::new(LEARNED_MODEL_DIR);
     if !dir.is_dir() {
@@ -443,7 +444,8 @@ pub fn learned(script: &ScriptInputArgs) -> Result<Box<dyn simgrasp::predictor::
         peak_distance: script.peak_distance.or(Some(LEARNED_PEAK_DISTANCE_PX)),
         ..*script
     };
-    load_model(dir, DeviceArg::Auto, false, &script)
+    let network = load_model(dir, DeviceArg::Auto, false, &script)?;
+    Ok(Box::new(simgrasp::predictor::WidestToo::new(network)))
 }
 
 /// A loaded `--model`, kept as what it is so that its maps can be drawn.

@@ -6,10 +6,12 @@
 mod analytic;
 mod center;
 mod files;
+mod widest;
 
 pub use analytic::{AnalyticConfig, AnalyticPredictor};
 pub use center::CenterPredictor;
 pub use files::PredictionFiles;
+pub use widest::WidestToo;
 
 use crate::error::Result;
 use crate::grasp::{Grasp5, GraspLimits};
@@ -50,5 +52,19 @@ pub trait Predictor: Send + Sync {
     /// Predictions for several images, in order. The default calls `predict` on each.
     fn predict_batch(&self, images: &[Rgbd]) -> Result<Vec<Vec<Grasp5>>> {
         images.iter().map(|r| self.predict(r)).collect()
+    }
+}
+
+/// For tests: proposes the same rectangles for any image.
+#[cfg(test)]
+pub(crate) struct Fixed(pub Vec<Grasp5>);
+
+#[cfg(test)]
+impl Predictor for Fixed {
+    fn name(&self) -> &str {
+        "fixed"
+    }
+    fn predict(&self, _: &Rgbd) -> Result<Vec<Grasp5>> {
+        Ok(self.0.clone())
     }
 }
