@@ -84,8 +84,10 @@ pub struct BatchArgs {
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "J")]
     pub jobs: Option<usize>,
-    /// The predictor.
-    #[arg(long, value_enum, default_value = "analytic")]
+    /// The predictor (default: learned, in builds with libtorch; analytic without).
+    #[arg(long, value_enum)]
+    #[cfg_attr(feature = "torch", arg(default_value = "learned"))]
+    #[cfg_attr(not(feature = "torch"), arg(default_value = "analytic"))]
     pub predictor: PredictorArg,
     /// A learned predictor instead of --predictor: a checkpoint folder made by `simgrasp train`,
     /// or a TorchScript file (the contract is in docs/file-formats.md).
@@ -100,9 +102,9 @@ pub struct BatchArgs {
     pub approach: ApproachArg,
     /// Screen up to K of the predictor's best rectangles with the projection, which reads only
     /// the rendered depth, and try the first it accepts; the refused ones are recorded, never
-    /// executed (docs/batch.md#screening). 1 (the default) tries the best rectangle whatever the
+    /// executed (docs/batch.md#screening). Default 5; 1 tries the best rectangle whatever the
     /// projection says.
-    #[arg(long, value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, value_name = "K", default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
     pub screen: u32,
     /// The scenes' view the predictor looks from.
     #[arg(long, value_enum, default_value = "top")]

@@ -164,7 +164,8 @@ pub enum PredictorArg {
     /// A depth-geometry baseline: the blob above the support surface, grasped across its minor axis.
     Analytic,
     /// The committed learned predictor: the RGB-D GG-CNN of models/ggcnn-rgbd-synth, its quality
-    /// peaks at least 5 px apart, for use with `--screen 5` (models/README.md).
+    /// peaks at least 5 px apart, each rectangle followed by itself opened to the gripper's widest
+    /// (models/README.md). The default of `trial` and `batch`.
     #[cfg(feature = "torch")]
     Learned,
 }
@@ -255,12 +256,12 @@ pub fn choose_predictor(
         }
         None if script.peak_distance.is_some() => Err(simgrasp::Error::invalid(
             "--peak-distance",
-            "applies to a map network's --model; none was given",
+            "applies to a map network (a --model, or --predictor learned); none was given",
         )
         .into()),
         None if script.map_width.is_some() => Err(simgrasp::Error::invalid(
             "--map-width",
-            "applies to a map network's --model; none was given",
+            "applies to a map network (a --model, or --predictor learned); none was given",
         )
         .into()),
         None => arg.build(),

@@ -29,8 +29,11 @@ pub struct TrialArgs {
     /// Run the scene's reference grasp of this name (and report whether it did what it expects).
     #[arg(long, value_name = "NAME")]
     pub reference: Option<String>,
-    /// Without --grasp, --grasp-quat or --reference: the predictor that looks at the rendered scene.
-    #[arg(long, value_enum, default_value = "analytic", conflicts_with = "which")]
+    /// Without --grasp, --grasp-quat or --reference: the predictor that looks at the rendered scene
+    /// (default: learned, in builds with libtorch; analytic without).
+    #[arg(long, value_enum, conflicts_with = "which")]
+    #[cfg_attr(feature = "torch", arg(default_value = "learned"))]
+    #[cfg_attr(not(feature = "torch"), arg(default_value = "analytic"))]
     pub predictor: PredictorArg,
     /// Without a given grasp: a learned predictor instead of --predictor: a checkpoint folder made
     /// by `simgrasp train`, or a TorchScript file (input [1, 4, H, W]: RGB in [0, 1] and depth in
@@ -46,8 +49,8 @@ pub struct TrialArgs {
     pub top_k: u32,
     /// Without a given grasp: before each try, screen up to K rectangles with the projection
     /// (which reads only the rendered depth) and try the first it accepts; the refused ones are
-    /// listed, never executed (docs/batch.md#screening). 1 (the default): no screening.
-    #[arg(long, value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "which")]
+    /// listed, never executed (docs/batch.md#screening). Default 5; 1: no screening.
+    #[arg(long, value_name = "K", default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "which")]
     pub screen: u32,
     /// Without a given grasp: how the gripper approaches the projected grasp.
     #[arg(

@@ -723,6 +723,49 @@ fn gl_fallback_renders_the_same_scene_and_no_adapter_says_what_to_install() {
     assert!(!message.contains("panicked"), "{message}");
 }
 
+/// The README's main job: `trial --scene scenes/mug.ron` runs the committed learned predictor with
+/// a screen of five. Its best rectangle on the mug as written is a few pixels narrower than the
+/// 80 mm body, so the projection refuses it; the next is the same rectangle opened to the widest
+/// the gripper executes (the URDF's two 50 mm finger travels, less the 1 mm the widening leaves),
+/// and that one lifts the mug.
+#[cfg(feature = "torch")]
+#[test]
+fn the_main_job_screens_the_learned_predictors_rectangles_and_lifts_the_mug() {
+    let dir = tempfile::tempdir().unwrap();
+    let mug = scene("mug.ron");
+    let run = |name: &str, more: &[&str]| {
+        let json = dir.path().join(name);
+        let mut args = vec!["trial", "--scene", &mug, "--json", path(&json)];
+        args.extend_from_slice(more);
+        let out = simgrasp(&args);
+        assert!(out.status.success(), "{}", stderr(&out));
+        serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(&json).unwrap()).unwrap()
+    };
+    let default = run("default.json", &[]);
+    assert_eq!(
+        default,
+        run(
+            "explicit.json",
+            &["--predictor", "learned", "--screen", "5"]
+        )
+    );
+    assert_eq!(default["predictor"], "ggcnn-rgbd:ggcnn-rgbd-synth");
+    assert_eq!(default["lifted"], true);
+    let tried = &default["attempts"][0];
+    assert_eq!(tried["rank"], 2);
+    let refused = tried["screened"].as_array().unwrap();
+    assert_eq!(refused.len(), 1);
+    assert_eq!(refused[0]["rank"], 1);
+    assert_eq!(refused[0]["rejection"]["kind"], "jaws_blocked");
+    let (narrow, wide) = (&refused[0]["rectangle"], &tried["rectangle"]);
+    for key in ["x_px", "y_px", "angle_rad", "plate_px"] {
+        assert_eq!(narrow[key], wide[key], "{key}");
+    }
+    assert!(wide["opening_px"].as_f64() > narrow["opening_px"].as_f64());
+    let opening_m = tried["projection"]["pose"]["opening_m"].as_f64().unwrap();
+    assert!((opening_m - 0.099).abs() < 5e-4, "{opening_m}");
+}
+
 #[test]
 fn trial_without_a_grasp_runs_the_whole_loop() {
     let dir = tempfile::tempdir().unwrap();
@@ -731,6 +774,8 @@ fn trial_without_a_grasp_runs_the_whole_loop() {
         "trial",
         "--scene",
         &scene("box.ron"),
+        "--predictor",
+        "analytic",
         "--top",
         "2",
         "--out",

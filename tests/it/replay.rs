@@ -228,6 +228,8 @@ fn the_batch_page_loads_in_chromium_with_every_image_and_no_script_error() {
         path(&scenes),
         "--trials-per-scene",
         "3",
+        "--predictor",
+        "analytic",
         "--results",
         path(&results),
         "--html",
