@@ -420,9 +420,25 @@ fn with_map_width(
     }
 }
 
-/// The committed learned predictor's checkpoint folder: `models/ggcnn-rgbd-synth` of the
-/// repository simgrasp was built from.
-pub const LEARNED_MODEL_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/models/ggcnn-rgbd-synth");
+/// The committed learned predictor's checkpoint folder, inside a simgrasp tree.
+const LEARNED_MODEL: &str = "models/ggcnn-rgbd-synth";
+
+/// Where `--predictor learned` looks for its checkpoint, in order: the tree the running binary
+/// sits in (`ROOT/target/release/simgrasp`, as in a checkout and in deploy/Dockerfile's image),
+/// then the tree simgrasp was built from.
+fn learned_model_candidates() -> Vec<PathBuf> {
+    let mut candidates = Vec::new();
+    if let Ok(exe) = std::env::current_exe()
+        && let Some(root) = exe.parent().and_then(Path::parent).and_then(Path::parent)
+    {
+        candidates.push(root.join(LEARNED_MODEL));
+    }
+    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join(LEARNED_MODEL);
+    if !candidates.contains(&built) {
+        candidates.push(built);
+    }
+    candidates
+}
 
 /// The least distance between the learned predictor's peaks, px, unless `--peak-distance` says
 /// otherwise: with `--screen`, more rectangles per object to choose among (models/README.md).
@@ -432,14 +448,18 @@ pub const LEARNED_PEAK_DISTANCE_PX: u32 = 5;
 /// `--peak-distance` when given, each of its rectangles followed by itself opened to the widest
 /// the gripper executes ([`simgrasp::predictor::WidestToo`]).
 pub fn learned(script: &ScriptInputArgs) -> Result<Box<dyn simgrasp::predictor::Predictor>> {
-    let dir = Path::new(LEARNED_MODEL_DIR);
-    if !dir.is_dir() {
-        return Err(simgrasp::Error::dataset(
-            dir,
-            "is where the learned predictor's checkpoint was when simgrasp was built, and it is not there now: pass --model CKPT_DIR, or --predictor analytic",
+    let candidates = learned_model_candidates();
+    let Some(dir) = candidates.iter().find(|d| d.is_dir()) else {
+        let tried: Vec<String> = candidates.iter().map(|d| d.display().to_string()).collect();
+        return Err(simgrasp::Error::invalid(
+            "--predictor learned",
+            format!(
+                "needs the committed checkpoint {LEARNED_MODEL}, found in none of {}: pass --model CKPT_DIR, or --predictor analytic",
+                tried.join(", ")
+            ),
         )
         .into());
-    }
+    };
     let script = ScriptInputArgs {
         peak_distance: script.peak_distance.or(Some(LEARNED_PEAK_DISTANCE_PX)),
         ..*script

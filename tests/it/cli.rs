@@ -766,6 +766,30 @@ fn the_main_job_screens_the_learned_predictors_rectangles_and_lifts_the_mug() {
     assert!((opening_m - 0.099).abs() < 5e-4, "{opening_m}");
 }
 
+/// The default predictor's checkpoint is found in the tree the binary runs from (a checkout, or
+/// deploy/Dockerfile's image) before the tree it was built from: a copy of the binary beside a
+/// broken copy of the checkpoint reads that copy, and says so (exit 2).
+#[cfg(feature = "torch")]
+#[test]
+fn the_learned_checkpoint_is_looked_for_beside_the_binary_first() {
+    let root = tempfile::tempdir().unwrap();
+    let bin_dir = root.path().join("target/release");
+    let model = root.path().join("models/ggcnn-rgbd-synth");
+    std::fs::create_dir_all(&bin_dir).unwrap();
+    std::fs::create_dir_all(&model).unwrap();
+    let bin = bin_dir.join("simgrasp");
+    std::fs::copy(env!("CARGO_BIN_EXE_simgrasp"), &bin).unwrap();
+    std::fs::write(model.join("checkpoint.json"), "{ not json").unwrap();
+    let out = Command::new(&bin)
+        .args(["trial", "--scene", &scene("mug.ron")])
+        .output()
+        .unwrap();
+    let message = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{message}");
+    assert!(message.contains(path(&model)), "{message}");
+    assert!(!message.contains("panicked"), "{message}");
+}
+
 #[test]
 fn trial_without_a_grasp_runs_the_whole_loop() {
     let dir = tempfile::tempdir().unwrap();
