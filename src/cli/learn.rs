@@ -612,8 +612,9 @@ pub struct ScriptInputArgs {
     #[arg(long, value_enum, value_name = "READING")]
     pub map_width: Option<MapWidthArg>,
     /// For a map network: the least distance between two quality peaks, in the maps' pixels
-    /// (Chebyshev; scikit-image's `min_distance`). Default 20, the reference post-processing's;
-    /// a smaller one proposes more rectangles per object, for `--screen` to choose among.
+    /// (Chebyshev; scikit-image's `min_distance`). Default 20, the reference post-processing's,
+    /// and 5 for `--predictor learned`; a smaller one proposes more rectangles per object, for
+    /// `--screen` to choose among.
     #[arg(long, value_name = "PX", value_parser = clap::value_parser!(u32).range(1..=100))]
     pub peak_distance: Option<u32>,
 }
