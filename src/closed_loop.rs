@@ -169,19 +169,35 @@ impl ClosedLoopResult {
 }
 
 impl ClosedLoopResult {
+    /// How many of the best rectangles the loop looked at: tried, or refused by the projection
+    /// (as an attempt or while screening).
+    pub fn rectangles_looked_at(&self) -> usize {
+        self.attempts
+            .iter()
+            .flat_map(|a| std::iter::once(a.rank).chain(a.screened.iter().map(|s| s.rank)))
+            .max()
+            .unwrap_or(0)
+    }
+
     /// Writes `trial --out DIR`'s files: the RGB-D input (`rgb.png`, `depth.tiff`, `depth.png`,
-    /// `camera.json`), `overlay.png` (the first `top_k` rectangles drawn on the input),
-    /// `height_K.png` and `replay_K.gif` per attempt K that ran, and `trial.json` (`report`).
+    /// `camera.json`), `overlay.png` (the rectangles the loop looked at drawn on the input),
+    /// `height_K.png` and `replay_K.gif` per attempt that ran, K its rectangle's rank, and
+    /// `trial.json` (`report`).
     pub fn write_files(
         &self,
         dir: &std::path::Path,
         scene: &LoadedScene,
         gripper: &GripperModel,
         report: &ClosedLoopReport,
-        top_k: usize,
     ) -> Result<()> {
         crate::render::write_render_files(dir, &self.rgbd, scene.clip())?;
-        let drawn = crate::overlay::overlay(&self.rgbd.rgb, &[], &[], &self.rectangles, top_k);
+        let drawn = crate::overlay::overlay(
+            &self.rgbd.rgb,
+            &[],
+            &[],
+            &self.rectangles,
+            self.rectangles_looked_at(),
+        );
         crate::fsutil::write_png(&dir.join("overlay.png"), &drawn)?;
         for a in &self.attempts {
             if let Some(picture) = crate::sim::height_chart(&a.samples, &scene.scene.trial)? {
@@ -462,6 +478,7 @@ mod tests {
             RejectionKind::Unreachable
         );
         assert!(best.screened.is_empty());
+        assert_eq!(plain.rectangles_looked_at(), 1);
 
         let screened = run(1, 5);
         assert_eq!(screened.attempts.len(), 1);
@@ -476,6 +493,8 @@ mod tests {
             })
             .collect();
         assert_eq!(tried.screened, expected);
+        // The overlay draws the two refused and the tried one.
+        assert_eq!(screened.rectangles_looked_at(), 3);
         let alone = attempt(&trial, &geometry, &rgbd, 3, &good, &projection, false).unwrap();
         assert_eq!(tried.trial, alone.trial);
         assert!(tried.trial.as_ref().unwrap().success);
@@ -489,5 +508,6 @@ mod tests {
         assert_eq!(short.attempts[0].screened, expected[1..].to_vec());
         assert_eq!(short.attempts[1].rank, 3);
         assert_eq!(short.attempts[1].trial, alone.trial);
+        assert_eq!(short.rectangles_looked_at(), 3);
     }
 }

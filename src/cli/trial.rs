@@ -266,7 +266,7 @@ fn closed_loop(args: &TrialArgs, scene: &LoadedScene, gripper: &GripperModel) ->
         write_json(path, &report)?;
     }
     if let Some(dir) = &args.out {
-        result.write_files(dir, scene, gripper, &report, config.top_k)?;
+        result.write_files(dir, scene, gripper, &report)?;
         println!(
             "RGB-D input, overlay.png, height_K.png, replay_K.gif and trial.json written to {}",
             dir.display()
