@@ -405,8 +405,8 @@ pub fn train_command(args: TrainArgs) -> Result<()> {
     Ok(())
 }
 
-/// `network` with `--map-width` applied, when given.
-fn with_map_width(
+/// `network` with `--map-width` and `--peak-distance` applied, each when given.
+fn with_map_decoding(
     network: simgrasp::model::NetPredictor,
     script: &ScriptInputArgs,
 ) -> simgrasp::model::NetPredictor {
@@ -542,7 +542,7 @@ fn load_model_as_is(
             .into());
         }
         let network = simgrasp::model::NetPredictor::load(path, device.into(), half)?;
-        return Ok(LoadedModel::Network(Box::new(with_map_width(
+        return Ok(LoadedModel::Network(Box::new(with_map_decoding(
             network, script,
         ))));
     }
@@ -840,7 +840,7 @@ pub fn eval_networks(
             let fold_config =
                 recipe.config(config.split, config.folds, k, config.seed, dir.clone());
             train_one(dataset, &fold_config, &format!("fold {k}/{}", config.folds))?;
-            per_fold.push(Some(Box::new(with_map_width(
+            per_fold.push(Some(Box::new(with_map_decoding(
                 NetPredictor::load(&dir, recipe.device.into(), args.half)?,
                 &args.script,
             )) as Box<dyn Predictor>));
@@ -867,7 +867,7 @@ pub fn eval_networks(
             label: String::new(),
         }));
     }
-    let network = with_map_width(
+    let network = with_map_decoding(
         NetPredictor::load(path, args.recipe.device.into(), args.half)?,
         &args.script,
     );
