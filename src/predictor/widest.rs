@@ -22,14 +22,12 @@ const UNDER_WIDEST_M: f64 = 0.001;
 /// `inner`'s rectangles, each followed by itself opened to the widest (see the module docs).
 pub struct WidestToo {
     inner: Box<dyn Predictor>,
-    name: String,
 }
 
 impl WidestToo {
     /// Wraps `inner`.
     pub fn new(inner: Box<dyn Predictor>) -> Self {
-        let name = inner.name().to_string();
-        Self { inner, name }
+        Self { inner }
     }
 }
 
@@ -59,7 +57,7 @@ fn metres_per_px(rgbd: &Rgbd, g: &Grasp5, fx: f64) -> Option<f64> {
 
 impl Predictor for WidestToo {
     fn name(&self) -> &str {
-        &self.name
+        self.inner.name()
     }
 
     fn fingerprint(&self) -> String {
@@ -193,5 +191,6 @@ mod tests {
         );
         assert_eq!(predictor.predict(&scene(true)).unwrap().len(), 3);
         assert_eq!(predictor.fingerprint(), "fixed:widest-too");
+        assert_eq!(predictor.name(), "fixed");
     }
 }
