@@ -63,6 +63,15 @@ impl PhysicsHooks for CheckedContacts {
         {
             return;
         }
+        // No solver contacts (every contact point of the pair is beyond rapier's prediction
+        // distance this step): nothing to drop. In `synth` these are 43 % of the calls; skipping
+        // their two queries takes the hook from 20 % to 17 % of the CPU, the same bits.
+        if context
+            .rigid()
+            .is_none_or(|manifold| manifold.solver_contacts.is_empty())
+        {
+            return;
+        }
         let (p1, s1, p2, s2) = (c1.position(), c1.shape(), c2.position(), c2.shape());
         let Ok(mut distance) = rapier3d::parry::query::distance(p1, s1, p2, s2).map(|d| d.distance)
         else {
