@@ -62,8 +62,8 @@ pub struct NetPredictor {
     meta: CheckpointMeta,
     device: Device,
     half: bool,
-    width_reading: WidthReading,
-    peak_distance_px: usize,
+    /// How a map network's maps are decoded (the width reading and the peaks' spacing).
+    decoding: DecodeConfig,
     name: String,
     fingerprint: String,
 }
@@ -98,8 +98,7 @@ impl NetPredictor {
         let fingerprint = format!("{name}@{}:{device:?}", crate::fsutil::file_hash(&file)?);
         Ok(Self {
             net: Mutex::new((vs, net)),
-            width_reading: saved.meta.model.width_loss.reading(),
-            peak_distance_px: DecodeConfig::default().min_distance_px,
+            decoding: DecodeConfig::reading(saved.meta.model.width_loss.reading()),
             meta: saved.meta,
             device,
             half,
@@ -112,23 +111,15 @@ impl NetPredictor {
     /// ([`WidthReading::Reference`] reproduces the reference post-processing). No effect on a
     /// rectangle regressor.
     pub fn with_width_reading(mut self, reading: WidthReading) -> Self {
-        self.width_reading = reading;
+        self.decoding.width_reading = reading;
         self
     }
 
     /// The same network with a map network's peaks at least `px` apart (the reference's 20 by
     /// default; see [`DecodeConfig::min_distance_px`]). No effect on a rectangle regressor.
     pub fn with_peak_distance(mut self, px: usize) -> Self {
-        self.peak_distance_px = px;
+        self.decoding.min_distance_px = px;
         self
-    }
-
-    /// How its maps are decoded.
-    fn decoding(&self) -> DecodeConfig {
-        DecodeConfig {
-            min_distance_px: self.peak_distance_px,
-            ..DecodeConfig::reading(self.width_reading)
-        }
     }
 
     /// The checkpoint's record (model, training settings, history).
@@ -225,8 +216,8 @@ impl Predictor for NetPredictor {
             format!(
                 "{}:width-{}{}:{precision}",
                 self.fingerprint,
-                self.width_reading.as_str(),
-                peaks_suffix(self.peak_distance_px)
+                self.decoding.width_reading.as_str(),
+                peaks_suffix(self.decoding.min_distance_px)
             )
         } else {
             format!("{}:{precision}", self.fingerprint)
@@ -272,7 +263,7 @@ impl Predictor for NetPredictor {
                 .par_iter()
                 .zip(&frames)
                 .map(|(m, frame)| {
-                    decode_maps(m, &self.decoding(), MAP_GRASPS)
+                    decode_maps(m, &self.decoding, MAP_GRASPS)
                         .into_iter()
                         .map(|g| frame.grasp_to_image(&g.grasp))
                         .filter(Grasp5::is_valid)

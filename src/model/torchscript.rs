@@ -49,8 +49,8 @@ pub struct TorchScriptPredictor {
     path: PathBuf,
     device: Device,
     input: ScriptInput,
-    width_reading: WidthReading,
-    peak_distance_px: usize,
+    /// How a map module's maps are decoded (the width reading and the peaks' spacing).
+    decoding: DecodeConfig,
     name: String,
     fingerprint: String,
 }
@@ -87,8 +87,7 @@ impl TorchScriptPredictor {
             path: path.to_path_buf(),
             device,
             input,
-            width_reading: WidthReading::Reference,
-            peak_distance_px: DecodeConfig::default().min_distance_px,
+            decoding: DecodeConfig::default(),
             fingerprint: format!("{name}@{}:{device:?}", crate::fsutil::file_hash(path)?),
             name,
         })
@@ -97,14 +96,14 @@ impl TorchScriptPredictor {
     /// The same module with its maps' width read as `reading` says (the reference's by default,
     /// as the field's own post-processing reads it; no effect on a rectangle module).
     pub fn with_width_reading(mut self, reading: WidthReading) -> Self {
-        self.width_reading = reading;
+        self.decoding.width_reading = reading;
         self
     }
 
     /// The same module with a map module's peaks at least `px` apart (the reference's 20 by
     /// default). No effect on a rectangle module.
     pub fn with_peak_distance(mut self, px: usize) -> Self {
-        self.peak_distance_px = px;
+        self.decoding.min_distance_px = px;
         self
     }
 
@@ -267,8 +266,8 @@ impl Predictor for TorchScriptPredictor {
     }
 
     fn fingerprint(&self) -> String {
-        let peaks = super::predictor::peaks_suffix(self.peak_distance_px);
-        match self.width_reading {
+        let peaks = super::predictor::peaks_suffix(self.decoding.min_distance_px);
+        match self.decoding.width_reading {
             WidthReading::Reference => format!("{}{peaks}", self.fingerprint),
             reading => format!("{}:width-{}{peaks}", self.fingerprint, reading.as_str()),
         }
@@ -278,17 +277,10 @@ impl Predictor for TorchScriptPredictor {
         let (output, frame) = self.run(rgbd)?;
         let local = match output {
             Output::Rectangles(t) => self.rectangles(&t)?,
-            Output::Maps(maps) => decode_maps(
-                &maps,
-                &DecodeConfig {
-                    min_distance_px: self.peak_distance_px,
-                    ..DecodeConfig::reading(self.width_reading)
-                },
-                MAP_GRASPS,
-            )
-            .into_iter()
-            .map(|m| m.grasp)
-            .collect(),
+            Output::Maps(maps) => decode_maps(&maps, &self.decoding, MAP_GRASPS)
+                .into_iter()
+                .map(|m| m.grasp)
+                .collect(),
         };
         Ok(match frame {
             None => local,
