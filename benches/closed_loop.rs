@@ -4,12 +4,12 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rayon::prelude::*;
-use simgrasp::capture::render_settled;
-use simgrasp::closed_loop::{ClosedLoopConfig, run_closed_loop};
-use simgrasp::gripper_model::GripperModel;
-use simgrasp::predictor::{AnalyticPredictor, Predictor};
+use simgrasp::gripper::GripperModel;
+use simgrasp::predict::{AnalyticPredictor, Predictor};
+use simgrasp::runs::closed_loop::{ClosedLoopConfig, run_closed_loop};
 use simgrasp::scene::load_scene;
 use simgrasp::sim::SimWorld;
+use simgrasp::sim::capture::render_settled;
 use std::path::Path;
 
 fn bench_loop(c: &mut Criterion) {

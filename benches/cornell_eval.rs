@@ -4,8 +4,8 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use simgrasp::cornell::Dataset;
-use simgrasp::eval::{CornellEvalConfig, PredictionSource, cornell_eval};
-use simgrasp::predictor::{AnalyticPredictor, CenterPredictor, Predictor};
+use simgrasp::predict::{AnalyticPredictor, CenterPredictor, Predictor};
+use simgrasp::runs::eval::{CornellEvalConfig, PredictionSource, cornell_eval};
 use std::path::PathBuf;
 
 fn dataset_dir() -> PathBuf {

@@ -3,7 +3,7 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use simgrasp::grasp::{Grasp5, best_match, jaccard};
-use simgrasp::rng::SplitMix64;
+use simgrasp::util::rng::SplitMix64;
 use std::hint::black_box;
 
 fn overlapping_pairs(n: usize, seed: u64) -> Vec<(Grasp5, Grasp5)> {

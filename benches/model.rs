@@ -10,9 +10,9 @@
 //! Under `cargo test --all-targets` each runs once, the batches of 32 as batches of 2.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use simgrasp::model::maps::GraspMaps;
-use simgrasp::model::maps::decode::{DecodeConfig, decode_maps};
-use simgrasp::model::{
+use simgrasp::predict::learned::maps::GraspMaps;
+use simgrasp::predict::learned::maps::decode::{DecodeConfig, decode_maps};
+use simgrasp::predict::learned::{
     Arch, Backbone, CropFrame, GraspNet, MAP_GRASPS, ModelConfig, Network, Sgd, input_planes,
 };
 use std::time::Duration;
@@ -35,7 +35,7 @@ fn input(batch: i64) -> Tensor {
 }
 
 fn forward(c: &mut Criterion) {
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     tch::manual_seed(0);
     let mut group = c.benchmark_group("forward");
     group.sample_size(10);
@@ -64,7 +64,7 @@ fn forward(c: &mut Criterion) {
 }
 
 fn maps(c: &mut Criterion) {
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     tch::manual_seed(0);
     let mut group = c.benchmark_group("maps");
     group.sample_size(20);
@@ -83,12 +83,12 @@ fn maps(c: &mut Criterion) {
         group.bench_function(format!("{}/1", config.label()), |b| {
             b.iter(|| tch::no_grad(|| net.forward_t(&x, false)).size())
         });
-        // `--half` on the CPU: the same network in bfloat16 (`simgrasp::model::half_kind`).
+        // `--half` on the CPU: the same network in bfloat16 (`simgrasp::predict::learned::half_kind`).
         let mut vs_half = VarStore::new(Device::Cpu);
         let net_half = Network::new(&vs_half.root(), config);
         vs_half.copy(&vs).expect("the same variables");
-        simgrasp::model::cast_to_half(&mut vs_half);
-        let x_half = x.to_kind(simgrasp::model::half_kind(Device::Cpu));
+        simgrasp::predict::learned::cast_to_half(&mut vs_half);
+        let x_half = x.to_kind(simgrasp::predict::learned::half_kind(Device::Cpu));
         group.bench_function(format!("{}-bf16/1", config.label()), |b| {
             b.iter(|| tch::no_grad(|| net_half.forward_t(&x_half, false)).size())
         });
@@ -125,7 +125,7 @@ fn pipeline(c: &mut Criterion) {
 }
 
 fn training_step(c: &mut Criterion) {
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     let mut group = c.benchmark_group("train_step");
     group.sample_size(10);
     group.warm_up_time(Duration::from_secs(1));

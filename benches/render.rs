@@ -9,10 +9,10 @@
 //! every image).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use simgrasp::render::Renderer;
+use simgrasp::perception::render::Renderer;
+use simgrasp::perception::texture::{Pattern, Texture};
 use simgrasp::scene::load_scene;
 use simgrasp::sim::SimWorld;
-use simgrasp::texture::{Pattern, Texture};
 use std::path::Path;
 
 fn bench_render(c: &mut Criterion) {
@@ -63,9 +63,9 @@ fn bench_render(c: &mut Criterion) {
     };
     let small = sized(224, 224);
     let tiny = sized(64, 48);
-    let nothing = simgrasp::snapshot::Snapshot::default();
-    let lit = simgrasp::render::Lighting::default();
-    let unshadowed = simgrasp::render::Lighting {
+    let nothing = simgrasp::perception::snapshot::Snapshot::default();
+    let lit = simgrasp::perception::render::Lighting::default();
+    let unshadowed = simgrasp::perception::render::Lighting {
         shadows: false,
         ..lit
     };
@@ -105,19 +105,22 @@ fn bench_render(c: &mut Criterion) {
     let models = [
         (
             "rgb",
-            simgrasp::sensor::SensorModel {
+            simgrasp::perception::sensor::SensorModel {
                 depth: None,
-                ..simgrasp::sensor::SensorModel::kinect_v1()
+                ..simgrasp::perception::sensor::SensorModel::kinect_v1()
             },
         ),
         (
             "depth",
-            simgrasp::sensor::SensorModel {
+            simgrasp::perception::sensor::SensorModel {
                 rgb: None,
-                ..simgrasp::sensor::SensorModel::kinect_v1()
+                ..simgrasp::perception::sensor::SensorModel::kinect_v1()
             },
         ),
-        ("both", simgrasp::sensor::SensorModel::kinect_v1()),
+        (
+            "both",
+            simgrasp::perception::sensor::SensorModel::kinect_v1(),
+        ),
     ];
     for (name, model) in models {
         group.bench_function(name, |b| {

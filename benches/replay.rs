@@ -3,7 +3,7 @@
 //! it for scale.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use simgrasp::gripper_model::GripperModel;
+use simgrasp::gripper::GripperModel;
 use simgrasp::replay::render_replay;
 use simgrasp::scene::load_scene;
 use simgrasp::sim::{Trial, TrialMeshes};

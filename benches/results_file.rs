@@ -16,7 +16,8 @@ fn bench_append(c: &mut Criterion) {
         text: "x".repeat(1200),
     };
     let mut group = c.benchmark_group("results_file_append");
-    let cadence = simgrasp::jsonl::Appender::create(&dir.path().join("cadence.jsonl")).unwrap();
+    let cadence =
+        simgrasp::util::jsonl::Appender::create(&dir.path().join("cadence.jsonl")).unwrap();
     group.bench_function("one_line_synced_at_most_once_a_second", |b| {
         b.iter(|| cadence.append(&record).unwrap())
     });

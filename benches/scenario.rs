@@ -5,8 +5,8 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use simgrasp::objects::{Kind, LibraryConfig, generate_library};
-use simgrasp::predictor::AnalyticPredictor;
-use simgrasp::scenario::{
+use simgrasp::predict::AnalyticPredictor;
+use simgrasp::runs::bench::{
     ObjectLibrary, RoundEnd, Scenario, ScenarioConfig, attempt, pile_poses, round_members,
     round_seed, run_round, settle, with_objects,
 };
@@ -24,7 +24,7 @@ fn scenario(c: &mut Criterion) {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let library =
         ObjectLibrary::open(dir.path(), &root.join("robots/parallel_gripper.urdf")).unwrap();
-    let gripper = simgrasp::gripper_model::GripperModel::load(&library.gripper_urdf).unwrap();
+    let gripper = simgrasp::gripper::GripperModel::load(&library.gripper_urdf).unwrap();
     let predictor = AnalyticPredictor::default();
     let pile = ScenarioConfig {
         scenario: Scenario::Pile,
@@ -56,7 +56,8 @@ fn scenario(c: &mut Criterion) {
             pile.view,
         )
         .unwrap();
-    let mut rng = simgrasp::rng::substream(round_seed(pile.seed, Scenario::Pile, round), &[2]);
+    let mut rng =
+        simgrasp::util::rng::substream(round_seed(pile.seed, Scenario::Pile, round), &[2]);
     let poses = pile_poses(&library, &template, &members, &mut rng).unwrap();
     let all: Vec<usize> = (0..members.len()).collect();
     let state = with_objects(&template, &all, &poses);

@@ -4,14 +4,14 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use simgrasp::grasp::ProjectionConfig;
+use simgrasp::runs::synth::{Labelling, SynthConfig, draw_seed, label_draw, run_synth};
 use simgrasp::scene::load_scene_dir;
-use simgrasp::synth::{Labelling, SynthConfig, draw_seed, label_draw, run_synth};
 use std::path::Path;
 use std::time::Duration;
 
 fn synth(c: &mut Criterion) {
     let library = load_scene_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")).unwrap();
-    let grippers = simgrasp::gripper_model::load_grippers(&library).unwrap();
+    let grippers = simgrasp::gripper::load_grippers(&library).unwrap();
     let projection = ProjectionConfig::default();
     let mut group = c.benchmark_group("synth");
     group.sample_size(10);
@@ -28,8 +28,8 @@ fn synth(c: &mut Criterion) {
                 &Labelling {
                     candidate_count: 20,
                     projection: &projection,
-                    sensor: &simgrasp::sensor::SensorModel::kinect_v1(),
-                    randomisation: Some(&simgrasp::synth::Randomisation::default()),
+                    sensor: &simgrasp::perception::sensor::SensorModel::kinect_v1(),
+                    randomisation: Some(&simgrasp::runs::synth::Randomisation::default()),
                 },
             )
             .unwrap()
@@ -53,8 +53,8 @@ fn synth(c: &mut Criterion) {
                 shard: None,
                 objects: None,
                 // `simgrasp synth`'s default.
-                sensor: simgrasp::sensor::SensorModel::kinect_v1(),
-                randomisation: Some(simgrasp::synth::Randomisation::default()),
+                sensor: simgrasp::perception::sensor::SensorModel::kinect_v1(),
+                randomisation: Some(simgrasp::runs::synth::Randomisation::default()),
             };
             run_synth(
                 &library,

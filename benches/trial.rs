@@ -6,7 +6,7 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rayon::prelude::*;
 use simgrasp::Pose7;
-use simgrasp::gripper_model::GripperModel;
+use simgrasp::gripper::GripperModel;
 use simgrasp::scene::load_scene;
 use simgrasp::sim::{Trial, decompose};
 use std::path::Path;
@@ -51,7 +51,8 @@ fn bench_trials(c: &mut Criterion) {
         );
     }
     group.finish();
-    let mug = simgrasp::mesh::load_mesh(&root.join("scenes/meshes/mug.obj"), [1.0; 3]).unwrap();
+    let mug =
+        simgrasp::objects::mesh::load_mesh(&root.join("scenes/meshes/mug.obj"), [1.0; 3]).unwrap();
     let mut group = c.benchmark_group("convex_decomposition");
     group.sample_size(10);
     group.bench_function("mug_first_time", |b| b.iter(|| decompose(&mug)));

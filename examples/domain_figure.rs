@@ -7,9 +7,11 @@
 //! ```
 
 use image::{Rgb, RgbImage, imageops};
+use simgrasp::perception::sensor::SensorModel;
+use simgrasp::runs::synth::{
+    DomainScene, Randomisation, draw_seed, randomised_domain, randomised_scene,
+};
 use simgrasp::scene::View;
-use simgrasp::sensor::SensorModel;
-use simgrasp::synth::{DomainScene, Randomisation, draw_seed, randomised_domain, randomised_scene};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -34,8 +36,8 @@ fn main() -> anyhow::Result<()> {
             domain: drawn,
         } = randomised_domain(scene, &SensorModel::kinect_v1(), Some(&randomisation), seed)?;
         let image = sensor.apply(
-            &simgrasp::capture::render_settled(&scene)?,
-            simgrasp::synth::sensor_seed(seed),
+            &simgrasp::sim::capture::render_settled(&scene)?,
+            simgrasp::runs::synth::sensor_seed(seed),
         )?;
         let small = imageops::resize(&image.rgb, w, h, imageops::FilterType::Triangle);
         imageops::overlay(

@@ -37,7 +37,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "tests/data/models/raised_maps_ggcnn.pt".into());
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     let example = Tensor::zeros([1, 1, SIDE, SIDE], (Kind::Float, Device::Cpu));
     let mut f = |inputs: &[Tensor]| raised_maps(inputs);
     let module = CModule::create_by_tracing("RaisedMaps", "forward", &[example], &mut f)?;

@@ -40,7 +40,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = std::env::args()
         .nth(1)
         .unwrap_or_else(|| "tests/data/models/raised_blob.pt".into());
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     let example = Tensor::zeros([1, 4, 480, 640], (Kind::Float, Device::Cpu));
     let mut f = |inputs: &[Tensor]| raised_blob(inputs);
     let module = CModule::create_by_tracing("RaisedBlob", "forward", &[example], &mut f)?;

@@ -3,9 +3,9 @@
 //! [TILE_WIDTH_PX]`.
 //! The analytic predictor looks at the scene from its `top` view; its best rectangle is tried.
 
-use simgrasp::closed_loop::{ClosedLoopConfig, run_closed_loop};
-use simgrasp::gripper_model::GripperModel;
-use simgrasp::predictor::AnalyticPredictor;
+use simgrasp::gripper::GripperModel;
+use simgrasp::predict::AnalyticPredictor;
+use simgrasp::runs::closed_loop::{ClosedLoopConfig, run_closed_loop};
 use simgrasp::scene::load_scene;
 use simgrasp::sim::TrialMeshes;
 use std::path::PathBuf;

@@ -6,7 +6,7 @@
 //! ```
 
 use image::{Rgb, RgbImage, imageops};
-use simgrasp::sensor::SensorModel;
+use simgrasp::perception::sensor::SensorModel;
 
 /// Depth as grey (near light, far dark, over the image's own range), red where it is missing.
 fn depth_picture(depth: &simgrasp::DepthImage) -> RgbImage {
@@ -37,7 +37,7 @@ fn main() -> anyhow::Result<()> {
     };
     let scene = simgrasp::scene::load_scene(std::path::Path::new(scene_path))?
         .with_view(simgrasp::scene::View::Tilted)?;
-    let ideal = simgrasp::capture::render_settled(&scene)?;
+    let ideal = simgrasp::sim::capture::render_settled(&scene)?;
     let sensed = SensorModel::kinect_v1().apply(&ideal, 1)?;
     let (w, h) = (ideal.width() / 2, ideal.height() / 2);
     let half = |im: &RgbImage| imageops::resize(im, w, h, imageops::FilterType::Triangle);

@@ -12,10 +12,10 @@ fn main() -> anyhow::Result<()> {
     };
     let mut records = Vec::new();
     for path in results {
-        records.extend(simgrasp::batch::read_results(path)?);
+        records.extend(simgrasp::runs::batch::read_results(path)?);
     }
-    let ceilings = simgrasp::ceiling::CeilingReport::read(ceiling)?.by_scene();
-    simgrasp::batch::success_chart(&records, Some(&ceilings))?.save(out)?;
+    let ceilings = simgrasp::runs::ceiling::CeilingReport::read(ceiling)?.by_scene();
+    simgrasp::runs::batch::success_chart(&records, Some(&ceilings))?.save(out)?;
     println!("{} trials drawn to {}", records.len(), out.display());
     Ok(())
 }

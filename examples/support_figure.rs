@@ -10,8 +10,8 @@
 //! ```
 
 use image::{GrayImage, Luma};
-use simgrasp::model::DepthReference;
-use simgrasp::model::maps::input::{Modality, centre_crop, reference_planes};
+use simgrasp::predict::learned::DepthReference;
+use simgrasp::predict::learned::maps::input::{Modality, centre_crop, reference_planes};
 use std::path::Path;
 
 const SIDE: u32 = 300;
@@ -31,7 +31,7 @@ fn main() -> anyhow::Result<()> {
     let mut sheet =
         GrayImage::from_pixel(2 * SIDE + GAP, rows * SIDE + (rows - 1) * GAP, Luma([255]));
     for (row, path) in inputs.iter().enumerate() {
-        let depth = simgrasp::depth_tiff::read_depth_tiff(Path::new(path))?;
+        let depth = simgrasp::perception::depth_tiff::read_depth_tiff(Path::new(path))?;
         let rgb = image::RgbImage::new(depth.width(), depth.height());
         let frame = centre_crop(depth.width(), depth.height(), SIDE);
         for (column, reference) in [DepthReference::Mean, DepthReference::Support]

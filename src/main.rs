@@ -25,7 +25,7 @@ fn quiet_lavapipe() {
 fn main() -> ExitCode {
     let process_start = std::time::Instant::now();
     quiet_lavapipe();
-    // libtorch's CUDA part is loaded by simgrasp::torch on first use, not here: commands that never
+    // libtorch's CUDA part is loaded by simgrasp::util::torch on first use, not here: commands that never
     // touch a tensor start without it.
     tracing_subscriber::fmt()
         .with_writer(std::io::stderr)

@@ -9,8 +9,8 @@ use super::{
 };
 use anyhow::Result;
 use rayon::prelude::*;
-use simgrasp::batch::{BatchConfig, BatchReport, TrialMedia, TrialRecord, plan, run_batch};
-use simgrasp::fsutil::{check_writable, write_atomic, write_json, write_png};
+use simgrasp::runs::batch::{BatchConfig, BatchReport, TrialMedia, TrialRecord, plan, run_batch};
+use simgrasp::util::fsutil::{check_writable, write_atomic, write_json, write_png};
 use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;
 
@@ -217,7 +217,7 @@ fn report_inputs(args: &ReportArgs) -> Result<ReportInputs> {
             None => None,
         },
         ceilings: match &args.ceiling {
-            Some(path) => Some(simgrasp::ceiling::CeilingReport::read(path)?.by_scene()),
+            Some(path) => Some(simgrasp::runs::ceiling::CeilingReport::read(path)?.by_scene()),
             None => None,
         },
     })
@@ -240,7 +240,7 @@ fn report(
     let gate = inputs
         .baseline
         .as_ref()
-        .map(|baseline| simgrasp::batch::gate(&report, baseline));
+        .map(|baseline| simgrasp::runs::batch::gate(&report, baseline));
     let markdown = report.markdown(gate.as_ref());
     print!("{markdown}");
     if let Some(path) = &args.json {
@@ -248,7 +248,7 @@ fn report(
     }
     if let Some(path) = &args.write_baseline {
         let recorded = BatchReport {
-            recorded: Some(simgrasp::batch::Recorded {
+            recorded: Some(simgrasp::runs::batch::Recorded {
                 simgrasp_version: env!("CARGO_PKG_VERSION").to_string(),
                 reason: args.reason.clone().unwrap_or_default(),
             }),
@@ -263,13 +263,23 @@ fn report(
         write_atomic(path, markdown.as_bytes())?;
     }
     if let Some(path) = &args.plot {
-        write_png(path, &simgrasp::batch::success_chart(records, ceilings)?)?;
+        write_png(
+            path,
+            &simgrasp::runs::batch::success_chart(records, ceilings)?,
+        )?;
     }
     let media = media()?;
     if let Some(path) = &args.html {
-        let png = simgrasp::fsutil::png_bytes(&simgrasp::batch::success_chart(records, ceilings)?)?;
-        let page =
-            simgrasp::batch::html_report("simgrasp batch report", &report, records, &png, &media);
+        let png = simgrasp::util::fsutil::png_bytes(&simgrasp::runs::batch::success_chart(
+            records, ceilings,
+        )?)?;
+        let page = simgrasp::runs::batch::html_report(
+            "simgrasp batch report",
+            &report,
+            records,
+            &png,
+            &media,
+        );
         write_atomic(path, page.as_bytes())?;
         println!(
             "report page written to {} ({:.1} MB)",
@@ -311,7 +321,7 @@ fn plan_power(args: &BatchArgs, inputs: &ReportInputs) -> Result<bool> {
     for (scene, rate) in rates {
         let show = |n: Option<usize>| n.map_or_else(|| "-".to_string(), |n| n.to_string());
         let (unpaired, paired) = if rate >= drop - 1e-12 {
-            simgrasp::batch::trials_needed(rate, drop)
+            simgrasp::runs::batch::trials_needed(rate, drop)
         } else {
             (None, None)
         };
@@ -325,8 +335,8 @@ fn plan_power(args: &BatchArgs, inputs: &ReportInputs) -> Result<bool> {
     println!(
         "\nTo catch a drop of {:.0} points with {:.0}% power at p < {} (one-sided); `-`: the rate cannot fall that far.",
         100.0 * drop,
-        100.0 * simgrasp::batch::POWER,
-        simgrasp::stats::REGRESSION_LEVEL
+        100.0 * simgrasp::runs::batch::POWER,
+        simgrasp::util::stats::REGRESSION_LEVEL
     );
     Ok(false)
 }
@@ -351,7 +361,7 @@ pub fn run(args: BatchArgs) -> Result<bool> {
         policy: args.perturb.into(),
         seed: args.seed,
         shard: (shard.index, shard.count),
-        loop_config: simgrasp::closed_loop::ClosedLoopConfig {
+        loop_config: simgrasp::runs::closed_loop::ClosedLoopConfig {
             screen: args.screen as usize,
             ..loop_config(1, args.projection)
         },
@@ -386,8 +396,8 @@ pub fn run(args: BatchArgs) -> Result<bool> {
 fn batch_media(
     args: &BatchArgs,
     scenes: &[simgrasp::scene::LoadedScene],
-    grippers: &[simgrasp::gripper_model::GripperModel],
-    predictor: &dyn simgrasp::predictor::Predictor,
+    grippers: &[simgrasp::gripper::GripperModel],
+    predictor: &dyn simgrasp::predict::Predictor,
     config: &BatchConfig,
     records: &[TrialRecord],
 ) -> simgrasp::Result<HashMap<String, TrialMedia>> {
@@ -400,7 +410,7 @@ fn batch_media(
         return Ok(HashMap::new());
     }
     for dir in args.videos.iter().map(PathBuf::as_path).chain(rerun_dir) {
-        simgrasp::fsutil::create_dir_all(dir)?;
+        simgrasp::util::fsutil::create_dir_all(dir)?;
     }
     let chosen: Vec<&TrialRecord> = records
         .iter()
@@ -413,7 +423,7 @@ fn batch_media(
             let Some(s) = scenes.iter().position(|s| s.scene.name == record.scene) else {
                 return Ok(None);
             };
-            let (varied, result) = simgrasp::batch::rerun_trial(
+            let (varied, result) = simgrasp::runs::batch::rerun_trial(
                 &scenes[s],
                 &grippers[s],
                 predictor,
@@ -421,7 +431,7 @@ fn batch_media(
                 &config.loop_config,
             )?;
             let meshes = simgrasp::sim::TrialMeshes::new(&varied, &grippers[s])?;
-            let media = simgrasp::batch::trial_media(&varied, &meshes, record, &result)?;
+            let media = simgrasp::runs::batch::trial_media(&varied, &meshes, record, &result)?;
             if media.reproduced == Some(false) {
                 eprintln!(
                     "warning: {} #{} did not come to its recorded outcome ({}) when run again for its pictures",
@@ -513,11 +523,11 @@ pub fn merge(args: MergeArgs) -> Result<bool> {
         if !path.is_file() {
             return Err(simgrasp::Error::dataset(path, "no such results file").into());
         }
-        for (line, r) in simgrasp::jsonl::read_numbered(path, "a trial record")? {
+        for (line, r) in simgrasp::util::jsonl::read_numbered(path, "a trial record")? {
             numbered.push((path.clone(), line, r));
         }
     }
-    simgrasp::batch::check_same_batch(&numbered)?;
+    simgrasp::runs::batch::check_same_batch(&numbered)?;
     let mut seen = std::collections::HashSet::new();
     let records: Vec<TrialRecord> = numbered
         .into_iter()
@@ -528,7 +538,7 @@ pub fn merge(args: MergeArgs) -> Result<bool> {
         let mut media = HashMap::new();
         if args.report.html.is_some() {
             for r in records.iter().filter(|r| !r.success) {
-                let stem = simgrasp::batch::media_stem(r);
+                let stem = simgrasp::runs::batch::media_stem(r);
                 if let Some(m) = TrialMedia::find(&args.videos, &stem)? {
                     media.insert(stem, m);
                 }
@@ -540,7 +550,7 @@ pub fn merge(args: MergeArgs) -> Result<bool> {
 
 /// `simgrasp ceiling`.
 pub fn ceiling(args: CeilingArgs) -> Result<()> {
-    use simgrasp::ceiling::{CeilingConfig, run_ceiling};
+    use simgrasp::runs::ceiling::{CeilingConfig, run_ceiling};
     let (scenes, grippers) = load_library(&args.scenes, args.gripper.as_deref())?;
     let defaults = CeilingConfig::default();
     let config = CeilingConfig {

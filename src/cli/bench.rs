@@ -5,10 +5,10 @@
 use super::choose_predictor;
 use super::{PredictorArg, ProjectionArgs, ViewArg, progress_bar, with_jobs};
 use anyhow::Result;
-use simgrasp::fsutil::{check_writable, write_atomic, write_json};
-use simgrasp::scenario::{
+use simgrasp::runs::bench::{
     ObjectLibrary, RoundRecord, Scenario, ScenarioConfig, ScenarioReport, gate, plan, run_scenario,
 };
+use simgrasp::util::fsutil::{check_writable, write_atomic, write_json};
 use std::path::{Path, PathBuf};
 
 /// The scenarios.
@@ -45,12 +45,12 @@ pub enum ProtocolArg {
     VgnRules,
 }
 
-impl From<ProtocolArg> for simgrasp::scenario::Protocol {
+impl From<ProtocolArg> for simgrasp::runs::bench::Protocol {
     fn from(p: ProtocolArg) -> Self {
         match p {
-            ProtocolArg::Simgrasp => simgrasp::scenario::Protocol::Simgrasp,
-            ProtocolArg::PybulletUr5 => simgrasp::scenario::Protocol::PybulletUr5,
-            ProtocolArg::VgnRules => simgrasp::scenario::Protocol::VgnRules,
+            ProtocolArg::Simgrasp => simgrasp::runs::bench::Protocol::Simgrasp,
+            ProtocolArg::PybulletUr5 => simgrasp::runs::bench::Protocol::PybulletUr5,
+            ProtocolArg::VgnRules => simgrasp::runs::bench::Protocol::VgnRules,
         }
     }
 }
@@ -147,14 +147,14 @@ pub struct BenchArgs {
 pub fn run(args: BenchArgs) -> Result<bool> {
     let baseline = read_baseline(&args.report)?;
     let scenario: Scenario = args.scenario.into();
-    let protocol: simgrasp::scenario::Protocol = args.protocol.into();
+    let protocol: simgrasp::runs::bench::Protocol = args.protocol.into();
     let rules = protocol.rules(scenario);
     let gripper_urdf = match &args.gripper {
         Some(urdf) => urdf.clone(),
-        None => simgrasp::gripper_model::resolve(rules.gripper)?,
+        None => simgrasp::gripper::resolve(rules.gripper)?,
     };
     let library = ObjectLibrary::open(&args.objects, &gripper_urdf)?;
-    let gripper = simgrasp::gripper_model::GripperModel::load(&library.gripper_urdf)?;
+    let gripper = simgrasp::gripper::GripperModel::load(&library.gripper_urdf)?;
     let objects_per_round = args
         .objects_per_round
         .map_or(rules.objects_per_round, |n| n as usize);
@@ -187,7 +187,7 @@ pub fn run(args: BenchArgs) -> Result<bool> {
         object_scale: rules.object_scale,
         friction: rules.friction,
     };
-    if protocol != simgrasp::scenario::Protocol::Simgrasp {
+    if protocol != simgrasp::runs::bench::Protocol::Simgrasp {
         eprintln!(
             "protocol {}: {}; gripper {}",
             protocol.as_str(),
@@ -209,7 +209,7 @@ pub fn run(args: BenchArgs) -> Result<bool> {
             predictor,
             &config,
             shard,
-            simgrasp::scenario::Outputs {
+            simgrasp::runs::bench::Outputs {
                 results: args.results.as_deref(),
                 pictures: args.pictures.as_deref(),
             },
@@ -223,7 +223,7 @@ pub fn run(args: BenchArgs) -> Result<bool> {
 /// `simgrasp merge FILE...` of bench results; true when the merged run regressed against the baseline.
 pub fn merge(paths: &[PathBuf], flags: &BenchReportArgs) -> Result<bool> {
     let baseline = read_baseline(flags)?;
-    let records = simgrasp::scenario::merge_results(paths)?;
+    let records = simgrasp::runs::bench::merge_results(paths)?;
     let Some(first) = records.first() else {
         return Err(simgrasp::Error::dataset(&paths[0], "holds no round records").into());
     };

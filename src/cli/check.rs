@@ -1,5 +1,5 @@
 //! `simgrasp check`: every scene file named (or every `*.ron` of a folder named) loaded and
-//! checked as a run would, plus the warnings of [`simgrasp::scene_check`]; one line per scene and
+//! checked as a run would, plus the warnings of [`simgrasp::runs::check`]; one line per scene and
 //! per warning. Exit 2 when any scene fails to load (every scene is still checked), 0 otherwise,
 //! warnings or not.
 
@@ -46,7 +46,7 @@ pub fn run(args: CheckArgs) -> Result<()> {
     let mut failed = Vec::new();
     let mut warned = 0;
     for file in &files {
-        match simgrasp::scene_check::check_scene_file(file) {
+        match simgrasp::runs::check::check_scene_file(file) {
             Ok(check) => {
                 let views: Vec<&str> = check.views.iter().map(|v| v.as_str()).collect();
                 println!(

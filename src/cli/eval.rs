@@ -4,9 +4,9 @@
 use super::{PredictorArg, SplitArg, load_library, progress_bar};
 use anyhow::{Context, Result};
 use simgrasp::cornell::Dataset;
-use simgrasp::eval::{CornellEvalConfig, PredictionSource, cornell_eval};
-use simgrasp::fsutil::{write_json, write_png};
-use simgrasp::predictor::PredictionFiles;
+use simgrasp::predict::PredictionFiles;
+use simgrasp::runs::eval::{CornellEvalConfig, PredictionSource, cornell_eval};
+use simgrasp::util::fsutil::{write_json, write_png};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -148,7 +148,7 @@ pub fn run(args: CornellEvalArgs) -> Result<bool> {
     }
     if let Some(scenes) = &args.physics {
         let (library, grippers) = load_library(scenes, None)?;
-        let physics = simgrasp::eval::physical_scores(
+        let physics = simgrasp::runs::eval::physical_scores(
             &report,
             &args.dataset,
             &library,

@@ -5,8 +5,8 @@ use anyhow::Result;
 use clap::ValueEnum;
 use indicatif::{ProgressBar, ProgressStyle};
 use simgrasp::cornell::{Dataset, SplitKind};
-use simgrasp::predictor::Predictor;
-use simgrasp::torch::DeviceRequest;
+use simgrasp::predict::Predictor;
+use simgrasp::util::torch::DeviceRequest;
 use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -53,11 +53,11 @@ pub enum ModalityArg {
     Rgbd,
 }
 
-impl From<ModalityArg> for simgrasp::model::Modality {
+impl From<ModalityArg> for simgrasp::predict::learned::Modality {
     fn from(m: ModalityArg) -> Self {
         match m {
-            ModalityArg::Depth => simgrasp::model::Modality::Depth,
-            ModalityArg::Rgbd => simgrasp::model::Modality::Rgbd,
+            ModalityArg::Depth => simgrasp::predict::learned::Modality::Depth,
+            ModalityArg::Rgbd => simgrasp::predict::learned::Modality::Rgbd,
         }
     }
 }
@@ -70,11 +70,11 @@ pub enum DepthReferenceArg {
     Support,
 }
 
-impl From<DepthReferenceArg> for simgrasp::model::DepthReference {
+impl From<DepthReferenceArg> for simgrasp::predict::learned::DepthReference {
     fn from(d: DepthReferenceArg) -> Self {
         match d {
-            DepthReferenceArg::Mean => simgrasp::model::DepthReference::Mean,
-            DepthReferenceArg::Support => simgrasp::model::DepthReference::Support,
+            DepthReferenceArg::Mean => simgrasp::predict::learned::DepthReference::Mean,
+            DepthReferenceArg::Support => simgrasp::predict::learned::DepthReference::Support,
         }
     }
 }
@@ -87,11 +87,11 @@ pub enum WidthLossArg {
     Grasps,
 }
 
-impl From<WidthLossArg> for simgrasp::model::WidthLoss {
+impl From<WidthLossArg> for simgrasp::predict::learned::WidthLoss {
     fn from(w: WidthLossArg) -> Self {
         match w {
-            WidthLossArg::Everywhere => simgrasp::model::WidthLoss::Everywhere,
-            WidthLossArg::Grasps => simgrasp::model::WidthLoss::Grasps,
+            WidthLossArg::Everywhere => simgrasp::predict::learned::WidthLoss::Everywhere,
+            WidthLossArg::Grasps => simgrasp::predict::learned::WidthLoss::Grasps,
         }
     }
 }
@@ -116,9 +116,9 @@ pub enum BackboneArg {
     Tiny,
 }
 
-impl From<ArchArg> for simgrasp::model::Arch {
+impl From<ArchArg> for simgrasp::predict::learned::Arch {
     fn from(a: ArchArg) -> Self {
-        use simgrasp::model::Arch;
+        use simgrasp::predict::learned::Arch;
         match a {
             ArchArg::Multimodal => Arch::Multimodal,
             ArchArg::UnimodalRgb => Arch::UnimodalRgb,
@@ -130,9 +130,9 @@ impl From<ArchArg> for simgrasp::model::Arch {
     }
 }
 
-impl From<BackboneArg> for simgrasp::model::Backbone {
+impl From<BackboneArg> for simgrasp::predict::learned::Backbone {
     fn from(b: BackboneArg) -> Self {
-        use simgrasp::model::Backbone;
+        use simgrasp::predict::learned::Backbone;
         match b {
             BackboneArg::Resnet50 => Backbone::Resnet50,
             BackboneArg::Resnet34 => Backbone::Resnet34,
@@ -235,8 +235,8 @@ impl RecipeArgs {
         fold: usize,
         seed: u64,
         out_dir: PathBuf,
-    ) -> simgrasp::model::TrainConfig {
-        use simgrasp::model::{Arch, Backbone, Encoding, ModelConfig, TrainConfig};
+    ) -> simgrasp::predict::learned::TrainConfig {
+        use simgrasp::predict::learned::{Arch, Backbone, Encoding, ModelConfig, TrainConfig};
         let mut model = ModelConfig::new(Arch::from(self.arch), Backbone::from(self.backbone));
         model.encoding = match self.encoding {
             EncodingArg::SinCos => Encoding::SinCos,
@@ -251,8 +251,8 @@ impl RecipeArgs {
         let mut config = TrainConfig::paper(model, out_dir);
         if let Some(o) = self.optimizer {
             config.optimizer = match o {
-                OptimizerArg::Sgd => simgrasp::model::OptimizerKind::Sgd,
-                OptimizerArg::Adam => simgrasp::model::OptimizerKind::Adam,
+                OptimizerArg::Sgd => simgrasp::predict::learned::OptimizerKind::Sgd,
+                OptimizerArg::Adam => simgrasp::predict::learned::OptimizerKind::Adam,
             };
         }
         if let Some(e) = self.epochs {
@@ -274,10 +274,10 @@ impl RecipeArgs {
         config.device = self.device.into();
         config.backbone_weights = self.backbone_weights.clone();
         config.positive = match self.positive {
-            PositiveArg::Random => simgrasp::model::PositiveRule::Random,
-            PositiveArg::Nearest => simgrasp::model::PositiveRule::Nearest,
+            PositiveArg::Random => simgrasp::predict::learned::PositiveRule::Random,
+            PositiveArg::Nearest => simgrasp::predict::learned::PositiveRule::Nearest,
         };
-        config.augment = simgrasp::model::Augment {
+        config.augment = simgrasp::predict::learned::Augment {
             rotation_deg: self.rotate_deg,
             shift: self.shift,
         };
@@ -321,12 +321,12 @@ pub struct TrainArgs {
 /// Trains one checkpoint with a progress bar; returns its record.
 pub fn train_one(
     dataset: &Dataset,
-    config: &simgrasp::model::TrainConfig,
+    config: &simgrasp::predict::learned::TrainConfig,
     label: &str,
-) -> Result<simgrasp::model::CheckpointMeta> {
-    use simgrasp::model::TrainEvent;
+) -> Result<simgrasp::predict::learned::CheckpointMeta> {
+    use simgrasp::predict::learned::TrainEvent;
     let bar = ProgressBar::hidden();
-    let meta = simgrasp::model::train(dataset, config, &mut |event| match event {
+    let meta = simgrasp::predict::learned::train(dataset, config, &mut |event| match event {
         TrainEvent::Warning(text) => tracing::warn!("{text}"),
         TrainEvent::Note(text) => tracing::info!("{text}"),
         TrainEvent::Started {
@@ -407,9 +407,9 @@ pub fn train_command(args: TrainArgs) -> Result<()> {
 
 /// `network` with `--map-width` and `--peak-distance` applied, each when given.
 fn with_map_decoding(
-    network: simgrasp::model::NetPredictor,
+    network: simgrasp::predict::learned::NetPredictor,
     script: &ScriptInputArgs,
-) -> simgrasp::model::NetPredictor {
+) -> simgrasp::predict::learned::NetPredictor {
     let network = match script.map_width {
         Some(reading) => network.with_width_reading(reading.into()),
         None => network,
@@ -429,9 +429,9 @@ pub const LEARNED_PEAK_DISTANCE_PX: u32 = 5;
 
 /// `--predictor learned`: the committed map network, read with `script`'s `--map-width` and
 /// `--peak-distance` when given, each of its rectangles followed by itself opened to the widest
-/// the gripper executes ([`simgrasp::predictor::WidestToo`]).
-pub fn learned(script: &ScriptInputArgs) -> Result<Box<dyn simgrasp::predictor::Predictor>> {
-    let candidates = simgrasp::fsutil::shipped_candidates(LEARNED_MODEL);
+/// the gripper executes ([`simgrasp::predict::WidestToo`]).
+pub fn learned(script: &ScriptInputArgs) -> Result<Box<dyn simgrasp::predict::Predictor>> {
+    let candidates = simgrasp::util::fsutil::shipped_candidates(LEARNED_MODEL);
     let Some(dir) = candidates.iter().find(|d| d.is_dir()) else {
         let tried: Vec<String> = candidates.iter().map(|d| d.display().to_string()).collect();
         return Err(simgrasp::Error::invalid(
@@ -448,18 +448,18 @@ pub fn learned(script: &ScriptInputArgs) -> Result<Box<dyn simgrasp::predictor::
         ..*script
     };
     let network = load_model(dir, DeviceArg::Auto, false, &script)?;
-    Ok(Box::new(simgrasp::predictor::WidestToo::new(network)))
+    Ok(Box::new(simgrasp::predict::WidestToo::new(network)))
 }
 
 /// A loaded `--model`, kept as what it is so that its maps can be drawn.
 enum LoadedModel {
-    Network(Box<simgrasp::model::NetPredictor>),
-    Script(simgrasp::model::TorchScriptPredictor),
+    Network(Box<simgrasp::predict::learned::NetPredictor>),
+    Script(simgrasp::predict::learned::TorchScriptPredictor),
 }
 
 /// A map network's maps of one image and where each map pixel's centre falls in the image.
 type ImageMaps = (
-    simgrasp::model::maps::GraspMaps,
+    simgrasp::predict::learned::maps::GraspMaps,
     Box<dyn Fn(f64, f64) -> (f64, f64)>,
     Box<dyn Fn(&simgrasp::Grasp5) -> simgrasp::Grasp5>,
 );
@@ -475,7 +475,7 @@ impl LoadedModel {
     /// The maps of `rgbd`, with the map-to-image point map and the image-to-map grasp map;
     /// `None` for a rectangle regressor.
     fn maps(&self, rgbd: &simgrasp::Rgbd) -> Result<Option<ImageMaps>> {
-        let cropped = |maps, frame: simgrasp::model::CropFrame| -> ImageMaps {
+        let cropped = |maps, frame: simgrasp::predict::learned::CropFrame| -> ImageMaps {
             (
                 maps,
                 Box::new(move |u, v| frame.to_image(u, v)),
@@ -524,7 +524,7 @@ fn load_model_as_is(
             )
             .into());
         }
-        let network = simgrasp::model::NetPredictor::load(path, device.into(), half)?;
+        let network = simgrasp::predict::learned::NetPredictor::load(path, device.into(), half)?;
         return Ok(LoadedModel::Network(Box::new(with_map_decoding(
             network, script,
         ))));
@@ -536,8 +536,11 @@ fn load_model_as_is(
         )
         .into());
     }
-    let module =
-        simgrasp::model::TorchScriptPredictor::load_with(path, device.into(), script.input())?;
+    let module = simgrasp::predict::learned::TorchScriptPredictor::load_with(
+        path,
+        device.into(),
+        script.input(),
+    )?;
     let module = match script.map_width {
         Some(reading) => module.with_width_reading(reading.into()),
         None => module,
@@ -568,7 +571,7 @@ pub enum MapWidthArg {
     Conditional,
 }
 
-impl From<MapWidthArg> for simgrasp::model::maps::decode::WidthReading {
+impl From<MapWidthArg> for simgrasp::predict::learned::maps::decode::WidthReading {
     fn from(a: MapWidthArg) -> Self {
         match a {
             MapWidthArg::Reference => Self::Reference,
@@ -604,9 +607,9 @@ pub struct ScriptInputArgs {
 
 impl ScriptInputArgs {
     /// The library's form.
-    pub fn input(&self) -> simgrasp::model::ScriptInput {
-        use simgrasp::model::maps::input::InputPreset;
-        simgrasp::model::ScriptInput {
+    pub fn input(&self) -> simgrasp::predict::learned::ScriptInput {
+        use simgrasp::predict::learned::maps::input::InputPreset;
+        simgrasp::predict::learned::ScriptInput {
             preset: match self.input_preset {
                 None | Some(PresetArg::Simgrasp) => InputPreset::Simgrasp,
                 Some(PresetArg::Grconvnet) => InputPreset::Grconvnet,
@@ -646,13 +649,17 @@ pub struct PredictArgs {
     pub half: bool,
 }
 
-fn read_depth(path: &Path, width: u32, height: u32) -> Result<simgrasp::rgbd::DepthImage> {
+fn read_depth(
+    path: &Path,
+    width: u32,
+    height: u32,
+) -> Result<simgrasp::perception::rgbd::DepthImage> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     Ok(match ext.as_deref() {
-        Some("tif" | "tiff") => simgrasp::depth_tiff::read_depth_tiff(path)?,
+        Some("tif" | "tiff") => simgrasp::perception::depth_tiff::read_depth_tiff(path)?,
         Some("txt" | "pcd") => simgrasp::cornell::read_pcd_depth(path, width, height)?,
         Some("png") => {
             let img = image::open(path)
@@ -671,7 +678,7 @@ fn read_depth(path: &Path, width: u32, height: u32) -> Result<simgrasp::rgbd::De
                     }
                 })
                 .collect();
-            simgrasp::rgbd::DepthImage::from_vec(img.width(), img.height(), metres)
+            simgrasp::perception::rgbd::DepthImage::from_vec(img.width(), img.height(), metres)
                 .expect("sizes agree")
         }
         _ => {
@@ -719,10 +726,10 @@ pub fn predict_command(args: PredictArgs) -> Result<()> {
         }
         .into());
     }
-    let rgbd = simgrasp::rgbd::Rgbd {
+    let rgbd = simgrasp::perception::rgbd::Rgbd {
         rgb,
         depth,
-        depth_kind: simgrasp::rgbd::DepthKind::CameraZ,
+        depth_kind: simgrasp::perception::rgbd::DepthKind::CameraZ,
         camera: None,
     };
     let start = std::time::Instant::now();
@@ -755,8 +762,8 @@ pub fn predict_command(args: PredictArgs) -> Result<()> {
             .map_or_else(|| "image".into(), |s| s.to_string_lossy().into_owned());
         args.rgb.with_file_name(format!("{stem}_pred.png"))
     });
-    let picture = simgrasp::overlay::overlay(&rgbd.rgb, &[], &[], &grasps, 1);
-    simgrasp::fsutil::write_png(&overlay_path, &picture)?;
+    let picture = simgrasp::grasp::overlay::overlay(&rgbd.rgb, &[], &[], &grasps, 1);
+    simgrasp::util::fsutil::write_png(&overlay_path, &picture)?;
     println!("overlay written to {}", overlay_path.display());
     if let Some(path) = &args.maps {
         let Some((maps, to_image, to_maps)) = loaded.maps(&rgbd)? else {
@@ -770,8 +777,10 @@ pub fn predict_command(args: PredictArgs) -> Result<()> {
             .into());
         };
         let best: Vec<simgrasp::Grasp5> = grasps.iter().take(5).map(to_maps).collect();
-        let figure = simgrasp::model::maps::figure::maps_figure(&rgbd.rgb, to_image, &maps, &best)?;
-        simgrasp::fsutil::write_png(path, &figure)?;
+        let figure = simgrasp::predict::learned::maps::figure::maps_figure(
+            &rgbd.rgb, to_image, &maps, &best,
+        )?;
+        simgrasp::util::fsutil::write_png(path, &figure)?;
         println!("maps written to {}", path.display());
     }
     Ok(())
@@ -786,8 +795,8 @@ pub struct EvalNetworks {
 }
 
 impl EvalNetworks {
-    pub fn source(&self) -> simgrasp::eval::PredictionSource<'_> {
-        use simgrasp::eval::PredictionSource;
+    pub fn source(&self) -> simgrasp::runs::eval::PredictionSource<'_> {
+        use simgrasp::runs::eval::PredictionSource;
         match &self.everything {
             Some(p) => PredictionSource::Predictor(p.as_ref()),
             None => PredictionSource::PerFold {
@@ -803,9 +812,9 @@ impl EvalNetworks {
 pub fn eval_networks(
     args: &super::eval::CornellEvalArgs,
     dataset: &Dataset,
-    config: &mut simgrasp::eval::CornellEvalConfig,
+    config: &mut simgrasp::runs::eval::CornellEvalConfig,
 ) -> Result<Option<EvalNetworks>> {
-    use simgrasp::model::NetPredictor;
+    use simgrasp::predict::learned::NetPredictor;
     if args.train {
         let recipe = &args.recipe;
         let probe = recipe.config(config.split, config.folds, 0, config.seed, PathBuf::new());
@@ -856,7 +865,7 @@ pub fn eval_networks(
     );
     let t = network.meta().training.clone();
     let names: Vec<String> = dataset.entries().iter().map(|e| e.name.clone()).collect();
-    if simgrasp::model::dataset_hash(&names) != t.dataset_hash {
+    if simgrasp::predict::learned::dataset_hash(&names) != t.dataset_hash {
         tracing::warn!(
             "{} is not the dataset {} was trained on ({} images there): its fold {} here may hold training images",
             dataset.root().display(),

@@ -20,7 +20,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use simgrasp::cornell::SplitKind;
-use simgrasp::predictor::{AnalyticPredictor, CenterPredictor, Predictor};
+use simgrasp::predict::{AnalyticPredictor, CenterPredictor, Predictor};
 use std::path::Path;
 
 /// simgrasp: learned robotic grasp detection in the loop with physics.
@@ -249,7 +249,7 @@ pub const DEFAULT_GRIPPER: &str = "parallel_gripper";
 /// Parses `--gripper NAME|URDF` (clap's value parser): a URDF file, or a gripper of `robots/`
 /// by name.
 pub fn parse_gripper(text: &str) -> std::result::Result<std::path::PathBuf, String> {
-    simgrasp::gripper_model::resolve(text).map_err(|e| match e {
+    simgrasp::gripper::resolve(text).map_err(|e| match e {
         simgrasp::Error::InvalidArgument { message, .. } => message,
         other => other.to_string(),
     })
@@ -282,11 +282,11 @@ pub enum PerturbArg {
     Standard,
 }
 
-impl From<PerturbArg> for simgrasp::batch::PerturbPolicy {
+impl From<PerturbArg> for simgrasp::runs::batch::PerturbPolicy {
     fn from(p: PerturbArg) -> Self {
         match p {
-            PerturbArg::None => simgrasp::batch::PerturbPolicy::None,
-            PerturbArg::Standard => simgrasp::batch::PerturbPolicy::Standard,
+            PerturbArg::None => simgrasp::runs::batch::PerturbPolicy::None,
+            PerturbArg::Standard => simgrasp::runs::batch::PerturbPolicy::Standard,
         }
     }
 }
@@ -327,8 +327,8 @@ pub fn choose_predictor(
 pub fn loop_config(
     top_k: usize,
     projection: ProjectionArgs,
-) -> simgrasp::closed_loop::ClosedLoopConfig {
-    simgrasp::closed_loop::ClosedLoopConfig {
+) -> simgrasp::runs::closed_loop::ClosedLoopConfig {
+    simgrasp::runs::closed_loop::ClosedLoopConfig {
         top_k,
         projection: projection.config(),
         ..Default::default()
@@ -342,13 +342,13 @@ pub fn load_library(
     gripper: Option<&Path>,
 ) -> Result<(
     Vec<simgrasp::scene::LoadedScene>,
-    Vec<simgrasp::gripper_model::GripperModel>,
+    Vec<simgrasp::gripper::GripperModel>,
 )> {
     let mut scenes = simgrasp::scene::load_scene_dir(dir)?;
     if let Some(urdf) = gripper {
         scenes = scenes.iter().map(|s| s.with_gripper(urdf)).collect();
     }
-    let grippers = simgrasp::gripper_model::load_grippers(&scenes)?;
+    let grippers = simgrasp::gripper::load_grippers(&scenes)?;
     Ok((scenes, grippers))
 }
 
@@ -371,7 +371,7 @@ pub fn with_jobs<T: Send>(
 #[derive(Debug, Clone, Copy)]
 pub enum ShardArg {
     /// Given on the command line.
-    Fixed(simgrasp::shard::Shard),
+    Fixed(simgrasp::runs::shard::Shard),
     /// From the engine's environment variables.
     Auto,
 }
@@ -381,15 +381,15 @@ pub fn parse_shard(text: &str) -> std::result::Result<ShardArg, String> {
     if text.trim() == "auto" {
         return Ok(ShardArg::Auto);
     }
-    simgrasp::shard::Shard::parse(text)
+    simgrasp::runs::shard::Shard::parse(text)
         .map(ShardArg::Fixed)
         .map_err(|e| format!("{e}, or `auto`"))
 }
 
 /// The shard this process runs (the whole run when none is given); `auto` prints on stderr
 /// which engine it came from.
-pub fn resolve_shard(arg: Option<ShardArg>) -> Result<simgrasp::shard::Shard> {
-    use simgrasp::shard::Shard;
+pub fn resolve_shard(arg: Option<ShardArg>) -> Result<simgrasp::runs::shard::Shard> {
+    use simgrasp::runs::shard::Shard;
     Ok(match arg {
         None => Shard::WHOLE,
         Some(ShardArg::Fixed(shard)) => shard,
@@ -418,11 +418,11 @@ pub fn info() -> Result<()> {
     println!("simgrasp {}", env!("CARGO_PKG_VERSION"));
     println!("rayon threads: {}", rayon::current_num_threads());
     #[cfg(feature = "torch")]
-    println!("{}", simgrasp::torch::describe());
+    println!("{}", simgrasp::util::torch::describe());
     #[cfg(not(feature = "torch"))]
     println!("libtorch: not built in (the `torch` feature is off)");
     // The renderer's adapter and driver: frame times on a CPU rasteriser depend on its version.
-    match simgrasp::render::Renderer::shared() {
+    match simgrasp::perception::render::Renderer::shared() {
         Ok(renderer) => println!("renderer: {}", renderer.adapter()),
         Err(e) => println!("renderer: none ({e})"),
     }

@@ -98,8 +98,9 @@ pub struct ProbeArgs {
 pub fn run(args: ModelArgs) -> Result<()> {
     match args.command {
         ModelCommand::Init(a) => {
-            let model = simgrasp::model::ModelConfig::new(a.arch.into(), a.backbone.into());
-            simgrasp::model::init_checkpoint(&a.out, model, a.seed)?;
+            let model =
+                simgrasp::predict::learned::ModelConfig::new(a.arch.into(), a.backbone.into());
+            simgrasp::predict::learned::init_checkpoint(&a.out, model, a.seed)?;
             println!(
                 "wrote {} ({}, seed {})",
                 a.out.display(),
@@ -109,8 +110,10 @@ pub fn run(args: ModelArgs) -> Result<()> {
             Ok(())
         }
         ModelCommand::Import(a) => {
-            let mut model =
-                simgrasp::model::ModelConfig::new(a.arch.into(), simgrasp::model::Backbone::Tiny);
+            let mut model = simgrasp::predict::learned::ModelConfig::new(
+                a.arch.into(),
+                simgrasp::predict::learned::Backbone::Tiny,
+            );
             if let Some(m) = a.modality {
                 model.modality = m.into();
             }
@@ -122,7 +125,7 @@ pub fn run(args: ModelArgs) -> Result<()> {
                 )
                 .into());
             }
-            simgrasp::model::import_state_dict(&a.out, model, &a.state_dict)?;
+            simgrasp::predict::learned::import_state_dict(&a.out, model, &a.state_dict)?;
             println!(
                 "wrote {} ({}, from {})",
                 a.out.display(),
@@ -139,7 +142,7 @@ pub fn run(args: ModelArgs) -> Result<()> {
                 )
                 .into());
             }
-            let report = simgrasp::model::probe(
+            let report = simgrasp::predict::learned::probe(
                 &a.model,
                 a.device.into(),
                 a.half,
@@ -149,7 +152,7 @@ pub fn run(args: ModelArgs) -> Result<()> {
                 a.train_step,
             )?;
             match &a.json {
-                Some(path) => simgrasp::fsutil::write_json(path, &report)?,
+                Some(path) => simgrasp::util::fsutil::write_json(path, &report)?,
                 None => println!(
                     "{}",
                     serde_json::to_string_pretty(&report)

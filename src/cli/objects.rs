@@ -73,9 +73,9 @@ fn parse_kinds(text: &str) -> std::result::Result<Vec<Kind>, String> {
 pub fn run(args: ObjectsArgs) -> Result<()> {
     let urdf = match &args.gripper {
         Some(urdf) => urdf.clone(),
-        None => simgrasp::gripper_model::resolve(super::DEFAULT_GRIPPER)?,
+        None => simgrasp::gripper::resolve(super::DEFAULT_GRIPPER)?,
     };
-    let max_opening_m = simgrasp::gripper_model::GripperModel::load(&urdf)?.max_opening_m();
+    let max_opening_m = simgrasp::gripper::GripperModel::load(&urdf)?.max_opening_m();
     let scene_gripper = args.scenes.then_some(urdf);
     let mut kinds: Vec<Kind> = args.kinds.iter().flatten().copied().collect();
     if kinds.is_empty() {
@@ -160,9 +160,9 @@ fn write_scenes(
     gripper: &std::path::Path,
 ) -> simgrasp::Result<usize> {
     use rayon::prelude::*;
-    use simgrasp::authoring::{MassSpec, MeshSize, NewObject, NewSceneConfig, new_scene};
+    use simgrasp::runs::authoring::{MassSpec, MeshSize, NewObject, NewSceneConfig, new_scene};
     let dir = out.join("scenes");
-    simgrasp::fsutil::create_dir_all(&dir)?;
+    simgrasp::util::fsutil::create_dir_all(&dir)?;
     let bar = progress_bar(library.objects.len(), "scenes");
     let warnings = library
         .objects
@@ -186,7 +186,7 @@ fn write_scenes(
                 gripper_urdf: gripper.to_path_buf(),
                 out: path.clone(),
             })?;
-            simgrasp::fsutil::write_atomic(&path, made.text.as_bytes())?;
+            simgrasp::util::fsutil::write_atomic(&path, made.text.as_bytes())?;
             bar.inc(1);
             Ok(made.warnings.len())
         })

@@ -34,19 +34,21 @@ pub struct RenderArgs {
 
 impl RenderArgs {
     /// The sensor model the flags ask for.
-    fn sensor(&self) -> simgrasp::sensor::SensorModel {
-        simgrasp::sensor::SensorModel {
-            rgb: self.rgb_sensor.then(simgrasp::sensor::RgbSensor::default),
+    fn sensor(&self) -> simgrasp::perception::sensor::SensorModel {
+        simgrasp::perception::sensor::SensorModel {
+            rgb: self
+                .rgb_sensor
+                .then(simgrasp::perception::sensor::RgbSensor::default),
             depth: self
                 .depth_sensor
-                .then(simgrasp::sensor::DepthSensor::default),
+                .then(simgrasp::perception::sensor::DepthSensor::default),
         }
     }
 }
 
 /// `simgrasp render`; `process_start` times the first frame from the start of `main`.
 pub fn run(args: RenderArgs, process_start: std::time::Instant) -> Result<()> {
-    use simgrasp::render::{Renderer, write_cornell_pair, write_render_files};
+    use simgrasp::perception::render::{Renderer, write_cornell_pair, write_render_files};
     let sensor = args.sensor();
     if !sensor.is_active() && args.seed != 0 {
         return Err(simgrasp::Error::invalid(
@@ -63,7 +65,7 @@ pub fn run(args: RenderArgs, process_start: std::time::Instant) -> Result<()> {
     let ready_ms = process_start.elapsed().as_secs_f64() * 1000.0;
     let clip = scene.clip();
     let frame_start = std::time::Instant::now();
-    let mut rgbd = simgrasp::capture::render_snapshot(&scene, &snapshot)?;
+    let mut rgbd = simgrasp::sim::capture::render_snapshot(&scene, &snapshot)?;
     let frame_ms = frame_start.elapsed().as_secs_f64() * 1000.0;
     if sensor.is_active() {
         rgbd = sensor.apply(&rgbd, args.seed)?;

@@ -1,7 +1,7 @@
 //! `simgrasp scene new` and `simgrasp scene ceiling-refs`: scenes for a user's own objects.
 
 use anyhow::{Context, Result};
-use simgrasp::authoring::{
+use simgrasp::runs::authoring::{
     DEFAULT_DENSITY_KG_M3, DEFAULT_FRICTION, MassSpec, MeshSize, NewObject, NewSceneConfig,
     ceiling_references, new_scene, with_references,
 };
@@ -116,7 +116,7 @@ fn new(args: NewArgs) -> Result<()> {
         (None, d) => MassSpec::DensityKgM3(d.unwrap_or(DEFAULT_DENSITY_KG_M3)),
     };
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        simgrasp::fsutil::create_dir_all(dir)?;
+        simgrasp::util::fsutil::create_dir_all(dir)?;
     }
     let config = NewSceneConfig {
         name,
@@ -132,12 +132,12 @@ fn new(args: NewArgs) -> Result<()> {
             .collect(),
         gripper_urdf: match &args.gripper {
             Some(urdf) => urdf.clone(),
-            None => simgrasp::gripper_model::resolve(super::DEFAULT_GRIPPER)?,
+            None => simgrasp::gripper::resolve(super::DEFAULT_GRIPPER)?,
         },
         out: args.out.clone(),
     };
     let made = new_scene(&config)?;
-    simgrasp::fsutil::write_atomic(&args.out, made.text.as_bytes())?;
+    simgrasp::util::fsutil::write_atomic(&args.out, made.text.as_bytes())?;
     for o in &made.objects {
         println!(
             "{}: scale {}, {:.1} x {:.1} x {:.1} mm, {:.3} kg ({:.1} cm^3), rests with its centre of mass {:.1} mm up ({} orientations tried)",
@@ -155,7 +155,7 @@ fn new(args: NewArgs) -> Result<()> {
     for w in &made.warnings {
         println!("warning: {w}");
     }
-    let check = simgrasp::scene_check::check_scene_file(&args.out)
+    let check = simgrasp::runs::check::check_scene_file(&args.out)
         .with_context(|| format!("checking the scene written to {}", args.out.display()))?;
     for w in &check.warnings {
         println!("warning {}: {w}", args.out.display());
@@ -180,7 +180,7 @@ fn refs(args: CeilingRefsArgs) -> Result<()> {
     let text =
         std::fs::read_to_string(&args.scene).map_err(|e| simgrasp::Error::io(&args.scene, e))?;
     let scene = simgrasp::scene::parse_scene(&text, &args.scene)?;
-    let gripper = simgrasp::gripper_model::GripperModel::load(&scene.gripper_urdf)?;
+    let gripper = simgrasp::gripper::GripperModel::load(&scene.gripper_urdf)?;
     let references = ceiling_references(
         &scene,
         &gripper,
@@ -191,7 +191,7 @@ fn refs(args: CeilingRefsArgs) -> Result<()> {
     let updated = with_references(&scene, &text, &references)?;
     // The file as it will be written must load.
     simgrasp::scene::parse_scene(&updated, &args.scene)?;
-    simgrasp::fsutil::write_atomic(&args.scene, updated.as_bytes())?;
+    simgrasp::util::fsutil::write_atomic(&args.scene, updated.as_bytes())?;
     for r in &references {
         println!(
             "{}: expected {}, position {:?} m, rpy {:?} rad, opening {} m",

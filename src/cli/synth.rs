@@ -2,7 +2,7 @@
 
 use super::{ViewArg, load_library, progress_bar, with_jobs};
 use anyhow::Result;
-use simgrasp::synth::{SceneSource, SynthConfig, SynthObjects, run_synth, run_synth_from};
+use simgrasp::runs::synth::{SceneSource, SynthConfig, SynthObjects, run_synth, run_synth_from};
 use std::path::PathBuf;
 
 /// The flags of `synth`.
@@ -84,21 +84,21 @@ pub fn run(args: SynthArgs) -> Result<()> {
         content_hash: None,
         shard,
         objects: None,
-        sensor: simgrasp::sensor::SensorModel {
-            rgb: (!args.no_rgb_sensor).then(simgrasp::sensor::RgbSensor::default),
-            depth: (!args.no_depth_sensor).then(simgrasp::sensor::DepthSensor::default),
+        sensor: simgrasp::perception::sensor::SensorModel {
+            rgb: (!args.no_rgb_sensor).then(simgrasp::perception::sensor::RgbSensor::default),
+            depth: (!args.no_depth_sensor).then(simgrasp::perception::sensor::DepthSensor::default),
         },
-        randomisation: (!args.no_randomise).then(simgrasp::synth::Randomisation::default),
+        randomisation: (!args.no_randomise).then(simgrasp::runs::synth::Randomisation::default),
     };
     let bar = progress_bar(config.ids().len(), "synth");
     let summary = match (&args.objects, &args.scenes) {
         (Some(dir), _) => {
             let gripper_urdf = match &args.gripper {
                 Some(urdf) => urdf.clone(),
-                None => simgrasp::gripper_model::resolve(super::DEFAULT_GRIPPER)?,
+                None => simgrasp::gripper::resolve(super::DEFAULT_GRIPPER)?,
             };
-            let library = simgrasp::scenario::ObjectLibrary::open(dir, &gripper_urdf)?;
-            let gripper = simgrasp::gripper_model::GripperModel::load(&library.gripper_urdf)?;
+            let library = simgrasp::runs::bench::ObjectLibrary::open(dir, &gripper_urdf)?;
+            let gripper = simgrasp::gripper::GripperModel::load(&library.gripper_urdf)?;
             let settings = SynthObjects {
                 dir: dir.display().to_string(),
                 scenario: args.scenario.into(),
@@ -147,7 +147,7 @@ pub fn run(args: SynthArgs) -> Result<()> {
 
 /// `simgrasp merge --synth OUT DIR...`.
 pub fn merge(out: &std::path::Path, dirs: &[PathBuf]) -> Result<()> {
-    let merged = simgrasp::synth::merge_synth(out, dirs)?;
+    let merged = simgrasp::runs::synth::merge_synth(out, dirs)?;
     println!(
         "{} images from {} shards in {} ({} files copied)",
         merged.images,

@@ -5,10 +5,10 @@
 use super::choose_predictor;
 use super::{PerturbArg, PredictorArg, ProjectionArgs, ViewArg, loop_config};
 use anyhow::Result;
-use simgrasp::fsutil::write_json;
-use simgrasp::gripper_model::GripperModel;
+use simgrasp::gripper::GripperModel;
 use simgrasp::scene::LoadedScene;
 use simgrasp::sim::{GraspTrialReport, Recorder, Trial};
+use simgrasp::util::fsutil::write_json;
 use std::path::PathBuf;
 
 /// The flags of `trial`.
@@ -110,12 +110,12 @@ pub struct TrialArgs {
 pub fn run(args: TrialArgs) -> Result<()> {
     let policy = args
         .perturb
-        .map_or(simgrasp::batch::PerturbPolicy::None, Into::into);
+        .map_or(simgrasp::runs::batch::PerturbPolicy::None, Into::into);
     let mut loaded = simgrasp::scene::load_scene(&args.scene)?.with_view(args.view.into())?;
     if let Some(urdf) = &args.gripper {
         loaded = loaded.with_gripper(urdf);
     }
-    let scene = simgrasp::batch::perturb(&loaded, policy, args.seed)?;
+    let scene = simgrasp::runs::batch::perturb(&loaded, policy, args.seed)?;
     let gripper = GripperModel::load(&scene.gripper_urdf)?;
     if args.grasp.is_none() && args.grasp_quat.is_none() && args.reference.is_none() {
         return closed_loop(&args, &scene, &gripper);
@@ -133,7 +133,7 @@ pub fn run(args: TrialArgs) -> Result<()> {
         .flatten()
         .chain(rerun_path(&args))
     {
-        simgrasp::fsutil::check_writable(path)?;
+        simgrasp::util::fsutil::check_writable(path)?;
     }
     let trial = Trial::new(&scene, &gripper);
     let mut recorder = args.record.as_deref().map(Recorder::create).transpose()?;
@@ -191,7 +191,7 @@ fn write_recordings(
     gripper: &GripperModel,
     grasp: &simgrasp::Pose7,
     samples: &[simgrasp::sim::TrialSample],
-    input: Option<(&simgrasp::rgbd::Rgbd, &simgrasp::grasp::Grasp5)>,
+    input: Option<(&simgrasp::perception::rgbd::Rgbd, &simgrasp::grasp::Grasp5)>,
     drawn: Option<&std::path::Path>,
 ) -> Result<()> {
     if args.video.is_none() && rerun_path(args).is_none() {
@@ -206,7 +206,7 @@ fn write_recordings(
             })?,
             None => simgrasp::replay::render_replay(&meshes, scene, samples, grasp, 0)?.gif()?,
         };
-        simgrasp::fsutil::write_atomic(path, &gif)?;
+        simgrasp::util::fsutil::write_atomic(path, &gif)?;
         println!("replay written to {}", path.display());
     }
     #[cfg(feature = "rerun")]
@@ -235,12 +235,14 @@ fn closed_loop(args: &TrialArgs, scene: &LoadedScene, gripper: &GripperModel) ->
     let predictor = choose_predictor(args.model.as_deref(), &args.script, args.predictor)?;
     #[cfg(not(feature = "torch"))]
     let predictor = args.predictor.build()?;
-    let config = simgrasp::closed_loop::ClosedLoopConfig {
-        sensor: simgrasp::sensor::SensorModel {
-            rgb: args.rgb_sensor.then(simgrasp::sensor::RgbSensor::default),
+    let config = simgrasp::runs::closed_loop::ClosedLoopConfig {
+        sensor: simgrasp::perception::sensor::SensorModel {
+            rgb: args
+                .rgb_sensor
+                .then(simgrasp::perception::sensor::RgbSensor::default),
             depth: args
                 .depth_sensor
-                .then(simgrasp::sensor::DepthSensor::default),
+                .then(simgrasp::perception::sensor::DepthSensor::default),
         },
         sensor_seed: args.sensor_seed,
         screen: args.screen as usize,
@@ -252,10 +254,10 @@ fn closed_loop(args: &TrialArgs, scene: &LoadedScene, gripper: &GripperModel) ->
         .chain(args.video.iter())
         .chain(rerun_path(args))
     {
-        simgrasp::fsutil::check_writable(path)?;
+        simgrasp::util::fsutil::check_writable(path)?;
     }
     let result =
-        simgrasp::closed_loop::run_closed_loop(scene, gripper, predictor.as_ref(), &config)?;
+        simgrasp::runs::closed_loop::run_closed_loop(scene, gripper, predictor.as_ref(), &config)?;
     println!(
         "scene: {} ({}), gripper: {}, predictor: {}",
         scene.scene.name,

@@ -10,10 +10,10 @@
 use super::labels::read_rectangles;
 use super::objects::{ObjectIds, read_object_files};
 use super::pcd::read_pcd_depth;
-use crate::depth_tiff::{depth_tiff_dimensions, read_depth_tiff};
-use crate::error::{Error, Result};
 use crate::grasp::Grasp5;
-use crate::rgbd::{DepthKind, Rgbd};
+use crate::perception::depth_tiff::{depth_tiff_dimensions, read_depth_tiff};
+use crate::perception::rgbd::{DepthKind, Rgbd};
+use crate::util::error::{Error, Result};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

@@ -8,9 +8,9 @@
 //! is an error (no image is that large, and the metric's arithmetic would overflow), as is anything
 //! else that is not two numbers; errors name the file and line.
 
-use crate::error::{Error, Result};
-use crate::fsutil::write_atomic;
 use crate::grasp::{Grasp5, PointPx};
+use crate::util::error::{Error, Result};
+use crate::util::fsutil::write_atomic;
 use std::fmt::Write as _;
 use std::path::Path;
 

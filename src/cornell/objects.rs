@@ -6,7 +6,7 @@
 //! Without a mapping, object-wise folds fall back to contiguous blocks of image ids (see
 //! [`super::split`]), the approximation most published code uses, and the report says so.
 
-use crate::error::{Error, Result};
+use crate::util::error::{Error, Result};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

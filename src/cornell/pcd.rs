@@ -11,8 +11,8 @@
 //! filled 8-neighbour takes the mean of those neighbours (as they were before that sweep), until
 //! no hole is left, which grows the surroundings into each hole from its rim inward.
 
-use crate::error::{Error, Result};
-use crate::rgbd::DepthImage;
+use crate::perception::rgbd::DepthImage;
+use crate::util::error::{Error, Result};
 use std::path::Path;
 
 /// What a PCD header says about the data that follows.

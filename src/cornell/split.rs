@@ -9,8 +9,8 @@
 //!   (consecutive Cornell ids mostly show one object in different poses). The seed is not used.
 
 use super::objects::ObjectIds;
-use crate::error::{Error, Result};
-use crate::rng::SplitMix64;
+use crate::util::error::{Error, Result};
+use crate::util::rng::SplitMix64;
 use std::collections::BTreeMap;
 
 /// How images are grouped into folds.

@@ -4,7 +4,7 @@
 //! ([`super::project`]) and the object's width between the jaws ([`super::object_width`]) both read.
 
 use super::geometry::GripperGeometry;
-use crate::camera::Camera;
+use crate::perception::camera::Camera;
 use nalgebra::{Point3, Vector3};
 
 /// A depth point in the grasp frame.
@@ -23,7 +23,7 @@ pub(super) struct Local {
 /// The image being projected from: its camera, its depth and the approach direction.
 pub(super) struct View<'a> {
     pub(super) camera: Camera,
-    pub(super) depth: &'a crate::rgbd::DepthImage,
+    pub(super) depth: &'a crate::perception::rgbd::DepthImage,
     pub(super) approach: Vector3<f64>,
 }
 
@@ -71,7 +71,7 @@ pub(super) struct Profile {
     /// The support around the grasp, m.
     pub(super) support_m: f64,
     /// The depth readings' noise in the footprint, one sigma, m
-    /// ([`crate::depth_noise::reading_noise_m`]).
+    /// ([`crate::perception::depth_noise::reading_noise_m`]).
     pub(super) noise_m: f64,
 }
 

@@ -1,10 +1,13 @@
 //! Grasp geometry: the 5-D image rectangle (`Grasp5`), the Cornell rectangle metric, and the 7-D
 //! gripper pose (`Pose7`), and the projection from one to the other.
 
+pub mod candidates;
 mod footprint;
 mod geometry;
 mod metric;
 mod object_width;
+pub mod outcome;
+pub mod overlay;
 mod pose;
 mod project;
 mod rect;

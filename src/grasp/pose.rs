@@ -120,7 +120,7 @@ impl Pose7 {
             x,
             y,
             z,
-            crate::frames::rotation_from_rpy(roll, pitch, yaw),
+            crate::util::frames::rotation_from_rpy(roll, pitch, yaw),
             opening,
             flag,
         )

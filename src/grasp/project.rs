@@ -72,9 +72,9 @@ use super::geometry::{GripperGeometry, ToolBox};
 use super::object_width::{ObjectWidth, narrowest_turned, object_width};
 use super::pose::Pose7;
 use super::rect::Grasp5;
-use crate::camera::Camera;
-use crate::error::{Error, Result};
-use crate::rgbd::{DepthKind, Rgbd};
+use crate::perception::camera::Camera;
+use crate::perception::rgbd::{DepthKind, Rgbd};
+use crate::util::error::{Error, Result};
 use nalgebra::{Matrix3, Point3, Rotation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -658,7 +658,7 @@ fn depth_profile(
             "no depth reading between the jaws".into(),
         )
     })?;
-    let noise_m = crate::depth_noise::reading_noise_m(view.depth, pixels);
+    let noise_m = crate::perception::depth_noise::reading_noise_m(view.depth, pixels);
     let mut all: Vec<f64> = points.iter().map(|p| p.h).collect();
     let support_m = quantile(&mut all, SUPPORT_QUANTILE)
         .map_or(surface_m, |q| q + SUPPORT_QUANTILE_SIGMAS * noise_m);

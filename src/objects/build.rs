@@ -2,7 +2,7 @@
 //! along Z, a superquadric, a tube swept along a path, boxes; each closed and outward-facing by
 //! construction (checked by [`check_closed`]), joined into one mesh of several closed parts.
 
-use crate::mesh::TriangleMesh;
+use crate::objects::mesh::TriangleMesh;
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 

@@ -3,7 +3,7 @@
 //! rests on z = 0 in a stable pose, its base centred on the origin, metres.
 
 use super::build::{MeshBuilder, cuboid, extrude, revolve, superquadric, tube};
-use crate::rng::SplitMix64;
+use crate::util::rng::SplitMix64;
 use serde::{Deserialize, Serialize};
 
 /// The families of [`Kind`].

@@ -23,13 +23,14 @@
 
 mod build;
 mod kinds;
+pub mod mesh;
 
 pub use build::{check_closed, volume_m3};
 pub use kinds::{Family, Kind};
 
-use crate::error::{Error, Result};
-use crate::mesh::TriangleMesh;
-use crate::rng::SplitMix64;
+use crate::objects::mesh::TriangleMesh;
+use crate::util::error::{Error, Result};
+use crate::util::rng::SplitMix64;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -106,8 +107,8 @@ pub fn generate_object(config: &LibraryConfig, index: usize) -> Result<Generated
     if config.kinds.is_empty() {
         return Err(Error::invalid("kinds", "give at least one kind"));
     }
-    let mut rng = crate::rng::substream(
-        config.seed ^ crate::rng::tags::GENERATED_OBJECTS,
+    let mut rng = crate::util::rng::substream(
+        config.seed ^ crate::util::rng::tags::GENERATED_OBJECTS,
         &[index as u64 + 1],
     );
     let kind = config.kinds[rng.below(config.kinds.len() as u64) as usize];
@@ -302,7 +303,7 @@ pub fn generate_library(out: &Path, config: &LibraryConfig) -> Result<Library> {
             ));
         }
     }
-    crate::fsutil::create_dir_all(out)?;
+    crate::util::fsutil::create_dir_all(out)?;
     let made: Vec<(ObjectMeta, PathBuf)> = (0..config.count)
         .into_par_iter()
         .map(|index| {
@@ -313,11 +314,11 @@ pub fn generate_library(out: &Path, config: &LibraryConfig) -> Result<Library> {
                 object.meta.kind.as_str(),
                 config.seed
             );
-            crate::fsutil::write_atomic(
+            crate::util::fsutil::write_atomic(
                 &mesh_path,
                 build::obj_text(&object.mesh, &comment).as_bytes(),
             )?;
-            crate::fsutil::write_json(
+            crate::util::fsutil::write_json(
                 &out.join(format!("{}.json", object.meta.name)),
                 &object.meta,
             )?;
@@ -326,7 +327,7 @@ pub fn generate_library(out: &Path, config: &LibraryConfig) -> Result<Library> {
         .collect::<Result<_>>()?;
     let (objects, meshes): (Vec<ObjectMeta>, Vec<PathBuf>) = made.into_iter().unzip();
     let names: Vec<&str> = objects.iter().map(|o| o.name.as_str()).collect();
-    crate::fsutil::write_json(
+    crate::util::fsutil::write_json(
         &index_path,
         &serde_json::json!({ "settings": config, "objects": names }),
     )?;

@@ -4,7 +4,7 @@
 //! transparent over the previous frame, so a replay whose camera stands still costs little more
 //! than its first frame and the moving gripper.
 
-use crate::error::{Error, Result};
+use crate::util::error::{Error, Result};
 use image::RgbImage;
 
 const LEVELS: [u32; 3] = [6, 7, 6];

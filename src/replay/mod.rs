@@ -14,13 +14,13 @@ pub use gif::encode_gif;
 pub use rerun_file::{RerunTrial, read_rerun, record_rerun};
 pub use views::{SIDE_ELEVATION_DEG, SIDE_FOV_DEG, scaled_camera, side_camera};
 
-use crate::camera::Camera;
-use crate::error::Result;
 use crate::grasp::Pose7;
-use crate::render::{ClipRange, Renderer};
-use crate::rgbd::Rgbd;
+use crate::perception::camera::Camera;
+use crate::perception::render::{ClipRange, Renderer};
+use crate::perception::rgbd::Rgbd;
 use crate::scene::LoadedScene;
 use crate::sim::{Shown, TrialMeshes, TrialSample, sample_pose};
+use crate::util::error::Result;
 use image::{RgbImage, imageops};
 use nalgebra::Point3;
 
@@ -48,7 +48,7 @@ pub struct ReplayViews<'a> {
     scene_camera: Camera,
     side_camera: Camera,
     clip: ClipRange,
-    lighting: crate::render::Lighting,
+    lighting: crate::perception::render::Lighting,
 }
 
 /// The samples a replay shows: the first, then each one at least [`FRAME_INTERVAL_S`] after the
@@ -178,7 +178,7 @@ pub fn render_replay(
             .objects
             .get(focus)
             .map_or(0.0, |o| o.position_m[2] - start_z);
-        crate::draw::label_strip(&mut frame, &caption(sample, rise_m), CAPTION_PX)?;
+        crate::util::draw::label_strip(&mut frame, &caption(sample, rise_m), CAPTION_PX)?;
         frames.push(frame);
         times_s.push(sample.t_s);
     }
@@ -201,6 +201,6 @@ impl Replay {
         let picked: Vec<RgbImage> = (0..count.min(n))
             .map(|k| self.frames[k * (n - 1) / (count.min(n) - 1).max(1)].clone())
             .collect();
-        crate::overlay::contact_sheet(&picked, picked.len(), tile_width)
+        crate::grasp::overlay::contact_sheet(&picked, picked.len(), tile_width)
     }
 }

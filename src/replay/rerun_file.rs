@@ -11,11 +11,11 @@
 //! - `plots/grip_force_n`, `plots/object_height_m`, `plots/finger_opening_m`: time series;
 //!   `phase`: a text log entry at each phase change.
 
-use crate::error::{Error, Result};
 use crate::grasp::{Grasp5, Pose7};
-use crate::rgbd::Rgbd;
+use crate::perception::rgbd::Rgbd;
 use crate::scene::LoadedScene;
 use crate::sim::{BodyMeshes, TrialMeshes, TrialSample};
+use crate::util::error::{Error, Result};
 use nalgebra::{Isometry3, Point3};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -199,13 +199,13 @@ pub fn record_rerun(path: &Path, trial: &RerunTrial) -> Result<()> {
         .meshes
         .objects
         .iter()
-        .map(|m| format!("world/objects/{}", crate::fsutil::safe_name(&m.name)))
+        .map(|m| format!("world/objects/{}", crate::util::fsutil::safe_name(&m.name)))
         .collect();
     let links: Vec<String> = trial
         .meshes
         .gripper_links
         .iter()
-        .map(|m| format!("world/gripper/{}", crate::fsutil::safe_name(&m.name)))
+        .map(|m| format!("world/gripper/{}", crate::util::fsutil::safe_name(&m.name)))
         .collect();
     for (entity, mesh) in objects
         .iter()

@@ -3,8 +3,8 @@
 //! direction, from 30 degrees above, far enough back to frame the gripper and the object over the
 //! whole trial.
 
-use crate::camera::{Camera, Intrinsics};
 use crate::grasp::Pose7;
+use crate::perception::camera::{Camera, Intrinsics};
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 /// The side view's elevation above the horizontal, degrees.

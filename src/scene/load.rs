@@ -3,9 +3,9 @@
 //! camera looking away from the table, two reference grasps with one name...).
 
 use super::schema::{CameraPose, CameraSpec, Object, Scene, Shape, View, is_unset};
-use crate::camera::Camera;
-use crate::error::{Error, Result};
-use crate::frames::look_at;
+use crate::perception::camera::Camera;
+use crate::util::error::{Error, Result};
+use crate::util::frames::look_at;
 use nalgebra::{
     Isometry3, Matrix3, Matrix4, Point3, Rotation3, Translation3, UnitQuaternion, Vector3,
 };
@@ -127,7 +127,12 @@ impl Checks<'_> {
     }
 
     /// A texture's scale and contrast, under the limits keyed `{key}.scale_m` and so on.
-    fn texture(&self, t: &crate::texture::Texture, key: &str, field: &str) -> Result<()> {
+    fn texture(
+        &self,
+        t: &crate::perception::texture::Texture,
+        key: &str,
+        field: &str,
+    ) -> Result<()> {
         self.limited(
             t.scale_m,
             &format!("{key}.scale_m"),
@@ -240,7 +245,7 @@ fn check_object(
             c.file(&resolved, field("shape.path"), "mesh file")?;
             // Read now, so a mesh that bounds no solid (or cannot be read) fails when the scene
             // loads, naming the mesh file, instead of inside the physics engine later.
-            crate::mesh::load_mesh(&resolved, [*scale; 3])?;
+            crate::objects::mesh::load_mesh(&resolved, [*scale; 3])?;
             return Ok(Some(MeshFile {
                 path: resolved,
                 scale: *scale,
@@ -249,7 +254,7 @@ fn check_object(
         Shape::Urdf { .. } => {
             let read = urdf.expect("read above");
             c.limited(read.scale, &key("shape.scale"), field("shape.scale"))?;
-            crate::mesh::load_mesh(&read.mesh, [read.scale; 3])?;
+            crate::objects::mesh::load_mesh(&read.mesh, [read.scale; 3])?;
             return Ok(Some(MeshFile {
                 path: read.mesh,
                 scale: read.scale,
@@ -437,7 +442,7 @@ fn check_room(c: &Checks, room: &super::schema::Room, table: &super::schema::Tab
 }
 
 /// The lights' numbers.
-fn check_lighting(c: &Checks, l: &crate::render::Lighting) -> Result<()> {
+fn check_lighting(c: &Checks, l: &crate::perception::render::Lighting) -> Result<()> {
     for (name, direction) in [("key", l.key_direction), ("fill", l.fill_direction)] {
         let key = format!("lighting.{name}_direction");
         c.limited_all(&direction, &key, &key)?;
@@ -672,7 +677,7 @@ impl LoadedScene {
     /// A fingerprint of what a trial in this scene depends on: FNV-1a over the scene as loaded
     /// (table, objects, cameras, gripper path, trial settings; the reference grasps left out) and
     /// the bytes of its object meshes, as hex. Editing any of them changes it; the gripper has its
-    /// own ([`crate::gripper_model::content_hash`]).
+    /// own ([`crate::gripper::content_hash`]).
     pub fn content_hash(&self) -> Result<String> {
         let scene = Scene {
             reference_grasps: Vec::new(),
@@ -684,7 +689,7 @@ impl LoadedScene {
             let path = &mesh.path;
             bytes.extend(std::fs::read(path).map_err(|e| Error::io(path, e))?);
         }
-        Ok(format!("{:016x}", crate::rng::fnv1a(bytes)))
+        Ok(format!("{:016x}", crate::util::rng::fnv1a(bytes)))
     }
 
     /// The same scene seen from another of its views (an error naming the views it has when it
@@ -699,7 +704,7 @@ impl LoadedScene {
     }
 
     /// The same scene with another gripper (`--gripper`): its trials, and the settings hash of
-    /// their records ([`crate::gripper_model::content_hash`]), use `urdf` instead of the scene
+    /// their records ([`crate::gripper::content_hash`]), use `urdf` instead of the scene
     /// file's. The scene's own content hash is the file's, unchanged.
     pub fn with_gripper(&self, urdf: &Path) -> LoadedScene {
         LoadedScene {
@@ -751,9 +756,9 @@ impl LoadedScene {
     }
 
     /// The selected view's clip range.
-    pub fn clip(&self) -> crate::render::ClipRange {
+    pub fn clip(&self) -> crate::perception::render::ClipRange {
         let c = self.camera_spec();
-        crate::render::ClipRange {
+        crate::perception::render::ClipRange {
             near_m: c.near_m,
             far_m: c.far_m,
         }

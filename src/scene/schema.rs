@@ -3,7 +3,7 @@
 //!
 //! Paths in a scene (meshes, the gripper URDF) are relative to the scene file's folder.
 
-use crate::outcome::OutcomeKind;
+use crate::grasp::outcome::OutcomeKind;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -60,9 +60,9 @@ pub struct Scene {
     /// What surrounds the table in renders (default: a floor and four walls, and the table's legs).
     #[serde(default)]
     pub room: Room,
-    /// How renders are lit (default `simgrasp::render::Lighting::default()`).
+    /// How renders are lit (default `simgrasp::perception::render::Lighting::default()`).
     #[serde(default)]
-    pub lighting: crate::render::Lighting,
+    pub lighting: crate::perception::render::Lighting,
     /// The gripper used for trials.
     pub gripper: GripperSpec,
     /// Trial parameters; every field has a documented default.
@@ -90,9 +90,9 @@ pub struct Table {
     /// Linear RGB colour in [0, 1] (default light grey).
     #[serde(default = "default_table_colour")]
     pub colour: (f64, f64, f64),
-    /// Its texture (default plain; see `simgrasp::texture`).
+    /// Its texture (default plain; see `simgrasp::perception::texture`).
     #[serde(default)]
-    pub texture: crate::texture::Texture,
+    pub texture: crate::perception::texture::Texture,
 }
 
 /// What surrounds the table: drawn, not simulated (nothing collides with it). A floor whose top
@@ -113,16 +113,16 @@ pub struct Room {
     /// The floor's linear RGB colour (default a mid grey-brown).
     pub floor_colour: (f64, f64, f64),
     /// The floor's texture (default `Noise` at 10 cm).
-    pub floor_texture: crate::texture::Texture,
+    pub floor_texture: crate::perception::texture::Texture,
     /// The walls' linear RGB colour (default off-white).
     pub wall_colour: (f64, f64, f64),
     /// The walls' texture (default `Noise` at 30 cm, faint).
-    pub wall_texture: crate::texture::Texture,
+    pub wall_texture: crate::perception::texture::Texture,
 }
 
 impl Default for Room {
     fn default() -> Self {
-        use crate::texture::{Pattern, Texture};
+        use crate::perception::texture::{Pattern, Texture};
         Self {
             shown: true,
             size_m: (4.0, 4.0),
@@ -250,9 +250,9 @@ pub struct Object {
     /// brown).
     #[serde(default = "unset_colour")]
     pub colour: (f64, f64, f64),
-    /// Its texture (default plain; see `simgrasp::texture`).
+    /// Its texture (default plain; see `simgrasp::perception::texture`).
     #[serde(default)]
-    pub texture: crate::texture::Texture,
+    pub texture: crate::perception::texture::Texture,
 }
 
 /// What a left-out `mass_kg`, `friction` or `colour` reads as until the loader fills it in: a NaN
@@ -323,9 +323,9 @@ pub struct CameraSpec {
 
 impl CameraSpec {
     /// The pinhole intrinsics these fields describe (the file format spells them out; the rest of
-    /// simgrasp uses [`crate::camera::Intrinsics`]).
-    pub fn intrinsics(&self) -> crate::camera::Intrinsics {
-        crate::camera::Intrinsics {
+    /// simgrasp uses [`crate::perception::camera::Intrinsics`]).
+    pub fn intrinsics(&self) -> crate::perception::camera::Intrinsics {
+        crate::perception::camera::Intrinsics {
             fx: self.fx,
             fy: self.fy,
             cx: self.cx,
@@ -480,7 +480,7 @@ impl GraspSpec {
         let (r, p, w) = self.rpy_rad;
         crate::grasp::Pose7::new(
             nalgebra::Vector3::new(x, y, z),
-            crate::frames::rotation_from_rpy(r, p, w),
+            crate::util::frames::rotation_from_rpy(r, p, w),
             self.opening_m,
         )
     }

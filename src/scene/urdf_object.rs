@@ -10,7 +10,7 @@
 //! or sphere as a scene primitive instead), a collision origin other than the link frame, a
 //! non-uniform mesh scale.
 
-use crate::error::{Error, Result};
+use crate::util::error::{Error, Result};
 use std::path::{Path, PathBuf};
 
 /// What a scene takes from an object URDF.
@@ -114,7 +114,7 @@ pub fn read_urdf_object(path: &Path) -> Result<UrdfObject> {
         }
     };
     let dir = path.parent().unwrap_or(Path::new("."));
-    let mesh = crate::mesh::resolve_mesh_path(dir, filename).ok_or_else(|| {
+    let mesh = crate::objects::mesh::resolve_mesh_path(dir, filename).ok_or_else(|| {
         refuse(
             path,
             format!(

@@ -7,9 +7,9 @@
 
 use super::load::{LoadedScene, check_scene_in_view};
 use super::schema::CameraPose;
-use crate::error::Result;
-use crate::frames::rotation_from_rpy;
-use crate::rng::SplitMix64;
+use crate::util::error::Result;
+use crate::util::frames::rotation_from_rpy;
+use crate::util::rng::SplitMix64;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// The ranges of a variation.

@@ -17,7 +17,7 @@
 //! mesh cannot tear it; a folder that cannot be written only costs the time (a warning says so).
 //! A file that does not read back (truncated, another format) is ignored and made again.
 
-use crate::error::{Error, Result};
+use crate::util::error::{Error, Result};
 use rapier3d::math::Vector;
 use std::path::{Path, PathBuf};
 
@@ -39,7 +39,7 @@ fn key(path: &Path, scale: [f64; 3], parameters: &[f64]) -> Result<u64> {
     }
     bytes.extend_from_slice(&FORMAT.to_le_bytes());
     bytes.extend_from_slice(PARRY_VERSION.as_bytes());
-    Ok(crate::rng::fnv1a(bytes))
+    Ok(crate::util::rng::fnv1a(bytes))
 }
 
 /// The cache file of the mesh at `path` for `key`.
@@ -66,8 +66,9 @@ pub fn read(path: &Path, scale: [f64; 3], parameters: &[f64]) -> Result<Option<V
 
 /// Writes the point sets of the mesh at `path` to its cache file, best effort.
 pub fn write(path: &Path, scale: [f64; 3], parameters: &[f64], sets: &[PointSet]) {
-    let result = key(path, scale, parameters)
-        .and_then(|key| crate::fsutil::write_atomic(&cache_path(path, key), &encode(sets, key)));
+    let result = key(path, scale, parameters).and_then(|key| {
+        crate::util::fsutil::write_atomic(&cache_path(path, key), &encode(sets, key))
+    });
     if let Err(e) = result {
         tracing::warn!(
             "could not keep the decomposition of {} on disk ({e}): it will be made again next time",

@@ -11,7 +11,7 @@
 use super::convert::{from_pose, to_pose, to_vector};
 use super::shapes::hull;
 use super::world::SimWorld;
-use crate::gripper_model::{CollisionShape, FingerModel, GripperModel, LinkModel};
+use crate::gripper::{CollisionShape, FingerModel, GripperModel, LinkModel};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::dynamics::MultibodyDofCoupling;
 use rapier3d::prelude::*;

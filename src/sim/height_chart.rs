@@ -3,8 +3,8 @@
 //! reference line.
 
 use super::trial::TrialSample;
-use crate::error::Result;
 use crate::scene::TrialConfig;
+use crate::util::error::Result;
 use image::RgbImage;
 
 /// The chart of `samples` (the scene's first object's rise from its first sample), 720 x 400;
@@ -34,13 +34,13 @@ pub fn height_chart(samples: &[TrialSample], trial: &TrialConfig) -> Result<Opti
         .iter()
         .map(|p| p.1)
         .fold(1200.0 * trial.lift_height_m, f64::max);
-    crate::draw::line_chart(&crate::draw::LineChart {
+    crate::util::draw::line_chart(&crate::util::draw::LineChart {
         title: "Object height during the trial".into(),
         x_label: "simulated time (s)".into(),
         y_label: "rise of the object (mm)".into(),
         x_range: (t0, t1),
         y_range: (lowest, highest),
-        series: vec![crate::draw::LineSeries {
+        series: vec![crate::util::draw::LineSeries {
             name: "object rise".into(),
             points,
         }],

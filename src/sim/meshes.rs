@@ -5,13 +5,13 @@
 
 use super::convert::from_pose;
 use super::gripper::GripperBodies;
-use super::snapshot::{GRIPPER_COLOUR, tessellate};
+use super::tessellate::{GRIPPER_COLOUR, tessellate};
 use super::trial::{ObjectSample, TrialSample};
 use super::world::SimWorld;
-use crate::error::Result;
-use crate::gripper_model::GripperModel;
+use crate::gripper::GripperModel;
+use crate::perception::snapshot::{Geometry, Instance, Snapshot};
 use crate::scene::LoadedScene;
-use crate::snapshot::{Geometry, Instance, Snapshot};
+use crate::util::error::Result;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use rapier3d::prelude::ColliderHandle;
 use std::sync::Arc;
@@ -24,7 +24,7 @@ pub struct BodyMeshes {
     /// Its colour, RGB in [0, 1].
     pub colour: [f32; 3],
     /// Its texture.
-    pub texture: crate::texture::Texture,
+    pub texture: crate::perception::texture::Texture,
     /// Its parts: body_from_part (world_from_part for the table) and the triangles.
     pub parts: Vec<(Isometry3<f64>, Arc<Geometry>)>,
 }
@@ -60,7 +60,7 @@ impl Shown {
 fn body_meshes(
     world: &SimWorld,
     name: &str,
-    (colour, texture): ([f32; 3], crate::texture::Texture),
+    (colour, texture): ([f32; 3], crate::perception::texture::Texture),
     colliders: &[ColliderHandle],
     in_world: bool,
 ) -> BodyMeshes {

@@ -1,6 +1,7 @@
-//! Physics: the scene in rapier3d, the gripper's bodies (from [`crate::gripper_model`]), and the
+//! Physics: the scene in rapier3d, the gripper's bodies (from [`crate::gripper`]), and the
 //! lift trial.
 
+pub mod capture;
 pub mod convert;
 mod decomposition_cache;
 mod gripper;
@@ -9,7 +10,7 @@ mod meshes;
 mod report;
 mod room;
 mod shapes;
-mod snapshot;
+mod tessellate;
 mod trial;
 mod world;
 
@@ -22,7 +23,7 @@ pub use shapes::{
     ObjectShape, PATCH_CELL_M, SHELL_DEPTH_M, cached_decomposition, decompose, decomposed_mesh,
     decomposition_cache_file,
 };
-pub use snapshot::{
+pub use tessellate::{
     GRIPPER_COLOUR, ROUND_TOLERANCE_M, cylinder_segments, sphere_segments, tessellate,
 };
 pub use trial::{

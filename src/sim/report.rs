@@ -2,11 +2,11 @@
 //! console text, and the recording of its samples (`--record`: one JSON line per 1/60 s).
 
 use super::trial::{TrialResult, TrialSample};
-use crate::error::{Error, Result};
 use crate::grasp::Pose7;
-use crate::jsonl::Appender;
-use crate::outcome::OutcomeKind;
+use crate::grasp::outcome::OutcomeKind;
 use crate::scene::ReferenceGrasp;
+use crate::util::error::{Error, Result};
+use crate::util::jsonl::Appender;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;

@@ -4,8 +4,8 @@
 //! key light's shadow map covers what casts, so leaving the room's metres of floor and wall out
 //! keeps its texels small where the grasps are.
 
+use crate::perception::snapshot::{Geometry, Instance};
 use crate::scene::Scene;
-use crate::snapshot::{Geometry, Instance};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use rapier3d::parry::shape::Cuboid;
 use rapier3d::prelude::Vector;
@@ -27,7 +27,7 @@ fn slab(
     size_m: [f64; 3],
     centre_m: [f64; 3],
     colour: [f32; 3],
-    texture: crate::texture::Texture,
+    texture: crate::perception::texture::Texture,
     casts_shadow: bool,
 ) -> Option<Instance> {
     if !size_m.iter().all(|s| *s > 0.0) {

@@ -24,9 +24,9 @@
 //! **Mass**: the centre of mass and inertia of the solid the closed mesh bounds (its volume
 //! integrals), scaled to the object's mass; a mesh that bounds no volume falls back to the parts'.
 
-use crate::error::Result;
-use crate::mesh::{TriangleMesh, load_mesh};
+use crate::objects::mesh::{TriangleMesh, load_mesh};
 use crate::scene::{MeshFile, Shape};
+use crate::util::error::Result;
 use rapier3d::math::{Pose, Rotation, Vector};
 use rapier3d::parry::query::{Ray, RayCast};
 use rapier3d::parry::shape::TriMesh;

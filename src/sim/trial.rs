@@ -21,11 +21,11 @@
 use super::convert::from_pose;
 use super::gripper::GripperBodies;
 use super::world::SimWorld;
-use crate::error::Result;
 use crate::grasp::Pose7;
-use crate::gripper_model::GripperModel;
-use crate::outcome::OutcomeKind;
+use crate::grasp::outcome::OutcomeKind;
+use crate::gripper::GripperModel;
 use crate::scene::{ApproachContact, LoadedScene, SuccessRule};
+use crate::util::error::Result;
 use nalgebra::{Isometry3, Translation3, Vector3};
 use rapier3d::prelude::ColliderHandle;
 use serde::Serialize;

@@ -9,9 +9,9 @@
 
 use super::convert::{from_pose, from_vector, to_pose};
 use super::shapes::object_shape;
-use crate::error::Result;
-use crate::frames::rotation_from_rpy;
 use crate::scene::{LoadedScene, PoseSpec};
+use crate::util::error::Result;
+use crate::util::frames::rotation_from_rpy;
 use nalgebra::{Isometry3, Translation3};
 use rapier3d::prelude::*;
 

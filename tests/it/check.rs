@@ -2,7 +2,7 @@
 //! off the table or in the air) measured against hand-placed boxes.
 
 use crate::common::{gripper_urdf, path, scenes_dir, simgrasp, write_box_scene};
-use simgrasp::scene_check::check_scene_file;
+use simgrasp::runs::check::check_scene_file;
 
 /// The box scene (a 5 cm cube resting on the table top at 0.72 m) with `extra` objects added.
 fn scene_with(dir: &std::path::Path, extra: &str) -> std::path::PathBuf {

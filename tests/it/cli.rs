@@ -74,7 +74,9 @@ fn info_reports_libtorch_and_the_renderers_driver() {
         "{text}"
     );
     // The same adapter this process opens, with its driver's name and version.
-    let a = simgrasp::render::Renderer::shared().unwrap().adapter();
+    let a = simgrasp::perception::render::Renderer::shared()
+        .unwrap()
+        .adapter();
     assert!(!a.driver.is_empty());
     let line = format!(
         "renderer: {} ({}, {}; {})",
@@ -533,7 +535,8 @@ fn render_writes_the_four_files_and_the_cornell_pair() {
     assert!(out.status.success(), "{}", stderr(&out));
     let rgb = image::open(dir.path().join("rgb.png")).unwrap();
     assert_eq!((rgb.width(), rgb.height()), (640, 480));
-    let depth = simgrasp::depth_tiff::read_depth_tiff(&dir.path().join("depth.tiff")).unwrap();
+    let depth =
+        simgrasp::perception::depth_tiff::read_depth_tiff(&dir.path().join("depth.tiff")).unwrap();
     // The table, and beyond it the room's floor: from the tilted view (0.63 m above the table,
     // looking 54 degrees down) the top corners' rays meet the floor 2.46 m along, inside the
     // 4 m room and the 3 m far plane, so every pixel reads.
@@ -678,7 +681,7 @@ fn gl_fallback_renders_the_same_scene_and_no_adapter_says_what_to_install() {
         String::from_utf8_lossy(&out.stdout)
     );
     let read = |d: &tempfile::TempDir| {
-        simgrasp::depth_tiff::read_depth_tiff(&d.path().join("depth.tiff")).unwrap()
+        simgrasp::perception::depth_tiff::read_depth_tiff(&d.path().join("depth.tiff")).unwrap()
     };
     let (a, b) = (read(&vk), read(&gl));
     let differ = a

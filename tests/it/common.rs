@@ -29,7 +29,11 @@ pub fn write_sample(dir: &Path, id: u32, width: u32, height: u32, positives: &[G
     std::fs::write(dir.join(format!("pcd{id:04}cneg.txt")), "").unwrap();
     let depth = simgrasp::DepthImage::from_vec(width, height, vec![1.0; (width * height) as usize])
         .unwrap();
-    simgrasp::depth_tiff::write_depth_tiff(&dir.join(format!("pcd{id:04}d.tiff")), &depth).unwrap();
+    simgrasp::perception::depth_tiff::write_depth_tiff(
+        &dir.join(format!("pcd{id:04}d.tiff")),
+        &depth,
+    )
+    .unwrap();
 }
 
 /// The project's scene folder.
@@ -100,7 +104,7 @@ pub fn write_box_scene(
 pub fn top_down(x: f64, y: f64, z: f64, opening_m: f64) -> simgrasp::Pose7 {
     simgrasp::Pose7::new(
         nalgebra::Vector3::new(x, y, z),
-        simgrasp::frames::rotation_from_rpy(std::f64::consts::PI, 0.0, 0.0),
+        simgrasp::util::frames::rotation_from_rpy(std::f64::consts::PI, 0.0, 0.0),
         opening_m,
     )
 }

@@ -149,7 +149,7 @@ proptest! {
         let text = String::from_utf8_lossy(&mutate(&read(&path), &e)).into_owned();
         if let Some(scene) = clear(simgrasp::scene::parse_scene(&text, &path), "mug.ron")? {
             // What loads can be built and measured without a panic.
-            let _ = simgrasp::scene_check::warnings(&scene);
+            let _ = simgrasp::runs::check::warnings(&scene);
         }
     }
 
@@ -157,7 +157,7 @@ proptest! {
     fn urdf_files(e in edits()) {
         let path = gripper_urdf();
         let text = String::from_utf8_lossy(&mutate(&read(&path), &e)).into_owned();
-        if let Some(model) = clear(simgrasp::gripper_model::GripperModel::parse(&text, &path), "parallel_gripper.urdf")? {
+        if let Some(model) = clear(simgrasp::gripper::GripperModel::parse(&text, &path), "parallel_gripper.urdf")? {
             prop_assert!(model.max_opening_m() > model.min_opening_m());
         }
     }
@@ -169,7 +169,7 @@ proptest! {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join(name);
         std::fs::write(&path, mutate(&read(&meshes.join(name)), &e)).unwrap();
-        if let Some(mesh) = clear(simgrasp::mesh::load_mesh(&path, [1.0; 3]), name)? {
+        if let Some(mesh) = clear(simgrasp::objects::mesh::load_mesh(&path, [1.0; 3]), name)? {
             prop_assert!(!mesh.triangles.is_empty());
         }
     }
@@ -201,7 +201,7 @@ proptest! {
         let path = dir.path().join("results.jsonl");
         std::fs::write(&path, mutate(&read(&source), &e)).unwrap();
         clear(
-            simgrasp::jsonl::read::<simgrasp::batch::TrialRecord>(&path, "a trial record"),
+            simgrasp::util::jsonl::read::<simgrasp::runs::batch::TrialRecord>(&path, "a trial record"),
             "results.jsonl",
         )?;
     }
@@ -215,7 +215,7 @@ proptest! {
     fn checkpoint_metadata(e in edits()) {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/synth-tiny/checkpoint.json");
         let bytes = mutate(&read(&path), &e);
-        if let Some(meta) = clear(simgrasp::model::parse_meta(&bytes, &path), "checkpoint.json")? {
+        if let Some(meta) = clear(simgrasp::predict::learned::parse_meta(&bytes, &path), "checkpoint.json")? {
             prop_assert!(meta.model.out_of_range().is_none());
         }
     }
@@ -231,8 +231,8 @@ fn the_fuzzed_files_are_valid_as_committed() {
         simgrasp::cornell::parse_pcd_depth(&String::from_utf8(read(&cloud)).unwrap(), &cloud, 4, 3)
             .unwrap();
     assert_eq!(depth.valid_count(), 12);
-    let records: Vec<simgrasp::batch::TrialRecord> =
-        simgrasp::jsonl::read(&data.join("results.jsonl"), "a trial record").unwrap();
+    let records: Vec<simgrasp::runs::batch::TrialRecord> =
+        simgrasp::util::jsonl::read(&data.join("results.jsonl"), "a trial record").unwrap();
     assert_eq!(records.len(), 2);
     // A number swapped, by hand: edit (0, 2, ..) picks the third number of the text.
     let edited = mutate(b"a 12 b 3.5 c -7e2", &[(0, 2, 0, 0)]);

@@ -4,8 +4,8 @@
 //! say why.
 
 use crate::common::scenes_dir;
-use simgrasp::batch::trial_seed;
-use simgrasp::synth::draw_seed;
+use simgrasp::runs::batch::trial_seed;
+use simgrasp::runs::synth::draw_seed;
 
 #[test]
 fn trial_and_draw_seeds_are_pinned() {
@@ -46,13 +46,13 @@ fn trial_and_draw_seeds_are_pinned() {
 
 #[test]
 fn a_small_batch_and_a_tiny_synth_set_are_pinned() {
-    use simgrasp::batch::{BatchConfig, run_batch};
-    use simgrasp::predictor::AnalyticPredictor;
+    use simgrasp::predict::AnalyticPredictor;
+    use simgrasp::runs::batch::{BatchConfig, run_batch};
     let library: Vec<_> = ["box.ron", "mug.ron"]
         .iter()
         .map(|n| simgrasp::scene::load_scene(&scenes_dir().join(n)).unwrap())
         .collect();
-    let grippers = simgrasp::gripper_model::load_grippers(&library).unwrap();
+    let grippers = simgrasp::gripper::load_grippers(&library).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let config = BatchConfig {
         trials_per_scene: 2,
@@ -96,7 +96,7 @@ fn a_small_batch_and_a_tiny_synth_set_are_pinned() {
     // (such a candidate is refused): only the rule changed them.
     let labels_with = |rule: simgrasp::grasp::OpeningRule, name: &str| -> String {
         let set = dir.path().join(name);
-        let synth = simgrasp::synth::SynthConfig {
+        let synth = simgrasp::runs::synth::SynthConfig {
             images: 2,
             candidates: 6,
             seed: 11,
@@ -105,10 +105,10 @@ fn a_small_batch_and_a_tiny_synth_set_are_pinned() {
             content_hash: None,
             shard: None,
             objects: None,
-            sensor: simgrasp::sensor::SensorModel::default(),
+            sensor: simgrasp::perception::sensor::SensorModel::default(),
             randomisation: None,
         };
-        simgrasp::synth::run_synth(
+        simgrasp::runs::synth::run_synth(
             &library,
             &grippers,
             &set,

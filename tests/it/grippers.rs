@@ -5,8 +5,8 @@
 //! lifting with each.
 
 use crate::common::{top_down, write_box_scene};
-use simgrasp::gripper_model::GripperModel;
-use simgrasp::outcome::OutcomeKind;
+use simgrasp::grasp::outcome::OutcomeKind;
+use simgrasp::gripper::GripperModel;
 use simgrasp::scene::load_scene;
 use simgrasp::sim::Trial;
 use std::path::PathBuf;
@@ -111,10 +111,10 @@ fn each_field_gripper_matches_its_data_sheet() {
         ("franka_hand", "franka_hand.urdf"),
         ("parallel_gripper", "parallel_gripper.urdf"),
     ] {
-        let found = simgrasp::gripper_model::resolve(name).unwrap();
+        let found = simgrasp::gripper::resolve(name).unwrap();
         assert_eq!(found.file_name().unwrap(), file);
     }
-    let e = simgrasp::gripper_model::resolve("robotiq_3f")
+    let e = simgrasp::gripper::resolve("robotiq_3f")
         .unwrap_err()
         .to_string();
     assert!(

@@ -186,7 +186,8 @@ fn one_image_without_finite_depth_is_a_counted_miss_not_the_end_of_the_run() {
     let dir = tempfile::tempdir().unwrap();
     three_image_dataset(dir.path());
     let nan = simgrasp::DepthImage::from_vec(200, 160, vec![f32::NAN; 200 * 160]).unwrap();
-    simgrasp::depth_tiff::write_depth_tiff(&dir.path().join("pcd0101d.tiff"), &nan).unwrap();
+    simgrasp::perception::depth_tiff::write_depth_tiff(&dir.path().join("pcd0101d.tiff"), &nan)
+        .unwrap();
     let out = tempfile::tempdir().unwrap();
     let json = out.path().join("report.json");
     let run = crate::common::simgrasp(&[
@@ -252,8 +253,8 @@ fn urdf_refusal(edit: impl Fn(&str) -> String) -> String {
     let text = std::fs::read_to_string(gripper_urdf()).unwrap();
     let edited = edit(&text);
     assert_ne!(edited, text, "the edit changes the URDF");
-    assert!(simgrasp::gripper_model::GripperModel::parse(&text, &gripper_urdf()).is_ok());
-    let err = simgrasp::gripper_model::GripperModel::parse(&edited, &gripper_urdf()).unwrap_err();
+    assert!(simgrasp::gripper::GripperModel::parse(&text, &gripper_urdf()).is_ok());
+    let err = simgrasp::gripper::GripperModel::parse(&edited, &gripper_urdf()).unwrap_err();
     assert!(err.is_user_input(), "exit 2: {err}");
     let err = err.to_string();
     assert!(
@@ -330,14 +331,14 @@ fn a_degenerate_finger_pad_mesh_is_refused_naming_the_mesh() {
     }
     let urdf = dir.path().join("small_gripper.urdf");
     std::fs::copy(&source, &urdf).unwrap();
-    assert!(simgrasp::gripper_model::GripperModel::load(&urdf).is_ok());
+    assert!(simgrasp::gripper::GripperModel::load(&urdf).is_ok());
     // Every vertex of the pad's OBJ on one line.
     std::fs::write(
         dir.path().join("meshes/finger.obj"),
         "v 0 0 0\nv 0.01 0 0\nv 0.02 0 0\nf 1 2 3\n",
     )
     .unwrap();
-    let err = simgrasp::gripper_model::GripperModel::load(&urdf).unwrap_err();
+    let err = simgrasp::gripper::GripperModel::load(&urdf).unwrap_err();
     assert!(err.is_user_input());
     let err = err.to_string();
     assert!(

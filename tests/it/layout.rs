@@ -106,7 +106,7 @@ fn modules_import_each_other_without_a_circle() {
             visit(&path, &name, None);
         }
     }
-    assert!(top.len() > 20 && top.contains_key("sim") && top["sim"].contains("scene"));
+    assert!(top.len() >= 10 && top.contains_key("sim") && top["sim"].contains("scene"));
     let known: BTreeSet<String> = top.keys().cloned().collect();
     for deps in top.values_mut() {
         deps.retain(|d| known.contains(d));
@@ -125,13 +125,16 @@ fn modules_import_each_other_without_a_circle() {
 #[test]
 fn all_drawing_lives_in_draw_which_imports_only_the_error_type() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    for entry in std::fs::read_dir(src.join("draw")).unwrap() {
+    for entry in std::fs::read_dir(src.join("util/draw")).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "rs") {
             let code = code_of(&std::fs::read_to_string(&path).unwrap());
-            let deps = identifiers_after(&code, "crate::");
+            let deps = identifiers_after(&code, "crate::util::");
             assert!(
-                deps.iter().all(|d| d == "error"),
+                identifiers_after(&code, "crate::")
+                    .iter()
+                    .all(|d| d == "util")
+                    && deps.iter().all(|d| d == "error"),
                 "{} imports {deps:?}",
                 path.display()
             );

@@ -7,11 +7,15 @@ use crate::common::{bundled_samples, scenes_dir};
 use simgrasp::Grasp5;
 use simgrasp::cornell::Dataset;
 use simgrasp::grasp::{angle_difference_rad, is_hit};
-use simgrasp::model::maps::GraspMaps;
-use simgrasp::model::maps::decode::{DecodeConfig, WidthReading, decode_maps, gaussian};
-use simgrasp::model::maps::input::{DepthReference, Modality, centre_crop, reference_planes};
-use simgrasp::model::maps::targets::target_maps;
-use simgrasp::model::{Adam, Arch, Backbone, CropFrame, Ggcnn, GrConvNet, ModelConfig, Network};
+use simgrasp::predict::learned::maps::GraspMaps;
+use simgrasp::predict::learned::maps::decode::{DecodeConfig, WidthReading, decode_maps, gaussian};
+use simgrasp::predict::learned::maps::input::{
+    DepthReference, Modality, centre_crop, reference_planes,
+};
+use simgrasp::predict::learned::maps::targets::target_maps;
+use simgrasp::predict::learned::{
+    Adam, Arch, Backbone, CropFrame, Ggcnn, GrConvNet, ModelConfig, Network,
+};
 use std::path::Path;
 use std::process::Command;
 use tch::nn::{ModuleT, VarStore};
@@ -32,7 +36,7 @@ fn trainable(vs: &VarStore) -> i64 {
 
 #[test]
 fn the_networks_carry_their_references_names_and_sizes() {
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     let vs = VarStore::new(Device::Cpu);
     let _ = Ggcnn::new(&vs.root(), 1);
     let layers = [
@@ -167,7 +171,7 @@ fn maps_of(output: &Tensor) -> Vec<GraspMaps> {
 /// the trained network finds a labelled grasp on most training crops, and every input (random,
 /// real, NaN-holed depth) decodes to finite, valid rectangles.
 fn overfits(mut config: ModelConfig, steps: usize, lr: f64) {
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     tch::manual_seed(3);
     config.input_px = SIDE;
     config.crop_fraction = 1.0;
@@ -295,7 +299,7 @@ fn bumps(w: usize, h: usize, peaks: &[(usize, usize, f32, f64, f64)]) -> GraspMa
                 .fold(0.0, f32::max);
             maps.cos2[i] = (2.0 * nearest.3).cos() as f32;
             maps.sin2[i] = (2.0 * nearest.3).sin() as f32;
-            maps.width[i] = (nearest.4 / simgrasp::model::maps::WIDTH_SCALE_PX) as f32;
+            maps.width[i] = (nearest.4 / simgrasp::predict::learned::maps::WIDTH_SCALE_PX) as f32;
         }
     }
     maps
@@ -466,7 +470,7 @@ fn the_committed_map_module_runs_through_eval_trial_and_batch() {
     }
     // trial on the box: the rectangle tried is the box top's centroid, and it lifts the box.
     let scene = simgrasp::scene::load_scene(&scenes_dir().join("box.ron")).unwrap();
-    let rgbd = simgrasp::capture::render_settled(&scene).unwrap();
+    let rgbd = simgrasp::sim::capture::render_settled(&scene).unwrap();
     let (cx, cy) = raised_centroid(&rgbd);
     let trial_json = dir.path().join("trial.json");
     let out = simgrasp_cmd()
@@ -523,7 +527,7 @@ fn the_committed_map_module_runs_through_eval_trial_and_batch() {
 fn a_map_module_of_the_wrong_shape_is_refused_with_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("three_maps.pt");
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     let example = Tensor::zeros([1, 1, 300, 300], (Kind::Float, Device::Cpu));
     let mut f = |inputs: &[Tensor]| vec![inputs[0].repeat([1, 3, 1, 1])];
     tch::CModule::create_by_tracing("ThreeMaps", "forward", &[example], &mut f)
@@ -602,13 +606,13 @@ fn train_makes_map_checkpoints_that_predict() {
         assert_eq!(meta["training"]["optimizer"], "adam");
         assert_eq!(meta["state"]["history"].as_array().unwrap().len(), 3);
         assert_eq!(meta["model"]["width_loss"], width_loss);
-        let predictor = simgrasp::model::NetPredictor::load(
+        let predictor = simgrasp::predict::learned::NetPredictor::load(
             &out_dir,
-            simgrasp::torch::DeviceRequest::Cpu,
+            simgrasp::util::torch::DeviceRequest::Cpu,
             false,
         )
         .unwrap();
-        use simgrasp::predictor::Predictor;
+        use simgrasp::predict::Predictor;
         assert!(
             predictor
                 .fingerprint()
@@ -644,7 +648,7 @@ fn train_makes_map_checkpoints_that_predict() {
 
 #[test]
 fn a_state_dict_with_the_reference_names_imports_unchanged() {
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     let dir = tempfile::tempdir().unwrap();
     tch::manual_seed(11);
     let mut config = ModelConfig::new(Arch::Grconvnet, Backbone::Tiny);
@@ -681,10 +685,13 @@ fn a_state_dict_with_the_reference_names_imports_unchanged() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let predictor =
-        simgrasp::model::NetPredictor::load(&ckpt, simgrasp::torch::DeviceRequest::Cpu, false)
-            .unwrap();
-    let x = simgrasp::model::seeded_inputs(2, 4, 224, 5);
+    let predictor = simgrasp::predict::learned::NetPredictor::load(
+        &ckpt,
+        simgrasp::util::torch::DeviceRequest::Cpu,
+        false,
+    )
+    .unwrap();
+    let x = simgrasp::predict::learned::seeded_inputs(2, 4, 224, 5);
     let direct = tch::no_grad(|| net.forward_t(&x, false)).flatten(1, -1);
     let imported = Tensor::from_slice2(&predictor.raw_outputs(&x).unwrap());
     assert_eq!(imported.size(), direct.size());
@@ -723,12 +730,16 @@ fn a_state_dict_with_the_reference_names_imports_unchanged() {
 /// with the epoch-32 one).
 #[test]
 fn half_precision_on_the_cpu_is_bfloat16_within_its_rounding_of_float32() {
-    use simgrasp::predictor::Predictor;
-    simgrasp::torch::init();
+    use simgrasp::predict::Predictor;
+    simgrasp::util::torch::init();
     let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/ggcnn-synth");
     let load = |half| {
-        simgrasp::model::NetPredictor::load(&model, simgrasp::torch::DeviceRequest::Cpu, half)
-            .unwrap()
+        simgrasp::predict::learned::NetPredictor::load(
+            &model,
+            simgrasp::util::torch::DeviceRequest::Cpu,
+            half,
+        )
+        .unwrap()
     };
     let (full, half) = (load(false), load(true));
     assert!(
@@ -771,12 +782,12 @@ fn half_precision_on_the_cpu_is_bfloat16_within_its_rounding_of_float32() {
 
 #[test]
 fn an_rgbd_ggcnn_started_from_a_depth_one_computes_what_the_depth_one_did() {
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     let dir = tempfile::tempdir().unwrap();
     let depth_dir = dir.path().join("depth");
     let mut depth = ModelConfig::new(Arch::Ggcnn, Backbone::Tiny);
     depth.modality = Modality::Depth;
-    simgrasp::model::init_checkpoint(&depth_dir, depth, 3).unwrap();
+    simgrasp::predict::learned::init_checkpoint(&depth_dir, depth, 3).unwrap();
     let rgbd = ModelConfig {
         modality: Modality::Rgbd,
         ..depth
@@ -784,7 +795,7 @@ fn an_rgbd_ggcnn_started_from_a_depth_one_computes_what_the_depth_one_did() {
     tch::manual_seed(4);
     let vs = VarStore::new(Device::Cpu);
     let net = Network::new(&vs.root(), rgbd);
-    let record = simgrasp::model::init_from_checkpoint(&vs, &rgbd, &depth_dir).unwrap();
+    let record = simgrasp::predict::learned::init_from_checkpoint(&vs, &rgbd, &depth_dir).unwrap();
     assert_eq!(record.widened, ["conv1.weight"]);
     assert_eq!(record.epochs_done, 0);
     // The colour channels of the first layer start at zero, the depth channel as it was.
@@ -794,9 +805,12 @@ fn an_rgbd_ggcnn_started_from_a_depth_one_computes_what_the_depth_one_did() {
     // So on any image the RGB-D network's maps are the depth network's maps of its depth plane.
     let x = Tensor::rand([2, 4, 300, 300], (Kind::Float, Device::Cpu));
     let ours = tch::no_grad(|| net.forward_t(&x, false));
-    let reference =
-        simgrasp::model::NetPredictor::load(&depth_dir, simgrasp::torch::DeviceRequest::Cpu, false)
-            .unwrap();
+    let reference = simgrasp::predict::learned::NetPredictor::load(
+        &depth_dir,
+        simgrasp::util::torch::DeviceRequest::Cpu,
+        false,
+    )
+    .unwrap();
     let theirs = reference.raw_outputs(&x.narrow(1, 0, 1)).unwrap();
     let ours: Vec<f32> = Vec::<f32>::try_from(ours.flatten(0, -1)).unwrap();
     let theirs: Vec<f32> = theirs.concat();
@@ -881,7 +895,7 @@ fn predict_draws_the_four_maps_of_a_map_network() {
         String::from_utf8_lossy(&out.stderr)
     );
     let figure = image::open(&figure_path).unwrap().to_rgb8();
-    let caption = simgrasp::model::maps::figure::CAPTION_PX;
+    let caption = simgrasp::predict::learned::maps::figure::CAPTION_PX;
     // Four 300 px panels (the ggcnn preset's crop) under their captions.
     assert_eq!(figure.dimensions(), (4 * 300, 300 + caption));
     // The module's opening is 60 px everywhere: 0.4 of the 150 px scale, viridis 0.4 (a fifth of

@@ -4,12 +4,12 @@
 
 use crate::common::bundled_samples;
 use simgrasp::cornell::{Dataset, SplitKind};
-use simgrasp::model::{
+use simgrasp::predict::Predictor;
+use simgrasp::predict::learned::{
     Arch, Augment, Backbone, CropFrame, GraspNet, ModelConfig, NetPredictor, ResNet, Sgd,
     TrainConfig, encode, input_planes, load_backbone_weights, load_checkpoint, train,
 };
-use simgrasp::predictor::Predictor;
-use simgrasp::torch::DeviceRequest;
+use simgrasp::util::torch::DeviceRequest;
 use std::collections::HashMap;
 use std::path::Path;
 use tch::nn::{ModuleT, VarStore};
@@ -82,7 +82,7 @@ fn saved_tensors(dir: &Path) -> HashMap<String, Vec<u8>> {
 
 #[test]
 fn a_tiny_network_overfits_eight_samples() {
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     let _turn = rng_turn();
     tch::manual_seed(1);
     let dataset = Dataset::open(&bundled_samples()).unwrap();
@@ -136,7 +136,7 @@ fn a_tiny_network_overfits_eight_samples() {
 
 #[test]
 fn checkpoints_round_trip_and_a_resumed_run_matches_an_unbroken_one() {
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     let _turn = rng_turn();
     let dataset = Dataset::open(&bundled_samples()).unwrap();
     let dir = tempfile::tempdir().unwrap();
@@ -151,7 +151,7 @@ fn checkpoints_round_trip_and_a_resumed_run_matches_an_unbroken_one() {
     assert_eq!(b1.state.epochs_done, 1);
     let mut first_epoch = None;
     let b = train(&dataset, &quick_config(&broken, 2, 1), &mut |e| {
-        if let simgrasp::model::TrainEvent::Started { first_epoch: f, .. } = e {
+        if let simgrasp::predict::learned::TrainEvent::Started { first_epoch: f, .. } = e {
             first_epoch = Some(f);
         }
     })
@@ -195,7 +195,7 @@ fn checkpoints_round_trip_and_a_resumed_run_matches_an_unbroken_one() {
     assert!(!saved_tensors(&slim).keys().any(|k| k.starts_with("optim.")));
     let mut notes = Vec::new();
     let on = train(&dataset, &quick_config(&slim, 1, 1), &mut |e| {
-        if let simgrasp::model::TrainEvent::Note(text) = e {
+        if let simgrasp::predict::learned::TrainEvent::Note(text) = e {
             notes.push(text);
         }
     })
@@ -216,7 +216,7 @@ fn checkpoints_round_trip_and_a_resumed_run_matches_an_unbroken_one() {
 
 #[test]
 fn torchvision_layout_weights_load_and_bad_files_are_refused() {
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     let _turn = rng_turn();
     tch::manual_seed(3);
     let dir = tempfile::tempdir().unwrap();
@@ -299,7 +299,7 @@ fn torchvision_layout_weights_load_and_bad_files_are_refused() {
 
 #[test]
 fn every_input_decodes_to_valid_rectangles_and_depth_gaps_give_no_nan() {
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     let _turn = rng_turn();
     let dataset = Dataset::open(&bundled_samples()).unwrap();
     let dir = tempfile::tempdir().unwrap();
@@ -308,13 +308,13 @@ fn every_input_decodes_to_valid_rectangles_and_depth_gaps_give_no_nan() {
     let predictor = NetPredictor::load(&ckpt, DeviceRequest::Cpu, false).unwrap();
     assert!(predictor.name().starts_with("multimodal-tiny"));
     // Real images.
-    let mut images: Vec<simgrasp::rgbd::Rgbd> = dataset
+    let mut images: Vec<simgrasp::perception::rgbd::Rgbd> = dataset
         .entries()
         .iter()
         .map(|e| Dataset::load_rgbd(e).unwrap())
         .collect();
     // Random colour with random, NaN, zero and constant depth.
-    let mut rng = simgrasp::rng::SplitMix64::new(5);
+    let mut rng = simgrasp::util::rng::SplitMix64::new(5);
     for depth_case in 0..4 {
         let (w, h) = (320u32, 240u32);
         let rgb = image::RgbImage::from_fn(w, h, |_, _| {
@@ -332,10 +332,10 @@ fn every_input_decodes_to_valid_rectangles_and_depth_gaps_give_no_nan() {
                 _ => 0.7,
             })
             .collect();
-        images.push(simgrasp::rgbd::Rgbd {
+        images.push(simgrasp::perception::rgbd::Rgbd {
             rgb,
             depth: simgrasp::DepthImage::from_vec(w, h, depth).unwrap(),
-            depth_kind: simgrasp::rgbd::DepthKind::CameraZ,
+            depth_kind: simgrasp::perception::rgbd::DepthKind::CameraZ,
             camera: None,
         });
     }
@@ -378,7 +378,7 @@ fn every_input_decodes_to_valid_rectangles_and_depth_gaps_give_no_nan() {
 
 #[test]
 fn graspability_and_unimodal_networks_train_and_validate() {
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     let _turn = rng_turn();
     let dataset = Dataset::open(&bundled_samples()).unwrap();
     let dir = tempfile::tempdir().unwrap();
@@ -532,7 +532,7 @@ fn seeded_checkpoints_and_probes_give_what_a_direct_forward_pass_gives() {
     let dirs: Vec<tempfile::TempDir> = (0..3).map(|_| tempfile::tempdir().unwrap()).collect();
     let model = ModelConfig::new(Arch::Multimodal, Backbone::Tiny);
     for (dir, seed) in dirs.iter().zip([5, 5, 6]) {
-        simgrasp::model::init_checkpoint(dir.path(), model, seed).unwrap();
+        simgrasp::predict::learned::init_checkpoint(dir.path(), model, seed).unwrap();
     }
     let bytes =
         |d: &tempfile::TempDir| std::fs::read(d.path().join("checkpoint.safetensors")).unwrap();
@@ -543,7 +543,8 @@ fn seeded_checkpoints_and_probes_give_what_a_direct_forward_pass_gives() {
         "another seed, other weights"
     );
     let report =
-        simgrasp::model::probe(dirs[0].path(), DeviceRequest::Cpu, false, 3, 1, 1, true).unwrap();
+        simgrasp::predict::learned::probe(dirs[0].path(), DeviceRequest::Cpu, false, 3, 1, 1, true)
+            .unwrap();
     assert_eq!(
         (report.batch, report.outputs.len(), report.outputs[0].len()),
         (3, 3, 5)
@@ -552,7 +553,7 @@ fn seeded_checkpoints_and_probes_give_what_a_direct_forward_pass_gives() {
     assert!(report.train_step_s.is_some());
     // The same numbers from the file's tensors copied into a fresh network by hand.
     let (_vs, net) = saved_net(dirs[0].path(), model);
-    let x = simgrasp::model::seeded_inputs(3, model.input_channels(), model.input_px, 1);
+    let x = simgrasp::predict::learned::seeded_inputs(3, model.input_channels(), model.input_px, 1);
     let direct = tch::no_grad(|| net.forward_t(&x, false));
     let direct: Vec<Vec<f32>> = Vec::<Vec<f32>>::try_from(&direct).unwrap();
     assert_eq!(report.outputs, direct);

@@ -109,7 +109,7 @@ fn a_library_is_the_same_bytes_for_its_seed_and_about_a_tenth_wide() {
     // A wide cup or bowl cannot be closed on from any direction; a wide box not along either of
     // its sides (only diagonally, across a corner); a narrow block across its short side.
     for o in &first.objects {
-        let mesh = simgrasp::mesh::load_mesh(&a.path().join(&o.mesh), [1.0; 3]).unwrap();
+        let mesh = simgrasp::objects::mesh::load_mesh(&a.path().join(&o.mesh), [1.0; 3]).unwrap();
         let directions = simgrasp::objects::graspable_directions(&mesh, 0.10);
         let fraction = directions.iter().filter(|&&d| d).count() as f64 / 36.0;
         assert_eq!(fraction, o.graspable_fraction);
@@ -145,7 +145,7 @@ fn a_library_is_the_same_bytes_for_its_seed_and_about_a_tenth_wide() {
 
 #[test]
 fn generated_objects_are_scene_objects_that_rest_on_the_table() {
-    use simgrasp::authoring::{MassSpec, MeshSize, NewObject, NewSceneConfig, new_scene};
+    use simgrasp::runs::authoring::{MassSpec, MeshSize, NewObject, NewSceneConfig, new_scene};
     let dir = tempfile::tempdir().unwrap();
     let kinds = [
         Kind::Cup,
@@ -180,7 +180,7 @@ fn generated_objects_are_scene_objects_that_rest_on_the_table() {
         world.run_for(scene.scene.trial.settle_s);
         // Settled: its lowest point on the table top (within the contacts' 2 mm), at rest.
         let pose = world.object_pose(0);
-        let mesh = simgrasp::mesh::load_mesh(mesh, [1.0; 3]).unwrap();
+        let mesh = simgrasp::objects::mesh::load_mesh(mesh, [1.0; 3]).unwrap();
         let lowest = mesh
             .vertices
             .iter()

@@ -18,8 +18,8 @@ fn gripper() -> PathBuf {
 /// Pixels of `rgbd` more than 5 mm above the table, and how many lie in the image's central
 /// half (the middle 50% of rows and of columns).
 fn object_pixels(scene: &simgrasp::scene::LoadedScene) -> (usize, usize) {
-    let rgbd = simgrasp::capture::render_settled(scene).unwrap();
-    let heights = simgrasp::candidates::heights_above(&rgbd, scene.scene.table.height_m);
+    let rgbd = simgrasp::sim::capture::render_settled(scene).unwrap();
+    let heights = simgrasp::grasp::candidates::heights_above(&rgbd, scene.scene.table.height_m);
     let (w, h) = (rgbd.depth.width() as usize, rgbd.depth.height() as usize);
     let mut all = 0;
     let mut central = 0;
@@ -71,7 +71,8 @@ fn scene_new_lays_a_mesh_on_its_most_stable_face_framed_in_both_views() {
     let world = simgrasp::sim::SimWorld::build(&scene).unwrap();
     let start = world.object_pose(0);
     let mesh =
-        simgrasp::mesh::load_mesh(&scenes_dir().join("meshes/screwdriver.obj"), [1.0; 3]).unwrap();
+        simgrasp::objects::mesh::load_mesh(&scenes_dir().join("meshes/screwdriver.obj"), [1.0; 3])
+            .unwrap();
     let zs: Vec<f64> = mesh
         .vertices
         .iter()
@@ -102,7 +103,7 @@ fn scene_new_lays_a_mesh_on_its_most_stable_face_framed_in_both_views() {
     }
     // What it wrote passes `check` without warnings, and has no reference grasps.
     assert!(
-        simgrasp::scene_check::check_scene_file(&out)
+        simgrasp::runs::check::check_scene_file(&out)
             .unwrap()
             .warnings
             .is_empty()
@@ -121,9 +122,9 @@ fn scene_new_warns_about_a_mesh_in_millimetres_and_weighs_by_density() {
     let mm = dir.path().join("cube_mm.obj");
     let text = "v 0 0 0\nv 40 0 0\nv 40 40 0\nv 0 40 0\nv 0 0 40\nv 40 0 40\nv 40 40 40\nv 0 40 40\nf 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
     std::fs::write(&mm, text).unwrap();
-    let config = |size, mass| simgrasp::authoring::NewSceneConfig {
+    let config = |size, mass| simgrasp::runs::authoring::NewSceneConfig {
         name: "cube".into(),
-        objects: vec![simgrasp::authoring::NewObject {
+        objects: vec![simgrasp::runs::authoring::NewObject {
             mesh: mm.clone(),
             size,
             mass,
@@ -132,9 +133,9 @@ fn scene_new_warns_about_a_mesh_in_millimetres_and_weighs_by_density() {
         gripper_urdf: gripper(),
         out: dir.path().join("cube.ron"),
     };
-    let made = simgrasp::authoring::new_scene(&config(
-        simgrasp::authoring::MeshSize::Scale(0.001),
-        simgrasp::authoring::MassSpec::DensityKgM3(1000.0),
+    let made = simgrasp::runs::authoring::new_scene(&config(
+        simgrasp::runs::authoring::MeshSize::Scale(0.001),
+        simgrasp::runs::authoring::MassSpec::DensityKgM3(1000.0),
     ))
     .unwrap();
     assert!(made.warnings.is_empty(), "{:?}", made.warnings);
@@ -147,9 +148,9 @@ fn scene_new_warns_about_a_mesh_in_millimetres_and_weighs_by_density() {
     );
     assert!((placed.mass_kg - 0.064).abs() < 1e-6);
     // Read at a twentieth it is 2 m across: placed, and warned.
-    let made = simgrasp::authoring::new_scene(&config(
-        simgrasp::authoring::MeshSize::Scale(0.05),
-        simgrasp::authoring::MassSpec::Kg(1.0),
+    let made = simgrasp::runs::authoring::new_scene(&config(
+        simgrasp::runs::authoring::MeshSize::Scale(0.05),
+        simgrasp::runs::authoring::MassSpec::Kg(1.0),
     ))
     .unwrap();
     assert!(
@@ -161,9 +162,9 @@ fn scene_new_warns_about_a_mesh_in_millimetres_and_weighs_by_density() {
     );
     // Read as metres it is 40 m across, beyond what a scene may hold: refused, naming the unit
     // mistake (not, later, the camera that could not frame it).
-    let err = simgrasp::authoring::new_scene(&config(
-        simgrasp::authoring::MeshSize::Scale(1.0),
-        simgrasp::authoring::MassSpec::Kg(1.0),
+    let err = simgrasp::runs::authoring::new_scene(&config(
+        simgrasp::runs::authoring::MeshSize::Scale(1.0),
+        simgrasp::runs::authoring::MassSpec::Kg(1.0),
     ))
     .unwrap_err();
     assert!(err.is_user_input());
@@ -306,7 +307,7 @@ fn a_scene_without_references_runs_in_trial_and_batch_and_ceiling_refs_adds_a_pa
         .collect();
     assert_eq!(names.len(), 2, "{names:?}");
     assert_eq!(names[0], "ceiling_lift");
-    let gripper_model = simgrasp::gripper_model::GripperModel::load(&scene.gripper_urdf).unwrap();
+    let gripper_model = simgrasp::gripper::GripperModel::load(&scene.gripper_urdf).unwrap();
     let trial = simgrasp::sim::Trial::new(&scene, &gripper_model);
     for r in &scene.scene.reference_grasps {
         let result = trial.run(&r.pose.pose7(), None).unwrap();

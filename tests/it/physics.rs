@@ -3,8 +3,8 @@
 
 use crate::common::{gripper_urdf, scenes_dir, small_gripper_urdf, top_down, write_box_scene};
 use rayon::prelude::*;
-use simgrasp::gripper_model::GripperModel;
-use simgrasp::outcome::OutcomeKind;
+use simgrasp::grasp::outcome::OutcomeKind;
+use simgrasp::gripper::GripperModel;
 use simgrasp::scene::load_scene;
 use simgrasp::sim::{Trial, TrialResult};
 
@@ -195,7 +195,7 @@ fn the_second_gripper_loads_with_its_meshes_and_lifts() {
     assert!(model.fingers.iter().all(|f| f.mimic.is_none()));
     assert!(model.fingers.iter().all(|f| matches!(
         f.link.shapes[0].1,
-        simgrasp::gripper_model::CollisionShape::Mesh(_)
+        simgrasp::gripper::CollisionShape::Mesh(_)
     )));
     let dir = tempfile::tempdir().unwrap();
     let scene = write_box_scene(dir.path(), 0.03, 0.1, 0.6, &small_gripper_urdf(), "");
@@ -400,13 +400,13 @@ fn other_failures_say_why_in_words() {
 /// its fingertips sit a 0.7 finger length (42 mm) below the rim, which is 95 mm above the table.
 #[test]
 fn the_mug_scenes_closed_loop_lifts_the_mug() {
-    use simgrasp::closed_loop::{ClosedLoopConfig, run_closed_loop};
+    use simgrasp::runs::closed_loop::{ClosedLoopConfig, run_closed_loop};
     let scene = load_scene(&scenes_dir().join("mug.ron")).unwrap();
     let gripper = GripperModel::load(&scene.gripper_urdf).unwrap();
     let result = run_closed_loop(
         &scene,
         &gripper,
-        &simgrasp::predictor::AnalyticPredictor::default(),
+        &simgrasp::predict::AnalyticPredictor::default(),
         &ClosedLoopConfig::default(),
     )
     .unwrap();
@@ -434,13 +434,13 @@ fn the_mug_scenes_closed_loop_lifts_the_mug() {
 /// radius (bowl rim 74-80 mm from its axis, tape roll 38-50 mm).
 #[test]
 fn the_ceiling_finds_a_wall_pinch_on_the_bowl_and_the_tape_roll() {
-    use simgrasp::batch::PerturbPolicy;
-    use simgrasp::ceiling::{CeilingConfig, run_ceiling};
+    use simgrasp::runs::batch::PerturbPolicy;
+    use simgrasp::runs::ceiling::{CeilingConfig, run_ceiling};
     let scenes: Vec<_> = ["bowl.ron", "tape_roll.ron"]
         .iter()
         .map(|n| load_scene(&scenes_dir().join(n)).unwrap())
         .collect();
-    let grippers = simgrasp::gripper_model::load_grippers(&scenes).unwrap();
+    let grippers = simgrasp::gripper::load_grippers(&scenes).unwrap();
     let config = CeilingConfig {
         trials_per_scene: 1,
         candidates: 60,
@@ -589,7 +589,7 @@ fn a_recording_holds_one_sample_per_sixtieth_of_a_second() {
         .unwrap()
         .unwrap();
     assert_eq!(plot.dimensions(), (720, 400));
-    let line = simgrasp::draw::SERIES[0];
+    let line = simgrasp::util::draw::SERIES[0];
     let rows_at = |x: u32| -> Vec<u32> {
         (0..plot.height())
             .filter(|&y| plot.get_pixel(x, y).0 == line)

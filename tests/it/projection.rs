@@ -10,8 +10,8 @@ use simgrasp::grasp::{
     Approach, Grasp5, GripperGeometry, OpeningRule, ProjectedGrasp, Projection, ProjectionConfig,
     RejectionKind, project,
 };
-use simgrasp::gripper_model::GripperModel;
-use simgrasp::render::Renderer;
+use simgrasp::gripper::GripperModel;
+use simgrasp::perception::render::Renderer;
 use simgrasp::scene::{LoadedScene, View, load_scene};
 use simgrasp::sim::SimWorld;
 use simgrasp::{Camera, DepthImage, DepthKind, Intrinsics, Rgbd};
@@ -579,7 +579,7 @@ fn images_without_a_camera_or_with_cornell_depth_are_errors_and_off_image_has_no
 
 /// `rgbd` with Gaussian noise of `sigma_m` on every reading (seeded, Box-Muller).
 fn with_noise(rgbd: &Rgbd, sigma_m: f64, seed: u64) -> Rgbd {
-    let mut rng = simgrasp::rng::SplitMix64::new(seed);
+    let mut rng = simgrasp::util::rng::SplitMix64::new(seed);
     let mut out = rgbd.clone();
     for d in out.depth.as_mut_slice() {
         *d = (f64::from(*d) + sigma_m * rng.normal()) as f32;

@@ -5,7 +5,7 @@
 use crate::common::scenes_dir;
 use rapier3d::prelude::{Ray, Vector};
 use simgrasp::Rgbd;
-use simgrasp::render::Renderer;
+use simgrasp::perception::render::Renderer;
 use simgrasp::scene::{LoadedScene, View, load_scene};
 use simgrasp::sim::SimWorld;
 
@@ -400,7 +400,7 @@ fn signed_distance(hull: &[(f64, f64)], p: (f64, f64)) -> f64 {
 
 #[test]
 fn the_key_light_shadows_the_table_where_the_geometry_says_and_nowhere_else() {
-    use simgrasp::render::Lighting;
+    use simgrasp::perception::render::Lighting;
     let (scene, world) = settled_in("box.ron", View::Tilted);
     let snapshot = world.snapshot(&scene, &[]);
     let clip = scene.clip();
@@ -419,17 +419,18 @@ fn the_key_light_shadows_the_table_where_the_geometry_says_and_nowhere_else() {
     // The table is the widest instance; the box, the other. Its shadow on the table top is the
     // hull of its vertices carried along the light to the table's plane.
     let table_top = scene.scene.table.height_m;
-    let world_points = |i: &simgrasp::snapshot::Instance| -> Vec<nalgebra::Point3<f64>> {
-        i.geometry
-            .vertices
-            .iter()
-            .map(|v| {
-                i.world_from_geometry
-                    * nalgebra::Point3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2]))
-            })
-            .collect()
-    };
-    let top_of = |i: &simgrasp::snapshot::Instance| {
+    let world_points =
+        |i: &simgrasp::perception::snapshot::Instance| -> Vec<nalgebra::Point3<f64>> {
+            i.geometry
+                .vertices
+                .iter()
+                .map(|v| {
+                    i.world_from_geometry
+                        * nalgebra::Point3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2]))
+                })
+                .collect()
+        };
+    let top_of = |i: &simgrasp::perception::snapshot::Instance| {
         world_points(i)
             .iter()
             .map(|p| p.z)
@@ -503,7 +504,7 @@ fn the_key_light_shadows_the_table_where_the_geometry_says_and_nowhere_else() {
 
 #[test]
 fn textures_are_seeded_change_the_colour_only_and_stay_plain_by_default() {
-    use simgrasp::texture::{Pattern, Texture};
+    use simgrasp::perception::texture::{Pattern, Texture};
     let (plain, world) = settled_in("box.ron", View::Top);
     let draw = |table: Texture| {
         let mut scene = plain.clone();

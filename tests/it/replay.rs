@@ -3,7 +3,7 @@
 //! decoder.
 
 use crate::common::{path, simgrasp};
-use simgrasp::gripper_model::GripperModel;
+use simgrasp::gripper::GripperModel;
 use simgrasp::replay::{ReplayViews, ViewKind, frame_samples, render_replay};
 use simgrasp::scene::load_scene;
 use simgrasp::sim::{Shown, Trial, TrialMeshes, TrialSample};
@@ -242,7 +242,7 @@ fn the_batch_page_loads_in_chromium_with_every_image_and_no_script_error() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let records = simgrasp::batch::read_results(&results).unwrap();
+    let records = simgrasp::runs::batch::read_results(&results).unwrap();
     let failed: Vec<_> = records.iter().filter(|r| !r.success).collect();
     assert!(
         !failed.is_empty(),
@@ -263,7 +263,7 @@ fn the_batch_page_loads_in_chromium_with_every_image_and_no_script_error() {
     assert_eq!(checked["broken-images"], "0");
     assert_eq!(checked["images"], (1 + failed.len() + replays).to_string());
     for r in &failed {
-        let stem = simgrasp::batch::media_stem(r);
+        let stem = simgrasp::runs::batch::media_stem(r);
         assert!(videos.join(format!("{stem}_input.png")).exists(), "{stem}");
     }
     // merge --html finds the same pictures in the folder batch --videos wrote: the same page.

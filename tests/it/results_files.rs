@@ -150,7 +150,7 @@ fn a_second_writer_is_refused_at_once() {
     let dir = tempfile::tempdir().unwrap();
     let scene = box_scene(dir.path(), |t| t);
     let results = dir.path().join("b.jsonl");
-    let held = simgrasp::jsonl::Appender::open(&results).unwrap();
+    let held = simgrasp::util::jsonl::Appender::open(&results).unwrap();
     let out = batch(&scene, &results, &[]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert!(stderr(&out).contains("is being written by another simgrasp run"));

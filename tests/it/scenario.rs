@@ -5,15 +5,15 @@
 
 use crate::common::{gripper_urdf, path, simgrasp};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use simgrasp::grasp::outcome::OutcomeKind;
 use simgrasp::objects::{Kind, LibraryConfig, generate_library};
-use simgrasp::outcome::OutcomeKind;
-use simgrasp::predictor::AnalyticPredictor;
-use simgrasp::scenario::{
+use simgrasp::predict::AnalyticPredictor;
+use simgrasp::runs::bench::{
     ObjectLibrary, Outputs, Scenario, ScenarioConfig, attempt, merge_results, pile_poses,
     run_scenario, with_objects,
 };
+use simgrasp::runs::shard::Shard;
 use simgrasp::scene::View;
-use simgrasp::shard::Shard;
 use simgrasp::sim::convert::to_pose;
 use std::path::Path;
 
@@ -83,7 +83,7 @@ fn a_pile_settles_without_interpenetration_on_the_table() {
                 View::Top,
             )
             .unwrap();
-        let mut rng = simgrasp::rng::SplitMix64::new(round as u64);
+        let mut rng = simgrasp::util::rng::SplitMix64::new(round as u64);
         let poses = pile_poses(&lib, &template, &members, &mut rng).unwrap();
         let table = &template.scene.table;
         for (k, pose) in poses.iter().enumerate() {
@@ -132,9 +132,9 @@ fn removing_a_lifted_object_leaves_the_others_where_they_settled() {
         })
         .collect();
     let template = lib.scene("row", &members, &poses, View::Top).unwrap();
-    let settled = simgrasp::scenario::settle(&template).unwrap();
+    let settled = simgrasp::runs::bench::settle(&template).unwrap();
     let state = with_objects(&template, &[0, 1, 2], &settled);
-    let gripper = simgrasp::gripper_model::GripperModel::load(&lib.gripper_urdf).unwrap();
+    let gripper = simgrasp::gripper::GripperModel::load(&lib.gripper_urdf).unwrap();
     let config = ScenarioConfig {
         scenario: Scenario::Packed,
         ..ScenarioConfig::default()
@@ -182,7 +182,7 @@ fn two_objects_lifted_at_once_is_a_double_pick() {
     let bounds = |k: usize| lib.objects[k].bounds(&Isometry3::identity());
     let width = |k: usize| bounds(k).1.x - bounds(k).0.x;
     let top = |k: usize| bounds(k).1.z - bounds(k).0.z;
-    let gripper = simgrasp::gripper_model::GripperModel::load(&lib.gripper_urdf).unwrap();
+    let gripper = simgrasp::gripper::GripperModel::load(&lib.gripper_urdf).unwrap();
     let mut pairs: Vec<[usize; 2]> = (0..8)
         .flat_map(|a| (a + 1..8).map(move |b| [a, b]))
         .filter(|&[a, b]| {
@@ -241,7 +241,7 @@ fn resumed_and_sharded_runs_give_the_unbroken_run() {
         12,
         &[Kind::Block, Kind::Cup, Kind::Egg],
     );
-    let gripper = simgrasp::gripper_model::GripperModel::load(&lib.gripper_urdf).unwrap();
+    let gripper = simgrasp::gripper::GripperModel::load(&lib.gripper_urdf).unwrap();
     let predictor = AnalyticPredictor::default();
     let config = ScenarioConfig {
         scenario: Scenario::Packed,
@@ -396,7 +396,7 @@ fn the_command_line_report_adds_up_from_the_results_file() {
     let perfect_path = dir.path().join("perfect.json");
     std::fs::write(&perfect_path, perfect.to_string()).unwrap();
     let gated = simgrasp(&["merge", path(&results), "--baseline", path(&perfect_path)]);
-    let p = simgrasp::stats::p_value_below(k, n, 200, 200);
+    let p = simgrasp::util::stats::p_value_below(k, n, 200, 200);
     assert_eq!(
         gated.status.code(),
         Some(if p < 0.01 { 1 } else { 0 }),
@@ -464,42 +464,43 @@ fn synth_from_objects_writes_positives_that_lift_one_object_again() {
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
-    let settings = simgrasp::synth::read_settings(&out.join("synth.json")).unwrap();
+    let settings = simgrasp::runs::synth::read_settings(&out.join("synth.json")).unwrap();
     let objects = settings.objects.clone().unwrap();
     assert_eq!(objects.scenario, Scenario::Packed);
     assert_eq!(settings.library.len(), 5);
-    let records = simgrasp::synth::read_manifest(&out.join("synth.jsonl")).unwrap();
+    let records = simgrasp::runs::synth::read_manifest(&out.join("synth.jsonl")).unwrap();
     assert_eq!(records.len(), 2);
-    let gripper = simgrasp::gripper_model::GripperModel::load(&lib.gripper_urdf).unwrap();
+    let gripper = simgrasp::gripper::GripperModel::load(&lib.gripper_urdf).unwrap();
     let geometry = gripper.geometry();
     for record in &records {
         // The record's draw rebuilt: its first object is the image's object id, and the first
         // positive written lifts exactly one object again.
         let (object_id, name, scene) =
-            simgrasp::synth::objects_scene(&lib, &objects, settings.view, record.seed).unwrap();
+            simgrasp::runs::synth::objects_scene(&lib, &objects, settings.view, record.seed)
+                .unwrap();
         assert_eq!(
             (object_id, name.as_str()),
             (record.object_id, record.scene.as_str())
         );
         assert_eq!(scene.scene.objects.len(), 2);
         // In the lights, surfaces and camera the set's randomisation drew, through its sensor.
-        let simgrasp::synth::DomainScene { scene, sensor, .. } =
-            simgrasp::synth::randomised_domain(
+        let simgrasp::runs::synth::DomainScene { scene, sensor, .. } =
+            simgrasp::runs::synth::randomised_domain(
                 scene,
                 &settings.sensor,
                 settings.randomisation.as_ref(),
                 record.seed,
             )
             .unwrap();
-        let (folder, stem) = simgrasp::synth::image_location(&out, record.id);
+        let (folder, stem) = simgrasp::runs::synth::image_location(&out, record.id);
         let cpos = std::fs::read_to_string(folder.join(format!("{stem}cpos.txt"))).unwrap();
         let rect = simgrasp::cornell::parse_rectangles(&cpos, Path::new("cpos"))
             .unwrap()
             .rectangles[0];
         let rgbd = sensor
             .apply(
-                &simgrasp::capture::render_settled(&scene).unwrap(),
-                simgrasp::synth::sensor_seed(record.seed),
+                &simgrasp::sim::capture::render_settled(&scene).unwrap(),
+                simgrasp::runs::synth::sensor_seed(record.seed),
             )
             .unwrap();
         let Projection::Grasp(g) =
@@ -560,9 +561,9 @@ fn an_attempt_tries_the_best_rectangle_the_projection_accepts() {
     let state = with_objects(
         &template,
         &[0],
-        &simgrasp::scenario::settle(&template).unwrap(),
+        &simgrasp::runs::bench::settle(&template).unwrap(),
     );
-    let gripper = simgrasp::gripper_model::GripperModel::load(&lib.gripper_urdf).unwrap();
+    let gripper = simgrasp::gripper::GripperModel::load(&lib.gripper_urdf).unwrap();
     // The exact opening rule refuses the widened rectangle (the default would clamp it to the
     // widest opening and try it).
     let config = ScenarioConfig {

@@ -36,7 +36,7 @@ fn every_library_scene_has_a_success_and_a_failure_reference() {
         let refs = &scene.scene.reference_grasps;
         let successes = refs
             .iter()
-            .filter(|g| g.expected == simgrasp::outcome::OutcomeKind::Success)
+            .filter(|g| g.expected == simgrasp::grasp::outcome::OutcomeKind::Success)
             .count();
         assert!(
             successes >= 1 && successes < refs.len(),

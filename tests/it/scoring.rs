@@ -4,15 +4,15 @@
 use crate::common::{bundled_samples, write_sample};
 use simgrasp::Grasp5;
 use simgrasp::cornell::{Dataset, SplitKind, write_rectangles};
-use simgrasp::eval::{CornellEvalConfig, PredictionSource, cornell_eval};
-use simgrasp::predictor::PredictionFiles;
+use simgrasp::predict::PredictionFiles;
+use simgrasp::runs::eval::{CornellEvalConfig, PredictionSource, cornell_eval};
 use std::path::Path;
 
 fn score_files(
     dataset: &Dataset,
     pred_dir: &Path,
     config: &CornellEvalConfig,
-) -> simgrasp::eval::Report {
+) -> simgrasp::runs::eval::Report {
     let files = PredictionFiles::read(pred_dir).unwrap();
     let source = PredictionSource::Files {
         files,

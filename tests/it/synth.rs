@@ -3,19 +3,19 @@
 //! does not), and it is the same for a seed whether made in one go, resumed, or on one thread.
 
 use crate::common::{path, scenes_dir, simgrasp};
-use simgrasp::capture::render_settled;
 use simgrasp::cornell::Dataset;
 use simgrasp::grasp::{Projection, ProjectionConfig, project};
-use simgrasp::gripper_model::GripperModel;
+use simgrasp::gripper::GripperModel;
+use simgrasp::runs::synth::{SynthConfig, image_scene, read_manifest, run_synth};
 use simgrasp::scene::load_scene_dir;
 use simgrasp::sim::Trial;
-use simgrasp::synth::{SynthConfig, image_scene, read_manifest, run_synth};
+use simgrasp::sim::capture::render_settled;
 use std::collections::BTreeMap;
 use std::path::Path;
 
 fn library() -> (Vec<simgrasp::scene::LoadedScene>, Vec<GripperModel>) {
     let library = load_scene_dir(&scenes_dir()).unwrap();
-    let grippers = simgrasp::gripper_model::load_grippers(&library).unwrap();
+    let grippers = simgrasp::gripper::load_grippers(&library).unwrap();
     (library, grippers)
 }
 
@@ -30,8 +30,8 @@ fn config(library: &[simgrasp::scene::LoadedScene], images: usize) -> SynthConfi
         shard: None,
         objects: None,
         // What `simgrasp synth` uses unless told otherwise.
-        sensor: simgrasp::sensor::SensorModel::kinect_v1(),
-        randomisation: Some(simgrasp::synth::Randomisation::default()),
+        sensor: simgrasp::perception::sensor::SensorModel::kinect_v1(),
+        randomisation: Some(simgrasp::runs::synth::Randomisation::default()),
     }
 }
 
@@ -139,7 +139,7 @@ fn a_tiny_set_reads_back_and_its_labels_are_honest() {
         let ideal = render_settled(&scene).unwrap();
         let rgbd = domain
             .sensor
-            .apply(&ideal, simgrasp::synth::sensor_seed(record.seed))
+            .apply(&ideal, simgrasp::runs::synth::sensor_seed(record.seed))
             .unwrap();
         assert_ne!(
             rgbd.rgb, ideal.rgb,
@@ -244,7 +244,7 @@ fn synth_is_deterministic_and_resumes() {
         .map(|index| {
             let dir = shards.path().join(format!("shard{index}"));
             let sharded = SynthConfig {
-                shard: Some(simgrasp::shard::Shard { index, count: 3 }),
+                shard: Some(simgrasp::runs::shard::Shard { index, count: 3 }),
                 ..config(&library, 6)
             };
             let summary = pool
@@ -262,7 +262,7 @@ fn synth_is_deterministic_and_resumes() {
         .collect();
     assert_eq!(ids, vec![101, 104]);
     let merged = shards.path().join("merged");
-    let summary = simgrasp::synth::merge_synth(&merged, &dirs).unwrap();
+    let summary = simgrasp::runs::synth::merge_synth(&merged, &dirs).unwrap();
     assert_eq!((summary.shards, summary.images), (3, 6));
     assert_eq!(
         files(&merged),
@@ -272,7 +272,7 @@ fn synth_is_deterministic_and_resumes() {
     // A shard left out, given twice, or unfinished is refused by name; nothing is written.
     let refused = |dirs: &[std::path::PathBuf]| {
         let out = shards.path().join("refused");
-        let err = simgrasp::synth::merge_synth(&out, dirs)
+        let err = simgrasp::runs::synth::merge_synth(&out, dirs)
             .unwrap_err()
             .to_string();
         assert!(!out.exists(), "{err}");
@@ -291,7 +291,7 @@ fn synth_is_deterministic_and_resumes() {
     );
     // Rerun, the shard makes its missing image only; resuming it as another shard is refused.
     let sharded = |index| SynthConfig {
-        shard: Some(simgrasp::shard::Shard { index, count: 3 }),
+        shard: Some(simgrasp::runs::shard::Shard { index, count: 3 }),
         ..config(&library, 6)
     };
     let again = run_synth(
@@ -467,7 +467,7 @@ fn the_command_line_makes_a_set_and_scores_it_both_ways() {
     assert_eq!(total, 2);
     // The 2 x 2 chart written is the chart of the counts reported.
     let count = |k: &str| a[k].as_u64().unwrap() as usize;
-    let counts = simgrasp::eval::Agreement {
+    let counts = simgrasp::runs::eval::Agreement {
         hit_lifted: count("hit_lifted"),
         hit_not_lifted: count("hit_not_lifted"),
         miss_lifted: count("miss_lifted"),

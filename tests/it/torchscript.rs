@@ -3,15 +3,15 @@
 //! error.
 
 use crate::common::scenes_dir;
-use simgrasp::model::TorchScriptPredictor;
-use simgrasp::predictor::{AnalyticPredictor, Predictor};
-use simgrasp::torch::DeviceRequest;
+use simgrasp::predict::learned::TorchScriptPredictor;
+use simgrasp::predict::{AnalyticPredictor, Predictor};
+use simgrasp::util::torch::DeviceRequest;
 use std::process::Command;
 use tch::{CModule, Kind, Tensor};
 
 /// A traced module that returns `rows` whatever the image, and uses the input (so tracing keeps it).
 fn constant_module(rows: &[[f32; 5]], path: &std::path::Path) {
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     let flat: Vec<f32> = rows.iter().flatten().copied().collect();
     let constant = Tensor::from_slice(&flat).reshape([rows.len() as i64, 5]);
     let example = Tensor::zeros([1, 4, 480, 640], (Kind::Float, tch::Device::Cpu));
@@ -25,7 +25,7 @@ fn a_torchscript_network_drives_the_closed_loop_and_batches() {
     let dir = tempfile::tempdir().unwrap();
     // The analytic predictor's best rectangle on the rendered box scene, as a "network".
     let scene = simgrasp::scene::load_scene(&scenes_dir().join("box.ron")).unwrap();
-    let rgbd = simgrasp::capture::render_settled(&scene).unwrap();
+    let rgbd = simgrasp::sim::capture::render_settled(&scene).unwrap();
     let best = AnalyticPredictor::default().predict(&rgbd).unwrap()[0];
     let model = dir.path().join("constant.pt");
     constant_module(
@@ -103,7 +103,7 @@ fn a_torchscript_network_drives_the_closed_loop_and_batches() {
 fn wrong_shapes_and_bad_files_are_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.pt");
-    simgrasp::torch::init();
+    simgrasp::util::torch::init();
     let example = Tensor::zeros([1, 4, 8, 8], (Kind::Float, tch::Device::Cpu));
     let mut f =
         |inputs: &[Tensor]| vec![inputs[0].sum_dim_intlist([2, 3].as_slice(), false, Kind::Float)];
@@ -112,7 +112,7 @@ fn wrong_shapes_and_bad_files_are_clear_errors() {
         .save(&bad)
         .unwrap();
     let scene = simgrasp::scene::load_scene(&scenes_dir().join("box.ron")).unwrap();
-    let rgbd = simgrasp::capture::render_settled(&scene).unwrap();
+    let rgbd = simgrasp::sim::capture::render_settled(&scene).unwrap();
     let err = TorchScriptPredictor::load(&bad, DeviceRequest::Cpu)
         .unwrap()
         .predict(&rgbd)
@@ -157,7 +157,7 @@ fn the_committed_torchscript_file_proposes_a_grasp_that_lifts_the_box() {
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/models/raised_blob.pt");
     let predictor = TorchScriptPredictor::load(&model, DeviceRequest::Cpu).unwrap();
     let scene = simgrasp::scene::load_scene(&scenes_dir().join("box.ron")).unwrap();
-    let rgbd = simgrasp::capture::render_settled(&scene).unwrap();
+    let rgbd = simgrasp::sim::capture::render_settled(&scene).unwrap();
     let grasps = predictor.predict(&rgbd).unwrap();
     assert_eq!(grasps.len(), 1);
     let analytic = AnalyticPredictor::default().predict(&rgbd).unwrap()[0];

@@ -1,0 +1,13 @@
+//! What every stage uses and no stage owns: the error type, atomic file writes, the append-only
+//! JSON Lines files, the seeded generator, frame conventions, the statistics of success rates,
+//! drawing, and (feature `torch`) libtorch's start-up.
+
+pub mod draw;
+pub mod error;
+pub mod frames;
+pub mod fsutil;
+pub mod jsonl;
+pub mod rng;
+pub mod stats;
+#[cfg(feature = "torch")]
+pub mod torch;
