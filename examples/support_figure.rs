@@ -1,17 +1,18 @@
-//! `docs/support_depth.png`: what a map network's depth looks like measured from the crop's mean
+//! `docs/img/support_depth.png`: what a map network's depth looks like measured from the crop's mean
 //! (the reference code's) and from the fitted support (`--depth-reference support`), for real
 //! Cornell images and rendered ones. One row per depth image, its 300 px centre crop: left, d -
 //! mean; right, d - support; both drawn from -0.05 m (black, nearer) to +0.05 m (white).
 //!
 //! ```sh
-//! cargo run --release --example support_figure -- docs/support_depth.png \
+//! cargo run --release --example support_figure -- docs/img/support_depth.png \
 //!     ../shared/cornell-sample/01/pcd0100d.tiff ../shared/cornell-sample/01/pcd0154d.tiff \
 //!     out/s2r/synth400/01/pcd0100d.tiff out/s2r/synth400/02/pcd0220d.tiff
 //! ```
 
 use image::{GrayImage, Luma};
 use simgrasp::predict::learned::DepthReference;
-use simgrasp::predict::learned::maps::input::{Modality, centre_crop, reference_planes};
+use simgrasp::predict::learned::Modality;
+use simgrasp::predict::learned::maps::input::{centre_crop, reference_planes};
 use std::path::Path;
 
 const SIDE: u32 = 300;

@@ -7,6 +7,8 @@ use simgrasp::cornell::Dataset;
 use simgrasp::predict::PredictionFiles;
 use simgrasp::runs::eval::{CornellEvalConfig, PredictionSource, cornell_eval};
 use simgrasp::util::fsutil::{write_json, write_png};
+#[cfg(feature = "torch")]
+use simgrasp::{cornell::SplitKind, predict::Predictor};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -117,7 +119,7 @@ pub fn run(args: CornellEvalArgs) -> Result<bool> {
         ..Default::default()
     };
     #[cfg(feature = "torch")]
-    let networks = super::learn::eval_networks(&args, &dataset, &mut config)?;
+    let networks = eval_networks(&args, &dataset, &mut config)?;
     let predictor = args.predictor.build()?;
     let source = match &args.predictions {
         Some(dir) => {
@@ -197,4 +199,115 @@ pub fn run(args: CornellEvalArgs) -> Result<bool> {
         failed = true;
     }
     Ok(failed)
+}
+
+#[cfg(feature = "torch")]
+/// The networks `cornell-eval` scores: per fold (`--train`, or a checkpoint's held-out fold) or
+/// one for every image (a TorchScript file, `--all-images`).
+pub struct EvalNetworks {
+    per_fold: Vec<Option<Box<dyn Predictor>>>,
+    everything: Option<Box<dyn Predictor>>,
+    label: String,
+}
+
+#[cfg(feature = "torch")]
+impl EvalNetworks {
+    pub fn source(&self) -> simgrasp::runs::eval::PredictionSource<'_> {
+        use simgrasp::runs::eval::PredictionSource;
+        match &self.everything {
+            Some(p) => PredictionSource::Predictor(p.as_ref()),
+            None => PredictionSource::PerFold {
+                predictors: self.per_fold.iter().map(|p| p.as_deref()).collect(),
+                label: self.label.clone(),
+            },
+        }
+    }
+}
+
+#[cfg(feature = "torch")]
+/// Loads or trains what `cornell-eval` was asked to score; `None` when it scores no network.
+/// A checkpoint's split, folds and seed replace the flags in `config`.
+pub fn eval_networks(
+    args: &CornellEvalArgs,
+    dataset: &Dataset,
+    config: &mut simgrasp::runs::eval::CornellEvalConfig,
+) -> Result<Option<EvalNetworks>> {
+    use simgrasp::predict::learned::NetPredictor;
+    if args.train {
+        let recipe = &args.recipe;
+        let probe = recipe.config(config.split, config.folds, 0, config.seed, PathBuf::new());
+        let name = probe.model.label();
+        let root = args.checkpoints.clone().unwrap_or_else(|| {
+            let split = match config.split {
+                SplitKind::Image => "image",
+                SplitKind::Object => "object",
+            };
+            PathBuf::from(format!("out/checkpoints/{name}-{split}-s{}", config.seed))
+        });
+        let mut per_fold = Vec::new();
+        for k in 0..config.folds {
+            let dir = root.join(format!("fold-{k}"));
+            let fold_config =
+                recipe.config(config.split, config.folds, k, config.seed, dir.clone());
+            super::learn::train_one(dataset, &fold_config, &format!("fold {k}/{}", config.folds))?;
+            per_fold.push(Some(Box::new(super::learn::with_map_decoding(
+                NetPredictor::load(&dir, recipe.device.into(), args.half)?,
+                &args.script,
+            )) as Box<dyn Predictor>));
+        }
+        tracing::info!("checkpoints in {}", root.display());
+        return Ok(Some(EvalNetworks {
+            per_fold,
+            everything: None,
+            label: format!("{name} (trained per fold)"),
+        }));
+    }
+    let Some(path) = &args.model else {
+        return Ok(None);
+    };
+    if !path.is_dir() || args.all_images {
+        return Ok(Some(EvalNetworks {
+            per_fold: Vec::new(),
+            everything: Some(super::learn::load_model(
+                path,
+                args.recipe.device,
+                args.half,
+                &args.script,
+            )?),
+            label: String::new(),
+        }));
+    }
+    let network = super::learn::with_map_decoding(
+        NetPredictor::load(path, args.recipe.device.into(), args.half)?,
+        &args.script,
+    );
+    let t = network.meta().training.clone();
+    let names: Vec<String> = dataset.entries().iter().map(|e| e.name.clone()).collect();
+    if simgrasp::predict::learned::dataset_hash(&names) != t.dataset_hash {
+        tracing::warn!(
+            "{} is not the dataset {} was trained on ({} images there): its fold {} here may hold training images",
+            dataset.root().display(),
+            path.display(),
+            t.dataset_images,
+            t.fold
+        );
+    }
+    tracing::info!(
+        "scoring held-out fold {} of {} ({:?} split, seed {}) as recorded in the checkpoint",
+        t.fold,
+        t.folds,
+        t.split,
+        t.seed
+    );
+    config.split = t.split;
+    config.folds = t.folds;
+    config.seed = t.seed;
+    let label = network.name().to_string();
+    let mut per_fold: Vec<Option<Box<dyn Predictor>>> = (0..t.folds).map(|_| None).collect();
+    per_fold[t.fold] = Some(Box::new(network));
+    Ok(Some(EvalNetworks {
+        per_fold,
+        everything: None,
+        label,
+    }))
 }

@@ -9,13 +9,12 @@ use simgrasp::cornell::Dataset;
 use simgrasp::grasp::{angle_difference_rad, is_hit};
 use simgrasp::predict::learned::maps::GraspMaps;
 use simgrasp::predict::learned::maps::decode::{DecodeConfig, WidthReading, decode_maps, gaussian};
-use simgrasp::predict::learned::maps::input::{
-    DepthReference, Modality, centre_crop, reference_planes,
-};
+use simgrasp::predict::learned::maps::input::{centre_crop, reference_planes};
 use simgrasp::predict::learned::maps::targets::target_maps;
 use simgrasp::predict::learned::{
     Adam, Arch, Backbone, CropFrame, Ggcnn, GrConvNet, ModelConfig, Network,
 };
+use simgrasp::predict::learned::{DepthReference, Modality};
 use std::path::Path;
 use std::process::Command;
 use tch::nn::{ModuleT, VarStore};

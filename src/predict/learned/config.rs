@@ -1,9 +1,75 @@
 //! What a network is: its kind, backbone, output encoding and input geometry. Stored in every
 //! checkpoint, so a checkpoint folder rebuilds its own network.
 
-pub use super::maps::input::{DepthReference, Modality};
-pub use super::maps::targets::WidthLoss;
 use serde::{Deserialize, Serialize};
+
+/// Which channels a map network takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Modality {
+    /// Depth only (one channel): the original GG-CNN.
+    Depth,
+    /// Depth, then R, G, B (four channels): GR-ConvNet's default.
+    #[default]
+    Rgbd,
+}
+
+impl Modality {
+    /// Input channels.
+    pub fn channels(self) -> usize {
+        match self {
+            Modality::Depth => 1,
+            Modality::Rgbd => 4,
+        }
+    }
+
+    /// The name used on the command line and in reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Modality::Depth => "depth",
+            Modality::Rgbd => "rgbd",
+        }
+    }
+}
+
+/// What a map network's depth is measured from (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DepthReference {
+    /// The crop's mean depth: the reference code's, and the only one a TorchScript file gets.
+    #[default]
+    Mean,
+    /// The fitted support surface; the mean where none can be fitted.
+    Support,
+}
+
+impl DepthReference {
+    /// The name used on the command line and in reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DepthReference::Mean => "mean",
+            DepthReference::Support => "support",
+        }
+    }
+}
+
+/// Where the width map's error counts in training (`train --width-loss`), and so how a network
+/// trained that way is read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WidthLoss {
+    /// At every pixel, as the reference code's `compute_loss`. The width target is 0 wherever
+    /// the quality's is, so the map learns P(grasp) x E[opening | grasp] and is read as the
+    /// conditional mean (`maps::decode::WidthReading::Conditional`).
+    #[default]
+    Everywhere,
+    /// Only at the pixels whose quality target is 1 (a grasp is centred there), averaged over
+    /// every pixel as before, so a grasp pixel weighs what it did. Nothing pulls the width
+    /// towards 0 between grasps, so the map learns the opening itself and is read as it is
+    /// (`maps::decode::WidthReading::Reference`); thin centre thirds (a 9 px pinch of a bowl's rim) keep
+    /// their opening instead of being blurred into the zeros around them.
+    Grasps,
+}
 
 /// The kind of network (`--arch`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -10,7 +10,7 @@
 //!   where valid. The network replicates it to 3 channels (see [`super::grasp_net`]).
 //! - **Depth from the support** ([`DepthReference::Support`], chosen when training and kept in
 //!   the checkpoint): the height of each reading over the surface fitted under the crop's objects
-//!   ([`super::maps::support`]), divided by [`SUPPORT_HEIGHT_SCALE_M`] and clipped to [0, 1]: the
+//!   ([`super::support`]), divided by [`SUPPORT_HEIGHT_SCALE_M`] and clipped to [0, 1]: the
 //!   table is 0 and anything 0.15 m or more above it is 1, in metres rather than per image, whatever
 //!   the depth's definition (Cornell's distance from the robot's base, or camera Z) and the
 //!   camera's pose. No reading is 0; a crop where no surface can be fitted takes the rule above.
@@ -197,7 +197,7 @@ pub fn input_planes_from(
     }
     let valid = |d: f32| d.is_finite() && d > 0.0;
     let support = match reference {
-        DepthReference::Support => super::maps::support::fit_support(&raw_depth, s),
+        DepthReference::Support => super::support::fit_support(&raw_depth, s),
         DepthReference::Mean => None,
     };
     if let Some(surface) = support {

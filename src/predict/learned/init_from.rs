@@ -10,8 +10,8 @@
 //! dropout. The source is recorded in the checkpoint ([`InitRecord`]).
 
 use super::checkpoint::{InitRecord, checkpoint_file, load_checkpoint};
+use super::config::Modality;
 use super::config::ModelConfig;
-use super::maps::input::Modality;
 use crate::util::error::{Error, Result};
 use std::path::Path;
 use tch::Tensor;

@@ -22,6 +22,7 @@ mod probe;
 mod resnet;
 mod sgd;
 mod subpixel;
+pub mod support;
 mod tensors;
 mod torchscript;
 mod train;

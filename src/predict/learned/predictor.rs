@@ -71,7 +71,7 @@ pub struct NetPredictor {
 impl NetPredictor {
     /// Loads the checkpoint in `dir` onto the requested device; `half` runs it in half precision
     /// ([`half_kind`]: float16 on CUDA, bfloat16 on the CPU). A map network's width is read as
-    /// its training's width loss says ([`super::maps::targets::WidthLoss::reading`]), since
+    /// its training's width loss says ([`super::config::WidthLoss::reading`]), since
     /// simgrasp trained it on [`super::maps::targets`] (see [`Self::with_width_reading`]).
     pub fn load(dir: &Path, request: DeviceRequest, half: bool) -> Result<Self> {
         let file = checkpoint_file(dir)?;

@@ -21,10 +21,11 @@
 //! Anything else is refused, naming the file and the shape found. Rectangles from a crop are mapped
 //! back to the image. It runs on CUDA when there is a GPU (see `crate::util::torch`), else on the CPU.
 
+use super::config::{DepthReference, Modality};
 use super::crop::CropFrame;
 use super::maps::GraspMaps;
 use super::maps::decode::{DecodeConfig, WidthReading, decode_maps};
-use super::maps::input::{DepthReference, InputPreset, Modality, centre_crop, reference_planes};
+use super::maps::input::{InputPreset, centre_crop, reference_planes};
 use super::predictor::MAP_GRASPS;
 use crate::grasp::Grasp5;
 use crate::perception::rgbd::Rgbd;

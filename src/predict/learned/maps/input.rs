@@ -23,59 +23,10 @@
 //!   `GraspDatasetBase.__getitem__` and `CameraData.get_data`); depth alone for the original GG-CNN.
 
 use crate::perception::rgbd::DepthImage;
+use crate::predict::learned::config::{DepthReference, Modality};
 use crate::predict::learned::crop::CropFrame;
 use image::RgbImage;
 use serde::{Deserialize, Serialize};
-
-/// Which channels a map network takes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Modality {
-    /// Depth only (one channel): the original GG-CNN.
-    Depth,
-    /// Depth, then R, G, B (four channels): GR-ConvNet's default.
-    #[default]
-    Rgbd,
-}
-
-impl Modality {
-    /// Input channels.
-    pub fn channels(self) -> usize {
-        match self {
-            Modality::Depth => 1,
-            Modality::Rgbd => 4,
-        }
-    }
-
-    /// The name used on the command line and in reports.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Modality::Depth => "depth",
-            Modality::Rgbd => "rgbd",
-        }
-    }
-}
-
-/// What a map network's depth is measured from (see the module docs).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum DepthReference {
-    /// The crop's mean depth: the reference code's, and the only one a TorchScript file gets.
-    #[default]
-    Mean,
-    /// The fitted support surface; the mean where none can be fitted.
-    Support,
-}
-
-impl DepthReference {
-    /// The name used on the command line and in reports.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            DepthReference::Mean => "mean",
-            DepthReference::Support => "support",
-        }
-    }
-}
 
 /// How a TorchScript file's input is made (`--input-preset`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -168,7 +119,7 @@ pub fn reference_planes(
     }
     let valid = |d: f32| d.is_finite() && d > 0.0;
     let support = match reference {
-        DepthReference::Support => super::support::fit_support(&raw, s),
+        DepthReference::Support => super::super::support::fit_support(&raw, s),
         DepthReference::Mean => None,
     };
     let (sum, count) = raw

@@ -2,7 +2,7 @@
 //! input pixel for each of four maps, and the pieces around them that need no libtorch: the
 //! reference post-processing into rectangles ([`decode`]), the training targets drawn from
 //! rectangles ([`targets`]), the input presets of the reference code ([`input`]), the support
-//! surface depth can be measured from instead ([`support`]) and a picture of the maps
+//! surface depth can be measured from instead ([`super::support`]) and a picture of the maps
 //! ([`figure`]).
 //!
 //! The four maps, in order: grasp quality (1 where a grasp centred there is good), cos 2θ, sin 2θ
@@ -12,7 +12,6 @@
 pub mod decode;
 pub mod figure;
 pub mod input;
-pub mod support;
 pub mod targets;
 
 /// The width map's unit: a value of 1 is an opening of 150 pixels **of the network input**. The

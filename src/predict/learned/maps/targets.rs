@@ -7,29 +7,10 @@
 //! the third's edge is inside. Where rectangles
 //! overlap, the later one wins (the reference's order: the label file's).
 
-use serde::{Deserialize, Serialize};
-
 use super::decode::WidthReading;
 use super::{GraspMaps, WIDTH_SCALE_PX};
 use crate::grasp::Grasp5;
-
-/// Where the width map's error counts in training (`train --width-loss`), and so how a network
-/// trained that way is read.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum WidthLoss {
-    /// At every pixel, as the reference code's `compute_loss`. The width target is 0 wherever
-    /// the quality's is, so the map learns P(grasp) x E[opening | grasp] and is read as the
-    /// conditional mean ([`WidthReading::Conditional`]).
-    #[default]
-    Everywhere,
-    /// Only at the pixels whose quality target is 1 (a grasp is centred there), averaged over
-    /// every pixel as before, so a grasp pixel weighs what it did. Nothing pulls the width
-    /// towards 0 between grasps, so the map learns the opening itself and is read as it is
-    /// ([`WidthReading::Reference`]); thin centre thirds (a 9 px pinch of a bowl's rim) keep
-    /// their opening instead of being blurred into the zeros around them.
-    Grasps,
-}
+use crate::predict::learned::config::WidthLoss;
 
 impl WidthLoss {
     /// How the width map of a network trained this way is read. The predictor and training's
