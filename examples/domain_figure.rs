@@ -1,9 +1,9 @@
-//! `docs/domain_randomisation.png`: eight draws of `synth`'s domain randomisation over a scene
+//! `docs/img/domain_randomisation.png`: eight draws of `synth`'s domain randomisation over a scene
 //! library (lights, surfaces, room, camera and sensor noise as `synth` draws them for images
 //! pcd0100-pcd0107 of seed 0), colour at half size, four to a row.
 //!
 //! ```sh
-//! cargo run --release --example domain_figure -- scenes docs/domain_randomisation.png
+//! cargo run --release --example domain_figure -- scenes docs/img/domain_randomisation.png
 //! ```
 
 use image::{Rgb, RgbImage, imageops};

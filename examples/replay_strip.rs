@@ -1,5 +1,5 @@
 //! Writes a strip of evenly spaced replay frames of one closed-loop trial (the README's picture):
-//! `cargo run --release --example replay_strip -- scenes/mug.ron docs/replay_strip_mug.png [FRAMES]
+//! `cargo run --release --example replay_strip -- scenes/mug.ron docs/img/replay_strip_mug.png [FRAMES]
 //! [TILE_WIDTH_PX]`.
 //! The analytic predictor looks at the scene from its `top` view; its best rectangle is tried.
 

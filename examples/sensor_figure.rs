@@ -1,8 +1,8 @@
-//! `docs/sensor_models.png`: one scene as rendered and through the sensor models, colour above
+//! `docs/img/sensor_models.png`: one scene as rendered and through the sensor models, colour above
 //! depth (grey from near to far, red where the camera reads nothing), each at half size.
 //!
 //! ```sh
-//! cargo run --release --example sensor_figure -- scenes/clutter.ron docs/sensor_models.png
+//! cargo run --release --example sensor_figure -- scenes/clutter.ron docs/img/sensor_models.png
 //! ```
 
 use image::{Rgb, RgbImage, imageops};

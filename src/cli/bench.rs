@@ -84,7 +84,8 @@ pub struct BenchArgs {
     pub objects: PathBuf,
     /// The benchmark's rules: the gripper, the camera, objects per round, rounds, failures in a
     /// row, the success rule, what a touch while approaching does, the lift, the objects' scales
-    /// and friction (docs/bench.md#protocols). Flags given below override the preset's.
+    /// and friction (docs/bench.md#protocols-the-fields-rules-as-presets). Flags given below
+    /// override the preset's.
     #[arg(long, value_enum, default_value = "simgrasp")]
     pub protocol: ProtocolArg,
     /// Rounds, each a fresh draw of objects (isolated: the first R objects of the library;

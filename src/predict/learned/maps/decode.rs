@@ -23,8 +23,8 @@
 //! quality map at the peak, both filtered with the width's sigma, which gives E[width | grasp]:
 //! the opening of the grasps the quality map found there.
 //!
-//! Measured 2026-12-20 (docs/results.md): with `models/ggcnn-synth` it took the ball's median
-//! opening from 33 px to 59 px (its labels open 61).
+//! Measured 2026-12-20 (docs/history/grasp-maps.md): with `models/ggcnn-synth` it took the
+//! ball's median opening from 33 px to 59 px (its labels open 61).
 
 use super::{GraspMaps, WIDTH_SCALE_PX};
 use crate::grasp::Grasp5;
