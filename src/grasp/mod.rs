@@ -10,6 +10,7 @@ pub mod outcome;
 pub mod overlay;
 mod pose;
 mod project;
+mod projection;
 mod rect;
 mod width_error;
 
@@ -19,9 +20,10 @@ pub use metric::{
     jaccard,
 };
 pub use pose::Pose7;
-pub use project::{
+pub use project::project;
+pub use projection::{
     Approach, OpeningFigures, OpeningRule, ProjectedGrasp, Projection, ProjectionConfig, Rejection,
-    RejectionKind, SUPPORT_QUANTILE, SURFACE_QUANTILE, project,
+    RejectionKind, SUPPORT_QUANTILE, SURFACE_QUANTILE,
 };
 pub use rect::{Grasp5, PointPx, wrap_half_turn};
 pub use width_error::WidthError;

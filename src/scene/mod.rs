@@ -1,16 +1,17 @@
 //! Scenes: the serde types of `scenes/*.ron`, and loading them with checks that name the line,
 //! column or field.
 
+mod checks;
 mod limits;
 mod load;
 mod schema;
 mod urdf_object;
 mod vary;
 
+pub use checks::{DEFAULT_OBJECT_COLOUR, MeshFile, is_snake_case};
 pub use limits::{LIMITS, Limit, MAX_TRIAL_STEPS};
 pub use load::{
-    DEFAULT_OBJECT_COLOUR, LoadedScene, MeshFile, check_scene, check_scene_in_view, is_snake_case,
-    load_scene, load_scene_dir, parse_scene,
+    LoadedScene, check_scene, check_scene_in_view, load_scene, load_scene_dir, parse_scene,
 };
 pub use schema::{
     ApproachContact, CameraPose, CameraSpec, GraspSpec, GripperSpec, Object, PoseSpec,

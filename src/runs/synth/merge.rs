@@ -7,7 +7,8 @@
 //! or missing, a shard that is not finished (its missing images named: rerun it, it resumes), and
 //! an `OUT` that already holds files.
 
-use super::run::{SynthConfig, SynthRecord, read_manifest, read_settings, write_index};
+use super::run::write_index;
+use super::settings::{SynthConfig, SynthRecord, read_manifest, read_settings};
 use crate::runs::shard::Shard;
 use crate::util::error::{Error, Result};
 use crate::util::fsutil::{create_dir_all, write_atomic, write_json};
