@@ -48,11 +48,11 @@ fn main() -> ExitCode {
         Command::Ceiling(args) => cli::batch::ceiling(args).map(|()| false),
         Command::Synth(args) => cli::synth::run(args).map(|()| false),
         #[cfg(feature = "torch")]
-        Command::Train(args) => cli::learn::train_command(args).map(|()| false),
+        Command::Train(args) => cli::train::train_command(args).map(|()| false),
         #[cfg(feature = "torch")]
         Command::Model(args) => cli::model::run(args).map(|()| false),
         #[cfg(feature = "torch")]
-        Command::Predict(args) => cli::learn::predict_command(args).map(|()| false),
+        Command::Predict(args) => cli::predict::predict_command(args).map(|()| false),
         Command::Objects(args) => cli::objects::run(args).map(|()| false),
         Command::Bench(args) => cli::bench::run(args),
         Command::Info => cli::info().map(|()| false),

@@ -249,10 +249,10 @@ pub fn eval_networks(
             let dir = root.join(format!("fold-{k}"));
             let fold_config =
                 recipe.config(config.split, config.folds, k, config.seed, dir.clone());
-            super::learn::train_one(dataset, &fold_config, &format!("fold {k}/{}", config.folds))?;
-            per_fold.push(Some(Box::new(super::learn::with_map_decoding(
+            super::train::train_one(dataset, &fold_config, &format!("fold {k}/{}", config.folds))?;
+            per_fold.push(Some(Box::new(simgrasp::predict::learned::with_reading(
                 NetPredictor::load(&dir, recipe.device.into(), args.half)?,
-                &args.script,
+                args.script.reading(),
             )) as Box<dyn Predictor>));
         }
         tracing::info!("checkpoints in {}", root.display());
@@ -277,9 +277,9 @@ pub fn eval_networks(
             label: String::new(),
         }));
     }
-    let network = super::learn::with_map_decoding(
+    let network = simgrasp::predict::learned::with_reading(
         NetPredictor::load(path, args.recipe.device.into(), args.half)?,
-        &args.script,
+        args.script.reading(),
     );
     let t = network.meta().training.clone();
     let names: Vec<String> = dataset.entries().iter().map(|e| e.name.clone()).collect();

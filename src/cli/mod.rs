@@ -11,9 +11,13 @@ pub mod learn;
 #[cfg(feature = "torch")]
 pub mod model;
 pub mod objects;
+#[cfg(feature = "torch")]
+pub mod predict;
 pub mod render;
 pub mod scene;
 pub mod synth;
+#[cfg(feature = "torch")]
+pub mod train;
 pub mod trial;
 
 use anyhow::{Context, Result};
@@ -90,11 +94,11 @@ pub enum Command {
     /// 0.9, weight decay 1e-6. After every epoch: validation loss and accuracy, and the checkpoint
     /// (written atomically). Run it again on the same --out to resume.
     #[cfg(feature = "torch")]
-    Train(learn::TrainArgs),
+    Train(train::TrainArgs),
     /// Run a trained network (or a TorchScript file) on one RGB-D image: print its rectangles and
     /// draw them.
     #[cfg(feature = "torch")]
-    Predict(learn::PredictArgs),
+    Predict(predict::PredictArgs),
     /// Checkpoints for device checks: `model init` (randomly initialised, from a seed) and `model
     /// probe` (one checkpoint's raw outputs and speed on one device; see scripts/gpu-check).
     #[cfg(feature = "torch")]

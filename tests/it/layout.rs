@@ -1,5 +1,5 @@
 //! The source's shape: modules import each other in one direction only, at every level (the
-//! library's stages, each folder's files, the binary's command line). Read
+//! library's stages, each folder's files, the binary's command line), and no file is long. Read
 //! from the sources: every `crate::`, `super::` and `self::` path of a module's code (its test
 //! module and comments left out), each resolved to the module it names; inside a folder module,
 //! an edge a -> b between two of its children when a file under a names b (directly, or an item
@@ -8,6 +8,11 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+
+/// The longest a source file may be, lines.
+const MAX_FILE_LINES: usize = 600;
+/// The most entries `src/` may hold besides `lib.rs` and `main.rs`.
+const MAX_TOP_LEVEL: usize = 12;
 
 fn identifiers_after(text: &str, prefix: &str) -> BTreeSet<String> {
     text.match_indices(prefix)
@@ -239,7 +244,7 @@ impl Tree {
                 let parent = &from[..common];
                 let a = from[common].clone();
                 let mut b = target[common].clone();
-                if !self.modules.contains_key(&target[..=common].to_vec()) {
+                if !self.modules.contains_key(&target[..=common]) {
                     // an item of the folder itself: where its `mod.rs` takes it from
                     match self.reexports.get(parent).and_then(|r| r.get(&b)) {
                         Some(child) => b = child.clone(),
@@ -359,6 +364,25 @@ fn modules_import_each_other_without_a_circle_at_any_level() {
     circle.insert("a".to_string(), BTreeSet::from(["b".to_string()]));
     circle.insert("b".to_string(), BTreeSet::from(["a".to_string()]));
     assert!(cycle(&circle).is_some());
+}
+
+#[test]
+fn no_source_file_is_long_and_the_top_level_is_a_handful() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let long: Vec<String> = rust_files(&src)
+        .iter()
+        .filter_map(|f| {
+            let lines = std::fs::read_to_string(f).unwrap().lines().count();
+            (lines > MAX_FILE_LINES).then(|| format!("{} ({lines} lines)", f.display()))
+        })
+        .collect();
+    assert!(long.is_empty(), "over {MAX_FILE_LINES} lines: {long:?}");
+    let top: Vec<String> = std::fs::read_dir(&src)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n != "lib.rs" && n != "main.rs")
+        .collect();
+    assert!(top.len() <= MAX_TOP_LEVEL, "src/ holds {top:?}");
 }
 
 #[test]

@@ -14,6 +14,7 @@ mod ggcnn;
 mod grasp_net;
 mod grconvnet;
 mod init_from;
+mod load;
 pub mod maps;
 mod network;
 mod optimizer;
@@ -42,6 +43,10 @@ pub use ggcnn::Ggcnn;
 pub use grasp_net::{GraspNet, IMAGENET_MEAN, IMAGENET_STD};
 pub use grconvnet::GrConvNet;
 pub use init_from::init_from_checkpoint;
+pub use load::{
+    ImageMaps, LEARNED_MODEL, LEARNED_PEAK_DISTANCE_PX, LoadedModel, MapReading, ModelSpec,
+    learned_default, with_reading,
+};
 pub use network::Network;
 pub use optimizer::{Optimizer, OptimizerKind};
 pub use predictor::{MAP_GRASPS, NetPredictor, cast_to_half, half_kind, precision_name};
