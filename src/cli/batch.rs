@@ -3,13 +3,12 @@
 
 #[cfg(feature = "torch")]
 use super::choose_predictor;
-use super::{
-    PerturbArg, PredictorArg, ProjectionArgs, ViewArg, load_library, loop_config, progress_bar,
-    with_jobs,
-};
+use super::{PredictorArg, ProjectionArgs, load_library, loop_config, progress_bar, with_jobs};
 use anyhow::Result;
 use rayon::prelude::*;
+use simgrasp::runs::batch::PerturbPolicy;
 use simgrasp::runs::batch::{BatchConfig, BatchReport, TrialMedia, TrialRecord, plan, run_batch};
+use simgrasp::scene::View;
 use simgrasp::util::fsutil::{check_writable, write_atomic, write_json, write_png};
 use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;
@@ -77,7 +76,7 @@ pub struct BatchArgs {
     pub detect_drop: Option<f64>,
     /// How each trial varies its scene.
     #[arg(long, value_enum, default_value = "standard")]
-    pub perturb: PerturbArg,
+    pub perturb: PerturbPolicy,
     /// The batch seed; each trial's own seed derives from it and is recorded.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -111,7 +110,7 @@ pub struct BatchArgs {
     pub screen: u32,
     /// The scenes' view the predictor looks from.
     #[arg(long, value_enum, default_value = "top")]
-    pub view: ViewArg,
+    pub view: View,
     /// The JSONL results file: one line per finished trial, appended; an existing file resumes.
     #[arg(long, value_name = "FILE", required_unless_present = "plan_power")]
     pub results: Option<PathBuf>,
@@ -170,13 +169,13 @@ pub struct CeilingArgs {
     pub candidates: u32,
     /// How each trial varies its scene (as in `batch`).
     #[arg(long, value_enum, default_value = "standard")]
-    pub perturb: PerturbArg,
+    pub perturb: PerturbPolicy,
     /// The batch seed each trial's seed derives from (as in `batch`).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// The scenes' view.
     #[arg(long, value_enum, default_value = "top")]
-    pub view: ViewArg,
+    pub view: View,
     #[command(flatten)]
     pub projection: ProjectionArgs,
     /// The gripper for every scene instead of each scene file's: a URDF, or a name in robots/.
@@ -358,14 +357,14 @@ pub fn run(args: BatchArgs) -> Result<bool> {
     let (scenes, grippers) = load_library(scene_dir, args.gripper.as_deref())?;
     let config = BatchConfig {
         trials_per_scene: args.trials_per_scene as usize,
-        policy: args.perturb.into(),
+        policy: args.perturb,
         seed: args.seed,
         shard: (shard.index, shard.count),
         loop_config: simgrasp::runs::closed_loop::ClosedLoopConfig {
             screen: args.screen as usize,
             ..loop_config(1, args.projection)
         },
-        view: args.view.into(),
+        view: args.view,
     };
     #[cfg(feature = "torch")]
     let predictor = choose_predictor(args.model.as_deref(), &args.script, args.predictor)?;
@@ -556,9 +555,9 @@ pub fn ceiling(args: CeilingArgs) -> Result<()> {
     let config = CeilingConfig {
         trials_per_scene: args.trials_per_scene as usize,
         candidates: args.candidates as usize,
-        policy: args.perturb.into(),
+        policy: args.perturb,
         seed: args.seed,
-        view: args.view.into(),
+        view: args.view,
         projection: args.projection.config(),
         ..defaults
     };

@@ -3,57 +3,14 @@
 
 #[cfg(feature = "torch")]
 use super::choose_predictor;
-use super::{PredictorArg, ProjectionArgs, ViewArg, progress_bar, with_jobs};
+use super::{PredictorArg, ProjectionArgs, progress_bar, with_jobs};
 use anyhow::Result;
 use simgrasp::runs::bench::{
     ObjectLibrary, RoundRecord, Scenario, ScenarioConfig, ScenarioReport, gate, plan, run_scenario,
 };
+use simgrasp::scene::View;
 use simgrasp::util::fsutil::{check_writable, write_atomic, write_json};
 use std::path::{Path, PathBuf};
-
-/// The scenarios.
-#[derive(Clone, Copy, clap::ValueEnum)]
-pub enum ScenarioArg {
-    /// Each object alone on the table, --attempts tries from fresh random poses.
-    Isolated,
-    /// --objects-per-round objects stood upright on a tight grid, cleared attempt by attempt.
-    Packed,
-    /// --objects-per-round objects dropped into a heap, cleared attempt by attempt.
-    Pile,
-}
-
-impl From<ScenarioArg> for Scenario {
-    fn from(s: ScenarioArg) -> Self {
-        match s {
-            ScenarioArg::Isolated => Scenario::Isolated,
-            ScenarioArg::Packed => Scenario::Packed,
-            ScenarioArg::Pile => Scenario::Pile,
-        }
-    }
-}
-
-/// The benchmark rules presets.
-#[derive(Clone, Copy, clap::ValueEnum)]
-pub enum ProtocolArg {
-    /// simgrasp's own rules.
-    Simgrasp,
-    /// The PyBullet UR5 benchmark of GR-ConvNet's logs: a Robotiq 2F-140, a 224 x 224 top view
-    /// from 1.115 m, one object in finger contact after the lift, no approach check.
-    PybulletUr5,
-    /// VGN's clutter removal: the Franka hand, VGN's camera 30 degrees off vertical, contact and
-    /// an opening above 10% of the stroke after a 10 cm retreat, 2 failures in a row.
-    VgnRules,
-}
-
-impl From<ProtocolArg> for simgrasp::runs::bench::Protocol {
-    fn from(p: ProtocolArg) -> Self {
-        match p {
-            ProtocolArg::Simgrasp => simgrasp::runs::bench::Protocol::Simgrasp,
-            ProtocolArg::PybulletUr5 => simgrasp::runs::bench::Protocol::PybulletUr5,
-            ProtocolArg::VgnRules => simgrasp::runs::bench::Protocol::VgnRules,
-        }
-    }
-}
 
 /// The report flags of `bench`, and of `merge` given bench results.
 #[derive(clap::Args)]
@@ -78,7 +35,7 @@ pub struct BenchReportArgs {
 pub struct BenchArgs {
     /// The scenario.
     #[arg(long, value_enum)]
-    pub scenario: ScenarioArg,
+    pub scenario: Scenario,
     /// The object library (made by `simgrasp objects`).
     #[arg(long, value_name = "DIR")]
     pub objects: PathBuf,
@@ -87,7 +44,7 @@ pub struct BenchArgs {
     /// and friction (docs/bench.md#protocols-the-fields-rules-as-presets). Flags given below
     /// override the preset's.
     #[arg(long, value_enum, default_value = "simgrasp")]
-    pub protocol: ProtocolArg,
+    pub protocol: simgrasp::runs::bench::Protocol,
     /// Rounds, each a fresh draw of objects (isolated: the first R objects of the library;
     /// default: all of them for isolated; for packed and pile the preset's, 10 with simgrasp's,
     /// 100 with pybullet-ur5 and vgn-rules).
@@ -108,7 +65,7 @@ pub struct BenchArgs {
     pub seed: u64,
     /// The view the predictor looks from.
     #[arg(long, value_enum, default_value = "top")]
-    pub view: ViewArg,
+    pub view: View,
     #[command(flatten)]
     pub projection: ProjectionArgs,
     /// The predictor.
@@ -147,8 +104,8 @@ pub struct BenchArgs {
 /// `simgrasp bench`; true when the run regressed against the baseline.
 pub fn run(args: BenchArgs) -> Result<bool> {
     let baseline = read_baseline(&args.report)?;
-    let scenario: Scenario = args.scenario.into();
-    let protocol: simgrasp::runs::bench::Protocol = args.protocol.into();
+    let scenario = args.scenario;
+    let protocol = args.protocol;
     let rules = protocol.rules(scenario);
     let gripper_urdf = match &args.gripper {
         Some(urdf) => urdf.clone(),
@@ -180,7 +137,7 @@ pub fn run(args: BenchArgs) -> Result<bool> {
             .max_consecutive_failures
             .map_or(rules.max_consecutive_failures, |n| n as usize),
         seed: args.seed,
-        view: args.view.into(),
+        view: args.view,
         projection: args.projection.config(),
         protocol,
         trial: rules.trial,

@@ -1,14 +1,15 @@
 //! `simgrasp cornell-eval`: the rectangle metric on a Cornell-layout dataset, and, on a synth set
 //! with `--physics`, both scores of the same predictions side by side.
 
-use super::{PredictorArg, SplitArg, load_library, progress_bar};
+use super::{PredictorArg, load_library, progress_bar};
 use anyhow::{Context, Result};
 use simgrasp::cornell::Dataset;
+use simgrasp::cornell::SplitKind;
 use simgrasp::predict::PredictionFiles;
+#[cfg(feature = "torch")]
+use simgrasp::predict::Predictor;
 use simgrasp::runs::eval::{CornellEvalConfig, PredictionSource, cornell_eval};
 use simgrasp::util::fsutil::{write_json, write_png};
-#[cfg(feature = "torch")]
-use simgrasp::{cornell::SplitKind, predict::Predictor};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -19,7 +20,7 @@ pub struct CornellEvalArgs {
     pub dataset: PathBuf,
     /// How images are grouped into folds.
     #[arg(long, value_enum, default_value = "image")]
-    pub split: SplitArg,
+    pub split: SplitKind,
     /// Number of cross-validation folds.
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub folds: u32,
@@ -111,7 +112,7 @@ pub fn run(args: CornellEvalArgs) -> Result<bool> {
     );
     #[cfg_attr(not(feature = "torch"), allow(unused_mut))]
     let mut config = CornellEvalConfig {
-        split: args.split.into(),
+        split: args.split,
         folds: args.folds as usize,
         seed: args.seed,
         top_k: args.top_k as usize,
@@ -251,7 +252,7 @@ pub fn eval_networks(
                 recipe.config(config.split, config.folds, k, config.seed, dir.clone());
             super::train::train_one(dataset, &fold_config, &format!("fold {k}/{}", config.folds))?;
             per_fold.push(Some(Box::new(simgrasp::predict::learned::with_reading(
-                NetPredictor::load(&dir, recipe.device.into(), args.half)?,
+                NetPredictor::load(&dir, recipe.device, args.half)?,
                 args.script.reading(),
             )) as Box<dyn Predictor>));
         }
@@ -278,7 +279,7 @@ pub fn eval_networks(
         }));
     }
     let network = simgrasp::predict::learned::with_reading(
-        NetPredictor::load(path, args.recipe.device.into(), args.half)?,
+        NetPredictor::load(path, args.recipe.device, args.half)?,
         args.script.reading(),
     );
     let t = network.meta().training.clone();

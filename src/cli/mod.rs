@@ -23,7 +23,6 @@ pub mod trial;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use simgrasp::cornell::SplitKind;
 use simgrasp::predict::{AnalyticPredictor, CenterPredictor, Predictor};
 use std::path::Path;
 
@@ -142,24 +141,6 @@ pub enum Command {
     Info,
 }
 
-/// How images are grouped into folds.
-#[derive(Clone, Copy, ValueEnum)]
-pub enum SplitArg {
-    /// Images shuffled into folds (seeded).
-    Image,
-    /// All images of an object in one fold (object ids from z.txt; without it, contiguous id blocks).
-    Object,
-}
-
-impl From<SplitArg> for SplitKind {
-    fn from(s: SplitArg) -> Self {
-        match s {
-            SplitArg::Image => SplitKind::Image,
-            SplitArg::Object => SplitKind::Object,
-        }
-    }
-}
-
 /// A non-learned predictor.
 #[derive(Clone, Copy, ValueEnum)]
 pub enum PredictorArg {
@@ -186,61 +167,24 @@ impl PredictorArg {
     }
 }
 
-/// How the gripper approaches a projected grasp.
-#[derive(Clone, Copy, ValueEnum)]
-pub enum ApproachArg {
-    /// Straight down, along the support plane's normal (world -Z).
-    SupportNormal,
-    /// Along the camera's optical axis, rotated by the rectangle's angle about it.
-    OpticalAxis,
-}
-
-impl From<ApproachArg> for simgrasp::grasp::Approach {
-    fn from(a: ApproachArg) -> Self {
-        match a {
-            ApproachArg::OpticalAxis => simgrasp::grasp::Approach::OpticalAxis,
-            ApproachArg::SupportNormal => simgrasp::grasp::Approach::SupportNormal,
-        }
-    }
-}
-
-/// What a rectangle wider than the gripper opens becomes.
-#[derive(Clone, Copy, ValueEnum)]
-pub enum OpeningArg {
-    /// Command the widest opening; the landing check at that opening decides (what a robot's
-    /// controller does with a command past its stroke).
-    Clamp,
-    /// Refuse it as `unreachable`: width accuracy itself counts (the rule before 2026-12-23).
-    Exact,
-}
-
-impl From<OpeningArg> for simgrasp::grasp::OpeningRule {
-    fn from(a: OpeningArg) -> Self {
-        match a {
-            OpeningArg::Clamp => simgrasp::grasp::OpeningRule::Clamp,
-            OpeningArg::Exact => simgrasp::grasp::OpeningRule::Exact,
-        }
-    }
-}
-
 /// The flags of every command that projects rectangles to gripper poses.
 #[derive(clap::Args, Clone, Copy)]
 pub struct ProjectionArgs {
     /// How the gripper approaches the projected grasps.
     #[arg(long, value_enum, default_value = "support-normal")]
-    pub approach: ApproachArg,
+    pub approach: simgrasp::grasp::Approach,
     /// A rectangle wider than the gripper opens: `clamp` commands the widest opening and lets the
     /// landing check decide; `exact` refuses it as unreachable (docs/trial.md#the-opening-rule).
     #[arg(long, value_enum, default_value = "clamp")]
-    pub opening: OpeningArg,
+    pub opening: simgrasp::grasp::OpeningRule,
 }
 
 impl ProjectionArgs {
     /// The projection's settings from the flags (the rest at their defaults).
     pub fn config(self) -> simgrasp::grasp::ProjectionConfig {
         simgrasp::grasp::ProjectionConfig {
-            approach: self.approach.into(),
-            opening: self.opening.into(),
+            approach: self.approach,
+            opening: self.opening,
             ..Default::default()
         }
     }
@@ -259,42 +203,6 @@ pub fn parse_gripper(text: &str) -> std::result::Result<std::path::PathBuf, Stri
     })
 }
 
-/// A scene's camera view.
-#[derive(Clone, Copy, ValueEnum)]
-pub enum ViewArg {
-    /// Straight down from about 0.6 m above the table (the field's benchmark view).
-    Top,
-    /// From the front and above (the library's original view).
-    Tilted,
-}
-
-impl From<ViewArg> for simgrasp::scene::View {
-    fn from(v: ViewArg) -> Self {
-        match v {
-            ViewArg::Top => simgrasp::scene::View::Top,
-            ViewArg::Tilted => simgrasp::scene::View::Tilted,
-        }
-    }
-}
-
-/// How each trial varies its scene.
-#[derive(Clone, Copy, ValueEnum)]
-pub enum PerturbArg {
-    /// The scene as written.
-    None,
-    /// Objects +-1 cm and +-15 degrees, friction and mass x[0.8, 1.2], the camera +-1 cm.
-    Standard,
-}
-
-impl From<PerturbArg> for simgrasp::runs::batch::PerturbPolicy {
-    fn from(p: PerturbArg) -> Self {
-        match p {
-            PerturbArg::None => simgrasp::runs::batch::PerturbPolicy::None,
-            PerturbArg::Standard => simgrasp::runs::batch::PerturbPolicy::Standard,
-        }
-    }
-}
-
 /// The predictor for `--model` (a checkpoint folder or a TorchScript file, fed as `script`
 /// says) or else `--predictor`.
 #[cfg(feature = "torch")]
@@ -304,7 +212,12 @@ pub fn choose_predictor(
     arg: PredictorArg,
 ) -> Result<Box<dyn Predictor>> {
     match model {
-        Some(path) => learn::load_model(path, learn::DeviceArg::Auto, false, script),
+        Some(path) => learn::load_model(
+            path,
+            simgrasp::util::torch::DeviceRequest::Auto,
+            false,
+            script,
+        ),
         None if matches!(arg, PredictorArg::Learned) => learn::learned(script),
         None if script.input_preset.is_some() || script.input_modality.is_some() => {
             Err(simgrasp::Error::invalid(

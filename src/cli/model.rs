@@ -1,8 +1,9 @@
 //! `simgrasp model init` and `simgrasp model probe`: the pieces `scripts/gpu-check` runs (a
 //! randomly initialised checkpoint from a seed; one checkpoint's outputs and speed on one device).
 
-use super::learn::{ArchArg, BackboneArg, DeviceArg};
 use anyhow::Result;
+use simgrasp::predict::learned::{Arch, Backbone, Modality};
+use simgrasp::util::torch::DeviceRequest;
 use std::path::PathBuf;
 
 /// The flags of `model`.
@@ -33,10 +34,10 @@ pub enum ModelCommand {
 pub struct ImportArgs {
     /// The network: ggcnn or grconvnet.
     #[arg(long, value_enum)]
-    pub arch: ArchArg,
+    pub arch: Arch,
     /// Its input channels. Default: depth for ggcnn, rgbd for grconvnet.
     #[arg(long, value_enum)]
-    pub modality: Option<super::learn::ModalityArg>,
+    pub modality: Option<Modality>,
     /// GR-ConvNet's channel width.
     #[arg(long, default_value_t = 32, value_name = "N")]
     pub channel_width: i64,
@@ -53,10 +54,10 @@ pub struct ImportArgs {
 pub struct InitArgs {
     /// The kind of network.
     #[arg(long, value_enum, default_value = "multimodal")]
-    pub arch: ArchArg,
+    pub arch: Arch,
     /// The backbone of each stream.
     #[arg(long, value_enum, default_value = "resnet50")]
-    pub backbone: BackboneArg,
+    pub backbone: Backbone,
     /// Seed of the initialisation.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -73,7 +74,7 @@ pub struct ProbeArgs {
     pub model: PathBuf,
     /// Where to run.
     #[arg(long, value_enum, default_value = "auto")]
-    pub device: DeviceArg,
+    pub device: DeviceRequest,
     /// Half precision: float16 on CUDA, bfloat16 on the CPU.
     #[arg(long)]
     pub half: bool,
@@ -98,8 +99,7 @@ pub struct ProbeArgs {
 pub fn run(args: ModelArgs) -> Result<()> {
     match args.command {
         ModelCommand::Init(a) => {
-            let model =
-                simgrasp::predict::learned::ModelConfig::new(a.arch.into(), a.backbone.into());
+            let model = simgrasp::predict::learned::ModelConfig::new(a.arch, a.backbone);
             simgrasp::predict::learned::init_checkpoint(&a.out, model, a.seed)?;
             println!(
                 "wrote {} ({}, seed {})",
@@ -111,11 +111,11 @@ pub fn run(args: ModelArgs) -> Result<()> {
         }
         ModelCommand::Import(a) => {
             let mut model = simgrasp::predict::learned::ModelConfig::new(
-                a.arch.into(),
+                a.arch,
                 simgrasp::predict::learned::Backbone::Tiny,
             );
             if let Some(m) = a.modality {
-                model.modality = m.into();
+                model.modality = m;
             }
             model.channel_width = a.channel_width;
             if let Some((field, want, found)) = model.out_of_range() {
@@ -144,7 +144,7 @@ pub fn run(args: ModelArgs) -> Result<()> {
             }
             let report = simgrasp::predict::learned::probe(
                 &a.model,
-                a.device.into(),
+                a.device,
                 a.half,
                 a.batch,
                 a.seed,

@@ -29,7 +29,7 @@ pub struct PredictArgs {
     pub maps: Option<PathBuf>,
     /// Where to run.
     #[arg(long, value_enum, default_value = "auto")]
-    pub device: DeviceArg,
+    pub device: simgrasp::util::torch::DeviceRequest,
     /// Half precision: float16 on CUDA, bfloat16 on the CPU.
     #[arg(long)]
     pub half: bool,

@@ -1,7 +1,7 @@
 //! `simgrasp render`: the RGB-D image of a settled scene from one of its views.
 
-use super::ViewArg;
 use anyhow::Result;
+use simgrasp::scene::View;
 use std::path::PathBuf;
 
 /// The flags of `render`.
@@ -12,7 +12,7 @@ pub struct RenderArgs {
     pub scene: PathBuf,
     /// The scene's view.
     #[arg(long, value_enum, default_value = "top")]
-    pub view: ViewArg,
+    pub view: View,
     /// The output folder (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -57,7 +57,7 @@ pub fn run(args: RenderArgs, process_start: std::time::Instant) -> Result<()> {
         )
         .into());
     }
-    let scene = simgrasp::scene::load_scene(&args.scene)?.with_view(args.view.into())?;
+    let scene = simgrasp::scene::load_scene(&args.scene)?.with_view(args.view)?;
     let mut world = simgrasp::sim::SimWorld::build(&scene)?;
     world.run_for(scene.scene.trial.settle_s);
     let snapshot = world.snapshot(&scene, &[]);

@@ -1,8 +1,9 @@
 //! `simgrasp synth`: physics-labelled images in the Cornell layout.
 
-use super::{ViewArg, load_library, progress_bar, with_jobs};
+use super::{load_library, progress_bar, with_jobs};
 use anyhow::Result;
 use simgrasp::runs::synth::{SceneSource, SynthConfig, SynthObjects, run_synth, run_synth_from};
+use simgrasp::scene::View;
 use std::path::PathBuf;
 
 /// The flags of `synth`.
@@ -23,7 +24,7 @@ pub struct SynthArgs {
     pub objects: Option<PathBuf>,
     /// With --objects: how the objects are put on the table (as `simgrasp bench` does).
     #[arg(long, value_enum, default_value = "isolated", requires = "objects")]
-    pub scenario: super::bench::ScenarioArg,
+    pub scenario: simgrasp::runs::bench::Scenario,
     /// With --objects: objects per packed or pile table.
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=50))]
     pub objects_per_scene: u32,
@@ -42,7 +43,7 @@ pub struct SynthArgs {
     pub candidates: usize,
     /// The scenes' view the images are rendered from.
     #[arg(long, value_enum, default_value = "top")]
-    pub view: ViewArg,
+    pub view: View,
     /// The output folder (Cornell layout); an existing one resumes.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -80,7 +81,7 @@ pub fn run(args: SynthArgs) -> Result<()> {
         candidates: args.candidates,
         seed: args.seed,
         library: Vec::new(),
-        view: args.view.into(),
+        view: args.view,
         content_hash: None,
         shard,
         objects: None,
@@ -101,7 +102,7 @@ pub fn run(args: SynthArgs) -> Result<()> {
             let gripper = simgrasp::gripper::GripperModel::load(&library.gripper_urdf)?;
             let settings = SynthObjects {
                 dir: dir.display().to_string(),
-                scenario: args.scenario.into(),
+                scenario: args.scenario,
                 objects_per_scene: args.objects_per_scene as usize,
             };
             library.check_table_size(

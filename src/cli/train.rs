@@ -3,7 +3,7 @@
 use super::learn::*;
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
-use simgrasp::cornell::Dataset;
+use simgrasp::cornell::{Dataset, SplitKind};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -18,7 +18,7 @@ pub struct TrainArgs {
     pub recipe: RecipeArgs,
     /// How images are grouped into folds.
     #[arg(long, value_enum, default_value = "image")]
-    pub split: super::SplitArg,
+    pub split: SplitKind,
     /// Number of cross-validation folds.
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(2..=1000))]
     pub folds: u32,
@@ -104,7 +104,7 @@ pub fn train_one(
 pub fn train_command(args: TrainArgs) -> Result<()> {
     let dataset = Dataset::open(&args.dataset)?;
     let mut config = args.recipe.config(
-        args.split.into(),
+        args.split,
         args.folds as usize,
         args.fold as usize,
         args.seed,

@@ -3,10 +3,12 @@
 
 #[cfg(feature = "torch")]
 use super::choose_predictor;
-use super::{PerturbArg, PredictorArg, ProjectionArgs, ViewArg, loop_config};
+use super::{PredictorArg, ProjectionArgs, loop_config};
 use anyhow::Result;
 use simgrasp::gripper::GripperModel;
+use simgrasp::runs::batch::PerturbPolicy;
 use simgrasp::scene::LoadedScene;
+use simgrasp::scene::View;
 use simgrasp::sim::{GraspTrialReport, Recorder, Trial};
 use simgrasp::util::fsutil::write_json;
 use std::path::PathBuf;
@@ -65,7 +67,7 @@ pub struct TrialArgs {
     pub gripper: Option<PathBuf>,
     /// Without a given grasp: the scene's view the predictor looks from.
     #[arg(long, value_enum, default_value = "top")]
-    pub view: ViewArg,
+    pub view: View,
     /// Without a given grasp: write the RGB-D input, the predicted rectangles drawn on it, a chart of
     /// the object's height over each trial, each trial's replay (`replay_K.gif`) and the JSON here.
     #[arg(long, value_name = "DIR", conflicts_with = "which")]
@@ -90,7 +92,7 @@ pub struct TrialArgs {
     pub rerun: Option<PathBuf>,
     /// Vary the scene first as a batch does (see `batch --help`); none when not given.
     #[arg(long, value_enum)]
-    pub perturb: Option<PerturbArg>,
+    pub perturb: Option<PerturbPolicy>,
     /// The perturbation's seed (a batch trial's recorded seed reruns it alone, bit for bit).
     #[arg(long, default_value_t = 0, requires = "perturb")]
     pub seed: u64,
@@ -110,8 +112,8 @@ pub struct TrialArgs {
 pub fn run(args: TrialArgs) -> Result<()> {
     let policy = args
         .perturb
-        .map_or(simgrasp::runs::batch::PerturbPolicy::None, Into::into);
-    let mut loaded = simgrasp::scene::load_scene(&args.scene)?.with_view(args.view.into())?;
+        .unwrap_or(simgrasp::runs::batch::PerturbPolicy::None);
+    let mut loaded = simgrasp::scene::load_scene(&args.scene)?.with_view(args.view)?;
     if let Some(urdf) = &args.gripper {
         loaded = loaded.with_gripper(urdf);
     }

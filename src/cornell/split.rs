@@ -14,12 +14,15 @@ use crate::util::rng::SplitMix64;
 use std::collections::BTreeMap;
 
 /// How images are grouped into folds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum SplitKind {
-    /// Images shuffled into folds: the same object may appear in training and test.
+    /// Images shuffled into folds (seeded): the same object may appear in training and test.
     Image,
-    /// All images of an object in one fold: tests generalisation to unseen objects.
+    /// All images of an object in one fold (object ids from z.txt; without it, contiguous id
+    /// blocks): tests generalisation to unseen objects.
     Object,
 }
 

@@ -6,13 +6,15 @@ use super::pose::Pose7;
 use serde::{Deserialize, Serialize};
 
 /// Which way the gripper approaches.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Approach {
     /// Straight down, along the support plane's normal (world -Z); the default.
     #[default]
     SupportNormal,
-    /// Along the camera's optical axis.
+    /// Along the camera's optical axis, rotated by the rectangle's angle about it.
     OpticalAxis,
 }
 
@@ -27,7 +29,9 @@ impl Approach {
 }
 
 /// What the projection does with a rectangle that needs a wider opening than the gripper has.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum OpeningRule {
     /// Command the widest opening and let the landing check decide (what a robot's controller

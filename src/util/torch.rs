@@ -16,7 +16,7 @@ use crate::util::error::{Error, Result};
 use std::sync::OnceLock;
 
 /// Which device a caller asks for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum DeviceRequest {
     /// CUDA when available, else CPU.
     #[default]

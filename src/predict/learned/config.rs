@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Which channels a map network takes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Modality {
     /// Depth only (one channel): the original GG-CNN.
@@ -33,7 +33,7 @@ impl Modality {
 }
 
 /// What a map network's depth is measured from (see the module docs).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum DepthReference {
     /// The crop's mean depth: the reference code's, and the only one a TorchScript file gets.
@@ -55,7 +55,7 @@ impl DepthReference {
 
 /// Where the width map's error counts in training (`train --width-loss`), and so how a network
 /// trained that way is read.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum WidthLoss {
     /// At every pixel, as the reference code's `compute_loss`. The width target is 0 wherever
@@ -72,7 +72,7 @@ pub enum WidthLoss {
 }
 
 /// The kind of network (`--arch`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Arch {
     /// Two backbones, RGB and depth (as 3 channels); L2-normalised features concatenated; three
@@ -131,7 +131,7 @@ impl Arch {
 }
 
 /// The feature extractor (`--backbone`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Backbone {
     /// ResNet-50 (bottleneck blocks 3-4-6-3, 2048-d features): the paper's.
@@ -158,7 +158,7 @@ impl Backbone {
 }
 
 /// How a rectangle is written as the regression target (in the 224 x 224 crop's frame).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Encoding {
     /// `(x/224, y/224, cos 2θ, sin 2θ, opening/224, plate/224)`: no wrap at ±90°.
@@ -364,7 +364,17 @@ impl Default for Augment {
 }
 
 /// Which positive rectangle an image trains on in a step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum PositiveRule {
     /// Uniform among the positives whose centre is inside the step's crop (among all when none

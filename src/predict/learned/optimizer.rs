@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use tch::Tensor;
 
 /// The optimiser's kind.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum OptimizerKind {
     /// SGD, momentum 0.9, weight decay 1e-6.

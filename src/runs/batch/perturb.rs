@@ -13,12 +13,14 @@ use crate::util::error::{Error, Result};
 use crate::util::rng::SplitMix64;
 
 /// A perturbation policy.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum PerturbPolicy {
-    /// No change.
+    /// The scene as written.
     None,
-    /// The documented standard jitter.
+    /// Objects +-1 cm and +-15 degrees, friction and mass x[0.8, 1.2], the camera +-1 cm.
     Standard,
 }
 

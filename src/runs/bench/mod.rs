@@ -38,14 +38,14 @@ use serde::{Deserialize, Serialize};
 pub const DEFAULT_ROUNDS: usize = 10;
 
 /// A benchmark scenario.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Scenario {
-    /// Each object alone on the table.
+    /// Each object alone on the table, --attempts tries from fresh random poses.
     Isolated,
-    /// Objects stood upright on a tight grid.
+    /// --objects-per-round objects stood upright on a tight grid, cleared attempt by attempt.
     Packed,
-    /// Objects dropped into a heap.
+    /// --objects-per-round objects dropped into a heap, cleared attempt by attempt.
     Pile,
 }
 

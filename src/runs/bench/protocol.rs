@@ -19,15 +19,19 @@ use crate::scene::{ApproachContact, CameraPose, CameraSpec, SuccessRule};
 use serde::{Deserialize, Serialize};
 
 /// A benchmark's rules.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Protocol {
     /// simgrasp's own rules.
     #[default]
     Simgrasp,
-    /// The PyBullet UR5 benchmark of GR-ConvNet's logs.
+    /// The PyBullet UR5 benchmark of GR-ConvNet's logs: a Robotiq 2F-140, a 224 x 224 top view
+    /// from 1.115 m, one object in finger contact after the lift, no approach check.
     PybulletUr5,
-    /// VGN's clutter-removal rules.
+    /// VGN's clutter removal: the Franka hand, VGN's camera 30 degrees off vertical, contact and
+    /// an opening above 10% of the stroke after a 10 cm retreat, 2 failures in a row.
     VgnRules,
 }
 

@@ -30,7 +30,7 @@ use super::{GraspMaps, WIDTH_SCALE_PX};
 use crate::grasp::Grasp5;
 
 /// How the opening is read from the width map at a peak (see the module docs).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum WidthReading {
     /// The reference's: the filtered width map x [`WIDTH_SCALE_PX`].
     #[default]

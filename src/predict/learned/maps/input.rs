@@ -29,7 +29,7 @@ use image::RgbImage;
 use serde::{Deserialize, Serialize};
 
 /// How a TorchScript file's input is made (`--input-preset`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum InputPreset {
     /// simgrasp's contract: the whole image, [1, 4, H, W], R, G, B in [0, 1] then depth in metres
