@@ -190,6 +190,20 @@ fn hollow_profile(outer: &[(f64, f64)], wall: f64, floor: f64) -> Vec<(f64, f64)
 
 /// Draws a shape of `kind` whose width across (what a grasp closes on) is `across` m.
 pub fn draw(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
+    match kind {
+        Kind::Bottle | Kind::Cup | Kind::Mug | Kind::Vase | Kind::Bowl => {
+            draw_revolved(kind, across, rng)
+        }
+        Kind::Block | Kind::Bar | Kind::Plate | Kind::LShape | Kind::TShape | Kind::Polygon => {
+            draw_extruded(kind, across, rng)
+        }
+        Kind::Egg | Kind::Pear | Kind::RoundedBox => draw_superquadric(kind, across, rng),
+        Kind::Hammer | Kind::SprayBottle => draw_compound(kind, across, rng),
+    }
+}
+
+/// A solid of revolution (a mug with its handle) of `kind`, `across` m wide (see [`draw`]).
+fn draw_revolved(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
     let r = across / 2.0;
     match kind {
         Kind::Bottle => {
@@ -272,6 +286,14 @@ pub fn draw(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
                 hollow: true,
             }
         }
+        _ => unreachable!("{kind:?} is drawn elsewhere"),
+    }
+}
+
+/// An extruded outline of `kind`, `across` m wide (see [`draw`]).
+fn draw_extruded(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
+    let r = across / 2.0;
+    match kind {
         Kind::Block => {
             let long = across * uniform(rng, 1.0, 1.6);
             let h = uniform(rng, 0.03, 0.1);
@@ -336,6 +358,14 @@ pub fn draw(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
             centre_xy(&mut mesh, &polygon);
             solid(mesh)
         }
+        _ => unreachable!("{kind:?} is drawn elsewhere"),
+    }
+}
+
+/// A superquadric or rounded solid of `kind`, `across` m wide (see [`draw`]).
+fn draw_superquadric(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
+    let r = across / 2.0;
+    match kind {
         Kind::Egg => {
             let long = r * uniform(rng, 1.25, 1.6);
             let taper = uniform(rng, 0.1, 0.25);
@@ -367,6 +397,14 @@ pub fn draw(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
             rest_on_table(&mut mesh);
             solid(mesh)
         }
+        _ => unreachable!("{kind:?} is drawn elsewhere"),
+    }
+}
+
+/// A compound of parts of `kind`, `across` m wide (see [`draw`]).
+fn draw_compound(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
+    let r = across / 2.0;
+    match kind {
         Kind::Hammer => {
             let handle_r = r;
             let length = uniform(rng, 0.2, 0.3);
@@ -404,6 +442,7 @@ pub fn draw(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
             ));
             solid(mesh)
         }
+        _ => unreachable!("{kind:?} is drawn elsewhere"),
     }
 }
 
