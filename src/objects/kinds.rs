@@ -202,40 +202,43 @@ pub fn draw(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
     }
 }
 
+/// A bottle of radius `r` m: a body, a shoulder and a neck, solid or hollow (half of them).
+fn draw_bottle(r: f64, rng: &mut SplitMix64) -> Drawn {
+    let h = uniform(rng, 0.12, 0.24);
+    let shoulder = h * uniform(rng, 0.55, 0.7);
+    let neck_z = shoulder + h * uniform(rng, 0.1, 0.15);
+    let neck_r = (r * uniform(rng, 0.3, 0.45)).max(0.008);
+    let hollow = rng.unit_f64() < 0.5;
+    let outer = [(r, 0.0), (r, shoulder), (neck_r, neck_z), (neck_r, h)];
+    let profile = if hollow {
+        // The shoulder offset straight down keeps the inner wall inside the outer one.
+        let wall = 0.0025;
+        vec![
+            (0.0, 0.0),
+            (r, 0.0),
+            (r, shoulder),
+            (neck_r, neck_z),
+            (neck_r, h),
+            (neck_r - wall, h),
+            (neck_r - wall, neck_z - wall),
+            (r - wall, shoulder - wall),
+            (r - wall, 0.004),
+            (0.0, 0.004),
+        ]
+    } else {
+        solid_profile(&outer)
+    };
+    Drawn {
+        mesh: revolve(&profile, super::build::SEGMENTS),
+        hollow,
+    }
+}
+
 /// A solid of revolution (a mug with its handle) of `kind`, `across` m wide (see [`draw`]).
 fn draw_revolved(kind: Kind, across: f64, rng: &mut SplitMix64) -> Drawn {
     let r = across / 2.0;
     match kind {
-        Kind::Bottle => {
-            let h = uniform(rng, 0.12, 0.24);
-            let shoulder = h * uniform(rng, 0.55, 0.7);
-            let neck_z = shoulder + h * uniform(rng, 0.1, 0.15);
-            let neck_r = (r * uniform(rng, 0.3, 0.45)).max(0.008);
-            let hollow = rng.unit_f64() < 0.5;
-            let outer = [(r, 0.0), (r, shoulder), (neck_r, neck_z), (neck_r, h)];
-            let profile = if hollow {
-                // The shoulder offset straight down keeps the inner wall inside the outer one.
-                let wall = 0.0025;
-                vec![
-                    (0.0, 0.0),
-                    (r, 0.0),
-                    (r, shoulder),
-                    (neck_r, neck_z),
-                    (neck_r, h),
-                    (neck_r - wall, h),
-                    (neck_r - wall, neck_z - wall),
-                    (r - wall, shoulder - wall),
-                    (r - wall, 0.004),
-                    (0.0, 0.004),
-                ]
-            } else {
-                solid_profile(&outer)
-            };
-            Drawn {
-                mesh: revolve(&profile, super::build::SEGMENTS),
-                hollow,
-            }
-        }
+        Kind::Bottle => draw_bottle(r, rng),
         Kind::Cup | Kind::Mug => {
             let h = uniform(rng, 0.07, 0.12);
             let bottom = r * uniform(rng, 0.75, 1.0);

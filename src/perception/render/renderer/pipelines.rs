@@ -51,12 +51,10 @@ pub(super) struct Pipelines {
     pub(super) shadow_layout: wgpu::BindGroupLayout,
 }
 
-pub(super) fn make_pipelines(device: &wgpu::Device) -> Pipelines {
-    let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("simgrasp scene shader"),
-        source: wgpu::ShaderSource::Wgsl(include_str!("../shader.wgsl").into()),
-    });
-    let scene_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+/// The scene passes' bind group layout: the frame's uniforms, the shadow map and its comparison
+/// sampler.
+fn scene_bind_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("frame"),
         entries: &[
             uniform_entry(0),
@@ -77,47 +75,36 @@ pub(super) fn make_pipelines(device: &wgpu::Device) -> Pipelines {
                 count: None,
             },
         ],
-    });
-    let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("shadow frame"),
-        entries: &[uniform_entry(0)],
-    });
-    let attributes = wgpu::vertex_attr_array![
-        0 => Float32x3,
-        1 => Float32x3,
-        2 => Float32x3,
-        3 => Float32x3,
-        4 => Float32x4
-    ];
-    let buffers = [Some(wgpu::VertexBufferLayout {
-        array_stride: std::mem::size_of::<Vertex>() as u64,
-        step_mode: wgpu::VertexStepMode::Vertex,
-        attributes: &attributes,
-    })];
-    let primitive = wgpu::PrimitiveState {
-        topology: wgpu::PrimitiveTopology::TriangleList,
-        cull_mode: None,
-        ..Default::default()
-    };
-    let layout = |label, bind: &wgpu::BindGroupLayout| {
-        device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+    })
+}
+
+/// What every pipeline of the shader shares: the module, the vertex buffers and the primitives.
+struct Common<'a> {
+    device: &'a wgpu::Device,
+    shader: &'a wgpu::ShaderModule,
+    buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    primitive: wgpu::PrimitiveState,
+}
+
+/// A scene pipeline drawing colour and camera Z with fragment entry point `fragment_entry`.
+fn scene_pipeline(
+    common: &Common<'_>,
+    layout: &wgpu::PipelineLayout,
+    label: &str,
+    fragment_entry: &str,
+) -> wgpu::RenderPipeline {
+    common
+        .device
+        .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(label),
-            bind_group_layouts: &[Some(bind)],
-            immediate_size: 0,
-        })
-    };
-    let scene_layout_object = layout("scene", &scene_layout);
-    let scene_pipeline = |label, fragment_entry| {
-        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some(label),
-            layout: Some(&scene_layout_object),
+            layout: Some(layout),
             vertex: wgpu::VertexState {
-                module: &shader,
+                module: common.shader,
                 entry_point: Some("vs_main"),
                 compilation_options: Default::default(),
-                buffers: &buffers,
+                buffers: common.buffers,
             },
-            primitive,
+            primitive: common.primitive,
             depth_stencil: Some(wgpu::DepthStencilState {
                 format: DEPTH_FORMAT,
                 depth_write_enabled: Some(true),
@@ -127,7 +114,7 @@ pub(super) fn make_pipelines(device: &wgpu::Device) -> Pipelines {
             }),
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
-                module: &shader,
+                module: common.shader,
                 entry_point: Some(fragment_entry),
                 compilation_options: Default::default(),
                 targets: &[
@@ -146,7 +133,80 @@ pub(super) fn make_pipelines(device: &wgpu::Device) -> Pipelines {
             multiview_mask: None,
             cache: None,
         })
+}
+
+/// The shadow map's pipeline: depth only, from the key light, with a slope-scaled bias.
+fn shadow_pipeline(common: &Common<'_>, layout: &wgpu::PipelineLayout) -> wgpu::RenderPipeline {
+    common
+        .device
+        .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("shadow"),
+            layout: Some(layout),
+            vertex: wgpu::VertexState {
+                module: common.shader,
+                entry_point: Some("vs_shadow"),
+                compilation_options: Default::default(),
+                buffers: common.buffers,
+            },
+            primitive: common.primitive,
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: wgpu::DepthBiasState {
+                    constant: 2,
+                    slope_scale: 2.0,
+                    clamp: 0.0,
+                },
+            }),
+            multisample: Default::default(),
+            fragment: None,
+            multiview_mask: None,
+            cache: None,
+        })
+}
+
+pub(super) fn make_pipelines(device: &wgpu::Device) -> Pipelines {
+    let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("simgrasp scene shader"),
+        source: wgpu::ShaderSource::Wgsl(include_str!("../shader.wgsl").into()),
+    });
+    let scene_layout = scene_bind_layout(device);
+    let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("shadow frame"),
+        entries: &[uniform_entry(0)],
+    });
+    let attributes = wgpu::vertex_attr_array![
+        0 => Float32x3,
+        1 => Float32x3,
+        2 => Float32x3,
+        3 => Float32x3,
+        4 => Float32x4
+    ];
+    let buffers = [Some(wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<Vertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &attributes,
+    })];
+    let common = Common {
+        device,
+        shader: &shader,
+        buffers: &buffers,
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            cull_mode: None,
+            ..Default::default()
+        },
     };
+    let layout = |label, bind: &wgpu::BindGroupLayout| {
+        device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(label),
+            bind_group_layouts: &[Some(bind)],
+            immediate_size: 0,
+        })
+    };
+    let scene_layout_object = layout("scene", &scene_layout);
     let scene = Pattern::ALL.map(|pattern| {
         let (label, entry) = match pattern {
             Pattern::Plain => ("scene", "fs_main"),
@@ -155,34 +215,9 @@ pub(super) fn make_pipelines(device: &wgpu::Device) -> Pipelines {
             Pattern::Wood => ("scene, wood", "fs_wood"),
             Pattern::Cloth => ("scene, cloth", "fs_cloth"),
         };
-        scene_pipeline(label, entry)
+        scene_pipeline(&common, &scene_layout_object, label, entry)
     });
-    let shadow = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("shadow"),
-        layout: Some(&layout("shadow", &shadow_layout)),
-        vertex: wgpu::VertexState {
-            module: &shader,
-            entry_point: Some("vs_shadow"),
-            compilation_options: Default::default(),
-            buffers: &buffers,
-        },
-        primitive,
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::Less),
-            stencil: Default::default(),
-            bias: wgpu::DepthBiasState {
-                constant: 2,
-                slope_scale: 2.0,
-                clamp: 0.0,
-            },
-        }),
-        multisample: Default::default(),
-        fragment: None,
-        multiview_mask: None,
-        cache: None,
-    });
+    let shadow = shadow_pipeline(&common, &layout("shadow", &shadow_layout));
     Pipelines {
         scene,
         scene_layout,
