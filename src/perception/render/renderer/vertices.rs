@@ -1,4 +1,5 @@
-//! A snapshot flattened into one vertex buffer, with the draw range of each instance.
+//! A snapshot flattened into one vertex buffer: the shadow casters first, each side in runs of one
+//! texture pattern, with where each run lies.
 
 use super::*;
 
