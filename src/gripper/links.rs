@@ -1,4 +1,4 @@
-//! A URDF's links as the model holds them: collision shapes (boxes, cylinders, spheres, meshes),
+//! A URDF's links as the model holds them: collision shapes (boxes, cylinders, spheres, capsules, meshes),
 //! material colours, and fixed children merged into the link they hang from.
 
 use super::*;
