@@ -1,5 +1,5 @@
-//! A URDF's links as the model holds them: collision shapes (boxes, cylinders, spheres, capsules, meshes),
-//! material colours, and fixed children merged into the link they hang from.
+//! A URDF's links as the model holds them: collision shapes (boxes, cylinders, spheres,
+//! capsules, meshes), material colours, and fixed children merged into the link they hang from.
 
 use super::*;
 
