@@ -86,6 +86,29 @@ struct Common<'a> {
     primitive: wgpu::PrimitiveState,
 }
 
+impl<'a> Common<'a> {
+    /// The vertex stage at `entry_point`, fed the flattened vertices.
+    fn vertex(&self, entry_point: &'a str) -> wgpu::VertexState<'a> {
+        wgpu::VertexState {
+            module: self.shader,
+            entry_point: Some(entry_point),
+            compilation_options: Default::default(),
+            buffers: self.buffers,
+        }
+    }
+}
+
+/// The depth test every pass uses (nearer wins, depth written), with `bias`.
+fn depth_test(bias: wgpu::DepthBiasState) -> Option<wgpu::DepthStencilState> {
+    Some(wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(true),
+        depth_compare: Some(wgpu::CompareFunction::Less),
+        stencil: Default::default(),
+        bias,
+    })
+}
+
 /// A scene pipeline drawing colour and camera Z with fragment entry point `fragment_entry`.
 fn scene_pipeline(
     common: &Common<'_>,
@@ -98,20 +121,9 @@ fn scene_pipeline(
         .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(label),
             layout: Some(layout),
-            vertex: wgpu::VertexState {
-                module: common.shader,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: common.buffers,
-            },
+            vertex: common.vertex("vs_main"),
             primitive: common.primitive,
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
+            depth_stencil: depth_test(Default::default()),
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
                 module: common.shader,
@@ -142,23 +154,12 @@ fn shadow_pipeline(common: &Common<'_>, layout: &wgpu::PipelineLayout) -> wgpu::
         .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("shadow"),
             layout: Some(layout),
-            vertex: wgpu::VertexState {
-                module: common.shader,
-                entry_point: Some("vs_shadow"),
-                compilation_options: Default::default(),
-                buffers: common.buffers,
-            },
+            vertex: common.vertex("vs_shadow"),
             primitive: common.primitive,
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: wgpu::DepthBiasState {
-                    constant: 2,
-                    slope_scale: 2.0,
-                    clamp: 0.0,
-                },
+            depth_stencil: depth_test(wgpu::DepthBiasState {
+                constant: 2,
+                slope_scale: 2.0,
+                clamp: 0.0,
             }),
             multisample: Default::default(),
             fragment: None,
