@@ -1,34 +1,16 @@
 //! `simgrasp bench`: the isolated, packed and pile scenarios on a generated object library, and
 //! `merge` of their results files, which joins a run's shards into one report.
 
-#[cfg(feature = "torch")]
-use super::choose_predictor;
-use super::{PredictorArg, ProjectionArgs, progress_bar, with_jobs};
+use super::{JobsArg, ProjectionArgs, progress_bar};
 use anyhow::Result;
+use simgrasp::predict::{PredictorFlags, PredictorKind};
 use simgrasp::runs::bench::{
-    ObjectLibrary, RoundRecord, Scenario, ScenarioConfig, ScenarioReport, gate, plan, run_scenario,
+    Baseline, BenchReportFiles, ObjectLibrary, RoundRecord, RuleOverrides, Scenario,
+    ScenarioConfig, plan, run_scenario,
 };
+use simgrasp::runs::shard::ShardRequest;
 use simgrasp::scene::View;
-use simgrasp::util::fsutil::{check_writable, write_atomic, write_json};
-use std::path::{Path, PathBuf};
-
-/// The report flags of `bench`, and of `merge` given bench results.
-#[derive(clap::Args)]
-pub struct BenchReportArgs {
-    /// Write the report as JSON (usable later as --baseline).
-    #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
-    /// Write JUnit XML: one test case per measure (failed when it regressed).
-    #[arg(long, value_name = "FILE")]
-    pub junit: Option<PathBuf>,
-    /// Write the Markdown table.
-    #[arg(long, value_name = "FILE")]
-    pub markdown: Option<PathBuf>,
-    /// A previous `bench --json` report of the same scenario: exit 1 when grasp success or
-    /// clearance is significantly below it (one-sided two-proportion test, p < 0.01).
-    #[arg(long, value_name = "FILE")]
-    pub baseline: Option<PathBuf>,
-}
+use std::path::PathBuf;
 
 /// The flags of `bench`.
 #[derive(clap::Args)]
@@ -68,17 +50,8 @@ pub struct BenchArgs {
     pub view: View,
     #[command(flatten)]
     pub projection: ProjectionArgs,
-    /// The predictor.
-    #[arg(long, value_enum, default_value = "analytic")]
-    pub predictor: PredictorArg,
-    /// A learned predictor instead of --predictor: a checkpoint folder made by `simgrasp train`,
-    /// or a TorchScript file.
-    #[cfg(feature = "torch")]
-    #[arg(long, value_name = "CKPT_DIR|FILE", conflicts_with = "predictor")]
-    pub model: Option<PathBuf>,
-    #[cfg(feature = "torch")]
     #[command(flatten)]
-    pub script: super::learn::ScriptInputArgs,
+    pub predictor: PredictorFlags,
     /// The gripper: a URDF, or a name in robots/ (default the preset's: parallel_gripper,
     /// robotiq_2f_140 with pybullet-ur5, franka_hand with vgn-rules).
     #[arg(long, value_name = "NAME|URDF", value_parser = super::parse_gripper)]
@@ -92,20 +65,19 @@ pub struct BenchArgs {
     pub pictures: Option<PathBuf>,
     /// Run only shard I of N (0-based): the rounds whose index is I modulo N; `auto` takes it from
     /// the job engine (see docs/scale-out.md).
-    #[arg(long, value_name = "I/N|auto", value_parser = super::parse_shard)]
-    pub shard: Option<super::ShardArg>,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_name = "J")]
-    pub jobs: Option<usize>,
+    #[arg(long, value_name = "I/N|auto", value_parser = ShardRequest::parse)]
+    pub shard: Option<ShardRequest>,
     #[command(flatten)]
-    pub report: BenchReportArgs,
+    pub jobs: JobsArg,
+    #[command(flatten)]
+    pub report: BenchReportFiles,
 }
 
 /// `simgrasp bench`; true when the run regressed against the baseline.
 pub fn run(args: BenchArgs) -> Result<bool> {
-    let baseline = read_baseline(&args.report)?;
-    let scenario = args.scenario;
-    let protocol = args.protocol;
+    let baseline = args.report.read_baseline()?;
+    let (scenario, protocol) = (args.scenario, args.protocol);
+    BenchReportFiles::check_scenario(baseline.as_ref(), scenario)?;
     let rules = protocol.rules(scenario);
     let gripper_urdf = match &args.gripper {
         Some(urdf) => urdf.clone(),
@@ -113,65 +85,36 @@ pub fn run(args: BenchArgs) -> Result<bool> {
     };
     let library = ObjectLibrary::open(&args.objects, &gripper_urdf)?;
     let gripper = simgrasp::gripper::GripperModel::load(&library.gripper_urdf)?;
-    let objects_per_round = args
-        .objects_per_round
-        .map_or(rules.objects_per_round, |n| n as usize);
-    if let Some((path, base)) = &baseline
-        && base.scenario != scenario
-    {
-        // Before running anything: the gate would refuse it at the end.
-        let empty = ScenarioReport::new(scenario, &[]);
-        gate(&empty, base, path)?;
-    }
-    library.check_table_size(scenario, objects_per_round, "objects-per-round")?;
+    let count = |n: Option<u32>| n.map(|n| n as usize);
+    let overrides = RuleOverrides {
+        rounds: count(args.rounds),
+        objects_per_round: count(args.objects_per_round),
+        attempts: count(args.attempts),
+        max_consecutive_failures: count(args.max_consecutive_failures),
+    };
     let config = ScenarioConfig {
-        scenario,
-        rounds: match (args.rounds, scenario) {
-            (Some(r), _) => Some(r as usize),
-            (None, Scenario::Isolated) => None,
-            (None, _) => Some(rules.rounds),
-        },
-        objects_per_round,
-        attempts: args.attempts.map_or(rules.attempts, |n| n as usize),
-        max_consecutive_failures: args
-            .max_consecutive_failures
-            .map_or(rules.max_consecutive_failures, |n| n as usize),
         seed: args.seed,
         view: args.view,
         projection: args.projection.config(),
-        protocol,
-        trial: rules.trial,
-        camera: rules.camera,
-        object_scale: rules.object_scale,
-        friction: rules.friction,
+        ..ScenarioConfig::from_rules(scenario, protocol, overrides)
     };
+    library.check_table_size(scenario, config.objects_per_round, "objects-per-round")?;
     if protocol != simgrasp::runs::bench::Protocol::Simgrasp {
-        eprintln!(
-            "protocol {}: {}; gripper {}",
-            protocol.as_str(),
-            rules.source,
-            gripper.name
-        );
+        let (source, name) = (rules.source, &gripper.name);
+        eprintln!("protocol {}: {source}; gripper {name}", protocol.as_str());
     }
     let shard = super::resolve_shard(args.shard)?;
-    #[cfg(feature = "torch")]
-    let predictor = choose_predictor(args.model.as_deref(), &args.script, args.predictor)?;
-    #[cfg(not(feature = "torch"))]
-    let predictor = args.predictor.build()?;
+    let predictor = args.predictor.load(PredictorKind::Analytic)?;
     let predictor = predictor.as_ref();
     let bar = progress_bar(plan(&library, &config, shard).len(), scenario.as_str());
-    let records = with_jobs(args.jobs, || {
+    let outputs = simgrasp::runs::bench::Outputs {
+        results: args.results.as_deref(),
+        pictures: args.pictures.as_deref(),
+    };
+    let records = args.jobs.run(|| {
+        let done = || bar.inc(1);
         run_scenario(
-            &library,
-            &gripper,
-            predictor,
-            &config,
-            shard,
-            simgrasp::runs::bench::Outputs {
-                results: args.results.as_deref(),
-                pictures: args.pictures.as_deref(),
-            },
-            &|| bar.inc(1),
+            &library, &gripper, predictor, &config, shard, outputs, &done,
         )
     })?;
     bar.finish_and_clear();
@@ -179,76 +122,26 @@ pub fn run(args: BenchArgs) -> Result<bool> {
 }
 
 /// `simgrasp merge FILE...` of bench results; true when the merged run regressed against the baseline.
-pub fn merge(paths: &[PathBuf], flags: &BenchReportArgs) -> Result<bool> {
-    let baseline = read_baseline(flags)?;
+pub fn merge(paths: &[PathBuf], files: &BenchReportFiles) -> Result<bool> {
+    let baseline = files.read_baseline()?;
     let records = simgrasp::runs::bench::merge_results(paths)?;
     let Some(first) = records.first() else {
         return Err(simgrasp::Error::dataset(&paths[0], "holds no round records").into());
     };
-    let scenario = first.settings.scenario;
-    report(scenario, &records, flags, baseline.as_ref())
-}
-
-fn read_baseline(flags: &BenchReportArgs) -> Result<Option<(PathBuf, ScenarioReport)>> {
-    for path in [&flags.json, &flags.junit, &flags.markdown]
-        .into_iter()
-        .flatten()
-    {
-        check_writable(path)?;
-    }
-    Ok(match &flags.baseline {
-        Some(path) => Some((path.clone(), ScenarioReport::read(path)?)),
-        None => None,
-    })
+    report(first.settings.scenario, &records, files, baseline.as_ref())
 }
 
 /// Prints the report, writes the files asked for; true when it regressed.
 fn report(
     scenario: Scenario,
     records: &[RoundRecord],
-    flags: &BenchReportArgs,
-    baseline: Option<&(PathBuf, ScenarioReport)>,
+    files: &BenchReportFiles,
+    baseline: Option<&Baseline>,
 ) -> Result<bool> {
-    let report = ScenarioReport::new(scenario, records);
-    let verdict = baseline
-        .map(|(path, base)| gate(&report, base, path))
-        .transpose()?;
+    let (report, verdict) = files.write(scenario, records, baseline)?;
     print!("{}", report.text());
     if let Some(g) = &verdict {
-        for c in &g.checks {
-            println!(
-                "  {} against the baseline: {:.1}% now, {:.1}% then (p = {:.4}){}",
-                c.measure,
-                100.0 * c.now.rate,
-                100.0 * c.baseline.rate,
-                c.p_worse,
-                if c.regressed { ": REGRESSED" } else { "" }
-            );
-        }
-    }
-    if let Some(path) = &flags.json {
-        write_json(path, &report)?;
-    }
-    if let Some(path) = &flags.markdown {
-        write_atomic(path, report.markdown(verdict.as_ref()).as_bytes())?;
-    }
-    if let Some(path) = &flags.junit {
-        write_atomic(path, report.junit(verdict.as_ref()).as_bytes())?;
+        print!("{}", g.text());
     }
     Ok(verdict.is_some_and(|g| g.regressed()))
-}
-
-/// Whether `path` names a `bench` results file (its first record is a round record), for
-/// `merge` to tell them from batch results; only the first non-blank line is read.
-pub fn is_bench_results(path: &Path) -> bool {
-    use std::io::BufRead;
-    let Ok(file) = std::fs::File::open(path) else {
-        return false;
-    };
-    std::io::BufReader::new(file)
-        .lines()
-        .map_while(std::result::Result::ok)
-        .find(|l| !l.trim().is_empty())
-        .and_then(|l| serde_json::from_str::<serde_json::Value>(&l).ok())
-        .is_some_and(|v| v.get("round").is_some() && v.get("settings_hash").is_some())
 }

@@ -19,20 +19,7 @@ fn scene_files(args: &CheckArgs) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for path in &args.scenes {
         if path.is_dir() {
-            let mut inside: Vec<PathBuf> = std::fs::read_dir(path)
-                .map_err(|e| simgrasp::Error::io(path, e))?
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| p.extension().is_some_and(|x| x == "ron"))
-                .collect();
-            inside.sort();
-            if inside.is_empty() {
-                return Err(simgrasp::Error::dataset(
-                    path,
-                    "no scene files (*.ron) in this folder",
-                )
-                .into());
-            }
-            files.extend(inside);
+            files.extend(simgrasp::scene::scene_files(path)?);
         } else {
             files.push(path.clone());
         }

@@ -7,8 +7,6 @@ pub mod bench;
 pub mod check;
 pub mod eval;
 #[cfg(feature = "torch")]
-pub mod learn;
-#[cfg(feature = "torch")]
 pub mod model;
 pub mod objects;
 #[cfg(feature = "torch")]
@@ -21,10 +19,9 @@ pub mod train;
 pub mod trial;
 
 use anyhow::{Context, Result};
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use simgrasp::predict::{AnalyticPredictor, CenterPredictor, Predictor};
-use std::path::Path;
+use simgrasp::runs::shard::{Shard, ShardRequest};
 
 /// simgrasp: learned robotic grasp detection in the loop with physics.
 ///
@@ -141,32 +138,6 @@ pub enum Command {
     Info,
 }
 
-/// A non-learned predictor.
-#[derive(Clone, Copy, ValueEnum)]
-pub enum PredictorArg {
-    /// A fixed rectangle at the image centre: the chance row.
-    Center,
-    /// A depth-geometry baseline: the blob above the support surface, grasped across its minor axis.
-    Analytic,
-    /// The committed learned predictor: the RGB-D GG-CNN of models/ggcnn-rgbd-synth, its quality
-    /// peaks at least 5 px apart, each rectangle followed by itself opened to the gripper's widest
-    /// (models/README.md). The default of `trial` and `batch`.
-    #[cfg(feature = "torch")]
-    Learned,
-}
-
-impl PredictorArg {
-    /// The predictor this flag names.
-    pub fn build(self) -> Result<Box<dyn Predictor>> {
-        Ok(match self {
-            PredictorArg::Center => Box::new(CenterPredictor::default()),
-            PredictorArg::Analytic => Box::new(AnalyticPredictor::default()),
-            #[cfg(feature = "torch")]
-            PredictorArg::Learned => learn::learned(&learn::ScriptInputArgs::default())?,
-        })
-    }
-}
-
 /// The flags of every command that projects rectangles to gripper poses.
 #[derive(clap::Args, Clone, Copy)]
 pub struct ProjectionArgs {
@@ -203,119 +174,36 @@ pub fn parse_gripper(text: &str) -> std::result::Result<std::path::PathBuf, Stri
     })
 }
 
-/// The predictor for `--model` (a checkpoint folder or a TorchScript file, fed as `script`
-/// says) or else `--predictor`.
-#[cfg(feature = "torch")]
-pub fn choose_predictor(
-    model: Option<&Path>,
-    script: &learn::ScriptInputArgs,
-    arg: PredictorArg,
-) -> Result<Box<dyn Predictor>> {
-    match model {
-        Some(path) => learn::load_model(
-            path,
-            simgrasp::util::torch::DeviceRequest::Auto,
-            false,
-            script,
-        ),
-        None if matches!(arg, PredictorArg::Learned) => learn::learned(script),
-        None if script.input_preset.is_some() || script.input_modality.is_some() => {
-            Err(simgrasp::Error::invalid(
-                "--input-preset",
-                "applies to a TorchScript --model; none was given",
-            )
-            .into())
-        }
-        None if script.peak_distance.is_some() => Err(simgrasp::Error::invalid(
-            "--peak-distance",
-            "applies to a map network (a --model, or --predictor learned); none was given",
-        )
-        .into()),
-        None if script.map_width.is_some() => Err(simgrasp::Error::invalid(
-            "--map-width",
-            "applies to a map network (a --model, or --predictor learned); none was given",
-        )
-        .into()),
-        None => arg.build(),
+/// `--jobs`: the worker threads of a command that runs in parallel.
+#[derive(clap::Args, Clone, Copy)]
+pub struct JobsArg {
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "J")]
+    pub jobs: Option<usize>,
+}
+
+impl JobsArg {
+    /// Runs `work` on the worker threads asked for (all cores when none).
+    pub fn run<T: Send>(self, work: impl FnOnce() -> simgrasp::Result<T> + Send) -> Result<T> {
+        Ok(match self.jobs {
+            Some(j) => rayon::ThreadPoolBuilder::new()
+                .num_threads(j.max(1))
+                .build()
+                .context("starting the worker threads")?
+                .install(work)?,
+            None => work()?,
+        })
     }
-}
-
-/// The closed loop's settings from the flags.
-pub fn loop_config(
-    top_k: usize,
-    projection: ProjectionArgs,
-) -> simgrasp::runs::closed_loop::ClosedLoopConfig {
-    simgrasp::runs::closed_loop::ClosedLoopConfig {
-        top_k,
-        projection: projection.config(),
-        ..Default::default()
-    }
-}
-
-/// The scenes of a folder and each one's gripper (the scene files', or `gripper` for all when
-/// given), loaded and checked.
-pub fn load_library(
-    dir: &Path,
-    gripper: Option<&Path>,
-) -> Result<(
-    Vec<simgrasp::scene::LoadedScene>,
-    Vec<simgrasp::gripper::GripperModel>,
-)> {
-    let mut scenes = simgrasp::scene::load_scene_dir(dir)?;
-    if let Some(urdf) = gripper {
-        scenes = scenes.iter().map(|s| s.with_gripper(urdf)).collect();
-    }
-    let grippers = simgrasp::gripper::load_grippers(&scenes)?;
-    Ok((scenes, grippers))
-}
-
-/// Runs `work` on `jobs` worker threads (all cores when `None`).
-pub fn with_jobs<T: Send>(
-    jobs: Option<usize>,
-    work: impl FnOnce() -> simgrasp::Result<T> + Send,
-) -> Result<T> {
-    Ok(match jobs {
-        Some(j) => rayon::ThreadPoolBuilder::new()
-            .num_threads(j.max(1))
-            .build()
-            .context("starting the worker threads")?
-            .install(work)?,
-        None => work()?,
-    })
-}
-
-/// `--shard`: `I/N`, or `auto` to take it from the job engine.
-#[derive(Debug, Clone, Copy)]
-pub enum ShardArg {
-    /// Given on the command line.
-    Fixed(simgrasp::runs::shard::Shard),
-    /// From the engine's environment variables.
-    Auto,
-}
-
-/// Parses `--shard` (clap's value parser).
-pub fn parse_shard(text: &str) -> std::result::Result<ShardArg, String> {
-    if text.trim() == "auto" {
-        return Ok(ShardArg::Auto);
-    }
-    simgrasp::runs::shard::Shard::parse(text)
-        .map(ShardArg::Fixed)
-        .map_err(|e| format!("{e}, or `auto`"))
 }
 
 /// The shard this process runs (the whole run when none is given); `auto` prints on stderr
 /// which engine it came from.
-pub fn resolve_shard(arg: Option<ShardArg>) -> Result<simgrasp::runs::shard::Shard> {
-    use simgrasp::runs::shard::Shard;
-    Ok(match arg {
-        None => Shard::WHOLE,
-        Some(ShardArg::Fixed(shard)) => shard,
-        Some(ShardArg::Auto) => {
-            let (shard, engine) = Shard::from_engine(|name| std::env::var(name).ok())?;
-            eprintln!("shard {shard} (from the {engine})");
-            shard
-        }
-    })
+pub fn resolve_shard(request: Option<ShardRequest>) -> Result<Shard> {
+    let (shard, engine) = ShardRequest::resolve(request, |name| std::env::var(name).ok())?;
+    if let Some(engine) = engine {
+        eprintln!("shard {shard} (from the {engine})");
+    }
+    Ok(shard)
 }
 
 /// A progress bar of `len` steps labelled `what` (hidden when stderr is not a terminal).

@@ -118,13 +118,6 @@ pub fn run(args: ModelArgs) -> Result<()> {
                 model.modality = m;
             }
             model.channel_width = a.channel_width;
-            if let Some((field, want, found)) = model.out_of_range() {
-                return Err(simgrasp::Error::invalid(
-                    field.replace('_', "-"),
-                    format!("must be {want}, found {found}"),
-                )
-                .into());
-            }
             simgrasp::predict::learned::import_state_dict(&a.out, model, &a.state_dict)?;
             println!(
                 "wrote {} ({}, from {})",
@@ -159,17 +152,7 @@ pub fn run(args: ModelArgs) -> Result<()> {
                         .map_err(|e| simgrasp::Error::serialise("the probe report", e))?
                 ),
             }
-            eprintln!(
-                "{} on {} ({}), batch {}: {:.1} images/s{}",
-                report.network,
-                report.device,
-                report.precision,
-                report.batch,
-                report.images_per_s,
-                report
-                    .train_step_s
-                    .map_or_else(String::new, |s| format!(", one training step {s:.3} s"))
-            );
+            eprintln!("{}", report.summary());
             Ok(())
         }
     }

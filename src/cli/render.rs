@@ -32,24 +32,11 @@ pub struct RenderArgs {
     pub seed: u64,
 }
 
-impl RenderArgs {
-    /// The sensor model the flags ask for.
-    fn sensor(&self) -> simgrasp::perception::sensor::SensorModel {
-        simgrasp::perception::sensor::SensorModel {
-            rgb: self
-                .rgb_sensor
-                .then(simgrasp::perception::sensor::RgbSensor::default),
-            depth: self
-                .depth_sensor
-                .then(simgrasp::perception::sensor::DepthSensor::default),
-        }
-    }
-}
-
 /// `simgrasp render`; `process_start` times the first frame from the start of `main`.
 pub fn run(args: RenderArgs, process_start: std::time::Instant) -> Result<()> {
     use simgrasp::perception::render::{Renderer, write_cornell_pair, write_render_files};
-    let sensor = args.sensor();
+    let sensor =
+        simgrasp::perception::sensor::SensorModel::of_streams(args.rgb_sensor, args.depth_sensor);
     if !sensor.is_active() && args.seed != 0 {
         return Err(simgrasp::Error::invalid(
             "seed",

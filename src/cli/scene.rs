@@ -2,8 +2,8 @@
 
 use anyhow::{Context, Result};
 use simgrasp::runs::authoring::{
-    DEFAULT_DENSITY_KG_M3, DEFAULT_FRICTION, MassSpec, MeshSize, NewObject, NewSceneConfig,
-    ceiling_references, new_scene, with_references,
+    DEFAULT_FRICTION, MassSpec, MeshSize, NewObject, NewSceneConfig, add_ceiling_references,
+    new_scene,
 };
 use std::path::PathBuf;
 
@@ -106,15 +106,8 @@ fn new(args: NewArgs) -> Result<()> {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default(),
     };
-    let size = match (args.scale, args.size_m) {
-        (_, Some(l)) => MeshSize::LongestSideM(l),
-        (Some(s), None) => MeshSize::Scale(s),
-        (None, None) => MeshSize::Scale(1.0),
-    };
-    let mass = match (args.mass_kg, args.density) {
-        (Some(m), _) => MassSpec::Kg(m),
-        (None, d) => MassSpec::DensityKgM3(d.unwrap_or(DEFAULT_DENSITY_KG_M3)),
-    };
+    let size = MeshSize::from_flags(args.scale, args.size_m);
+    let mass = MassSpec::from_flags(args.mass_kg, args.density);
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         simgrasp::util::fsutil::create_dir_all(dir)?;
     }
@@ -138,6 +131,14 @@ fn new(args: NewArgs) -> Result<()> {
     };
     let made = new_scene(&config)?;
     simgrasp::util::fsutil::write_atomic(&args.out, made.text.as_bytes())?;
+    print_new_scene(&args.out, &made)
+}
+
+/// What `scene new` made, and the check of the file it wrote.
+fn print_new_scene(
+    out: &std::path::Path,
+    made: &simgrasp::runs::authoring::NewScene,
+) -> Result<()> {
     for o in &made.objects {
         println!(
             "{}: scale {}, {:.1} x {:.1} x {:.1} mm, {:.3} kg ({:.1} cm^3), rests with its centre of mass {:.1} mm up ({} orientations tried)",
@@ -155,43 +156,24 @@ fn new(args: NewArgs) -> Result<()> {
     for w in &made.warnings {
         println!("warning: {w}");
     }
-    let check = simgrasp::runs::check::check_scene_file(&args.out)
-        .with_context(|| format!("checking the scene written to {}", args.out.display()))?;
+    let check = simgrasp::runs::check::check_scene_file(out)
+        .with_context(|| format!("checking the scene written to {}", out.display()))?;
     for w in &check.warnings {
-        println!("warning {}: {w}", args.out.display());
+        println!("warning {}: {w}", out.display());
     }
+    let views: Vec<&str> = check.views.iter().map(|v| v.as_str()).collect();
+    let file = out.display();
     println!(
-        "wrote {} (checked: views {}; {} warning(s)); next: simgrasp scene ceiling-refs {} to add reference grasps, or simgrasp batch --scenes {} ...",
-        args.out.display(),
-        check
-            .views
-            .iter()
-            .map(|v| v.as_str())
-            .collect::<Vec<_>>()
-            .join(", "),
+        "wrote {file} (checked: views {}; {} warning(s)); next: simgrasp scene ceiling-refs {file} to add reference grasps, or simgrasp batch --scenes {file} ...",
+        views.join(", "),
         check.warnings.len() + made.warnings.len(),
-        args.out.display(),
-        args.out.display()
     );
     Ok(())
 }
 
 fn refs(args: CeilingRefsArgs) -> Result<()> {
-    let text =
-        std::fs::read_to_string(&args.scene).map_err(|e| simgrasp::Error::io(&args.scene, e))?;
-    let scene = simgrasp::scene::parse_scene(&text, &args.scene)?;
-    let gripper = simgrasp::gripper::GripperModel::load(&scene.gripper_urdf)?;
-    let references = ceiling_references(
-        &scene,
-        &gripper,
-        args.candidates,
-        args.seed,
-        &args.projection.config(),
-    )?;
-    let updated = with_references(&scene, &text, &references)?;
-    // The file as it will be written must load.
-    simgrasp::scene::parse_scene(&updated, &args.scene)?;
-    simgrasp::util::fsutil::write_atomic(&args.scene, updated.as_bytes())?;
+    let projection = args.projection.config();
+    let references = add_ceiling_references(&args.scene, args.candidates, args.seed, &projection)?;
     for r in &references {
         println!(
             "{}: expected {}, position {:?} m, rpy {:?} rad, opening {} m",
@@ -202,11 +184,10 @@ fn refs(args: CeilingRefsArgs) -> Result<()> {
             r.opening_m
         );
     }
+    let file = args.scene.display();
     println!(
-        "added {} reference grasps to {} (run them: simgrasp trial --scene {} --reference {})",
+        "added {} reference grasps to {file} (run them: simgrasp trial --scene {file} --reference {})",
         references.len(),
-        args.scene.display(),
-        args.scene.display(),
         references[0].name
     );
     Ok(())

@@ -1,8 +1,8 @@
 //! `simgrasp synth`: physics-labelled images in the Cornell layout.
 
-use super::{load_library, progress_bar, with_jobs};
+use super::{JobsArg, progress_bar};
 use anyhow::Result;
-use simgrasp::runs::synth::{SceneSource, SynthConfig, SynthObjects, run_synth, run_synth_from};
+use simgrasp::runs::synth::{SynthConfig, SynthObjects, run_synth, run_synth_on_objects};
 use simgrasp::scene::View;
 use std::path::PathBuf;
 
@@ -50,14 +50,13 @@ pub struct SynthArgs {
     /// The seed of every random choice.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_name = "J")]
-    pub jobs: Option<usize>,
+    #[command(flatten)]
+    pub jobs: JobsArg,
     /// Make only shard I of N (0-based) of the set into --out: the images whose position
     /// (id - 100) is I modulo N; `auto` takes it from the job engine. Join the shards' folders
     /// with `simgrasp merge --synth OUT DIR...` (see docs/scale-out.md).
-    #[arg(long, value_name = "I/N|auto", value_parser = super::parse_shard)]
-    pub shard: Option<super::ShardArg>,
+    #[arg(long, value_name = "I/N|auto", value_parser = simgrasp::runs::shard::ShardRequest::parse)]
+    pub shard: Option<simgrasp::runs::shard::ShardRequest>,
     /// Write the colour as rendered, without the camera model (blur, exposure, white balance and
     /// sensor noise; on by default, docs/render.md#sensor-models).
     #[arg(long)]
@@ -76,7 +75,7 @@ pub struct SynthArgs {
 pub fn run(args: SynthArgs) -> Result<()> {
     let shard = Some(super::resolve_shard(args.shard)?).filter(|s| s.count > 1);
     let projection = args.projection.config();
-    let mut config = SynthConfig {
+    let config = SynthConfig {
         images: args.images,
         candidates: args.candidates,
         seed: args.seed,
@@ -85,59 +84,39 @@ pub fn run(args: SynthArgs) -> Result<()> {
         content_hash: None,
         shard,
         objects: None,
-        sensor: simgrasp::perception::sensor::SensorModel {
-            rgb: (!args.no_rgb_sensor).then(simgrasp::perception::sensor::RgbSensor::default),
-            depth: (!args.no_depth_sensor).then(simgrasp::perception::sensor::DepthSensor::default),
-        },
+        sensor: simgrasp::perception::sensor::SensorModel::of_streams(
+            !args.no_rgb_sensor,
+            !args.no_depth_sensor,
+        ),
         randomisation: (!args.no_randomise).then(simgrasp::runs::synth::Randomisation::default),
     };
     let bar = progress_bar(config.ids().len(), "synth");
+    let done = || bar.inc(1);
     let summary = match (&args.objects, &args.scenes) {
         (Some(dir), _) => {
             let gripper_urdf = match &args.gripper {
                 Some(urdf) => urdf.clone(),
                 None => simgrasp::gripper::resolve(super::DEFAULT_GRIPPER)?,
             };
-            let library = simgrasp::runs::bench::ObjectLibrary::open(dir, &gripper_urdf)?;
-            let gripper = simgrasp::gripper::GripperModel::load(&library.gripper_urdf)?;
             let settings = SynthObjects {
                 dir: dir.display().to_string(),
                 scenario: args.scenario,
                 objects_per_scene: args.objects_per_scene as usize,
             };
-            library.check_table_size(
-                settings.scenario,
-                settings.objects_per_scene,
-                "objects-per-scene",
-            )?;
-            config.library = library
-                .objects
-                .iter()
-                .map(|o| o.meta.name.clone())
-                .collect();
-            config.objects = Some(settings.clone());
-            let source = SceneSource::Objects {
-                library: &library,
-                gripper: &gripper,
-                settings: &settings,
-            };
-            with_jobs(args.jobs, || {
-                run_synth_from(&source, &args.out, &config, &projection, &|| bar.inc(1))
+            args.jobs.run(|| {
+                let (out, urdf) = (&args.out, &gripper_urdf);
+                run_synth_on_objects(&settings, urdf, out, &config, &projection, &done)
             })?
         }
         (None, Some(scenes)) => {
-            let (library, grippers) = load_library(scenes, args.gripper.as_deref())?;
-            config.library = library.iter().map(|s| s.scene.name.clone()).collect();
-            with_jobs(args.jobs, || {
-                run_synth(
-                    &library,
-                    &grippers,
-                    &args.out,
-                    &config,
-                    &projection,
-                    &|| bar.inc(1),
-                )
-            })?
+            let gripper = args.gripper.as_deref();
+            let (library, grippers) = simgrasp::gripper::load_scene_library(scenes, gripper)?;
+            let config = SynthConfig {
+                library: library.iter().map(|s| s.scene.name.clone()).collect(),
+                ..config
+            };
+            args.jobs
+                .run(|| run_synth(&library, &grippers, &args.out, &config, &projection, &done))?
         }
         (None, None) => unreachable!("clap requires --scenes or --objects"),
     };

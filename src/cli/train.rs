@@ -1,6 +1,5 @@
 //! `simgrasp train`: one checkpoint trained from a Cornell-layout dataset, with a progress bar.
 
-use super::learn::*;
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 use simgrasp::cornell::{Dataset, SplitKind};
@@ -15,7 +14,7 @@ pub struct TrainArgs {
     #[arg(long, value_name = "CKPT_DIR")]
     pub out: PathBuf,
     #[command(flatten)]
-    pub recipe: RecipeArgs,
+    pub recipe: simgrasp::predict::learned::Recipe,
     /// How images are grouped into folds.
     #[arg(long, value_enum, default_value = "image")]
     pub split: SplitKind,
@@ -44,7 +43,7 @@ pub fn train_one(
     dataset: &Dataset,
     config: &simgrasp::predict::learned::TrainConfig,
     label: &str,
-) -> Result<simgrasp::predict::learned::CheckpointMeta> {
+) -> simgrasp::Result<simgrasp::predict::learned::CheckpointMeta> {
     use simgrasp::predict::learned::TrainEvent;
     let bar = ProgressBar::hidden();
     let meta = simgrasp::predict::learned::train(dataset, config, &mut |event| match event {
@@ -78,24 +77,7 @@ pub fn train_one(
             bar.set_message(format!("{label} loss {loss:.4}"));
             bar.inc(1);
         }
-        TrainEvent::Epoch(e) => {
-            let fmt = |v: Option<f64>, pct: bool| match v {
-                Some(v) if pct => format!("{:.1}%", 100.0 * v),
-                Some(v) => format!("{v:.4}"),
-                None => "-".into(),
-            };
-            let line = format!(
-                "{label} epoch {:>3} stage {} lr {:.2e}: train loss {:.4}, val loss {}, val accuracy {} ({:.1} s)",
-                e.epoch + 1,
-                e.stage,
-                e.lr,
-                e.train_loss,
-                fmt(e.val_loss, false),
-                fmt(e.val_accuracy, true),
-                e.wall_s
-            );
-            bar.suspend(|| println!("{line}"));
-        }
+        TrainEvent::Epoch(e) => bar.suspend(|| println!("{label} {}", e.line())),
     })?;
     bar.finish_and_clear();
     Ok(meta)

@@ -1,16 +1,15 @@
 //! `simgrasp trial`: one physics trial of a given grasp (or a reference grasp), or the whole closed
 //! loop (render, predict, project, try) when no grasp is given.
 
-#[cfg(feature = "torch")]
-use super::choose_predictor;
-use super::{PredictorArg, ProjectionArgs, loop_config};
+use super::ProjectionArgs;
 use anyhow::Result;
 use simgrasp::gripper::GripperModel;
+use simgrasp::predict::{PredictorFlags, PredictorKind};
+use simgrasp::replay::{ReplayFiles, ReplayedTrial};
 use simgrasp::runs::batch::PerturbPolicy;
-use simgrasp::scene::LoadedScene;
-use simgrasp::scene::View;
-use simgrasp::sim::{GraspTrialReport, Recorder, Trial};
-use simgrasp::util::fsutil::write_json;
+use simgrasp::scene::{LoadedScene, View};
+use simgrasp::sim::{GraspTrialReport, Trial};
+use simgrasp::util::fsutil::{check_writable, write_json};
 use std::path::PathBuf;
 
 /// The flags of `trial`.
@@ -35,21 +34,10 @@ pub struct TrialArgs {
     /// Run the scene's reference grasp of this name (and report whether it did what it expects).
     #[arg(long, value_name = "NAME")]
     pub reference: Option<String>,
-    /// Without --grasp, --grasp-quat or --reference: the predictor that looks at the rendered scene
-    /// (default: learned, in builds with libtorch; analytic without).
-    #[arg(long, value_enum, conflicts_with = "which")]
-    #[cfg_attr(feature = "torch", arg(default_value = "learned"))]
-    #[cfg_attr(not(feature = "torch"), arg(default_value = "analytic"))]
-    pub predictor: PredictorArg,
-    /// Without a given grasp: a learned predictor instead of --predictor: a checkpoint folder made
-    /// by `simgrasp train`, or a TorchScript file (input [1, 4, H, W]: RGB in [0, 1] and depth in
-    /// metres; output [N, 5] rectangles, best first; see docs/file-formats.md).
-    #[cfg(feature = "torch")]
-    #[arg(long, value_name = "CKPT_DIR|FILE", conflicts_with_all = ["which", "predictor"])]
-    pub model: Option<PathBuf>,
-    #[cfg(feature = "torch")]
+    /// Without --grasp, --grasp-quat or --reference: the predictor that looks at the rendered
+    /// scene.
     #[command(flatten)]
-    pub script: super::learn::ScriptInputArgs,
+    pub predictor: PredictorFlags,
     /// Without a given grasp: try the K best rectangles in turn, each in a fresh copy of the scene.
     #[arg(long = "top", value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..), conflicts_with = "which")]
     pub top_k: u32,
@@ -79,17 +67,8 @@ pub struct TrialArgs {
     /// pose and opening, object and gripper-link poses, grip force).
     #[arg(long, value_name = "FILE", requires = "which")]
     pub record: Option<PathBuf>,
-    /// Write the trial's replay here as an animated GIF: the scene's camera and a side view, every
-    /// 1/30 s of simulated time, the gripper drawn (without a given grasp: the first attempt that
-    /// ran a trial).
-    #[arg(long, value_name = "FILE")]
-    pub video: Option<PathBuf>,
-    /// Record the trial for the Rerun viewer (meshes and poses over time, the camera with its RGB-D
-    /// image and the rectangle, the grasp pose, grip force, object height and finger opening; see
-    /// docs/replays.md). Needs the `rerun` cargo feature.
-    #[cfg(feature = "rerun")]
-    #[arg(long, value_name = "FILE.rrd")]
-    pub rerun: Option<PathBuf>,
+    #[command(flatten)]
+    pub replay: ReplayFiles,
     /// Vary the scene first as a batch does (see `batch --help`); none when not given.
     #[arg(long, value_enum)]
     pub perturb: Option<PerturbPolicy>,
@@ -110,162 +89,81 @@ pub struct TrialArgs {
 
 /// `simgrasp trial`.
 pub fn run(args: TrialArgs) -> Result<()> {
-    let policy = args
-        .perturb
-        .unwrap_or(simgrasp::runs::batch::PerturbPolicy::None);
+    let given = args.grasp.is_some() || args.grasp_quat.is_some() || args.reference.is_some();
+    (args.predictor).refuse_with("--grasp, --grasp-quat or --reference", given)?;
+    let policy = args.perturb.unwrap_or(PerturbPolicy::None);
     let mut loaded = simgrasp::scene::load_scene(&args.scene)?.with_view(args.view)?;
     if let Some(urdf) = &args.gripper {
         loaded = loaded.with_gripper(urdf);
     }
     let scene = simgrasp::runs::batch::perturb(&loaded, policy, args.seed)?;
     let gripper = GripperModel::load(&scene.gripper_urdf)?;
-    if args.grasp.is_none() && args.grasp_quat.is_none() && args.reference.is_none() {
-        return closed_loop(&args, &scene, &gripper);
-    }
     let (grasp, reference) = if let Some(text) = &args.grasp {
         (simgrasp::Pose7::parse_rpy(text, "--grasp")?, None)
     } else if let Some(text) = &args.grasp_quat {
         (simgrasp::Pose7::parse_quat(text, "--grasp-quat")?, None)
-    } else {
-        let r = scene.reference(args.reference.as_deref().unwrap_or_default())?;
+    } else if let Some(name) = &args.reference {
+        let r = scene.reference(name)?;
         (r.pose.pose7(), Some(r))
+    } else {
+        return closed_loop(&args, &scene, &gripper);
     };
-    for path in [&args.json, &args.record, &args.video]
-        .into_iter()
-        .flatten()
-        .chain(rerun_path(&args))
-    {
-        simgrasp::util::fsutil::check_writable(path)?;
+    let outputs = [&args.json, &args.record].into_iter().flatten();
+    for path in outputs.map(PathBuf::as_path).chain(args.replay.paths()) {
+        check_writable(path)?;
     }
     let trial = Trial::new(&scene, &gripper);
-    let mut recorder = args.record.as_deref().map(Recorder::create).transpose()?;
-    let mut samples = Vec::new();
-    let keep = args.video.is_some() || rerun_path(&args).is_some();
-    let record = keep || recorder.is_some();
-    let mut sink = |sample: simgrasp::sim::TrialSample| {
-        if keep {
-            samples.push(sample.clone());
-        }
-        if let Some(r) = recorder.as_mut() {
-            r.push(sample);
-        }
-    };
-    let result = if record {
-        trial.run(&grasp, Some(&mut sink))?
-    } else {
-        trial.run(&grasp, None)?
-    };
-    if let Some(r) = recorder {
-        r.finish()?;
-    }
-    println!(
-        "scene: {} ({}), gripper: {}",
-        scene.scene.name,
-        args.scene.display(),
-        gripper.name
-    );
+    let keep = !args.replay.is_empty();
+    let (result, samples) =
+        simgrasp::sim::run_recorded(&trial, &grasp, args.record.as_deref(), keep)?;
+    let (name, file) = (&scene.scene.name, args.scene.display());
+    println!("scene: {name} ({file}), gripper: {}", gripper.name);
     let report = GraspTrialReport::new(&scene.scene.name, reference, grasp, &result);
     print!("{}", report.text(scene.scene.trial.dt_s));
     if let Some(path) = &args.json {
         write_json(path, &report)?;
     }
-    write_recordings(&args, &scene, &gripper, &grasp, &samples, None, None)?;
-    Ok(())
-}
-
-/// `--rerun`'s file, when the feature is built and the flag given.
-fn rerun_path(args: &TrialArgs) -> Option<&PathBuf> {
-    #[cfg(feature = "rerun")]
-    return args.rerun.as_ref();
-    #[cfg(not(feature = "rerun"))]
-    {
-        let _ = args;
-        None
+    let replayed = ReplayedTrial {
+        scene: &scene,
+        gripper: &gripper,
+        grasp: &grasp,
+        samples: &samples,
+        input: None,
+        drawn: None,
+    };
+    for line in args.replay.write(&replayed)? {
+        println!("{line}");
     }
-}
-
-/// Writes `--video` and `--rerun` of one trial of `grasp` recorded as `samples`; `input` is what
-/// the predictor saw and the rectangle it tried, in the closed loop; `drawn` is that trial's replay
-/// when `--out` already wrote it (copied, not drawn again).
-fn write_recordings(
-    args: &TrialArgs,
-    scene: &LoadedScene,
-    gripper: &GripperModel,
-    grasp: &simgrasp::Pose7,
-    samples: &[simgrasp::sim::TrialSample],
-    input: Option<(&simgrasp::perception::rgbd::Rgbd, &simgrasp::grasp::Grasp5)>,
-    drawn: Option<&std::path::Path>,
-) -> Result<()> {
-    if args.video.is_none() && rerun_path(args).is_none() {
-        return Ok(());
-    }
-    let meshes = simgrasp::sim::TrialMeshes::new(scene, gripper)?;
-    if let Some(path) = &args.video {
-        let gif = match drawn {
-            Some(written) => std::fs::read(written).map_err(|e| simgrasp::Error::Io {
-                path: written.to_path_buf(),
-                cause: e,
-            })?,
-            None => simgrasp::replay::render_replay(&meshes, scene, samples, grasp, 0)?.gif()?,
-        };
-        simgrasp::util::fsutil::write_atomic(path, &gif)?;
-        println!("replay written to {}", path.display());
-    }
-    #[cfg(feature = "rerun")]
-    if let Some(path) = &args.rerun {
-        simgrasp::replay::record_rerun(
-            path,
-            &simgrasp::replay::RerunTrial {
-                name: &scene.scene.name,
-                meshes: &meshes,
-                scene,
-                input,
-                grasp,
-                samples,
-                focus: 0,
-            },
-        )?;
-        println!("Rerun recording written to {}", path.display());
-    }
-    #[cfg(not(feature = "rerun"))]
-    let _ = input;
     Ok(())
 }
 
 fn closed_loop(args: &TrialArgs, scene: &LoadedScene, gripper: &GripperModel) -> Result<()> {
-    #[cfg(feature = "torch")]
-    let predictor = choose_predictor(args.model.as_deref(), &args.script, args.predictor)?;
-    #[cfg(not(feature = "torch"))]
-    let predictor = args.predictor.build()?;
+    let predictor = args.predictor.load(PredictorKind::LOOP_DEFAULT)?;
     let config = simgrasp::runs::closed_loop::ClosedLoopConfig {
-        sensor: simgrasp::perception::sensor::SensorModel {
-            rgb: args
-                .rgb_sensor
-                .then(simgrasp::perception::sensor::RgbSensor::default),
-            depth: args
-                .depth_sensor
-                .then(simgrasp::perception::sensor::DepthSensor::default),
-        },
+        sensor: simgrasp::perception::sensor::SensorModel::of_streams(
+            args.rgb_sensor,
+            args.depth_sensor,
+        ),
         sensor_seed: args.sensor_seed,
         screen: args.screen as usize,
-        ..loop_config(args.top_k as usize, args.projection)
+        top_k: args.top_k as usize,
+        projection: args.projection.config(),
     };
     for path in args
         .json
         .iter()
-        .chain(args.video.iter())
-        .chain(rerun_path(args))
+        .map(PathBuf::as_path)
+        .chain(args.replay.paths())
     {
-        simgrasp::util::fsutil::check_writable(path)?;
+        check_writable(path)?;
     }
     let result =
         simgrasp::runs::closed_loop::run_closed_loop(scene, gripper, predictor.as_ref(), &config)?;
+    let (name, file) = (&scene.scene.name, args.scene.display());
+    let predictor_name = predictor.name();
     println!(
-        "scene: {} ({}), gripper: {}, predictor: {}",
-        scene.scene.name,
-        args.scene.display(),
-        gripper.name,
-        predictor.name()
+        "scene: {name} ({file}), gripper: {}, predictor: {predictor_name}",
+        gripper.name
     );
     print!("{}", result.text());
     let report = result.report(&scene.scene.name, predictor.name());
@@ -279,27 +177,25 @@ fn closed_loop(args: &TrialArgs, scene: &LoadedScene, gripper: &GripperModel) ->
             dir.display()
         );
     }
-    let ran = result
-        .attempts
-        .iter()
-        .find(|a| a.trial.is_some() && a.projection.is_some());
-    match ran {
-        Some(a) => write_recordings(
-            args,
-            scene,
-            gripper,
-            &a.projection.as_ref().expect("checked above").pose,
-            &a.samples,
-            Some((&result.rgbd, &a.rectangle)),
-            args.out
-                .as_ref()
-                .map(|dir| dir.join(format!("replay_{}.gif", a.rank)))
-                .as_deref(),
-        )?,
-        None if args.video.is_some() || rerun_path(args).is_some() => {
+    let ran = (result.attempts.iter()).find(|a| a.trial.is_some() && a.projection.is_some());
+    let ran = ran.and_then(|a| Some((a, a.projection.as_ref()?)));
+    let Some((a, projection)) = ran else {
+        if !args.replay.is_empty() {
             eprintln!("no trial ran (every rectangle was refused): no replay or recording written");
         }
-        None => {}
+        return Ok(());
+    };
+    let drawn = (args.out.as_ref()).map(|dir| dir.join(format!("replay_{}.gif", a.rank)));
+    let replayed = ReplayedTrial {
+        scene,
+        gripper,
+        grasp: &projection.pose,
+        samples: &a.samples,
+        input: Some((&result.rgbd, &a.rectangle)),
+        drawn: drawn.as_deref(),
+    };
+    for line in args.replay.write(&replayed)? {
+        println!("{line}");
     }
     Ok(())
 }

@@ -2,12 +2,14 @@
 //! cross-validation splits.
 
 mod dataset;
+mod image_files;
 mod labels;
 mod objects;
 mod pcd;
 mod split;
 
 pub use dataset::{Dataset, DepthSource, Entry, LabelCounts};
+pub use image_files::{read_depth_file, read_rgbd};
 pub use labels::{
     RectangleFile, format_rectangles, parse_rectangles, read_rectangles, write_rectangles,
 };

@@ -53,6 +53,27 @@ pub fn wrap_half_turn(angle_rad: f64) -> f64 {
 }
 
 impl Grasp5 {
+    /// A text table of `grasps`, ranked from 1 (pixels and degrees), or `no rectangle`.
+    pub fn table(grasps: &[Grasp5]) -> String {
+        if grasps.is_empty() {
+            return "rank  x_px     y_px     angle_deg  opening_px  plate_px\nno rectangle\n"
+                .into();
+        }
+        let mut t = String::from("rank  x_px     y_px     angle_deg  opening_px  plate_px\n");
+        for (i, g) in grasps.iter().enumerate() {
+            t += &format!(
+                "{:>4}  {:>7.1}  {:>7.1}  {:>9.1}  {:>10.1}  {:>8.1}\n",
+                i + 1,
+                g.x_px,
+                g.y_px,
+                g.angle_rad.to_degrees(),
+                g.opening_px,
+                g.plate_px
+            );
+        }
+        t
+    }
+
     /// A rectangle from its five parameters; the angle is wrapped to [-pi/2, pi/2).
     pub fn new(x_px: f64, y_px: f64, angle_rad: f64, opening_px: f64, plate_px: f64) -> Self {
         Self {

@@ -308,3 +308,17 @@ pub fn load_grippers(scenes: &[crate::scene::LoadedScene]) -> Result<Vec<Gripper
         .map(|s| GripperModel::load(&s.gripper_urdf))
         .collect()
 }
+
+/// The scenes of a folder and each one's gripper (the scene files', or `gripper` for all when
+/// given), loaded and checked: what `batch`, `ceiling`, `synth` and `cornell-eval --physics` run on.
+pub fn load_scene_library(
+    dir: &std::path::Path,
+    gripper: Option<&std::path::Path>,
+) -> Result<(Vec<crate::scene::LoadedScene>, Vec<GripperModel>)> {
+    let mut scenes = crate::scene::load_scene_dir(dir)?;
+    if let Some(urdf) = gripper {
+        scenes = scenes.iter().map(|s| s.with_gripper(urdf)).collect();
+    }
+    let grippers = load_grippers(&scenes)?;
+    Ok((scenes, grippers))
+}

@@ -79,6 +79,36 @@ impl Kind {
         Kind::SprayBottle,
     ];
 
+    /// The kinds a name gives: a kind (`l-shape`), or every kind of a family (`revolution`,
+    /// `extrusion`, `superquadric`, `compound`); the error lists the names.
+    pub fn parse_list(text: &str) -> std::result::Result<Vec<Kind>, String> {
+        let text = text.trim();
+        let family = match text {
+            "revolution" => Some(Family::Revolution),
+            "extrusion" => Some(Family::Extrusion),
+            "superquadric" => Some(Family::Superquadric),
+            "compound" => Some(Family::Compound),
+            _ => None,
+        };
+        if let Some(family) = family {
+            return Ok(Kind::ALL
+                .into_iter()
+                .filter(|k| k.family() == family)
+                .collect());
+        }
+        Kind::ALL
+            .into_iter()
+            .find(|k| k.as_str() == text)
+            .map(|k| vec![k])
+            .ok_or_else(|| {
+                let names: Vec<&str> = Kind::ALL.iter().map(|k| k.as_str()).collect();
+                format!(
+                    "`{text}` is not a kind or family: expected revolution, extrusion, superquadric, compound or one of {}",
+                    names.join(", ")
+                )
+            })
+    }
+
     /// Its family.
     pub fn family(self) -> Family {
         match self {

@@ -272,6 +272,29 @@ pub struct Library {
     pub meshes: Vec<PathBuf>,
 }
 
+impl Library {
+    /// A Markdown table of the objects by kind: how many, how many wider than the gripper
+    /// opens, their mean difficulty.
+    pub fn kind_table(&self) -> String {
+        let mut by_kind: std::collections::BTreeMap<&str, (usize, usize, f64)> = Default::default();
+        for o in &self.objects {
+            let entry = by_kind.entry(o.kind.as_str()).or_default();
+            entry.0 += 1;
+            entry.1 += usize::from(o.wide);
+            entry.2 += o.difficulty;
+        }
+        let mut table =
+            String::from("| kind | objects | wide | mean difficulty |\n|---|---|---|---|\n");
+        for (kind, (n, wide, difficulty)) in &by_kind {
+            table += &format!(
+                "| {kind} | {n} | {wide} | {:.2} |\n",
+                difficulty / *n as f64
+            );
+        }
+        table
+    }
+}
+
 /// Writes a library into `out` (see the module docs); objects are made in parallel, the same
 /// bytes for any thread count. A folder holding a library of other settings is refused.
 pub fn generate_library(out: &Path, config: &LibraryConfig) -> Result<Library> {

@@ -5,6 +5,7 @@
 
 mod analytic;
 mod center;
+mod choice;
 mod files;
 #[cfg(feature = "torch")]
 pub mod learned;
@@ -12,6 +13,7 @@ mod widest;
 
 pub use analytic::{AnalyticConfig, AnalyticPredictor};
 pub use center::CenterPredictor;
+pub use choice::{PredictorFlags, PredictorKind};
 pub use files::PredictionFiles;
 pub use widest::WidestToo;
 

@@ -4,11 +4,13 @@
 //! time, the grip force and the object's rise written on each frame; encoded as a looping GIF
 //! that plays in real time.
 
+mod files;
 mod gif;
 #[cfg(feature = "rerun")]
 mod rerun_file;
 mod views;
 
+pub use files::{ReplayFiles, ReplayedTrial};
 pub use gif::encode_gif;
 #[cfg(feature = "rerun")]
 pub use rerun_file::{RerunTrial, read_rerun, record_rerun};

@@ -129,6 +129,43 @@ impl Shard {
     }
 }
 
+/// `--shard`: `I/N`, or `auto` to take it from the job engine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ShardRequest {
+    /// Given on the command line.
+    Fixed(Shard),
+    /// From the engine's environment variables ([`Shard::from_engine`]).
+    Auto,
+}
+
+impl ShardRequest {
+    /// Parses `I/N` or `auto` (clap's value parser for `--shard`).
+    pub fn parse(text: &str) -> std::result::Result<Self, String> {
+        if text.trim() == "auto" {
+            return Ok(Self::Auto);
+        }
+        Shard::parse(text)
+            .map(Self::Fixed)
+            .map_err(|e| format!("{e}, or `auto`"))
+    }
+
+    /// The shard this process runs (the whole run for `None`), and for `auto` the engine it came
+    /// from, read through `var`.
+    pub fn resolve(
+        request: Option<Self>,
+        var: impl Fn(&str) -> Option<String>,
+    ) -> Result<(Shard, Option<&'static str>)> {
+        Ok(match request {
+            None => (Shard::WHOLE, None),
+            Some(Self::Fixed(shard)) => (shard, None),
+            Some(Self::Auto) => {
+                let (shard, engine) = Shard::from_engine(var)?;
+                (shard, Some(engine))
+            }
+        })
+    }
+}
+
 impl std::fmt::Display for Shard {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{}/{}", self.index, self.count)
@@ -138,6 +175,26 @@ impl std::fmt::Display for Shard {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_shard_request_is_fixed_or_auto() {
+        let fixed = ShardRequest::parse("1/3").unwrap();
+        assert_eq!(fixed, ShardRequest::Fixed(Shard { index: 1, count: 3 }));
+        assert_eq!(ShardRequest::parse(" auto ").unwrap(), ShardRequest::Auto);
+        assert!(
+            ShardRequest::parse("3/3")
+                .unwrap_err()
+                .ends_with(", or `auto`")
+        );
+        let none = |_: &str| None;
+        assert_eq!(
+            ShardRequest::resolve(None, none).unwrap(),
+            (Shard::WHOLE, None)
+        );
+        let env = |name: &str| (name == "SIMGRASP_SHARD").then(|| "2/4".to_string());
+        let (shard, engine) = ShardRequest::resolve(Some(ShardRequest::Auto), env).unwrap();
+        assert_eq!((shard.index, shard.count, engine.is_some()), (2, 4, true));
+    }
     use std::collections::HashMap;
 
     fn engine(vars: &[(&str, &str)]) -> Result<(Shard, &'static str)> {

@@ -242,19 +242,28 @@ impl LoadedScene {
 /// Every scene file (`*.ron`) of a folder, sorted by file name, loaded and checked; a scene file
 /// given instead of a folder is the library of that one scene.
 pub fn load_scene_dir(dir: &Path) -> Result<Vec<LoadedScene>> {
-    if dir.is_file() {
-        return Ok(vec![load_scene(dir)?]);
+    scene_files(dir)?.iter().map(|p| load_scene(p)).collect()
+}
+
+/// The scene files a path names: itself when it is a file, else the folder's `*.ron` files,
+/// sorted (a folder without any is an error).
+pub fn scene_files(path: &Path) -> Result<Vec<PathBuf>> {
+    if path.is_file() {
+        return Ok(vec![path.to_path_buf()]);
     }
-    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| Error::io(dir, e))?
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(path)
+        .map_err(|e| Error::io(path, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "ron"))
         .collect();
     paths.sort();
     if paths.is_empty() {
-        return Err(Error::dataset(dir, "no scene files (*.ron) in this folder"));
+        return Err(Error::dataset(
+            path,
+            "no scene files (*.ron) in this folder",
+        ));
     }
-    paths.iter().map(|p| load_scene(p)).collect()
+    Ok(paths)
 }
 
 #[cfg(test)]

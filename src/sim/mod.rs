@@ -17,7 +17,7 @@ mod world;
 pub use gripper::{GripperBodies, MOTOR_GAIN, PAD_FRICTION};
 pub use height_chart::height_chart;
 pub use meshes::{BodyMeshes, Shown, TrialMeshes, sample_pose};
-pub use report::{GraspTrialReport, Recorder};
+pub use report::{GraspTrialReport, Recorder, run_recorded};
 pub use room::{LEG_INSET_M, LEG_SIDE_M, ROOM_SLAB_M, room_instances};
 pub use shapes::{
     ObjectShape, PATCH_CELL_M, SHELL_DEPTH_M, cached_decomposition, decompose, decomposed_mesh,

@@ -1,7 +1,8 @@
 //! What a trial of a given grasp reports (`trial --grasp/--grasp-quat/--reference`): its JSON, its
-//! console text, and the recording of its samples (`--record`: one JSON line per 1/60 s).
+//! console text, and the recording of its samples (`--record`: one JSON line per 1/60 s,
+//! [`run_recorded`]).
 
-use super::trial::{TrialResult, TrialSample};
+use super::trial::{Trial, TrialResult, TrialSample};
 use crate::grasp::Pose7;
 use crate::grasp::outcome::OutcomeKind;
 use crate::scene::ReferenceGrasp;
@@ -124,4 +125,32 @@ impl Recorder {
             None => Ok(self.written),
         }
     }
+}
+
+/// Runs `trial` for `grasp`, writing its samples to `record` (a JSON Lines file, when given) and
+/// keeping them in memory when `keep` (for a replay); returns the result and the kept samples.
+pub fn run_recorded(
+    trial: &Trial,
+    grasp: &Pose7,
+    record: Option<&Path>,
+    keep: bool,
+) -> Result<(TrialResult, Vec<TrialSample>)> {
+    let mut recorder = record.map(Recorder::create).transpose()?;
+    if recorder.is_none() && !keep {
+        return Ok((trial.run(grasp, None)?, Vec::new()));
+    }
+    let mut samples = Vec::new();
+    let mut sink = |sample: TrialSample| {
+        if keep {
+            samples.push(sample.clone());
+        }
+        if let Some(r) = recorder.as_mut() {
+            r.push(sample);
+        }
+    };
+    let result = trial.run(grasp, Some(&mut sink))?;
+    if let Some(r) = recorder {
+        r.finish()?;
+    }
+    Ok((result, samples))
 }

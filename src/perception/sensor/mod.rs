@@ -32,6 +32,14 @@ impl SensorModel {
         }
     }
 
+    /// The default model of each stream asked for (`rgb`, `depth`), the others as rendered.
+    pub fn of_streams(rgb: bool, depth: bool) -> Self {
+        Self {
+            rgb: rgb.then(RgbSensor::default),
+            depth: depth.then(DepthSensor::default),
+        }
+    }
+
     /// Whether anything is modelled.
     pub fn is_active(&self) -> bool {
         self.rgb.is_some() || self.depth.is_some()

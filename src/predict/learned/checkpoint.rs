@@ -104,6 +104,27 @@ pub struct EpochRecord {
     pub wall_s: f64,
 }
 
+impl EpochRecord {
+    /// One line for a training log: the epoch (1-based), stage, rate, losses, accuracy and time.
+    pub fn line(&self) -> String {
+        let show = |v: Option<f64>, percent: bool| match v {
+            Some(v) if percent => format!("{:.1}%", 100.0 * v),
+            Some(v) => format!("{v:.4}"),
+            None => "-".into(),
+        };
+        format!(
+            "epoch {:>3} stage {} lr {:.2e}: train loss {:.4}, val loss {}, val accuracy {} ({:.1} s)",
+            self.epoch + 1,
+            self.stage,
+            self.lr,
+            self.train_loss,
+            show(self.val_loss, false),
+            show(self.val_accuracy, true),
+            self.wall_s
+        )
+    }
+}
+
 /// Where training stands.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

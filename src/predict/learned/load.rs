@@ -160,6 +160,17 @@ impl LoadedModel {
             }),
         })
     }
+
+    /// The figure of its maps for `rgbd` (the input crop with the five best of `grasps`, the
+    /// image's rectangles; quality, angle and opening side by side); `None` for a rectangle
+    /// regressor.
+    pub fn maps_figure(&self, rgbd: &Rgbd, grasps: &[Grasp5]) -> Result<Option<image::RgbImage>> {
+        let Some((maps, to_image, to_maps)) = self.maps(rgbd)? else {
+            return Ok(None);
+        };
+        let best: Vec<Grasp5> = grasps.iter().take(5).map(to_maps).collect();
+        super::maps::figure::maps_figure(&rgbd.rgb, to_image, &maps, &best).map(Some)
+    }
 }
 
 /// `--predictor learned`: the committed map network ([`LEARNED_MODEL`], found beside the running

@@ -88,6 +88,12 @@ pub fn import_state_dict(dir: &Path, model: ModelConfig, file: &Path) -> Result<
             "state dicts import into the map networks (ggcnn, grconvnet), whose variables carry their reference code's names",
         ));
     }
+    if let Some((field, want, found)) = model.out_of_range() {
+        return Err(Error::invalid(
+            field.replace('_', "-"),
+            format!("must be {want}, found {found}"),
+        ));
+    }
     crate::util::torch::init();
     let vs = VarStore::new(Device::Cpu);
     let _net = Network::new(&vs.root(), model);
@@ -136,6 +142,19 @@ pub struct ProbeReport {
     /// One SGD step at this batch (forward, MSE backward, update; everything training), s, when
     /// asked for.
     pub train_step_s: Option<f64>,
+}
+
+impl ProbeReport {
+    /// One line: the network, the device and precision, the batch, images per second and the
+    /// training step's time when measured.
+    pub fn summary(&self) -> String {
+        let step = (self.train_step_s)
+            .map_or_else(String::new, |s| format!(", one training step {s:.3} s"));
+        format!(
+            "{} on {} ({}), batch {}: {:.1} images/s{step}",
+            self.network, self.device, self.precision, self.batch, self.images_per_s
+        )
+    }
 }
 
 fn synchronize(device: Device) {

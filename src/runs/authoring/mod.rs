@@ -1,16 +1,19 @@
 //! Writing scenes for a user's own objects: `scene new` (a complete scene from mesh files, each
 //! resting on its most stable face, both views framed to them) and `scene ceiling-refs`
-//! (reference grasps found by search, so a user's scene can join their regression suite).
+//! (reference grasps found by search, so a user's scene can join their regression suite); a scene
+//! per object of a generated library (`objects --scenes`).
 
+mod library_scenes;
 mod new;
 mod paths;
 mod references;
 mod text;
 
+pub use library_scenes::{decompose_library, write_library_scenes};
 pub use new::{
     DEFAULT_DENSITY_KG_M3, DEFAULT_FRICTION, GAP_M, MAX_ACROSS_M, MassSpec, MeshSize, NewObject,
     NewScene, NewSceneConfig, PlacedObject, SETTLE_S, TABLE_HEIGHT_M, new_scene, placed_scene_text,
 };
 pub use paths::{relative_to, scene_text};
-pub use references::{ceiling_references, with_references};
+pub use references::{add_ceiling_references, ceiling_references, with_references};
 pub use text::{MeshObjectText, ReferenceText, insert_field, num, references_field};

@@ -50,6 +50,16 @@ pub enum MeshSize {
     LongestSideM(f64),
 }
 
+impl MeshSize {
+    /// From `--scale` and `--size-m` (the length wins; neither: the file is in metres).
+    pub fn from_flags(scale: Option<f64>, longest_side_m: Option<f64>) -> Self {
+        match (scale, longest_side_m) {
+            (_, Some(l)) => MeshSize::LongestSideM(l),
+            (s, None) => MeshSize::Scale(s.unwrap_or(1.0)),
+        }
+    }
+}
+
 /// How heavy an object is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum MassSpec {
@@ -57,6 +67,16 @@ pub enum MassSpec {
     Kg(f64),
     /// This density times the volume the mesh bounds, kg/m^3.
     DensityKgM3(f64),
+}
+
+impl MassSpec {
+    /// From `--mass-kg` and `--density` (the mass wins; neither: [`DEFAULT_DENSITY_KG_M3`]).
+    pub fn from_flags(mass_kg: Option<f64>, density_kg_m3: Option<f64>) -> Self {
+        match (mass_kg, density_kg_m3) {
+            (Some(m), _) => MassSpec::Kg(m),
+            (None, d) => MassSpec::DensityKgM3(d.unwrap_or(DEFAULT_DENSITY_KG_M3)),
+        }
+    }
 }
 
 /// One object to place.

@@ -155,3 +155,22 @@ pub fn with_references(
         )
     })
 }
+
+/// `scene ceiling-refs`: finds a lifting and a failing reference grasp for the scene file at
+/// `path` ([`ceiling_references`]) and writes them into it in place, after checking that the file
+/// as it will be written loads; returns them.
+pub fn add_ceiling_references(
+    path: &std::path::Path,
+    candidates_max: usize,
+    seed: u64,
+    projection: &ProjectionConfig,
+) -> Result<Vec<ReferenceText>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let scene = crate::scene::parse_scene(&text, path)?;
+    let gripper = GripperModel::load(&scene.gripper_urdf)?;
+    let references = ceiling_references(&scene, &gripper, candidates_max, seed, projection)?;
+    let updated = with_references(&scene, &text, &references)?;
+    crate::scene::parse_scene(&updated, path)?;
+    crate::util::fsutil::write_atomic(path, updated.as_bytes())?;
+    Ok(references)
+}

@@ -6,6 +6,8 @@ mod html;
 mod media;
 mod output;
 mod perturb;
+mod power_plan;
+mod replays;
 mod report;
 mod run;
 mod settings;
@@ -18,9 +20,11 @@ pub use gate::{
 pub use html::html_report;
 pub use media::{TrialMedia, media_stem, rerun_trial, trial_media};
 pub use perturb::{PerturbPolicy, perturb, trial_seed};
+pub use power_plan::power_plan;
+pub use replays::{MediaRequest, batch_media, find_failed_media};
 pub use report::{BatchReport, Recorded, Summary, TrialOutcome, success_chart};
 pub use run::{
-    BatchConfig, PlannedTrial, TrialKey, TrialRecord, batch_settings, check_same_batch, plan,
-    read_results, run_batch, run_one,
+    BatchConfig, PlannedTrial, TrialKey, TrialRecord, batch_settings, check_same_batch,
+    merge_shard_results, plan, read_results, run_batch, run_one,
 };
 pub use settings::TrialSettings;

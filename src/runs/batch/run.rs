@@ -346,6 +346,28 @@ pub fn check_same_batch(records: &[(PathBuf, usize, TrialRecord)]) -> Result<()>
     Ok(())
 }
 
+/// The records of a batch's shards' results files (`merge`): each file must exist, the records
+/// must be one batch ([`check_same_batch`]), and a trial in several files counts once (its first
+/// record, in file order).
+pub fn merge_shard_results(paths: &[PathBuf]) -> Result<Vec<TrialRecord>> {
+    let mut numbered = Vec::new();
+    for path in paths {
+        if !path.is_file() {
+            return Err(Error::dataset(path, "no such results file"));
+        }
+        for (line, r) in crate::util::jsonl::read_numbered(path, "a trial record")? {
+            numbered.push((path.clone(), line, r));
+        }
+    }
+    check_same_batch(&numbered)?;
+    let mut seen = std::collections::HashSet::new();
+    Ok(numbered
+        .into_iter()
+        .map(|(_, _, r)| r)
+        .filter(|r| seen.insert(r.key()))
+        .collect())
+}
+
 /// Reads a results file (see [`crate::util::jsonl`]: missing = empty, a torn last line cut so its trial
 /// runs again, any other bad line an error).
 pub fn read_results(path: &Path) -> Result<Vec<TrialRecord>> {

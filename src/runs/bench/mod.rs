@@ -9,18 +9,20 @@
 //! the bench seed, the scenario and the round's index, so a round is the same bits in any run,
 //! shard or thread count.
 
+mod files;
 mod place;
 mod protocol;
 mod report;
 mod results;
 mod round;
 
+pub use files::{Baseline, BenchReportFiles, is_bench_results};
 pub use place::{
     ISOLATED_RADIUS_M, LibraryObject, ObjectLibrary, PACKED_GAP_M, PILE_DROP_M, PILE_REGION_M,
     STATE_SETTLE_S, isolated_poses, packed_poses, pile_poses, pose_spec, random_rotation, settle,
     with_objects,
 };
-pub use protocol::{BenchTrial, Protocol, ProtocolRules, SCALE_STEP, scale_from};
+pub use protocol::{BenchTrial, Protocol, ProtocolRules, RuleOverrides, SCALE_STEP, scale_from};
 pub use report::{GateCheck, GroupRow, Rate, ScenarioGate, ScenarioReport, gate};
 pub use results::{
     Outputs, RoundRecord, ScenarioSettings, merge_results, plan, run_scenario, settings,

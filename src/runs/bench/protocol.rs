@@ -252,3 +252,45 @@ mod tests {
         assert_eq!(scale_from((1.0, 1.0), 0.7), 1.0);
     }
 }
+
+/// The counts a run may set instead of its protocol's (`None`: the preset's).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RuleOverrides {
+    /// Rounds (isolated: the first R objects of the library; default all of them).
+    pub rounds: Option<usize>,
+    /// Objects per packed or pile round.
+    pub objects_per_round: Option<usize>,
+    /// Tries per isolated object.
+    pub attempts: Option<usize>,
+    /// Failed attempts in a row that end a packed or pile round.
+    pub max_consecutive_failures: Option<usize>,
+}
+
+impl super::ScenarioConfig {
+    /// The settings of `scenario` under `protocol`'s rules, its counts replaced where
+    /// `overrides` gives them; the seed, view and projection at their defaults.
+    pub fn from_rules(scenario: Scenario, protocol: Protocol, overrides: RuleOverrides) -> Self {
+        let rules = protocol.rules(scenario);
+        Self {
+            scenario,
+            rounds: match (overrides.rounds, scenario) {
+                (Some(r), _) => Some(r),
+                (None, Scenario::Isolated) => None,
+                (None, _) => Some(rules.rounds),
+            },
+            objects_per_round: overrides
+                .objects_per_round
+                .unwrap_or(rules.objects_per_round),
+            attempts: overrides.attempts.unwrap_or(rules.attempts),
+            max_consecutive_failures: overrides
+                .max_consecutive_failures
+                .unwrap_or(rules.max_consecutive_failures),
+            protocol,
+            trial: rules.trial,
+            camera: rules.camera,
+            object_scale: rules.object_scale,
+            friction: rules.friction,
+            ..Default::default()
+        }
+    }
+}

@@ -96,6 +96,37 @@ fn percent(value: Option<f64>) -> String {
 }
 
 impl Report {
+    /// The CI checks that fail: the pooled accuracy below `min_accuracy` (`--min-accuracy`), a
+    /// hit count other than `expect_hits` (`--expect-hits`); one line each.
+    pub fn failed_checks(
+        &self,
+        min_accuracy: Option<f64>,
+        expect_hits: Option<usize>,
+    ) -> Vec<String> {
+        let mut failed = Vec::new();
+        if let Some(floor) = min_accuracy {
+            let accuracy = self.accuracy.unwrap_or(0.0);
+            if accuracy < floor {
+                failed.push(format!(
+                    "accuracy {:.1}% ({} of {}) is below the floor of {:.1}% (--min-accuracy)",
+                    100.0 * accuracy,
+                    self.hits,
+                    self.images_scored,
+                    100.0 * floor
+                ));
+            }
+        }
+        if let Some(expected) = expect_hits
+            && self.hits != expected
+        {
+            failed.push(format!(
+                "{} of {} images hit, expected exactly {expected} (--expect-hits): the predictor's results changed",
+                self.hits, self.images_scored
+            ));
+        }
+        failed
+    }
+
     /// The report as a text table for a terminal.
     pub fn table(&self) -> String {
         let mut t = String::new();

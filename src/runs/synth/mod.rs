@@ -16,7 +16,7 @@ pub use labelling::{
 };
 pub use merge::{SynthMerge, merge_synth};
 pub use randomise::randomised_scene;
-pub use run::{SynthSummary, run_synth, run_synth_from};
+pub use run::{SynthSummary, run_synth, run_synth_from, run_synth_on_objects};
 pub use settings::{
     FIRST_ID, KindCount, LabelledImage, MAX_DRAWS, SceneSource, SynthConfig, SynthObjects,
     SynthRecord, objects_scene, read_manifest, read_settings,

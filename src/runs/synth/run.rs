@@ -122,6 +122,41 @@ pub fn run_synth(
     run_synth_from(&source, out_dir, config, projection, on_image)
 }
 
+/// [`run_synth`] on tables drawn from the generated object library in `settings.dir`, for the
+/// gripper `gripper_urdf` (`synth --objects`); `config` records the library's object names and
+/// the settings.
+pub fn run_synth_on_objects(
+    settings: &SynthObjects,
+    gripper_urdf: &Path,
+    out_dir: &Path,
+    config: &SynthConfig,
+    projection: &ProjectionConfig,
+    on_image: &(dyn Fn() + Sync),
+) -> Result<SynthSummary> {
+    let library = crate::runs::bench::ObjectLibrary::open(Path::new(&settings.dir), gripper_urdf)?;
+    let gripper = GripperModel::load(&library.gripper_urdf)?;
+    library.check_table_size(
+        settings.scenario,
+        settings.objects_per_scene,
+        "objects-per-scene",
+    )?;
+    let config = SynthConfig {
+        library: library
+            .objects
+            .iter()
+            .map(|o| o.meta.name.clone())
+            .collect(),
+        objects: Some(settings.clone()),
+        ..config.clone()
+    };
+    let source = SceneSource::Objects {
+        library: &library,
+        gripper: &gripper,
+        settings,
+    };
+    run_synth_from(&source, out_dir, &config, projection, on_image)
+}
+
 /// [`run_synth`] from any [`SceneSource`].
 pub fn run_synth_from(
     source: &SceneSource,

@@ -1,21 +1,21 @@
-//! The learned predictors on the command line: `train`, `predict`, and what `cornell-eval`,
-//! `trial` and `batch` need to load a checkpoint folder or a TorchScript file (`--model`).
+//! The network and training recipe a command line asks for ([`Recipe`], a `clap::Args` group that
+//! `train` and `cornell-eval --train` flatten): the kind of network, its inputs and losses, the
+//! optimiser, the epochs and rates, the augmentation and the device, each at the paper's default
+//! unless given; [`Recipe::config`] makes the [`TrainConfig`] of one fold.
 
-use anyhow::Result;
-use simgrasp::cornell::SplitKind;
-use simgrasp::predict::Predictor;
-use simgrasp::predict::learned::maps::decode::WidthReading;
-use simgrasp::predict::learned::maps::input::InputPreset;
-use simgrasp::predict::learned::{
-    Arch, Backbone, DepthReference, Encoding, LoadedModel, MapReading, Modality, ModelSpec,
-    OptimizerKind, PositiveRule, ScriptInput, WidthLoss, learned_default,
+use super::config::{
+    Arch, Augment, Backbone, DepthReference, Encoding, Modality, ModelConfig, PositiveRule,
+    WidthLoss,
 };
-use simgrasp::util::torch::DeviceRequest;
-use std::path::{Path, PathBuf};
+use super::optimizer::OptimizerKind;
+use super::train::TrainConfig;
+use crate::cornell::SplitKind;
+use crate::util::torch::DeviceRequest;
+use std::path::PathBuf;
 
-/// The network and recipe flags shared by `train` and `cornell-eval --train`.
-#[derive(clap::Args, Clone)]
-pub struct RecipeArgs {
+/// The network and its training recipe, as `train` and `cornell-eval --train` take them.
+#[derive(clap::Args, Debug, Clone)]
+pub struct Recipe {
     /// The kind of network.
     #[arg(long, value_enum, default_value = "multimodal")]
     pub arch: Arch,
@@ -81,7 +81,7 @@ pub struct RecipeArgs {
     pub device: DeviceRequest,
 }
 
-impl RecipeArgs {
+impl Recipe {
     /// The library's training settings for fold `fold`.
     pub fn config(
         &self,
@@ -90,8 +90,7 @@ impl RecipeArgs {
         fold: usize,
         seed: u64,
         out_dir: PathBuf,
-    ) -> simgrasp::predict::learned::TrainConfig {
-        use simgrasp::predict::learned::{ModelConfig, TrainConfig};
+    ) -> TrainConfig {
         let mut model = ModelConfig::new(self.arch, self.backbone);
         model.encoding = self.encoding;
         if let Some(m) = self.modality {
@@ -123,80 +122,10 @@ impl RecipeArgs {
         config.device = self.device;
         config.backbone_weights = self.backbone_weights.clone();
         config.positive = self.positive;
-        config.augment = simgrasp::predict::learned::Augment {
+        config.augment = Augment {
             rotation_deg: self.rotate_deg,
             shift: self.shift,
         };
         config
-    }
-}
-
-/// A predictor from `--model`: a checkpoint folder (made by `train`) or a TorchScript file.
-pub fn load_model(
-    path: &Path,
-    device: DeviceRequest,
-    half: bool,
-    script: &ScriptInputArgs,
-) -> Result<Box<dyn Predictor>> {
-    Ok(LoadedModel::load(&script.spec(path, device, half))?.into_predictor())
-}
-
-/// `--predictor learned` ([`learned_default`]), read with `script`'s `--map-width` and
-/// `--peak-distance` when given.
-pub fn learned(script: &ScriptInputArgs) -> Result<Box<dyn Predictor>> {
-    Ok(learned_default(script.script_input(), script.reading())?)
-}
-
-/// How a `--model`'s input is made (TorchScript files) and its grasp maps are read.
-#[derive(clap::Args, Clone, Copy, Default)]
-pub struct ScriptInputArgs {
-    /// For a TorchScript --model: the input its network expects: crop, channel order and
-    /// normalisation, each as the reference code makes it (docs/file-formats.md). Default: simgrasp.
-    #[arg(long, value_enum, value_name = "PRESET")]
-    pub input_preset: Option<InputPreset>,
-    /// For a TorchScript --model with the ggcnn or grconvnet preset: its channels. Default: depth
-    /// for ggcnn, rgbd for grconvnet.
-    #[arg(long, value_enum, value_name = "MODALITY")]
-    pub input_modality: Option<Modality>,
-    /// For a map network (GG-CNN, GR-ConvNet, a TorchScript module returning maps): how the
-    /// opening is read from its width map. Default: conditional for checkpoint folders (simgrasp
-    /// trained them on its own targets), reference for TorchScript files (their own
-    /// post-processing).
-    #[arg(long, value_enum, value_name = "READING")]
-    pub map_width: Option<WidthReading>,
-    /// For a map network: the least distance between two quality peaks, in the maps' pixels
-    /// (Chebyshev; scikit-image's `min_distance`). Default 20, the reference post-processing's,
-    /// and 5 for `--predictor learned`; a smaller one proposes more rectangles per object, for
-    /// `--screen` to choose among.
-    #[arg(long, value_name = "PX", value_parser = clap::value_parser!(u32).range(1..=100))]
-    pub peak_distance: Option<u32>,
-}
-
-impl ScriptInputArgs {
-    /// A TorchScript file's input as the flags give it; `None` when neither is given.
-    pub fn script_input(&self) -> Option<ScriptInput> {
-        (self.input_preset.is_some() || self.input_modality.is_some()).then(|| ScriptInput {
-            preset: self.input_preset.unwrap_or_default(),
-            modality: self.input_modality,
-        })
-    }
-
-    /// How a map network's maps are read, as the flags say.
-    pub fn reading(&self) -> MapReading {
-        MapReading {
-            width: self.map_width,
-            peak_distance_px: self.peak_distance,
-        }
-    }
-
-    /// What `--model PATH` loads with these flags.
-    pub fn spec(&self, path: &Path, device: DeviceRequest, half: bool) -> ModelSpec {
-        ModelSpec {
-            path: path.to_path_buf(),
-            device,
-            half,
-            script_input: self.script_input(),
-            reading: self.reading(),
-        }
     }
 }

@@ -1,0 +1,103 @@
+//! One trial's replay files, as `trial` writes them ([`ReplayFiles`], a `clap::Args` group): the
+//! animated GIF (`--video`) and, in builds with the `rerun` feature, the Rerun recording
+//! (`--rerun`).
+
+use crate::grasp::{Grasp5, Pose7};
+use crate::gripper::GripperModel;
+use crate::perception::rgbd::Rgbd;
+use crate::scene::LoadedScene;
+use crate::sim::{TrialMeshes, TrialSample};
+use crate::util::error::{Error, Result};
+use std::path::{Path, PathBuf};
+
+/// The replay files of one trial.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ReplayFiles {
+    /// Write the trial's replay here as an animated GIF: the scene's camera and a side view, every
+    /// 1/30 s of simulated time, the gripper drawn (without a given grasp: the first attempt that
+    /// ran a trial).
+    #[arg(long, value_name = "FILE")]
+    pub video: Option<PathBuf>,
+    /// Record the trial for the Rerun viewer (meshes and poses over time, the camera with its RGB-D
+    /// image and the rectangle, the grasp pose, grip force, object height and finger opening; see
+    /// docs/replays.md). Needs the `rerun` cargo feature.
+    #[cfg(feature = "rerun")]
+    #[arg(long, value_name = "FILE.rrd")]
+    pub rerun: Option<PathBuf>,
+}
+
+/// One trial to write the replay files of.
+#[derive(Clone, Copy)]
+pub struct ReplayedTrial<'a> {
+    /// The scene it ran in (perturbed, when it was).
+    pub scene: &'a LoadedScene,
+    /// Its gripper.
+    pub gripper: &'a GripperModel,
+    /// The grasp tried.
+    pub grasp: &'a Pose7,
+    /// Its samples, 1/60 s apart.
+    pub samples: &'a [TrialSample],
+    /// What the predictor saw and the rectangle it tried (the closed loop).
+    pub input: Option<(&'a Rgbd, &'a Grasp5)>,
+    /// Its replay GIF when it was already drawn (copied, not drawn again).
+    pub drawn: Option<&'a Path>,
+}
+
+impl ReplayFiles {
+    /// The Rerun recording's path, in a build with the feature and when given.
+    pub fn rerun_path(&self) -> Option<&Path> {
+        #[cfg(feature = "rerun")]
+        return self.rerun.as_deref();
+        #[cfg(not(feature = "rerun"))]
+        None
+    }
+
+    /// Whether any file is asked for.
+    pub fn is_empty(&self) -> bool {
+        self.video.is_none() && self.rerun_path().is_none()
+    }
+
+    /// The files asked for.
+    pub fn paths(&self) -> Vec<&Path> {
+        self.video
+            .as_deref()
+            .into_iter()
+            .chain(self.rerun_path())
+            .collect()
+    }
+
+    /// Writes the files asked for of `trial`; what was written, one line each.
+    pub fn write(&self, trial: &ReplayedTrial) -> Result<Vec<String>> {
+        let mut written = Vec::new();
+        if self.is_empty() {
+            return Ok(written);
+        }
+        let meshes = TrialMeshes::new(trial.scene, trial.gripper)?;
+        if let Some(path) = &self.video {
+            let gif = match trial.drawn {
+                Some(drawn) => std::fs::read(drawn).map_err(|e| Error::io(drawn, e))?,
+                None => super::render_replay(&meshes, trial.scene, trial.samples, trial.grasp, 0)?
+                    .gif()?,
+            };
+            crate::util::fsutil::write_atomic(path, &gif)?;
+            written.push(format!("replay written to {}", path.display()));
+        }
+        #[cfg(feature = "rerun")]
+        if let Some(path) = &self.rerun {
+            super::record_rerun(
+                path,
+                &super::RerunTrial {
+                    name: &trial.scene.scene.name,
+                    meshes: &meshes,
+                    scene: trial.scene,
+                    input: trial.input,
+                    grasp: trial.grasp,
+                    samples: trial.samples,
+                    focus: 0,
+                },
+            )?;
+            written.push(format!("Rerun recording written to {}", path.display()));
+        }
+        Ok(written)
+    }
+}

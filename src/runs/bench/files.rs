@@ -1,0 +1,115 @@
+//! The report files of a `bench` run (or of a `merge` of its shards): which ones to write, the
+//! baseline they are checked against, and writing them ([`BenchReportFiles`], a `clap::Args` group
+//! that `bench` flattens and `merge` fills from its own flags).
+
+use super::Scenario;
+use super::report::{ScenarioGate, ScenarioReport, gate};
+use super::results::RoundRecord;
+use crate::util::error::Result;
+use crate::util::fsutil::{check_writable, write_atomic, write_json};
+use std::path::{Path, PathBuf};
+
+/// The report files of `bench`, and of `merge` given bench results.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct BenchReportFiles {
+    /// Write the report as JSON (usable later as --baseline).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Write JUnit XML: one test case per measure (failed when it regressed).
+    #[arg(long, value_name = "FILE")]
+    pub junit: Option<PathBuf>,
+    /// Write the Markdown table.
+    #[arg(long, value_name = "FILE")]
+    pub markdown: Option<PathBuf>,
+    /// A previous `bench --json` report of the same scenario: exit 1 when grasp success or
+    /// clearance is significantly below it (one-sided two-proportion test, p < 0.01).
+    #[arg(long, value_name = "FILE")]
+    pub baseline: Option<PathBuf>,
+}
+
+/// A baseline report and the file it came from.
+pub type Baseline = (PathBuf, ScenarioReport);
+
+impl BenchReportFiles {
+    /// Checks that every output can be written and reads the baseline, before anything runs.
+    pub fn read_baseline(&self) -> Result<Option<Baseline>> {
+        for path in [&self.json, &self.junit, &self.markdown]
+            .into_iter()
+            .flatten()
+        {
+            check_writable(path)?;
+        }
+        self.baseline
+            .as_deref()
+            .map(|path| Ok((path.to_path_buf(), ScenarioReport::read(path)?)))
+            .transpose()
+    }
+
+    /// Refuses a baseline of another scenario before any round runs (the gate would refuse it at
+    /// the end).
+    pub fn check_scenario(baseline: Option<&Baseline>, scenario: Scenario) -> Result<()> {
+        if let Some((path, base)) = baseline {
+            gate(&ScenarioReport::new(scenario, &[]), base, path)?;
+        }
+        Ok(())
+    }
+
+    /// The report of `records` and its verdict against the baseline, the files asked for
+    /// written.
+    pub fn write(
+        &self,
+        scenario: Scenario,
+        records: &[RoundRecord],
+        baseline: Option<&Baseline>,
+    ) -> Result<(ScenarioReport, Option<ScenarioGate>)> {
+        let report = ScenarioReport::new(scenario, records);
+        let verdict = baseline
+            .map(|(path, base)| gate(&report, base, path))
+            .transpose()?;
+        if let Some(path) = &self.json {
+            write_json(path, &report)?;
+        }
+        if let Some(path) = &self.markdown {
+            write_atomic(path, report.markdown(verdict.as_ref()).as_bytes())?;
+        }
+        if let Some(path) = &self.junit {
+            write_atomic(path, report.junit(verdict.as_ref()).as_bytes())?;
+        }
+        Ok((report, verdict))
+    }
+}
+
+impl ScenarioGate {
+    /// One line per check against the baseline: the measure, now and then, the p-value, and
+    /// whether it regressed.
+    pub fn text(&self) -> String {
+        self.checks
+            .iter()
+            .map(|c| {
+                format!(
+                    "  {} against the baseline: {:.1}% now, {:.1}% then (p = {:.4}){}\n",
+                    c.measure,
+                    100.0 * c.now.rate,
+                    100.0 * c.baseline.rate,
+                    c.p_worse,
+                    if c.regressed { ": REGRESSED" } else { "" }
+                )
+            })
+            .collect()
+    }
+}
+
+/// Whether `path` names a `bench` results file (its first record is a round record), for
+/// `merge` to tell them from batch results; only the first non-blank line is read.
+pub fn is_bench_results(path: &Path) -> bool {
+    use std::io::BufRead;
+    let Ok(file) = std::fs::File::open(path) else {
+        return false;
+    };
+    std::io::BufReader::new(file)
+        .lines()
+        .map_while(std::result::Result::ok)
+        .find(|l| !l.trim().is_empty())
+        .and_then(|l| serde_json::from_str::<serde_json::Value>(&l).ok())
+        .is_some_and(|v| v.get("round").is_some() && v.get("settings_hash").is_some())
+}
