@@ -38,11 +38,19 @@ pub const MAX_NUMBERS_PER_POINT: usize = 4096;
 /// pixels are far beyond any Cornell cloud.
 pub const MAX_POINTS: usize = 1 << 24;
 
+/// The header keywords read so far, before the `DATA` line.
+#[derive(Default)]
+struct HeaderLines {
+    fields: Option<Vec<String>>,
+    counts: Option<Vec<usize>>,
+    count_line: usize,
+    width: Option<usize>,
+    height: Option<usize>,
+    points: Option<usize>,
+}
+
 fn parse_header(text: &str, path: &Path) -> Result<Header> {
-    let mut fields: Option<Vec<String>> = None;
-    let mut counts: Option<Vec<usize>> = None;
-    let mut count_line = 0;
-    let (mut width, mut height, mut points) = (None, None, None);
+    let mut seen = HeaderLines::default();
     for (i, raw) in text.lines().enumerate() {
         let line_no = i + 1;
         let line = raw.trim();
@@ -63,99 +71,17 @@ fn parse_header(text: &str, path: &Path) -> Result<Header> {
         };
         match key.as_str() {
             "VERSION" | "SIZE" | "TYPE" | "VIEWPOINT" => {}
-            "FIELDS" => fields = Some(rest.iter().map(|s| s.to_ascii_lowercase()).collect()),
+            "FIELDS" => seen.fields = Some(rest.iter().map(|s| s.to_ascii_lowercase()).collect()),
             "COUNT" => {
-                counts = Some(rest.iter().map(|s| int(s)).collect::<Result<_>>()?);
-                count_line = line_no;
+                seen.counts = Some(rest.iter().map(|s| int(s)).collect::<Result<_>>()?);
+                seen.count_line = line_no;
             }
-            "WIDTH" => width = rest.first().map(|s| int(s)).transpose()?,
-            "HEIGHT" => height = rest.first().map(|s| int(s)).transpose()?,
-            "POINTS" => points = rest.first().map(|s| int(s)).transpose()?,
+            "WIDTH" => seen.width = rest.first().map(|s| int(s)).transpose()?,
+            "HEIGHT" => seen.height = rest.first().map(|s| int(s)).transpose()?,
+            "POINTS" => seen.points = rest.first().map(|s| int(s)).transpose()?,
             "DATA" => {
                 let kind = rest.first().copied().unwrap_or("");
-                if !kind.eq_ignore_ascii_case("ascii") {
-                    return Err(Error::parse(
-                        path,
-                        line_no,
-                        format!(
-                            "DATA `{kind}` is not supported; simgrasp reads `DATA ascii` point clouds"
-                        ),
-                    ));
-                }
-                let fields = fields.ok_or_else(|| {
-                    Error::parse(path, line_no, "the header has no FIELDS line before DATA")
-                })?;
-                let counts = counts.unwrap_or_else(|| vec![1; fields.len()]);
-                let columns = counts
-                    .iter()
-                    .try_fold(0usize, |sum, &c| sum.checked_add(c))
-                    .filter(|&n| n <= MAX_NUMBERS_PER_POINT)
-                    .ok_or_else(|| {
-                        Error::parse(
-                            path,
-                            count_line,
-                            format!(
-                                "COUNT asks for more than {MAX_NUMBERS_PER_POINT} numbers per point: not a point cloud simgrasp reads"
-                            ),
-                        )
-                    })?;
-                let announced = match (width, height) {
-                    (Some(w), Some(h)) => w.checked_mul(h),
-                    (Some(w), None) => Some(w),
-                    _ => Some(0),
-                };
-                if announced.is_none_or(|n| n > MAX_POINTS)
-                    || points.is_some_and(|n| n > MAX_POINTS)
-                {
-                    return Err(Error::parse(
-                        path,
-                        line_no,
-                        format!(
-                            "WIDTH x HEIGHT or POINTS announce more than {MAX_POINTS} points (found WIDTH {} HEIGHT {} POINTS {})",
-                            show(width),
-                            show(height),
-                            show(points)
-                        ),
-                    ));
-                }
-                if counts.len() != fields.len() {
-                    return Err(Error::parse(
-                        path,
-                        line_no,
-                        format!(
-                            "COUNT has {} entries but FIELDS has {}",
-                            counts.len(),
-                            fields.len()
-                        ),
-                    ));
-                }
-                let offset = |name: &str| {
-                    let pos = fields.iter().position(|f| f == name)?;
-                    (counts[pos] == 1).then(|| counts[..pos].iter().sum::<usize>())
-                };
-                let need = |name: &str| {
-                    offset(name).ok_or_else(|| {
-                        Error::parse(
-                            path,
-                            line_no,
-                            format!(
-                                "the FIELDS need a single `{name}` (found: {})",
-                                fields.join(" ")
-                            ),
-                        )
-                    })
-                };
-                return Ok(Header {
-                    x: need("x")?,
-                    y: need("y")?,
-                    z: need("z")?,
-                    index: offset("index"),
-                    columns,
-                    width,
-                    height,
-                    points,
-                    lines: line_no,
-                });
+                return seen.finish(kind, path, line_no);
             }
             _ => {
                 return Err(Error::parse(
@@ -175,8 +101,110 @@ fn parse_header(text: &str, path: &Path) -> Result<Header> {
     ))
 }
 
+impl HeaderLines {
+    /// The header, at the `DATA kind` line `line_no`: checked for a readable layout and sizes.
+    fn finish(self, kind: &str, path: &Path, line_no: usize) -> Result<Header> {
+        if !kind.eq_ignore_ascii_case("ascii") {
+            return Err(Error::parse(
+                path,
+                line_no,
+                format!("DATA `{kind}` is not supported; simgrasp reads `DATA ascii` point clouds"),
+            ));
+        }
+        let fields = self.fields.ok_or_else(|| {
+            Error::parse(path, line_no, "the header has no FIELDS line before DATA")
+        })?;
+        let counts = self.counts.unwrap_or_else(|| vec![1; fields.len()]);
+        let columns = counts
+            .iter()
+            .try_fold(0usize, |sum, &c| sum.checked_add(c))
+            .filter(|&n| n <= MAX_NUMBERS_PER_POINT)
+            .ok_or_else(|| {
+                Error::parse(
+                    path,
+                    self.count_line,
+                    format!(
+                        "COUNT asks for more than {MAX_NUMBERS_PER_POINT} numbers per point: not a point cloud simgrasp reads"
+                    ),
+                )
+            })?;
+        let (width, height, points) = (self.width, self.height, self.points);
+        let announced = match (width, height) {
+            (Some(w), Some(h)) => w.checked_mul(h),
+            (Some(w), None) => Some(w),
+            _ => Some(0),
+        };
+        if announced.is_none_or(|n| n > MAX_POINTS) || points.is_some_and(|n| n > MAX_POINTS) {
+            return Err(Error::parse(
+                path,
+                line_no,
+                format!(
+                    "WIDTH x HEIGHT or POINTS announce more than {MAX_POINTS} points (found WIDTH {} HEIGHT {} POINTS {})",
+                    show(width),
+                    show(height),
+                    show(points)
+                ),
+            ));
+        }
+        if counts.len() != fields.len() {
+            let (c, f) = (counts.len(), fields.len());
+            let message = format!("COUNT has {c} entries but FIELDS has {f}");
+            return Err(Error::parse(path, line_no, message));
+        }
+        let offset = |name: &str| {
+            let pos = fields.iter().position(|f| f == name)?;
+            (counts[pos] == 1).then(|| counts[..pos].iter().sum::<usize>())
+        };
+        let need = |name: &str| {
+            offset(name).ok_or_else(|| {
+                let found = fields.join(" ");
+                let message = format!("the FIELDS need a single `{name}` (found: {found})");
+                Error::parse(path, line_no, message)
+            })
+        };
+        Ok(Header {
+            x: need("x")?,
+            y: need("y")?,
+            z: need("z")?,
+            index: offset("index"),
+            columns,
+            width,
+            height,
+            points,
+            lines: line_no,
+        })
+    }
+}
+
 fn show(value: Option<usize>) -> String {
     value.map_or_else(|| "-".to_string(), |v| v.to_string())
+}
+
+/// One point's numbers into `row` (exactly `row.len()` of them, as FIELDS and COUNT say).
+fn read_row(line: &str, row: &mut [f64], path: &Path, line_no: usize) -> Result<()> {
+    let columns = row.len();
+    let mut n = 0;
+    for token in line.split_whitespace() {
+        if n == columns {
+            n += 1;
+            break;
+        }
+        row[n] = token
+            .parse::<f64>()
+            .map_err(|_| Error::parse(path, line_no, format!("`{token}` is not a number")))?;
+        n += 1;
+    }
+    if n != columns {
+        return Err(Error::parse(
+            path,
+            line_no,
+            format!(
+                "expected {columns} numbers per point (from FIELDS/COUNT), found {}",
+                line.split_whitespace().count()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Parses PCD text into a `width` x `height` depth image (|xyz| / 1000 per pixel, holes left NaN).
@@ -207,28 +235,7 @@ pub fn parse_pcd_depth(text: &str, path: &Path, width: u32, height: u32) -> Resu
         if line.is_empty() {
             continue;
         }
-        let mut n = 0;
-        for token in line.split_whitespace() {
-            if n == header.columns {
-                n += 1;
-                break;
-            }
-            row[n] = token
-                .parse::<f64>()
-                .map_err(|_| Error::parse(path, line_no, format!("`{token}` is not a number")))?;
-            n += 1;
-        }
-        if n != header.columns {
-            return Err(Error::parse(
-                path,
-                line_no,
-                format!(
-                    "expected {} numbers per point (from FIELDS/COUNT), found {}",
-                    header.columns,
-                    line.split_whitespace().count()
-                ),
-            ));
-        }
+        read_row(line, &mut row, path, line_no)?;
         let pixel = match header.index {
             Some(col) => {
                 let index = row[col];

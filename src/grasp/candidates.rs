@@ -342,8 +342,20 @@ pub fn candidates(
             rect,
         }))
         .collect();
+    let random = random_rectangles(&pixels, grid, count.saturating_sub(out.len()), rng);
+    out.extend(random.into_iter().map(|rect| Candidate {
+        kind: CandidateKind::Random,
+        rect,
+    }));
+    out
+}
+
+/// `n` random rectangles over the box around the object's `pixels`, 20 px larger each way
+/// (within the image): any angle, openings 15-120 px, plates 10-40 px.
+fn random_rectangles(pixels: &[usize], grid: Grid, n: usize, rng: &mut SplitMix64) -> Vec<Grasp5> {
+    let w = grid.width;
     let (mut x0, mut y0, mut x1, mut y1) = (w, grid.height, 0, 0);
-    for &p in &pixels {
+    for &p in pixels {
         let (x, y) = (p as i64 % w, p as i64 / w);
         (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
     }
@@ -352,20 +364,18 @@ pub fn candidates(
         (x1 + 20).min(w - 1) as f64,
         (y1 + 20).min(grid.height - 1) as f64,
     );
-    while out.len() < count {
-        let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.unit_f64();
-        out.push(Candidate {
-            kind: CandidateKind::Random,
-            rect: Grasp5::new(
+    (0..n)
+        .map(|_| {
+            let mut u = |lo: f64, hi: f64| lo + (hi - lo) * rng.unit_f64();
+            Grasp5::new(
                 u(x0, x1),
                 u(y0, y1),
                 u(-PI / 2.0, PI / 2.0),
                 u(15.0, 120.0),
                 u(10.0, 40.0),
-            ),
-        });
-    }
-    out
+            )
+        })
+        .collect()
 }
 
 /// The candidates reordered so that the kinds alternate in proportion to their counts (for

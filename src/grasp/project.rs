@@ -214,15 +214,12 @@ fn project_steps(
         }
     };
     let width = width_at(&profile, fingertip_m);
-    let approach = view.approach;
-    let tips = plane.centre + approach * (plane.first_top_m - fingertip_m);
-    let orientation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
-        Matrix3::from_columns(&[plane.x_axis, plane.y_axis, approach]),
-    ));
     Ok(ProjectedGrasp {
-        pose: Pose7::new(
-            tips.coords - approach * gripper.tip_z_m(),
-            orientation,
+        pose: tool_pose(
+            &plane,
+            view.approach,
+            gripper,
+            fingertip_m,
             opening.commanded_m,
         ),
         opening: opening.figures(&plane, width),
@@ -232,6 +229,26 @@ fn project_steps(
         insertion_m: profile.surface_m - fingertip_m,
         raised,
     })
+}
+
+/// The tool frame's pose: its X the closing axis and Z the approach, placed so the fingertips
+/// reach `fingertip_m` along the approach, the fingers `opening_m` apart.
+fn tool_pose(
+    plane: &GraspPlane,
+    approach: Vector3<f64>,
+    gripper: &GripperGeometry,
+    fingertip_m: f64,
+    opening_m: f64,
+) -> Pose7 {
+    let tips = plane.centre + approach * (plane.first_top_m - fingertip_m);
+    let orientation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+        Matrix3::from_columns(&[plane.x_axis, plane.y_axis, approach]),
+    ));
+    Pose7::new(
+        tips.coords - approach * gripper.tip_z_m(),
+        orientation,
+        opening_m,
+    )
 }
 
 /// Step 5's fingertip height before the landing check: `insertion_fraction` finger lengths below

@@ -3,28 +3,33 @@
 
 use super::*;
 
-/// The two prismatic finger joints: exactly two, sharing a parent (the palm); any other joint
-/// fixed.
 /// Every number the model uses is finite (origins within 100 m, angles within 100 rad), names are
 /// unique, each link is the child of at most one joint, and a `<mimic>` multiplier is not zero;
 /// checked before anything is built, so a NaN is named where it is rather than showing up later as
 /// a joint with no range.
 pub(super) fn check_values(robot: &urdf_rs::Robot, path: &Path) -> Result<()> {
-    let check_pose = |what: String, p: &urdf_rs::Pose| {
-        let ok = p.xyz.0.iter().all(|v| v.is_finite() && v.abs() <= 100.0)
-            && p.rpy.0.iter().all(|v| v.is_finite() && v.abs() <= 100.0);
-        if ok {
-            Ok(())
-        } else {
-            Err(urdf_error(
-                path,
-                format!(
-                    "{what}: origin xyz {:?} rpy {:?} must be finite (within 100 m and 100 rad)",
-                    p.xyz.0, p.rpy.0
-                ),
-            ))
-        }
-    };
+    check_links(robot, path)?;
+    check_joints(robot, path)
+}
+
+/// `what`'s origin: finite, within 100 m and 100 rad.
+fn check_pose(path: &Path, what: String, p: &urdf_rs::Pose) -> Result<()> {
+    let ok = p.xyz.0.iter().all(|v| v.is_finite() && v.abs() <= 100.0)
+        && p.rpy.0.iter().all(|v| v.is_finite() && v.abs() <= 100.0);
+    if ok {
+        return Ok(());
+    }
+    Err(urdf_error(
+        path,
+        format!(
+            "{what}: origin xyz {:?} rpy {:?} must be finite (within 100 m and 100 rad)",
+            p.xyz.0, p.rpy.0
+        ),
+    ))
+}
+
+/// The links: unique names, finite origins, mesh scales and inertials.
+fn check_links(robot: &urdf_rs::Robot, path: &Path) -> Result<()> {
     let mut link_names = HashSet::new();
     for link in &robot.links {
         if !link_names.insert(link.name.as_str()) {
@@ -34,7 +39,11 @@ pub(super) fn check_values(robot: &urdf_rs::Robot, path: &Path) -> Result<()> {
             ));
         }
         for (k, c) in link.collision.iter().enumerate() {
-            check_pose(format!("link `{}` collision {k}", link.name), &c.origin)?;
+            check_pose(
+                path,
+                format!("link `{}` collision {k}", link.name),
+                &c.origin,
+            )?;
             if let urdf_rs::Geometry::Mesh {
                 scale: Some(scale), ..
             } = &c.geometry
@@ -50,7 +59,7 @@ pub(super) fn check_values(robot: &urdf_rs::Robot, path: &Path) -> Result<()> {
             }
         }
         let i = &link.inertial;
-        check_pose(format!("link `{}` inertial", link.name), &i.origin)?;
+        check_pose(path, format!("link `{}` inertial", link.name), &i.origin)?;
         let inertia = [i.inertia.ixx, i.inertia.iyy, i.inertia.izz];
         if !(i.mass.value.is_finite()
             && i.mass.value >= 0.0
@@ -65,6 +74,12 @@ pub(super) fn check_values(robot: &urdf_rs::Robot, path: &Path) -> Result<()> {
             ));
         }
     }
+    Ok(())
+}
+
+/// The joints: unique names, one parent joint per link, finite origins, axes and limits, and a
+/// `<mimic>` that moves.
+fn check_joints(robot: &urdf_rs::Robot, path: &Path) -> Result<()> {
     let mut joint_names = HashSet::new();
     let mut children: HashMap<&str, &str> = HashMap::new();
     for joint in &robot.joints {
@@ -83,7 +98,7 @@ pub(super) fn check_values(robot: &urdf_rs::Robot, path: &Path) -> Result<()> {
                 ),
             ));
         }
-        check_pose(format!("joint `{}`", joint.name), &joint.origin)?;
+        check_pose(path, format!("joint `{}`", joint.name), &joint.origin)?;
         let l = &joint.limit;
         let numbers = [
             joint.axis.xyz.0.to_vec(),
@@ -116,6 +131,8 @@ pub(super) fn check_values(robot: &urdf_rs::Robot, path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The two prismatic finger joints: exactly two, sharing a parent (the palm); any other joint
+/// fixed.
 pub(super) fn finger_joints<'r>(
     robot: &'r urdf_rs::Robot,
     path: &Path,

@@ -56,21 +56,7 @@ impl GripperModel {
         let make = |i: usize, outward_sign: f64| -> Result<FingerModel> {
             let j = prismatic[i];
             let axis_palm = origins[i].rotation * axes[i].into_inner();
-            let mimic = match &j.mimic {
-                Some(m) if m.joint == names[1 - i] => {
-                    Some((m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0)))
-                }
-                Some(m) => {
-                    return Err(urdf_error(
-                        path,
-                        format!(
-                            "joint `{}` mimics `{}`, which is not the other finger joint",
-                            j.name, m.joint
-                        ),
-                    ));
-                }
-                None => None,
-            };
+            let mimic = mimic_of(j, names[1 - i], path)?;
             Ok(FingerModel {
                 link: finger_links[i].clone(),
                 joint_name: j.name.clone(),
@@ -85,18 +71,7 @@ impl GripperModel {
             })
         };
         let fingers = [make(order.0, -1.0)?, make(order.1, 1.0)?];
-        if fingers.iter().any(|f| f.opening_per_m.abs() < 1e-6) {
-            return Err(urdf_error(
-                path,
-                "a finger joint moves perpendicular to the closing axis: the fingers cannot open and close",
-            ));
-        }
-        if fingers[0].mimic.is_some() && fingers[1].mimic.is_some() {
-            return Err(urdf_error(
-                path,
-                "both finger joints mimic each other: one must be the driven joint",
-            ));
-        }
+        check_finger_pair(&fingers, path)?;
         let model = GripperModel {
             path: path.to_path_buf(),
             name: robot.name.clone(),
@@ -113,4 +88,39 @@ impl GripperModel {
         }
         Ok(model)
     }
+}
+
+/// A finger joint's `<mimic>` as (multiplier, offset): it may only follow `other`, the other
+/// finger joint.
+fn mimic_of(j: &urdf_rs::Joint, other: &str, path: &Path) -> Result<Option<(f64, f64)>> {
+    match &j.mimic {
+        Some(m) if m.joint == other => {
+            Ok(Some((m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0))))
+        }
+        Some(m) => Err(urdf_error(
+            path,
+            format!(
+                "joint `{}` mimics `{}`, which is not the other finger joint",
+                j.name, m.joint
+            ),
+        )),
+        None => Ok(None),
+    }
+}
+
+/// The two fingers open and close along the closing axis, and at most one follows the other.
+fn check_finger_pair(fingers: &[FingerModel; 2], path: &Path) -> Result<()> {
+    if fingers.iter().any(|f| f.opening_per_m.abs() < 1e-6) {
+        return Err(urdf_error(
+            path,
+            "a finger joint moves perpendicular to the closing axis: the fingers cannot open and close",
+        ));
+    }
+    if fingers[0].mimic.is_some() && fingers[1].mimic.is_some() {
+        return Err(urdf_error(
+            path,
+            "both finger joints mimic each other: one must be the driven joint",
+        ));
+    }
+    Ok(())
 }

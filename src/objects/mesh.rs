@@ -47,58 +47,8 @@ pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<TriangleMesh> {
         .map(str::to_ascii_lowercase)
         .unwrap_or_default();
     let mut mesh = match ext.as_str() {
-        "obj" => {
-            let options = tobj::LoadOptions {
-                triangulate: true,
-                single_index: true,
-                ..Default::default()
-            };
-            let (models, _materials) = tobj::load_obj(path, &options)
-                .map_err(|e| mesh_error(path, format!("not a readable OBJ file: {e}")))?;
-            let mut mesh = TriangleMesh {
-                vertices: Vec::new(),
-                triangles: Vec::new(),
-            };
-            for model in models {
-                let base = mesh.vertices.len() as u32;
-                let p = &model.mesh.positions;
-                mesh.vertices.extend(
-                    p.chunks_exact(3)
-                        .map(|c| [f64::from(c[0]), f64::from(c[1]), f64::from(c[2])]),
-                );
-                mesh.triangles.extend(
-                    model
-                        .mesh
-                        .indices
-                        .chunks_exact(3)
-                        .map(|t| [base + t[0], base + t[1], base + t[2]]),
-                );
-            }
-            mesh
-        }
-        "stl" => {
-            let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-            let stl = stl_io::read_stl(&mut file)
-                .map_err(|e| mesh_error(path, format!("not a readable STL file: {e}")))?;
-            TriangleMesh {
-                vertices: stl
-                    .vertices
-                    .iter()
-                    .map(|v| [f64::from(v.0[0]), f64::from(v.0[1]), f64::from(v.0[2])])
-                    .collect(),
-                triangles: stl
-                    .faces
-                    .iter()
-                    .map(|f| {
-                        [
-                            f.vertices[0] as u32,
-                            f.vertices[1] as u32,
-                            f.vertices[2] as u32,
-                        ]
-                    })
-                    .collect(),
-            }
-        }
+        "obj" => read_obj(path)?,
+        "stl" => read_stl(path)?,
         _ => {
             return Err(mesh_error(
                 path,
@@ -126,6 +76,62 @@ pub fn load_mesh(path: &Path, scale: [f64; 3]) -> Result<TriangleMesh> {
     }
     check_solid(&mesh).map_err(|message| mesh_error(path, message))?;
     Ok(mesh)
+}
+
+/// The triangles of an OBJ file, every object of it.
+fn read_obj(path: &Path) -> Result<TriangleMesh> {
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    let (models, _materials) = tobj::load_obj(path, &options)
+        .map_err(|e| mesh_error(path, format!("not a readable OBJ file: {e}")))?;
+    let mut mesh = TriangleMesh {
+        vertices: Vec::new(),
+        triangles: Vec::new(),
+    };
+    for model in models {
+        let base = mesh.vertices.len() as u32;
+        let p = &model.mesh.positions;
+        mesh.vertices.extend(
+            p.chunks_exact(3)
+                .map(|c| [f64::from(c[0]), f64::from(c[1]), f64::from(c[2])]),
+        );
+        mesh.triangles.extend(
+            model
+                .mesh
+                .indices
+                .chunks_exact(3)
+                .map(|t| [base + t[0], base + t[1], base + t[2]]),
+        );
+    }
+    Ok(mesh)
+}
+
+/// The triangles of an STL file (binary or ASCII).
+fn read_stl(path: &Path) -> Result<TriangleMesh> {
+    let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let stl = stl_io::read_stl(&mut file)
+        .map_err(|e| mesh_error(path, format!("not a readable STL file: {e}")))?;
+    Ok(TriangleMesh {
+        vertices: stl
+            .vertices
+            .iter()
+            .map(|v| [f64::from(v.0[0]), f64::from(v.0[1]), f64::from(v.0[2])])
+            .collect(),
+        triangles: stl
+            .faces
+            .iter()
+            .map(|f| {
+                [
+                    f.vertices[0] as u32,
+                    f.vertices[1] as u32,
+                    f.vertices[2] as u32,
+                ]
+            })
+            .collect(),
+    })
 }
 
 /// The least triangle area that counts, m^2 (a 1.4 micrometre square).

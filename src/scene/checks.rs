@@ -146,7 +146,22 @@ pub(super) fn check_object(
     )?;
     let (ro, pi, ya) = object.pose.rpy_rad;
     c.limited_all(&[ro, pi, ya], &key("pose.rpy_rad"), &field("pose.rpy_rad"))?;
-    match &object.shape {
+    check_shape(c, dir, index, &object.shape, urdf)
+}
+
+/// Object `index`'s shape: its sizes in range, and a mesh (given, or the one its URDF names)
+/// read now, so a mesh that bounds no solid (or cannot be read) fails when the scene loads,
+/// naming the mesh file, instead of inside the physics engine later. The mesh file, if any.
+fn check_shape(
+    c: &Checks,
+    dir: &Path,
+    index: usize,
+    shape: &Shape,
+    urdf: Option<super::urdf_object::UrdfObject>,
+) -> Result<Option<MeshFile>> {
+    let field = |name: &str| format!("objects[{index}].{name}");
+    let key = |name: &str| format!("objects[].{name}");
+    match shape {
         Shape::Box { size_m } => {
             let (sx, sy, sz) = *size_m;
             c.limited_all(&[sx, sy, sz], &key("shape.size_m"), &field("shape.size_m"))?;
@@ -166,8 +181,6 @@ pub(super) fn check_object(
             c.limited(*scale, &key("shape.scale"), field("shape.scale"))?;
             let resolved = dir.join(mesh);
             c.file(&resolved, field("shape.path"), "mesh file")?;
-            // Read now, so a mesh that bounds no solid (or cannot be read) fails when the scene
-            // loads, naming the mesh file, instead of inside the physics engine later.
             crate::objects::mesh::load_mesh(&resolved, [*scale; 3])?;
             return Ok(Some(MeshFile {
                 path: resolved,

@@ -53,24 +53,9 @@ fn lateral_friction(text: &str, path: &Path) -> Result<Option<f64>> {
     })
 }
 
-/// Reads and checks an object URDF (see the module docs).
-pub fn read_urdf_object(path: &Path) -> Result<UrdfObject> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let robot = urdf_rs::read_from_string(&text)
-        .map_err(|e| refuse(path, format!("not a readable URDF: {e}")))?;
-    if robot.links.len() != 1 || !robot.joints.is_empty() {
-        let names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
-        return Err(refuse(
-            path,
-            format!(
-                "an object URDF must have exactly one link and no joints; this one has {} link(s) ({}) and {} joint(s)",
-                robot.links.len(),
-                names.join(", "),
-                robot.joints.len()
-            ),
-        ));
-    }
-    let link = &robot.links[0];
+/// The link's one collision element: a mesh in the link frame at a uniform scale; its file name
+/// (as written) and scale.
+fn collision_mesh(link: &urdf_rs::Link, path: &Path) -> Result<(String, f64)> {
     let [collision] = link.collision.as_slice() else {
         return Err(refuse(
             path,
@@ -113,8 +98,30 @@ pub fn read_urdf_object(path: &Path) -> Result<UrdfObject> {
             a
         }
     };
+    Ok((filename.clone(), scale))
+}
+
+/// Reads and checks an object URDF (see the module docs).
+pub fn read_urdf_object(path: &Path) -> Result<UrdfObject> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let robot = urdf_rs::read_from_string(&text)
+        .map_err(|e| refuse(path, format!("not a readable URDF: {e}")))?;
+    if robot.links.len() != 1 || !robot.joints.is_empty() {
+        let names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+        return Err(refuse(
+            path,
+            format!(
+                "an object URDF must have exactly one link and no joints; this one has {} link(s) ({}) and {} joint(s)",
+                robot.links.len(),
+                names.join(", "),
+                robot.joints.len()
+            ),
+        ));
+    }
+    let link = &robot.links[0];
+    let (filename, scale) = collision_mesh(link, path)?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    let mesh = crate::objects::mesh::resolve_mesh_path(dir, filename).ok_or_else(|| {
+    let mesh = crate::objects::mesh::resolve_mesh_path(dir, &filename).ok_or_else(|| {
         refuse(
             path,
             format!(

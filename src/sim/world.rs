@@ -141,48 +141,9 @@ impl SimWorld {
             table_body,
             &mut physics.bodies,
         );
-        let mut objects = Vec::with_capacity(scene.scene.objects.len());
-        for (object, mesh) in scene.scene.objects.iter().zip(&scene.meshes) {
-            let geometry = object_shape(&object.shape, mesh.as_ref())?;
-            // The object's mass distributed as its solid's; the colliders carry none.
-            let unit = geometry.unit_mass;
-            let scale = object.mass_kg as f32 / unit.mass().max(f32::MIN_POSITIVE);
-            let mass = MassProperties::with_principal_inertia_frame(
-                unit.local_com,
-                object.mass_kg as f32,
-                unit.principal_inertia() * scale,
-                unit.principal_inertia_local_frame,
-            );
-            let body = physics.bodies.insert(
-                RigidBodyBuilder::dynamic()
-                    .pose(to_pose(&pose_of(&object.pose)))
-                    .can_sleep(false)
-                    .additional_mass_properties(mass)
-                    .build(),
-            );
-            let colliders = geometry
-                .parts
-                .iter()
-                .map(|(pose, part)| {
-                    let collider = ColliderBuilder::new(part.clone())
-                        .position(*pose)
-                        .density(0.0)
-                        .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS)
-                        .friction(object.friction as f32)
-                        .friction_combine_rule(CoefficientCombineRule::Min)
-                        .restitution(object.restitution as f32)
-                        .build();
-                    physics
-                        .colliders
-                        .insert_with_parent(collider, body, &mut physics.bodies)
-                })
-                .collect();
-            objects.push(ObjectBody {
-                name: object.name.clone(),
-                body,
-                colliders,
-            });
-        }
+        let objects = (scene.scene.objects.iter().zip(&scene.meshes))
+            .map(|(object, mesh)| add_object(&mut physics, object, mesh.as_ref()))
+            .collect::<Result<Vec<_>>>()?;
         Ok(Self {
             physics,
             table,
@@ -254,4 +215,52 @@ impl SimWorld {
                 |a: f64, b| if b.is_nan() { f64::NAN } else { a.max(b) },
             )
     }
+}
+
+/// Adds `object` (its mesh file, when it is a mesh) as a dynamic body of its parts: the mass
+/// distributed as its solid's, the colliders massless, every contact through the hook.
+fn add_object(
+    physics: &mut PhysicsWorld,
+    object: &crate::scene::Object,
+    mesh: Option<&crate::scene::MeshFile>,
+) -> Result<ObjectBody> {
+    let geometry = object_shape(&object.shape, mesh)?;
+    // The object's mass distributed as its solid's; the colliders carry none.
+    let unit = geometry.unit_mass;
+    let scale = object.mass_kg as f32 / unit.mass().max(f32::MIN_POSITIVE);
+    let mass = MassProperties::with_principal_inertia_frame(
+        unit.local_com,
+        object.mass_kg as f32,
+        unit.principal_inertia() * scale,
+        unit.principal_inertia_local_frame,
+    );
+    let body = physics.bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .pose(to_pose(&pose_of(&object.pose)))
+            .can_sleep(false)
+            .additional_mass_properties(mass)
+            .build(),
+    );
+    let colliders = geometry
+        .parts
+        .iter()
+        .map(|(pose, part)| {
+            let collider = ColliderBuilder::new(part.clone())
+                .position(*pose)
+                .density(0.0)
+                .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS)
+                .friction(object.friction as f32)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .restitution(object.restitution as f32)
+                .build();
+            physics
+                .colliders
+                .insert_with_parent(collider, body, &mut physics.bodies)
+        })
+        .collect();
+    Ok(ObjectBody {
+        name: object.name.clone(),
+        body,
+        colliders,
+    })
 }

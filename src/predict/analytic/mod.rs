@@ -283,20 +283,9 @@ impl AnalyticPredictor {
             }
             too_wide.push(Grasp5::new(centre.0, centre.1, angle(dir), width_px, plate));
             // Walls and rims: runs of pixels within the rim band of the nearest surface.
-            let runs = rim_runs(&samples, near + c.rim_band_m);
-            for (a, b) in runs {
-                let len_px = b - a + 1.0;
-                if len_px >= 2.0 && len_px * metres_per_px <= limits.widest_m {
-                    let mid = (a + b) / 2.0;
-                    pinches.push(Grasp5::new(
-                        at.0 + mid * dir.0,
-                        at.1 + mid * dir.1,
-                        angle(dir),
-                        len_px,
-                        plate,
-                    ));
-                }
-            }
+            let rim_m = near + c.rim_band_m;
+            let scale = (metres_per_px, limits.widest_m);
+            pinches.extend(rim_pinches(&samples, rim_m, (at, dir), scale, plate));
         }
         // Lines whose jaws come down clear first (stable: otherwise in line order).
         fitting.sort_by_key(|(blocked, _)| *blocked);
@@ -308,6 +297,28 @@ impl AnalyticPredictor {
             .filter(Grasp5::is_valid)
             .collect())
     }
+}
+
+/// The pinches across the walls and rims a line crosses: each run of `samples` (position along
+/// the line, depth) within `rim_m` of the camera, at least 2 px long and no wider than the widest
+/// opening; `scale` is (metres per pixel, the widest opening in metres).
+fn rim_pinches(
+    samples: &[(f64, f64)],
+    rim_m: f64,
+    (at, dir): ((f64, f64), (f64, f64)),
+    (metres_per_px, widest_m): (f64, f64),
+    plate: f64,
+) -> Vec<Grasp5> {
+    let angle = (-dir.1).atan2(dir.0);
+    rim_runs(samples, rim_m)
+        .into_iter()
+        .filter_map(|(a, b)| {
+            let len_px = b - a + 1.0;
+            let mid = (a + b) / 2.0;
+            (len_px >= 2.0 && len_px * metres_per_px <= widest_m)
+                .then(|| Grasp5::new(at.0 + mid * dir.0, at.1 + mid * dir.1, angle, len_px, plate))
+        })
+        .collect()
 }
 
 impl Predictor for AnalyticPredictor {

@@ -7,13 +7,15 @@ mod library_scenes;
 mod new;
 mod paths;
 mod references;
+mod row;
 mod text;
 
 pub use library_scenes::{decompose_library, write_library_scenes};
 pub use new::{
-    DEFAULT_DENSITY_KG_M3, DEFAULT_FRICTION, GAP_M, MAX_ACROSS_M, MassSpec, MeshSize, NewObject,
-    NewScene, NewSceneConfig, PlacedObject, SETTLE_S, TABLE_HEIGHT_M, new_scene, placed_scene_text,
+    DEFAULT_DENSITY_KG_M3, DEFAULT_FRICTION, MAX_ACROSS_M, MassSpec, MeshSize, NewObject, NewScene,
+    NewSceneConfig, PlacedObject, SETTLE_S, TABLE_HEIGHT_M, new_scene, placed_scene_text,
 };
 pub use paths::{relative_to, scene_text};
 pub use references::{add_ceiling_references, ceiling_references, with_references};
+pub use row::GAP_M;
 pub use text::{MeshObjectText, ReferenceText, insert_field, num, references_field};

@@ -9,21 +9,21 @@
 //!   orientations (each of the mesh's axes and of its principal axes of inertia pointing down) and
 //!   left to settle for [`SETTLE_S`] in the same physics as a trial; the pose whose centre of mass
 //!   ends lowest is kept (ties: the first), so the object rests on its most stable face.
-//! - **Layout**: the objects side by side along X, [`GAP_M`] apart, centred on the table; the
-//!   table is the library's 0.8 m square, or longer when the row needs it (10 cm beyond the row
-//!   at each end, to the decimetre).
+//! - **Layout**: the objects side by side along X, [`GAP_M`](super::GAP_M) apart, centred on the
+//!   table; the table is the library's 0.8 m square, or longer when the row needs it (10 cm beyond
+//!   the row at each end, to the decimetre).
 //! - **Views**: `top` straight down from at least 0.6 m above the table, higher when needed so the
 //!   objects fill at most 60% of the image; `tilted` from the front, as the library's scenes, at the
 //!   same scale.
 //! - The mesh and the gripper are referenced (not copied), relative to the scene file's folder.
 
 use super::paths::{relative_to, scene_text};
+use super::row::{as_written, bounds, side_by_side};
 use super::text::{MeshObjectText, SceneText, ViewText};
 use crate::objects::mesh::load_mesh;
 use crate::scene::{LoadedScene, is_snake_case, parse_scene};
 use crate::sim::{SimWorld, convert::from_pose, decomposed_mesh};
 use crate::util::error::{Error, Result};
-use crate::util::frames::rotation_from_rpy;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use std::path::{Path, PathBuf};
 
@@ -34,8 +34,6 @@ pub const DEFAULT_DENSITY_KG_M3: f64 = 500.0;
 pub const DEFAULT_FRICTION: f64 = 0.6;
 /// How long a candidate resting pose settles, s.
 pub const SETTLE_S: f64 = 2.0;
-/// The space between neighbouring objects, m.
-pub const GAP_M: f64 = 0.04;
 /// The largest a placed mesh may be across, m (the largest box a scene may hold).
 pub const MAX_ACROSS_M: f64 = 10.0;
 /// The table top's height, m (as the library's scenes).
@@ -155,18 +153,6 @@ fn object_name(mesh: &Path) -> String {
     name
 }
 
-/// The bounds of `points` moved by `pose`: (min, max).
-fn bounds(points: &[Point3<f64>], pose: &Isometry3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let mut lo = Vector3::repeat(f64::INFINITY);
-    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-    for p in points {
-        let q = pose * p;
-        lo = lo.inf(&q.coords);
-        hi = hi.sup(&q.coords);
-    }
-    (lo, hi)
-}
-
 /// The rotation that points `down` (object frame) at world -Z.
 fn pointing_down(down: &Vector3<f64>) -> UnitQuaternion<f64> {
     UnitQuaternion::rotation_between(down, &-Vector3::z()).unwrap_or_else(|| {
@@ -277,17 +263,6 @@ fn object_text(p: &Prepared, pose: &Isometry3<f64>, comment: String) -> MeshObje
         colour: [0.75, 0.55, 0.35],
         comment,
     }
-}
-
-/// The pose a written scene reads back as (positions and angles rounded as written).
-fn as_written(pose: &Isometry3<f64>) -> Isometry3<f64> {
-    let round = super::text::rounded;
-    let (r, p, y) = pose.rotation.euler_angles();
-    let t = pose.translation.vector;
-    Isometry3::from_parts(
-        Translation3::new(round(t.x), round(t.y), round(t.z)),
-        rotation_from_rpy(round(r), round(p), round(y)),
-    )
 }
 
 /// The table's side when the objects fit on it, m (as the library's scenes).
@@ -462,45 +437,13 @@ pub fn new_scene(config: &NewSceneConfig) -> Result<NewScene> {
         .unwrap_or(Path::new("."));
     let gripper = scene_text(&relative_to(&config.gripper_urdf, out_dir)?)?;
     let mut warnings = Vec::new();
-    let mut prepared: Vec<Prepared> = Vec::new();
-    for object in &config.objects {
-        let mut name = object_name(&object.mesh);
-        let base = name.clone();
-        let mut k = 2;
-        while prepared.iter().any(|p| p.name == name) {
-            name = format!("{base}_{k}");
-            k += 1;
-        }
-        prepared.push(prepare(object, name, out_dir, &mut warnings)?);
-    }
+    let prepared = prepare_all(&config.objects, out_dir, &mut warnings)?;
     // Each object at rest, then side by side along X.
     let mut rests = Vec::new();
     for p in &prepared {
         rests.push(rest(config, &gripper, p)?);
     }
-    let widths: Vec<f64> = prepared
-        .iter()
-        .zip(&rests)
-        .map(|(p, (pose, ..))| {
-            let (lo, hi) = bounds(&p.points, pose);
-            hi.x - lo.x
-        })
-        .collect();
-    let total = widths.iter().sum::<f64>() + GAP_M * (widths.len() - 1) as f64;
-    let mut x = -total / 2.0;
-    let mut poses = Vec::new();
-    for ((pose, ..), w) in rests.iter().zip(&widths) {
-        let shifted = Isometry3::from_parts(
-            Translation3::new(
-                pose.translation.x + x + w / 2.0,
-                pose.translation.y,
-                pose.translation.z,
-            ),
-            pose.rotation,
-        );
-        poses.push(as_written(&shifted));
-        x += w + GAP_M;
-    }
+    let poses = side_by_side(prepared.iter().map(|p| p.points.as_slice()), &rests);
     // Frame the views to everything placed.
     let (mut half, mut height) = ((0.0f64, 0.0f64), 0.0f64);
     let mut placed = Vec::new();
@@ -540,22 +483,56 @@ pub fn new_scene(config: &NewSceneConfig) -> Result<NewScene> {
     let text = scene.render();
     let loaded = parse_scene(&text, &config.out)?;
     // What was written must stay where it is.
-    let end = settle(&loaded, SETTLE_S)?;
-    for ((p, start), end) in prepared.iter().zip(&poses).zip(&end) {
-        let moved = (end.translation.vector - start.translation.vector).norm();
-        if moved > 0.005 {
-            warnings.push(format!(
-                "`{}` moved {:.1} mm while settling in the written scene: it may not rest where placed",
-                p.name,
-                moved * 1000.0
-            ));
-        }
-    }
+    let names = prepared.iter().map(|p| p.name.as_str());
+    warnings.extend(moved_while_settling(&loaded, names, &poses)?);
     Ok(NewScene {
         text,
         objects: placed,
         warnings,
     })
+}
+
+/// Every object prepared, each named for its mesh file (`_2`, `_3` ... after a name taken).
+fn prepare_all(
+    objects: &[NewObject],
+    out_dir: &Path,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<Prepared>> {
+    let mut prepared: Vec<Prepared> = Vec::new();
+    for object in objects {
+        let mut name = object_name(&object.mesh);
+        let base = name.clone();
+        let mut k = 2;
+        while prepared.iter().any(|p| p.name == name) {
+            name = format!("{base}_{k}");
+            k += 1;
+        }
+        prepared.push(prepare(object, name, out_dir, warnings)?);
+    }
+    Ok(prepared)
+}
+
+/// A warning for each object (`names`, placed at `poses`) that moves more than 5 mm while the
+/// written scene settles.
+fn moved_while_settling<'a>(
+    loaded: &LoadedScene,
+    names: impl Iterator<Item = &'a str>,
+    poses: &[Isometry3<f64>],
+) -> Result<Vec<String>> {
+    let end = settle(loaded, SETTLE_S)?;
+    Ok(names
+        .zip(poses)
+        .zip(&end)
+        .filter_map(|((name, start), end)| {
+            let moved = (end.translation.vector - start.translation.vector).norm();
+            (moved > 0.005).then(|| {
+                format!(
+                    "`{name}` moved {:.1} mm while settling in the written scene: it may not rest where placed",
+                    moved * 1000.0
+                )
+            })
+        })
+        .collect())
 }
 
 #[cfg(test)]

@@ -109,28 +109,36 @@ pub fn ceiling_references(
     };
     let fail = match fail {
         Some(f) => f,
-        None => {
-            let mut beside = lift.clone();
-            beside.position_m[1] += 0.15;
-            let kind = outcome(&beside)?;
-            if kind == OutcomeKind::Success || kind == OutcomeKind::PhysicsUnstable {
-                return Err(Error::invalid(
-                    "scene",
-                    format!(
-                        "{}: found no failing grasp to write (every candidate lifted, and one 15 cm beside it gave {})",
-                        scene.path.display(),
-                        kind.as_str()
-                    ),
-                ));
-            }
-            ReferenceText {
-                name: format!("ceiling_{}", kind.as_str()),
-                expected: kind,
-                ..beside
-            }
-        }
+        None => failing_beside(scene, &lift, &outcome)?,
     };
     Ok(vec![lift, fail])
+}
+
+/// When no candidate failed: the lifting reference moved 15 cm aside, which must fail (a failure
+/// other than an unstable simulation), named for how it failed.
+fn failing_beside(
+    scene: &LoadedScene,
+    lift: &ReferenceText,
+    outcome: &dyn Fn(&ReferenceText) -> Result<OutcomeKind>,
+) -> Result<ReferenceText> {
+    let mut beside = lift.clone();
+    beside.position_m[1] += 0.15;
+    let kind = outcome(&beside)?;
+    if kind == OutcomeKind::Success || kind == OutcomeKind::PhysicsUnstable {
+        return Err(Error::invalid(
+            "scene",
+            format!(
+                "{}: found no failing grasp to write (every candidate lifted, and one 15 cm beside it gave {})",
+                scene.path.display(),
+                kind.as_str()
+            ),
+        ));
+    }
+    Ok(ReferenceText {
+        name: format!("ceiling_{}", kind.as_str()),
+        expected: kind,
+        ..beside
+    })
 }
 
 /// The scene file's text with `references` added as its `reference_grasps`; an error when the

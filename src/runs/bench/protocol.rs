@@ -130,88 +130,99 @@ impl Protocol {
     /// The preset's rules for `scenario`.
     pub fn rules(self, scenario: Scenario) -> ProtocolRules {
         match self {
-            Protocol::Simgrasp => ProtocolRules {
-                gripper: "parallel_gripper",
-                camera: None,
-                objects_per_round: 5,
-                rounds: super::DEFAULT_ROUNDS,
-                attempts: 3,
-                max_consecutive_failures: 3,
-                trial: BenchTrial::default(),
-                object_scale: (1.0, 1.0),
-                friction: None,
-                source: "simgrasp's own rules (docs/bench.md)",
-            },
-            // env.py: `Camera((center_x, center_y, 1.9), (center_x, center_y, 0.785), 0.2, 2.0,
-            // (224, 224), 40)`, the table top at 0.785 (grasp_generator.py: DIST_BACKGROUND =
-            // 1.115); 5 objects a trial, 100 trials, `straight_fails < 3`; success
-            // (`check_grasped_id` after the lift): exactly one object touching the finger pads;
-            // the arm is driven down with no approach check; after closing the gripper rises to
-            // z = 1.25, 0.465 m above the table; `load_obj`: lateralFriction = 1.
-            Protocol::PybulletUr5 => ProtocolRules {
-                gripper: "robotiq_2f_140",
-                camera: Some(straight_down(1.115, 224, 40.0)),
-                objects_per_round: 5,
-                rounds: 100,
-                attempts: 3,
-                max_consecutive_failures: 3,
-                trial: BenchTrial {
-                    success_rule: SuccessRule::OneInFingerContact,
-                    approach_contact: ApproachContact::StopsApproach,
-                    lift_height_m: 0.45,
-                },
-                object_scale: (1.0, 1.0),
-                friction: Some(1.0),
-                source: "JeroenOudeVrielink/ur5-robotic-grasping: environment/env.py, environment/utilities.py, grasp_generator.py, evaluate.py",
-            },
-            // simulation.py: CameraIntrinsic(640, 480, 540.0, 540.0, 320.0, 240.0), views at
-            // r = 2 x size = 0.6 m from the workspace centre, theta = pi / 6; the Panda hand;
-            // `check_success`: contact and `gripper.read() > 0.1 * max_opening_width`; retreat
-            // 0.1 m; approach with `abort_on_contact`; pile scale U(0.8, 1.0), packed U(0.7,
-            // 0.9). clutter_removal.py: 5 objects, MAX_CONSECUTIVE_FAILURES = 2; sim_grasp.py:
-            // 100 rounds. Lateral friction 1.0 (the later code's `lateral_friction: 1.0`; the
-            // paper's code leaves it to the object URDFs).
-            Protocol::VgnRules => {
-                let r = 0.6;
-                let theta = std::f64::consts::FRAC_PI_6;
-                ProtocolRules {
-                    gripper: "franka_hand",
-                    camera: Some(CameraSpec {
-                        pose: CameraPose::LookAt {
-                            eye_m: (r * theta.sin(), 0.0, TABLE_TOP_M + r * theta.cos()),
-                            target_m: (0.0, 0.0, TABLE_TOP_M),
-                            up: (0.0, 0.0, 1.0),
-                        },
-                        fx: 540.0,
-                        fy: 540.0,
-                        cx: 320.0,
-                        cy: 240.0,
-                        width: 640,
-                        height: 480,
-                        near_m: 0.1,
-                        far_m: 2.0,
-                    }),
-                    objects_per_round: 5,
-                    rounds: 100,
-                    attempts: 3,
-                    max_consecutive_failures: 2,
-                    trial: BenchTrial {
-                        success_rule: SuccessRule::ContactAndOpening {
-                            min_opening_fraction: 0.1,
-                        },
-                        approach_contact: ApproachContact::Fails,
-                        lift_height_m: 0.10,
-                    },
-                    object_scale: match scenario {
-                        Scenario::Packed => (0.7, 0.9),
-                        Scenario::Pile => (0.8, 1.0),
-                        Scenario::Isolated => (1.0, 1.0),
-                    },
-                    friction: Some(1.0),
-                    source: "ethz-asl/vgn: src/vgn/simulation.py, src/vgn/experiments/clutter_removal.py, scripts/sim_grasp.py",
-                }
-            }
+            Protocol::Simgrasp => simgrasp_rules(),
+            Protocol::PybulletUr5 => pybullet_ur5_rules(),
+            Protocol::VgnRules => vgn_rules(scenario),
         }
+    }
+}
+
+/// simgrasp's own rules (docs/bench.md).
+fn simgrasp_rules() -> ProtocolRules {
+    ProtocolRules {
+        gripper: "parallel_gripper",
+        camera: None,
+        objects_per_round: 5,
+        rounds: super::DEFAULT_ROUNDS,
+        attempts: 3,
+        max_consecutive_failures: 3,
+        trial: BenchTrial::default(),
+        object_scale: (1.0, 1.0),
+        friction: None,
+        source: "simgrasp's own rules (docs/bench.md)",
+    }
+}
+
+/// The PyBullet UR5 benchmark's rules, from its code. env.py: `Camera((center_x, center_y, 1.9),
+/// (center_x, center_y, 0.785), 0.2, 2.0, (224, 224), 40)`, the table top at 0.785
+/// (grasp_generator.py: DIST_BACKGROUND = 1.115); 5 objects a trial, 100 trials, `straight_fails <
+/// 3`; success (`check_grasped_id` after the lift): exactly one object touching the finger pads;
+/// the arm is driven down with no approach check; after closing the gripper rises to z = 1.25,
+/// 0.465 m above the table; `load_obj`: lateralFriction = 1.
+fn pybullet_ur5_rules() -> ProtocolRules {
+    ProtocolRules {
+        gripper: "robotiq_2f_140",
+        camera: Some(straight_down(1.115, 224, 40.0)),
+        objects_per_round: 5,
+        rounds: 100,
+        attempts: 3,
+        max_consecutive_failures: 3,
+        trial: BenchTrial {
+            success_rule: SuccessRule::OneInFingerContact,
+            approach_contact: ApproachContact::StopsApproach,
+            lift_height_m: 0.45,
+        },
+        object_scale: (1.0, 1.0),
+        friction: Some(1.0),
+        source: "JeroenOudeVrielink/ur5-robotic-grasping: environment/env.py, environment/utilities.py, grasp_generator.py, evaluate.py",
+    }
+}
+
+/// VGN's clutter-removal rules, from its code. simulation.py: CameraIntrinsic(640, 480, 540.0,
+/// 540.0, 320.0, 240.0), views at r = 2 x size = 0.6 m from the workspace centre, theta = pi / 6;
+/// the Panda hand; `check_success`: contact and `gripper.read() > 0.1 * max_opening_width`; retreat
+/// 0.1 m; approach with `abort_on_contact`; pile scale U(0.8, 1.0), packed U(0.7, 0.9).
+/// clutter_removal.py: 5 objects, MAX_CONSECUTIVE_FAILURES = 2; sim_grasp.py: 100 rounds. Lateral
+/// friction 1.0 (the later code's `lateral_friction: 1.0`; the paper's code leaves it to the object
+/// URDFs).
+fn vgn_rules(scenario: Scenario) -> ProtocolRules {
+    let r = 0.6;
+    let theta = std::f64::consts::FRAC_PI_6;
+    ProtocolRules {
+        gripper: "franka_hand",
+        camera: Some(CameraSpec {
+            pose: CameraPose::LookAt {
+                eye_m: (r * theta.sin(), 0.0, TABLE_TOP_M + r * theta.cos()),
+                target_m: (0.0, 0.0, TABLE_TOP_M),
+                up: (0.0, 0.0, 1.0),
+            },
+            fx: 540.0,
+            fy: 540.0,
+            cx: 320.0,
+            cy: 240.0,
+            width: 640,
+            height: 480,
+            near_m: 0.1,
+            far_m: 2.0,
+        }),
+        objects_per_round: 5,
+        rounds: 100,
+        attempts: 3,
+        max_consecutive_failures: 2,
+        trial: BenchTrial {
+            success_rule: SuccessRule::ContactAndOpening {
+                min_opening_fraction: 0.1,
+            },
+            approach_contact: ApproachContact::Fails,
+            lift_height_m: 0.10,
+        },
+        object_scale: match scenario {
+            Scenario::Packed => (0.7, 0.9),
+            Scenario::Pile => (0.8, 1.0),
+            Scenario::Isolated => (1.0, 1.0),
+        },
+        friction: Some(1.0),
+        source: "ethz-asl/vgn: src/vgn/simulation.py, src/vgn/experiments/clutter_removal.py, scripts/sim_grasp.py",
     }
 }
 

@@ -311,31 +311,7 @@ pub fn attempt(
     let geometry = gripper.geometry();
     let limits = GraspLimits::new(&geometry, config.projection.opening_margin_m);
     let rectangles = predictor.predict_for(&rgbd, &limits)?;
-    // The best rectangle the projection accepts: a refused one costs no motion (the landing
-    // check refuses fingers that would come down on something), so the attempt takes the next.
-    let mut chosen = None;
-    for rectangle in &rectangles {
-        match project(rectangle, &rgbd, &geometry, &config.projection)? {
-            Projection::Grasp(g) => {
-                chosen = Some((*rectangle, g.pose, g.opening));
-                break;
-            }
-            Projection::Rejected(r) => {
-                record.refused += 1;
-                if record.rejection.is_none() {
-                    record.rectangle = Some(*rectangle);
-                    record.outcome = r.kind.into();
-                    record.reason = format!(
-                        "the projection refused all {} rectangles; the best: {}",
-                        rectangles.len(),
-                        r.reason
-                    );
-                    record.opening = r.opening;
-                    record.rejection = Some(r);
-                }
-            }
-        }
-    }
+    let chosen = first_accepted(&rectangles, &rgbd, &geometry, config, &mut record)?;
     if let Some(path) = picture {
         let drawn: Vec<Grasp5> = chosen.map(|(r, ..)| r).into_iter().collect();
         let drawn = crate::grasp::overlay::overlay(&rgbd.rgb, &[], &[], &drawn, 1);
@@ -356,6 +332,52 @@ pub fn attempt(
     record.reason = trial.result.reason.clone();
     record.target = trial.target.map(|i| names[i].clone());
     record.lifted = trial.lifted.iter().map(|&i| names[i].clone()).collect();
+    let (keep, poses) = left_on_table(state, &trial, &names, &mut record);
+    let (next, fell) = settled(&with_objects(state, &keep, &poses))?;
+    record.fell_off.extend(fell);
+    Ok((record, Some(next)))
+}
+
+/// The best rectangle the projection accepts, with its pose and opening: a refused one costs no
+/// motion (the landing check refuses fingers that would come down on something), so the attempt
+/// takes the next. The refusals are counted in `record`, the best of them kept as its reason.
+fn first_accepted(
+    rectangles: &[Grasp5],
+    rgbd: &crate::perception::rgbd::Rgbd,
+    geometry: &crate::grasp::GripperGeometry,
+    config: &ScenarioConfig,
+    record: &mut AttemptRecord,
+) -> Result<Option<(Grasp5, crate::grasp::Pose7, crate::grasp::OpeningFigures)>> {
+    for rectangle in rectangles {
+        match project(rectangle, rgbd, geometry, &config.projection)? {
+            Projection::Grasp(g) => return Ok(Some((*rectangle, g.pose, g.opening))),
+            Projection::Rejected(r) => {
+                record.refused += 1;
+                if record.rejection.is_none() {
+                    record.rectangle = Some(*rectangle);
+                    record.outcome = r.kind.into();
+                    record.reason = format!(
+                        "the projection refused all {} rectangles; the best: {}",
+                        rectangles.len(),
+                        r.reason
+                    );
+                    record.opening = r.opening;
+                    record.rejection = Some(r);
+                }
+            }
+        }
+    }
+    Ok(None)
+}
+
+/// The objects a trial left on the table (not lifted, not fallen off): their indices and final
+/// poses; the fallen ones are named in `record`.
+fn left_on_table(
+    state: &LoadedScene,
+    trial: &crate::sim::ClutterTrial,
+    names: &[String],
+    record: &mut AttemptRecord,
+) -> (Vec<usize>, Vec<nalgebra::Isometry3<f64>>) {
     let mut keep = Vec::new();
     let mut poses = Vec::new();
     for (i, pose) in trial.final_poses.iter().enumerate() {
@@ -369,9 +391,7 @@ pub fn attempt(
         keep.push(i);
         poses.push(*pose);
     }
-    let (next, fell) = settled(&with_objects(state, &keep, &poses))?;
-    record.fell_off.extend(fell);
-    Ok((record, Some(next)))
+    (keep, poses)
 }
 
 #[cfg(test)]

@@ -184,18 +184,8 @@ pub fn physical_scores(
             let outcome = match &image.top {
                 None => OutcomeKind::NoGrasp,
                 Some(rect) => {
-                    let gripper = &grippers[index];
-                    let trial = Trial::new(&scene, gripper);
-                    // Projected with the image as written (through its sensor model), as synth
-                    // projected its labels and as the predictor saw it.
-                    let mut rgbd = render_world(&scene, trial.settled()?)?;
-                    if drawn.sensor.is_active() {
-                        rgbd = drawn.sensor.apply(&rgbd, sensor_seed(record.seed))?;
-                    }
-                    match project(rect, &rgbd, &gripper.geometry(), projection)? {
-                        Projection::Grasp(g) => trial.run(&g.pose, None)?.outcome,
-                        Projection::Rejected(r) => r.kind.into(),
-                    }
+                    let sensor = (&drawn.sensor, sensor_seed(record.seed));
+                    try_rectangle(rect, &scene, &grippers[index], sensor, projection)?
                 }
             };
             Ok((
@@ -210,6 +200,11 @@ pub fn physical_scores(
             ))
         })
         .collect::<Result<_>>()?;
+    Ok(report_of(tried))
+}
+
+/// The report of the scored images, each with its scene.
+fn report_of(tried: Vec<(PhysicalScore, String)>) -> PhysicsReport {
     let mut by_scene: std::collections::BTreeMap<String, (usize, usize)> = Default::default();
     for (s, scene) in &tried {
         let e = by_scene.entry(scene.clone()).or_default();
@@ -218,12 +213,34 @@ pub fn physical_scores(
     }
     let images: Vec<PhysicalScore> = tried.into_iter().map(|(s, _)| s).collect();
     let lifted = images.iter().filter(|s| s.lifted).count();
-    Ok(PhysicsReport {
+    PhysicsReport {
         agreement: Agreement::of(&images),
         lift_rate: (!images.is_empty()).then(|| lifted as f64 / images.len() as f64),
         by_scene: by_scene.into_iter().map(|(k, (n, l))| (k, n, l)).collect(),
         images,
-    })
+    }
+}
+
+/// The outcome of `rect` tried in `scene`: projected with the image as written (through its
+/// sensor model, with its seed), as synth projected its labels and as the predictor saw it.
+fn try_rectangle(
+    rect: &crate::grasp::Grasp5,
+    scene: &LoadedScene,
+    gripper: &GripperModel,
+    (sensor, seed): (&crate::perception::sensor::SensorModel, u64),
+    projection: &ProjectionConfig,
+) -> Result<OutcomeKind> {
+    let trial = Trial::new(scene, gripper);
+    let mut rgbd = render_world(scene, trial.settled()?)?;
+    if sensor.is_active() {
+        rgbd = sensor.apply(&rgbd, seed)?;
+    }
+    Ok(
+        match project(rect, &rgbd, &gripper.geometry(), projection)? {
+            Projection::Grasp(g) => trial.run(&g.pose, None)?.outcome,
+            Projection::Rejected(r) => r.kind.into(),
+        },
+    )
 }
 
 impl Agreement {

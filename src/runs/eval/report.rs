@@ -176,6 +176,12 @@ impl Report {
             self.hits,
             percent(self.accuracy)
         );
+        t + &self.table_footer()
+    }
+
+    /// The lines under the fold table: the fold spread, what was not predicted, the speed.
+    fn table_footer(&self) -> String {
+        let mut t = String::new();
         match (self.fold_accuracy_mean, self.fold_accuracy_std) {
             (Some(m), Some(s)) => {
                 let _ = writeln!(t, "fold accuracy: {:.2}% +- {:.2}%", 100.0 * m, 100.0 * s);

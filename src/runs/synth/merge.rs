@@ -38,24 +38,8 @@ pub fn merge_synth(out: &Path, dirs: &[PathBuf]) -> Result<SynthMerge> {
     let mut whole: Option<(PathBuf, SynthConfig)> = None;
     let mut folders: Vec<ShardFolder> = Vec::new();
     for dir in dirs {
-        let settings_path = dir.join("synth.json");
-        if !settings_path.is_file() {
-            return Err(Error::dataset(
-                dir,
-                "is not a synth set (no synth.json): give the folders `synth --shard I/N --out` wrote",
-            ));
-        }
-        let config = read_settings(&settings_path)?;
-        let Some(shard) = config.shard else {
-            return Err(Error::dataset(
-                &settings_path,
-                "is a whole set, not a shard (its synth.json has no shard)",
-            ));
-        };
-        let unsharded = SynthConfig {
-            shard: None,
-            ..config.clone()
-        };
+        let (settings_path, unsharded, folder) = read_shard(dir)?;
+        let shard = folder.shard;
         match &whole {
             None => whole = Some((settings_path.clone(), unsharded)),
             Some((first, expected)) if *expected != unsharded => {
@@ -85,32 +69,7 @@ pub fn merge_synth(out: &Path, dirs: &[PathBuf]) -> Result<SynthMerge> {
                 ),
             ));
         }
-        let records = read_manifest(&dir.join("synth.jsonl"))?;
-        let have: std::collections::HashSet<u32> = records.iter().map(|r| r.id).collect();
-        let missing: Vec<String> = config
-            .ids()
-            .into_iter()
-            .filter(|id| !have.contains(id))
-            .map(|id| format!("pcd{id:04}"))
-            .collect();
-        if !missing.is_empty() {
-            let shown = missing.len().min(5);
-            return Err(Error::dataset(
-                dir,
-                format!(
-                    "shard {shard} is not finished: {} of its {} images missing ({}{}); run it again with the same flags, it resumes",
-                    missing.len(),
-                    config.ids().len(),
-                    missing[..shown].join(", "),
-                    if missing.len() > shown { ", ..." } else { "" }
-                ),
-            ));
-        }
-        folders.push(ShardFolder {
-            dir: dir.clone(),
-            shard,
-            records,
-        });
+        folders.push(folder);
     }
     let Some((_, config)) = whole else {
         return Err(Error::invalid(
@@ -132,6 +91,62 @@ pub fn merge_synth(out: &Path, dirs: &[PathBuf]) -> Result<SynthMerge> {
             ),
         ));
     }
+    write_merged(out, &config, &folders)
+}
+
+/// One shard folder, read and checked to be a finished shard: its settings file, its settings
+/// without the shard, and the folder.
+fn read_shard(dir: &Path) -> Result<(PathBuf, SynthConfig, ShardFolder)> {
+    let settings_path = dir.join("synth.json");
+    if !settings_path.is_file() {
+        return Err(Error::dataset(
+            dir,
+            "is not a synth set (no synth.json): give the folders `synth --shard I/N --out` wrote",
+        ));
+    }
+    let config = read_settings(&settings_path)?;
+    let Some(shard) = config.shard else {
+        return Err(Error::dataset(
+            &settings_path,
+            "is a whole set, not a shard (its synth.json has no shard)",
+        ));
+    };
+    let records = read_manifest(&dir.join("synth.jsonl"))?;
+    let have: std::collections::HashSet<u32> = records.iter().map(|r| r.id).collect();
+    let missing: Vec<String> = config
+        .ids()
+        .into_iter()
+        .filter(|id| !have.contains(id))
+        .map(|id| format!("pcd{id:04}"))
+        .collect();
+    if !missing.is_empty() {
+        let shown = missing.len().min(5);
+        return Err(Error::dataset(
+            dir,
+            format!(
+                "shard {shard} is not finished: {} of its {} images missing ({}{}); run it again with the same flags, it resumes",
+                missing.len(),
+                config.ids().len(),
+                missing[..shown].join(", "),
+                if missing.len() > shown { ", ..." } else { "" }
+            ),
+        ));
+    }
+    let unsharded = SynthConfig {
+        shard: None,
+        ..config
+    };
+    let folder = ShardFolder {
+        dir: dir.to_path_buf(),
+        shard,
+        records,
+    };
+    Ok((settings_path, unsharded, folder))
+}
+
+/// Writes the merged set into `out` (new or empty): every shard's images, the settings
+/// without a shard, the manifest and the index in id order.
+fn write_merged(out: &Path, config: &SynthConfig, folders: &[ShardFolder]) -> Result<SynthMerge> {
     if out.exists()
         && std::fs::read_dir(out)
             .map_err(|e| Error::io(out, e))?
@@ -146,13 +161,13 @@ pub fn merge_synth(out: &Path, dirs: &[PathBuf]) -> Result<SynthMerge> {
     create_dir_all(out)?;
     let mut files = 0;
     let mut all: BTreeMap<u32, SynthRecord> = BTreeMap::new();
-    for folder in &folders {
+    for folder in folders {
         for record in &folder.records {
             files += copy_image(&folder.dir, out, record.id)?;
             all.insert(record.id, record.clone());
         }
     }
-    write_json(&out.join("synth.json"), &config)?;
+    write_json(&out.join("synth.json"), config)?;
     let records: Vec<&SynthRecord> = all.values().collect();
     write_atomic(
         &out.join("synth.jsonl"),

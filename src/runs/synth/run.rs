@@ -276,51 +276,7 @@ fn accept_run(
     let manifest = crate::util::jsonl::Appender::open(&manifest_path)?;
     let settings_path = out_dir.join("synth.json");
     if settings_path.is_file() {
-        let old = read_settings(&settings_path)?;
-        let same = old.seed == config.seed
-            && old.candidates == config.candidates
-            && old.library == config.library
-            && old.view == config.view
-            && old.objects == config.objects
-            && old.sensor == config.sensor
-            && old.randomisation == config.randomisation;
-        if !same {
-            return Err(Error::dataset(
-                &settings_path,
-                "holds a set made with another seed, candidate count, view, scene library sensor model or domain randomisation (sets made before 2026-12-18 have none: resume them with --no-rgb-sensor --no-depth-sensor --no-randomise): choose another --out",
-            ));
-        }
-        if old.shard != config.shard {
-            let name = |s: Option<crate::runs::shard::Shard>| {
-                s.map_or("the whole set".to_string(), |s| format!("shard {s}"))
-            };
-            return Err(Error::dataset(
-                &settings_path,
-                format!(
-                    "holds {} and this run is {}: give the same --shard, or another --out",
-                    name(old.shard),
-                    name(config.shard)
-                ),
-            ));
-        }
-        match &old.content_hash {
-            None => {
-                return Err(Error::dataset(
-                    &settings_path,
-                    "holds a set made before synth.json recorded its scenes' content: it cannot be checked against today's scenes, so it is not extended; choose another --out",
-                ));
-            }
-            Some(old_hash) if Some(old_hash) != config.content_hash.as_ref() => {
-                return Err(Error::dataset(
-                    &settings_path,
-                    format!(
-                        "holds a set made from other scene, mesh, gripper or projection settings (content hash {old_hash}, this run has {}): its labels would not match; choose another --out",
-                        config.content_hash.as_deref().unwrap_or("-")
-                    ),
-                ));
-            }
-            Some(_) => {}
-        }
+        check_same_set(&settings_path, config)?;
     }
     let done = read_manifest(&manifest_path)?;
     let last = FIRST_ID + config.images as u32;
@@ -346,6 +302,57 @@ fn accept_run(
     // Written only once the run is accepted: a refused run leaves the set as it was.
     write_json(&settings_path, config)?;
     Ok((done, manifest))
+}
+
+/// Refuses to extend the set whose settings are at `settings_path` with a run of `config` that
+/// would not make the same images: other settings, another shard, other scene contents.
+fn check_same_set(settings_path: &Path, config: &SynthConfig) -> Result<()> {
+    let old = read_settings(settings_path)?;
+    let same = old.seed == config.seed
+        && old.candidates == config.candidates
+        && old.library == config.library
+        && old.view == config.view
+        && old.objects == config.objects
+        && old.sensor == config.sensor
+        && old.randomisation == config.randomisation;
+    if !same {
+        return Err(Error::dataset(
+            settings_path,
+            "holds a set made with another seed, candidate count, view, scene library sensor model or domain randomisation (sets made before 2026-12-18 have none: resume them with --no-rgb-sensor --no-depth-sensor --no-randomise): choose another --out",
+        ));
+    }
+    if old.shard != config.shard {
+        let name = |s: Option<crate::runs::shard::Shard>| {
+            s.map_or("the whole set".to_string(), |s| format!("shard {s}"))
+        };
+        return Err(Error::dataset(
+            settings_path,
+            format!(
+                "holds {} and this run is {}: give the same --shard, or another --out",
+                name(old.shard),
+                name(config.shard)
+            ),
+        ));
+    }
+    match &old.content_hash {
+        None => {
+            return Err(Error::dataset(
+                settings_path,
+                "holds a set made before synth.json recorded its scenes' content: it cannot be checked against today's scenes, so it is not extended; choose another --out",
+            ));
+        }
+        Some(old_hash) if Some(old_hash) != config.content_hash.as_ref() => {
+            return Err(Error::dataset(
+                settings_path,
+                format!(
+                    "holds a set made from other scene, mesh, gripper or projection settings (content hash {old_hash}, this run has {}): its labels would not match; choose another --out",
+                    config.content_hash.as_deref().unwrap_or("-")
+                ),
+            ));
+        }
+        Some(_) => {}
+    }
+    Ok(())
 }
 
 /// Draws image `id` until a draw has a positive (at most [`MAX_DRAWS`]), writes it, and returns

@@ -10,6 +10,7 @@ use super::font::{FONT_FAMILY, ensure_font};
 use crate::util::error::Result;
 use image::RgbImage;
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 /// A proportion with its confidence interval, each in [0, 1].
@@ -99,20 +100,11 @@ fn font(size: f64) -> TextStyle<'static> {
 pub fn bar_chart(chart: &BarChart) -> Result<RgbImage> {
     let n_groups = chart.groups.len().max(1);
     let n_series = chart.series.len().max(1);
-    let label_px = chart
-        .groups
-        .iter()
-        .map(|(l, _)| super::text_width(l, 14.0))
-        .max()
-        .unwrap_or(0)
-        .max(40);
-    let legend_px = chart
-        .series
-        .iter()
-        .map(|n| super::text_width(n, 13.0))
-        .max()
-        .unwrap_or(0)
-        + 50;
+    let widest = |texts: &mut dyn Iterator<Item = &String>, size: f64| {
+        texts.map(|t| super::text_width(t, size)).max().unwrap_or(0)
+    };
+    let label_px = widest(&mut chart.groups.iter().map(|(l, _)| l), 14.0).max(40);
+    let legend_px = widest(&mut chart.series.iter(), 13.0) + 50;
     let height = 110 + (n_groups * (n_series * 18 + 12)) as u32 + 20 * n_series as u32;
     let width = 560 + label_px + legend_px;
     picture(&chart.title, (width, height), |root| {
@@ -157,51 +149,72 @@ pub fn bar_chart(chart: &BarChart) -> Result<RgbImage> {
                     Some((v, y1, y1 - band * 0.9))
                 });
             let bars: Vec<(Proportion, f64, f64)> = bars.collect();
-            c.draw_series(bars.iter().map(|(v, y1, y0)| {
-                Rectangle::new(
-                    [(0.0, *y0), (100.0 * v.value.clamp(0.0, 1.0), *y1)],
-                    col.filled(),
-                )
-            }))
-            .map_err(|e| e.to_string())?;
-            c.draw_series(bars.iter().map(|(v, y1, y0)| {
-                ErrorBar::new_horizontal(
-                    (y0 + y1) / 2.0,
-                    100.0 * v.low.clamp(0.0, 1.0),
-                    100.0 * v.value.clamp(0.0, 1.0),
-                    100.0 * v.high.clamp(0.0, 1.0),
-                    BLACK.stroke_width(1),
-                    6,
-                )
-            }))
-            .map_err(|e| e.to_string())?;
-            c.draw_series(bars.iter().map(|(v, y1, y0)| {
-                Text::new(
-                    format!("{:.0}%", 100.0 * v.value),
-                    (
-                        100.0 * v.high.clamp(0.0, 1.0) + 0.8,
-                        (y0 + y1) / 2.0 + band * 0.3,
-                    ),
-                    font(12.0),
-                )
-            }))
-            .map_err(|e| e.to_string())?;
+            draw_bars(&mut c, &bars, col, band)?;
         }
         // The legend right of the plot, clear of the bars (the plotting area clips, so it is drawn
         // on the whole picture).
         let (right, plot_top) = c.backend_coord(&(105.0, top));
-        for (i, name) in chart.series.iter().enumerate() {
-            let (x, y) = (right + 16, plot_top + 4 + 20 * i as i32);
-            root.draw(&Rectangle::new(
-                [(x, y), (x + 14, y + 12)],
-                colour(i).filled(),
-            ))
-            .map_err(|e| e.to_string())?;
-            root.draw(&Text::new(name.clone(), (x + 20, y - 1), font(13.0)))
-                .map_err(|e| e.to_string())?;
-        }
-        Ok(())
+        series_legend(root, &chart.series, (right + 16, plot_top + 4))
     })
+}
+
+/// One series' bars (value, top and bottom of each bar, in the chart's coordinates): the bar to
+/// its value, the Wilson interval's whisker, and the value as a percentage beside it.
+fn draw_bars(
+    c: &mut ChartContext<'_, BitMapBackend<'_>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    bars: &[(Proportion, f64, f64)],
+    col: RGBColor,
+    band: f64,
+) -> std::result::Result<(), String> {
+    c.draw_series(bars.iter().map(|(v, y1, y0)| {
+        Rectangle::new(
+            [(0.0, *y0), (100.0 * v.value.clamp(0.0, 1.0), *y1)],
+            col.filled(),
+        )
+    }))
+    .map_err(|e| e.to_string())?;
+    c.draw_series(bars.iter().map(|(v, y1, y0)| {
+        ErrorBar::new_horizontal(
+            (y0 + y1) / 2.0,
+            100.0 * v.low.clamp(0.0, 1.0),
+            100.0 * v.value.clamp(0.0, 1.0),
+            100.0 * v.high.clamp(0.0, 1.0),
+            BLACK.stroke_width(1),
+            6,
+        )
+    }))
+    .map_err(|e| e.to_string())?;
+    c.draw_series(bars.iter().map(|(v, y1, y0)| {
+        Text::new(
+            format!("{:.0}%", 100.0 * v.value),
+            (
+                100.0 * v.high.clamp(0.0, 1.0) + 0.8,
+                (y0 + y1) / 2.0 + band * 0.3,
+            ),
+            font(12.0),
+        )
+    }))
+    .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// A colour swatch and the name of each series, one under the other from `at` (pixels).
+fn series_legend(
+    root: &DrawingArea<BitMapBackend<'_>, Shift>,
+    series: &[String],
+    at: (i32, i32),
+) -> std::result::Result<(), String> {
+    for (i, name) in series.iter().enumerate() {
+        let (x, y) = (at.0, at.1 + 20 * i as i32);
+        root.draw(&Rectangle::new(
+            [(x, y), (x + 14, y + 12)],
+            colour(i).filled(),
+        ))
+        .map_err(|e| e.to_string())?;
+        root.draw(&Text::new(name.clone(), (x + 20, y - 1), font(13.0)))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
 }
 
 /// A line chart: the series in the series colours, grey labelled marks, and the reference line in
