@@ -168,7 +168,12 @@ fn report(
 
 /// `simgrasp batch`; true when a scene regressed against the baseline.
 pub fn run(args: BatchArgs) -> Result<bool> {
-    let inputs = args.report.read_inputs()?;
+    let results: Vec<_> = args
+        .results
+        .iter()
+        .map(|p| ("--results", p.as_path()))
+        .collect();
+    let inputs = args.report.read_inputs(&results)?;
     if args.plan_power {
         let drop = args.detect_drop.unwrap_or(0.3);
         print!(
@@ -285,7 +290,7 @@ pub fn merge(args: MergeArgs) -> Result<bool> {
         };
         return super::bench::merge(&args.results, &files);
     }
-    let inputs = args.report.read_inputs()?;
+    let inputs = args.report.read_inputs(&merged_files(&args.results))?;
     let records = simgrasp::runs::batch::merge_shard_results(&args.results)?;
     report(&records, &args.report, &inputs, || {
         if args.report.html.is_none() {
@@ -325,4 +330,9 @@ pub fn ceiling(args: CeilingArgs) -> Result<()> {
         report.write_json(path)?;
     }
     Ok(())
+}
+
+/// `merge`'s input files, as (flag, path) for the overwrite check.
+pub fn merged_files(paths: &[PathBuf]) -> Vec<(&'static str, &std::path::Path)> {
+    paths.iter().map(|p| ("RESULTS", p.as_path())).collect()
 }

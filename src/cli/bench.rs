@@ -75,7 +75,12 @@ pub struct BenchArgs {
 
 /// `simgrasp bench`; true when the run regressed against the baseline.
 pub fn run(args: BenchArgs) -> Result<bool> {
-    let baseline = args.report.read_baseline()?;
+    let results: Vec<_> = args
+        .results
+        .iter()
+        .map(|p| ("--results", p.as_path()))
+        .collect();
+    let baseline = args.report.read_baseline(&results)?;
     let (scenario, protocol) = (args.scenario, args.protocol);
     BenchReportFiles::check_scenario(baseline.as_ref(), scenario)?;
     let rules = protocol.rules(scenario);
@@ -123,7 +128,7 @@ pub fn run(args: BenchArgs) -> Result<bool> {
 
 /// `simgrasp merge FILE...` of bench results; true when the merged run regressed against the baseline.
 pub fn merge(paths: &[PathBuf], files: &BenchReportFiles) -> Result<bool> {
-    let baseline = files.read_baseline()?;
+    let baseline = files.read_baseline(&super::batch::merged_files(paths))?;
     let records = simgrasp::runs::bench::merge_results(paths)?;
     let Some(first) = records.first() else {
         return Err(simgrasp::Error::dataset(&paths[0], "holds no round records").into());

@@ -108,10 +108,7 @@ pub fn run(args: TrialArgs) -> Result<()> {
     } else {
         return closed_loop(&args, &scene, &gripper);
     };
-    let outputs = [&args.json, &args.record].into_iter().flatten();
-    for path in outputs.map(PathBuf::as_path).chain(args.replay.paths()) {
-        check_writable(path)?;
-    }
+    check_outputs(&args)?;
     let trial = Trial::new(&scene, &gripper);
     let keep = !args.replay.is_empty();
     let (result, samples) =
@@ -149,14 +146,7 @@ fn closed_loop(args: &TrialArgs, scene: &LoadedScene, gripper: &GripperModel) ->
         top_k: args.top_k as usize,
         projection: args.projection.config(),
     };
-    for path in args
-        .json
-        .iter()
-        .map(PathBuf::as_path)
-        .chain(args.replay.paths())
-    {
-        check_writable(path)?;
-    }
+    check_outputs(args)?;
     let result =
         simgrasp::runs::closed_loop::run_closed_loop(scene, gripper, predictor.as_ref(), &config)?;
     let (name, file) = (&scene.scene.name, args.scene.display());
@@ -198,4 +188,18 @@ fn closed_loop(args: &TrialArgs, scene: &LoadedScene, gripper: &GripperModel) ->
         println!("{line}");
     }
     Ok(())
+}
+
+/// Checks, before the trial, that every output can be written and none is the scene file or
+/// another output.
+fn check_outputs(args: &TrialArgs) -> Result<()> {
+    let json = args.json.as_deref().map(|p| ("--json", p));
+    let record = args.record.as_deref().map(|p| ("--record", p));
+    let mut outputs: Vec<_> = json.into_iter().chain(record).collect();
+    outputs.extend(args.replay.paths());
+    for (_, path) in &outputs {
+        check_writable(path)?;
+    }
+    let scene = [("--scene", args.scene.as_path())];
+    Ok(simgrasp::util::distinct::check_distinct(&scene, &outputs)?)
 }

@@ -57,12 +57,12 @@ impl ReplayFiles {
         self.video.is_none() && self.rerun_path().is_none()
     }
 
-    /// The files asked for.
-    pub fn paths(&self) -> Vec<&Path> {
-        self.video
-            .as_deref()
+    /// The files asked for, each with its flag.
+    pub fn paths(&self) -> Vec<(&'static str, &Path)> {
+        let video = self.video.as_deref().map(|p| ("--video", p));
+        video
             .into_iter()
-            .chain(self.rerun_path())
+            .chain(self.rerun_path().map(|p| ("--rerun", p)))
             .collect()
     }
 

@@ -5,10 +5,11 @@
 use super::batch::{
     BatchReport, Gate, Recorded, TrialMedia, TrialRecord, gate, html_report, success_chart,
 };
+use crate::util::distinct::check_distinct;
 use crate::util::error::Result;
 use crate::util::fsutil::{check_writable, png_bytes, write_atomic, write_json, write_png};
 use std::collections::{BTreeMap, HashMap};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The report files of a batch, as `batch` and `merge` take them.
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -95,21 +96,27 @@ impl ReportFiles {
             .collect()
     }
 
-    /// Checks that every output can be written and reads the baseline and the ceilings.
-    pub fn read_inputs(&self) -> Result<ReportInputs> {
-        for path in [
-            &self.json,
-            &self.junit,
-            &self.markdown,
-            &self.plot,
-            &self.write_baseline,
-            &self.html,
+    /// Checks that every output can be written, and is neither one of the run's `results` files
+    /// (flag, path) nor another input or output, then reads the baseline and the ceilings.
+    pub fn read_inputs(&self, results: &[(&str, &Path)]) -> Result<ReportInputs> {
+        let outputs: Vec<(&str, &Path)> = [
+            ("--json", &self.json),
+            ("--junit", &self.junit),
+            ("--markdown", &self.markdown),
+            ("--plot", &self.plot),
+            ("--write-baseline", &self.write_baseline),
+            ("--html", &self.html),
         ]
         .into_iter()
-        .flatten()
-        {
+        .filter_map(|(flag, path)| Some((flag, path.as_deref()?)))
+        .collect();
+        for (_, path) in &outputs {
             check_writable(path)?;
         }
+        let mut inputs = results.to_vec();
+        inputs.extend(self.baseline.as_deref().map(|p| ("--baseline", p)));
+        inputs.extend(self.ceiling.as_deref().map(|p| ("--ceiling", p)));
+        check_distinct(&inputs, &outputs)?;
         Ok(ReportInputs {
             baseline: self
                 .baseline

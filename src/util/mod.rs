@@ -1,7 +1,8 @@
-//! What every stage uses and no stage owns: the error type, atomic file writes, the append-only
-//! JSON Lines files, the seeded generator, frame conventions, the statistics of success rates,
-//! drawing, and (feature `torch`) libtorch's start-up.
+//! What every stage uses and no stage owns: the error type, atomic file writes, outputs kept off
+//! inputs, the append-only JSON Lines files, the seeded generator, frame conventions, the
+//! statistics of success rates, drawing, and (feature `torch`) libtorch's start-up.
 
+pub mod distinct;
 pub mod draw;
 pub mod error;
 pub mod frames;

@@ -193,3 +193,102 @@ fn records_written_before_settings_resume_refused_and_merge_alone() {
     let merged = simgrasp(&["merge", results.to_str().unwrap()]);
     assert!(merged.status.success(), "{}", stderr(&merged));
 }
+
+/// Issue 49's first case: a report, a recording or a replay written over a file the run reads
+/// (or over another output) is refused before any work, exit 2, naming both flags; the file keeps
+/// its bytes.
+#[test]
+fn an_output_over_an_input_is_refused_and_the_input_survives() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = box_scene(dir.path(), |t| t);
+    let results = dir.path().join("r.jsonl");
+    let kept = "{\"not\": \"touched\"}\n";
+    std::fs::write(&results, kept).unwrap();
+    let other = dir.path().join("other.md");
+    let (r, s, o) = (
+        results.to_str().unwrap(),
+        scene.to_str().unwrap(),
+        other.to_str().unwrap(),
+    );
+    let objects = dir.path().join("no-library");
+    let cases: Vec<(Vec<&str>, &str, &str)> = vec![
+        (
+            vec!["batch", "--scenes", s, "--results", r, "--markdown", r],
+            "markdown",
+            "--results reads",
+        ),
+        (
+            vec![
+                "batch",
+                "--scenes",
+                s,
+                "--results",
+                "x.jsonl",
+                "--baseline",
+                r,
+                "--json",
+                r,
+            ],
+            "json",
+            "--baseline reads",
+        ),
+        (
+            vec![
+                "batch",
+                "--scenes",
+                s,
+                "--results",
+                "x.jsonl",
+                "--json",
+                o,
+                "--junit",
+                o,
+            ],
+            "junit",
+            "--json writes",
+        ),
+        (vec!["merge", r, "--json", r], "json", "RESULTS reads"),
+        (
+            vec![
+                "bench",
+                "--scenario",
+                "pile",
+                "--objects",
+                objects.to_str().unwrap(),
+                "--results",
+                r,
+                "--json",
+                r,
+            ],
+            "json",
+            "--results reads",
+        ),
+        (
+            vec![
+                "trial",
+                "--scene",
+                s,
+                "--reference",
+                "top_down_centre",
+                "--json",
+                s,
+            ],
+            "json",
+            "--scene reads",
+        ),
+    ];
+    for (args, flag, clash) in cases {
+        let out = simgrasp(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(&format!("{flag}: ")), "{args:?}: {stderr}");
+        assert!(stderr.contains(clash), "{args:?}: {stderr}");
+    }
+    assert_eq!(std::fs::read_to_string(&results).unwrap(), kept);
+    assert!(
+        std::fs::read_to_string(&scene)
+            .unwrap()
+            .contains("top_down_centre")
+    );
+    assert!(!other.exists());
+}

@@ -31,14 +31,24 @@ pub struct BenchReportFiles {
 pub type Baseline = (PathBuf, ScenarioReport);
 
 impl BenchReportFiles {
-    /// Checks that every output can be written and reads the baseline, before anything runs.
-    pub fn read_baseline(&self) -> Result<Option<Baseline>> {
-        for path in [&self.json, &self.junit, &self.markdown]
-            .into_iter()
-            .flatten()
-        {
+    /// Checks that every output can be written, and is neither one of the run's `results` files
+    /// (flag, path) nor the baseline nor another output, and reads the baseline, before anything
+    /// runs.
+    pub fn read_baseline(&self, results: &[(&str, &Path)]) -> Result<Option<Baseline>> {
+        let outputs: Vec<(&str, &Path)> = [
+            ("--json", &self.json),
+            ("--junit", &self.junit),
+            ("--markdown", &self.markdown),
+        ]
+        .into_iter()
+        .filter_map(|(flag, path)| Some((flag, path.as_deref()?)))
+        .collect();
+        for (_, path) in &outputs {
             check_writable(path)?;
         }
+        let mut inputs = results.to_vec();
+        inputs.extend(self.baseline.as_deref().map(|p| ("--baseline", p)));
+        crate::util::distinct::check_distinct(&inputs, &outputs)?;
         self.baseline
             .as_deref()
             .map(|path| Ok((path.to_path_buf(), ScenarioReport::read(path)?)))
