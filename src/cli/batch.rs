@@ -290,7 +290,9 @@ pub fn merge(args: MergeArgs) -> Result<bool> {
         };
         return super::bench::merge(&args.results, &files);
     }
-    let inputs = args.report.read_inputs(&merged_files(&args.results))?;
+    let inputs = args
+        .report
+        .read_inputs(&super::merged_files(&args.results))?;
     let records = simgrasp::runs::batch::merge_shard_results(&args.results)?;
     report(&records, &args.report, &inputs, || {
         if args.report.html.is_none() {
@@ -330,9 +332,4 @@ pub fn ceiling(args: CeilingArgs) -> Result<()> {
         report.write_json(path)?;
     }
     Ok(())
-}
-
-/// `merge`'s input files, as (flag, path) for the overwrite check.
-pub fn merged_files(paths: &[PathBuf]) -> Vec<(&'static str, &std::path::Path)> {
-    paths.iter().map(|p| ("RESULTS", p.as_path())).collect()
 }

@@ -128,7 +128,7 @@ pub fn run(args: BenchArgs) -> Result<bool> {
 
 /// `simgrasp merge FILE...` of bench results; true when the merged run regressed against the baseline.
 pub fn merge(paths: &[PathBuf], files: &BenchReportFiles) -> Result<bool> {
-    let baseline = files.read_baseline(&super::batch::merged_files(paths))?;
+    let baseline = files.read_baseline(&super::merged_files(paths))?;
     let records = simgrasp::runs::bench::merge_results(paths)?;
     let Some(first) = records.first() else {
         return Err(simgrasp::Error::dataset(&paths[0], "holds no round records").into());

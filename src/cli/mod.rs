@@ -206,6 +206,11 @@ pub fn resolve_shard(request: Option<ShardRequest>) -> Result<Shard> {
     Ok(shard)
 }
 
+/// `merge`'s input files, as (flag, path) for the overwrite check.
+pub fn merged_files(paths: &[std::path::PathBuf]) -> Vec<(&'static str, &std::path::Path)> {
+    paths.iter().map(|p| ("RESULTS", p.as_path())).collect()
+}
+
 /// A progress bar of `len` steps labelled `what` (hidden when stderr is not a terminal).
 pub fn progress_bar(len: usize, what: &str) -> ProgressBar {
     let bar = ProgressBar::new(len as u64);
