@@ -32,9 +32,11 @@ pub fn run(args: CheckArgs) -> Result<()> {
     let files = scene_files(&args)?;
     let mut failed = Vec::new();
     let mut warned = 0;
+    let mut names = Vec::new();
     for file in &files {
         match simgrasp::runs::check::check_scene_file(file) {
             Ok(check) => {
+                names.push((check.name.clone(), file.clone()));
                 let views: Vec<&str> = check.views.iter().map(|v| v.as_str()).collect();
                 println!(
                     "ok      {} (views: {}; gripper `{}`)",
@@ -52,6 +54,13 @@ pub fn run(args: CheckArgs) -> Result<()> {
                 failed.push(error);
             }
         }
+    }
+    let named: Vec<(&str, &std::path::Path)> = (names.iter())
+        .map(|(n, p)| (n.as_str(), p.as_path()))
+        .collect();
+    if let Err(error) = simgrasp::scene::check_unique_names(&named) {
+        println!("error   {error}");
+        failed.push(error);
     }
     println!(
         "{} scene(s) checked: {} failed to load, {} warning(s)",

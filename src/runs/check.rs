@@ -27,6 +27,8 @@ pub struct SceneCheck {
     pub views: Vec<View>,
     /// The gripper's name in its URDF (read and checked).
     pub gripper: String,
+    /// The scene's `name:`.
+    pub name: String,
     /// What may not be meant, one sentence each; empty when nothing was found.
     pub warnings: Vec<String>,
 }
@@ -41,6 +43,7 @@ pub fn check_scene_file(path: &Path) -> Result<SceneCheck> {
         path: path.to_path_buf(),
         views: scene.scene.views(),
         gripper: gripper.name.clone(),
+        name: scene.scene.name.clone(),
         warnings: warnings(&scene)?,
     })
 }

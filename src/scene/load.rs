@@ -242,7 +242,34 @@ impl LoadedScene {
 /// Every scene file (`*.ron`) of a folder, sorted by file name, loaded and checked; a scene file
 /// given instead of a folder is the library of that one scene.
 pub fn load_scene_dir(dir: &Path) -> Result<Vec<LoadedScene>> {
-    scene_files(dir)?.iter().map(|p| load_scene(p)).collect()
+    let scenes: Vec<LoadedScene> = scene_files(dir)?
+        .iter()
+        .map(|p| load_scene(p))
+        .collect::<Result<_>>()?;
+    let named: Vec<(&str, &Path)> = scenes
+        .iter()
+        .map(|s| (s.scene.name.as_str(), s.path.as_path()))
+        .collect();
+    check_unique_names(&named)?;
+    Ok(scenes)
+}
+
+/// Refuses two scenes of one library with one `name:` (results, reports and merges key trials
+/// by it), naming both files.
+pub fn check_unique_names(scenes: &[(&str, &Path)]) -> Result<()> {
+    for (i, (name, path)) in scenes.iter().enumerate() {
+        if let Some((_, first)) = scenes[..i].iter().find(|(other, _)| other == name) {
+            return Err(Error::field(
+                *path,
+                "name",
+                format!(
+                    "`{name}` is also the name of {}: the scenes of one library need distinct names (results are keyed by them)",
+                    first.display()
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The scene files a path names: itself when it is a file, else the folder's `*.ron` files,

@@ -11,8 +11,8 @@ mod vary;
 pub use checks::{DEFAULT_OBJECT_COLOUR, MeshFile, is_snake_case};
 pub use limits::{LIMITS, Limit, MAX_TRIAL_STEPS};
 pub use load::{
-    LoadedScene, check_scene, check_scene_in_view, load_scene, load_scene_dir, parse_scene,
-    scene_files,
+    LoadedScene, check_scene, check_scene_in_view, check_unique_names, load_scene, load_scene_dir,
+    parse_scene, scene_files,
 };
 pub use schema::{
     ApproachContact, CameraPose, CameraSpec, GraspSpec, GripperSpec, Object, PoseSpec,

@@ -119,3 +119,48 @@ fn warnings_exit_0_and_a_scene_that_fails_to_load_exits_2_after_checking_the_res
         "{stdout}"
     );
 }
+
+/// Issue 49's fifth case: two scene files with one `name:` in a library are refused when the
+/// library loads (a batch would key half their trials over the other's) and by `check`, exit 2,
+/// naming both files.
+#[test]
+fn two_scenes_with_one_name_are_refused_naming_both_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let first = write_box_scene(dir.path(), 0.05, 0.2, 0.6, &gripper_urdf(), "");
+    let a = dir.path().join("a.ron");
+    let b = dir.path().join("b.ron");
+    std::fs::rename(&first, &a).unwrap();
+    std::fs::copy(&a, &b).unwrap();
+    let error = simgrasp::scene::load_scene_dir(dir.path())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        error.contains("b.ron") && error.contains("a.ron"),
+        "{error}"
+    );
+    assert!(error.contains("`test_box` is also the name of"), "{error}");
+    let results = dir.path().join("r.jsonl");
+    for args in [
+        vec!["check", path(dir.path())],
+        vec![
+            "batch",
+            "--scenes",
+            path(dir.path()),
+            "--results",
+            path(&results),
+        ],
+    ] {
+        let out = simgrasp(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        let said = format!("{stdout}{stderr}");
+        assert!(said.contains("is also the name of"), "{args:?}: {said}");
+        assert!(
+            said.contains("a.ron") && said.contains("b.ron"),
+            "{args:?}: {said}"
+        );
+    }
+    assert!(!results.exists());
+}

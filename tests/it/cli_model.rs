@@ -318,3 +318,35 @@ fn bad_training_and_model_input_exits_2() {
         &["cannot be used with"],
     );
 }
+
+/// Issue 49's second case: `model init` into a folder that holds a checkpoint is refused, exit 2,
+/// and the checkpoint keeps its bytes (it replaced trained weights with random ones).
+#[test]
+fn model_init_over_a_checkpoint_is_refused_and_the_weights_survive() {
+    let dir = tempfile::tempdir().unwrap();
+    let ckpt = dir.path().join("ckpt");
+    let init = |seed: &str| {
+        simgrasp(&[
+            "model",
+            "init",
+            "--backbone",
+            "tiny",
+            "--seed",
+            seed,
+            "--out",
+            path(&ckpt),
+        ])
+    };
+    let first = init("1");
+    assert!(first.status.success(), "{}", text(&first.stderr));
+    let weights = std::fs::read(ckpt.join("checkpoint.safetensors")).unwrap();
+    let again = init("2");
+    assert_eq!(again.status.code(), Some(2), "{}", text(&again.stderr));
+    let message = text(&again.stderr);
+    assert!(message.contains("holds a checkpoint"), "{message}");
+    assert!(message.contains("checkpoint.json"), "{message}");
+    assert_eq!(
+        std::fs::read(ckpt.join("checkpoint.safetensors")).unwrap(),
+        weights
+    );
+}

@@ -64,6 +64,7 @@ fn untrained_meta(model: ModelConfig, seed: u64, dataset: String) -> CheckpointM
 /// Writes a randomly initialised checkpoint of `model` into `dir` (libtorch seeded with `seed`:
 /// the same seed gives the same weights on the same libtorch build).
 pub fn init_checkpoint(dir: &Path, model: ModelConfig, seed: u64) -> Result<()> {
+    refuse_existing(dir, "model init")?;
     crate::util::torch::init();
     tch::manual_seed(seed as i64);
     let vs = VarStore::new(Device::Cpu);
@@ -74,6 +75,29 @@ pub fn init_checkpoint(dir: &Path, model: ModelConfig, seed: u64) -> Result<()> 
         "(none: randomly initialised by `simgrasp model init`)".into(),
     );
     save_checkpoint(dir, &meta, &vs, &[])
+}
+
+/// Refuses to write a new checkpoint into `dir` when it already holds one (its weights or its
+/// record): `command` would replace trained weights with new ones.
+fn refuse_existing(dir: &Path, command: &str) -> Result<()> {
+    let held = [
+        super::checkpoint::META_FILE,
+        super::checkpoint::WEIGHTS_FILE,
+    ]
+    .iter()
+    .map(|name| dir.join(name))
+    .find(|path| path.exists());
+    match held {
+        Some(path) => Err(Error::invalid(
+            "out",
+            format!(
+                "{} holds a checkpoint ({} exists): `{command}` does not replace one; give a new folder",
+                dir.display(),
+                path.display()
+            ),
+        )),
+        None => Ok(()),
+    }
 }
 
 /// Writes a checkpoint of a map network (`ggcnn`, `grconvnet`) holding the weights of a state
@@ -94,6 +118,7 @@ pub fn import_state_dict(dir: &Path, model: ModelConfig, file: &Path) -> Result<
             format!("must be {want}, found {found}"),
         ));
     }
+    refuse_existing(dir, "model import")?;
     crate::util::torch::init();
     let vs = VarStore::new(Device::Cpu);
     let _net = Network::new(&vs.root(), model);
