@@ -9,7 +9,7 @@ use simgrasp::replay::{ReplayFiles, ReplayedTrial};
 use simgrasp::runs::batch::PerturbPolicy;
 use simgrasp::scene::{LoadedScene, View};
 use simgrasp::sim::{GraspTrialReport, Trial};
-use simgrasp::util::fsutil::{check_writable, write_json};
+use simgrasp::util::fsutil::write_json;
 use std::path::PathBuf;
 
 /// The flags of `trial`.
@@ -193,13 +193,11 @@ fn closed_loop(args: &TrialArgs, scene: &LoadedScene, gripper: &GripperModel) ->
 /// Checks, before the trial, that every output can be written and none is the scene file or
 /// another output.
 fn check_outputs(args: &TrialArgs) -> Result<()> {
-    let json = args.json.as_deref().map(|p| ("--json", p));
-    let record = args.record.as_deref().map(|p| ("--record", p));
-    let mut outputs: Vec<_> = json.into_iter().chain(record).collect();
-    outputs.extend(args.replay.paths());
-    for (_, path) in &outputs {
-        check_writable(path)?;
-    }
-    let scene = [("--scene", args.scene.as_path())];
-    Ok(simgrasp::util::distinct::check_distinct(&scene, &outputs)?)
+    let mut outputs = vec![
+        ("--json", args.json.as_deref()),
+        ("--record", args.record.as_deref()),
+    ];
+    outputs.extend(args.replay.paths().into_iter().map(|(f, p)| (f, Some(p))));
+    let scene = [("--scene", Some(args.scene.as_path()))];
+    Ok(simgrasp::util::distinct::check_outputs(&scene, &outputs)?)
 }

@@ -5,9 +5,9 @@
 use super::batch::{
     BatchReport, Gate, Recorded, TrialMedia, TrialRecord, gate, html_report, success_chart,
 };
-use crate::util::distinct::check_distinct;
+use crate::util::distinct::check_outputs;
 use crate::util::error::Result;
-use crate::util::fsutil::{check_writable, png_bytes, write_atomic, write_json, write_png};
+use crate::util::fsutil::{png_bytes, write_atomic, write_json, write_png};
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
@@ -99,24 +99,19 @@ impl ReportFiles {
     /// Checks that every output can be written, and is neither one of the run's `results` files
     /// (flag, path) nor another input or output, then reads the baseline and the ceilings.
     pub fn read_inputs(&self, results: &[(&str, &Path)]) -> Result<ReportInputs> {
-        let outputs: Vec<(&str, &Path)> = [
-            ("--json", &self.json),
-            ("--junit", &self.junit),
-            ("--markdown", &self.markdown),
-            ("--plot", &self.plot),
-            ("--write-baseline", &self.write_baseline),
-            ("--html", &self.html),
-        ]
-        .into_iter()
-        .filter_map(|(flag, path)| Some((flag, path.as_deref()?)))
-        .collect();
-        for (_, path) in &outputs {
-            check_writable(path)?;
-        }
-        let mut inputs = results.to_vec();
-        inputs.extend(self.baseline.as_deref().map(|p| ("--baseline", p)));
-        inputs.extend(self.ceiling.as_deref().map(|p| ("--ceiling", p)));
-        check_distinct(&inputs, &outputs)?;
+        let mut inputs: Vec<(&str, Option<&Path>)> =
+            results.iter().map(|&(f, p)| (f, Some(p))).collect();
+        inputs.push(("--baseline", self.baseline.as_deref()));
+        inputs.push(("--ceiling", self.ceiling.as_deref()));
+        let outputs = [
+            ("--json", self.json.as_deref()),
+            ("--junit", self.junit.as_deref()),
+            ("--markdown", self.markdown.as_deref()),
+            ("--plot", self.plot.as_deref()),
+            ("--write-baseline", self.write_baseline.as_deref()),
+            ("--html", self.html.as_deref()),
+        ];
+        check_outputs(&inputs, &outputs)?;
         Ok(ReportInputs {
             baseline: self
                 .baseline

@@ -49,6 +49,28 @@ pub fn check_distinct(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Re
     Ok(())
 }
 
+/// Before any work: every output given (flag, path) can be written
+/// ([`check_writable`](crate::util::fsutil::check_writable)), and [`check_distinct`] holds for it
+/// against the inputs given and the other outputs. A `None` is a flag not given.
+pub fn check_outputs(
+    inputs: &[(&str, Option<&Path>)],
+    outputs: &[(&str, Option<&Path>)],
+) -> Result<()> {
+    let outputs = given(outputs);
+    for (_, path) in &outputs {
+        crate::util::fsutil::check_writable(path)?;
+    }
+    check_distinct(&given(inputs), &outputs)
+}
+
+/// The pairs whose path is given.
+fn given<'a>(pairs: &[(&'a str, Option<&'a Path>)]) -> Vec<(&'a str, &'a Path)> {
+    pairs
+        .iter()
+        .filter_map(|&(flag, path)| Some((flag, path?)))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

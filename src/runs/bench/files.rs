@@ -6,7 +6,7 @@ use super::Scenario;
 use super::report::{ScenarioGate, ScenarioReport, gate};
 use super::results::RoundRecord;
 use crate::util::error::Result;
-use crate::util::fsutil::{check_writable, write_atomic, write_json};
+use crate::util::fsutil::{write_atomic, write_json};
 use std::path::{Path, PathBuf};
 
 /// The report files of `bench`, and of `merge` given bench results.
@@ -35,20 +35,15 @@ impl BenchReportFiles {
     /// (flag, path) nor the baseline nor another output, and reads the baseline, before anything
     /// runs.
     pub fn read_baseline(&self, results: &[(&str, &Path)]) -> Result<Option<Baseline>> {
-        let outputs: Vec<(&str, &Path)> = [
-            ("--json", &self.json),
-            ("--junit", &self.junit),
-            ("--markdown", &self.markdown),
-        ]
-        .into_iter()
-        .filter_map(|(flag, path)| Some((flag, path.as_deref()?)))
-        .collect();
-        for (_, path) in &outputs {
-            check_writable(path)?;
-        }
-        let mut inputs = results.to_vec();
-        inputs.extend(self.baseline.as_deref().map(|p| ("--baseline", p)));
-        crate::util::distinct::check_distinct(&inputs, &outputs)?;
+        let mut inputs: Vec<(&str, Option<&Path>)> =
+            results.iter().map(|&(f, p)| (f, Some(p))).collect();
+        inputs.push(("--baseline", self.baseline.as_deref()));
+        let outputs = [
+            ("--json", self.json.as_deref()),
+            ("--junit", self.junit.as_deref()),
+            ("--markdown", self.markdown.as_deref()),
+        ];
+        crate::util::distinct::check_outputs(&inputs, &outputs)?;
         self.baseline
             .as_deref()
             .map(|path| Ok((path.to_path_buf(), ScenarioReport::read(path)?)))
