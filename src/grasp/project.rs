@@ -214,14 +214,9 @@ fn project_steps(
         }
     };
     let width = width_at(&profile, fingertip_m);
+    let open_m = opening.commanded_m;
     Ok(ProjectedGrasp {
-        pose: tool_pose(
-            &plane,
-            view.approach,
-            gripper,
-            fingertip_m,
-            opening.commanded_m,
-        ),
+        pose: tool_pose(&plane, view.approach, gripper, fingertip_m, open_m),
         opening: opening.figures(&plane, width),
         surface_m: profile.surface_m,
         support_m: profile.support_m,
