@@ -1,143 +1,15 @@
 //! `simgrasp batch`, `merge` and `ceiling`: perturbed closed-loop trials over a scene library, their
 //! reports (and the baseline check), and each scene's ceiling.
 
-use super::{JobsArg, ProjectionArgs, progress_bar};
+use super::progress_bar;
 use anyhow::Result;
 use simgrasp::gripper::load_scene_library;
-use simgrasp::predict::{PredictorFlags, PredictorKind};
+use simgrasp::predict::PredictorKind;
 use simgrasp::runs::batch::{BatchConfig, MediaRequest, TrialMedia};
-use simgrasp::runs::batch::{PerturbPolicy, TrialRecord, plan, run_batch};
+use simgrasp::runs::batch::{TrialRecord, plan, run_batch};
 use simgrasp::runs::batch_reports::{ReportFiles, ReportInputs};
-use simgrasp::runs::shard::ShardRequest;
-use simgrasp::scene::View;
+use simgrasp::runs::flags::{BatchFlags, CeilingFlags, MergeFlags};
 use std::collections::HashMap;
-use std::path::PathBuf;
-
-/// The flags of `batch`.
-#[derive(clap::Args)]
-#[cfg_attr(
-    feature = "rerun",
-    command(group(clap::ArgGroup::new("videos_or_rerun").args(["videos", "rerun"]).multiple(true)))
-)]
-#[cfg_attr(
-    not(feature = "rerun"),
-    command(group(clap::ArgGroup::new("videos_or_rerun").args(["videos"])))
-)]
-pub struct BatchArgs {
-    /// The folder of scene files (*.ron).
-    #[arg(long, value_name = "DIR", required_unless_present = "plan_power")]
-    pub scenes: Option<PathBuf>,
-    /// Trials per scene.
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
-    pub trials_per_scene: u32,
-    /// Print the trials per scene the gate needs to catch a drop of --detect-drop with 80% power
-    /// (from each --baseline scene's rate, or for rates 50-100% without one), and run nothing.
-    #[arg(long, requires = "detect_drop")]
-    pub plan_power: bool,
-    /// The drop in success rate --plan-power plans for (0.3: 90% falling to 60%).
-    #[arg(long, value_name = "FRACTION")]
-    pub detect_drop: Option<f64>,
-    /// How each trial varies its scene.
-    #[arg(long, value_enum, default_value = "standard")]
-    pub perturb: PerturbPolicy,
-    /// The batch seed; each trial's own seed derives from it and is recorded.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    #[command(flatten)]
-    pub jobs: JobsArg,
-    #[command(flatten)]
-    pub predictor: PredictorFlags,
-    #[command(flatten)]
-    pub projection: ProjectionArgs,
-    /// The gripper for every scene instead of each scene file's: a URDF, or a name in robots/
-    /// (parallel_gripper, robotiq_2f_85, robotiq_2f_140, franka_hand).
-    #[arg(long, value_name = "NAME|URDF", value_parser = super::parse_gripper)]
-    pub gripper: Option<PathBuf>,
-    /// Screen up to K of the predictor's best rectangles with the projection, which reads only
-    /// the rendered depth, and try the first it accepts; the refused ones are recorded, never
-    /// executed (docs/batch.md#screening). Default 5; 1 tries the best rectangle whatever the
-    /// projection says.
-    #[arg(long, value_name = "K", default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
-    pub screen: u32,
-    /// The scenes' view the predictor looks from.
-    #[arg(long, value_enum, default_value = "top")]
-    pub view: View,
-    /// The JSONL results file: one line per finished trial, appended; an existing file resumes.
-    #[arg(long, value_name = "FILE", required_unless_present = "plan_power")]
-    pub results: Option<PathBuf>,
-    /// Run only shard I of N (0-based): the trials whose position in the batch is I modulo N;
-    /// `auto` takes it from the job engine (Slurm array, Kubernetes Indexed Job, SIMGRASP_SHARD;
-    /// see docs/scale-out.md).
-    #[arg(long, value_name = "I/N|auto", value_parser = ShardRequest::parse)]
-    pub shard: Option<ShardRequest>,
-    /// Write each failed trial's replay (`SCENE_INDEX.gif`) and input image with the rectangle
-    /// (`SCENE_INDEX_input.png`) here; each trial is run again from its seed to draw them.
-    #[arg(long, value_name = "DIR")]
-    pub videos: Option<PathBuf>,
-    /// With --videos or --rerun: every trial, not only the failed ones (the --html page shows the
-    /// failed ones).
-    #[arg(long, requires = "videos_or_rerun")]
-    pub videos_all: bool,
-    /// Record each failed trial (every trial with --videos-all) for the Rerun viewer here
-    /// (`SCENE_INDEX.rrd`). Needs the `rerun` cargo feature.
-    #[cfg(feature = "rerun")]
-    #[arg(long, value_name = "DIR")]
-    pub rerun: Option<PathBuf>,
-    #[command(flatten)]
-    pub report: ReportFiles,
-}
-
-/// The flags of `merge`.
-#[derive(clap::Args)]
-pub struct MergeArgs {
-    /// Results files (JSONL) of the batch's shards (or of a `bench` run's: told apart by their
-    /// records); with --synth, the synth shards' folders.
-    #[arg(required = true, value_name = "RESULTS|DIR")]
-    pub results: Vec<PathBuf>,
-    /// Join the folders of a sharded `synth` run into this one set (byte for byte what an
-    /// unsharded run writes) instead of merging batch results.
-    #[arg(long, value_name = "OUT")]
-    pub synth: Option<PathBuf>,
-    /// With --html: folders the shards' `batch --videos DIR` wrote (repeatable); the page
-    /// inlines each failed trial's pictures from them.
-    #[arg(long, value_name = "DIR")]
-    pub videos: Vec<PathBuf>,
-    #[command(flatten)]
-    pub report: ReportFiles,
-}
-
-/// The flags of `ceiling`.
-#[derive(clap::Args)]
-pub struct CeilingArgs {
-    /// The folder of scene files (*.ron).
-    #[arg(long, value_name = "DIR")]
-    pub scenes: PathBuf,
-    /// Perturbed trials per scene.
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..))]
-    pub trials_per_scene: u32,
-    /// The most candidate rectangles tried per trial (the search stops at the first that lifts).
-    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u32).range(1..))]
-    pub candidates: u32,
-    /// How each trial varies its scene (as in `batch`).
-    #[arg(long, value_enum, default_value = "standard")]
-    pub perturb: PerturbPolicy,
-    /// The batch seed each trial's seed derives from (as in `batch`).
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// The scenes' view.
-    #[arg(long, value_enum, default_value = "top")]
-    pub view: View,
-    #[command(flatten)]
-    pub projection: ProjectionArgs,
-    /// The gripper for every scene instead of each scene file's: a URDF, or a name in robots/.
-    #[arg(long, value_name = "NAME|URDF", value_parser = super::parse_gripper)]
-    pub gripper: Option<PathBuf>,
-    #[command(flatten)]
-    pub jobs: JobsArg,
-    /// Write the report as JSON (for `batch --ceiling`).
-    #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
-}
 
 /// Prints and writes the reports; true when the run fails the baseline's gate. `media` makes the
 /// trials' pictures for --html (writing --videos and --rerun on the way): it runs after every
@@ -167,7 +39,7 @@ fn report(
 }
 
 /// `simgrasp batch`; true when a scene regressed against the baseline.
-pub fn run(args: BatchArgs) -> Result<bool> {
+pub fn run(args: BatchFlags) -> Result<bool> {
     let results: Vec<_> = args
         .results
         .iter()
@@ -245,7 +117,7 @@ pub fn run(args: BatchArgs) -> Result<bool> {
 }
 
 /// `simgrasp merge`; true when a scene regressed against the baseline.
-pub fn merge(args: MergeArgs) -> Result<bool> {
+pub fn merge(args: MergeFlags) -> Result<bool> {
     let mut given = args.report.given();
     if !args.videos.is_empty() {
         given.push("--videos");
@@ -306,7 +178,7 @@ pub fn merge(args: MergeArgs) -> Result<bool> {
 }
 
 /// `simgrasp ceiling`.
-pub fn ceiling(args: CeilingArgs) -> Result<()> {
+pub fn ceiling(args: CeilingFlags) -> Result<()> {
     use simgrasp::runs::ceiling::{CeilingConfig, run_ceiling};
     let (scenes, grippers) = load_scene_library(&args.scenes, args.gripper.as_deref())?;
     let defaults = CeilingConfig::default();

@@ -4,18 +4,11 @@
 //! warnings or not.
 
 use anyhow::Result;
+use simgrasp::runs::flags::CheckFlags;
 use std::path::PathBuf;
 
-/// The flags of `check`.
-#[derive(clap::Args)]
-pub struct CheckArgs {
-    /// Scene files (RON), or folders whose `*.ron` files are all checked.
-    #[arg(required = true, value_name = "SCENE")]
-    pub scenes: Vec<PathBuf>,
-}
-
 /// The scene files the arguments name, folders expanded (sorted), in argument order.
-fn scene_files(args: &CheckArgs) -> Result<Vec<PathBuf>> {
+fn scene_files(args: &CheckFlags) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for path in &args.scenes {
         if path.is_dir() {
@@ -28,7 +21,7 @@ fn scene_files(args: &CheckArgs) -> Result<Vec<PathBuf>> {
 }
 
 /// `simgrasp check`: an error (exit 2) when some scene failed to load, after checking them all.
-pub fn run(args: CheckArgs) -> Result<()> {
+pub fn run(args: CheckFlags) -> Result<()> {
     let files = scene_files(&args)?;
     let mut failed = Vec::new();
     let mut warned = 0;

@@ -3,69 +3,14 @@
 
 use super::progress_bar;
 use anyhow::{Context, Result};
-use simgrasp::cornell::{Dataset, SplitKind};
-use simgrasp::predict::{PredictionFiles, PredictorFlags, PredictorKind};
+use simgrasp::cornell::Dataset;
+use simgrasp::predict::{PredictionFiles, PredictorKind};
 use simgrasp::runs::eval::{CornellEvalConfig, PredictionSource, cornell_eval};
+use simgrasp::runs::flags::CornellEvalFlags;
 use simgrasp::util::fsutil::{write_json, write_png};
-use std::path::PathBuf;
-
-/// The flags of `cornell-eval`.
-#[derive(clap::Args)]
-pub struct CornellEvalArgs {
-    /// The dataset folder: pcdNNNNr.png, pcdNNNNcpos.txt, pcdNNNNcneg.txt and depth
-    /// (pcdNNNNd.tiff or the point cloud pcdNNNN.txt), flat or in subfolders 01..10.
-    #[arg(long, value_name = "DIR")]
-    pub dataset: PathBuf,
-    /// How images are grouped into folds.
-    #[arg(long, value_enum, default_value = "image")]
-    pub split: SplitKind,
-    /// Number of cross-validation folds.
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
-    pub folds: u32,
-    /// Seed of the fold shuffle.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// The predictor to run on every image (default analytic).
-    #[command(flatten)]
-    pub predictor: PredictorFlags,
-    /// --train, --all-images, --half and the network's recipe.
-    #[cfg(feature = "torch")]
-    #[command(flatten)]
-    pub network: simgrasp::runs::eval::NetworkFlags,
-    /// On a set made by `simgrasp synth`: also try each image's top prediction in physics, in the
-    /// scene it was rendered from (this folder must be the scene library the set was made from),
-    /// and report both scores side by side with their 2 x 2 agreement table.
-    #[arg(long, value_name = "SCENES_DIR")]
-    pub physics: Option<PathBuf>,
-    /// With --physics: how the rectangles become gripper poses.
-    #[command(flatten)]
-    pub projection: super::ProjectionArgs,
-    /// Score rectangles made elsewhere: PRED_DIR/**/pcdNNNNpred.txt, 4 lines of `x y` per
-    /// rectangle (the cpos.txt format), best first. An image without a file counts as a miss.
-    #[arg(long, value_name = "PRED_DIR")]
-    pub predictions: Option<PathBuf>,
-    /// An image hits when any of its first K predictions hits.
-    #[arg(long = "top", value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
-    pub top_k: u32,
-    /// Write this run's predictions (pcdNNNNpred.txt; not with --predictions), overlay pictures
-    /// (pcdNNNNoverlay.png and the sheet overlays.png) and report.json here.
-    #[arg(long, value_name = "OUT_DIR")]
-    pub out: Option<PathBuf>,
-    /// Write the report as JSON to this file.
-    #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
-    /// A CI floor: exit 1 when the pooled accuracy is below this fraction (after writing the
-    /// reports).
-    #[arg(long, value_name = "FRACTION")]
-    pub min_accuracy: Option<f64>,
-    /// A CI pin for a deterministic predictor: exit 1 when the number of images that hit is not
-    /// exactly this (after writing the reports).
-    #[arg(long, value_name = "N")]
-    pub expect_hits: Option<usize>,
-}
 
 /// `simgrasp cornell-eval`; true when a --min-accuracy or --expect-hits check failed.
-pub fn run(args: CornellEvalArgs) -> Result<bool> {
+pub fn run(args: CornellEvalFlags) -> Result<bool> {
     (args.predictor).refuse_with("--predictions", args.predictions.is_some())?;
     let dataset = Dataset::open(&args.dataset)?;
     let counts = dataset.label_counts();
@@ -148,7 +93,7 @@ pub fn run(args: CornellEvalArgs) -> Result<bool> {
 /// `--physics`: each image's top prediction tried in the scene it was rendered from; prints the
 /// two scores side by side, draws their charts into --out; the JSON of it.
 fn physics(
-    args: &CornellEvalArgs,
+    args: &CornellEvalFlags,
     scenes: &std::path::Path,
     report: &simgrasp::runs::eval::Report,
 ) -> Result<serde_json::Value> {

@@ -1,6 +1,7 @@
-//! The `simgrasp` command line: argument types and one module per command group, each turning its
-//! flags into the library's config structs, showing progress and printing the library's reports.
-//! The binary (`src/main.rs`) only parses and dispatches.
+//! The `simgrasp` command line: the command tree (each command's flags are the library's, in
+//! `simgrasp::runs::flags`) and one module per command group, each turning its flags into the
+//! library's config structs, showing progress and printing the library's reports. The binary
+//! (`src/main.rs`) only parses and dispatches.
 
 pub mod batch;
 pub mod bench;
@@ -18,9 +19,10 @@ pub mod synth;
 pub mod train;
 pub mod trial;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use simgrasp::runs::flags;
 use simgrasp::runs::shard::{Shard, ShardRequest};
 
 /// simgrasp: learned robotic grasp detection in the loop with physics.
@@ -45,7 +47,7 @@ pub enum Command {
     /// rectangle and their Jaccard index exceeds 0.25. Every label file is read and checked first;
     /// a non-learned predictor or --predictions scores every image once, and the folds group the
     /// report. Prints a table per fold with mean +- std.
-    CornellEval(eval::CornellEvalArgs),
+    CornellEval(flags::CornellEvalFlags),
     /// Check scene files: everything a run checks when it loads them, plus warnings.
     ///
     /// Loads each scene as trial, batch and synth would (every number in its documented range,
@@ -53,11 +55,11 @@ pub enum Command {
     /// is legal but probably not meant: objects overlapping each other or sinking into the table
     /// by more than 2 mm, objects off the table, objects starting in the air. Warnings never block
     /// a run. Exit 2 when a scene fails to load, else 0.
-    Check(check::CheckArgs),
+    Check(flags::CheckFlags),
     /// Scenes for your own objects: `scene new --mesh FILE --out scenes/x.ron` writes a complete
     /// scene (objects resting on their most stable face, both views framed); `scene ceiling-refs
     /// SCENE` adds a lifting and a failing reference grasp found in physics.
-    Scene(scene::SceneArgs),
+    Scene(flags::SceneFlags),
     /// Run one physics trial: place the gripper at a 7-D grasp, close, lift and hold.
     ///
     /// The scene settles; the open gripper appears back along the approach axis, approaches,
@@ -65,14 +67,14 @@ pub enum Command {
     /// outcome (success, dropped, slipped, missed, collision_on_approach, unreachable,
     /// physics_unstable) and the measured figures. Exits 0 whenever the trial ran, whatever its
     /// outcome; 2 on bad input.
-    Trial(trial::TrialArgs),
+    Trial(flags::TrialFlags),
     /// Render a scene's RGB-D image from its camera, after the objects have settled.
     ///
     /// Writes rgb.png, depth.tiff (float32 camera-frame Z in metres, NaN = no reading), depth.png
     /// (16-bit millimetres, for viewing) and camera.json; or, with --cornell-id, pcdNNNNr.png and
     /// pcdNNNNd.tiff in the layout cornell-eval reads. Headless: Vulkan (Mesa's lavapipe without a
     /// GPU) or GL.
-    Render(render::RenderArgs),
+    Render(flags::RenderFlags),
     /// Run perturbed closed-loop trials over a folder of scenes: a physics-validated regression run.
     ///
     /// Each trial perturbs its scene (seeded per trial), renders it, predicts, projects the best
@@ -81,7 +83,7 @@ pub enum Command {
     /// Markdown reports; with --baseline, exits 1 when a scene or the whole batch is significantly
     /// worse than the baseline (trial by trial, an exact McNemar test, when the trials are the
     /// same; else a two-proportion z-test; see docs/batch.md).
-    Batch(batch::BatchArgs),
+    Batch(flags::BatchFlags),
     /// Train a grasp network on a Cornell-layout dataset, one fold held out for validation.
     ///
     /// The paper's two-stage recipe: stage 1 (--epochs) trains the head with the backbones frozen
@@ -90,15 +92,15 @@ pub enum Command {
     /// 0.9, weight decay 1e-6. After every epoch: validation loss and accuracy, and the checkpoint
     /// (written atomically). Run it again on the same --out to resume.
     #[cfg(feature = "torch")]
-    Train(train::TrainArgs),
+    Train(flags::TrainFlags),
     /// Run a trained network (or a TorchScript file) on one RGB-D image: print its rectangles and
     /// draw them.
     #[cfg(feature = "torch")]
-    Predict(predict::PredictArgs),
+    Predict(flags::PredictFlags),
     /// Checkpoints for device checks: `model init` (randomly initialised, from a seed) and `model
     /// probe` (one checkpoint's raw outputs and speed on one device; see scripts/gpu-check).
     #[cfg(feature = "torch")]
-    Model(model::ModelArgs),
+    Model(flags::ModelCommandFlags),
     /// Make physics-labelled grasp data in the Cornell layout from randomised scenes.
     ///
     /// Each image: a scene of the library with its objects moved, turned, recoloured and their
@@ -106,22 +108,22 @@ pub enum Command {
     /// rectangles (antipodal from the depth, plus random ones) each tried in physics: lifted =
     /// cpos, else cneg. Writes folders of 100 (pcdNNNNr.png, d.tiff, cpos.txt, cneg.txt,
     /// camera.json), z.txt (object id = library scene) and synth.jsonl (resumes a killed run).
-    Synth(synth::SynthArgs),
+    Synth(flags::SynthFlags),
     /// Combine the results files of a batch's shards into one report, or (--synth) a sharded
     /// synth run's folders into one set.
-    Merge(batch::MergeArgs),
+    Merge(flags::MergeFlags),
     /// Measure each scene's ceiling: in every perturbed trial, try many candidate rectangles
     /// (antipodal pairs, wall and rim pinches, random) through the same projection and physics.
     ///
     /// Reports per scene the fraction of trials in which some rectangle lifts the object, and the
     /// best rectangle found; the trials are those of `batch` with the same --seed, --perturb and
     /// --view. Give the JSON to `batch --ceiling` to show each ceiling beside a predictor's rate.
-    Ceiling(batch::CeilingArgs),
+    Ceiling(flags::CeilingFlags),
     /// Generate a library of objects: watertight OBJ meshes of sixteen kinds (bottles, cups,
     /// vases, bowls; blocks, bars, L and T shapes, plates, polygons; eggs, pears, rounded boxes;
     /// mugs, hammers, spray bottles), each with its metadata (size, mass, friction, difficulty),
     /// their decompositions cached beside them. The same seed gives the same bytes.
-    Objects(objects::ObjectsArgs),
+    Objects(flags::ObjectsFlags),
     /// Run the field's benchmark scenarios on a generated object library (`simgrasp objects`):
     /// isolated, packed or pile.
     ///
@@ -133,67 +135,9 @@ pub enum Command {
     /// --max-consecutive-failures. Reports grasp success and clearance with Wilson intervals; each
     /// finished round is appended to --results (resumable, shardable, mergeable with `merge`);
     /// with --baseline, exits 1 on a significant drop (see docs/bench.md).
-    Bench(bench::BenchArgs),
+    Bench(flags::BenchFlags),
     /// Show the build, libtorch and device information.
     Info,
-}
-
-/// The flags of every command that projects rectangles to gripper poses.
-#[derive(clap::Args, Clone, Copy)]
-pub struct ProjectionArgs {
-    /// How the gripper approaches the projected grasps.
-    #[arg(long, value_enum, default_value = "support-normal")]
-    pub approach: simgrasp::grasp::Approach,
-    /// A rectangle wider than the gripper opens: `clamp` commands the widest opening and lets the
-    /// landing check decide; `exact` refuses it as unreachable (docs/trial.md#the-opening-rule).
-    #[arg(long, value_enum, default_value = "clamp")]
-    pub opening: simgrasp::grasp::OpeningRule,
-}
-
-impl ProjectionArgs {
-    /// The projection's settings from the flags (the rest at their defaults).
-    pub fn config(self) -> simgrasp::grasp::ProjectionConfig {
-        simgrasp::grasp::ProjectionConfig {
-            approach: self.approach,
-            opening: self.opening,
-            ..Default::default()
-        }
-    }
-}
-
-/// The gripper of commands that take no scene file naming one (`bench`, `synth --objects`,
-/// `scene new`, `objects`): robots/parallel_gripper.urdf.
-pub const DEFAULT_GRIPPER: &str = "parallel_gripper";
-
-/// Parses `--gripper NAME|URDF` (clap's value parser): a URDF file, or a gripper of `robots/`
-/// by name.
-pub fn parse_gripper(text: &str) -> std::result::Result<std::path::PathBuf, String> {
-    simgrasp::gripper::resolve(text).map_err(|e| match e {
-        simgrasp::Error::InvalidArgument { message, .. } => message,
-        other => other.to_string(),
-    })
-}
-
-/// `--jobs`: the worker threads of a command that runs in parallel.
-#[derive(clap::Args, Clone, Copy)]
-pub struct JobsArg {
-    /// Worker threads (default: all cores).
-    #[arg(long, value_name = "J")]
-    pub jobs: Option<usize>,
-}
-
-impl JobsArg {
-    /// Runs `work` on the worker threads asked for (all cores when none).
-    pub fn run<T: Send>(self, work: impl FnOnce() -> simgrasp::Result<T> + Send) -> Result<T> {
-        Ok(match self.jobs {
-            Some(j) => rayon::ThreadPoolBuilder::new()
-                .num_threads(j.max(1))
-                .build()
-                .context("starting the worker threads")?
-                .install(work)?,
-            None => work()?,
-        })
-    }
 }
 
 /// The shard this process runs (the whole run when none is given); `auto` prints on stderr

@@ -1,49 +1,16 @@
 //! `simgrasp objects`: a generated object library, decomposed and cached.
 
-use super::{JobsArg, progress_bar};
+use super::progress_bar;
 use anyhow::Result;
 use simgrasp::objects::{Kind, LibraryConfig, generate_library};
 use simgrasp::runs::authoring::{decompose_library, write_library_scenes};
-use std::path::PathBuf;
-
-/// The flags of `objects`.
-#[derive(clap::Args)]
-pub struct ObjectsArgs {
-    /// The folder to write the library into.
-    #[arg(long, value_name = "DIR")]
-    pub out: PathBuf,
-    /// Objects to make.
-    #[arg(long, value_name = "N")]
-    pub count: usize,
-    /// The seed of every draw.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Kinds or families to draw from, comma-separated (default: all). Families: revolution,
-    /// extrusion, superquadric, compound; kinds: bottle, cup, vase, bowl, block, bar, l-shape,
-    /// t-shape, plate, polygon, egg, pear, rounded-box, mug, hammer, spray-bottle.
-    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = Kind::parse_list)]
-    pub kinds: Vec<Vec<Kind>>,
-    /// The gripper whose widest opening the sizes are drawn against, and which --scenes names: a
-    /// URDF, or a name in robots/ (default parallel_gripper, 0.10 m).
-    #[arg(long, value_name = "NAME|URDF", value_parser = super::parse_gripper)]
-    pub gripper: Option<PathBuf>,
-    /// Skip the decompositions (they are then made, and cached, on first use).
-    #[arg(long)]
-    pub no_decompose: bool,
-    /// Also write a scene per object into DIR/scenes (as `scene new --mesh` does: the object on
-    /// its most stable face, both views framed, the gripper), so `batch`, `ceiling`, `synth` and
-    /// `trial` take the library as they take scenes/.
-    #[arg(long)]
-    pub scenes: bool,
-    #[command(flatten)]
-    pub jobs: JobsArg,
-}
+use simgrasp::runs::flags::ObjectsFlags;
 
 /// `simgrasp objects`.
-pub fn run(args: ObjectsArgs) -> Result<()> {
+pub fn run(args: ObjectsFlags) -> Result<()> {
     let urdf = match &args.gripper {
         Some(urdf) => urdf.clone(),
-        None => simgrasp::gripper::resolve(super::DEFAULT_GRIPPER)?,
+        None => simgrasp::gripper::resolve(simgrasp::gripper::DEFAULT_GRIPPER)?,
     };
     let max_opening_m = simgrasp::gripper::GripperModel::load(&urdf)?.max_opening_m();
     let mut kinds: Vec<Kind> = args.kinds.iter().flatten().copied().collect();

@@ -2,41 +2,11 @@
 //! with the rectangles drawn and, for a map network, its four maps.
 
 use anyhow::Result;
-use simgrasp::predict::learned::{LoadedModel, ModelFlags};
-use std::path::PathBuf;
-
-/// The flags of `predict`.
-#[derive(clap::Args)]
-pub struct PredictArgs {
-    /// A checkpoint folder (made by `simgrasp train`) or a TorchScript file.
-    #[arg(long, value_name = "CKPT_DIR|FILE")]
-    pub model: PathBuf,
-    /// The colour image (PNG).
-    #[arg(long, value_name = "FILE")]
-    pub rgb: PathBuf,
-    /// The depth: a float32 TIFF in metres (pcdNNNNd.tiff, render's depth.tiff), a 16-bit PNG in
-    /// millimetres (render's depth.png), or a Cornell point cloud (pcdNNNN.txt).
-    #[arg(long, value_name = "FILE")]
-    pub depth: PathBuf,
-    #[command(flatten)]
-    pub model_flags: ModelFlags,
-    /// Where to draw the rectangles (PNG). Default: beside the colour image, STEM_pred.png.
-    #[arg(long, value_name = "FILE")]
-    pub overlay: Option<PathBuf>,
-    /// For a map network: also draw its four maps here (PNG): the input crop with the five best
-    /// rectangles, quality, angle and opening side by side (docs/grasp-maps.md).
-    #[arg(long, value_name = "FILE")]
-    pub maps: Option<PathBuf>,
-    /// Where to run.
-    #[arg(long, value_enum, default_value = "auto")]
-    pub device: simgrasp::util::torch::DeviceRequest,
-    /// Half precision: float16 on CUDA, bfloat16 on the CPU.
-    #[arg(long)]
-    pub half: bool,
-}
+use simgrasp::predict::learned::LoadedModel;
+use simgrasp::runs::flags::PredictFlags;
 
 /// `simgrasp predict`.
-pub fn predict_command(args: PredictArgs) -> Result<()> {
+pub fn predict_command(args: PredictFlags) -> Result<()> {
     let loaded = LoadedModel::load(&args.model_flags.spec(&args.model, args.device, args.half))?;
     let predictor = loaded.predictor();
     if args.maps.is_some()

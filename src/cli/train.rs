@@ -2,41 +2,8 @@
 
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
-use simgrasp::cornell::{Dataset, SplitKind};
-use std::path::PathBuf;
-
-#[derive(clap::Args)]
-pub struct TrainArgs {
-    /// The Cornell-layout dataset folder.
-    #[arg(long, value_name = "DIR")]
-    pub dataset: PathBuf,
-    /// The checkpoint folder: written after every epoch; an existing one resumes.
-    #[arg(long, value_name = "CKPT_DIR")]
-    pub out: PathBuf,
-    #[command(flatten)]
-    pub recipe: simgrasp::predict::learned::Recipe,
-    /// How images are grouped into folds.
-    #[arg(long, value_enum, default_value = "image")]
-    pub split: SplitKind,
-    /// Number of cross-validation folds.
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(2..=1000))]
-    pub folds: u32,
-    /// The held-out fold (0-based): training uses the others and validates on it.
-    #[arg(long, default_value_t = 0)]
-    pub fold: u32,
-    /// The seed of the folds, initialisation, augmentation and dropout.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// Leave the optimiser's momentum out of the final checkpoint (half the size, for shipping;
-    /// training it further restarts the momentum from zero).
-    #[arg(long)]
-    pub slim: bool,
-    /// Start from the weights of another checkpoint of the same kind of network (a map network
-    /// may change --modality: the channels it did not see start at zero; docs/grasp-maps.md).
-    /// Only when --out holds no checkpoint yet; a resumed run keeps its own weights.
-    #[arg(long, value_name = "CKPT_DIR")]
-    pub init_from: Option<PathBuf>,
-}
+use simgrasp::cornell::Dataset;
+use simgrasp::runs::flags::TrainFlags;
 
 /// Trains one checkpoint with a progress bar; returns its record.
 pub fn train_one(
@@ -83,7 +50,7 @@ pub fn train_one(
     Ok(meta)
 }
 
-pub fn train_command(args: TrainArgs) -> Result<()> {
+pub fn train_command(args: TrainFlags) -> Result<()> {
     let dataset = Dataset::open(&args.dataset)?;
     let mut config = args.recipe.config(
         args.split,

@@ -22,8 +22,8 @@ pub use metric::{
 pub use pose::Pose7;
 pub use project::project;
 pub use projection::{
-    Approach, OpeningFigures, OpeningRule, ProjectedGrasp, Projection, ProjectionConfig, Rejection,
-    RejectionKind, SUPPORT_QUANTILE, SURFACE_QUANTILE,
+    Approach, OpeningFigures, OpeningRule, ProjectedGrasp, Projection, ProjectionConfig,
+    ProjectionFlags, Rejection, RejectionKind, SUPPORT_QUANTILE, SURFACE_QUANTILE,
 };
 pub use rect::{Grasp5, PointPx, wrap_half_turn};
 pub use width_error::WidthError;

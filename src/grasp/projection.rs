@@ -257,3 +257,26 @@ pub(super) fn with_figures(rejection: Rejection, figures: OpeningFigures) -> Rej
         ..rejection
     }
 }
+
+/// The flags of every command that projects rectangles to gripper poses.
+#[derive(clap::Args, Debug, Clone, Copy)]
+pub struct ProjectionFlags {
+    /// How the gripper approaches the projected grasps.
+    #[arg(long, value_enum, default_value = "support-normal")]
+    pub approach: Approach,
+    /// A rectangle wider than the gripper opens: `clamp` commands the widest opening and lets the
+    /// landing check decide; `exact` refuses it as unreachable (docs/trial.md#the-opening-rule).
+    #[arg(long, value_enum, default_value = "clamp")]
+    pub opening: OpeningRule,
+}
+
+impl ProjectionFlags {
+    /// The projection's settings from the flags (the rest at their defaults).
+    pub fn config(self) -> ProjectionConfig {
+        ProjectionConfig {
+            approach: self.approach,
+            opening: self.opening,
+            ..Default::default()
+        }
+    }
+}

@@ -260,6 +260,19 @@ impl GripperModel {
 /// The folder of simgrasp's grippers, relative to the project root.
 pub const ROBOTS_DIR: &str = "robots";
 
+/// The gripper of commands that take no scene file naming one (`bench`, `synth --objects`,
+/// `scene new`, `objects`): robots/parallel_gripper.urdf.
+pub const DEFAULT_GRIPPER: &str = "parallel_gripper";
+
+/// Parses `--gripper NAME|URDF` (clap's value parser): a URDF file, or a gripper of `robots/`
+/// by name ([`resolve`]'s message when neither).
+pub fn parse_flag(text: &str) -> std::result::Result<PathBuf, String> {
+    resolve(text).map_err(|e| match e {
+        Error::InvalidArgument { message, .. } => message,
+        other => other.to_string(),
+    })
+}
+
 /// The URDF a `--gripper` value names: an existing file as given, or else the name of a gripper in
 /// simgrasp's `robots/` (`robotiq_2f_140` for `robots/robotiq_2f_140.urdf`, looked for beside the
 /// running binary's tree and the tree it was built from). An error lists the names there.

@@ -3,7 +3,8 @@
 //! report files with the ceilings beside them ([`batch_reports`]), the
 //! field's benchmark scenarios ([`bench`]), physics-labelled data ([`synth`]), each scene's
 //! ceiling ([`ceiling`]), scene checks ([`check`]) and scenes for a user's own objects
-//! ([`authoring`]); [`shard`] says which part of a run one process does.
+//! ([`authoring`]); [`shard`] says which part of a run one process does, and [`flags`] holds every
+//! command's flags.
 
 pub mod authoring;
 pub mod batch;
@@ -13,5 +14,6 @@ pub mod ceiling;
 pub mod check;
 pub mod closed_loop;
 pub mod eval;
+pub mod flags;
 pub mod shard;
 pub mod synth;

@@ -145,6 +145,12 @@ pub enum Error {
         /// What went wrong and, where it helps, what to install.
         message: String,
     },
+    /// The machine could not give the run what it needs (worker threads): not the input's fault.
+    #[error("{message}")]
+    Resources {
+        /// What could not be had, and why.
+        message: String,
+    },
     /// libtorch reported an error.
     #[cfg(feature = "torch")]
     #[error("libtorch: {0}")]
@@ -169,6 +175,7 @@ impl Error {
             Error::Predictor { .. }
             | Error::Render { .. }
             | Error::Write { .. }
+            | Error::Resources { .. }
             | Error::Serialise { .. } => false,
             #[cfg(feature = "torch")]
             Error::Torch(_) => false,

@@ -13,6 +13,8 @@ use std::path::{Path, PathBuf};
 const MAX_FILE_LINES: usize = 600;
 /// The most entries `src/` may hold besides `lib.rs` and `main.rs`.
 const MAX_TOP_LEVEL: usize = 12;
+/// The binary's folder: the command tree and each command's run (issue 45).
+const MAX_CLI_LINES: usize = 1500;
 
 fn identifiers_after(text: &str, prefix: &str) -> BTreeSet<String> {
     text.match_indices(prefix)
@@ -383,6 +385,24 @@ fn no_source_file_is_long_and_the_top_level_is_a_handful() {
         .filter(|n| n != "lib.rs" && n != "main.rs")
         .collect();
     assert!(top.len() <= MAX_TOP_LEVEL, "src/ holds {top:?}");
+}
+
+#[test]
+fn the_binary_holds_the_command_tree_and_no_flag_group() {
+    let cli = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/cli");
+    let mut lines = 0;
+    for file in rust_files(&cli) {
+        let text = std::fs::read_to_string(&file).unwrap();
+        lines += text.lines().count();
+        // Flag groups live in the library (runs::flags and beside what reads them); the binary
+        // declares only the command tree in mod.rs.
+        let groups = text.matches("derive(clap::Args").count();
+        assert_eq!(groups, 0, "{} declares flags", file.display());
+        if file.file_name().unwrap() != "mod.rs" {
+            assert!(!text.contains("Subcommand"), "{}", file.display());
+        }
+    }
+    assert!(lines <= MAX_CLI_LINES, "src/cli is {lines} lines");
 }
 
 #[test]
