@@ -77,7 +77,7 @@ pub fn run(args: BatchFlags) -> Result<bool> {
     };
     let predictor = args.predictor.load(PredictorKind::LOOP_DEFAULT)?;
     let predictor = predictor.as_ref();
-    let bar = progress_bar(plan(&scenes, &config).len(), "batch");
+    let bar = progress_bar(plan(&scenes, &config)?.len(), "batch");
     let records = args.jobs.run(|| {
         run_batch(&scenes, &grippers, predictor, &config, results, &|| {
             bar.inc(1)

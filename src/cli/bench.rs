@@ -49,7 +49,7 @@ pub fn run(args: BenchFlags) -> Result<bool> {
     let shard = super::resolve_shard(args.shard)?;
     let predictor = args.predictor.load(PredictorKind::Analytic)?;
     let predictor = predictor.as_ref();
-    let bar = progress_bar(plan(&library, &config, shard).len(), scenario.as_str());
+    let bar = progress_bar(plan(&library, &config, shard)?.len(), scenario.as_str());
     let outputs = simgrasp::runs::bench::Outputs {
         results: args.results.as_deref(),
         pictures: args.pictures.as_deref(),

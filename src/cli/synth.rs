@@ -25,7 +25,7 @@ pub fn run(args: SynthFlags) -> Result<()> {
         ),
         randomisation: (!args.no_randomise).then(simgrasp::runs::synth::Randomisation::default),
     };
-    let bar = progress_bar(config.ids().len(), "synth");
+    let bar = progress_bar(config.ids()?.len(), "synth");
     let done = || bar.inc(1);
     let summary = match (&args.objects, &args.scenes) {
         (Some(dir), _) => {

@@ -19,7 +19,7 @@ pub use metric::{
     ANGLE_TOLERANCE_DEG, JACCARD_THRESHOLD, Match, angle_difference_rad, best_match, is_hit,
     jaccard,
 };
-pub use pose::Pose7;
+pub use pose::{MAX_POSITION_M, Pose7};
 pub use project::project;
 pub use projection::{
     Approach, OpeningFigures, OpeningRule, ProjectedGrasp, Projection, ProjectionConfig,

@@ -8,6 +8,11 @@
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
+/// The farthest a pose may lie from the world origin along any axis, metres, for scenes' positions
+/// and given grasps alike: the world is a table top, so farther is a typo, and far enough (1e30)
+/// overflows rapier's single-precision world.
+pub const MAX_POSITION_M: f64 = 100.0;
+
 /// A gripper pose: where the tool frame is, how it is turned, and how wide the fingers open.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(from = "Pose7Repr", into = "Pose7Repr")]
@@ -145,6 +150,15 @@ impl Pose7 {
         opening_m: f64,
         flag: &str,
     ) -> crate::Result<Self> {
+        let limit = MAX_POSITION_M;
+        if [x, y, z].iter().any(|v| v.abs() > limit) {
+            return Err(crate::Error::invalid(
+                flag,
+                format!(
+                    "the position ({x}, {y}, {z}) m must be within {limit} m of the world origin on each axis (as a scene's positions are)"
+                ),
+            ));
+        }
         if opening_m < 0.0 {
             return Err(crate::Error::invalid(
                 flag,

@@ -128,6 +128,32 @@ fn check_joints(robot: &urdf_rs::Robot, path: &Path) -> Result<()> {
             }
         }
     }
+    check_tree(robot, &children, path)
+}
+
+/// No link is its own ancestor: from every joint's child, following parent joints must end at a
+/// root (a joint whose parent is its child, or a loop of joints, would make the tree a circle).
+fn check_tree(robot: &urdf_rs::Robot, joint_of: &HashMap<&str, &str>, path: &Path) -> Result<()> {
+    let parent_of: HashMap<&str, &str> = (robot.joints.iter())
+        .map(|j| (j.child.link.as_str(), j.parent.link.as_str()))
+        .collect();
+    for joint in &robot.joints {
+        let start = joint.child.link.as_str();
+        let (mut link, mut chain) = (start, vec![]);
+        while let Some(&parent) = parent_of.get(link) {
+            chain.push(format!("`{}`", joint_of[link]));
+            if parent == start || chain.len() > robot.joints.len() {
+                return Err(urdf_error(
+                    path,
+                    format!(
+                        "link `{start}` is its own ancestor (through joint {}): a URDF is a tree",
+                        chain.join(", ")
+                    ),
+                ));
+            }
+            link = parent;
+        }
+    }
     Ok(())
 }
 

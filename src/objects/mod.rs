@@ -41,6 +41,9 @@ pub const GRASP_BAND_M: f64 = 0.042;
 pub const PAD_WIDTH_M: f64 = 0.03;
 /// The most objects a library holds.
 pub const MAX_OBJECTS: usize = 100_000;
+/// The widest gripper opening a library is sized for, metres: sizes scale with the opening, and a
+/// 10 m gripper would ask for 10 m objects on a 20 m table that take minutes to build and weigh.
+pub const MAX_LIBRARY_OPENING_M: f64 = 0.5;
 
 /// The settings of a library (`library.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -305,10 +308,13 @@ pub fn generate_library(out: &Path, config: &LibraryConfig) -> Result<Library> {
             format!("must be 1 to {MAX_OBJECTS}"),
         ));
     }
-    if !(config.max_opening_m.is_finite() && config.max_opening_m > 0.0) {
+    let open = config.max_opening_m;
+    if !(open.is_finite() && open > 0.0 && open <= MAX_LIBRARY_OPENING_M) {
         return Err(Error::invalid(
-            "max_opening_m",
-            "must be a positive number of metres",
+            "--gripper",
+            format!(
+                "the gripper opens {open} m; objects are sized for grippers opening up to {MAX_LIBRARY_OPENING_M} m (table-top objects: the field's grippers open 0.08 to 0.14 m)"
+            ),
         ));
     }
     let index_path = out.join("library.json");

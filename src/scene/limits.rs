@@ -6,6 +6,8 @@
 //! A trial is also capped in simulated steps ([`MAX_TRIAL_STEPS`]), so no combination of settings
 //! within their ranges can make one run for hours.
 
+use crate::grasp::MAX_POSITION_M;
+
 /// A closed or half-open range of a number.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limit {
@@ -80,7 +82,7 @@ pub const LIMITS: &[Limit] = &[
     closed("lighting.ambient", 0.0, 10.0),
     closed("lighting.specular", 0.0, 10.0),
     above("lighting.roughness", 0.0, 1.0),
-    closed("objects[].pose.position_m", -100.0, 100.0),
+    closed("objects[].pose.position_m", -MAX_POSITION_M, MAX_POSITION_M),
     closed("objects[].pose.rpy_rad", -100.0, 100.0),
     above("objects[].mass_kg", 0.0, 1000.0),
     closed("objects[].friction", 0.0, 10.0),
@@ -116,7 +118,11 @@ pub const LIMITS: &[Limit] = &[
     above("trial.success_lift_fraction", 0.0, 1.0),
     closed("trial.slip_threshold_m", 0.0, 1.0),
     above("trial.runaway_speed_m_s", 0.0, 10_000.0),
-    closed("reference_grasps[].pose.position_m", -100.0, 100.0),
+    closed(
+        "reference_grasps[].pose.position_m",
+        -MAX_POSITION_M,
+        MAX_POSITION_M,
+    ),
     closed("reference_grasps[].pose.rpy_rad", -100.0, 100.0),
     closed("reference_grasps[].pose.opening_m", 0.0, 10.0),
 ];

@@ -136,7 +136,17 @@ pub fn read_urdf_object(path: &Path) -> Result<UrdfObject> {
         .first()
         .and_then(|v| v.material.as_ref())
         .and_then(|m| m.color.as_ref())
-        .map(|c| (c.rgba.0[0], c.rgba.0[1], c.rgba.0[2]));
+        .map(|c| c.rgba.0);
+    if let Some(rgba) = colour.filter(|c| !c.iter().all(|v| (0.0..=1.0).contains(v))) {
+        return Err(refuse(
+            path,
+            format!(
+                "link `{}`: <color rgba=\"{} {} {} {}\"> must be four numbers from 0 to 1",
+                link.name, rgba[0], rgba[1], rgba[2], rgba[3]
+            ),
+        ));
+    }
+    let colour = colour.map(|c| (c[0], c[1], c[2]));
     Ok(UrdfObject {
         mesh,
         scale,

@@ -313,6 +313,57 @@ fn urdf_values_are_checked_where_they_are() {
         )
     });
     assert!(err.contains("link `tool` is defined twice"), "{err}");
+    // Issue 49, case 9: a joint whose parent is its child was accepted.
+    let self_parent = |t: &str| {
+        t.replace(
+            "<parent link=\"palm\"/>\n    <child link=\"tool\"/>",
+            "<parent link=\"tool\"/>\n    <child link=\"tool\"/>",
+        )
+    };
+    let err = urdf_refusal(self_parent);
+    assert!(
+        err.contains("link `tool` is its own ancestor (through joint `tool_joint`)"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_object_urdf_colour_outside_0_to_1_is_refused() {
+    let source =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/objects/screwdriver");
+    let dir = tempfile::tempdir().unwrap();
+    for entry in walk(&source) {
+        let target = dir.path().join(entry.strip_prefix(&source).unwrap());
+        std::fs::create_dir_all(target.parent().unwrap()).unwrap();
+        std::fs::copy(&entry, &target).unwrap();
+    }
+    let urdf = dir.path().join("screwdriver.urdf");
+    let text = std::fs::read_to_string(&urdf).unwrap();
+    assert!(simgrasp::scene::read_urdf_object(&urdf).is_ok());
+    for rgba in ["NaN 0.2 0.1 1", "5 0.2 0.1 1", "0.8 0.2 0.1 -1"] {
+        std::fs::write(&urdf, text.replace("0.8 0.2 0.1 1", rgba)).unwrap();
+        let err = simgrasp::scene::read_urdf_object(&urdf).unwrap_err();
+        assert!(err.is_user_input());
+        let err = err.to_string();
+        assert!(
+            err.contains("screwdriver.urdf") && err.contains("must be four numbers from 0 to 1"),
+            "{rgba}: {err}"
+        );
+    }
+}
+
+/// Every file under `dir`.
+fn walk(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut files = vec![];
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            files.extend(walk(&path));
+        } else {
+            files.push(path);
+        }
+    }
+    files
 }
 
 #[test]

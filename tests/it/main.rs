@@ -4,6 +4,7 @@
 mod common;
 
 mod batch;
+mod bounds;
 mod check;
 mod cli;
 #[cfg(feature = "torch")]

@@ -551,6 +551,26 @@ fn seeded_checkpoints_and_probes_give_what_a_direct_forward_pass_gives() {
     );
     assert_eq!(report.device, "Cpu");
     assert!(report.train_step_s.is_some());
+    // Issue 49, case 12: --batch 100000 allocated 60 GB of inputs and aborted; 1,025 is refused
+    // before the checkpoint is read (the limit is 1,024 images).
+    let probe = |batch| {
+        simgrasp::predict::learned::probe(
+            dirs[0].path(),
+            DeviceRequest::Cpu,
+            false,
+            batch,
+            1,
+            1,
+            false,
+        )
+    };
+    let err = probe(1025).unwrap_err();
+    assert!(err.is_user_input());
+    assert!(
+        err.to_string()
+            .contains("--batch: 1025 is more than a probe takes (1024)"),
+        "{err}"
+    );
     // The same numbers from the file's tensors copied into a fresh network by hand.
     let (_vs, net) = saved_net(dirs[0].path(), model);
     let x = simgrasp::predict::learned::seeded_inputs(3, model.input_channels(), model.input_px, 1);

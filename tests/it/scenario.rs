@@ -432,6 +432,42 @@ fn the_command_line_report_adds_up_from_the_results_file() {
         stderr.contains("holds 4 objects, fewer than the 5"),
         "{stderr}"
     );
+    // Issue 49, case 9: isolated rounds beyond the library repeated its objects; a baseline with
+    // more successes than tries was read as a rate above 1. Case 12: 4294967295 rounds
+    // allocated a 32 GB plan.
+    let isolated = |extra: &[&str]| {
+        let mut args = vec![
+            "bench",
+            "--scenario",
+            "isolated",
+            "--objects",
+            path(&lib_dir),
+        ];
+        args.extend(extra);
+        let out = simgrasp(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        stderr
+    };
+    let stderr = isolated(&["--rounds", "5"]);
+    assert!(
+        stderr.contains("--rounds: 5 isolated rounds, but the library holds 4 objects"),
+        "{stderr}"
+    );
+    let stderr = isolated(&["--rounds", "4294967295", "--objects-per-round", "1"]);
+    assert!(
+        stderr.contains("--rounds: 4294967295 is more than a run takes (100000)"),
+        "{stderr}"
+    );
+    let mut impossible = report.clone();
+    impossible["success"] = serde_json::json!({"k": 9, "n": 8, "rate": 1.125, "ci95": [0.7, 1.0]});
+    let impossible_path = dir.path().join("impossible.json");
+    std::fs::write(&impossible_path, impossible.to_string()).unwrap();
+    let stderr = isolated(&["--baseline", path(&impossible_path)]);
+    assert!(
+        stderr.contains("impossible.json: success: 9 successes of 8 tries"),
+        "{stderr}"
+    );
 }
 
 #[test]

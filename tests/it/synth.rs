@@ -281,6 +281,16 @@ fn synth_is_deterministic_and_resumes() {
     assert!(refused(&dirs[..2]).contains("shard 2/3 not given"));
     let twice = [dirs[0].clone(), dirs[1].clone(), dirs[1].clone()];
     assert!(refused(&twice).contains("holds shard 1/3, as"));
+    // Issue 49, case 4: an image whose file is gone (its record kept) was merged without it.
+    let gone = dirs[0].join("01/pcd0100cneg.txt");
+    let bytes = std::fs::read(&gone).unwrap();
+    std::fs::remove_file(&gone).unwrap();
+    let err = refused(&dirs);
+    assert!(
+        err.contains("1 file(s) of images its synth.jsonl lists are missing (01/pcd0100cneg.txt)"),
+        "{err}"
+    );
+    std::fs::write(&gone, bytes).unwrap();
     let manifest = dirs[2].join("synth.jsonl");
     let text = std::fs::read_to_string(&manifest).unwrap();
     std::fs::write(&manifest, text.lines().next().unwrap().to_string() + "\n").unwrap();

@@ -188,7 +188,15 @@ fn synchronize(device: Device) {
     }
 }
 
-/// Probes the checkpoint in `dir` on `request` (see the module docs).
+/// The largest `--batch` a probe takes: throughput figures level off long before it, and 1,024
+/// ResNet-50 inputs at 224 px are already 0.6 GB before any activation.
+pub const MAX_PROBE_BATCH: usize = 1024;
+
+/// The most timed passes a probe makes.
+pub const MAX_PROBE_REPEATS: usize = 10_000;
+
+/// Probes the checkpoint in `dir` on `request` (see the module docs). A batch or repeat count
+/// beyond [`MAX_PROBE_BATCH`] or [`MAX_PROBE_REPEATS`] is refused before anything is loaded.
 pub fn probe(
     dir: &Path,
     request: DeviceRequest,
@@ -198,6 +206,17 @@ pub fn probe(
     repeats: usize,
     train_step: bool,
 ) -> Result<ProbeReport> {
+    for (flag, value, limit) in [
+        ("--batch", batch, MAX_PROBE_BATCH),
+        ("--repeats", repeats, MAX_PROBE_REPEATS),
+    ] {
+        if value > limit {
+            return Err(Error::invalid(
+                flag,
+                format!("{value} is more than a probe takes ({limit})"),
+            ));
+        }
+    }
     let net = NetPredictor::load(dir, request, half)?;
     let model = net.meta().model;
     let x = seeded_inputs(batch.max(1), model.input_channels(), model.input_px, seed)

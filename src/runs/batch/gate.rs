@@ -48,13 +48,17 @@ pub fn normal_quantile_upper(p: f64) -> f64 {
     (lo + hi) / 2.0
 }
 
-/// ln C(n, k).
-fn ln_choose(n: usize, k: usize) -> f64 {
-    let ln_fact = |m: usize| (1..=m).map(|i| (i as f64).ln()).sum::<f64>();
-    ln_fact(n) - ln_fact(k) - ln_fact(n - k)
+/// ln 0!, ln 1!, ..., ln n!, each summed in order from ln 1 (as a sum of `(1..=m).ln()` is).
+fn ln_factorials(n: usize) -> Vec<f64> {
+    let mut table = Vec::with_capacity(n + 1);
+    table.push(0.0);
+    for i in 1..=n {
+        table.push(table[i - 1] + (i as f64).ln());
+    }
+    table
 }
 
-/// P(X >= k) for X ~ Binomial(n, p).
+/// P(X >= k) for X ~ Binomial(n, p), in O(n).
 pub fn binomial_upper(k: usize, n: usize, p: f64) -> f64 {
     if k == 0 {
         return 1.0;
@@ -65,8 +69,10 @@ pub fn binomial_upper(k: usize, n: usize, p: f64) -> f64 {
     if p >= 1.0 {
         return 1.0;
     }
+    let ln_fact = ln_factorials(n);
+    let ln_choose = |i: usize| ln_fact[n] - ln_fact[i] - ln_fact[n - i];
     (k..=n)
-        .map(|i| (ln_choose(n, i) + i as f64 * p.ln() + (n - i) as f64 * (1.0 - p).ln()).exp())
+        .map(|i| (ln_choose(i) + i as f64 * p.ln() + (n - i) as f64 * (1.0 - p).ln()).exp())
         .sum::<f64>()
         .min(1.0)
 }
@@ -131,9 +137,20 @@ pub fn detectable_drop(paired: bool, p0: f64, n0: usize, n1: usize) -> Option<f6
 /// Trials per scene (both sides alike) for the unpaired test to see `p0` fall by `drop` with
 /// [`POWER`] at [`REGRESSION_LEVEL`], and the paired test's count; `None` beyond 100,000.
 pub fn trials_needed(p0: f64, drop: f64) -> (Option<usize>, Option<usize>) {
+    const MOST: usize = 100_000;
     let unpaired =
-        (2..=100_000).find(|&n| power_unpaired(p0, p0 - drop, n, n, REGRESSION_LEVEL) >= POWER);
-    let paired = (2..=100_000).find(|&n| power_paired(n, drop, REGRESSION_LEVEL) >= POWER);
+        (2..=MOST).find(|&n| power_unpaired(p0, p0 - drop, n, n, REGRESSION_LEVEL) >= POWER);
+    // The paired power only grows with n (more trials, more chances for the flips it needs), so
+    // the first n that reaches POWER is found by bisection: 17 evaluations, not 100,000.
+    let reaches = |n: usize| power_paired(n, drop, REGRESSION_LEVEL) >= POWER;
+    let paired = reaches(MOST).then(|| {
+        let (mut lo, mut hi) = (2, MOST);
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if reaches(mid) { hi = mid } else { lo = mid + 1 }
+        }
+        lo
+    });
     (unpaired, paired)
 }
 
@@ -498,6 +515,28 @@ impl Gate {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_table_binomial_is_the_term_by_term_one_and_the_bisection_the_scan() {
+        // The sum as it was written before the table: each ln k! summed afresh.
+        let ln_fact = |m: usize| (1..=m).map(|i| (i as f64).ln()).sum::<f64>();
+        let slow = |k: usize, n: usize, p: f64| {
+            (k..=n)
+                .map(|i| {
+                    let c = ln_fact(n) - ln_fact(i) - ln_fact(n - i);
+                    (c + i as f64 * p.ln() + (n - i) as f64 * (1.0 - p).ln()).exp()
+                })
+                .sum::<f64>()
+                .min(1.0)
+        };
+        for (k, n, p) in [(5, 40, 0.1), (1, 7, 0.5), (30, 300, 0.07), (3, 3, 0.9)] {
+            assert_eq!(binomial_upper(k, n, p).to_bits(), slow(k, n, p).to_bits());
+        }
+        for drop in [0.05, 0.1, 0.3] {
+            let scan = (2..=5_000).find(|&n| power_paired(n, drop, REGRESSION_LEVEL) >= POWER);
+            assert_eq!(trials_needed(0.9, drop).1, scan, "drop {drop}");
+        }
+    }
 
     #[test]
     fn mcnemar_matches_hand_counts() {

@@ -44,8 +44,8 @@ pub fn power_plan(baseline: Option<&BatchReport>, drop: f64) -> Result<String> {
         );
     }
     table += &format!(
-        "\nTo catch a drop of {:.0} points with {:.0}% power at p < {REGRESSION_LEVEL} (one-sided); `-`: the rate cannot fall that far.\n",
-        100.0 * drop,
+        "\nTo catch a drop of {} points with {:.0}% power at p < {REGRESSION_LEVEL} (one-sided); `-`: the rate cannot fall that far.\n",
+        (1000.0 * drop).round() / 10.0,
         100.0 * POWER,
     );
     Ok(table)

@@ -163,10 +163,33 @@ pub struct PlannedTrial {
     pub seed: u64,
 }
 
-/// The batch's trials in their fixed order (scene by scene), this shard's only.
-pub fn plan(scenes: &[LoadedScene], config: &BatchConfig) -> Vec<PlannedTrial> {
+/// The most trials per scene a batch takes: what `--plan-power` plans up to.
+pub const MAX_TRIALS_PER_SCENE: usize = 100_000;
+
+/// The most trials a batch takes, all scenes together (about a CPU-week at 0.5 s a trial).
+pub const MAX_BATCH_TRIALS: usize = 1_000_000;
+
+/// The batch's trials in their fixed order (scene by scene), this shard's only. More than
+/// [`MAX_TRIALS_PER_SCENE`] or [`MAX_BATCH_TRIALS`] is refused before anything is allocated.
+pub fn plan(scenes: &[LoadedScene], config: &BatchConfig) -> Result<Vec<PlannedTrial>> {
+    let per_scene = config.trials_per_scene;
+    if per_scene > MAX_TRIALS_PER_SCENE {
+        return Err(Error::invalid(
+            "--trials-per-scene",
+            format!("{per_scene} is more than a batch takes ({MAX_TRIALS_PER_SCENE} per scene)"),
+        ));
+    }
+    if per_scene.saturating_mul(scenes.len()) > MAX_BATCH_TRIALS {
+        return Err(Error::invalid(
+            "--trials-per-scene",
+            format!(
+                "{per_scene} trials for each of {} scenes is more than a batch takes ({MAX_BATCH_TRIALS} in all): split the library",
+                scenes.len()
+            ),
+        ));
+    }
     let (shard, count) = config.shard;
-    scenes
+    Ok(scenes
         .iter()
         .enumerate()
         .flat_map(|(s, scene)| {
@@ -179,7 +202,7 @@ pub fn plan(scenes: &[LoadedScene], config: &BatchConfig) -> Vec<PlannedTrial> {
         .enumerate()
         .filter(|(position, _)| position % count.max(1) == shard)
         .map(|(_, t)| t)
-        .collect()
+        .collect())
 }
 
 /// Runs one planned trial: perturb, then the closed loop with its best rectangle. `scene` is
@@ -393,12 +416,12 @@ pub fn run_batch(
         .iter()
         .map(|s| batch_settings(s, predictor, config))
         .collect::<Result<_>>()?;
+    let planned = plan(scenes, config)?;
     // The lock first, so that nobody appends between the check and the run.
     let results = crate::util::jsonl::Appender::open(results_path)?;
     let existing = crate::util::jsonl::read_numbered(results_path, "a trial record")?;
     check_resumable(results_path, &existing, scenes, &current)?;
     let done: HashSet<_> = existing.iter().map(|(_, r)| r.key()).collect();
-    let planned = plan(scenes, config);
     let name = predictor.name().to_string();
     let key_of = |t: &PlannedTrial| -> TrialKey {
         (

@@ -38,6 +38,19 @@ impl Rate {
         }
     }
 
+    /// What is wrong with a rate read from a file (`k` above `n`, a `rate` that is not `k / n`),
+    /// for the error naming `what`.
+    fn check(&self, what: &str) -> std::result::Result<(), String> {
+        let expected = Self::new(self.k, self.n).rate;
+        if self.k > self.n || (self.rate - expected).abs() > 1e-9 {
+            return Err(format!(
+                "{what}: {} successes of {} tries at a rate of {}: successes must not exceed tries and the rate must be their ratio",
+                self.k, self.n, self.rate
+            ));
+        }
+        Ok(())
+    }
+
     /// `62.5% [40.9, 80.0] (10/16)`.
     pub fn text(&self) -> String {
         format!(
@@ -175,7 +188,7 @@ impl ScenarioReport {
     /// Reads a report written with `--json` (a baseline).
     pub fn read(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        serde_json::from_str(&text).map_err(|e| {
+        let report: Self = serde_json::from_str(&text).map_err(|e| {
             Error::dataset(
                 path,
                 format!(
@@ -183,7 +196,21 @@ impl ScenarioReport {
                     e.line()
                 ),
             )
-        })
+        })?;
+        let rows = (report.per_object.iter()).chain(&report.per_kind);
+        let rates = [
+            ("success", Some(&report.success)),
+            ("clearance", report.clearance.as_ref()),
+        ];
+        let rates = rates
+            .into_iter()
+            .filter_map(|(what, r)| Some((what.to_string(), r?)));
+        let rates = rates.chain(rows.map(|g| (format!("`{}` success", g.name), &g.success)));
+        for (what, rate) in rates {
+            rate.check(&what)
+                .map_err(|message| Error::dataset(path, message))?;
+        }
+        Ok(report)
     }
 
     /// `success 12, dropped 3`: the outcomes that occurred, with their counts.

@@ -134,13 +134,33 @@ pub fn settings(
 
 /// The rounds of the run in order (isolated: every object of the library unless `rounds` says
 /// fewer), this shard's only.
-pub fn plan(library: &ObjectLibrary, config: &ScenarioConfig, shard: Shard) -> Vec<usize> {
+/// More rounds than [`MAX_ROUNDS`], or isolated rounds beyond the library's objects (each object
+/// is one round), are refused before anything is allocated.
+pub fn plan(library: &ObjectLibrary, config: &ScenarioConfig, shard: Shard) -> Result<Vec<usize>> {
+    let objects = library.objects.len();
     let rounds = match config.scenario {
-        Scenario::Isolated => config.rounds.unwrap_or(library.objects.len()),
+        Scenario::Isolated => config.rounds.unwrap_or(objects),
         _ => config.rounds.unwrap_or(super::DEFAULT_ROUNDS),
     };
-    (0..rounds).filter(|&r| shard.holds(r)).collect()
+    if rounds > MAX_ROUNDS {
+        return Err(Error::invalid(
+            "--rounds",
+            format!("{rounds} is more than a run takes ({MAX_ROUNDS})"),
+        ));
+    }
+    if config.scenario == Scenario::Isolated && rounds > objects {
+        return Err(Error::invalid(
+            "--rounds",
+            format!(
+                "{rounds} isolated rounds, but the library holds {objects} objects: each round is one object alone (its first R objects), so at most {objects}"
+            ),
+        ));
+    }
+    Ok((0..rounds).filter(|&r| shard.holds(r)).collect())
 }
+
+/// The most rounds a scenario run takes (the field's protocols run 100 to 200).
+pub const MAX_ROUNDS: usize = 100_000;
 
 /// A record's settings checked against its hash, and against `reference`: an error naming the
 /// file and line when the line was edited or holds another run's round.
@@ -202,6 +222,7 @@ pub fn run_scenario(
     let current = settings(library, predictor, config)?;
     let hash = current.hash();
     // The lock first, so that nobody appends between the check and the run.
+    let planned = plan(library, config, shard)?;
     let appender = results
         .map(crate::util::jsonl::Appender::open)
         .transpose()?;
@@ -214,7 +235,6 @@ pub fn run_scenario(
             done.insert(record.round, record);
         }
     }
-    let planned = plan(library, config, shard);
     let todo: Vec<usize> = planned
         .iter()
         .copied()

@@ -222,6 +222,10 @@ pub fn image_location(out_dir: &Path, id: u32) -> (PathBuf, String) {
     )
 }
 
+/// The files of one image, after its stem (`pcd0100r.png`, ...), as [`write_image`] writes them
+/// (a rendered image always has its camera).
+pub const IMAGE_FILES: [&str; 5] = ["r.png", "d.tiff", "cpos.txt", "cneg.txt", "camera.json"];
+
 pub(super) fn write_image(out_dir: &Path, id: u32, image: &LabelledImage) -> Result<()> {
     let (dir, name) = image_location(out_dir, id);
     create_dir_all(&dir)?;

@@ -4,8 +4,8 @@
 //!
 //! Refused, naming the folder or file, before anything is written: a folder that is not a synth
 //! shard, shards of different runs (seed, candidates, view, library, content), a shard given twice
-//! or missing, a shard that is not finished (its missing images named: rerun it, it resumes), and
-//! an `OUT` that already holds files.
+//! or missing, a shard that is not finished (its missing images named: rerun it, it resumes), an
+//! image with a file missing, and an `OUT` that already holds files.
 
 use super::run::write_index;
 use super::settings::{SynthConfig, SynthRecord, read_manifest, read_settings};
@@ -91,7 +91,40 @@ pub fn merge_synth(out: &Path, dirs: &[PathBuf]) -> Result<SynthMerge> {
             ),
         ));
     }
+    check_files(&folders)?;
     write_merged(out, &config, &folders)
+}
+
+/// Every image of every shard has all its files ([`super::labelling::IMAGE_FILES`]): else an
+/// error naming the shard folder and the first missing files, before anything is written.
+fn check_files(folders: &[ShardFolder]) -> Result<()> {
+    for folder in folders {
+        let missing: Vec<String> = (folder.records.iter())
+            .flat_map(|r| {
+                let (dir, stem) = super::image_location(&folder.dir, r.id);
+                let files = super::labelling::IMAGE_FILES.iter();
+                files.map(move |suffix| dir.join(format!("{stem}{suffix}")))
+            })
+            .filter(|path| !path.is_file())
+            .map(|path| {
+                path.strip_prefix(&folder.dir)
+                    .unwrap_or(&path)
+                    .display()
+                    .to_string()
+            })
+            .collect();
+        if let Some(first) = missing.first() {
+            return Err(Error::dataset(
+                &folder.dir,
+                format!(
+                    "{} file(s) of images its synth.jsonl lists are missing ({first}{}): the shard is incomplete; make it again into an empty folder with the same flags",
+                    missing.len(),
+                    if missing.len() > 1 { ", ..." } else { "" }
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// One shard folder, read and checked to be a finished shard: its settings file, its settings
@@ -113,9 +146,8 @@ fn read_shard(dir: &Path) -> Result<(PathBuf, SynthConfig, ShardFolder)> {
     };
     let records = read_manifest(&dir.join("synth.jsonl"))?;
     let have: std::collections::HashSet<u32> = records.iter().map(|r| r.id).collect();
-    let missing: Vec<String> = config
-        .ids()
-        .into_iter()
+    let ids = config.ids()?;
+    let missing: Vec<String> = (ids.iter().copied())
         .filter(|id| !have.contains(id))
         .map(|id| format!("pcd{id:04}"))
         .collect();
@@ -126,7 +158,7 @@ fn read_shard(dir: &Path) -> Result<(PathBuf, SynthConfig, ShardFolder)> {
             format!(
                 "shard {shard} is not finished: {} of its {} images missing ({}{}); run it again with the same flags, it resumes",
                 missing.len(),
-                config.ids().len(),
+                ids.len(),
                 missing[..shown].join(", "),
                 if missing.len() > shown { ", ..." } else { "" }
             ),

@@ -197,7 +197,7 @@ pub fn run_synth_from(
     let (done, manifest) = accept_run(out_dir, config)?;
     let have: std::collections::HashSet<u32> = done.iter().map(|r| r.id).collect();
     let todo: Vec<u32> = config
-        .ids()
+        .ids()?
         .into_iter()
         .filter(|id| !have.contains(id))
         .collect();
@@ -258,15 +258,7 @@ fn accept_run(
     out_dir: &Path,
     config: &SynthConfig,
 ) -> Result<(Vec<SynthRecord>, crate::util::jsonl::Appender)> {
-    if config.images == 0 || config.images > (10_000 - FIRST_ID) as usize {
-        return Err(Error::invalid(
-            "images",
-            format!(
-                "must be 1 to {} (4-digit Cornell ids from pcd0100)",
-                10_000 - FIRST_ID
-            ),
-        ));
-    }
+    let mine: std::collections::HashSet<u32> = config.ids()?.into_iter().collect();
     if config.candidates == 0 {
         return Err(Error::invalid("candidates", "must be at least 1"));
     }
@@ -289,7 +281,6 @@ fn accept_run(
             ),
         ));
     }
-    let mine: std::collections::HashSet<u32> = config.ids().into_iter().collect();
     if let Some(r) = done.iter().find(|r| !mine.contains(&r.id)) {
         return Err(Error::dataset(
             &manifest_path,

@@ -20,6 +20,9 @@ pub const MAX_DRAWS: usize = 20;
 /// The first image id (Cornell's numbering starts at pcd0100).
 pub const FIRST_ID: u32 = 100;
 
+/// The most images a set holds: ids pcd0100 to pcd9999.
+pub const MAX_IMAGES: usize = (10_000 - FIRST_ID) as usize;
+
 /// Settings of a synth run (`synth.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -134,13 +137,23 @@ pub fn objects_scene(
 }
 
 impl SynthConfig {
-    /// The ids this folder holds when complete, in order.
-    pub fn ids(&self) -> Vec<u32> {
+    /// The ids this folder holds when complete, in order. `images` of 0, or more than the 4-digit
+    /// Cornell ids hold ([`MAX_IMAGES`]), is refused before anything is allocated.
+    pub fn ids(&self) -> Result<Vec<u32>> {
+        if self.images == 0 || self.images > MAX_IMAGES {
+            return Err(Error::invalid(
+                "--images",
+                format!(
+                    "{} images asked for; a set holds 1 to {MAX_IMAGES} (4-digit Cornell ids from pcd{FIRST_ID:04})",
+                    self.images
+                ),
+            ));
+        }
         let shard = self.shard.unwrap_or(crate::runs::shard::Shard::WHOLE);
-        (0..self.images)
+        Ok((0..self.images)
             .filter(|&p| shard.holds(p))
             .map(|p| FIRST_ID + p as u32)
-            .collect()
+            .collect())
     }
 }
 
