@@ -7,23 +7,31 @@ use anyhow::Result;
 use simgrasp::runs::flags::CheckFlags;
 use std::path::PathBuf;
 
-/// The scene files the arguments name, folders expanded (sorted), in argument order.
-fn scene_files(args: &CheckFlags) -> Result<Vec<PathBuf>> {
-    let mut files = Vec::new();
+/// The scene files the arguments name, folders expanded (sorted), in argument order; and the
+/// folders that hold none (each printed, and failed, but the other arguments still checked).
+fn scene_files(args: &CheckFlags) -> (Vec<PathBuf>, Vec<simgrasp::Error>) {
+    let (mut files, mut failed) = (Vec::new(), Vec::new());
     for path in &args.scenes {
-        if path.is_dir() {
-            files.extend(simgrasp::scene::scene_files(path)?);
-        } else {
+        if !path.is_dir() {
             files.push(path.clone());
+            continue;
+        }
+        match simgrasp::scene::scene_files(path) {
+            Ok(found) => files.extend(found),
+            Err(error) => {
+                println!("error   {error}");
+                failed.push(error);
+            }
         }
     }
-    Ok(files)
+    (files, failed)
 }
 
 /// `simgrasp check`: an error (exit 2) when some scene failed to load, after checking them all.
 pub fn run(args: CheckFlags) -> Result<()> {
-    let files = scene_files(&args)?;
-    let mut failed = Vec::new();
+    let (files, mut failed) = scene_files(&args);
+    // One scene, or one empty folder: its error is the error.
+    let (empty_folders, checked) = (failed.len(), files.len() + failed.len());
     let mut warned = 0;
     let mut names = Vec::new();
     for file in &files {
@@ -55,18 +63,20 @@ pub fn run(args: CheckFlags) -> Result<()> {
         println!("error   {error}");
         failed.push(error);
     }
+    let empty = match empty_folders {
+        0 => String::new(),
+        n => format!("; {n} folder(s) without a scene"),
+    };
     println!(
-        "{} scene(s) checked: {} failed to load, {} warning(s)",
+        "{} scene(s) checked: {} failed to load, {warned} warning(s){empty}",
         files.len(),
-        failed.len(),
-        warned
+        failed.len() - empty_folders,
     );
     match failed.into_iter().next() {
         None => Ok(()),
-        Some(first) if files.len() == 1 => Err(first.into()),
+        Some(first) if checked == 1 => Err(first.into()),
         Some(first) => {
-            Err(anyhow::Error::new(first)
-                .context("a scene failed its check (the first error above)"))
+            Err(anyhow::Error::new(first).context("a check failed (the first error above)"))
         }
     }
 }

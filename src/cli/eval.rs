@@ -12,7 +12,13 @@ use simgrasp::util::fsutil::{write_json, write_png};
 /// `simgrasp cornell-eval`; true when a --min-accuracy or --expect-hits check failed.
 pub fn run(args: CornellEvalFlags) -> Result<bool> {
     (args.predictor).refuse_with("--predictions", args.predictions.is_some())?;
+    check_outputs(&args)?;
     let dataset = Dataset::open(&args.dataset)?;
+    // The scene library --physics tries the predictions in, loaded before any image is scored.
+    let physics_library = match &args.physics {
+        Some(scenes) => Some(simgrasp::gripper::load_scene_library(scenes, None)?),
+        None => None,
+    };
     let counts = dataset.label_counts();
     tracing::info!(
         images = counts.images,
@@ -70,8 +76,8 @@ pub fn run(args: CornellEvalFlags) -> Result<bool> {
     if let Some(dir) = &args.out {
         write_png(&dir.join("folds.png"), &report.fold_chart()?)?;
     }
-    if let Some(scenes) = &args.physics {
-        value["physics"] = physics(&args, scenes, &report)?;
+    if let Some((library, grippers)) = &physics_library {
+        value["physics"] = physics(&args, library, grippers, &report)?;
     }
     if let Some(dir) = &args.out {
         write_json(&dir.join("report.json"), &value)?;
@@ -94,16 +100,16 @@ pub fn run(args: CornellEvalFlags) -> Result<bool> {
 /// two scores side by side, draws their charts into --out; the JSON of it.
 fn physics(
     args: &CornellEvalFlags,
-    scenes: &std::path::Path,
+    library: &[simgrasp::scene::LoadedScene],
+    grippers: &[simgrasp::gripper::GripperModel],
     report: &simgrasp::runs::eval::Report,
 ) -> Result<serde_json::Value> {
-    let (library, grippers) = simgrasp::gripper::load_scene_library(scenes, None)?;
     let projection = args.projection.config();
     let physics = simgrasp::runs::eval::physical_scores(
         report,
         &args.dataset,
-        &library,
-        &grippers,
+        library,
+        grippers,
         &projection,
     )?;
     print!("{}", physics.text());
@@ -113,4 +119,18 @@ fn physics(
         write_png(&dir.join("lift_by_scene.png"), &by_scene)?;
     }
     serde_json::to_value(&physics).context("serialising the report")
+}
+
+/// Before any image is scored: --json can be written and is not the dataset or the predictions,
+/// and --out can be a folder (--json may be --out's report.json: they hold the same report).
+fn check_outputs(args: &CornellEvalFlags) -> Result<()> {
+    if let Some(dir) = &args.out {
+        simgrasp::util::fsutil::check_folder_makeable(dir)?;
+    }
+    let inputs = [
+        ("--dataset", Some(args.dataset.as_path())),
+        ("--predictions", args.predictions.as_deref()),
+    ];
+    let outputs = [("--json", args.json.as_deref())];
+    Ok(simgrasp::util::distinct::check_outputs(&inputs, &outputs)?)
 }

@@ -3,7 +3,7 @@
 
 use crate::perception::rgbd::DepthImage;
 use crate::util::error::{Error, Result};
-use std::io::{BufReader, BufWriter};
+use std::io::BufReader;
 use std::path::Path;
 use tiff::decoder::{Decoder, DecodingResult};
 use tiff::encoder::{TiffEncoder, colortype};
@@ -66,11 +66,15 @@ pub fn read_depth_tiff(path: &Path) -> Result<DepthImage> {
 
 /// Writes a depth image as a single-channel float32 TIFF, metres.
 pub fn write_depth_tiff(path: &Path, depth: &DepthImage) -> Result<()> {
-    let file = std::fs::File::create(path).map_err(|e| Error::write(path, e))?;
-    let mut encoder = TiffEncoder::new(BufWriter::new(file)).map_err(|e| tiff_error(path, e))?;
+    // Encoded in memory, then written atomically: a full disk is a write error naming the file
+    // (exit 1), never a half-written TIFF or a complaint that the output is unreadable.
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    let encode = |e| Error::serialise(format!("the depth TIFF {}", path.display()), e);
+    let mut encoder = TiffEncoder::new(&mut bytes).map_err(encode)?;
     encoder
         .write_image::<colortype::Gray32Float>(depth.width(), depth.height(), depth.as_slice())
-        .map_err(|e| tiff_error(path, e))
+        .map_err(encode)?;
+    crate::util::fsutil::write_atomic(path, bytes.get_ref())
 }
 
 #[cfg(test)]

@@ -72,6 +72,15 @@ impl ReplayFiles {
         if self.is_empty() {
             return Ok(written);
         }
+        if trial.samples.is_empty() && trial.drawn.is_none() {
+            // An unreachable grasp ends before the gripper moves: nothing to replay.
+            let asked: Vec<&str> = self.paths().iter().map(|(flag, _)| *flag).collect();
+            written.push(format!(
+                "no {} written: the trial ended before the gripper moved (no frame to show)",
+                asked.join(" or ")
+            ));
+            return Ok(written);
+        }
         let meshes = TrialMeshes::new(trial.scene, trial.gripper)?;
         if let Some(path) = &self.video {
             let gif = match trial.drawn {

@@ -107,6 +107,28 @@ pub fn check_writable(path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Checks, before long work starts, that `dir` is a folder or can be made one: neither it nor
+/// the nearest of its ancestors that exists is a file (`--out FILE/x` is refused at once, not
+/// after an epoch of training).
+pub fn check_folder_makeable(dir: &Path) -> Result<()> {
+    let mut existing = dir;
+    while !existing.exists() {
+        match existing.parent() {
+            Some(p) if !p.as_os_str().is_empty() => existing = p,
+            _ => return Ok(()),
+        }
+    }
+    if existing.is_dir() {
+        return Ok(());
+    }
+    let why = if existing == dir {
+        "is a file, not a folder".to_string()
+    } else {
+        format!("cannot be made: {} is a file", existing.display())
+    };
+    Err(Error::invalid(dir.display().to_string(), why))
+}
+
 /// Writes `value` as pretty-printed JSON to `path`, atomically (a serialisation failure is a
 /// `Serialise` error, a failed write a `Write` error: neither is the input's fault).
 pub fn write_json<T: serde::Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {

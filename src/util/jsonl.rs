@@ -153,6 +153,7 @@ impl Appender {
     /// Opens `path` for appending, creating it when missing, and locks it; another writer holding
     /// the lock is an error naming the file.
     pub fn open(path: &Path) -> Result<Self> {
+        crate::util::fsutil::check_writable(path)?;
         let file = std::fs::OpenOptions::new()
             .create(true)
             .append(true)
@@ -164,6 +165,7 @@ impl Appender {
     /// Creates (or empties) `path`, locked, and opens it for appending: a file written from
     /// scratch.
     pub fn create(path: &Path) -> Result<Self> {
+        crate::util::fsutil::check_writable(path)?;
         let file = std::fs::OpenOptions::new()
             .create(true)
             .append(true)

@@ -250,6 +250,26 @@ fn bad_training_and_model_input_exits_2() {
     ];
     args.extend_from_slice(QUICK);
     assert_bad_input(&args, &["fold", "0 to 1"]);
+    // Issue 49, case 14: --out under a file was found only when the first epoch's checkpoint was
+    // written; now before the first step (no epoch line printed).
+    let file = dir.path().join("a_file");
+    std::fs::write(&file, "x").unwrap();
+    let under = file.join("ckpt");
+    let mut args = vec!["train", "--dataset", path(&samples), "--out", path(&under)];
+    args.extend_from_slice(QUICK);
+    let out = simgrasp(&args);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("cannot be made: ")
+            && text(&out.stderr).contains("a_file is a file"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert!(
+        !text(&out.stdout).contains("epoch"),
+        "{}",
+        text(&out.stdout)
+    );
     // A NaN rotation is named as the rotation (it was blamed on the learning rate).
     let mut args = vec![
         "train",

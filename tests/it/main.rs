@@ -11,6 +11,7 @@ mod cli;
 mod cli_model;
 mod cornell_loader;
 mod docs;
+mod exit_codes;
 mod fuzz;
 mod golden;
 mod grippers;

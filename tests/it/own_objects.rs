@@ -173,6 +173,57 @@ fn scene_new_warns_about_a_mesh_in_millimetres_and_weighs_by_density() {
         err.contains("is 40.000 m across, more than the 10 m") && err.contains("--scale 0.001"),
         "{err}"
     );
+    // Issue 49, case 8: at a hundred-thousandth it is 0.4 mm across (and was weighed).
+    let refused = |size, mass| {
+        let err = simgrasp::runs::authoring::new_scene(&config(size, mass)).unwrap_err();
+        assert!(err.is_user_input(), "{err}");
+        err.to_string()
+    };
+    use simgrasp::runs::authoring::{MassSpec, MeshSize};
+    let err = refused(MeshSize::Scale(0.00001), MassSpec::Kg(1.0));
+    assert!(
+        err.contains("--scale: ") && err.contains("0.4000 mm across, less than the 1 mm"),
+        "{err}"
+    );
+    // An open box (its top face gone) or one with a face twice has no volume to weigh by density;
+    // with --mass-kg it is placed.
+    let faces: Vec<&str> = text.lines().filter(|l| l.starts_with('f')).collect();
+    let vertices: String = text
+        .lines()
+        .filter(|l| l.starts_with('v'))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    for (what, kept) in [
+        ("open", faces[..faces.len() - 2].to_vec()),
+        ("doubled", [faces.clone(), vec![faces[0]]].concat()),
+    ] {
+        std::fs::write(&mm, format!("{vertices}{}\n", kept.join("\n"))).unwrap();
+        let err = refused(MeshSize::Scale(0.001), MassSpec::DensityKgM3(1000.0));
+        assert!(
+            err.contains("cube_mm.obj: is not a closed, consistently oriented surface")
+                && err.contains("give --mass-kg"),
+            "{what}: {err}"
+        );
+    }
+    std::fs::write(&mm, text).unwrap();
+    // Case 14: a bad mass, density or friction is named by its flag, not by a field of the file
+    // the user never wrote.
+    let err = refused(MeshSize::Scale(0.001), MassSpec::Kg(0.0));
+    assert!(
+        err.starts_with("--mass-kg: the mass would be 0.0000 kg, outside the (0, 1000] kg"),
+        "{err}"
+    );
+    let err = refused(MeshSize::Scale(0.001), MassSpec::DensityKgM3(1e9));
+    assert!(
+        err.starts_with("--density: the mass would be ") && err.contains(" kg, outside"),
+        "{err}"
+    );
+    let mut bad_friction = config(MeshSize::Scale(0.001), MassSpec::Kg(1.0));
+    bad_friction.objects[0].friction = -1.0;
+    let err = simgrasp::runs::authoring::new_scene(&bad_friction)
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with("--friction: -1 is not in [0, 10]"), "{err}");
 }
 
 #[test]

@@ -2,7 +2,8 @@
 //! made as `scene new --mesh` makes one, in parallel; and the library's decompositions, made
 //! ahead so the first run does not pay for them.
 
-use super::new::{MassSpec, MeshSize, NewObject, NewSceneConfig, new_scene};
+use super::mass::MassSpec;
+use super::new::{MeshSize, NewObject, NewSceneConfig, new_scene};
 use crate::objects::Library;
 use crate::util::error::Result;
 use rayon::prelude::*;

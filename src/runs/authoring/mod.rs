@@ -4,6 +4,7 @@
 //! per object of a generated library (`objects --scenes`).
 
 mod library_scenes;
+mod mass;
 mod new;
 mod paths;
 mod references;
@@ -11,9 +12,10 @@ mod row;
 mod text;
 
 pub use library_scenes::{decompose_library, write_library_scenes};
+pub use mass::{DEFAULT_DENSITY_KG_M3, MassSpec};
 pub use new::{
-    DEFAULT_DENSITY_KG_M3, DEFAULT_FRICTION, MAX_ACROSS_M, MassSpec, MeshSize, NewObject, NewScene,
-    NewSceneConfig, PlacedObject, SETTLE_S, TABLE_HEIGHT_M, new_scene, placed_scene_text,
+    DEFAULT_FRICTION, MAX_ACROSS_M, MIN_ACROSS_M, MeshSize, NewObject, NewScene, NewSceneConfig,
+    PlacedObject, SETTLE_S, TABLE_HEIGHT_M, new_scene, placed_scene_text,
 };
 pub use paths::{relative_to, scene_text};
 pub use references::{add_ceiling_references, ceiling_references, with_references};

@@ -2,9 +2,13 @@
 //!
 //! - **Size**: meshes are taken in metres unless a scale or the longest side is given; a mesh more
 //!   than 1 m or less than 5 mm across is warned about (a unit mistake is likelier than such an
-//!   object), and one more than [`MAX_ACROSS_M`] across is refused, naming the likely mistake.
-//! - **Mass**: given, or the density (default [`DEFAULT_DENSITY_KG_M3`]) times the volume the mesh
-//!   bounds.
+//!   object), and one more than [`MAX_ACROSS_M`] or less than [`MIN_ACROSS_M`] across is refused,
+//!   naming the likely mistake.
+//! - **Mass** (`super::mass`): given, or the density (default
+//!   [`DEFAULT_DENSITY_KG_M3`](super::DEFAULT_DENSITY_KG_M3)) times the volume the mesh bounds,
+//!   which only a closed, consistently oriented mesh has (else `--mass-kg` is asked for); the
+//!   mass, the density and the friction are checked against the scene's ranges and refused by
+//!   their flag's name.
 //! - **Resting pose**: each object is dropped from just above the table in up to twelve
 //!   orientations (each of the mesh's axes and of its principal axes of inertia pointing down) and
 //!   left to settle for [`SETTLE_S`] in the same physics as a trial; the pose whose centre of mass
@@ -17,6 +21,7 @@
 //!   same scale.
 //! - The mesh and the gripper are referenced (not copied), relative to the scene file's folder.
 
+use super::mass::{MassSpec, mass_of};
 use super::paths::{relative_to, scene_text};
 use super::row::{as_written, bounds, side_by_side};
 use super::text::{MeshObjectText, SceneText, ViewText};
@@ -27,15 +32,15 @@ use crate::util::error::{Error, Result};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use std::path::{Path, PathBuf};
 
-/// The density used when no mass is given, kg/m^3 (hollow household objects and solid plastic
-/// lie on either side).
-pub const DEFAULT_DENSITY_KG_M3: f64 = 500.0;
 /// The friction used when none is given.
 pub const DEFAULT_FRICTION: f64 = 0.6;
 /// How long a candidate resting pose settles, s.
 pub const SETTLE_S: f64 = 2.0;
 /// The largest a placed mesh may be across, m (the largest box a scene may hold).
 pub const MAX_ACROSS_M: f64 = 10.0;
+/// The smallest, m: below a millimetre the table-top camera cannot see the object and a grasp
+/// has nothing to close on (a 0.02 mm screw weighed 29 mg).
+pub const MIN_ACROSS_M: f64 = 0.001;
 /// The table top's height, m (as the library's scenes).
 pub const TABLE_HEIGHT_M: f64 = 0.72;
 
@@ -54,25 +59,6 @@ impl MeshSize {
         match (scale, longest_side_m) {
             (_, Some(l)) => MeshSize::LongestSideM(l),
             (s, None) => MeshSize::Scale(s.unwrap_or(1.0)),
-        }
-    }
-}
-
-/// How heavy an object is.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum MassSpec {
-    /// This mass, kg.
-    Kg(f64),
-    /// This density times the volume the mesh bounds, kg/m^3.
-    DensityKgM3(f64),
-}
-
-impl MassSpec {
-    /// From `--mass-kg` and `--density` (the mass wins; neither: [`DEFAULT_DENSITY_KG_M3`]).
-    pub fn from_flags(mass_kg: Option<f64>, density_kg_m3: Option<f64>) -> Self {
-        match (mass_kg, density_kg_m3) {
-            (Some(m), _) => MassSpec::Kg(m),
-            (None, d) => MassSpec::DensityKgM3(d.unwrap_or(DEFAULT_DENSITY_KG_M3)),
         }
     }
 }
@@ -183,22 +169,33 @@ fn prepare(
     let raw_points: Vec<Point3<f64>> = raw.vertices.iter().map(|v| Point3::from(*v)).collect();
     let (lo, hi) = bounds(&raw_points, &Isometry3::identity());
     let longest = (hi - lo).max();
-    let scale = match object.size {
-        MeshSize::Scale(s) => s,
-        MeshSize::LongestSideM(l) => l / longest,
+    let (scale, size_flag) = match object.size {
+        MeshSize::Scale(s) => (s, "--scale"),
+        MeshSize::LongestSideM(l) => (l / longest, "--size-m"),
     };
     if !(scale.is_finite() && scale > 0.0) {
         return Err(Error::invalid(
-            "scale",
-            format!("must be a positive number, found {scale}"),
+            size_flag,
+            format!("must make a positive scale, found {scale}"),
         ));
     }
     let across_m = longest * scale;
+    if across_m < MIN_ACROSS_M {
+        return Err(Error::invalid(
+            size_flag,
+            format!(
+                "{} would be {:.4} mm across, less than the {} mm a scene object may be",
+                object.mesh.display(),
+                across_m * 1000.0,
+                MIN_ACROSS_M * 1000.0
+            ),
+        ));
+    }
     if across_m > MAX_ACROSS_M {
         // Refused here, with the likely unit mistake named, rather than later by a camera placed
         // too far away to frame it.
         return Err(Error::invalid(
-            "scale",
+            size_flag,
             format!(
                 "{} is {across_m:.3} m across, more than the {MAX_ACROSS_M} m a scene object may be: if it is in millimetres, use --scale 0.001 (or --size-m)",
                 object.mesh.display()
@@ -219,18 +216,14 @@ fn prepare(
     }
     let shape = decomposed_mesh(&object.mesh, [scale; 3])?;
     let volume_m3 = f64::from(shape.unit_mass.mass());
-    let mass_kg = match object.mass {
-        MassSpec::Kg(m) => m,
-        MassSpec::DensityKgM3(d) => {
-            if volume_m3 <= 0.0 || !volume_m3.is_finite() {
-                return Err(Error::Mesh {
-                    path: object.mesh.clone(),
-                    message: "bounds no volume to weigh: give --mass-kg".into(),
-                });
-            }
-            d * volume_m3
-        }
-    };
+    let mass_kg = mass_of(object.mass, &object.mesh, &raw, volume_m3)?;
+    let friction = crate::scene::limit("objects[].friction");
+    if !friction.admits(object.friction) {
+        return Err(Error::invalid(
+            "--friction",
+            format!("{} is not in {}", object.friction, friction.describe()),
+        ));
+    }
     let com = shape.unit_mass.local_com;
     let frame = from_pose(&rapier3d::math::Pose::from_parts(
         rapier3d::math::Vector::ZERO,

@@ -118,6 +118,7 @@ pub(super) fn start_state(
     optimizer: &mut Optimizer,
     on_event: &mut dyn FnMut(TrainEvent<'_>),
 ) -> Result<TrainState> {
+    crate::util::fsutil::check_folder_makeable(&config.out_dir)?;
     let existing = config.out_dir.join(WEIGHTS_FILE);
     if existing.is_file() {
         let saved = load_checkpoint(&config.out_dir)?;
