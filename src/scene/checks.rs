@@ -372,7 +372,11 @@ pub(super) fn check_views(c: &Checks, scene: &Scene) -> Result<Vec<View>> {
     Ok(views)
 }
 
-pub(super) fn check_trial(c: &Checks, trial: &super::schema::TrialConfig) -> Result<()> {
+pub(super) fn check_trial(
+    c: &Checks,
+    trial: &super::schema::TrialConfig,
+    objects: usize,
+) -> Result<()> {
     for (value, name) in [
         (trial.settle_s, "trial.settle_s"),
         (trial.approach_distance_m, "trial.approach_distance_m"),
@@ -413,6 +417,19 @@ pub(super) fn check_trial(c: &Checks, trial: &super::schema::TrialConfig) -> Res
                 "these settings take {steps:.0} physics steps per trial (settle, approach, close, lift, hold at dt_s = {}); at most {} are allowed: shorten the phases or raise dt_s",
                 trial.dt_s,
                 super::limits::MAX_TRIAL_STEPS
+            ),
+        ));
+    }
+    let bodies = objects + super::limits::GRIPPER_BODIES;
+    let work = steps * trial.solver_iterations as f64 * bodies as f64;
+    if work > super::limits::MAX_TRIAL_WORK {
+        return Err(c.fail(
+            "trial",
+            format!(
+                "these settings are {work:.0} units of work per trial ({steps:.0} steps x solver_iterations {} x {bodies} bodies: {objects} objects and the gripper's {}), more than the {:.0} allowed (about a minute on one core): lower solver_iterations, shorten settle_s or hold_s, or raise dt_s",
+                trial.solver_iterations,
+                super::limits::GRIPPER_BODIES,
+                super::limits::MAX_TRIAL_WORK
             ),
         ));
     }

@@ -3,8 +3,9 @@
 //! (a test compares them). The ranges are wide (they keep out what cannot be meant: a 1e40 m box,
 //! a 1e-6 px focal length, a trial of a million seconds), not a judgement of what is sensible.
 //!
-//! A trial is also capped in simulated steps ([`MAX_TRIAL_STEPS`]), so no combination of settings
-//! within their ranges can make one run for hours.
+//! A trial is also capped in simulated steps ([`MAX_TRIAL_STEPS`]) and in work (steps x solver
+//! iterations x bodies, [`MAX_TRIAL_WORK`]), so no combination of settings within their ranges can
+//! make one run for hours.
 
 use crate::grasp::MAX_POSITION_M;
 
@@ -140,6 +141,14 @@ pub fn show(value: f64) -> String {
 
 /// The most physics steps one trial may take, settling included (the default settings: at most 867).
 pub const MAX_TRIAL_STEPS: usize = 1_000_000;
+
+/// The most work one trial may be: steps x solver iterations x bodies (the scene's objects and
+/// the gripper's palm and two fingers). The default settings on a one-object scene are 13,872;
+/// on one core, rapier takes about 2 microseconds a unit, so the cap is about a minute.
+pub const MAX_TRIAL_WORK: f64 = 30_000_000.0;
+
+/// The bodies a trial's work counts besides the objects: the gripper's palm and two fingers.
+pub const GRIPPER_BODIES: usize = 3;
 
 /// The limit of `field` (as in [`LIMITS`]).
 pub fn limit(field: &str) -> &'static Limit {

@@ -46,7 +46,7 @@ pub fn check_scene_in_view(path: &Path, mut scene: Scene, view: View) -> Result<
     let views = check_views(&c, &scene)?;
     let gripper_urdf = dir.join(&scene.gripper.urdf);
     c.file(&gripper_urdf, "gripper.urdf", "URDF")?;
-    check_trial(&c, &scene.trial)?;
+    check_trial(&c, &scene.trial, scene.objects.len())?;
     check_references(&c, &scene)?;
     let Some(spec) = scene.view_spec(view) else {
         return Err(Error::invalid(

@@ -9,7 +9,7 @@ mod urdf_object;
 mod vary;
 
 pub use checks::{DEFAULT_OBJECT_COLOUR, MeshFile, is_snake_case};
-pub use limits::{LIMITS, Limit, MAX_TRIAL_STEPS, limit, show};
+pub use limits::{GRIPPER_BODIES, LIMITS, Limit, MAX_TRIAL_STEPS, MAX_TRIAL_WORK, limit, show};
 pub use load::{
     LoadedScene, check_scene, check_scene_in_view, check_unique_names, load_scene, load_scene_dir,
     parse_scene, scene_files,

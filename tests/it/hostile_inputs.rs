@@ -54,6 +54,16 @@ fn settings_each_in_range_but_too_many_steps_together_are_refused() {
         err.contains(&format!("take {steps} physics steps")) && err.contains("at most 1000000"),
         "{err}"
     );
+    // Issue 49, case 10: each value in its range and the steps under their cap (122,603), but
+    // 1000 solver iterations on the box and the gripper's three bodies ran for minutes.
+    let steps = ((60.0 + 0.06 / 0.15 + 0.5 + 1.5 * 0.2 / 0.25 + 60.0) / 0.001_f64).ceil() + 3.0;
+    let work = steps * 1000.0 * 4.0;
+    assert!(work > simgrasp::scene::MAX_TRIAL_WORK);
+    let err = with_trial("solver_iterations: 1000, settle_s: 60.0, hold_s: 60.0, dt_s: 0.001");
+    assert!(
+        err.contains(&format!("{work:.0} units of work per trial ({steps:.0} steps x solver_iterations 1000 x 4 bodies")),
+        "{err}"
+    );
     // The default settings are well inside the cap.
     let dir = tempfile::tempdir().unwrap();
     let ok = write_box_scene(dir.path(), 0.05, 0.2, 0.6, &gripper_urdf(), "");
