@@ -122,6 +122,9 @@ pub fn merge(args: MergeFlags) -> Result<bool> {
     if !args.videos.is_empty() {
         given.push("--videos");
     }
+    if args.partial {
+        given.push("--partial");
+    }
     if let Some(out) = &args.synth {
         if !given.is_empty() {
             return Err(simgrasp::Error::invalid(
@@ -162,10 +165,31 @@ pub fn merge(args: MergeFlags) -> Result<bool> {
         };
         return super::bench::merge(&args.results, &files);
     }
-    let inputs = args
+    let mut inputs = args
         .report
         .read_inputs(&super::merged_files(&args.results))?;
-    let records = simgrasp::runs::batch::merge_shard_results(&args.results)?;
+    let merged = simgrasp::runs::batch::merge_shard_results(&args.results)?;
+    if merged.unplanned > 0 {
+        eprintln!(
+            "note: {} record(s) were written before records carried their batch's plan (2026-12-24): what is missing cannot be told",
+            merged.unplanned
+        );
+    }
+    if let Some(missing) = &merged.missing {
+        if !args.partial {
+            return Err(simgrasp::Error::invalid(
+                "RESULTS",
+                format!(
+                    "the results are not the whole batch: {}; give every shard's file (or --partial for a report over what was found)",
+                    missing.line()
+                ),
+            )
+            .into());
+        }
+        eprintln!("partial: {}", missing.line());
+        inputs.note = Some(format!("**Partial merge**: {}.", missing.line()));
+    }
+    let records = merged.records;
     report(&records, &args.report, &inputs, || {
         if args.report.html.is_none() {
             return Ok(HashMap::new());

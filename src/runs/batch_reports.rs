@@ -56,6 +56,8 @@ pub struct ReportInputs {
     pub baseline: Option<BatchReport>,
     /// Each scene's ceiling, from `--ceiling`.
     pub ceilings: Option<BTreeMap<String, f64>>,
+    /// A line the Markdown report opens with (a `merge --partial` says in it what is missing).
+    pub note: Option<String>,
 }
 
 /// The reports of one set of records, written but for the HTML page (which waits for the media).
@@ -122,6 +124,7 @@ impl ReportFiles {
                 Some(path) => Some(super::ceiling::CeilingReport::read(path)?.by_scene()),
                 None => None,
             },
+            note: None,
         })
     }
 
@@ -133,7 +136,10 @@ impl ReportFiles {
             report = report.with_ceilings(c);
         }
         let gate = inputs.baseline.as_ref().map(|b| gate(&report, b));
-        let markdown = report.markdown(gate.as_ref());
+        let markdown = match &inputs.note {
+            Some(note) => format!("{note}\n\n{}", report.markdown(gate.as_ref())),
+            None => report.markdown(gate.as_ref()),
+        };
         if let Some(path) = &self.json {
             write_json(path, &report)?;
         }

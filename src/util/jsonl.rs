@@ -180,6 +180,20 @@ impl Appender {
         Ok(appender)
     }
 
+    /// Refuses a file a running writer holds (its exclusive lock): a reader must not read, or
+    /// cut the torn last line of, a file still being written.
+    pub fn check_not_being_written(path: &Path) -> Result<()> {
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        match file.try_lock_shared() {
+            Ok(()) => Ok(()),
+            Err(std::fs::TryLockError::WouldBlock) => Err(Error::dataset(
+                path,
+                "is still being written (a running simgrasp holds the file's lock): merge it when that run has finished",
+            )),
+            Err(std::fs::TryLockError::Error(e)) => Err(Error::io(path, e)),
+        }
+    }
+
     fn locked(path: &Path, file: std::fs::File) -> Result<Self> {
         match file.try_lock() {
             Ok(()) => {}

@@ -99,6 +99,83 @@ fn slurm_array_shards_merge_to_the_whole_batch() {
         std::fs::read(&merged).unwrap() == std::fs::read(&whole_json).unwrap(),
         "the merged shards' report is not the whole batch's"
     );
+    merges_that_lack_or_contradict_part_of_the_batch_are_refused(dir.path(), &shard_files, trials);
+}
+
+/// Issue 49, case 6: a merge knows its whole plan from the records.
+fn merges_that_lack_or_contradict_part_of_the_batch_are_refused(
+    dir: &Path,
+    shards: &[std::path::PathBuf],
+    trials: usize,
+) {
+    let refused = |args: &[&str]| {
+        let out = simgrasp_with(&[], args);
+        assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+        text(&out.stderr)
+    };
+    // Shard 1/2 left out: shard 0 holds positions 0, 2, 4, ...: one trial of every other scene.
+    let found = trials.div_ceil(2);
+    let err = refused(&["merge", path(&shards[0])]);
+    let expected = format!(
+        "{found} of {trials} planned trials found ({} missing): shard 1/2 given no record; {} scene(s) without any record",
+        trials - found,
+        trials - found
+    );
+    assert!(err.contains(&expected), "{err}");
+    // With --partial, a report over what was found that says so in its first line.
+    let markdown = dir.join("partial.md");
+    let out = simgrasp_with(
+        &[],
+        &[
+            "merge",
+            path(&shards[0]),
+            "--partial",
+            "--markdown",
+            path(&markdown),
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let first = std::fs::read_to_string(&markdown)
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_string();
+    assert!(
+        first.starts_with(&format!(
+            "**Partial merge**: {found} of {trials} planned trials"
+        )),
+        "{first}"
+    );
+    // Two records of one trial that disagree: both lines named.
+    let text0 = std::fs::read_to_string(&shards[0]).unwrap();
+    let line = text0.lines().next().unwrap();
+    let mut record: serde_json::Value = serde_json::from_str(line).unwrap();
+    record["reason"] = serde_json::json!("edited");
+    let conflict = dir.join("conflict.jsonl");
+    std::fs::write(&conflict, format!("{record}\n")).unwrap();
+    let err = refused(&["merge", path(&shards[0]), path(&shards[1]), path(&conflict)]);
+    assert!(
+        err.contains("conflict.jsonl:1: records trial #0") && err.contains("batch_1.jsonl:1"),
+        "{err}"
+    );
+    // The same record twice is one trial: the merge is whole.
+    std::fs::write(&conflict, format!("{line}\n")).unwrap();
+    let out = simgrasp_with(
+        &[],
+        &["merge", path(&shards[0]), path(&shards[1]), path(&conflict)],
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    // A file a running batch still writes (it holds the lock) is refused and left as it was.
+    let bytes = std::fs::read(&shards[1]).unwrap();
+    let writer = simgrasp::util::jsonl::Appender::open(&shards[1]).unwrap();
+    let err = refused(&["merge", path(&shards[0]), path(&shards[1])]);
+    assert!(
+        err.contains("batch_2.jsonl: is still being written"),
+        "{err}"
+    );
+    drop(writer);
+    assert_eq!(std::fs::read(&shards[1]).unwrap(), bytes);
 }
 
 #[test]

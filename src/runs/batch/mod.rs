@@ -1,6 +1,7 @@
 //! Batch regression runs: many perturbed closed-loop trials over a scene library, resumable JSONL
 //! results, shards, and reports with confidence intervals and a baseline check.
 
+mod completeness;
 mod gate;
 mod html;
 mod media;
@@ -12,6 +13,7 @@ mod report;
 mod run;
 mod settings;
 
+pub use completeness::{Merged, Missing, merge_shard_results};
 pub use gate::{
     Flip, Gate, LIFT_TOLERANCE_M, POWER, Row, SLIP_TOLERANCE_M, Test, binomial_upper,
     detectable_drop, gate, mcnemar_p, normal_quantile_upper, paired_flips_needed, power_paired,
@@ -24,7 +26,7 @@ pub use power_plan::power_plan;
 pub use replays::{MediaRequest, batch_media, find_failed_media};
 pub use report::{BatchReport, Recorded, Summary, TrialOutcome, success_chart};
 pub use run::{
-    BatchConfig, PlannedTrial, TrialKey, TrialRecord, batch_settings, check_same_batch,
-    merge_shard_results, plan, read_results, run_batch, run_one,
+    BatchConfig, PlannedTrial, TrialKey, TrialRecord, batch_settings, check_same_batch, plan,
+    read_results, run_batch, run_one,
 };
-pub use settings::TrialSettings;
+pub use settings::{BatchPlan, TrialSettings};

@@ -85,6 +85,10 @@ pub struct TrialRecord {
     /// [`TrialSettings::hash`] of them.
     #[serde(default)]
     pub settings_hash: Option<String>,
+    /// The batch it belongs to: trials per scene, scenes, this shard (absent in records written
+    /// before 2026-12-24; `merge` then cannot tell what is missing).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plan: Option<super::settings::BatchPlan>,
 }
 
 fn first_rank() -> usize {
@@ -246,6 +250,7 @@ pub fn run_one(
         screened: attempt.map(|a| a.screened.clone()).unwrap_or_default(),
         settings: None,
         settings_hash: None,
+        plan: None,
     })
 }
 
@@ -369,28 +374,6 @@ pub fn check_same_batch(records: &[(PathBuf, usize, TrialRecord)]) -> Result<()>
     Ok(())
 }
 
-/// The records of a batch's shards' results files (`merge`): each file must exist, the records
-/// must be one batch ([`check_same_batch`]), and a trial in several files counts once (its first
-/// record, in file order).
-pub fn merge_shard_results(paths: &[PathBuf]) -> Result<Vec<TrialRecord>> {
-    let mut numbered = Vec::new();
-    for path in paths {
-        if !path.is_file() {
-            return Err(Error::dataset(path, "no such results file"));
-        }
-        for (line, r) in crate::util::jsonl::read_numbered(path, "a trial record")? {
-            numbered.push((path.clone(), line, r));
-        }
-    }
-    check_same_batch(&numbered)?;
-    let mut seen = std::collections::HashSet::new();
-    Ok(numbered
-        .into_iter()
-        .map(|(_, _, r)| r)
-        .filter(|r| seen.insert(r.key()))
-        .collect())
-}
-
 /// Reads a results file (see [`crate::util::jsonl`]: missing = empty, a torn last line cut so its trial
 /// runs again, any other bad line an error).
 pub fn read_results(path: &Path) -> Result<Vec<TrialRecord>> {
@@ -453,6 +436,11 @@ pub fn run_batch(
             let settings = current[t.scene].clone();
             record.settings_hash = Some(settings.hash());
             record.settings = Some(settings);
+            record.plan = Some(super::settings::BatchPlan {
+                trials_per_scene: config.trials_per_scene,
+                scenes: scenes.len(),
+                shard: config.shard,
+            });
             results.append(&record)?;
             on_done();
             Ok(())

@@ -108,3 +108,14 @@ mod tests {
         assert_eq!(a.hash(), settings().hash());
     }
 }
+
+/// The batch a record belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BatchPlan {
+    /// Trials per scene.
+    pub trials_per_scene: usize,
+    /// Scenes in the library.
+    pub scenes: usize,
+    /// The shard that ran it and the shard count, (0, 1) for a whole batch.
+    pub shard: (usize, usize),
+}

@@ -103,6 +103,11 @@ pub struct MergeFlags {
     /// inlines each failed trial's pictures from them.
     #[arg(long, value_name = "DIR")]
     pub videos: Vec<PathBuf>,
+    /// Report over what was found when the records lack trials of their plan (a shard left out,
+    /// one unfinished): the report's first line says how much is missing. Without it that is
+    /// exit 2, naming what is missing.
+    #[arg(long)]
+    pub partial: bool,
     /// The report files.
     #[command(flatten)]
     pub report: ReportFiles,
