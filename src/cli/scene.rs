@@ -57,7 +57,7 @@ fn new(args: NewSceneFlags) -> Result<()> {
         out: args.out.clone(),
     };
     let made = new_scene(&config)?;
-    simgrasp::util::fsutil::write_atomic(&args.out, made.text.as_bytes())?;
+    simgrasp::util::fsutil::write_new(&args.out, made.text.as_bytes())?;
     print_new_scene(&args.out, &made)
 }
 

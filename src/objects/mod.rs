@@ -317,6 +317,9 @@ pub fn generate_library(out: &Path, config: &LibraryConfig) -> Result<Library> {
             ),
         ));
     }
+    // One run at a time writes a library: a second into the same folder is refused at once.
+    crate::util::fsutil::create_dir_all(out)?;
+    let _lock = crate::util::lock::WriteLock::take(out)?;
     let index_path = out.join("library.json");
     if index_path.is_file() {
         let text = std::fs::read_to_string(&index_path).map_err(|e| Error::io(&index_path, e))?;
@@ -332,7 +335,6 @@ pub fn generate_library(out: &Path, config: &LibraryConfig) -> Result<Library> {
             ));
         }
     }
-    crate::util::fsutil::create_dir_all(out)?;
     let made: Vec<(ObjectMeta, PathBuf)> = (0..config.count)
         .into_par_iter()
         .map(|index| {

@@ -1,5 +1,5 @@
 //! What every stage uses and no stage owns: the error type, atomic file writes, outputs kept off
-//! inputs, the worker threads (`--jobs`), the append-only JSON Lines files, the seeded generator, frame conventions, the
+//! inputs, the worker threads (`--jobs`), the write lock, the append-only JSON Lines files, the seeded generator, frame conventions, the
 //! statistics of success rates, drawing, and (feature `torch`) libtorch's start-up.
 
 pub mod distinct;
@@ -9,6 +9,7 @@ pub mod frames;
 pub mod fsutil;
 pub mod jobs;
 pub mod jsonl;
+pub mod lock;
 pub mod rng;
 pub mod stats;
 #[cfg(feature = "torch")]

@@ -498,7 +498,22 @@ fn the_paired_gate_names_each_flip_and_fails_on_enough_of_them() {
         .map(str::to_string)
         .collect();
     std::fs::write(&only_ball, ball.join("\n") + "\n").unwrap();
+    // Half the batch's plan: refused as incomplete, unless --partial says to report on it.
     let out = merge(&only_ball, &dir.path().join("ball.md"));
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr)
+            .contains("8 of 16 planned trials found (8 missing): 1 scene(s) without any record"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = simgrasp(&[
+        "merge",
+        only_ball.to_str().unwrap(),
+        "--partial",
+        "--baseline",
+        base.to_str().unwrap(),
+    ]);
     assert_eq!(out.status.code(), Some(1));
     assert!(
         String::from_utf8_lossy(&out.stderr)

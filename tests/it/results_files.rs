@@ -292,3 +292,64 @@ fn an_output_over_an_input_is_refused_and_the_input_survives() {
     );
     assert!(!other.exists());
 }
+
+/// Issue 49, case 3: two runs that write one library or one scene at once; the second is refused
+/// at once (exit 2), and what the first wrote is kept.
+#[test]
+fn a_second_writer_of_a_library_or_a_scene_is_refused_at_once() {
+    use simgrasp::util::lock::WriteLock;
+    let dir = tempfile::tempdir().unwrap();
+    let refused = |args: &[&str]| {
+        let out = simgrasp(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        assert!(
+            stderr(&out).contains("is being written by another simgrasp run"),
+            "{}",
+            stderr(&out)
+        );
+    };
+    // `objects` into a folder another `objects` is writing.
+    let library = dir.path().join("lib");
+    std::fs::create_dir(&library).unwrap();
+    let held = WriteLock::take(&library).unwrap();
+    refused(&[
+        "objects",
+        "--out",
+        library.to_str().unwrap(),
+        "--count",
+        "1",
+        "--no-decompose",
+    ]);
+    assert!(!library.join("library.json").exists());
+    drop(held);
+    // `scene ceiling-refs` on a scene another is changing: the scene is left as it was.
+    let scene = box_scene(dir.path(), |t| t);
+    let before = std::fs::read(&scene).unwrap();
+    let held = WriteLock::take(&scene).unwrap();
+    refused(&[
+        "scene",
+        "ceiling-refs",
+        scene.to_str().unwrap(),
+        "--candidates",
+        "5",
+    ]);
+    drop(held);
+    assert_eq!(std::fs::read(&scene).unwrap(), before);
+    // `scene new --out F` where another made F a moment ago: refused, F kept (it was replaced).
+    let out = dir.path().join("new.ron");
+    simgrasp::util::fsutil::write_new(&out, b"first").unwrap();
+    let err = simgrasp::util::fsutil::write_new(&out, b"second").unwrap_err();
+    assert!(
+        err.is_user_input() && err.to_string().contains("exists"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&out).unwrap(), b"first");
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert!(
+        left.iter().all(|n| !n.to_string_lossy().contains(".new")),
+        "{left:?}"
+    );
+}

@@ -117,7 +117,7 @@ fn merges_that_lack_or_contradict_part_of_the_batch_are_refused(
     let found = trials.div_ceil(2);
     let err = refused(&["merge", path(&shards[0])]);
     let expected = format!(
-        "{found} of {trials} planned trials found ({} missing): shard 1/2 given no record; {} scene(s) without any record",
+        "{found} of {trials} planned trials found ({} missing): {} scene(s) without any record",
         trials - found,
         trials - found
     );

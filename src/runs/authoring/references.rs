@@ -173,6 +173,9 @@ pub fn add_ceiling_references(
     seed: u64,
     projection: &ProjectionConfig,
 ) -> Result<Vec<ReferenceText>> {
+    // The scene file itself is the lock (held until the new text replaces it): a second run on
+    // it is refused at once instead of both writing and one set of grasps lost.
+    let _lock = crate::util::lock::WriteLock::take(path)?;
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let scene = crate::scene::parse_scene(&text, path)?;
     let gripper = GripperModel::load(&scene.gripper_urdf)?;

@@ -1,6 +1,7 @@
 //! `merge`'s account of a batch: every trial its plan holds, found once. Each record carries its
-//! batch's plan (trials per scene, scene count, shard); from it the merge knows which shards and
-//! which trials of which scenes it should have, and two records of one trial must agree.
+//! batch's plan (trials per scene, scene count); from it the merge knows which trials of which
+//! scenes it should have (a shard left out is its trials missing), and two records of one trial
+//! must agree.
 
 use super::run::{TrialRecord, check_same_batch};
 use super::settings::BatchPlan;
@@ -45,8 +46,6 @@ pub struct Missing {
     pub planned: usize,
     /// Trials found.
     pub found: usize,
-    /// Shards with no record, as `I/N`.
-    pub shards: Vec<String>,
     /// Scenes with no record at all.
     pub scenes_without_records: usize,
     /// The first missing trials of the scenes that have records, as `scene #index`.
@@ -57,9 +56,6 @@ impl Missing {
     /// One line: how much is missing and the first of it.
     pub fn line(&self) -> String {
         let mut parts = vec![];
-        if !self.shards.is_empty() {
-            parts.push(format!("shard {} given no record", self.shards.join(", ")));
-        }
         if self.scenes_without_records > 0 {
             parts.push(format!(
                 "{} scene(s) without any record",
@@ -86,7 +82,6 @@ pub fn account(numbered: Vec<(PathBuf, usize, TrialRecord)>) -> Result<Merged> {
     let mut records = Vec::new();
     let mut plan: Option<(PathBuf, usize, BatchPlan)> = None;
     let (mut unplanned, mut most_per_scene) = (0, 0);
-    let mut shards = BTreeSet::new();
     for (path, line, record) in numbered {
         let value =
             serde_json::to_value(&record).map_err(|e| Error::serialise("a trial record", e))?;
@@ -108,19 +103,15 @@ pub fn account(numbered: Vec<(PathBuf, usize, TrialRecord)>) -> Result<Merged> {
         match (record.plan, &plan) {
             (None, _) => unplanned += 1,
             (Some(p), None) => plan = Some((path.clone(), line, p)),
-            (Some(p), Some((first_path, first_line, q)))
-                if (p.scenes, p.shard.1) != (q.scenes, q.shard.1) =>
-            {
+            (Some(p), Some((first_path, first_line, q))) if p.scenes != q.scenes => {
                 return Err(Error::parse(
                     &path,
                     line,
                     format!(
-                        "belongs to a batch of {} scenes in {} shards, {}:{first_line} to one of {} in {}: not one batch",
+                        "belongs to a batch of {} scenes, {}:{first_line} to one of {}: not one batch",
                         p.scenes,
-                        p.shard.1,
                         first_path.display(),
-                        q.scenes,
-                        q.shard.1
+                        q.scenes
                     ),
                 ));
             }
@@ -128,13 +119,12 @@ pub fn account(numbered: Vec<(PathBuf, usize, TrialRecord)>) -> Result<Merged> {
         }
         if let Some(p) = record.plan {
             most_per_scene = most_per_scene.max(p.trials_per_scene);
-            shards.insert(p.shard.0);
         }
         first.insert(record.key(), (path, line, value));
         records.push(record);
     }
     let missing = match (&plan, unplanned) {
-        (Some((_, _, p)), 0) => missing(&records, *p, most_per_scene, &shards),
+        (Some((_, _, p)), 0) => missing(&records, *p, most_per_scene),
         _ => None,
     };
     Ok(Merged {
@@ -146,19 +136,8 @@ pub fn account(numbered: Vec<(PathBuf, usize, TrialRecord)>) -> Result<Merged> {
 
 /// What `records` lack of the plan (the most trials per scene any record says: a batch resumed
 /// with more trials per scene plans them all).
-fn missing(
-    records: &[TrialRecord],
-    plan: BatchPlan,
-    per_scene: usize,
-    shards: &BTreeSet<usize>,
-) -> Option<Missing> {
+fn missing(records: &[TrialRecord], plan: BatchPlan, per_scene: usize) -> Option<Missing> {
     let planned = plan.scenes * per_scene;
-    let count = plan.shard.1.max(1);
-    // A shard holds the plan's positions p with p % count == its index.
-    let absent: Vec<String> = (0..count)
-        .filter(|i| !shards.contains(i) && *i < planned)
-        .map(|i| format!("{i}/{count}"))
-        .collect();
     let mut by_scene: BTreeMap<&str, BTreeSet<usize>> = BTreeMap::new();
     for r in records {
         by_scene
@@ -175,10 +154,9 @@ fn missing(
         .take(5)
         .collect();
     let found = records.len();
-    (found < planned || !absent.is_empty()).then(|| Missing {
+    (found < planned).then(|| Missing {
         planned,
         found,
-        shards: absent,
         scenes_without_records: plan.scenes.saturating_sub(by_scene.len()),
         first_trials,
     })

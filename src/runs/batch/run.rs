@@ -85,7 +85,7 @@ pub struct TrialRecord {
     /// [`TrialSettings::hash`] of them.
     #[serde(default)]
     pub settings_hash: Option<String>,
-    /// The batch it belongs to: trials per scene, scenes, this shard (absent in records written
+    /// The batch it belongs to: trials per scene and scenes (absent in records written
     /// before 2026-12-24; `merge` then cannot tell what is missing).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plan: Option<super::settings::BatchPlan>,
@@ -439,7 +439,6 @@ pub fn run_batch(
             record.plan = Some(super::settings::BatchPlan {
                 trials_per_scene: config.trials_per_scene,
                 scenes: scenes.len(),
-                shard: config.shard,
             });
             results.append(&record)?;
             on_done();

@@ -109,13 +109,12 @@ mod tests {
     }
 }
 
-/// The batch a record belongs to.
+/// The batch a record belongs to: its trials per scene and scene count (not its shard, so a
+/// sharded run's records are the unsharded run's, trial for trial).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct BatchPlan {
     /// Trials per scene.
     pub trials_per_scene: usize,
     /// Scenes in the library.
     pub scenes: usize,
-    /// The shard that ran it and the shard count, (0, 1) for a whole batch.
-    pub shard: (usize, usize),
 }
