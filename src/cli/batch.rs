@@ -169,26 +169,7 @@ pub fn merge(args: MergeFlags) -> Result<bool> {
         .report
         .read_inputs(&super::merged_files(&args.results))?;
     let merged = simgrasp::runs::batch::merge_shard_results(&args.results)?;
-    if merged.unplanned > 0 {
-        eprintln!(
-            "note: {} record(s) were written before records carried their batch's plan (2026-12-24): what is missing cannot be told",
-            merged.unplanned
-        );
-    }
-    if let Some(missing) = &merged.missing {
-        if !args.partial {
-            return Err(simgrasp::Error::invalid(
-                "RESULTS",
-                format!(
-                    "the results are not the whole batch: {}; give every shard's file (or --partial for a report over what was found)",
-                    missing.line()
-                ),
-            )
-            .into());
-        }
-        eprintln!("partial: {}", missing.line());
-        inputs.note = Some(format!("**Partial merge**: {}.", missing.line()));
-    }
+    inputs.note = partial_note(&merged, args.partial)?;
     let records = merged.records;
     report(&records, &args.report, &inputs, || {
         if args.report.html.is_none() {
@@ -199,6 +180,32 @@ pub fn merge(args: MergeFlags) -> Result<bool> {
             &records,
         )?)
     })
+}
+
+/// What `merge` says of a batch it has not all of: exit 2 naming what is missing, or with
+/// `--partial` the line the report opens with; a note when the records carry no plan.
+fn partial_note(merged: &simgrasp::runs::batch::Merged, partial: bool) -> Result<Option<String>> {
+    if merged.unplanned > 0 {
+        eprintln!(
+            "note: {} record(s) were written before records carried their batch's plan (2026-12-24): what is missing cannot be told",
+            merged.unplanned
+        );
+    }
+    if let Some(missing) = &merged.missing {
+        if !partial {
+            return Err(simgrasp::Error::invalid(
+                "RESULTS",
+                format!(
+                    "the results are not the whole batch: {}; give every shard's file (or --partial for a report over what was found)",
+                    missing.line()
+                ),
+            )
+            .into());
+        }
+        eprintln!("partial: {}", missing.line());
+        return Ok(Some(format!("**Partial merge**: {}.", missing.line())));
+    }
+    Ok(None)
 }
 
 /// `simgrasp ceiling`.

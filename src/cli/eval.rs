@@ -71,13 +71,28 @@ pub fn run(args: CornellEvalFlags) -> Result<bool> {
             args.dataset.display()
         );
     }
+    write_reports(&args, &report, physics_library.as_ref())?;
+    let failed = report.failed_checks(args.min_accuracy, args.expect_hits);
+    for check in &failed {
+        eprintln!("check failed: {check}");
+    }
+    Ok(!failed.is_empty())
+}
+
+/// Prints the table and writes --out's chart and report.json and --json (with --physics, both
+/// scores in them).
+fn write_reports(
+    args: &CornellEvalFlags,
+    report: &simgrasp::runs::eval::Report,
+    physics_library: Option<&PhysicsLibrary>,
+) -> Result<()> {
     print!("{}", report.table());
-    let mut value = serde_json::to_value(&report).context("serialising the report")?;
+    let mut value = serde_json::to_value(report).context("serialising the report")?;
     if let Some(dir) = &args.out {
         write_png(&dir.join("folds.png"), &report.fold_chart()?)?;
     }
-    if let Some((library, grippers)) = &physics_library {
-        value["physics"] = physics(&args, library, grippers, &report)?;
+    if let Some((library, grippers)) = physics_library {
+        value["physics"] = physics(args, library, grippers, report)?;
     }
     if let Some(dir) = &args.out {
         write_json(&dir.join("report.json"), &value)?;
@@ -89,12 +104,14 @@ pub fn run(args: CornellEvalFlags) -> Result<bool> {
     if let Some(path) = &args.json {
         write_json(path, &value)?;
     }
-    let failed = report.failed_checks(args.min_accuracy, args.expect_hits);
-    for check in &failed {
-        eprintln!("check failed: {check}");
-    }
-    Ok(!failed.is_empty())
+    Ok(())
 }
+
+/// The scenes `--physics` tries predictions in, with their grippers.
+type PhysicsLibrary = (
+    Vec<simgrasp::scene::LoadedScene>,
+    Vec<simgrasp::gripper::GripperModel>,
+);
 
 /// `--physics`: each image's top prediction tried in the scene it was rendered from; prints the
 /// two scores side by side, draws their charts into --out; the JSON of it.

@@ -54,7 +54,7 @@ fn settings_each_in_range_but_too_many_steps_together_are_refused() {
         err.contains(&format!("take {steps} physics steps")) && err.contains("at most 1000000"),
         "{err}"
     );
-    // Issue 49, case 10: each value in its range and the steps under their cap (122,603), but
+    // Issue 49, case 10: each value in its range and the steps under their cap (122,103), but
     // 1000 solver iterations on the box and the gripper's three bodies ran for minutes.
     let steps = ((60.0 + 0.06 / 0.15 + 0.5 + 1.5 * 0.2 / 0.25 + 60.0) / 0.001_f64).ceil() + 3.0;
     let work = steps * 1000.0 * 4.0;

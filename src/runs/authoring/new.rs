@@ -159,16 +159,10 @@ struct Prepared {
     principal: UnitQuaternion<f64>,
 }
 
-fn prepare(
-    object: &NewObject,
-    name: String,
-    out_dir: &Path,
-    warnings: &mut Vec<String>,
-) -> Result<Prepared> {
-    let raw = load_mesh(&object.mesh, [1.0; 3])?;
-    let raw_points: Vec<Point3<f64>> = raw.vertices.iter().map(|v| Point3::from(*v)).collect();
-    let (lo, hi) = bounds(&raw_points, &Isometry3::identity());
-    let longest = (hi - lo).max();
+/// The scale that makes `object` (`longest` across in its file's units) its size in metres:
+/// refused by its flag's name when it is not positive, or the object would be less than
+/// [`MIN_ACROSS_M`] or more than [`MAX_ACROSS_M`] across; warned about past 1 m or under 5 mm.
+fn scale_of(object: &NewObject, longest: f64, warnings: &mut Vec<String>) -> Result<f64> {
     let (scale, size_flag) = match object.size {
         MeshSize::Scale(s) => (s, "--scale"),
         MeshSize::LongestSideM(l) => (l / longest, "--size-m"),
@@ -214,6 +208,20 @@ fn prepare(
             across_m * 1000.0
         ));
     }
+    Ok(scale)
+}
+
+fn prepare(
+    object: &NewObject,
+    name: String,
+    out_dir: &Path,
+    warnings: &mut Vec<String>,
+) -> Result<Prepared> {
+    let raw = load_mesh(&object.mesh, [1.0; 3])?;
+    let raw_points: Vec<Point3<f64>> = raw.vertices.iter().map(|v| Point3::from(*v)).collect();
+    let (lo, hi) = bounds(&raw_points, &Isometry3::identity());
+    let longest = (hi - lo).max();
+    let scale = scale_of(object, longest, warnings)?;
     let shape = decomposed_mesh(&object.mesh, [scale; 3])?;
     let volume_m3 = f64::from(shape.unit_mass.mass());
     let mass_kg = mass_of(object.mass, &object.mesh, &raw, volume_m3)?;
