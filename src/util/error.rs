@@ -130,7 +130,7 @@ pub enum Error {
         message: String,
     },
     /// A predictor could not produce grasps for an image.
-    #[error("predictor {predictor} on {image}: {message}")]
+    #[error("predictor {predictor}{}: {message}", on_image(image))]
     Predictor {
         /// The predictor's name.
         predictor: String,
@@ -155,6 +155,15 @@ pub enum Error {
     #[cfg(feature = "torch")]
     #[error("libtorch: {0}")]
     Torch(#[from] tch::TchError),
+}
+
+/// ` on IMAGE`, or nothing when the error is not about one image.
+fn on_image(image: &str) -> String {
+    if image.is_empty() {
+        String::new()
+    } else {
+        format!(" on {image}")
+    }
 }
 
 impl Error {

@@ -122,6 +122,29 @@ fn wrong_shapes_and_bad_files_are_clear_errors() {
         err.contains("[N, 5] or [N, 6]") && err.contains("[1, 4]"),
         "{err}"
     );
+    // Issue 49, case 13: a module traced for another input shape failed with libtorch's whole
+    // TorchScript traceback; now the input's shape and libtorch's one-line reason.
+    let small = dir.path().join("small.pt");
+    let example = Tensor::zeros([1, 3, 8, 8], (Kind::Float, tch::Device::Cpu));
+    let mut f = |inputs: &[Tensor]| vec![inputs[0].view([1, 192]).narrow(1, 0, 5)];
+    CModule::create_by_tracing("Small", "forward", &[example], &mut f)
+        .unwrap()
+        .save(&small)
+        .unwrap();
+    let err = TorchScriptPredictor::load(&small, DeviceRequest::Cpu)
+        .unwrap()
+        .predict(&rgbd)
+        .unwrap_err()
+        .to_string();
+    let (w, h) = (rgbd.depth.width(), rgbd.depth.height());
+    let given =
+        format!("the module refused its [1, 4, {h}, {w}] input (the `simgrasp` input preset");
+    let reason = format!(
+        "shape '[1, 192]' is invalid for input of size {}",
+        4 * w * h
+    );
+    assert!(err.contains(&given) && err.contains(&reason), "{err}");
+    assert!(!err.contains("Traceback"), "{err}");
     let junk = dir.path().join("junk.pt");
     std::fs::write(&junk, b"not a module").unwrap();
     let err = TorchScriptPredictor::load(&junk, DeviceRequest::Cpu)

@@ -225,6 +225,21 @@ fn parse_output(output: IValue, path: &Path) -> Result<Output> {
 }
 
 /// A tensor's values as f32 on the CPU, flattened.
+/// The line of a libtorch error that says what went wrong (a TorchScript module's failure comes
+/// with its interpreter's traceback: the `RuntimeError: ...` line at its end is the reason).
+fn libtorch_reason(error: &tch::TchError) -> String {
+    let text = error.to_string();
+    let lines: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    let reason = (lines.iter().rev()).find(|l| l.contains("Error: ") && !l.starts_with("File "));
+    reason
+        .or(lines.first())
+        .map_or(text.clone(), |l| l.to_string())
+}
+
 fn floats(t: &Tensor) -> std::result::Result<Vec<f32>, tch::TchError> {
     Vec::<f32>::try_from(t.to_kind(Kind::Float).to_device(Device::Cpu).reshape([-1]))
 }
@@ -257,9 +272,15 @@ impl TorchScriptPredictor {
     /// The module's output for `rgbd`, with the crop its input was (`None`: the whole image).
     fn run(&self, rgbd: &Rgbd) -> Result<(Output, Option<CropFrame>)> {
         let (input, frame) = self.input_for(rgbd);
+        let shape = input.size();
         let input = IValue::Tensor(input.to_device(self.device));
-        let output = tch::no_grad(|| self.module.forward_is(&[input]))
-            .map_err(|e| self.error(format!("forward failed: {e}")))?;
+        let output = tch::no_grad(|| self.module.forward_is(&[input])).map_err(|e| {
+            self.error(format!(
+                "the module refused its {shape:?} input (the `{}` input preset; --input-preset chooses another): {}",
+                self.input.preset.as_str(),
+                libtorch_reason(&e)
+            ))
+        })?;
         Ok((parse_output(output, &self.path)?, frame))
     }
 }
