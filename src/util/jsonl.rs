@@ -195,16 +195,7 @@ impl Appender {
     }
 
     fn locked(path: &Path, file: std::fs::File) -> Result<Self> {
-        match file.try_lock() {
-            Ok(()) => {}
-            Err(std::fs::TryLockError::WouldBlock) => {
-                return Err(Error::dataset(
-                    path,
-                    "is being written by another simgrasp run (it holds the file's lock): wait for it to finish, or write to another file",
-                ));
-            }
-            Err(std::fs::TryLockError::Error(e)) => return Err(Error::write(path, e)),
-        }
+        crate::util::lock::lock_exclusive(&file, path)?;
         Ok(Self {
             path: path.to_path_buf(),
             file: Mutex::new(Synced {

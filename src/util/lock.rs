@@ -1,15 +1,27 @@
 //! An exclusive lock for a command that writes a file or folder others may write at once: the
-//! same advisory `flock` the results files take ([`crate::util::jsonl::Appender`]), so a second
-//! run is refused at once instead of both exiting 0 with one's work lost.
+//! advisory `flock` the results files' appender takes too, so a second run is refused at once
+//! instead of both exiting 0 with one's work lost.
 
 use crate::util::error::{Error, Result};
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+/// Takes `file`'s exclusive lock for the run writing `path`, or refuses (naming `path`) when
+/// another run holds it. The results files' appender and [`WriteLock`] both lock through it.
+pub fn lock_exclusive(file: &std::fs::File, path: &Path) -> Result<()> {
+    match file.try_lock() {
+        Ok(()) => Ok(()),
+        Err(std::fs::TryLockError::WouldBlock) => Err(Error::dataset(
+            path,
+            "is being written by another simgrasp run (it holds the file's lock): wait for it to finish, or write elsewhere",
+        )),
+        Err(std::fs::TryLockError::Error(e)) => Err(Error::write(path, e)),
+    }
+}
 
 /// Held while a run writes; released when dropped (or when the process ends, however it ends).
 #[derive(Debug)]
 pub struct WriteLock {
     _file: std::fs::File,
-    path: PathBuf,
 }
 
 impl WriteLock {
@@ -17,22 +29,8 @@ impl WriteLock {
     /// left in it), or refuses when another run holds it.
     pub fn take(path: &Path) -> Result<Self> {
         let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-        match file.try_lock() {
-            Ok(()) => Ok(Self {
-                _file: file,
-                path: path.to_path_buf(),
-            }),
-            Err(std::fs::TryLockError::WouldBlock) => Err(Error::dataset(
-                path,
-                "is being written by another simgrasp run (it holds the lock): wait for it to finish, or write elsewhere",
-            )),
-            Err(std::fs::TryLockError::Error(e)) => Err(Error::write(path, e)),
-        }
-    }
-
-    /// The file the lock is on.
-    pub fn path(&self) -> &Path {
-        &self.path
+        lock_exclusive(&file, path)?;
+        Ok(Self { _file: file })
     }
 }
 

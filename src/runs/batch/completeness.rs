@@ -10,9 +10,9 @@ use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::PathBuf;
 
 /// The records of a batch's shards' results files (`merge`): each file must exist and not be
-/// still written, the records must be one batch ([`check_same_batch`](super::check_same_batch)), a trial in several files
-/// counts once (its records must agree) and what the plan holds but no file does is counted
-/// ([`account`]).
+/// still written, the records must be one batch ([`check_same_batch`](super::check_same_batch)),
+/// a trial in several files counts once (its records must agree) and what the plan holds but no
+/// file does is counted ([`account`]).
 pub fn merge_shard_results(paths: &[PathBuf]) -> Result<Merged> {
     let mut numbered = Vec::new();
     for path in paths {
@@ -25,7 +25,7 @@ pub fn merge_shard_results(paths: &[PathBuf]) -> Result<Merged> {
         }
     }
     check_same_batch(&numbered)?;
-    super::completeness::account(numbered)
+    account(numbered)
 }
 
 /// The merged records and what of the plan they lack.
@@ -78,15 +78,18 @@ impl Missing {
 /// The records, each trial once; refused (naming both lines) when two records of one trial
 /// disagree, or (naming one) when the records' plans do not make one batch.
 pub fn account(numbered: Vec<(PathBuf, usize, TrialRecord)>) -> Result<Merged> {
-    let mut first: HashMap<_, (PathBuf, usize, serde_json::Value)> = HashMap::new();
+    // Each trial's first record, as (file, line, position in `records`).
+    let mut first: HashMap<_, (PathBuf, usize, usize)> = HashMap::new();
     let mut records = Vec::new();
     let mut plan: Option<(PathBuf, usize, BatchPlan)> = None;
     let (mut unplanned, mut most_per_scene) = (0, 0);
     for (path, line, record) in numbered {
-        let value =
-            serde_json::to_value(&record).map_err(|e| Error::serialise("a trial record", e))?;
-        if let Some((other_path, other_line, other)) = first.get(&record.key()) {
-            if *other != value {
+        if let Some((other_path, other_line, at)) = first.get(&record.key()) {
+            // As JSON, so that two unmeasured (NaN, written null) figures are equal.
+            let json = |r: &TrialRecord| {
+                serde_json::to_value(r).map_err(|e| Error::serialise("a trial record", e))
+            };
+            if json(&records[*at])? != json(&record)? {
                 return Err(Error::parse(
                     &path,
                     line,
@@ -120,7 +123,7 @@ pub fn account(numbered: Vec<(PathBuf, usize, TrialRecord)>) -> Result<Merged> {
         if let Some(p) = record.plan {
             most_per_scene = most_per_scene.max(p.trials_per_scene);
         }
-        first.insert(record.key(), (path, line, value));
+        first.insert(record.key(), (path, line, records.len()));
         records.push(record);
     }
     let missing = match (&plan, unplanned) {
