@@ -164,15 +164,18 @@ fn search(
         match project(&c.rect, &rgbd, &geometry, &config.projection)? {
             Projection::Grasp(g) => {
                 let result = trial.run(&g.pose, None)?;
-                if result.success {
+                // A success measured both (it closed, lifted and held).
+                if let (true, Some(lift_height_m), Some(slip_m)) =
+                    (result.success, result.lift_height_m, result.slip_m)
+                {
                     out.lifted = Some(LiftingGrasp {
                         trial: index,
                         seed,
                         kind: c.kind,
                         rectangle: c.rect,
                         grasp: g.pose,
-                        lift_height_m: result.lift_height_m,
-                        slip_m: result.slip_m,
+                        lift_height_m,
+                        slip_m,
                     });
                     break;
                 }

@@ -23,6 +23,7 @@ use crate::predict::Predictor;
 use crate::scene::LoadedScene;
 use crate::sim::{Trial, TrialResult, TrialSample};
 use crate::util::error::Result;
+use crate::util::measured::show;
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -297,8 +298,10 @@ impl Attempt {
                 let _ = writeln!(t, "    outcome: {}: {}", trial.outcome, trial.reason);
                 let _ = writeln!(
                     t,
-                    "    (object rose {:.4} m, slipped {:.4} m, final grip {:.2} N)",
-                    trial.lift_height_m, trial.slip_m, trial.final_grip_force_n
+                    "    (object rose {}, slipped {}, final grip {})",
+                    show(trial.lift_height_m, 1.0, 4, " m"),
+                    show(trial.slip_m, 1.0, 4, " m"),
+                    show(trial.final_grip_force_n, 1.0, 2, " N")
                 );
             }
             (_, _, Some(r)) => {

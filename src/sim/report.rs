@@ -8,6 +8,7 @@ use crate::grasp::outcome::OutcomeKind;
 use crate::scene::ReferenceGrasp;
 use crate::util::error::{Error, Result};
 use crate::util::jsonl::Appender;
+use crate::util::measured::show;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -64,13 +65,13 @@ impl<'a> GraspTrialReport<'a> {
         let _ = writeln!(t, "outcome: {}: {}", r.outcome, r.reason);
         let _ = writeln!(
             t,
-            "  object rose {:.4} m, slipped {:.4} m in the hand; grip force peak {:.2} N, final {:.2} N; {} finger(s) in contact; closed at {:.4} m; {} steps ({:.2} s simulated)",
-            r.lift_height_m,
-            r.slip_m,
-            r.peak_grip_force_n,
-            r.final_grip_force_n,
+            "  object rose {}, slipped {} in the hand; grip force peak {}, final {}; {} finger(s) in contact; closed at {}; {} steps ({:.2} s simulated)",
+            show(r.lift_height_m, 1.0, 4, " m"),
+            show(r.slip_m, 1.0, 4, " m"),
+            show(r.peak_grip_force_n, 1.0, 2, " N"),
+            show(r.final_grip_force_n, 1.0, 2, " N"),
             r.fingers_in_contact,
-            r.closed_opening_m,
+            show(r.closed_opening_m, 1.0, 4, " m"),
             r.steps,
             r.steps as f64 * dt_s
         );

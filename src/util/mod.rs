@@ -1,6 +1,7 @@
 //! What every stage uses and no stage owns: the error type, atomic file writes, outputs kept off
-//! inputs, the worker threads (`--jobs`), the write lock, the append-only JSON Lines files, the seeded generator, frame conventions, the
-//! statistics of success rates, drawing, and (feature `torch`) libtorch's start-up.
+//! inputs, the worker threads (`--jobs`), the write lock, the append-only JSON Lines files,
+//! figures that may be unmeasured, the seeded generator, frame conventions, the statistics of
+//! success rates, drawing, and (feature `torch`) libtorch's start-up.
 
 pub mod distinct;
 pub mod draw;
@@ -10,6 +11,7 @@ pub mod fsutil;
 pub mod jobs;
 pub mod jsonl;
 pub mod lock;
+pub mod measured;
 pub mod rng;
 pub mod stats;
 #[cfg(feature = "torch")]

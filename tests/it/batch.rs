@@ -677,3 +677,83 @@ fn a_screened_batch_tries_the_first_rectangle_the_unscreened_loop_finds_projecti
 fn plain_path(dir: &tempfile::TempDir) -> String {
     dir.path().join("plain.jsonl").to_str().unwrap().to_string()
 }
+
+/// Issue 49, case 7: a trial the projection refused measured no lift and no slip. Its record holds
+/// `null` for both (it held 0.0), and the report's mean lift is over the trials that measured
+/// one, saying over how many (it averaged the 0.0 in). The learned predictor's best rectangle on
+/// the third perturbed mug of the default seed is too narrow for the body (`jaws_blocked`,
+/// unscreened).
+#[cfg(feature = "torch")]
+#[test]
+fn an_unmeasured_lift_is_null_and_the_mean_is_over_the_measured() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = dir.path().join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    let text = std::fs::read_to_string(scenes_dir().join("mug.ron")).unwrap();
+    let text = text
+        .replace(
+            "\"meshes/",
+            &format!("\"{}/meshes/", scenes_dir().display()),
+        )
+        .replace(
+            "\"../robots/",
+            &format!("\"{}/../robots/", scenes_dir().display()),
+        );
+    std::fs::write(scenes.join("mug.ron"), text).unwrap();
+    let (results, json) = (dir.path().join("r.jsonl"), dir.path().join("r.json"));
+    let out = simgrasp(&[
+        "batch",
+        "--scenes",
+        scenes.to_str().unwrap(),
+        "--trials-per-scene",
+        "3",
+        "--screen",
+        "1",
+        "--results",
+        results.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let records: Vec<serde_json::Value> = std::fs::read_to_string(&results)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let outcomes: Vec<&str> = {
+        let mut by_index: Vec<(u64, &str)> = records
+            .iter()
+            .map(|r| (r["index"].as_u64().unwrap(), r["outcome"].as_str().unwrap()))
+            .collect();
+        by_index.sort();
+        by_index.into_iter().map(|(_, o)| o).collect()
+    };
+    assert_eq!(outcomes, ["success", "success", "jaws_blocked"]);
+    let mut lifts = Vec::new();
+    for r in &records {
+        if r["outcome"] == "jaws_blocked" {
+            assert!(r["lift_height_m"].is_null() && r["slip_m"].is_null(), "{r}");
+        } else {
+            lifts.push(r["lift_height_m"].as_f64().unwrap());
+        }
+    }
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let overall = &report["overall"];
+    assert_eq!(overall["lift_measured"], 2);
+    let mean = overall["mean_lift_m"].as_f64().unwrap();
+    assert!(
+        ((lifts[0] + lifts[1]) / 2.0 - mean).abs() < 1e-12,
+        "{mean} {lifts:?}"
+    );
+    assert_eq!(overall["slip_measured"], 2);
+    let markdown = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(
+        markdown.contains(&format!("{mean:.3} m (over 2 of 3)")),
+        "{markdown}"
+    );
+}

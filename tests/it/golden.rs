@@ -75,7 +75,7 @@ fn a_small_batch_and_a_tiny_synth_set_are_pinned() {
                 r.scene.clone(),
                 r.seed,
                 r.outcome.as_str().to_string(),
-                r.lift_height_m.to_bits(),
+                r.lift_height_m.unwrap().to_bits(),
             )
         })
         .collect();

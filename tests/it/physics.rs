@@ -102,7 +102,7 @@ fn grip_holds_above_and_slips_below_the_coulomb_friction() {
     // (2 mu F = 1.6 N < m g = 1.96 N), so it must fall out of the hand: dropped, not slipped.
     assert!(2.0 * critical * 0.75 * 2.5 < 0.2 * 9.81);
     assert_eq!(r.outcome, OutcomeKind::Dropped, "{r:?}");
-    assert!(r.lift_height_m < 0.15, "{r:?}");
+    assert!(r.lift_height_m.unwrap() < 0.15, "{r:?}");
     // It did squeeze at its effort before letting go. A stalled finger's motor pushes with at
     // most its effort; the most the pad can read above that is the step in which the closing
     // finger stops: its momentum m_f v given up in one step, m_f v / dt (0.05 kg x 0.08 m/s
@@ -112,9 +112,9 @@ fn grip_holds_above_and_slips_below_the_coulomb_friction() {
     let trial = &scene.scene.trial;
     let impact_n = finger.link.mass_kg * trial.close_speed_m_s / trial.dt_s;
     assert!((impact_n - 0.96).abs() < 1e-9, "{impact_n}");
+    let peak_n = r.peak_grip_force_n.unwrap();
     assert!(
-        r.peak_grip_force_n >= 2.5 - finger_inertia_n(finger.link.mass_kg, a)
-            && r.peak_grip_force_n <= 2.5 + impact_n,
+        peak_n >= 2.5 - finger_inertia_n(finger.link.mass_kg, a) && peak_n <= 2.5 + impact_n,
         "{r:?}"
     );
     let above = write_box_scene(
@@ -127,13 +127,16 @@ fn grip_holds_above_and_slips_below_the_coulomb_friction() {
     );
     let r = run(&above, &grasp);
     assert_eq!(r.outcome, OutcomeKind::Success, "{r:?}");
-    assert!(r.lift_height_m > 0.19 && r.slip_m < 0.005, "{r:?}");
+    assert!(
+        r.lift_height_m.unwrap() > 0.19 && r.slip_m.unwrap() < 0.005,
+        "{r:?}"
+    );
     // Held still at the end, each finger's motor (capped at the effort) is the only force along
     // its axis besides the pad's; what the solver leaves is bounded by the finger's inertia
     // under the lift's peak acceleration.
     let bound_n = finger_inertia_n(finger.link.mass_kg, a);
     assert!(
-        (r.final_grip_force_n - 2.5).abs() <= bound_n,
+        (r.final_grip_force_n.unwrap() - 2.5).abs() <= bound_n,
         "{bound_n} {r:?}"
     );
 }
@@ -151,16 +154,37 @@ fn misses_wide_grasps_and_fingers_on_top_behave() {
     // Offset so the fingers close beside the box: nothing is lifted.
     let r = run(&scene, &top_down(0.15, 0.0, 0.75, 0.08));
     assert_eq!(r.outcome, OutcomeKind::Missed, "{r:?}");
+    // The box's rise is measured (it stayed put); the fingers never closed on it, so no slip.
     assert!(
-        r.lift_height_m.abs() < 1e-3 && r.fingers_in_contact == 0,
+        r.lift_height_m.unwrap().abs() < 1e-3 && r.fingers_in_contact == 0,
         "{r:?}"
     );
-    // Wider than the gripper's 0.10 m.
+    assert_eq!(r.slip_m, None, "{r:?}");
+    // Wider than the gripper's 0.10 m: nothing simulated, nothing measured (issue 49, case 7:
+    // these were 0.0).
     let r = run(&scene, &top_down(0.0, 0.0, 0.75, 0.101));
     assert_eq!(r.outcome, OutcomeKind::Unreachable, "{r:?}");
-    // Opened to 3 cm over a 5 cm box: a finger lands on top.
+    assert_eq!(
+        (
+            r.lift_height_m,
+            r.slip_m,
+            r.peak_grip_force_n,
+            r.final_grip_force_n,
+            r.closed_opening_m
+        ),
+        (None, None, None, None, None),
+        "{r:?}"
+    );
+    let json = serde_json::to_value(&r).unwrap();
+    assert!(
+        json["lift_height_m"].is_null() && json["slip_m"].is_null(),
+        "{json}"
+    );
+    // Opened to 3 cm over a 5 cm box: a finger lands on top; the box's rise is measured, a
+    // slip in the hand is not (closing never began).
     let r = run(&scene, &top_down(0.0, 0.0, 0.75, 0.03));
     assert_eq!(r.outcome, OutcomeKind::CollisionOnApproach, "{r:?}");
+    assert!(r.lift_height_m.is_some() && r.slip_m.is_none(), "{r:?}");
     // The same grasp, well placed, succeeds.
     assert_eq!(
         run(&scene, &top_down(0.0, 0.0, 0.75, 0.08)).outcome,
@@ -290,7 +314,7 @@ fn outcomes_are_bit_identical_across_runs_and_thread_counts() {
                 r.final_grip_force_n,
                 r.closed_opening_m,
             ]
-            .map(f64::to_bits),
+            .map(|v| v.map(f64::to_bits)),
         )
     };
     let all = |threads: usize| {
@@ -654,7 +678,10 @@ fn the_presets_success_and_approach_rules_do_what_they_say() {
     };
     let held = pinch(0.5);
     assert_eq!(held.outcome, OutcomeKind::Success, "{held:?}");
-    assert!((held.closed_opening_m - 0.06).abs() < 0.003, "{held:?}");
+    assert!(
+        (held.closed_opening_m.unwrap() - 0.06).abs() < 0.003,
+        "{held:?}"
+    );
     let refused = pinch(0.7);
     assert_eq!(refused.outcome, OutcomeKind::Dropped, "{refused:?}");
     assert!(refused.reason.contains("0.070"), "{}", refused.reason);

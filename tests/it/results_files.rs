@@ -72,7 +72,9 @@ fn unstable_trials_write_null_and_read_back() {
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(report["overall"]["outcomes"]["physics_unstable"], 2);
-    assert_eq!(report["overall"]["mean_lift_m"], 0.0);
+    // No trial measured a rise: the mean is null, over none (it was 0.0).
+    assert!(report["overall"]["mean_lift_m"].is_null(), "{report}");
+    assert_eq!(report["overall"]["lift_measured"], 0);
 }
 
 /// Runs a batch into a fresh file, then again with `extra` (or on an edited scene): the second

@@ -10,8 +10,9 @@
 //! - Significant means p < [`REGRESSION_LEVEL`]; a significant rise is reported as an improvement
 //!   (not a failure), so a baseline can be re-recorded on purpose (`batch --write-baseline`).
 //! - **The whole report** is gated: every scene, the overall rate (the same tests over all trials),
-//!   the overall mean lift (at most [`LIFT_TOLERANCE_M`] lower) and mean slip (at most
-//!   [`SLIP_TOLERANCE_M`] higher), and a scene missing on either side is a failure naming it.
+//!   the overall mean lift (at most [`LIFT_TOLERANCE_M`] lower; none measured where the baseline
+//!   measured one fails too) and mean slip (at most [`SLIP_TOLERANCE_M`] higher; each mean over the
+//!   trials that measured it), and a scene missing on either side is a failure naming it.
 //! - **Power**: each row states the smallest drop the test detects with 80% power at its trial
 //!   counts and level: unpaired, by the normal approximation (Fleiss, Levin and Paik 2003, eq. 4.14
 //!   without continuity correction: power = Phi((|p0 - p1| sqrt(n) - z_a sqrt(2 pbar qbar)) /
@@ -372,20 +373,27 @@ pub fn gate(now: &BatchReport, baseline: &BatchReport) -> Gate {
         &all(now),
         &all(baseline),
     );
-    let (lift_now, lift_base) = (now.overall.mean_lift_m, baseline.overall.mean_lift_m);
-    if lift_now < lift_base - LIFT_TOLERANCE_M {
-        other_failures.push(format!(
-            "the mean lift fell from {lift_base:.3} m to {lift_now:.3} m (more than the {LIFT_TOLERANCE_M} m allowed)"
-        ));
+    match (now.overall.mean_lift_m, baseline.overall.mean_lift_m) {
+        (Some(lift_now), Some(lift_base)) if lift_now < lift_base - LIFT_TOLERANCE_M => {
+            other_failures.push(format!(
+                "the mean lift fell from {lift_base:.3} m to {lift_now:.3} m (more than the {LIFT_TOLERANCE_M} m allowed)"
+            ))
+        }
+        (None, Some(lift_base)) => other_failures.push(format!(
+            "the baseline's mean lift was {lift_base:.3} m; no trial measured one now"
+        )),
+        _ => {}
     }
-    let (slip_now, slip_base) = (now.overall.mean_slip_m, baseline.overall.mean_slip_m);
-    if slip_now > slip_base + SLIP_TOLERANCE_M {
-        other_failures.push(format!(
-            "the mean slip rose from {:.1} mm to {:.1} mm (more than the {} mm allowed)",
-            slip_base * 1000.0,
-            slip_now * 1000.0,
-            SLIP_TOLERANCE_M * 1000.0
-        ));
+    match (now.overall.mean_slip_m, baseline.overall.mean_slip_m) {
+        (Some(slip_now), Some(slip_base)) if slip_now > slip_base + SLIP_TOLERANCE_M => {
+            other_failures.push(format!(
+                "the mean slip rose from {:.1} mm to {:.1} mm (more than the {} mm allowed)",
+                slip_base * 1000.0,
+                slip_now * 1000.0,
+                SLIP_TOLERANCE_M * 1000.0
+            ))
+        }
+        _ => {}
     }
     Gate {
         scenes,

@@ -11,6 +11,7 @@
 use super::media::{TrialMedia, media_stem};
 use super::report::BatchReport;
 use super::run::TrialRecord;
+use crate::util::measured::show_mean;
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
 
@@ -111,7 +112,7 @@ fn summary_table(h: &mut String, report: &BatchReport) {
     for s in report.scenes.iter().chain(std::iter::once(&report.overall)) {
         let _ = write!(
             h,
-            "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{} - {}</td><td>{}</td><td>{:.1}</td><td>{:.1}</td></tr>",
+            "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{} - {}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             esc(&s.scene),
             s.trials,
             s.successes,
@@ -119,8 +120,8 @@ fn summary_table(h: &mut String, report: &BatchReport) {
             percent(s.wilson_95[0]),
             percent(s.wilson_95[1]),
             s.ceiling.map_or_else(|| "-".to_string(), percent),
-            1000.0 * s.mean_lift_m,
-            1000.0 * s.mean_slip_m
+            show_mean(s.mean_lift_m, s.lift_measured, s.trials, 1000.0, 1, ""),
+            show_mean(s.mean_slip_m, s.slip_measured, s.successes, 1000.0, 1, "")
         );
     }
     h.push_str("</table>");

@@ -4,6 +4,7 @@
 
 use super::gate::{Gate, Row};
 use super::report::BatchReport;
+use crate::util::measured::show_mean;
 use std::fmt::Write as _;
 
 impl BatchReport {
@@ -43,14 +44,14 @@ impl BatchReport {
             };
             let _ = writeln!(
                 t,
-                "| {}{flag} | {} | {:.1}% |{ceiling} {:.1}-{:.1}% | {} | {:.3} m |",
+                "| {}{flag} | {} | {:.1}% |{ceiling} {:.1}-{:.1}% | {} | {} |",
                 s.scene,
                 s.trials,
                 100.0 * s.success_rate,
                 100.0 * s.wilson_95[0],
                 100.0 * s.wilson_95[1],
                 outcomes.join(", "),
-                s.mean_lift_m
+                show_mean(s.mean_lift_m, s.lift_measured, s.trials, 1.0, 3, " m")
             );
         }
         if let Some(w) = &self.overall.width {

@@ -9,6 +9,7 @@ use crate::grasp::WidthError;
 use crate::grasp::outcome::OutcomeKind;
 use crate::util::draw::Proportion;
 use crate::util::error::{Error, Result};
+use crate::util::measured::mean_of_measured;
 use crate::util::stats::wilson_95;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -29,10 +30,19 @@ pub struct Summary {
     pub wilson_95: [f64; 2],
     /// Trials by outcome.
     pub outcomes: BTreeMap<String, usize>,
-    /// Mean object rise over the trials that measured one (not the physically unstable), m.
-    pub mean_lift_m: f64,
-    /// Mean in-hand slip over the trials that lifted, m (0 when none did).
-    pub mean_slip_m: f64,
+    /// Mean object rise over the trials that measured one (`lift_measured` of them: not those
+    /// without a trial, nor the physically unstable), m; `null` when none did.
+    pub mean_lift_m: Option<f64>,
+    /// How many trials `mean_lift_m` is over (absent, 0, in reports written before 2026-12-24,
+    /// whose mean counted a trial without one as 0).
+    #[serde(default)]
+    pub lift_measured: usize,
+    /// Mean in-hand slip over the trials that lifted (`slip_measured` of them), m; `null` when
+    /// none did.
+    pub mean_slip_m: Option<f64>,
+    /// How many trials `mean_slip_m` is over (absent, 0, in reports before 2026-12-24).
+    #[serde(default)]
+    pub slip_measured: usize,
     /// The scene's ceiling (the fraction of its trials in which some rectangle lifts: `simgrasp
     /// ceiling`), when given; the overall row holds the mean over the scenes.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -90,10 +100,13 @@ fn summarise(scene: &str, records: &[&TrialRecord]) -> Summary {
     for r in records {
         *outcomes.entry(r.outcome.as_str().to_string()).or_insert(0) += 1;
     }
-    let lifted: Vec<&&TrialRecord> = records
-        .iter()
-        .filter(|r| r.outcome == OutcomeKind::Success)
-        .collect();
+    let lift = mean_of_measured(records.iter().map(|r| r.lift_height_m));
+    let slip = mean_of_measured(
+        records
+            .iter()
+            .filter(|r| r.outcome == OutcomeKind::Success)
+            .map(|r| r.slip_m),
+    );
     Summary {
         scene: scene.to_string(),
         trials,
@@ -105,24 +118,10 @@ fn summarise(scene: &str, records: &[&TrialRecord]) -> Summary {
         },
         wilson_95: wilson_95(successes, trials),
         outcomes,
-        mean_lift_m: {
-            // Unstable trials measured no rise (NaN): the mean is over the others.
-            let measured: Vec<f64> = records
-                .iter()
-                .map(|r| r.lift_height_m)
-                .filter(|l| l.is_finite())
-                .collect();
-            if measured.is_empty() {
-                0.0
-            } else {
-                measured.iter().sum::<f64>() / measured.len() as f64
-            }
-        },
-        mean_slip_m: if lifted.is_empty() {
-            0.0
-        } else {
-            lifted.iter().map(|r| r.slip_m).sum::<f64>() / lifted.len() as f64
-        },
+        mean_lift_m: lift.mean,
+        lift_measured: lift.measured,
+        mean_slip_m: slip.mean,
+        slip_measured: slip.measured,
         ceiling: None,
         width: {
             let w = WidthError::of(records.iter().map(|r| r.opening.as_ref()));

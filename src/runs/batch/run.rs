@@ -38,14 +38,14 @@ pub struct TrialRecord {
     pub outcome: OutcomeKind,
     /// `outcome == Success`.
     pub success: bool,
-    /// How far the object rose, m (0 without a trial; NaN, `null` in the file, when the physics
-    /// went unstable).
-    #[serde(with = "crate::util::jsonl::nan_as_null")]
-    pub lift_height_m: f64,
-    /// In-hand slip, m (0 without a trial; NaN, `null` in the file, when the physics went
-    /// unstable).
-    #[serde(with = "crate::util::jsonl::nan_as_null")]
-    pub slip_m: f64,
+    /// How far the object rose, m; `null` when not measured: no trial (the projection refused
+    /// the rectangle, or the predictor proposed none), or the trial measured none (see
+    /// `sim::TrialResult`). Records written before 2026-12-24 hold 0 there, except for the
+    /// physically unstable.
+    pub lift_height_m: Option<f64>,
+    /// In-hand slip, m; `null` when not measured: no trial, or the fingers never closed on the
+    /// object (as `lift_height_m`, 0 in records before 2026-12-24).
+    pub slip_m: Option<f64>,
     /// The rectangle tried (the best the predictor proposed), if any.
     pub rectangle: Option<Grasp5>,
     /// The pose it projected to, if any.
@@ -236,8 +236,8 @@ pub fn run_one(
         predictor: predictor.name().to_string(),
         outcome: attempt.map_or(OutcomeKind::NoGrasp, |a| a.outcome()),
         success: trial.is_some_and(|t| t.success),
-        lift_height_m: trial.map_or(0.0, |t| t.lift_height_m),
-        slip_m: trial.map_or(0.0, |t| t.slip_m),
+        lift_height_m: trial.and_then(|t| t.lift_height_m),
+        slip_m: trial.and_then(|t| t.slip_m),
         rectangle: attempt.map(|a| a.rectangle),
         grasp: attempt.and_then(|a| a.projection.map(|p| p.pose)),
         view: scene.view,

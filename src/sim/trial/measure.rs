@@ -221,29 +221,38 @@ impl Run<'_, '_> {
         [0, 1].map(|i| -v * self.model.fingers[i].opening_per_m.signum())
     }
 
+    /// The result of a trial ended with `outcome`, with the figures it measured; the grip forces
+    /// are read here, except where nothing was (unreachable: the gripper was never placed;
+    /// unstable: the world is not finite).
     pub(super) fn result(
         &self,
         outcome: OutcomeKind,
-        rise_m: f64,
-        slip_m: f64,
-        closed_opening_m: f64,
+        figures: Figures,
         first_contact: Option<ContactReport>,
         reason: String,
     ) -> TrialResult {
         let (final_grip, fingers) = self.grip();
+        let placed = outcome != OutcomeKind::Unreachable;
+        let finite = placed && outcome != OutcomeKind::PhysicsUnstable;
         TrialResult {
             outcome,
             success: outcome == OutcomeKind::Success,
-            lift_height_m: rise_m,
-            slip_m,
-            peak_grip_force_n: self.peak_grip_n,
-            final_grip_force_n: final_grip,
-            closed_opening_m,
+            lift_height_m: figures.rise_m,
+            slip_m: figures.slip_m,
+            peak_grip_force_n: placed.then_some(self.peak_grip_n),
+            final_grip_force_n: finite.then_some(final_grip),
+            closed_opening_m: figures.closed_opening_m,
             fingers_in_contact: fingers,
             steps: self.steps,
             first_contact,
             reason,
         }
+    }
+
+    /// How far the target has risen from its settled height, m (`None` without a target: the
+    /// clearing scenarios before closing found one).
+    pub(super) fn measured_rise(&self) -> Option<f64> {
+        self.target.map(|i| self.rise_of(i))
     }
 
     /// How far the target has risen from its settled height, m (0 without a target).
@@ -278,13 +287,22 @@ impl Run<'_, '_> {
             "the simulation became unstable during the {phase} at t = {:.3} s (a non-finite pose, or an object faster than {} m/s)",
             self.world.time_s, self.config.runaway_speed_m_s
         );
-        self.result(
-            OutcomeKind::PhysicsUnstable,
-            f64::NAN,
-            f64::NAN,
-            f64::NAN,
-            None,
-            reason,
-        )
+        self.result(OutcomeKind::PhysicsUnstable, Figures::NONE, None, reason)
     }
+}
+
+/// What a trial measured before it ended, each `None` when it was not (see [`TrialResult`]).
+pub(super) struct Figures {
+    pub(super) rise_m: Option<f64>,
+    pub(super) slip_m: Option<f64>,
+    pub(super) closed_opening_m: Option<f64>,
+}
+
+impl Figures {
+    /// Nothing measured.
+    pub(super) const NONE: Figures = Figures {
+        rise_m: None,
+        slip_m: None,
+        closed_opening_m: None,
+    };
 }

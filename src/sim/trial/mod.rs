@@ -72,17 +72,24 @@ pub struct TrialResult {
     pub outcome: OutcomeKind,
     /// `outcome == Success`.
     pub success: bool,
-    /// How far the object rose from its settled pose by the end, m.
-    pub lift_height_m: f64,
-    /// How far the object moved relative to the palm between the end of closing and the end, m.
-    pub slip_m: f64,
+    /// How far the object rose from its settled pose by the end, m (`None`: not measured, when
+    /// nothing was simulated, the physics went unstable, or the clearing scenarios' closing found
+    /// no object to be about).
+    pub lift_height_m: Option<f64>,
+    /// How far the object moved relative to the palm between the end of closing and the end, m
+    /// (`None` when closing never ended on the object: unreachable, a collision on the approach,
+    /// missed, unstable).
+    pub slip_m: Option<f64>,
     /// Largest grip force: the mean of the two fingers' squeeze on the object (contact force
-    /// along each finger's closing axis), N.
-    pub peak_grip_force_n: f64,
-    /// The grip force at the end (as `peak_grip_force_n`), N.
-    pub final_grip_force_n: f64,
-    /// Fingertip opening when closing ended, m.
-    pub closed_opening_m: f64,
+    /// along each finger's closing axis), N (`None` when the gripper was never placed:
+    /// unreachable).
+    pub peak_grip_force_n: Option<f64>,
+    /// The grip force at the end (as `peak_grip_force_n`), N (`None` when unreachable or
+    /// unstable).
+    pub final_grip_force_n: Option<f64>,
+    /// Fingertip opening when closing ended (or the approach stopped the trial), m (`None` when
+    /// unreachable or unstable).
+    pub closed_opening_m: Option<f64>,
     /// Fingers touching the object at the end (0, 1 or 2).
     pub fingers_in_contact: usize,
     /// Physics steps simulated, settling included.

@@ -1,6 +1,7 @@
 //! The trial's phases in order (approach, close, lift and hold), each of which may end it, and
 //! the verdict by the scene's success rule.
 
+use super::measure::Figures;
 use super::*;
 
 /// What closing left.
@@ -36,14 +37,7 @@ impl Run<'_, '_> {
                 "the grasp opens to {:.3} m, wider than the gripper's widest opening ({max_opening_m:.3} m)",
                 grasp.opening_m,
             );
-            return Ok(self.result(
-                OutcomeKind::Unreachable,
-                0.0,
-                0.0,
-                grasp.opening_m,
-                None,
-                reason,
-            ));
+            return Ok(self.result(OutcomeKind::Unreachable, Figures::NONE, None, reason));
         }
         let (closing_palm, stopped) = self.approach(grasp, pre_palm, grasp_palm)?;
         let after = self.close(&closing_palm).and_then(|closed| {
@@ -96,11 +90,14 @@ impl Run<'_, '_> {
                     .model
                     .opening_at(self.bodies.joint_positions(&self.world));
                 let reason = contact.describe();
+                let figures = Figures {
+                    rise_m: self.measured_rise(),
+                    slip_m: None,
+                    closed_opening_m: Some(opening),
+                };
                 return Err(Box::new(self.result(
                     OutcomeKind::CollisionOnApproach,
-                    self.rise(),
-                    0.0,
-                    opening,
+                    figures,
                     Some(contact),
                     reason,
                 )));
@@ -155,11 +152,14 @@ impl Run<'_, '_> {
             if let Some(c) = &first_contact {
                 reason.push_str(&format!(" ({})", c.describe()));
             }
+            let figures = Figures {
+                rise_m: self.measured_rise(),
+                slip_m: None,
+                closed_opening_m: Some(opening_m),
+            };
             return Err(Box::new(self.result(
                 OutcomeKind::Missed,
-                self.rise(),
-                0.0,
-                opening_m,
+                figures,
                 first_contact,
                 reason,
             )));
@@ -343,13 +343,11 @@ impl Run<'_, '_> {
                 },
             },
         };
-        self.result(
-            outcome,
-            rise,
-            slip,
-            closed_opening,
-            closed.first_contact,
-            reason,
-        )
+        let figures = Figures {
+            rise_m: Some(rise),
+            slip_m: Some(slip),
+            closed_opening_m: Some(closed_opening),
+        };
+        self.result(outcome, figures, closed.first_contact, reason)
     }
 }
