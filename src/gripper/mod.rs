@@ -131,8 +131,8 @@ pub use crate::objects::mesh::resolve_mesh_path;
 /// collision mesh it names (in link order), as hex. Editing any of them changes it.
 pub fn content_hash(path: &Path) -> Result<String> {
     let text = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let robot = urdf_rs::read_from_string(&String::from_utf8_lossy(&text))
-        .map_err(|e| urdf_error(path, format!("not a readable URDF: {e}")))?;
+    let robot = crate::objects::urdf_text::read_urdf(&String::from_utf8_lossy(&text))
+        .map_err(|e| urdf_error(path, e))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut bytes = text;
     for link in &robot.links {

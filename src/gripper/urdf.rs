@@ -28,8 +28,7 @@ impl GripperModel {
 
     /// Parses URDF text; `path` names errors and anchors mesh paths.
     pub fn parse(text: &str, path: &Path) -> Result<Self> {
-        let robot = urdf_rs::read_from_string(text)
-            .map_err(|e| urdf_error(path, format!("not a readable URDF: {e}")))?;
+        let robot = crate::objects::urdf_text::read_urdf(text).map_err(|e| urdf_error(path, e))?;
         check_values(&robot, path)?;
         let prismatic = finger_joints(&robot, path)?;
         let (palm, finger_links, palm_from_tool_link) = link_models(&robot, path, &prismatic)?;

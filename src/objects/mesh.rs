@@ -1,5 +1,6 @@
 //! Triangle meshes from OBJ and STL files (object shapes in scenes, collision meshes in URDFs).
 
+use super::obj_lines;
 use crate::util::error::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -85,8 +86,20 @@ fn read_obj(path: &Path) -> Result<TriangleMesh> {
         single_index: true,
         ..Default::default()
     };
-    let (models, _materials) = tobj::load_obj(path, &options)
-        .map_err(|e| mesh_error(path, format!("not a readable OBJ file: {e}")))?;
+    // The file's own error (missing, unreadable) rather than tobj's "open file failed".
+    std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let (models, _materials) = tobj::load_obj(path, &options).map_err(|e| {
+        let at = std::fs::read(path)
+            .ok()
+            .and_then(|bytes| obj_lines::first_bad_line(&String::from_utf8_lossy(&bytes), &e));
+        match at {
+            Some((line, text)) => mesh_error(
+                path,
+                format!("line {line}: not a readable OBJ file: {e} in `{text}`"),
+            ),
+            None => mesh_error(path, format!("not a readable OBJ file: {e}")),
+        }
+    })?;
     let mut mesh = TriangleMesh {
         vertices: Vec::new(),
         triangles: Vec::new(),

@@ -24,6 +24,8 @@
 mod build;
 mod kinds;
 pub mod mesh;
+mod obj_lines;
+pub mod urdf_text;
 
 pub use build::{check_closed, volume_m3};
 pub use kinds::{Family, Kind};

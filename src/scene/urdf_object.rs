@@ -104,8 +104,7 @@ fn collision_mesh(link: &urdf_rs::Link, path: &Path) -> Result<(String, f64)> {
 /// Reads and checks an object URDF (see the module docs).
 pub fn read_urdf_object(path: &Path) -> Result<UrdfObject> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let robot = urdf_rs::read_from_string(&text)
-        .map_err(|e| refuse(path, format!("not a readable URDF: {e}")))?;
+    let robot = crate::objects::urdf_text::read_urdf(&text).map_err(|e| refuse(path, e))?;
     if robot.links.len() != 1 || !robot.joints.is_empty() {
         let names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
         return Err(refuse(

@@ -112,3 +112,61 @@ fn checks_that_can_be_made_first_are_made_before_the_work() {
         "{text}"
     );
 }
+
+/// Case 14: a broken mesh or URDF is named with its line. The mug's OBJ with a vertex of a word
+/// on line 21 (a line inserted there), and the gripper's URDF with its first `</collision>`
+/// misspelt, and with its first box given two numbers: each error names the line the edit made.
+#[test]
+fn mesh_and_urdf_errors_name_their_line() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(dir.path().join("meshes")).unwrap();
+    let obj = std::fs::read_to_string(scenes_dir().join("meshes/mug.obj")).unwrap();
+    let mut lines: Vec<&str> = obj.lines().collect();
+    lines.insert(20, "v 1.0 abc 2.0");
+    std::fs::write(dir.path().join("meshes/mug.obj"), lines.join("\n") + "\n").unwrap();
+    let urdf = scenes_dir().join("../robots/parallel_gripper.urdf");
+    let scene = std::fs::read_to_string(scenes_dir().join("mug.ron"))
+        .unwrap()
+        .replace(
+            "../robots/parallel_gripper.urdf",
+            path(&dir.path().join("g.urdf")),
+        );
+    std::fs::write(dir.path().join("mug.ron"), &scene).unwrap();
+    let check = || simgrasp(&["check", path(&dir.path().join("mug.ron"))]);
+    let out = check();
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("mug.obj: line 21: not a readable OBJ file")
+            && stderr(&out).contains("`v 1.0 abc 2.0`"),
+        "{}",
+        stderr(&out)
+    );
+    std::fs::write(dir.path().join("meshes/mug.obj"), &obj).unwrap();
+    let gripper = std::fs::read_to_string(&urdf).unwrap();
+    // The line of an edit: one more than the newlines before it.
+    let line_of =
+        |text: &str, what: &str| text[..text.find(what).unwrap()].matches('\n').count() + 1;
+    for (from, to, says) in [
+        (
+            "</collision>",
+            "</colision>",
+            "not a readable URDF: not well-formed XML",
+        ),
+        (
+            "size=\"0.14 0.05 0.03\"",
+            "size=\"0.14 0.05 abc\"",
+            "not a readable URDF",
+        ),
+    ] {
+        let broken = gripper.replacen(from, to, 1);
+        let line = line_of(&broken, to);
+        std::fs::write(dir.path().join("g.urdf"), &broken).unwrap();
+        let out = check();
+        assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+        assert!(
+            stderr(&out).contains(&format!("g.urdf: line {line}: {says}")),
+            "{line}: {}",
+            stderr(&out)
+        );
+    }
+}
