@@ -40,6 +40,7 @@ fn report(
 
 /// `simgrasp batch`; true when a scene regressed against the baseline.
 pub fn run(args: BatchFlags) -> Result<bool> {
+    args.paths().check()?;
     let results: Vec<_> = args
         .results
         .iter()
@@ -88,13 +89,9 @@ pub fn run(args: BatchFlags) -> Result<bool> {
         .iter()
         .map(|s| s.with_view(config.view))
         .collect::<simgrasp::Result<_>>()?;
-    #[cfg(feature = "rerun")]
-    let rerun = args.rerun.as_deref();
-    #[cfg(not(feature = "rerun"))]
-    let rerun = None;
     let request = MediaRequest {
         videos: args.videos.as_deref(),
-        rerun,
+        rerun: args.rerun.as_deref(),
         all: args.videos_all,
         keep: args.report.html.is_some(),
     };
@@ -118,6 +115,7 @@ pub fn run(args: BatchFlags) -> Result<bool> {
 
 /// `simgrasp merge`; true when a scene regressed against the baseline.
 pub fn merge(args: MergeFlags) -> Result<bool> {
+    args.paths().check()?;
     let mut given = args.report.given();
     if !args.videos.is_empty() {
         given.push("--videos");
@@ -144,7 +142,7 @@ pub fn merge(args: MergeFlags) -> Result<bool> {
         .first()
         .is_some_and(|p| simgrasp::runs::bench::is_bench_results(p))
     {
-        let bench_flags = ["--json", "--junit", "--markdown", "--baseline"];
+        let bench_flags = ["--json", "--junit", "--markdown", "--baseline", "--partial"];
         given.retain(|flag| !bench_flags.contains(flag));
         if !given.is_empty() {
             return Err(simgrasp::Error::invalid(
@@ -163,7 +161,7 @@ pub fn merge(args: MergeFlags) -> Result<bool> {
             markdown: r.markdown.clone(),
             baseline: r.baseline.clone(),
         };
-        return super::bench::merge(&args.results, &files);
+        return super::bench::merge(&args.results, &files, args.partial);
     }
     let mut inputs = args
         .report
@@ -210,6 +208,7 @@ fn partial_note(merged: &simgrasp::runs::batch::Merged, partial: bool) -> Result
 
 /// `simgrasp ceiling`.
 pub fn ceiling(args: CeilingFlags) -> Result<()> {
+    args.paths().check()?;
     use simgrasp::runs::ceiling::{CeilingConfig, run_ceiling};
     let (scenes, grippers) = load_scene_library(&args.scenes, args.gripper.as_deref())?;
     let defaults = CeilingConfig::default();

@@ -13,6 +13,7 @@ use std::path::PathBuf;
 
 /// `simgrasp bench`; true when the run regressed against the baseline.
 pub fn run(args: BenchFlags) -> Result<bool> {
+    args.paths().check()?;
     let results: Vec<_> = args
         .results
         .iter()
@@ -61,17 +62,46 @@ pub fn run(args: BenchFlags) -> Result<bool> {
         )
     })?;
     bar.finish_and_clear();
-    report(scenario, &records, &args.report, baseline.as_ref())
+    report(scenario, &records, &args.report, baseline.as_ref(), None)
 }
 
 /// `simgrasp merge FILE...` of bench results; true when the merged run regressed against the baseline.
-pub fn merge(paths: &[PathBuf], files: &BenchReportFiles) -> Result<bool> {
+/// Rounds the run planned that no file holds are exit 2 naming them, or with `partial` a report
+/// over what was found that says so first.
+pub fn merge(paths: &[PathBuf], files: &BenchReportFiles, partial: bool) -> Result<bool> {
     let baseline = files.read_baseline(&super::merged_files(paths))?;
-    let records = simgrasp::runs::bench::merge_results(paths)?;
-    let Some(first) = records.first() else {
+    let merged = simgrasp::runs::bench::merge_results(paths)?;
+    let Some(first) = merged.records.first() else {
         return Err(simgrasp::Error::dataset(&paths[0], "holds no round records").into());
     };
-    report(first.settings.scenario, &records, files, baseline.as_ref())
+    if merged.planned.is_none() {
+        eprintln!(
+            "note: some records were written before round records carried their run's plan (2026-12-24): what is missing cannot be told"
+        );
+    }
+    let note = if merged.missing.is_empty() {
+        None
+    } else if partial {
+        eprintln!("partial: {}", merged.missing_line());
+        Some(format!("**Partial merge**: {}.", merged.missing_line()))
+    } else {
+        return Err(simgrasp::Error::invalid(
+            "RESULTS",
+            format!(
+                "the results are not the whole run: {}; give every shard's file (or --partial for a report over what was found)",
+                merged.missing_line()
+            ),
+        )
+        .into());
+    };
+    let scenario = first.settings.scenario;
+    report(
+        scenario,
+        &merged.records,
+        files,
+        baseline.as_ref(),
+        note.as_deref(),
+    )
 }
 
 /// Prints the report, writes the files asked for; true when it regressed.
@@ -80,8 +110,12 @@ fn report(
     records: &[RoundRecord],
     files: &BenchReportFiles,
     baseline: Option<&Baseline>,
+    note: Option<&str>,
 ) -> Result<bool> {
-    let (report, verdict) = files.write(scenario, records, baseline)?;
+    let (report, verdict) = files.write(scenario, records, baseline, note)?;
+    if let Some(note) = note {
+        println!("{note}");
+    }
     print!("{}", report.text());
     if let Some(g) = &verdict {
         print!("{}", g.text());

@@ -138,16 +138,11 @@ fn physics(
     serde_json::to_value(&physics).context("serialising the report")
 }
 
-/// Before any image is scored: --json can be written and is not the dataset or the predictions,
-/// and --out can be a folder (--json may be --out's report.json: they hold the same report).
+/// Before any image is scored: what it reads and writes ([`CornellEvalFlags::paths`]), and --out
+/// can be a folder.
 fn check_outputs(args: &CornellEvalFlags) -> Result<()> {
     if let Some(dir) = &args.out {
         simgrasp::util::fsutil::check_folder_makeable(dir)?;
     }
-    let inputs = [
-        ("--dataset", Some(args.dataset.as_path())),
-        ("--predictions", args.predictions.as_deref()),
-    ];
-    let outputs = [("--json", args.json.as_deref())];
-    Ok(simgrasp::util::distinct::check_outputs(&inputs, &outputs)?)
+    Ok(args.paths().check()?)
 }

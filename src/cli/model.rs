@@ -8,6 +8,7 @@ use simgrasp::runs::flags::{ModelCommand, ModelCommandFlags};
 pub fn run(args: ModelCommandFlags) -> Result<()> {
     match args.command {
         ModelCommand::Init(a) => {
+            a.paths().check()?;
             let model = simgrasp::predict::learned::ModelConfig::new(a.arch, a.backbone);
             simgrasp::predict::learned::init_checkpoint(&a.out, model, a.seed)?;
             println!(
@@ -19,6 +20,7 @@ pub fn run(args: ModelCommandFlags) -> Result<()> {
             Ok(())
         }
         ModelCommand::Import(a) => {
+            a.paths().check()?;
             let mut model = simgrasp::predict::learned::ModelConfig::new(
                 a.arch,
                 simgrasp::predict::learned::Backbone::Tiny,
@@ -37,6 +39,7 @@ pub fn run(args: ModelCommandFlags) -> Result<()> {
             Ok(())
         }
         ModelCommand::Probe(a) => {
+            a.paths().check()?;
             if a.batch == 0 || a.repeats == 0 {
                 return Err(simgrasp::Error::invalid(
                     "batch",

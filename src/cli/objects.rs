@@ -8,6 +8,7 @@ use simgrasp::runs::flags::ObjectsFlags;
 
 /// `simgrasp objects`.
 pub fn run(args: ObjectsFlags) -> Result<()> {
+    args.paths().check()?;
     let urdf = match &args.gripper {
         Some(urdf) => urdf.clone(),
         None => simgrasp::gripper::resolve(simgrasp::gripper::DEFAULT_GRIPPER)?,

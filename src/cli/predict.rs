@@ -7,6 +7,7 @@ use simgrasp::runs::flags::PredictFlags;
 
 /// `simgrasp predict`.
 pub fn predict_command(args: PredictFlags) -> Result<()> {
+    args.paths().check()?;
     let loaded = LoadedModel::load(&args.model_flags.spec(&args.model, args.device, args.half))?;
     let predictor = loaded.predictor();
     if args.maps.is_some()
@@ -33,13 +34,7 @@ pub fn predict_command(args: PredictFlags) -> Result<()> {
         args.rgb.display()
     );
     print!("{}", simgrasp::Grasp5::table(&grasps));
-    let overlay_path = args.overlay.clone().unwrap_or_else(|| {
-        let stem = args
-            .rgb
-            .file_stem()
-            .map_or_else(|| "image".into(), |s| s.to_string_lossy().into_owned());
-        args.rgb.with_file_name(format!("{stem}_pred.png"))
-    });
+    let overlay_path = args.overlay_path();
     let picture = simgrasp::grasp::overlay::overlay(&rgbd.rgb, &[], &[], &grasps, 1);
     simgrasp::util::fsutil::write_png(&overlay_path, &picture)?;
     println!("overlay written to {}", overlay_path.display());

@@ -5,6 +5,7 @@ use simgrasp::runs::flags::RenderFlags;
 
 /// `simgrasp render`; `process_start` times the first frame from the start of `main`.
 pub fn run(args: RenderFlags, process_start: std::time::Instant) -> Result<()> {
+    args.paths().check()?;
     use simgrasp::perception::render::{Renderer, write_cornell_pair, write_render_files};
     let sensor =
         simgrasp::perception::sensor::SensorModel::of_streams(args.rgb_sensor, args.depth_sensor);

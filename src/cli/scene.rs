@@ -15,6 +15,7 @@ pub fn run(args: SceneFlags) -> Result<()> {
 }
 
 fn new(args: NewSceneFlags) -> Result<()> {
+    args.paths().check()?;
     if args.out.exists() {
         return Err(simgrasp::Error::invalid(
             "out",

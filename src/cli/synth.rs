@@ -8,6 +8,7 @@ use std::path::PathBuf;
 
 /// `simgrasp synth`.
 pub fn run(args: SynthFlags) -> Result<()> {
+    args.paths().check()?;
     let shard = Some(super::resolve_shard(args.shard)?).filter(|s| s.count > 1);
     let projection = args.projection.config();
     let config = SynthConfig {

@@ -51,6 +51,7 @@ pub fn train_one(
 }
 
 pub fn train_command(args: TrainFlags) -> Result<()> {
+    args.paths().check()?;
     let dataset = Dataset::open(&args.dataset)?;
     let mut config = args.recipe.config(
         args.split,

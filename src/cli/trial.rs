@@ -13,6 +13,7 @@ use simgrasp::util::fsutil::write_json;
 
 /// `simgrasp trial`.
 pub fn run(args: TrialFlags) -> Result<()> {
+    args.paths().check()?;
     let given = args.grasp.is_some() || args.grasp_quat.is_some() || args.reference.is_some();
     (args.predictor).refuse_with("--grasp, --grasp-quat or --reference", given)?;
     let policy = args.perturb.unwrap_or(PerturbPolicy::None);
@@ -32,7 +33,6 @@ pub fn run(args: TrialFlags) -> Result<()> {
     } else {
         return closed_loop(&args, &scene, &gripper);
     };
-    check_outputs(&args)?;
     let trial = Trial::new(&scene, &gripper);
     let keep = !args.replay.is_empty();
     let (result, samples) =
@@ -70,7 +70,6 @@ fn closed_loop(args: &TrialFlags, scene: &LoadedScene, gripper: &GripperModel) -
         top_k: args.top_k as usize,
         projection: args.projection.config(),
     };
-    check_outputs(args)?;
     let result =
         simgrasp::runs::closed_loop::run_closed_loop(scene, gripper, predictor.as_ref(), &config)?;
     let (name, file) = (&scene.scene.name, args.scene.display());
@@ -112,16 +111,4 @@ fn closed_loop(args: &TrialFlags, scene: &LoadedScene, gripper: &GripperModel) -
         println!("{line}");
     }
     Ok(())
-}
-
-/// Checks, before the trial, that every output can be written and none is the scene file or
-/// another output.
-fn check_outputs(args: &TrialFlags) -> Result<()> {
-    let mut outputs = vec![
-        ("--json", args.json.as_deref()),
-        ("--record", args.record.as_deref()),
-    ];
-    outputs.extend(args.replay.paths().into_iter().map(|(f, p)| (f, Some(p))));
-    let scene = [("--scene", Some(args.scene.as_path()))];
-    Ok(simgrasp::util::distinct::check_outputs(&scene, &outputs)?)
 }

@@ -51,6 +51,14 @@ pub struct PredictorFlags {
 }
 
 impl PredictorFlags {
+    /// Adds the model file or folder read (`--model`), when one is given, to `plan`.
+    pub fn plan_reads(&self, plan: &mut crate::util::distinct::PathPlan) {
+        #[cfg(feature = "torch")]
+        plan.reads("--model", self.model.as_deref());
+        #[cfg(not(feature = "torch"))]
+        let _ = plan;
+    }
+
     /// The kind named, else `default`.
     pub fn kind(&self, default: PredictorKind) -> PredictorKind {
         self.predictor.unwrap_or(default)

@@ -20,10 +20,24 @@ pub struct ReplayFiles {
     pub video: Option<PathBuf>,
     /// Record the trial for the Rerun viewer (meshes and poses over time, the camera with its RGB-D
     /// image and the rectangle, the grasp pose, grip force, object height and finger opening; see
-    /// docs/replays.md). Needs the `rerun` cargo feature.
-    #[cfg(feature = "rerun")]
-    #[arg(long, value_name = "FILE.rrd")]
+    /// docs/replays.md). Needs the `rerun` cargo feature (a build without it refuses the flag,
+    /// saying so).
+    #[arg(long, value_name = "FILE.rrd", value_parser = rerun_path)]
     pub rerun: Option<PathBuf>,
+}
+
+/// `--rerun`'s value: the path, in a build with the `rerun` feature; otherwise refused at parse
+/// time (exit 2), naming the feature and how to build it, rather than clap's "unexpected argument".
+pub fn rerun_path(value: &str) -> std::result::Result<PathBuf, String> {
+    if cfg!(feature = "rerun") {
+        Ok(PathBuf::from(value))
+    } else {
+        Err(
+            "this simgrasp was built without the `rerun` cargo feature, which writes Rerun \
+             recordings: build it with `cargo build --release --features rerun`"
+                .to_string(),
+        )
+    }
 }
 
 /// One trial to write the replay files of.
@@ -44,12 +58,9 @@ pub struct ReplayedTrial<'a> {
 }
 
 impl ReplayFiles {
-    /// The Rerun recording's path, in a build with the feature and when given.
+    /// The Rerun recording's path, when given (only a build with the feature accepts one).
     pub fn rerun_path(&self) -> Option<&Path> {
-        #[cfg(feature = "rerun")]
-        return self.rerun.as_deref();
-        #[cfg(not(feature = "rerun"))]
-        None
+        self.rerun.as_deref()
     }
 
     /// Whether any file is asked for.
@@ -108,5 +119,25 @@ impl ReplayFiles {
             written.push(format!("Rerun recording written to {}", path.display()));
         }
         Ok(written)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A build with the feature takes the path; one without names the feature and the build.
+    #[test]
+    fn the_rerun_flag_says_which_feature_it_needs() {
+        let got = rerun_path("t.rrd");
+        if cfg!(feature = "rerun") {
+            assert_eq!(got, Ok(PathBuf::from("t.rrd")));
+        } else {
+            let err = got.unwrap_err();
+            assert!(
+                err.contains("`cargo build --release --features rerun`"),
+                "{err}"
+            );
+        }
     }
 }

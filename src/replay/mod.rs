@@ -10,7 +10,7 @@ mod gif;
 mod rerun_file;
 mod views;
 
-pub use files::{ReplayFiles, ReplayedTrial};
+pub use files::{ReplayFiles, ReplayedTrial, rerun_path};
 pub use gif::encode_gif;
 #[cfg(feature = "rerun")]
 pub use rerun_file::{RerunTrial, read_rerun, record_rerun};

@@ -80,6 +80,18 @@ impl WrittenReports {
 }
 
 impl ReportFiles {
+    /// Adds the report files read (`--baseline`, `--ceiling`) and written to `plan`.
+    pub fn plan(&self, plan: &mut crate::util::distinct::PathPlan) {
+        plan.reads("--baseline", self.baseline.as_deref())
+            .reads("--ceiling", self.ceiling.as_deref())
+            .writes("--json", self.json.as_deref())
+            .writes("--junit", self.junit.as_deref())
+            .writes("--markdown", self.markdown.as_deref())
+            .writes("--plot", self.plot.as_deref())
+            .writes("--write-baseline", self.write_baseline.as_deref())
+            .writes("--html", self.html.as_deref());
+    }
+
     /// The flags given, as `--name`s (for a command that takes only some of them).
     pub fn given(&self) -> Vec<&'static str> {
         let flags = [

@@ -1,14 +1,26 @@
-//! Outputs that cannot overwrite inputs: before any work, a command names the files it reads and
-//! the files it will write, and [`check_distinct`] refuses an output that is also an input (a
-//! report written over the results it reports on) or two outputs that are one file, after
-//! resolving links and `..`, naming both flags.
+//! Outputs that cannot overwrite inputs: before any work, a command names what it reads and what
+//! it will write, flag by flag ([`PathPlan`]), and the plan refuses (exit 2, naming both flags),
+//! after resolving links and `..`:
+//! - an output file that is an input file, or another output;
+//! - an output file inside a folder the command reads (`--scenes`, `--dataset`, `--model`,
+//!   `--objects`): it could overwrite a file read there (a scene, a mesh, a checkpoint), or be read
+//!   as one by the next run (a report named like a label file in a dataset);
+//! - an output folder the command fills with files of its own choosing (`synth --out`,
+//!   `objects --out`) that is an input, or holds one (at any depth).
+//!
+//! Each command's flags give their plan (`runs::flags::*::paths`); the command checks it first.
 
 use crate::util::error::{Error, Result};
 use std::path::{Path, PathBuf};
 
-/// The file `path` names, as far as it can be resolved: the file itself when it exists, else its
-/// folder resolved and its name joined (a file still to be written), else the path made absolute.
+/// The file `path` names, as far as it can be resolved: the file itself when it exists; a link
+/// whose target does not exist yet, that target resolved; else its folder resolved and its name
+/// joined (a file still to be written); else the path made absolute.
 fn resolved(path: &Path) -> PathBuf {
+    resolved_within(path, 0)
+}
+
+fn resolved_within(path: &Path, links: usize) -> PathBuf {
     if let Ok(real) = std::fs::canonicalize(path) {
         return real;
     }
@@ -16,6 +28,12 @@ fn resolved(path: &Path) -> PathBuf {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
+    // A dangling link: writing through it creates its target (at most 40 links deep, as Linux).
+    if let Ok(target) = std::fs::read_link(path)
+        && links < 40
+    {
+        return resolved_within(&dir.join(target), links + 1);
+    }
     match (std::fs::canonicalize(dir), path.file_name()) {
         (Ok(dir), Some(name)) => dir.join(name),
         _ => std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf()),
@@ -24,29 +42,14 @@ fn resolved(path: &Path) -> PathBuf {
 
 /// Refuses an output (flag, path) that names the same file as an input or as another output.
 pub fn check_distinct(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<()> {
-    let inputs: Vec<(&str, &Path, PathBuf)> =
-        inputs.iter().map(|&(f, p)| (f, p, resolved(p))).collect();
-    let mut written: Vec<(&str, &Path, PathBuf)> = Vec::new();
-    for &(flag, path) in outputs {
-        let real = resolved(path);
-        let clash = inputs
-            .iter()
-            .map(|i| (i, "reads"))
-            .chain(written.iter().map(|o| (o, "writes")))
-            .find(|((_, _, other), _)| *other == real);
-        if let Some(((other_flag, other_path, _), verb)) = clash {
-            return Err(Error::invalid(
-                flag,
-                format!(
-                    "{} is the file {other_flag} {verb} ({}): it would be overwritten; give another file",
-                    path.display(),
-                    other_path.display()
-                ),
-            ));
-        }
-        written.push((flag, path, real));
+    let mut plan = PathPlan::default();
+    for &(flag, path) in inputs {
+        plan.reads(flag, Some(path));
     }
-    Ok(())
+    for &(flag, path) in outputs {
+        plan.writes(flag, Some(path));
+    }
+    plan.check_distinct()
 }
 
 /// Before any work: every output given (flag, path) can be written
@@ -56,19 +59,158 @@ pub fn check_outputs(
     inputs: &[(&str, Option<&Path>)],
     outputs: &[(&str, Option<&Path>)],
 ) -> Result<()> {
-    let outputs = given(outputs);
-    for (_, path) in &outputs {
-        crate::util::fsutil::check_writable(path)?;
+    let mut plan = PathPlan::default();
+    for &(flag, path) in inputs {
+        plan.reads(flag, path);
     }
-    check_distinct(&given(inputs), &outputs)
+    for &(flag, path) in outputs {
+        plan.writes(flag, path);
+    }
+    plan.check()
 }
 
-/// The pairs whose path is given.
-fn given<'a>(pairs: &[(&'a str, Option<&'a Path>)]) -> Vec<(&'a str, &'a Path)> {
-    pairs
-        .iter()
-        .filter_map(|&(flag, path)| Some((flag, path?)))
-        .collect()
+/// What a command reads and writes, flag by flag (see the module docs).
+#[derive(Debug, Default, Clone)]
+pub struct PathPlan {
+    /// Files and folders read: (flag, path as given, resolved).
+    reads: Vec<(String, PathBuf, PathBuf)>,
+    /// Files written.
+    writes: Vec<(String, PathBuf, PathBuf)>,
+    /// Those of `writes` whose folder the command makes when it is missing (not checked for
+    /// writability first).
+    makes_folder: Vec<PathBuf>,
+    /// Folders filled with files of the command's choosing.
+    fills: Vec<(String, PathBuf, PathBuf)>,
+}
+
+impl PathPlan {
+    /// `flag` reads `path` (a file, or a folder whose files it may read), when given.
+    pub fn reads(&mut self, flag: &str, path: Option<&Path>) -> &mut Self {
+        if let Some(p) = path {
+            self.reads
+                .push((flag.to_string(), p.to_path_buf(), resolved(p)));
+        }
+        self
+    }
+
+    /// `flag` reads every one of `paths`.
+    pub fn reads_all<'p>(
+        &mut self,
+        flag: &str,
+        paths: impl IntoIterator<Item = &'p Path>,
+    ) -> &mut Self {
+        for p in paths {
+            self.reads(flag, Some(p));
+        }
+        self
+    }
+
+    /// `flag` writes the file `path`, when given.
+    pub fn writes(&mut self, flag: &str, path: Option<&Path>) -> &mut Self {
+        if let Some(p) = path {
+            self.writes
+                .push((flag.to_string(), p.to_path_buf(), resolved(p)));
+        }
+        self
+    }
+
+    /// `flag` writes the file `path`, making its folder when it is missing.
+    pub fn writes_making_folder(&mut self, flag: &str, path: &Path) -> &mut Self {
+        self.makes_folder.push(path.to_path_buf());
+        self.writes(flag, Some(path))
+    }
+
+    /// `flag` fills the folder `dir` with files of its own choosing, when given.
+    pub fn fills(&mut self, flag: &str, dir: Option<&Path>) -> &mut Self {
+        if let Some(p) = dir {
+            self.fills
+                .push((flag.to_string(), p.to_path_buf(), resolved(p)));
+        }
+        self
+    }
+
+    /// [`PathPlan::check_distinct`], after checking that every output file can be written.
+    pub fn check(&self) -> Result<()> {
+        for (_, path, _) in &self.writes {
+            if !self.makes_folder.contains(path) {
+                crate::util::fsutil::check_writable(path)?;
+            }
+        }
+        self.check_distinct()
+    }
+
+    /// The rules of the module docs, first failure first.
+    pub fn check_distinct(&self) -> Result<()> {
+        let refuse = |flag: &str, message: String| Err(Error::invalid(flag, message));
+        for (k, (flag, path, real)) in self.writes.iter().enumerate() {
+            for (other_flag, other_path, other) in &self.reads {
+                if other_flag == flag && other == real {
+                    continue;
+                }
+                if other == real {
+                    return refuse(
+                        flag,
+                        format!(
+                            "{} is the file {other_flag} reads ({}): it would be overwritten; give another file",
+                            path.display(),
+                            other_path.display()
+                        ),
+                    );
+                }
+                if real.starts_with(other) && other.is_dir() {
+                    return refuse(
+                        flag,
+                        format!(
+                            "{} is inside {}, the folder {other_flag} reads: it could overwrite a file read there, or be read as one next time; give a file outside it",
+                            path.display(),
+                            other_path.display()
+                        ),
+                    );
+                }
+            }
+            if let Some((other_flag, other_path, _)) =
+                self.writes[..k].iter().find(|(_, _, r)| r == real)
+            {
+                return refuse(
+                    flag,
+                    format!(
+                        "{} is the file {other_flag} writes ({}): it would be overwritten; give another file",
+                        path.display(),
+                        other_path.display()
+                    ),
+                );
+            }
+            if let Some((other_flag, other_path, _)) = self.fills.iter().find(|(_, _, r)| r == real)
+            {
+                return refuse(
+                    flag,
+                    format!(
+                        "{} is the folder {other_flag} fills ({}); give another file",
+                        path.display(),
+                        other_path.display()
+                    ),
+                );
+            }
+        }
+        for (k, (flag, path, real)) in self.fills.iter().enumerate() {
+            let held = self
+                .reads
+                .iter()
+                .chain(&self.fills[..k])
+                .find(|(_, _, r)| r.starts_with(real) || real == r);
+            if let Some((other_flag, other_path, _)) = held {
+                return refuse(
+                    flag,
+                    format!(
+                        "{} is or holds {}, which {other_flag} names: the files written there could overwrite it; give a folder of its own",
+                        path.display(),
+                        other_path.display()
+                    ),
+                );
+            }
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]

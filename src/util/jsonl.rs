@@ -9,15 +9,17 @@
 //!   network file system the lock is only as good as the server's locking (NFSv4 honours it across
 //!   machines; others may lock per machine only): keep one file per shard there.
 //! - **Reading**: a missing file holds no records. A last line without its newline (a run killed
-//!   while writing it) is cut from the file, so that unit of work runs again. Blank lines are
-//!   skipped. Any other line that is not a record is an error naming the file and the line.
+//!   while writing it) is cut from the file, so that unit of work runs again, but only when it
+//!   starts as a record does (`{`) and every whole line is a record: any other file is refused
+//!   as it is. Blank lines are skipped. Any other line that is not a record is an error naming
+//!   the file and the line.
 //! - **Appending**: each record is serialised to one line and written, newline included, by one
 //!   `write_all` on a file opened for appending; appends from many threads go through one lock, so
 //!   lines never interleave. The file is flushed to the disk (`fdatasync`) at most once a second
 //!   and when the appender is finished or dropped: a crash of the process loses nothing written, a
 //!   power cut at most the last second of lines (and a torn last line, which reading cuts).
-//! - **Numbers**: a figure that was not measured or is not finite is written as `null`; fields
-//!   marked with [`nan_as_null`] read it back as NaN.
+//! - **Numbers**: a figure that was not measured is `None` in the record and `null` in the file
+//!   (`crate::util::measured`); serde_json writes any non-finite number as `null` too.
 //! - **Settings**: a record carries the settings that made it and [`settings_hash`] of them; a
 //!   resume or merge names the first setting that differs ([`first_difference`]).
 
@@ -49,15 +51,7 @@ pub fn read_numbered<T: DeserializeOwned>(path: &Path, what: &str) -> Result<Vec
         Err(e) => return Err(Error::io(path, e)),
     };
     let complete = &text[..text.rfind('\n').map_or(0, |i| i + 1)];
-    if complete.len() != text.len() {
-        let file = std::fs::OpenOptions::new()
-            .write(true)
-            .open(path)
-            .map_err(|e| Error::write(path, e))?;
-        file.set_len(complete.len() as u64)
-            .map_err(|e| Error::write(path, e))?;
-    }
-    complete
+    let records = complete
         .lines()
         .enumerate()
         .filter(|(_, line)| !line.trim().is_empty())
@@ -66,27 +60,29 @@ pub fn read_numbered<T: DeserializeOwned>(path: &Path, what: &str) -> Result<Vec
                 .map(|record| (i + 1, record))
                 .map_err(|e| Error::parse(path, i + 1, format!("not {what}: {e}")))
         })
-        .collect()
-}
-
-/// Serde for an `f64` field that may hold NaN (a figure not measured): written as the number when
-/// finite, else `null`; `null` reads back as NaN.
-pub mod nan_as_null {
-    use serde::{Deserialize, Deserializer, Serializer};
-
-    /// Writes `value`, or `null` when it is not finite.
-    pub fn serialize<S: Serializer>(value: &f64, serializer: S) -> Result<S::Ok, S::Error> {
-        if value.is_finite() {
-            serializer.serialize_f64(*value)
-        } else {
-            serializer.serialize_none()
+        .collect::<Result<Vec<_>>>()?;
+    let torn = &text[complete.len()..];
+    if !torn.trim().is_empty() {
+        // Only a record's start is cut (a run killed while writing it), and only from a file
+        // whose whole lines are records: anything else is not this kind of file, left as it is.
+        let line = complete.lines().count() + 1;
+        if !torn.trim_start().starts_with('{') {
+            return Err(Error::parse(
+                path,
+                line,
+                format!(
+                    "not {what} (a last line without its newline that is no record's start: the file is left as it is)"
+                ),
+            ));
         }
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(|e| Error::write(path, e))?;
+        file.set_len(complete.len() as u64)
+            .map_err(|e| Error::write(path, e))?;
     }
-
-    /// Reads a number, or NaN for `null`.
-    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<f64, D::Error> {
-        Ok(Option::<f64>::deserialize(deserializer)?.unwrap_or(f64::NAN))
-    }
+    Ok(records)
 }
 
 /// FNV-1a of `settings`' JSON, as hex: the `settings_hash` a record carries beside its settings.
@@ -278,31 +274,15 @@ mod tests {
             err.contains("r.jsonl:2:") && err.contains("not a record"),
             "{err}"
         );
-    }
-
-    #[derive(Debug, serde::Serialize, serde::Deserialize)]
-    struct F {
-        #[serde(with = "nan_as_null")]
-        x: f64,
-    }
-
-    #[test]
-    fn unmeasured_figures_round_trip_as_null() {
-        assert_eq!(
-            serde_json::to_string(&F { x: f64::NAN }).unwrap(),
-            r#"{"x":null}"#
-        );
-        assert_eq!(
-            serde_json::to_string(&F { x: 0.25 }).unwrap(),
-            r#"{"x":0.25}"#
-        );
-        assert!(
-            serde_json::from_str::<F>(r#"{"x":null}"#)
-                .unwrap()
-                .x
-                .is_nan()
-        );
-        assert_eq!(serde_json::from_str::<F>(r#"{"x":1.5}"#).unwrap().x, 1.5);
+        // Not a results file (a scene given as --results): nothing is cut, whatever its end.
+        for other in [
+            "(\n    name: \"box\",\n)",
+            "{\"n\": 1}\nnot json\n{\"n\": 3",
+        ] {
+            std::fs::write(&path, other).unwrap();
+            assert!(read::<R>(&path, "a record").is_err(), "{other}");
+            assert_eq!(std::fs::read_to_string(&path).unwrap(), other);
+        }
     }
 
     #[test]

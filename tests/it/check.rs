@@ -140,7 +140,9 @@ fn two_scenes_with_one_name_are_refused_naming_both_files() {
         "{error}"
     );
     assert!(error.contains("`test_box` is also the name of"), "{error}");
-    let results = dir.path().join("r.jsonl");
+    // The results outside the scenes' folder (an output inside an input folder is refused).
+    let elsewhere = tempfile::tempdir().unwrap();
+    let results = elsewhere.path().join("r.jsonl");
     for args in [
         vec!["check", path(dir.path())],
         vec![

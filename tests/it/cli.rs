@@ -195,7 +195,10 @@ fn cornell_eval_writes_predictions_overlays_and_json() {
         );
     }
 
-    // The run's own predictions, scored back, give the same hits.
+    // The run's own predictions, scored back, give the same hits (the report goes outside the
+    // folder --predictions reads: an output inside an input folder is refused).
+    let rescored_dir = tempfile::tempdir().unwrap();
+    let json = rescored_dir.path().join("rescored.json");
     let again = simgrasp(&[
         "cornell-eval",
         "--dataset",

@@ -22,6 +22,7 @@ mod maps;
 #[cfg(feature = "torch")]
 mod model;
 mod objects;
+mod outputs;
 mod own_objects;
 mod physics;
 mod projection;

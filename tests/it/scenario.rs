@@ -316,6 +316,23 @@ fn resumed_and_sharded_runs_give_the_unbroken_run() {
         merged,
         merge_results(std::slice::from_ref(&whole_file)).unwrap()
     );
+    assert_eq!((merged.planned, merged.missing.len()), (Some(3), 0));
+    // Issue 49, case 6 for bench: a shard left out is named (rounds 0 and 2 of the 3), exit 2,
+    // or with --partial a report whose first line says so.
+    let alone = merge_results(std::slice::from_ref(&shards[1].0)).unwrap();
+    assert_eq!(alone.missing, vec![0, 2]);
+    let one = crate::common::path(&shards[1].0);
+    let refused = crate::common::simgrasp(&["merge", one]);
+    let err = String::from_utf8_lossy(&refused.stderr).into_owned();
+    assert_eq!(refused.status.code(), Some(2), "{err}");
+    assert!(err.contains("2 of 3 rounds are missing (0, 2)"), "{err}");
+    let partial = crate::common::simgrasp(&["merge", one, "--partial"]);
+    let text = String::from_utf8_lossy(&partial.stdout).into_owned();
+    assert_eq!(partial.status.code(), Some(0), "{text}");
+    assert_eq!(
+        text.lines().next(),
+        Some("**Partial merge**: 2 of 3 rounds are missing (0, 2).")
+    );
     // Another seed in the same file is refused, naming the file, the line and the setting.
     let error = run_scenario(
         &lib,

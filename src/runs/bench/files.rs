@@ -31,6 +31,14 @@ pub struct BenchReportFiles {
 pub type Baseline = (PathBuf, ScenarioReport);
 
 impl BenchReportFiles {
+    /// Adds the baseline read and the report files written to `plan`.
+    pub fn plan(&self, plan: &mut crate::util::distinct::PathPlan) {
+        plan.reads("--baseline", self.baseline.as_deref())
+            .writes("--json", self.json.as_deref())
+            .writes("--junit", self.junit.as_deref())
+            .writes("--markdown", self.markdown.as_deref());
+    }
+
     /// Checks that every output can be written, and is neither one of the run's `results` files
     /// (flag, path) nor the baseline nor another output, and reads the baseline, before anything
     /// runs.
@@ -60,12 +68,13 @@ impl BenchReportFiles {
     }
 
     /// The report of `records` and its verdict against the baseline, the files asked for
-    /// written.
+    /// written; `note`, when given, opens the Markdown (a partial merge says so there).
     pub fn write(
         &self,
         scenario: Scenario,
         records: &[RoundRecord],
         baseline: Option<&Baseline>,
+        note: Option<&str>,
     ) -> Result<(ScenarioReport, Option<ScenarioGate>)> {
         let report = ScenarioReport::new(scenario, records);
         let verdict = baseline
@@ -75,7 +84,12 @@ impl BenchReportFiles {
             write_json(path, &report)?;
         }
         if let Some(path) = &self.markdown {
-            write_atomic(path, report.markdown(verdict.as_ref()).as_bytes())?;
+            let body = report.markdown(verdict.as_ref());
+            let text = match note {
+                Some(note) => format!("{note}\n\n{body}"),
+                None => body,
+            };
+            write_atomic(path, text.as_bytes())?;
         }
         if let Some(path) = &self.junit {
             write_atomic(path, report.junit(verdict.as_ref()).as_bytes())?;

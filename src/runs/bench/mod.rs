@@ -25,7 +25,8 @@ pub use place::{
 pub use protocol::{BenchTrial, Protocol, ProtocolRules, RuleOverrides, SCALE_STEP, scale_from};
 pub use report::{GateCheck, GroupRow, Rate, ScenarioGate, ScenarioReport, gate};
 pub use results::{
-    Outputs, RoundRecord, ScenarioSettings, merge_results, plan, run_scenario, settings,
+    MergedRounds, Outputs, RoundRecord, ScenarioSettings, merge_results, plan, run_scenario,
+    settings,
 };
 pub use round::{
     AttemptRecord, Pictures, RoundEnd, RoundOutcome, attempt, clear_table, round_members,

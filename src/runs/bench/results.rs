@@ -105,6 +105,10 @@ pub struct RoundRecord {
     pub settings: ScenarioSettings,
     /// [`ScenarioSettings::hash`] of them.
     pub settings_hash: String,
+    /// The rounds of the whole run, every shard's (absent in records written before 2026-12-24:
+    /// `merge` then cannot tell what is missing).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rounds: Option<usize>,
 }
 
 /// The settings of this run's rounds.
@@ -137,6 +141,12 @@ pub fn settings(
 /// More rounds than [`MAX_ROUNDS`], or isolated rounds beyond the library's objects (each object
 /// is one round), are refused before anything is allocated.
 pub fn plan(library: &ObjectLibrary, config: &ScenarioConfig, shard: Shard) -> Result<Vec<usize>> {
+    let rounds = total_rounds(library, config)?;
+    Ok((0..rounds).filter(|&r| shard.holds(r)).collect())
+}
+
+/// The rounds of the whole run (every shard's), checked against the limits.
+fn total_rounds(library: &ObjectLibrary, config: &ScenarioConfig) -> Result<usize> {
     let objects = library.objects.len();
     let rounds = match config.scenario {
         Scenario::Isolated => config.rounds.unwrap_or(objects),
@@ -156,7 +166,7 @@ pub fn plan(library: &ObjectLibrary, config: &ScenarioConfig, shard: Shard) -> R
             ),
         ));
     }
-    Ok((0..rounds).filter(|&r| shard.holds(r)).collect())
+    Ok(rounds)
 }
 
 /// The most rounds a scenario run takes (the field's protocols run 100 to 200).
@@ -223,6 +233,7 @@ pub fn run_scenario(
     let hash = current.hash();
     // The lock first, so that nobody appends between the check and the run.
     let planned = plan(library, config, shard)?;
+    let total = total_rounds(library, config)?;
     let appender = results
         .map(crate::util::jsonl::Appender::open)
         .transpose()?;
@@ -253,6 +264,7 @@ pub fn run_scenario(
                 outcome,
                 settings: current.clone(),
                 settings_hash: hash.clone(),
+                rounds: Some(total),
             };
             if let Some(appender) = &appender {
                 appender.append(&record)?;
@@ -270,10 +282,42 @@ pub fn run_scenario(
     Ok(planned.iter().filter_map(|r| done.remove(r)).collect())
 }
 
+/// What a merge of a scenario run's results found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MergedRounds {
+    /// Every round found, in round order.
+    pub records: Vec<RoundRecord>,
+    /// The rounds the run planned that no file holds (empty when it is whole, or unknown).
+    pub missing: Vec<usize>,
+    /// The rounds the run planned, when its records say (records written before 2026-12-24 do
+    /// not).
+    pub planned: Option<usize>,
+}
+
+impl MergedRounds {
+    /// `3 of 10 rounds are missing (2, 5, 8)`: what is missing, in words (the first 10 named).
+    pub fn missing_line(&self) -> String {
+        let named: Vec<String> = self
+            .missing
+            .iter()
+            .take(10)
+            .map(|r| r.to_string())
+            .collect();
+        let more = if self.missing.len() > 10 { ", ..." } else { "" };
+        format!(
+            "{} of {} rounds are missing ({}{more})",
+            self.missing.len(),
+            self.planned.unwrap_or(0),
+            named.join(", ")
+        )
+    }
+}
+
 /// Reads results files of one scenario run (shards, or a run and its resumption) into one set
-/// of rounds in round order; refuses files of other settings than the first record's, naming the
-/// file and line, and a round recorded twice with different outcomes.
-pub fn merge_results(paths: &[PathBuf]) -> Result<Vec<RoundRecord>> {
+/// of rounds in round order, and says which planned rounds none holds (of the most any record
+/// planned: a run resumed with more rounds extends it); refuses files of other settings than the
+/// first record's, naming the file and line, and a round recorded twice with different outcomes.
+pub fn merge_results(paths: &[PathBuf]) -> Result<MergedRounds> {
     let mut reference: Option<(PathBuf, usize, ScenarioSettings)> = None;
     let mut rounds: BTreeMap<usize, (PathBuf, usize, RoundRecord)> = BTreeMap::new();
     let mut files = HashSet::new();
@@ -316,5 +360,29 @@ pub fn merge_results(paths: &[PathBuf]) -> Result<Vec<RoundRecord>> {
             rounds.insert(record.round, (path.clone(), line, record));
         }
     }
-    Ok(rounds.into_values().map(|(_, _, r)| r).collect())
+    let found: Vec<RoundRecord> = rounds.into_values().map(|(_, _, r)| r).collect();
+    // The plan is known only when every record carries it; a run resumed with more rounds
+    // planned the most of them.
+    let planned = found
+        .iter()
+        .map(|r| r.rounds)
+        .collect::<Option<Vec<usize>>>()
+        .and_then(|counts| counts.into_iter().max());
+    // Merged, every round belongs to the one run of that plan.
+    let records: Vec<RoundRecord> = found
+        .into_iter()
+        .map(|r| RoundRecord {
+            rounds: planned.or(r.rounds),
+            ..r
+        })
+        .collect();
+    let missing = planned.map_or_else(Vec::new, |n| {
+        let found: HashSet<usize> = records.iter().map(|r| r.round).collect();
+        (0..n).filter(|r| !found.contains(r)).collect()
+    });
+    Ok(MergedRounds {
+        records,
+        missing,
+        planned,
+    })
 }

@@ -7,19 +7,13 @@ use crate::runs::batch::PerturbPolicy;
 use crate::runs::batch_reports::ReportFiles;
 use crate::runs::shard::ShardRequest;
 use crate::scene::View;
+use crate::util::distinct::PathPlan;
 use crate::util::jobs::Jobs;
 use std::path::PathBuf;
 
 /// The flags of `batch`.
 #[derive(clap::Args)]
-#[cfg_attr(
-    feature = "rerun",
-    command(group(clap::ArgGroup::new("videos_or_rerun").args(["videos", "rerun"]).multiple(true)))
-)]
-#[cfg_attr(
-    not(feature = "rerun"),
-    command(group(clap::ArgGroup::new("videos_or_rerun").args(["videos"])))
-)]
+#[command(group(clap::ArgGroup::new("videos_or_rerun").args(["videos", "rerun"]).multiple(true)))]
 pub struct BatchFlags {
     /// The folder of scene files (*.ron).
     #[arg(long, value_name = "DIR", required_unless_present = "plan_power")]
@@ -79,9 +73,9 @@ pub struct BatchFlags {
     #[arg(long, requires = "videos_or_rerun")]
     pub videos_all: bool,
     /// Record each failed trial (every trial with --videos-all) for the Rerun viewer here
-    /// (`SCENE_INDEX.rrd`). Needs the `rerun` cargo feature.
-    #[cfg(feature = "rerun")]
-    #[arg(long, value_name = "DIR")]
+    /// (`SCENE_INDEX.rrd`). Needs the `rerun` cargo feature (a build without it refuses the
+    /// flag, saying so).
+    #[arg(long, value_name = "DIR", value_parser = crate::replay::rerun_path)]
     pub rerun: Option<PathBuf>,
     /// The report files.
     #[command(flatten)]
@@ -111,4 +105,34 @@ pub struct MergeFlags {
     /// The report files.
     #[command(flatten)]
     pub report: ReportFiles,
+}
+
+impl BatchFlags {
+    /// What the batch reads and writes, checked before any trial ([`PathPlan`]); the results
+    /// file is read and written (a resume).
+    pub fn paths(&self) -> PathPlan {
+        let mut plan = PathPlan::default();
+        plan.reads("--scenes", self.scenes.as_deref())
+            .reads("--gripper", self.gripper.as_deref())
+            .reads("--results", self.results.as_deref());
+        self.predictor.plan_reads(&mut plan);
+        plan.writes("--results", self.results.as_deref())
+            .fills("--videos", self.videos.as_deref())
+            .fills("--rerun", self.rerun.as_deref());
+        self.report.plan(&mut plan);
+        plan
+    }
+}
+
+impl MergeFlags {
+    /// What the merge reads (the shards' results or synth folders, the videos folders) and
+    /// writes ([`PathPlan`]).
+    pub fn paths(&self) -> PathPlan {
+        let mut plan = PathPlan::default();
+        plan.reads_all("RESULTS", self.results.iter().map(PathBuf::as_path))
+            .reads_all("--videos", self.videos.iter().map(PathBuf::as_path))
+            .fills("--synth", self.synth.as_deref());
+        self.report.plan(&mut plan);
+        plan
+    }
 }

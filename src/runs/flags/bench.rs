@@ -6,6 +6,7 @@ use crate::runs::bench::BenchReportFiles;
 use crate::runs::bench::Scenario;
 use crate::runs::shard::ShardRequest;
 use crate::scene::View;
+use crate::util::distinct::PathPlan;
 use crate::util::jobs::Jobs;
 use std::path::PathBuf;
 
@@ -72,4 +73,20 @@ pub struct BenchFlags {
     /// The report files.
     #[command(flatten)]
     pub report: BenchReportFiles,
+}
+
+impl BenchFlags {
+    /// What the benchmark reads and writes, checked before any round ([`PathPlan`]); the
+    /// results file is read and written (a resume).
+    pub fn paths(&self) -> PathPlan {
+        let mut plan = PathPlan::default();
+        plan.reads("--objects", Some(&self.objects))
+            .reads("--gripper", self.gripper.as_deref())
+            .reads("--results", self.results.as_deref());
+        self.predictor.plan_reads(&mut plan);
+        plan.writes("--results", self.results.as_deref())
+            .fills("--pictures", self.pictures.as_deref());
+        self.report.plan(&mut plan);
+        plan
+    }
 }

@@ -4,6 +4,7 @@
 use crate::grasp::ProjectionFlags;
 use crate::runs::batch::PerturbPolicy;
 use crate::scene::View;
+use crate::util::distinct::PathPlan;
 use crate::util::jobs::Jobs;
 use std::path::PathBuf;
 
@@ -40,4 +41,15 @@ pub struct CeilingFlags {
     /// Write the report as JSON (for `batch --ceiling`).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+}
+
+impl CeilingFlags {
+    /// What the search reads and writes ([`PathPlan`]).
+    pub fn paths(&self) -> PathPlan {
+        let mut plan = PathPlan::default();
+        plan.reads("--scenes", Some(&self.scenes))
+            .reads("--gripper", self.gripper.as_deref())
+            .writes("--json", self.json.as_deref());
+        plan
+    }
 }

@@ -3,6 +3,7 @@
 use crate::cornell::SplitKind;
 use crate::grasp::ProjectionFlags;
 use crate::predict::PredictorFlags;
+use crate::util::distinct::PathPlan;
 use std::path::PathBuf;
 
 /// The flags of `cornell-eval`.
@@ -58,4 +59,25 @@ pub struct CornellEvalFlags {
     /// exactly this (after writing the reports).
     #[arg(long, value_name = "N")]
     pub expect_hits: Option<usize>,
+}
+
+impl CornellEvalFlags {
+    /// What the evaluation reads and writes, checked before any image is scored ([`PathPlan`]).
+    /// `--json` may be `--out`'s report.json (they hold the same report), so `--out` fills its
+    /// folder but is not compared with `--json`.
+    pub fn paths(&self) -> PathPlan {
+        let mut plan = PathPlan::default();
+        plan.reads("--dataset", Some(&self.dataset))
+            .reads("--physics", self.physics.as_deref())
+            .reads("--predictions", self.predictions.as_deref());
+        self.predictor.plan_reads(&mut plan);
+        plan.writes("--json", self.json.as_deref());
+        if let Some(out) = &self.out {
+            let report = out.join("report.json");
+            if self.json.as_deref() != Some(report.as_path()) {
+                plan.fills("--out", Some(out));
+            }
+        }
+        plan
+    }
 }

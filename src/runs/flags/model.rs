@@ -3,6 +3,7 @@
 use crate::predict::learned::Arch;
 use crate::predict::learned::Backbone;
 use crate::predict::learned::Modality;
+use crate::util::distinct::PathPlan;
 use crate::util::torch::DeviceRequest;
 use std::path::PathBuf;
 
@@ -93,4 +94,33 @@ pub struct ProbeFlags {
     /// Write the report here (else to standard output).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+}
+
+impl ImportFlags {
+    /// What the import reads and writes ([`PathPlan`]).
+    pub fn paths(&self) -> PathPlan {
+        let mut plan = PathPlan::default();
+        plan.reads("--state-dict", Some(&self.state_dict))
+            .fills("--out", Some(&self.out));
+        plan
+    }
+}
+
+impl InitFlags {
+    /// What `model init` writes ([`PathPlan`]).
+    pub fn paths(&self) -> PathPlan {
+        let mut plan = PathPlan::default();
+        plan.fills("--out", Some(&self.out));
+        plan
+    }
+}
+
+impl ProbeFlags {
+    /// What the probe reads and writes ([`PathPlan`]).
+    pub fn paths(&self) -> PathPlan {
+        let mut plan = PathPlan::default();
+        plan.reads("--model", Some(&self.model))
+            .writes("--json", self.json.as_deref());
+        plan
+    }
 }

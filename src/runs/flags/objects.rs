@@ -1,6 +1,7 @@
 //! The flags of `objects` (a generated object library).
 
 use crate::objects::Kind;
+use crate::util::distinct::PathPlan;
 use crate::util::jobs::Jobs;
 use std::path::PathBuf;
 
@@ -36,4 +37,14 @@ pub struct ObjectsFlags {
     /// The worker threads.
     #[command(flatten)]
     pub jobs: Jobs,
+}
+
+impl ObjectsFlags {
+    /// What the generator reads and writes ([`PathPlan`]).
+    pub fn paths(&self) -> PathPlan {
+        let mut plan = PathPlan::default();
+        plan.reads("--gripper", self.gripper.as_deref())
+            .fills("--out", Some(&self.out));
+        plan
+    }
 }

@@ -1,6 +1,7 @@
 //! The flags of `predict` (a trained network on one RGB-D image).
 
 use crate::predict::learned::ModelFlags;
+use crate::util::distinct::PathPlan;
 use std::path::PathBuf;
 
 /// The flags of `predict`.
@@ -32,4 +33,28 @@ pub struct PredictFlags {
     /// Half precision: float16 on CUDA, bfloat16 on the CPU.
     #[arg(long)]
     pub half: bool,
+}
+
+impl PredictFlags {
+    /// Where the rectangles are drawn: `--overlay`, else beside the colour image, STEM_pred.png.
+    pub fn overlay_path(&self) -> PathBuf {
+        self.overlay.clone().unwrap_or_else(|| {
+            let stem = self
+                .rgb
+                .file_stem()
+                .map_or_else(|| "image".into(), |s| s.to_string_lossy().into_owned());
+            self.rgb.with_file_name(format!("{stem}_pred.png"))
+        })
+    }
+
+    /// What the prediction reads and writes, checked before the model loads ([`PathPlan`]).
+    pub fn paths(&self) -> PathPlan {
+        let mut plan = PathPlan::default();
+        plan.reads("--model", Some(&self.model))
+            .reads("--rgb", Some(&self.rgb))
+            .reads("--depth", Some(&self.depth))
+            .writes("--overlay", Some(&self.overlay_path()))
+            .writes("--maps", self.maps.as_deref());
+        plan
+    }
 }

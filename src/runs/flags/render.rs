@@ -1,6 +1,7 @@
 //! The flags of `render` (a scene's RGB-D image from its camera).
 
 use crate::scene::View;
+use crate::util::distinct::PathPlan;
 use std::path::PathBuf;
 
 /// The flags of `render`.
@@ -29,4 +30,14 @@ pub struct RenderFlags {
     /// Seed of the sensor models.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+}
+
+impl RenderFlags {
+    /// What the render reads and writes ([`PathPlan`]).
+    pub fn paths(&self) -> PathPlan {
+        let mut plan = PathPlan::default();
+        plan.reads("--scene", Some(&self.scene))
+            .fills("--out", Some(&self.out));
+        plan
+    }
 }

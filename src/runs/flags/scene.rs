@@ -3,6 +3,7 @@
 
 use crate::grasp::ProjectionFlags;
 use crate::runs::authoring::DEFAULT_FRICTION;
+use crate::util::distinct::PathPlan;
 use std::path::PathBuf;
 
 /// The flags of `scene`.
@@ -75,4 +76,16 @@ pub struct CeilingRefsFlags {
     /// How the candidates become gripper poses.
     #[command(flatten)]
     pub projection: ProjectionFlags,
+}
+
+impl NewSceneFlags {
+    /// What `scene new` reads and writes ([`PathPlan`]; it makes `--out`'s folder, and refuses an
+    /// existing `--out` besides).
+    pub fn paths(&self) -> PathPlan {
+        let mut plan = PathPlan::default();
+        plan.reads_all("--mesh", self.mesh.iter().map(PathBuf::as_path))
+            .reads("--gripper", self.gripper.as_deref())
+            .writes_making_folder("--out", &self.out);
+        plan
+    }
 }

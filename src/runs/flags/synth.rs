@@ -2,6 +2,7 @@
 
 use crate::grasp::ProjectionFlags;
 use crate::scene::View;
+use crate::util::distinct::PathPlan;
 use crate::util::jobs::Jobs;
 use std::path::PathBuf;
 
@@ -70,4 +71,17 @@ pub struct SynthFlags {
     /// models at their nominal noise (domain randomisation is on by default: docs/synth.md#domain-randomisation).
     #[arg(long)]
     pub no_randomise: bool,
+}
+
+impl SynthFlags {
+    /// What the set reads and writes, checked before any image ([`PathPlan`]): `--out` is
+    /// filled with the set and may not hold an input.
+    pub fn paths(&self) -> PathPlan {
+        let mut plan = PathPlan::default();
+        plan.reads("--scenes", self.scenes.as_deref())
+            .reads("--objects", self.objects.as_deref())
+            .reads("--gripper", self.gripper.as_deref())
+            .fills("--out", Some(&self.out));
+        plan
+    }
 }

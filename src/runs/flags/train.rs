@@ -1,6 +1,7 @@
 //! The flags of `train` (a grasp network on a Cornell-layout dataset, one fold held out).
 
 use crate::cornell::SplitKind;
+use crate::util::distinct::PathPlan;
 use std::path::PathBuf;
 
 /// The flags of `train`.
@@ -36,4 +37,16 @@ pub struct TrainFlags {
     /// Only when --out holds no checkpoint yet; a resumed run keeps its own weights.
     #[arg(long, value_name = "CKPT_DIR")]
     pub init_from: Option<PathBuf>,
+}
+
+impl TrainFlags {
+    /// What training reads and writes ([`PathPlan`]): `--out` is the checkpoint folder (read
+    /// again when it resumes) and may not hold an input.
+    pub fn paths(&self) -> PathPlan {
+        let mut plan = PathPlan::default();
+        plan.reads("--dataset", Some(&self.dataset))
+            .reads("--init-from", self.init_from.as_deref())
+            .fills("--out", Some(&self.out));
+        plan
+    }
 }

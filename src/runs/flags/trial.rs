@@ -5,6 +5,7 @@ use crate::predict::PredictorFlags;
 use crate::replay::ReplayFiles;
 use crate::runs::batch::PerturbPolicy;
 use crate::scene::View;
+use crate::util::distinct::PathPlan;
 use std::path::PathBuf;
 
 /// The flags of `trial`.
@@ -81,4 +82,21 @@ pub struct TrialFlags {
     /// The sensor models' seed.
     #[arg(long, default_value_t = 0)]
     pub sensor_seed: u64,
+}
+
+impl TrialFlags {
+    /// What the trial reads and writes, checked before it runs ([`PathPlan`]).
+    pub fn paths(&self) -> PathPlan {
+        let mut plan = PathPlan::default();
+        plan.reads("--scene", Some(&self.scene))
+            .reads("--gripper", self.gripper.as_deref());
+        self.predictor.plan_reads(&mut plan);
+        plan.writes("--json", self.json.as_deref())
+            .writes("--record", self.record.as_deref())
+            .fills("--out", self.out.as_deref());
+        for (flag, path) in self.replay.paths() {
+            plan.writes(flag, Some(path));
+        }
+        plan
+    }
 }
