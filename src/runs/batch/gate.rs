@@ -373,6 +373,18 @@ pub fn gate(now: &BatchReport, baseline: &BatchReport) -> Gate {
         &all(now),
         &all(baseline),
     );
+    other_failures.extend(mean_failures(now, baseline));
+    Gate {
+        scenes,
+        overall,
+        other_failures,
+    }
+}
+
+/// The overall mean lift fallen, or the mean slip risen, beyond their tolerances (each compared
+/// only where both reports measured it; none measured now where the baseline measured one fails).
+fn mean_failures(now: &BatchReport, baseline: &BatchReport) -> Vec<String> {
+    let mut other_failures = Vec::new();
     match (now.overall.mean_lift_m, baseline.overall.mean_lift_m) {
         (Some(lift_now), Some(lift_base)) if lift_now < lift_base - LIFT_TOLERANCE_M => {
             other_failures.push(format!(
@@ -395,11 +407,7 @@ pub fn gate(now: &BatchReport, baseline: &BatchReport) -> Gate {
         }
         _ => {}
     }
-    Gate {
-        scenes,
-        overall,
-        other_failures,
-    }
+    other_failures
 }
 
 impl Gate {
