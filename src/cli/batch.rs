@@ -46,7 +46,7 @@ pub fn run(args: BatchFlags) -> Result<bool> {
         .iter()
         .map(|p| ("--results", p.as_path()))
         .collect();
-    let inputs = args.report.read_inputs(&results)?;
+    let mut inputs = args.report.read_inputs(&results)?;
     if args.plan_power {
         let drop = args.detect_drop.unwrap_or(0.3);
         print!(
@@ -85,6 +85,11 @@ pub fn run(args: BatchFlags) -> Result<bool> {
         })
     })?;
     bar.finish_and_clear();
+    // The pool's threads, as the trials ran.
+    inputs.machine = Some(
+        args.jobs
+            .run(|| Ok(simgrasp::runs::batch::Machine::this()))?,
+    );
     let view_scenes: Vec<simgrasp::scene::LoadedScene> = scenes
         .iter()
         .map(|s| s.with_view(config.view))

@@ -58,6 +58,10 @@ pub struct ReportInputs {
     pub ceilings: Option<BTreeMap<String, f64>>,
     /// A line the Markdown report opens with (a `merge --partial` says in it what is missing).
     pub note: Option<String>,
+    /// The machine the trials ran on, when this process ran them (a batch; a merge cannot
+    /// know): recorded with `--write-baseline`, and matched against a baseline's for an exact
+    /// comparison.
+    pub machine: Option<super::batch::Machine>,
 }
 
 /// The reports of one set of records, written but for the HTML page (which waits for the media).
@@ -137,6 +141,7 @@ impl ReportFiles {
                 None => None,
             },
             note: None,
+            machine: None,
         })
     }
 
@@ -147,7 +152,10 @@ impl ReportFiles {
         if let Some(c) = &inputs.ceilings {
             report = report.with_ceilings(c);
         }
-        let gate = inputs.baseline.as_ref().map(|b| gate(&report, b));
+        let gate = inputs
+            .baseline
+            .as_ref()
+            .map(|b| gate(&report, b, inputs.machine.as_ref()));
         let markdown = match &inputs.note {
             Some(note) => format!("{note}\n\n{}", report.markdown(gate.as_ref())),
             None => report.markdown(gate.as_ref()),
@@ -160,6 +168,7 @@ impl ReportFiles {
                 recorded: Some(Recorded {
                     simgrasp_version: env!("CARGO_PKG_VERSION").to_string(),
                     reason: self.reason.clone().unwrap_or_default(),
+                    machine: inputs.machine.clone(),
                 }),
                 ..report.clone()
             };

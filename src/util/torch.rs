@@ -118,6 +118,11 @@ pub fn device(request: DeviceRequest) -> Result<tch::Device> {
 }
 
 /// A one-paragraph description of the libtorch build and devices, for `simgrasp info`.
+/// The tch crate (and with it the libtorch API) this simgrasp is built against (Cargo.toml pins
+/// it, and scripts/setup the matching PyPI torch wheel).
+pub const TCH_VERSION: &str = "0.24.0";
+
+/// One line on libtorch: its threads, CUDA and cuDNN.
 pub fn describe() -> String {
     let runtime = init();
     let cuda = tch::Cuda::is_available();

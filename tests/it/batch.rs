@@ -757,3 +757,83 @@ fn an_unmeasured_lift_is_null_and_the_mean_is_over_the_measured() {
         "{markdown}"
     );
 }
+
+/// Issue 48: a rerun of the baseline's trials on the machine it was recorded on is compared
+/// exactly. The analytic batch recorded with --write-baseline, rerun: exact, nothing changed, exit
+/// 0. The same baseline with one trial's outcome and lift edited (one flip: the paired test needs
+/// seven): exit 1 naming that trial and what changed, in the Markdown and the JUnit XML.
+#[test]
+fn an_exact_rerun_fails_on_one_changed_trial() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = two_scenes(dir.path());
+    let results = dir.path().join("r.jsonl");
+    let (base, junit) = (dir.path().join("base.json"), dir.path().join("j.xml"));
+    let b = base.to_str().unwrap();
+    let out = batch(
+        &scenes,
+        &results,
+        &[
+            "--predictor",
+            "analytic",
+            "--write-baseline",
+            b,
+            "--reason",
+            "test",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let again = batch(
+        &scenes,
+        &results,
+        &["--predictor", "analytic", "--baseline", b],
+    );
+    let text = String::from_utf8_lossy(&again.stdout).into_owned();
+    assert_eq!(again.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains("Exact rerun: yes") && text.contains("; 0 trial(s) changed"),
+        "{text}"
+    );
+    let mut edited: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&base).unwrap()).unwrap();
+    let trial = &mut edited["trials"][3];
+    let (scene, index) = (
+        trial["scene"].as_str().unwrap().to_string(),
+        trial["index"].as_u64().unwrap(),
+    );
+    assert_eq!(trial["outcome"], "success", "{trial}");
+    trial["outcome"] = "dropped".into();
+    trial["success"] = false.into();
+    let lift = trial["lift_height_m"].as_f64().unwrap();
+    trial["lift_height_m"] = (lift - 0.01).into();
+    let edited_path = dir.path().join("edited.json");
+    std::fs::write(&edited_path, edited.to_string()).unwrap();
+    let changed = batch(
+        &scenes,
+        &results,
+        &[
+            "--predictor",
+            "analytic",
+            "--baseline",
+            edited_path.to_str().unwrap(),
+            "--junit",
+            junit.to_str().unwrap(),
+        ],
+    );
+    let err = String::from_utf8_lossy(&changed.stderr).into_owned();
+    assert_eq!(changed.status.code(), Some(1), "{err}");
+    let expected = format!(
+        "exact rerun: `{scene}` #{index} (seed {}) changed: outcome dropped -> success, lift {:.6} -> {lift:.6} m",
+        edited["trials"][3]["seed"],
+        lift - 0.01
+    );
+    assert!(err.contains(&expected), "{expected}\n{err}");
+    assert!(
+        std::fs::read_to_string(&junit)
+            .unwrap()
+            .contains("exact rerun:")
+    );
+}

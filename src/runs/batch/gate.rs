@@ -13,6 +13,9 @@
 //!   the overall mean lift (at most [`LIFT_TOLERANCE_M`] lower; none measured where the baseline
 //!   measured one fails too) and mean slip (at most [`SLIP_TOLERANCE_M`] higher; each mean over the
 //!   trials that measured it), and a scene missing on either side is a failure naming it.
+//! - **Exact** when the run is a deterministic rerun of the baseline (its trials and settings, on
+//!   the machine the baseline was recorded on: [`super::exact`]): besides the tests, every trial
+//!   whose outcome changed, or whose lift or slip moved, is a failure listing it.
 //! - **Power**: each row states the smallest drop the test detects with 80% power at its trial
 //!   counts and level: unpaired, by the normal approximation (Fleiss, Levin and Paik 2003, eq. 4.14
 //!   without continuity correction: power = Phi((|p0 - p1| sqrt(n) - z_a sqrt(2 pbar qbar)) /
@@ -20,11 +23,12 @@
 //!   Binomial(n, d) reaches the flips a significant McNemar result needs (with no flip back) with
 //!   probability 0.8.
 
+use super::exact::{Exact, compare};
+use super::machine::Machine;
 use super::report::BatchReport;
 use crate::util::stats::{REGRESSION_LEVEL, normal_upper_tail, p_value_below};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
-use std::fmt::Write as _;
 
 /// How far the overall mean lift may fall below the baseline's, m (10% of the default 0.2 m lift:
 /// more means objects are held lower or dropped higher up).
@@ -224,8 +228,11 @@ pub struct Gate {
     pub scenes: Vec<Row>,
     /// All trials together.
     pub overall: Row,
-    /// Why the run fails besides the rows: scenes missing on a side, the mean lift or slip.
+    /// Why the run fails besides the rows: scenes missing on a side, the mean lift or slip, and
+    /// every trial an exact rerun changed.
     pub other_failures: Vec<String>,
+    /// The trial-by-trial comparison of an exact rerun, or why this run is not one.
+    pub exact: Exact,
 }
 
 type Outcomes = BTreeMap<(usize, u64), (bool, String)>;
@@ -319,8 +326,8 @@ fn row(
     }
 }
 
-/// Compares `now` with `baseline` (see the module docs).
-pub fn gate(now: &BatchReport, baseline: &BatchReport) -> Gate {
+/// Compares `now`, run on `machine` (when known), with `baseline` (see the module docs).
+pub fn gate(now: &BatchReport, baseline: &BatchReport, machine: Option<&Machine>) -> Gate {
     let mut other_failures = Vec::new();
     let names = |r: &BatchReport| -> BTreeSet<String> {
         r.scenes.iter().map(|s| s.scene.clone()).collect()
@@ -374,10 +381,18 @@ pub fn gate(now: &BatchReport, baseline: &BatchReport) -> Gate {
         &all(baseline),
     );
     other_failures.extend(mean_failures(now, baseline));
+    let exact = compare(now, baseline, machine);
+    other_failures.extend(exact.changes.iter().map(|c| {
+        format!(
+            "exact rerun: `{}` #{} (seed {}) changed: {}",
+            c.scene, c.index, c.seed, c.what
+        )
+    }));
     Gate {
         scenes,
         overall,
         other_failures,
+        exact,
     }
 }
 
@@ -450,81 +465,6 @@ impl Gate {
             .chain(std::iter::once(&self.overall))
             .filter(|r| r.improved())
             .collect()
-    }
-
-    /// The comparison as Markdown: a row per scene and overall, the flips, the verdict.
-    pub fn markdown(&self) -> String {
-        let mut t = String::from(
-            "\n| vs baseline | test | now | baseline | flips down / up | p (drop) | detects with 80% power | verdict |\n|---|---|---|---|---|---|---|---|\n",
-        );
-        for r in self.scenes.iter().chain(std::iter::once(&self.overall)) {
-            let verdict = if r.regressed() {
-                "**regressed**"
-            } else if r.improved() {
-                "improved"
-            } else {
-                "ok"
-            };
-            let flips = match r.test {
-                Test::Paired => format!("{} / {}", r.down.len(), r.up.len()),
-                Test::Unpaired => "-".into(),
-            };
-            let _ = writeln!(
-                t,
-                "| {} | {} | {}/{} | {}/{} | {flips} | {:.4} | {} | {verdict} |",
-                r.scene,
-                match r.test {
-                    Test::Paired => "paired",
-                    Test::Unpaired => "unpaired",
-                },
-                r.now.0,
-                r.now.1,
-                r.baseline.0,
-                r.baseline.1,
-                r.p_drop,
-                r.detectable_drop.map_or_else(
-                    || "no drop".to_string(),
-                    |d| format!("a drop of {:.0} points", 100.0 * d)
-                ),
-            );
-        }
-        let _ = writeln!(
-            t,
-            "\nTest: {} ({}).",
-            match self.overall.test {
-                Test::Paired => "paired",
-                Test::Unpaired => "unpaired",
-            },
-            self.overall.why
-        );
-        let flips: Vec<&Flip> = self
-            .scenes
-            .iter()
-            .flat_map(|r| r.down.iter().chain(&r.up))
-            .collect();
-        if !flips.is_empty() {
-            t.push_str(
-                "\n| flipped trial | index | seed | baseline | now |\n|---|---|---|---|---|\n",
-            );
-            for f in flips {
-                let _ = writeln!(
-                    t,
-                    "| {} | {} | {} | {} | {} |",
-                    f.scene, f.index, f.seed, f.baseline, f.now
-                );
-            }
-        }
-        for f in self.failures() {
-            let _ = writeln!(t, "\n**Regression** {f}");
-        }
-        for r in self.improvements() {
-            let _ = writeln!(
-                t,
-                "\n**Improved** `{}`: {} of {} vs {} of {} (one-sided p = {:.4}); record a new baseline on purpose with --write-baseline",
-                r.scene, r.now.0, r.now.1, r.baseline.0, r.baseline.1, r.p_rise
-            );
-        }
-        t
     }
 }
 

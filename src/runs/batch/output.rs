@@ -2,7 +2,7 @@
 //! baseline) for a pull-request comment, and JUnit XML (a test case per scene and one for the
 //! whole report) for CI.
 
-use super::gate::{Gate, Row};
+use super::gate::{Flip, Gate, Row, Test};
 use super::report::BatchReport;
 use crate::util::measured::show_mean;
 use std::fmt::Write as _;
@@ -137,5 +137,100 @@ impl BatchReport {
         );
         x.push_str("</testsuite>\n");
         x
+    }
+}
+
+impl Gate {
+    /// The comparison as Markdown: a row per scene and overall, the flips, the verdict.
+    pub fn markdown(&self) -> String {
+        let mut t = String::from(
+            "\n| vs baseline | test | now | baseline | flips down / up | p (drop) | detects with 80% power | verdict |\n|---|---|---|---|---|---|---|---|\n",
+        );
+        for r in self.scenes.iter().chain(std::iter::once(&self.overall)) {
+            let verdict = if r.regressed() {
+                "**regressed**"
+            } else if r.improved() {
+                "improved"
+            } else {
+                "ok"
+            };
+            let flips = match r.test {
+                Test::Paired => format!("{} / {}", r.down.len(), r.up.len()),
+                Test::Unpaired => "-".into(),
+            };
+            let _ = writeln!(
+                t,
+                "| {} | {} | {}/{} | {}/{} | {flips} | {:.4} | {} | {verdict} |",
+                r.scene,
+                match r.test {
+                    Test::Paired => "paired",
+                    Test::Unpaired => "unpaired",
+                },
+                r.now.0,
+                r.now.1,
+                r.baseline.0,
+                r.baseline.1,
+                r.p_drop,
+                r.detectable_drop.map_or_else(
+                    || "no drop".to_string(),
+                    |d| format!("a drop of {:.0} points", 100.0 * d)
+                ),
+            );
+        }
+        let _ = writeln!(
+            t,
+            "\nTest: {} ({}).",
+            match self.overall.test {
+                Test::Paired => "paired",
+                Test::Unpaired => "unpaired",
+            },
+            self.overall.why
+        );
+        let _ = writeln!(t, "\n{}", self.exact_line());
+        let flips: Vec<&Flip> = self
+            .scenes
+            .iter()
+            .flat_map(|r| r.down.iter().chain(&r.up))
+            .collect();
+        if !flips.is_empty() {
+            t.push_str(
+                "\n| flipped trial | index | seed | baseline | now |\n|---|---|---|---|---|\n",
+            );
+            for f in flips {
+                let _ = writeln!(
+                    t,
+                    "| {} | {} | {} | {} | {} |",
+                    f.scene, f.index, f.seed, f.baseline, f.now
+                );
+            }
+        }
+        for f in self.failures() {
+            let _ = writeln!(t, "\n**Regression** {f}");
+        }
+        for r in self.improvements() {
+            let _ = writeln!(
+                t,
+                "\n**Improved** `{}`: {} of {} vs {} of {} (one-sided p = {:.4}); record a new baseline on purpose with --write-baseline",
+                r.scene, r.now.0, r.now.1, r.baseline.0, r.baseline.1, r.p_rise
+            );
+        }
+        t
+    }
+
+    /// `Exact rerun: yes (...; 0 trial(s) changed: ...).`, or `no` and why not.
+    fn exact_line(&self) -> String {
+        let e = &self.exact;
+        let changed = if e.applies {
+            format!(
+                "; {} trial(s) changed: an outcome, or a lift, slip or grasp by more than {} m or {} rad",
+                e.changes.len(),
+                super::exact::EXACT_TOLERANCE_M,
+                super::exact::EXACT_TOLERANCE_RAD
+            )
+        } else {
+            String::new()
+        };
+        let yes = if e.applies { "yes" } else { "no" };
+        format!("Exact rerun: {yes} ({}{changed}).", e.why)
     }
 }

@@ -82,6 +82,20 @@ pub struct TrialOutcome {
     pub success: bool,
     /// Its outcome (snake_case).
     pub outcome: String,
+    /// How far the object rose, m (`null` when not measured; absent in reports written before
+    /// 2026-12-24).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lift_height_m: Option<f64>,
+    /// In-hand slip, m (as `lift_height_m`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slip_m: Option<f64>,
+    /// The pose the rectangle projected to, when it did (absent in reports before 2026-12-24).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grasp: Option<crate::grasp::Pose7>,
+    /// The trial's settings hash (scene, gripper, predictor fingerprint and weights, projection,
+    /// seed: [`super::TrialSettings::hash`]; absent in reports before 2026-12-24).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settings_hash: Option<String>,
 }
 
 /// How a baseline came to be.
@@ -91,6 +105,10 @@ pub struct Recorded {
     pub simgrasp_version: String,
     /// The reason given (`--reason`).
     pub reason: String,
+    /// The machine it was recorded on, when a batch (not a merge) recorded it: a rerun there is
+    /// compared exactly ([`super::exact`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub machine: Option<super::Machine>,
 }
 
 fn summarise(scene: &str, records: &[&TrialRecord]) -> Summary {
@@ -159,6 +177,10 @@ impl BatchReport {
                     seed: r.seed,
                     success: r.success,
                     outcome: r.outcome.as_str().to_string(),
+                    lift_height_m: r.lift_height_m,
+                    slip_m: r.slip_m,
+                    grasp: r.grasp,
+                    settings_hash: r.settings_hash.clone(),
                 })
                 .collect(),
             recorded: None,
