@@ -19,6 +19,7 @@ mod hostile_inputs;
 mod layout;
 #[cfg(feature = "torch")]
 mod maps;
+mod metric;
 #[cfg(feature = "torch")]
 mod model;
 mod objects;

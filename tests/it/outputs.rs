@@ -400,7 +400,12 @@ fn no_path_lets_an_output_overwrite_an_input_or_another_output() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(ProptestConfig {
+        cases: 64,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x00_7075),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
 
     /// Any two of a case's path flags given one path (in any spelling), one of them an output:
     /// refused, whichever two.
