@@ -41,12 +41,7 @@ fn report(
 /// `simgrasp batch`; true when a scene regressed against the baseline.
 pub fn run(args: BatchFlags) -> Result<bool> {
     args.paths().check()?;
-    let results: Vec<_> = args
-        .results
-        .iter()
-        .map(|p| ("--results", p.as_path()))
-        .collect();
-    let mut inputs = args.report.read_inputs(&results)?;
+    let mut inputs = args.report.read_inputs()?;
     if args.plan_power {
         let drop = args.detect_drop.unwrap_or(0.3);
         print!(
@@ -168,9 +163,7 @@ pub fn merge(args: MergeFlags) -> Result<bool> {
         };
         return super::bench::merge(&args.results, &files, args.partial);
     }
-    let mut inputs = args
-        .report
-        .read_inputs(&super::merged_files(&args.results))?;
+    let mut inputs = args.report.read_inputs()?;
     let merged = simgrasp::runs::batch::merge_shard_results(&args.results)?;
     inputs.note = partial_note(&merged, args.partial)?;
     let records = merged.records;
@@ -194,21 +187,7 @@ fn partial_note(merged: &simgrasp::runs::batch::Merged, partial: bool) -> Result
             merged.unplanned
         );
     }
-    if let Some(missing) = &merged.missing {
-        if !partial {
-            return Err(simgrasp::Error::invalid(
-                "RESULTS",
-                format!(
-                    "the results are not the whole batch: {}; give every shard's file (or --partial for a report over what was found)",
-                    missing.line()
-                ),
-            )
-            .into());
-        }
-        eprintln!("partial: {}", missing.line());
-        return Ok(Some(format!("**Partial merge**: {}.", missing.line())));
-    }
-    Ok(None)
+    super::missing_note(merged.missing.as_ref().map(|m| m.line()), "batch", partial)
 }
 
 /// `simgrasp ceiling`.

@@ -14,12 +14,7 @@ use std::path::PathBuf;
 /// `simgrasp bench`; true when the run regressed against the baseline.
 pub fn run(args: BenchFlags) -> Result<bool> {
     args.paths().check()?;
-    let results: Vec<_> = args
-        .results
-        .iter()
-        .map(|p| ("--results", p.as_path()))
-        .collect();
-    let baseline = args.report.read_baseline(&results)?;
+    let baseline = args.report.read_baseline()?;
     let (scenario, protocol) = (args.scenario, args.protocol);
     BenchReportFiles::check_scenario(baseline.as_ref(), scenario)?;
     let rules = protocol.rules(scenario);
@@ -69,7 +64,7 @@ pub fn run(args: BenchFlags) -> Result<bool> {
 /// Rounds the run planned that no file holds are exit 2 naming them, or with `partial` a report
 /// over what was found that says so first.
 pub fn merge(paths: &[PathBuf], files: &BenchReportFiles, partial: bool) -> Result<bool> {
-    let baseline = files.read_baseline(&super::merged_files(paths))?;
+    let baseline = files.read_baseline()?;
     let merged = simgrasp::runs::bench::merge_results(paths)?;
     let Some(first) = merged.records.first() else {
         return Err(simgrasp::Error::dataset(&paths[0], "holds no round records").into());
@@ -79,21 +74,8 @@ pub fn merge(paths: &[PathBuf], files: &BenchReportFiles, partial: bool) -> Resu
             "note: some records were written before round records carried their run's plan (2026-12-24): what is missing cannot be told"
         );
     }
-    let note = if merged.missing.is_empty() {
-        None
-    } else if partial {
-        eprintln!("partial: {}", merged.missing_line());
-        Some(format!("**Partial merge**: {}.", merged.missing_line()))
-    } else {
-        return Err(simgrasp::Error::invalid(
-            "RESULTS",
-            format!(
-                "the results are not the whole run: {}; give every shard's file (or --partial for a report over what was found)",
-                merged.missing_line()
-            ),
-        )
-        .into());
-    };
+    let missing = (!merged.missing.is_empty()).then(|| merged.missing_line());
+    let note = super::missing_note(missing, "run", partial)?;
     let scenario = first.settings.scenario;
     report(
         scenario,

@@ -150,9 +150,23 @@ pub fn resolve_shard(request: Option<ShardRequest>) -> Result<Shard> {
     Ok(shard)
 }
 
-/// `merge`'s input files, as (flag, path) for the overwrite check.
-pub fn merged_files(paths: &[std::path::PathBuf]) -> Vec<(&'static str, &std::path::Path)> {
-    paths.iter().map(|p| ("RESULTS", p.as_path())).collect()
+/// A merge that lacks `missing` (in words) of its `whole` (a batch, a run): exit 2 naming it, or
+/// with `partial` the line the report opens with; none when nothing is missing.
+pub fn missing_note(missing: Option<String>, whole: &str, partial: bool) -> Result<Option<String>> {
+    let Some(missing) = missing else {
+        return Ok(None);
+    };
+    if !partial {
+        return Err(simgrasp::Error::invalid(
+            "RESULTS",
+            format!(
+                "the results are not the whole {whole}: {missing}; give every shard's file (or --partial for a report over what was found)"
+            ),
+        )
+        .into());
+    }
+    eprintln!("partial: {missing}");
+    Ok(Some(format!("**Partial merge**: {missing}.")))
 }
 
 /// A progress bar of `len` steps labelled `what` (hidden when stderr is not a terminal).

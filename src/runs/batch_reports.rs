@@ -5,11 +5,10 @@
 use super::batch::{
     BatchReport, Gate, Recorded, TrialMedia, TrialRecord, gate, html_report, success_chart,
 };
-use crate::util::distinct::check_outputs;
 use crate::util::error::Result;
 use crate::util::fsutil::{png_bytes, write_atomic, write_json, write_png};
 use std::collections::{BTreeMap, HashMap};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// The report files of a batch, as `batch` and `merge` take them.
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -114,22 +113,9 @@ impl ReportFiles {
             .collect()
     }
 
-    /// Checks that every output can be written, and is neither one of the run's `results` files
-    /// (flag, path) nor another input or output, then reads the baseline and the ceilings.
-    pub fn read_inputs(&self, results: &[(&str, &Path)]) -> Result<ReportInputs> {
-        let mut inputs: Vec<(&str, Option<&Path>)> =
-            results.iter().map(|&(f, p)| (f, Some(p))).collect();
-        inputs.push(("--baseline", self.baseline.as_deref()));
-        inputs.push(("--ceiling", self.ceiling.as_deref()));
-        let outputs = [
-            ("--json", self.json.as_deref()),
-            ("--junit", self.junit.as_deref()),
-            ("--markdown", self.markdown.as_deref()),
-            ("--plot", self.plot.as_deref()),
-            ("--write-baseline", self.write_baseline.as_deref()),
-            ("--html", self.html.as_deref()),
-        ];
-        check_outputs(&inputs, &outputs)?;
+    /// Reads the baseline and the ceilings (the command's path plan, [`ReportFiles::plan`], has
+    /// checked every file first).
+    pub fn read_inputs(&self) -> Result<ReportInputs> {
         Ok(ReportInputs {
             baseline: self
                 .baseline

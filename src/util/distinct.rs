@@ -40,35 +40,6 @@ fn resolved_within(path: &Path, links: usize) -> PathBuf {
     }
 }
 
-/// Refuses an output (flag, path) that names the same file as an input or as another output.
-pub fn check_distinct(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Result<()> {
-    let mut plan = PathPlan::default();
-    for &(flag, path) in inputs {
-        plan.reads(flag, Some(path));
-    }
-    for &(flag, path) in outputs {
-        plan.writes(flag, Some(path));
-    }
-    plan.check_distinct()
-}
-
-/// Before any work: every output given (flag, path) can be written
-/// ([`check_writable`](crate::util::fsutil::check_writable)), and [`check_distinct`] holds for it
-/// against the inputs given and the other outputs. A `None` is a flag not given.
-pub fn check_outputs(
-    inputs: &[(&str, Option<&Path>)],
-    outputs: &[(&str, Option<&Path>)],
-) -> Result<()> {
-    let mut plan = PathPlan::default();
-    for &(flag, path) in inputs {
-        plan.reads(flag, path);
-    }
-    for &(flag, path) in outputs {
-        plan.writes(flag, path);
-    }
-    plan.check()
-}
-
 /// What a command reads and writes, flag by flag (see the module docs).
 #[derive(Debug, Default, Clone)]
 pub struct PathPlan {
@@ -192,12 +163,15 @@ impl PathPlan {
                 );
             }
         }
+        // A file read and written under one flag is the command's own (a results file it
+        // resumes), not an input: a folder filled beside it writes names of its own.
+        let own = |(f, _, r): &&(String, PathBuf, PathBuf)| {
+            self.writes.iter().any(|(wf, _, wr)| wf == f && wr == r)
+        };
         for (k, (flag, path, real)) in self.fills.iter().enumerate() {
-            let held = self
-                .reads
-                .iter()
+            let held = (self.reads.iter().filter(|r| !own(r)))
                 .chain(&self.fills[..k])
-                .find(|(_, _, r)| r.starts_with(real) || real == r);
+                .find(|(_, _, r)| r.starts_with(real));
             if let Some((other_flag, other_path, _)) = held {
                 return refuse(
                     flag,
@@ -228,19 +202,43 @@ mod tests {
         std::os::unix::fs::symlink(&results, &link).unwrap();
         let dotted = sub.join("../r.jsonl");
         let report = dir.path().join("report.md");
-        let ok = check_distinct(&[("--results", &results)], &[("--markdown", &report)]);
-        assert!(ok.is_ok());
+        let plan = |outputs: &[(&str, &Path)]| {
+            let mut plan = PathPlan::default();
+            plan.reads("--results", Some(&results));
+            for &(flag, path) in outputs {
+                plan.writes(flag, Some(path));
+            }
+            plan.check_distinct()
+        };
+        assert!(plan(&[("--markdown", &report)]).is_ok());
         for clash in [&results, &link, &dotted] {
-            let error = check_distinct(&[("--results", &results)], &[("--markdown", clash)])
-                .unwrap_err()
-                .to_string();
+            let error = plan(&[("--markdown", clash)]).unwrap_err().to_string();
             assert!(error.starts_with("--markdown: "), "{error}");
             assert!(error.contains("--results reads"), "{error}");
         }
         // Two outputs that are one file, neither written yet.
-        let error = check_distinct(&[], &[("--json", &report), ("--markdown", &report)])
+        let error = plan(&[("--json", &report), ("--markdown", &report)])
             .unwrap_err()
             .to_string();
         assert!(error.contains("--json writes"), "{error}");
+    }
+
+    /// A results file the command resumes (read and written under one flag) is not an input a
+    /// filled folder beside it must keep clear of; a file read under another flag is.
+    #[test]
+    fn a_folder_filled_beside_the_commands_own_results_is_fine() {
+        let dir = tempfile::tempdir().unwrap();
+        let results = dir.path().join("r.jsonl");
+        let mut plan = PathPlan::default();
+        plan.reads("--results", Some(&results))
+            .writes("--results", Some(&results))
+            .fills("--videos", Some(dir.path()));
+        assert!(plan.check_distinct().is_ok());
+        plan.reads("--baseline", Some(&dir.path().join("b.json")));
+        let error = plan.check_distinct().unwrap_err().to_string();
+        assert!(
+            error.starts_with("--videos: ") && error.contains("--baseline"),
+            "{error}"
+        );
     }
 }

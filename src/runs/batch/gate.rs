@@ -15,7 +15,7 @@
 //!   trials that measured it), and a scene missing on either side is a failure naming it.
 //! - **Exact** when the run is a deterministic rerun of the baseline (its trials and settings, on
 //!   the machine the baseline was recorded on: [`super::exact`]): besides the tests, every trial
-//!   whose outcome changed, or whose lift or slip moved, is a failure listing it.
+//!   whose outcome changed, or whose lift, slip or grasp moved, is a failure listing it.
 //! - **Power**: each row states the smallest drop the test detects with 80% power at its trial
 //!   counts and level: unpaired, by the normal approximation (Fleiss, Levin and Paik 2003, eq. 4.14
 //!   without continuity correction: power = Phi((|p0 - p1| sqrt(n) - z_a sqrt(2 pbar qbar)) /

@@ -39,19 +39,9 @@ impl BenchReportFiles {
             .writes("--markdown", self.markdown.as_deref());
     }
 
-    /// Checks that every output can be written, and is neither one of the run's `results` files
-    /// (flag, path) nor the baseline nor another output, and reads the baseline, before anything
-    /// runs.
-    pub fn read_baseline(&self, results: &[(&str, &Path)]) -> Result<Option<Baseline>> {
-        let mut inputs: Vec<(&str, Option<&Path>)> =
-            results.iter().map(|&(f, p)| (f, Some(p))).collect();
-        inputs.push(("--baseline", self.baseline.as_deref()));
-        let outputs = [
-            ("--json", self.json.as_deref()),
-            ("--junit", self.junit.as_deref()),
-            ("--markdown", self.markdown.as_deref()),
-        ];
-        crate::util::distinct::check_outputs(&inputs, &outputs)?;
+    /// Reads the baseline, before anything runs (the command's path plan,
+    /// [`BenchReportFiles::plan`], has checked every file first).
+    pub fn read_baseline(&self) -> Result<Option<Baseline>> {
         self.baseline
             .as_deref()
             .map(|path| Ok((path.to_path_buf(), ScenarioReport::read(path)?)))

@@ -63,21 +63,16 @@ pub struct CornellEvalFlags {
 
 impl CornellEvalFlags {
     /// What the evaluation reads and writes, checked before any image is scored ([`PathPlan`]).
-    /// `--json` may be `--out`'s report.json (they hold the same report), so `--out` fills its
-    /// folder but is not compared with `--json`.
+    /// `--json` may be `--out`'s report.json (they hold the same report): a file written inside a
+    /// folder filled is the command's to keep apart.
     pub fn paths(&self) -> PathPlan {
         let mut plan = PathPlan::default();
         plan.reads("--dataset", Some(&self.dataset))
             .reads("--physics", self.physics.as_deref())
             .reads("--predictions", self.predictions.as_deref());
         self.predictor.plan_reads(&mut plan);
-        plan.writes("--json", self.json.as_deref());
-        if let Some(out) = &self.out {
-            let report = out.join("report.json");
-            if self.json.as_deref() != Some(report.as_path()) {
-                plan.fills("--out", Some(out));
-            }
-        }
+        plan.writes("--json", self.json.as_deref())
+            .fills("--out", self.out.as_deref());
         plan
     }
 }
