@@ -73,7 +73,14 @@ pub fn run(args: BatchFlags) -> Result<bool> {
     };
     let predictor = args.predictor.load(PredictorKind::LOOP_DEFAULT)?;
     let predictor = predictor.as_ref();
-    let bar = progress_bar(plan(&scenes, &config)?.len(), "batch");
+    let planned = plan(&scenes, &config)?;
+    if let Some((path, rival)) = &inputs.rival {
+        let keys: Vec<_> = (planned.iter())
+            .map(|p| (scenes[p.scene].scene.name.clone(), p.index, p.seed))
+            .collect();
+        simgrasp::runs::batch::check_pairs(&keys, rival, path)?;
+    }
+    let bar = progress_bar(planned.len(), "batch");
     let records = args.jobs.run(|| {
         run_batch(&scenes, &grippers, predictor, &config, results, &|| {
             bar.inc(1)
@@ -83,7 +90,7 @@ pub fn run(args: BatchFlags) -> Result<bool> {
     // The pool's threads, as the trials ran.
     inputs.machine = Some(
         args.jobs
-            .run(|| Ok(simgrasp::runs::batch::Machine::this()))?,
+            .run(|| Ok(simgrasp::runs::machine::Machine::this()))?,
     );
     let view_scenes: Vec<simgrasp::scene::LoadedScene> = scenes
         .iter()
@@ -142,7 +149,14 @@ pub fn merge(args: MergeFlags) -> Result<bool> {
         .first()
         .is_some_and(|p| simgrasp::runs::bench::is_bench_results(p))
     {
-        let bench_flags = ["--json", "--junit", "--markdown", "--baseline", "--partial"];
+        let bench_flags = [
+            "--json",
+            "--junit",
+            "--markdown",
+            "--baseline",
+            "--write-baseline",
+            "--partial",
+        ];
         given.retain(|flag| !bench_flags.contains(flag));
         if !given.is_empty() {
             return Err(simgrasp::Error::invalid(
@@ -160,6 +174,8 @@ pub fn merge(args: MergeFlags) -> Result<bool> {
             junit: r.junit.clone(),
             markdown: r.markdown.clone(),
             baseline: r.baseline.clone(),
+            write_baseline: r.write_baseline.clone(),
+            reason: r.reason.clone(),
         };
         return super::bench::merge(&args.results, &files, args.partial);
     }

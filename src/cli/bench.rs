@@ -57,7 +57,18 @@ pub fn run(args: BenchFlags) -> Result<bool> {
         )
     })?;
     bar.finish_and_clear();
-    report(scenario, &records, &args.report, baseline.as_ref(), None)
+    // The pool's threads, as the rounds ran.
+    let machine = args
+        .jobs
+        .run(|| Ok(simgrasp::runs::machine::Machine::this()))?;
+    report(
+        scenario,
+        &records,
+        &args.report,
+        baseline.as_ref(),
+        Some(&machine),
+        None,
+    )
 }
 
 /// `simgrasp merge FILE...` of bench results; true when the merged run regressed against the baseline.
@@ -82,6 +93,7 @@ pub fn merge(paths: &[PathBuf], files: &BenchReportFiles, partial: bool) -> Resu
         &merged.records,
         files,
         baseline.as_ref(),
+        None,
         note.as_deref(),
     )
 }
@@ -92,9 +104,10 @@ fn report(
     records: &[RoundRecord],
     files: &BenchReportFiles,
     baseline: Option<&Baseline>,
+    machine: Option<&simgrasp::runs::machine::Machine>,
     note: Option<&str>,
 ) -> Result<bool> {
-    let (report, verdict) = files.write(scenario, records, baseline, note)?;
+    let (report, verdict) = files.write(scenario, records, baseline, machine, note)?;
     if let Some(note) = note {
         println!("{note}");
     }

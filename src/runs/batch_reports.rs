@@ -1,10 +1,11 @@
 //! The report files of a batch run (or of a `merge` of its shards): which ones to write, what they
-//! read besides the results (a baseline, the scenes' ceilings), and writing them. One flag group
+//! read besides the results (a baseline, a rival predictor's report, the scenes' ceilings), and writing them. One flag group
 //! ([`ReportFiles`], a `clap::Args`) that `batch` and `merge` both flatten into their flags.
 
 use super::batch::{
-    BatchReport, Gate, Recorded, TrialMedia, TrialRecord, gate, html_report, success_chart,
+    BatchReport, Claim, Gate, TrialMedia, TrialRecord, claim, gate, html_report, success_chart,
 };
+use crate::runs::machine::{Machine, Recorded};
 use crate::util::error::Result;
 use crate::util::fsutil::{png_bytes, write_atomic, write_json, write_png};
 use std::collections::{BTreeMap, HashMap};
@@ -33,6 +34,14 @@ pub struct ReportFiles {
     /// Why the baseline is recorded (kept in it).
     #[arg(long, value_name = "TEXT")]
     pub reason: Option<String>,
+    /// Another predictor's `--json` report of the same trials: exit 1 unless this run lifts more
+    /// often by at least --margin, paired trial by trial (one-sided McNemar, p < 0.01; see
+    /// docs/batch.md#claims).
+    #[arg(long, value_name = "FILE")]
+    pub must_beat: Option<PathBuf>,
+    /// How far this run's success rate must be above --must-beat's (a fraction: 0.05 is 5 points).
+    #[arg(long, value_name = "FRACTION", requires = "must_beat", default_value_t = 0.0, value_parser = crate::util::fraction::parse_fraction)]
+    pub margin: f64,
     /// Draw the success rate by scene as a PNG, one bar per predictor in the results (and the
     /// ceiling's, with --ceiling).
     #[arg(long, value_name = "FILE")]
@@ -53,6 +62,8 @@ pub struct ReportFiles {
 pub struct ReportInputs {
     /// The `--baseline` report.
     pub baseline: Option<BatchReport>,
+    /// The `--must-beat` report and its file.
+    pub rival: Option<(PathBuf, BatchReport)>,
     /// Each scene's ceiling, from `--ceiling`.
     pub ceilings: Option<BTreeMap<String, f64>>,
     /// A line the Markdown report opens with (a `merge --partial` says in it what is missing).
@@ -60,7 +71,7 @@ pub struct ReportInputs {
     /// The machine the trials ran on, when this process ran them (a batch; a merge cannot
     /// know): recorded with `--write-baseline`, and matched against a baseline's for an exact
     /// comparison.
-    pub machine: Option<super::batch::Machine>,
+    pub machine: Option<Machine>,
 }
 
 /// The reports of one set of records, written but for the HTML page (which waits for the media).
@@ -70,6 +81,8 @@ pub struct WrittenReports {
     pub report: BatchReport,
     /// The baseline's verdict, with a baseline.
     pub gate: Option<Gate>,
+    /// The claim's verdict, with `--must-beat`.
+    pub claim: Option<Claim>,
     /// The Markdown table (printed by `batch`).
     pub markdown: String,
 }
@@ -78,7 +91,13 @@ impl WrittenReports {
     /// Why the run fails its baseline, one line per failure (empty without a baseline, or when
     /// it passes).
     pub fn failures(&self) -> Vec<String> {
-        self.gate.as_ref().map_or_else(Vec::new, Gate::failures)
+        let mut failures = self.gate.as_ref().map_or_else(Vec::new, Gate::failures);
+        failures.extend(
+            (self.claim.iter())
+                .filter(|c| !c.holds)
+                .map(|c| format!("the claim over --must-beat: {}", c.line())),
+        );
+        failures
     }
 }
 
@@ -86,6 +105,7 @@ impl ReportFiles {
     /// Adds the report files read (`--baseline`, `--ceiling`) and written to `plan`.
     pub fn plan(&self, plan: &mut crate::util::distinct::PathPlan) {
         plan.reads("--baseline", self.baseline.as_deref())
+            .reads("--must-beat", self.must_beat.as_deref())
             .reads("--ceiling", self.ceiling.as_deref())
             .writes("--json", self.json.as_deref())
             .writes("--junit", self.junit.as_deref())
@@ -103,6 +123,7 @@ impl ReportFiles {
             (self.markdown.is_some(), "--markdown"),
             (self.baseline.is_some(), "--baseline"),
             (self.write_baseline.is_some(), "--write-baseline"),
+            (self.must_beat.is_some(), "--must-beat"),
             (self.plot.is_some(), "--plot"),
             (self.ceiling.is_some(), "--ceiling"),
             (self.html.is_some(), "--html"),
@@ -121,6 +142,9 @@ impl ReportFiles {
                 .baseline
                 .as_deref()
                 .map(BatchReport::read)
+                .transpose()?,
+            rival: (self.must_beat.as_deref())
+                .map(|p| BatchReport::read(p).map(|r| (p.to_path_buf(), r)))
                 .transpose()?,
             ceilings: match &self.ceiling {
                 Some(path) => Some(super::ceiling::CeilingReport::read(path)?.by_scene()),
@@ -142,20 +166,25 @@ impl ReportFiles {
             .baseline
             .as_ref()
             .map(|b| gate(&report, b, inputs.machine.as_ref()));
-        let markdown = match &inputs.note {
-            Some(note) => format!("{note}\n\n{}", report.markdown(gate.as_ref())),
-            None => report.markdown(gate.as_ref()),
-        };
+        let claim = (inputs.rival.as_ref())
+            .map(|(path, rival)| claim(&report, rival, path, self.margin))
+            .transpose()?;
+        let mut markdown = report.markdown(gate.as_ref());
+        if let Some(note) = &inputs.note {
+            markdown = format!("{note}\n\n{markdown}");
+        }
+        if let Some(c) = &claim {
+            markdown.push_str(&format!("\n{}\n", c.line()));
+        }
         if let Some(path) = &self.json {
             write_json(path, &report)?;
         }
         if let Some(path) = &self.write_baseline {
             let recorded = BatchReport {
-                recorded: Some(Recorded {
-                    simgrasp_version: env!("CARGO_PKG_VERSION").to_string(),
-                    reason: self.reason.clone().unwrap_or_default(),
-                    machine: inputs.machine.clone(),
-                }),
+                recorded: Some(Recorded::now(
+                    self.reason.as_deref(),
+                    inputs.machine.as_ref(),
+                )),
                 ..report.clone()
             };
             write_json(path, &recorded)?;
@@ -172,6 +201,7 @@ impl ReportFiles {
         Ok(WrittenReports {
             report,
             gate,
+            claim,
             markdown,
         })
     }

@@ -1,86 +1,36 @@
-//! Deterministic reruns compared exactly. A batch trial is the same bits on the same machine
-//! whatever the thread count of the physics, so a rerun of the baseline's trials with the same
-//! settings is not a sample: any changed outcome, any lift or slip that moved more than
-//! [`EXACT_TOLERANCE_M`], and any grasp pose that moved more than that (or turned by more than
-//! [`EXACT_TOLERANCE_RAD`]), is a change the gate fails on, each listed with its key.
-//!
-//! A rerun is exact when the machine's fingerprint ([`Machine`]: CPU model and features, the
-//! libtorch build and its threads, the physics threads) is the one recorded with the baseline
-//! (`--write-baseline`), and every trial's key and settings hash (scene and gripper content, the
-//! predictor's fingerprint with its weights' hash, the projection, the seed) are the baseline's.
-//! Otherwise the comparison says why it is not exact, and the statistical tests decide alone.
+//! A batch rerun compared exactly with its baseline ([`crate::runs::exact`] has the rule and the
+//! tolerances): the same trials (scene, index, seed) with the same settings hashes (scene and
+//! gripper content, the predictor's fingerprint with its weights' hash, the projection, the seed)
+//! on the machine the baseline was recorded on; every outcome, lift, slip and grasp compared.
 
-use super::machine::Machine;
 use super::report::{BatchReport, TrialOutcome};
-use serde::Serialize;
+use crate::runs::exact::{Change, Exact, figure_moved, grasp_moved, same_machine};
+use crate::runs::machine::Machine;
 use std::collections::BTreeMap;
 
-/// How far a rerun's lift or slip may move before it counts as a change, m (a micrometre: far
-/// below anything a grasp shows, far above nothing, which is what a rerun on the same machine
-/// moves).
-pub const EXACT_TOLERANCE_M: f64 = 1e-6;
-
-/// How far a rerun's grasp may turn before it counts as a change, rad (a microradian).
-pub const EXACT_TOLERANCE_RAD: f64 = 1e-6;
-
-/// One trial that changed in an exact rerun.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Change {
-    /// The scene.
-    pub scene: String,
-    /// Its index.
-    pub index: usize,
-    /// Its seed.
-    pub seed: u64,
-    /// What changed, in words (`outcome success -> missed`, `lift 0.200000 -> 0.198100 m`).
-    pub what: String,
-}
-
-/// The exact comparison, or why there is none.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Exact {
-    /// Whether this run is an exact rerun of the baseline.
-    pub applies: bool,
-    /// Why, or why not.
-    pub why: String,
-    /// Every trial that changed (empty unless it applies).
-    pub changes: Vec<Change>,
-}
+/// What of a trial is compared, for the report's line.
+pub const COMPARED: &str = "an outcome, or a lift, slip or grasp";
 
 /// Compares `now`, run on `machine`, with `baseline` trial by trial (see the module docs).
 pub fn compare(now: &BatchReport, baseline: &BatchReport, machine: Option<&Machine>) -> Exact {
-    let not = |why: String| Exact {
-        applies: false,
-        why,
-        changes: Vec::new(),
-    };
     let recorded = baseline.recorded.as_ref().and_then(|r| r.machine.as_ref());
-    let (Some(then), Some(here)) = (recorded, machine) else {
-        return not(match recorded {
-            None => "the baseline records no machine (recorded before 2026-12-24, or not with --write-baseline)".into(),
-            Some(_) => "this run's machine is unknown (a merge)".into(),
-        });
+    let here = match same_machine(recorded, machine) {
+        Ok(here) => here,
+        Err(not) => return not,
     };
-    if then != here {
-        return not(format!(
-            "the baseline was recorded on another machine ({}); this one is {}",
-            then.describe(),
-            here.describe()
-        ));
-    }
     let key = |t: &TrialOutcome| (t.scene.clone(), t.index, t.seed);
     let base: BTreeMap<_, &TrialOutcome> = baseline.trials.iter().map(|t| (key(t), t)).collect();
     let ours: BTreeMap<_, &TrialOutcome> = now.trials.iter().map(|t| (key(t), t)).collect();
     if ours.is_empty() || !base.keys().eq(ours.keys()) {
-        return not(
-            "the trials differ from the baseline's (another seed, count or perturbation)".into(),
+        return Exact::not(
+            "the trials differ from the baseline's (another seed, count or perturbation)",
         );
     }
     if let Some((k, _)) = ours
         .iter()
         .find(|(k, t)| t.settings_hash.is_none() || t.settings_hash != base[*k].settings_hash)
     {
-        return not(format!(
+        return Exact::not(format!(
             "`{}` #{}: made with other settings than the baseline's (an edited scene or gripper, other weights, another projection), or without a settings hash",
             k.0, k.1
         ));
@@ -92,82 +42,26 @@ pub fn compare(now: &BatchReport, baseline: &BatchReport, machine: Option<&Machi
         if t.outcome != was.outcome {
             said.push(format!("outcome {} -> {}", was.outcome, t.outcome));
         }
-        for (name, a, b) in [
-            ("lift", was.lift_height_m, t.lift_height_m),
-            ("slip", was.slip_m, t.slip_m),
-        ] {
-            let moved = match (a, b) {
-                (Some(a), Some(b)) => (a - b).abs() > EXACT_TOLERANCE_M,
-                (None, None) => false,
-                _ => true,
-            };
-            if moved {
-                let show = |v: Option<f64>| v.map_or("null".to_string(), |v| format!("{v:.6}"));
-                said.push(format!("{name} {} -> {} m", show(a), show(b)));
-            }
-        }
-        if let Some(moved) = grasp_moved(was.grasp.as_ref(), t.grasp.as_ref()) {
-            said.push(moved);
-        }
+        said.extend(figure_moved("lift", was.lift_height_m, t.lift_height_m));
+        said.extend(figure_moved("slip", was.slip_m, t.slip_m));
+        said.extend(grasp_moved(was.grasp.as_ref(), t.grasp.as_ref()));
         if !said.is_empty() {
             changes.push(Change {
-                scene: k.0.clone(),
-                index: k.1,
-                seed: k.2,
+                trial: format!("`{}` #{} (seed {})", k.0, k.1, k.2),
                 what: said.join(", "),
             });
         }
     }
-    Exact {
-        applies: true,
-        why: format!(
-            "the baseline's trials and settings, on the machine it was recorded on ({})",
-            here.describe()
-        ),
-        changes,
-    }
-}
-
-/// How a trial's grasp changed, in words, when it moved or turned beyond the tolerances, or
-/// appeared or went.
-fn grasp_moved(
-    was: Option<&crate::grasp::Pose7>,
-    now: Option<&crate::grasp::Pose7>,
-) -> Option<String> {
-    match (was, now) {
-        (None, None) => None,
-        (Some(_), None) => Some("grasp -> none".into()),
-        (None, Some(_)) => Some("none -> a grasp".into()),
-        (Some(a), Some(b)) => {
-            let moved_m = (a.position_m - b.position_m).norm();
-            let turned_rad = a.orientation.angle_to(&b.orientation);
-            let opened_m = (a.opening_m - b.opening_m).abs();
-            (moved_m > EXACT_TOLERANCE_M
-                || turned_rad > EXACT_TOLERANCE_RAD
-                || opened_m > EXACT_TOLERANCE_M)
-                .then(|| {
-                    format!(
-                        "grasp moved {:.3} mm, turned {:.4} degrees, opening {:+.3} mm",
-                        moved_m * 1000.0,
-                        turned_rad.to_degrees(),
-                        (b.opening_m - a.opening_m) * 1000.0
-                    )
-                })
-        }
-    }
+    Exact::of(here, changes)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::runs::exact::EXACT_TOLERANCE_M;
 
     fn machine(threads: usize) -> Machine {
-        Machine {
-            cpu: "a cpu".into(),
-            cpu_features: "0123".into(),
-            libtorch: "none".into(),
-            threads,
-        }
+        Machine::fixture(threads)
     }
 
     /// A report of two box trials (both lifted 0.2 m, slipped 1 mm), recorded on `recorded`.
@@ -200,8 +94,14 @@ mod tests {
         let changed = compare(&now, &baseline, Some(&machine(2)));
         assert_eq!(changed.changes.len(), 1, "{changed:?}");
         assert_eq!(
-            (changed.changes[0].index, changed.changes[0].what.as_str()),
-            (1, "outcome success -> missed, slip 0.001000 -> null m")
+            (
+                changed.changes[0].trial.as_str(),
+                changed.changes[0].what.as_str()
+            ),
+            (
+                "`box` #1 (seed 11)",
+                "outcome success -> missed, slip 0.001000 -> null m"
+            )
         );
         now.trials[0].lift_height_m = Some(0.2 + 2.0 * EXACT_TOLERANCE_M);
         assert_eq!(compare(&now, &baseline, Some(&machine(2))).changes.len(), 2);

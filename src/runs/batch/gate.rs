@@ -23,9 +23,10 @@
 //!   Binomial(n, d) reaches the flips a significant McNemar result needs (with no flip back) with
 //!   probability 0.8.
 
-use super::exact::{Exact, compare};
-use super::machine::Machine;
+use super::exact::compare;
 use super::report::BatchReport;
+use crate::runs::exact::Exact;
+use crate::runs::machine::Machine;
 use crate::util::stats::{REGRESSION_LEVEL, normal_upper_tail, p_value_below};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
@@ -382,12 +383,7 @@ pub fn gate(now: &BatchReport, baseline: &BatchReport, machine: Option<&Machine>
     );
     other_failures.extend(mean_failures(now, baseline));
     let exact = compare(now, baseline, machine);
-    other_failures.extend(exact.changes.iter().map(|c| {
-        format!(
-            "exact rerun: `{}` #{} (seed {}) changed: {}",
-            c.scene, c.index, c.seed, c.what
-        )
-    }));
+    other_failures.extend(exact.failures());
     Gate {
         scenes,
         overall,

@@ -85,12 +85,7 @@ impl BatchReport {
             f
         });
         let failed_scenes = rows.iter().filter(|r| r.regressed()).count();
-        let esc = |s: &str| {
-            s.replace('&', "&amp;")
-                .replace('<', "&lt;")
-                .replace('>', "&gt;")
-                .replace('"', "&quot;")
-        };
+        let esc = crate::util::markup::escape;
         let mut x = format!(
             "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"simgrasp batch\" tests=\"{}\" failures=\"{}\">\n",
             self.scenes.len() + 1,
@@ -186,7 +181,11 @@ impl Gate {
             },
             self.overall.why
         );
-        let _ = writeln!(t, "\n{}", self.exact_line());
+        let _ = writeln!(
+            t,
+            "\n{}",
+            self.exact.line("trial(s)", super::exact::COMPARED)
+        );
         let flips: Vec<&Flip> = self
             .scenes
             .iter()
@@ -215,22 +214,5 @@ impl Gate {
             );
         }
         t
-    }
-
-    /// `Exact rerun: yes (...; 0 trial(s) changed: ...).`, or `no` and why not.
-    fn exact_line(&self) -> String {
-        let e = &self.exact;
-        let changed = if e.applies {
-            format!(
-                "; {} trial(s) changed: an outcome, or a lift, slip or grasp by more than {} m or {} rad",
-                e.changes.len(),
-                super::exact::EXACT_TOLERANCE_M,
-                super::exact::EXACT_TOLERANCE_RAD
-            )
-        } else {
-            String::new()
-        };
-        let yes = if e.applies { "yes" } else { "no" };
-        format!("Exact rerun: {yes} ({}{changed}).", e.why)
     }
 }

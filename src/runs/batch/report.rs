@@ -7,6 +7,7 @@
 use super::run::TrialRecord;
 use crate::grasp::WidthError;
 use crate::grasp::outcome::OutcomeKind;
+use crate::runs::machine::Recorded;
 use crate::util::draw::Proportion;
 use crate::util::error::{Error, Result};
 use crate::util::measured::mean_of_measured;
@@ -96,19 +97,6 @@ pub struct TrialOutcome {
     /// seed: [`super::TrialSettings::hash`]; absent in reports before 2026-12-24).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settings_hash: Option<String>,
-}
-
-/// How a baseline came to be.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Recorded {
-    /// The simgrasp version that ran it.
-    pub simgrasp_version: String,
-    /// The reason given (`--reason`).
-    pub reason: String,
-    /// The machine it was recorded on, when a batch (not a merge) recorded it: a rerun there is
-    /// compared exactly ([`super::exact`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub machine: Option<super::Machine>,
 }
 
 fn summarise(scene: &str, records: &[&TrialRecord]) -> Summary {

@@ -5,6 +5,7 @@
 use super::Scenario;
 use super::report::{ScenarioGate, ScenarioReport, gate};
 use super::results::RoundRecord;
+use crate::runs::machine::{Machine, Recorded};
 use crate::util::error::Result;
 use crate::util::fsutil::{write_atomic, write_json};
 use std::path::{Path, PathBuf};
@@ -21,10 +22,18 @@ pub struct BenchReportFiles {
     /// Write the Markdown table.
     #[arg(long, value_name = "FILE")]
     pub markdown: Option<PathBuf>,
-    /// A previous `bench --json` report of the same scenario: exit 1 when grasp success or
-    /// clearance is significantly below it (one-sided two-proportion test, p < 0.01).
+    /// A previous `bench --json` (or --write-baseline) report of the same scenario: exit 1 when
+    /// grasp success or clearance is significantly below it (one-sided two-proportion test,
+    /// p < 0.01), or, when this run is an exact rerun of it, any attempt changed (docs/bench.md).
     #[arg(long, value_name = "FILE")]
     pub baseline: Option<PathBuf>,
+    /// Record this run's report as a baseline, with the simgrasp version, this machine and
+    /// --reason.
+    #[arg(long, value_name = "FILE", requires = "reason")]
+    pub write_baseline: Option<PathBuf>,
+    /// Why the baseline is recorded (kept in it).
+    #[arg(long, value_name = "TEXT")]
+    pub reason: Option<String>,
 }
 
 /// A baseline report and the file it came from.
@@ -36,7 +45,8 @@ impl BenchReportFiles {
         plan.reads("--baseline", self.baseline.as_deref())
             .writes("--json", self.json.as_deref())
             .writes("--junit", self.junit.as_deref())
-            .writes("--markdown", self.markdown.as_deref());
+            .writes("--markdown", self.markdown.as_deref())
+            .writes("--write-baseline", self.write_baseline.as_deref());
     }
 
     /// Reads the baseline, before anything runs (the command's path plan,
@@ -52,26 +62,35 @@ impl BenchReportFiles {
     /// the end).
     pub fn check_scenario(baseline: Option<&Baseline>, scenario: Scenario) -> Result<()> {
         if let Some((path, base)) = baseline {
-            gate(&ScenarioReport::new(scenario, &[]), base, path)?;
+            gate(&ScenarioReport::new(scenario, &[]), base, path, None)?;
         }
         Ok(())
     }
 
-    /// The report of `records` and its verdict against the baseline, the files asked for
-    /// written; `note`, when given, opens the Markdown (a partial merge says so there).
+    /// The report of `records`, run on `machine` (none for a merge), and its verdict against the
+    /// baseline, the files asked for written; `note`, when given, opens the Markdown (a partial
+    /// merge says so there).
     pub fn write(
         &self,
         scenario: Scenario,
         records: &[RoundRecord],
         baseline: Option<&Baseline>,
+        machine: Option<&Machine>,
         note: Option<&str>,
     ) -> Result<(ScenarioReport, Option<ScenarioGate>)> {
         let report = ScenarioReport::new(scenario, records);
         let verdict = baseline
-            .map(|(path, base)| gate(&report, base, path))
+            .map(|(path, base)| gate(&report, base, path, machine))
             .transpose()?;
         if let Some(path) = &self.json {
             write_json(path, &report)?;
+        }
+        if let Some(path) = &self.write_baseline {
+            let recorded = ScenarioReport {
+                recorded: Some(Recorded::now(self.reason.as_deref(), machine)),
+                ..report.clone()
+            };
+            write_json(path, &recorded)?;
         }
         if let Some(path) = &self.markdown {
             let body = report.markdown(verdict.as_ref());
@@ -90,21 +109,24 @@ impl BenchReportFiles {
 
 impl ScenarioGate {
     /// One line per check against the baseline: the measure, now and then, the p-value, and
-    /// whether it regressed.
+    /// whether it regressed; then whether the run is an exact rerun and every attempt it changed.
     pub fn text(&self) -> String {
-        self.checks
-            .iter()
-            .map(|c| {
-                format!(
-                    "  {} against the baseline: {:.1}% now, {:.1}% then (p = {:.4}){}\n",
-                    c.measure,
-                    100.0 * c.now.rate,
-                    100.0 * c.baseline.rate,
-                    c.p_worse,
-                    if c.regressed { ": REGRESSED" } else { "" }
-                )
-            })
-            .collect()
+        let checks = self.checks.iter().map(|c| {
+            format!(
+                "  {} against the baseline: {:.1}% now, {:.1}% then (p = {:.4}){}\n",
+                c.measure,
+                100.0 * c.now.rate,
+                100.0 * c.baseline.rate,
+                c.p_worse,
+                if c.regressed { ": REGRESSED" } else { "" }
+            )
+        });
+        let exact = std::iter::once(format!(
+            "  {}\n",
+            self.exact.line("attempt(s)", super::exact::COMPARED)
+        ));
+        let changes = self.exact.failures().map(|f| format!("  {f}: REGRESSED\n"));
+        checks.chain(exact).chain(changes).collect()
     }
 }
 

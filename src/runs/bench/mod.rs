@@ -9,6 +9,7 @@
 //! the bench seed, the scenario and the round's index, so a round is the same bits in any run,
 //! shard or thread count.
 
+mod exact;
 mod files;
 mod place;
 mod protocol;
@@ -16,6 +17,7 @@ mod report;
 mod results;
 mod round;
 
+pub use exact::BenchAttempt;
 pub use files::{Baseline, BenchReportFiles, is_bench_results};
 pub use place::{
     ISOLATED_RADIUS_M, LibraryObject, ObjectLibrary, PACKED_GAP_M, PILE_DROP_M, PILE_REGION_M,

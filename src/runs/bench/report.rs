@@ -1,12 +1,16 @@
 //! A scenario run's report: grasp success (successes / attempts) and clearance (objects the
 //! gripper removed / objects placed) with Wilson 95% intervals, attempts per cleared object, the
 //! outcome counts, per object and per kind for isolated; its Markdown, JUnit and console forms;
-//! and the gate against a baseline report (a one-sided two-proportion test at
-//! [`crate::util::stats::REGRESSION_LEVEL`] on success and on clearance).
+//! every attempt's key and outcome; and the gate against a baseline report (a one-sided
+//! two-proportion test at [`crate::util::stats::REGRESSION_LEVEL`] on success and on clearance,
+//! and attempt by attempt when the run is an exact rerun of the baseline: [`super::exact`]).
 
 use super::Scenario;
+use super::exact::{BaselineAttempts, BenchAttempt, compare};
 use super::results::RoundRecord;
 use crate::grasp::outcome::OutcomeKind;
+use crate::runs::exact::Exact;
+use crate::runs::machine::{Machine, Recorded};
 use crate::util::error::{Error, Result};
 use crate::util::stats::{REGRESSION_LEVEL, p_value_below, wilson_95};
 use serde::{Deserialize, Serialize};
@@ -109,6 +113,13 @@ pub struct ScenarioReport {
     /// attempt carries them: records written before 2026-12-23).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub width: Option<crate::grasp::WidthError>,
+    /// Every attempt, by round and attempt (absent in reports written before 2026-12-24: such a
+    /// baseline is compared by its rates alone).
+    #[serde(default)]
+    pub attempts: Vec<BenchAttempt>,
+    /// Why and by which simgrasp this report was recorded as a baseline (`--write-baseline`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recorded: Option<Recorded>,
 }
 
 impl ScenarioReport {
@@ -182,6 +193,8 @@ impl ScenarioReport {
                 let w = crate::grasp::WidthError::of(attempts.iter().map(|a| a.opening.as_ref()));
                 (w.attempts > 0).then_some(w)
             },
+            attempts: attempt_keys(records),
+            recorded: None,
         }
     }
 
@@ -301,6 +314,16 @@ impl ScenarioReport {
             row("clearance", c, gate.and_then(|g| g.checks.get(1)));
         }
         let _ = writeln!(t, "\nOutcomes: {}.", self.outcome_counts());
+        if let Some(g) = gate {
+            let _ = writeln!(
+                t,
+                "\n{}",
+                g.exact.line("attempt(s)", super::exact::COMPARED)
+            );
+            for f in g.exact.failures() {
+                let _ = writeln!(t, "\n**Regression** {f}");
+            }
+        }
         if !self.per_kind.is_empty() {
             t.push_str("\n| kind | grasp success |\n|---|---|\n");
             for r in &self.per_kind {
@@ -352,12 +375,57 @@ impl ScenarioReport {
             }
             cases.push_str("</testcase>\n");
         }
+        if let Some(exact) = gate.map(|g| &g.exact).filter(|e| e.applies) {
+            let _ = write!(
+                cases,
+                "    <testcase classname=\"simgrasp.bench.{}\" name=\"exact_rerun\">",
+                self.scenario.as_str()
+            );
+            if exact.changes.is_empty() {
+                let _ = write!(
+                    cases,
+                    "<system-out>{}</system-out>",
+                    crate::util::markup::escape(&exact.line("attempt(s)", super::exact::COMPARED))
+                );
+            } else {
+                failures += 1;
+                let listed: Vec<String> = exact.failures().collect();
+                let _ = write!(
+                    cases,
+                    "<failure message=\"{} attempt(s) changed in an exact rerun\">{}</failure>",
+                    exact.changes.len(),
+                    crate::util::markup::escape(&listed.join("\n"))
+                );
+            }
+            cases.push_str("</testcase>\n");
+        }
         let count = cases.matches("<testcase").count();
         format!(
             "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites>\n  <testsuite name=\"simgrasp bench {}\" tests=\"{count}\" failures=\"{failures}\">\n{cases}  </testsuite>\n</testsuites>\n",
             self.scenario.as_str()
         )
     }
+}
+
+/// Every attempt of `records`, by round and attempt.
+fn attempt_keys(records: &[RoundRecord]) -> Vec<BenchAttempt> {
+    let mut all: Vec<BenchAttempt> = (records.iter())
+        .flat_map(|r| {
+            (r.outcome.attempts.iter().enumerate()).map(|(i, a)| BenchAttempt {
+                round: r.round,
+                seed: r.seed,
+                attempt: i,
+                outcome: a.outcome,
+                success: a.success,
+                target: a.target.clone(),
+                lifted: a.lifted.clone(),
+                grasp: a.grasp,
+                settings_hash: r.settings_hash.clone(),
+            })
+        })
+        .collect();
+    all.sort_by_key(|a| (a.round, a.attempt));
+    all
 }
 
 /// One measure against its baseline.
@@ -380,18 +448,26 @@ pub struct GateCheck {
 pub struct ScenarioGate {
     /// Grasp success first, then clearance (packed and pile).
     pub checks: Vec<GateCheck>,
+    /// The attempt-by-attempt comparison of an exact rerun, or why this run is not one: any
+    /// change fails.
+    pub exact: Exact,
 }
 
 impl ScenarioGate {
-    /// Whether any measure regressed.
+    /// Whether any measure regressed, or an exact rerun changed an attempt.
     pub fn regressed(&self) -> bool {
-        self.checks.iter().any(|c| c.regressed)
+        self.checks.iter().any(|c| c.regressed) || !self.exact.changes.is_empty()
     }
 }
 
-/// Compares `now` with `baseline` (read from `path`, named in the error when it reports another
-/// scenario).
-pub fn gate(now: &ScenarioReport, baseline: &ScenarioReport, path: &Path) -> Result<ScenarioGate> {
+/// Compares `now`, run on `machine` (none for a merge), with `baseline` (read from `path`, named
+/// in the error when it reports another scenario).
+pub fn gate(
+    now: &ScenarioReport,
+    baseline: &ScenarioReport,
+    path: &Path,
+    machine: Option<&Machine>,
+) -> Result<ScenarioGate> {
     if now.scenario != baseline.scenario {
         return Err(Error::dataset(
             path,
@@ -416,5 +492,15 @@ pub fn gate(now: &ScenarioReport, baseline: &ScenarioReport, path: &Path) -> Res
     if let (Some(n), Some(b)) = (now.clearance, baseline.clearance) {
         checks.push(check("clearance", n, b));
     }
-    Ok(ScenarioGate { checks })
+    Ok(ScenarioGate {
+        checks,
+        exact: compare(
+            &now.attempts,
+            BaselineAttempts {
+                attempts: &baseline.attempts,
+                recorded: baseline.recorded.as_ref(),
+            },
+            machine,
+        ),
+    })
 }

@@ -53,7 +53,7 @@ pub struct CornellEvalFlags {
     pub json: Option<PathBuf>,
     /// A CI floor: exit 1 when the pooled accuracy is below this fraction (after writing the
     /// reports).
-    #[arg(long, value_name = "FRACTION", value_parser = super::parse_fraction)]
+    #[arg(long, value_name = "FRACTION", value_parser = crate::util::fraction::parse_fraction)]
     pub min_accuracy: Option<f64>,
     /// A CI pin for a deterministic predictor: exit 1 when the number of images that hit is not
     /// exactly this (after writing the reports).
