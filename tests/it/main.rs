@@ -6,6 +6,7 @@ mod common;
 mod batch;
 mod bounds;
 mod check;
+mod claims;
 mod cli;
 #[cfg(feature = "torch")]
 mod cli_model;
@@ -34,6 +35,7 @@ mod scale_out;
 mod scenario;
 mod scenes;
 mod scoring;
+mod sensitive;
 mod synth;
 #[cfg(feature = "torch")]
 mod torchscript;

@@ -31,7 +31,8 @@ fn error_for(text_edit: impl Fn(String) -> String) -> String {
 #[test]
 fn every_library_scene_has_a_success_and_a_failure_reference() {
     let library = simgrasp::scene::load_scene_dir(&scenes_dir()).unwrap();
-    assert_eq!(library.len(), 10);
+    // The ten of 2026-12-17 and the two sensitive ones of issue 48 (carton, block).
+    assert_eq!(library.len(), 12);
     for scene in &library {
         let refs = &scene.scene.reference_grasps;
         let successes = refs
