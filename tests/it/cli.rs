@@ -157,15 +157,17 @@ fn cornell_eval_writes_predictions_overlays_and_json() {
             .positives
             .iter()
             .map(|p| {
-                let angle = simgrasp::grasp::angle_difference_rad(top.angle_rad, p.angle_rad);
-                (simgrasp::grasp::jaccard(top, p), angle.to_degrees())
+                // Both computed here (tests/it/common.rs), not with `grasp::jaccard`.
+                (
+                    crate::common::independent_jaccard(top, p),
+                    crate::common::independent_angle_diff_deg(top.angle_rad, p.angle_rad),
+                )
             })
             .collect();
         let hits: Vec<&(f64, f64)> = scored
             .iter()
-            .filter(|(j, a)| {
-                *j > simgrasp::grasp::JACCARD_THRESHOLD && *a < simgrasp::grasp::ANGLE_TOLERANCE_DEG
-            })
+            // The Cornell rule's thresholds, written here: Jaccard above 0.25, within 30 degrees.
+            .filter(|(j, a)| *j > 0.25 && *a < 30.0)
             .collect();
         let pool: Vec<&(f64, f64)> = if hits.is_empty() {
             scored.iter().collect()
@@ -217,9 +219,17 @@ fn cornell_eval_writes_predictions_overlays_and_json() {
     assert!(rescored["fps"].is_null());
 }
 
+/// The `center` predictor with an object-wise split, every figure derived by hand. No z.txt: the
+/// folds are contiguous blocks of the sorted ids, 2 of the 4 each (pcd0100 and pcd0132, then
+/// pcd0154 and pcd0165). The rectangle is 50 x 25 px at (319.5, 239.5), horizontal, so it spans
+/// rows 227 to 252; every positive of the four label files lies below row 252 (read here), so no
+/// Jaccard index is above 0: no hits. With no overlap anywhere the metric reports the positive of
+/// smallest angle difference, which is computed here from each file's p0 -> p1.
 #[test]
 fn center_predictor_and_object_split_run() {
     let samples = bundled_samples();
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("report.json");
     let out = simgrasp(&[
         "cornell-eval",
         "--dataset",
@@ -230,6 +240,8 @@ fn center_predictor_and_object_split_run() {
         "object",
         "--folds",
         "2",
+        "--json",
+        path(&json),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let table = String::from_utf8_lossy(&out.stdout);
@@ -237,6 +249,55 @@ fn center_predictor_and_object_split_run() {
         table.contains("center") && table.contains("contiguous id blocks"),
         "{table}"
     );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(report["object_grouping"], "contiguous-ids");
+    assert_eq!(
+        report["folds"],
+        serde_json::json!([
+            {"accuracy": 0.0, "fold": 0, "hits": 0, "images": 2},
+            {"accuracy": 0.0, "fold": 1, "hits": 0, "images": 2}
+        ])
+    );
+    assert_eq!(report["hits"], 0);
+    let images = report["images"].as_array().unwrap();
+    assert_eq!(images.len(), 4);
+    for (image, (id, fold)) in images.iter().zip([
+        ("pcd0100", 0),
+        ("pcd0132", 0),
+        ("pcd0154", 1),
+        ("pcd0165", 1),
+    ]) {
+        assert_eq!(image["id"], id);
+        assert_eq!(image["fold"], fold, "{id}");
+        // The label file read here: four "x y" lines a rectangle, NaN ones skipped.
+        let text = std::fs::read_to_string(samples.join(format!("01/{id}cpos.txt"))).unwrap();
+        let numbers: Vec<f64> = text
+            .split_whitespace()
+            .map(|w| w.parse::<f64>().unwrap())
+            .collect();
+        let mut smallest_deg = f64::INFINITY;
+        for r in numbers
+            .chunks(8)
+            .filter(|r| r.iter().all(|v| v.is_finite()))
+        {
+            let top_row = r
+                .iter()
+                .skip(1)
+                .step_by(2)
+                .fold(f64::INFINITY, |a, &b| a.min(b));
+            assert!(top_row > 252.0, "{id}: a positive reaches the centre rows");
+            let angle = (-(r[3] - r[1])).atan2(r[2] - r[0]);
+            smallest_deg = smallest_deg.min(crate::common::independent_angle_diff_deg(0.0, angle));
+        }
+        assert_eq!(image["hit"], false, "{id}");
+        assert_eq!(image["iou"], 0.0, "{id}");
+        let angle = image["angle_diff_deg"].as_f64().unwrap();
+        assert!(
+            (angle - smallest_deg).abs() < 1e-9,
+            "{id}: {angle} vs {smallest_deg}"
+        );
+    }
 }
 
 fn assert_bad_input(args: &[&str], needles: &[&str]) {
@@ -390,21 +451,53 @@ fn trial_runs_a_reference_and_writes_identical_json_twice() {
     assert_eq!(json["scene"], "mug");
     assert_eq!(json["outcome"], "success");
     assert_eq!(json["success"], true);
-    assert!(json["lift_height_m"].as_f64().unwrap() > 0.15);
-    for key in ["slip_m", "peak_grip_force_n", "final_grip_force_n", "steps"] {
-        assert!(json[key].is_number(), "{key}");
-    }
+    // mug.ron keeps the default trial: lift 0.20 m at 0.25 m/s, hold 1 s, dt 1/240 s, settle
+    // 0.5 s, approach 0.06 m at 0.15 m/s, fingers at 0.08 m/s, slip threshold 0.02 m. The palm
+    // rises the commanded 0.20 m and the mug with it, less what it slid down in the hand: rise +
+    // slip = 0.20 m. The tolerance, 1 mm, covers the palm's tracking of its lifted target (the
+    // record's last tool height below) and the slip's sideways part (under 0.5 mm of a 13 mm
+    // slip changes its length by under 0.01 mm); a slip of 2 cm or more would not be a success.
+    let lift = json["lift_height_m"].as_f64().unwrap();
+    let slip = json["slip_m"].as_f64().unwrap();
+    assert!((lift + slip - 0.20).abs() < 1e-3, "{lift} + {slip}");
+    assert!(slip < 0.02, "{slip}");
+    // Closed on the mug's body, 80 mm across (mug.ron), within the 0.5 mm a touch is counted at.
+    let closed = json["closed_opening_m"].as_f64().unwrap();
+    assert!((closed - 0.080).abs() < 5e-4, "{closed}");
+    // Held still at the end: the two pads carry the 0.3 kg mug by friction (pad 1.0 and mug 0.6,
+    // combined by the minimum): 2 x 0.6 x F >= 0.3 x 9.81, F >= 2.45 N. The peak is the largest
+    // of the per-step readings the final one is the last of.
+    let peak = json["peak_grip_force_n"].as_f64().unwrap();
+    let last_grip = json["final_grip_force_n"].as_f64().unwrap();
+    assert!(last_grip >= 0.3 * 9.81 / (2.0 * 0.6), "{last_grip}");
+    assert!(peak >= last_grip, "{peak} < {last_grip}");
+    // Steps: settle 0.5 s x 240 = 120, approach 0.06 / (0.15 / 240) = 96, the lift's 1.5 x 0.2 /
+    // (0.25 / 240) = 288 and the hold's 240: 744, plus closing. Closing takes at least the 7.5 mm
+    // each finger travels (0.095 m open to the 0.080 m body) at 0.08 / 240 m a step (23 steps)
+    // and the 12 still steps that end it, and at most close_time_s 0.5 s (120 steps). The run
+    // took 781 (37 closing), the same in both runs above.
+    let steps = json["steps"].as_u64().unwrap();
+    assert!((744 + 35..=744 + 120).contains(&steps), "{steps}");
+    assert_eq!(steps, 781);
     let lines: Vec<serde_json::Value> = std::fs::read_to_string(&record)
         .unwrap()
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
-    assert!(lines.len() > 100, "{}", lines.len());
+    // A sample at every step count divisible by 4 (60 a simulated second) after the 120
+    // settling steps: 124, 128, ..., 780, which is 165.
+    assert_eq!(lines.len(), 165);
     let phases: std::collections::BTreeSet<&str> =
         lines.iter().map(|l| l["phase"].as_str().unwrap()).collect();
     assert_eq!(phases, ["approach", "close", "hold", "lift"].into());
-    let last = lines.last().unwrap();
-    assert!(last["objects"][0]["position_m"][2].as_f64().unwrap() > 0.85);
+    // The record's own heights: the mug rose from where it stood at the first sample (step 124,
+    // 4 steps after settling: it moves by micrometres) by the reported lift, and the tool ended
+    // the commanded 0.20 m above the grasp's 0.78 m (within 0.5 mm).
+    let z = |l: &serde_json::Value| l["objects"][0]["position_m"][2].as_f64().unwrap();
+    let (first, last) = (&lines[0], lines.last().unwrap());
+    assert!((z(last) - z(first) - lift).abs() < 1e-5, "{lift}");
+    let tool_z = last["tool"]["position_m"][2].as_f64().unwrap();
+    assert!((tool_z - (0.78 + 0.20)).abs() < 5e-4, "{tool_z}");
 }
 
 #[test]
@@ -556,14 +649,41 @@ fn render_writes_the_four_files_and_the_cornell_pair() {
     let camera: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("camera.json")).unwrap())
             .unwrap();
-    for key in ["width", "height", "fx", "fy", "cx", "cy", "near_m", "far_m"] {
-        assert!(camera[key].is_number(), "{key}");
+    // mug.ron's tilted camera, copied from the file by hand.
+    for (key, value) in [
+        ("width", 640.0),
+        ("height", 480.0),
+        ("fx", 525.0),
+        ("fy", 525.0),
+        ("cx", 319.5),
+        ("cy", 239.5),
+        ("near_m", 0.1),
+        ("far_m", 3.0),
+    ] {
+        assert_eq!(camera[key].as_f64(), Some(value), "{key}");
     }
-    assert_eq!(camera["world_from_camera"].as_array().unwrap().len(), 4);
-    assert_eq!(
-        camera["world_from_camera"][3],
-        serde_json::json!([0.0, 0.0, 0.0, 1.0])
-    );
+    // Its pose from LookAt(eye (0, -0.45, 1.35), target (0, 0, 0.72)), world up +Z, as OpenCV
+    // axes: z along (0, 0.45, -0.63) / 0.7742, x = +X (the view has no sideways part), y = z x x.
+    let m = camera["world_from_camera"].as_array().unwrap();
+    assert_eq!(m.len(), 4);
+    assert_eq!(m[3], serde_json::json!([0.0, 0.0, 0.0, 1.0]));
+    let at = |r: usize, c: usize| m[r][c].as_f64().unwrap();
+    let norm = 0.45f64.hypot(0.63);
+    let (zy, zz) = (0.45 / norm, -0.63 / norm);
+    let expected = [
+        [1.0, 0.0, 0.0, 0.0],
+        [0.0, zz, zy, -0.45],
+        [0.0, -zy, zz, 1.35],
+    ];
+    for (r, row) in expected.iter().enumerate() {
+        for (c, want) in row.iter().enumerate() {
+            assert!(
+                (at(r, c) - want).abs() < 1e-9,
+                "[{r}][{c}] {} vs {want}",
+                at(r, c)
+            );
+        }
+    }
 
     // The Cornell pair, scored by cornell-eval beside a hand-written label file.
     let cornell = tempfile::tempdir().unwrap();
@@ -582,13 +702,57 @@ fn render_writes_the_four_files_and_the_cornell_pair() {
         "300 250\n340 250\n340 230\n300 230\n",
     )
     .unwrap();
-    let eval = simgrasp(&["cornell-eval", "--dataset", path(cornell.path())]);
+    // box.ron's top camera looks straight down from 1.32 m at the box's centre, on its axis: the
+    // box's top (0.82 m) is 0.50 m away at the image centre, and 0.05 x 525 / 0.50 = 52.5 px
+    // wide.
+    let pair_depth =
+        simgrasp::perception::depth_tiff::read_depth_tiff(&cornell.path().join("pcd0100d.tiff"))
+            .unwrap();
+    assert!(
+        (pair_depth.get(320, 240) - 0.50).abs() < 1e-4,
+        "{}",
+        pair_depth.get(320, 240)
+    );
+    let json = dir.path().join("pair.json");
+    let eval = simgrasp(&[
+        "cornell-eval",
+        "--dataset",
+        path(cornell.path()),
+        "--json",
+        path(&json),
+    ]);
     assert!(eval.status.success(), "{}", stderr(&eval));
     assert!(
         String::from_utf8_lossy(&eval.stdout).contains("1 images"),
         "{}",
         String::from_utf8_lossy(&eval.stdout)
     );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(report["images_scored"], 1);
+    assert_eq!(report["labels"]["positive"], 1);
+    // The top prediction sits on the box (its image centre is the principal point) and opens
+    // wider than the box's 52.5 px; scored here against the label written above (40 x 20 px at
+    // (320, 240), closing along x).
+    let image = &report["images"][0];
+    let top: Grasp5 = serde_json::from_value(image["top"].clone()).unwrap();
+    assert!(
+        (top.x_px - 319.5).abs() < 0.5 && (top.y_px - 239.5).abs() < 0.5,
+        "{top:?}"
+    );
+    assert!(top.opening_px > 52.5, "{top:?}");
+    let label = Grasp5::new(320.0, 240.0, 0.0, 40.0, 20.0);
+    let iou = crate::common::independent_jaccard(&top, &label);
+    let angle = crate::common::independent_angle_diff_deg(top.angle_rad, 0.0);
+    assert!(
+        (image["iou"].as_f64().unwrap() - iou).abs() < 1e-9,
+        "{image}"
+    );
+    assert!(
+        (image["angle_diff_deg"].as_f64().unwrap() - angle).abs() < 1e-9,
+        "{image}"
+    );
+    assert_eq!(image["hit"], iou > 0.25 && angle < 30.0, "{image}");
 }
 
 #[test]

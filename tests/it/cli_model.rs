@@ -126,27 +126,99 @@ fn train_then_score_predict_and_grasp_with_the_checkpoint() {
         path(&overlay),
     ]);
     assert!(out.status.success(), "{}", text(&out.stderr));
-    assert!(
-        text(&out.stdout).contains("   1  "),
-        "{}",
-        text(&out.stdout)
-    );
+    // A rectangle regressor proposes exactly one rectangle: one row, ranked 1, whose numbers are
+    // those of the checkpoint loaded here and run on the same two files (to the table's 0.1).
+    let stdout = text(&out.stdout);
+    let rows: Vec<Vec<f64>> = stdout
+        .lines()
+        .skip_while(|l| !l.starts_with("rank"))
+        .skip(1)
+        .take_while(|l| !l.starts_with("overlay"))
+        .map(|l| l.split_whitespace().map(|w| w.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 1, "{stdout}");
+    // (Loading builds a network from libtorch's global generator before restoring the weights:
+    // in turn with the tests that seed it, tests/it/model.rs.)
+    let predictor = {
+        let _turn = crate::model::rng_turn();
+        simgrasp::predict::learned::NetPredictor::load(
+            &ckpt,
+            simgrasp::util::torch::DeviceRequest::Cpu,
+            false,
+        )
+        .unwrap()
+    };
+    let rgbd = simgrasp::cornell::read_rgbd(
+        &samples.join("01/pcd0100r.png"),
+        &samples.join("01/pcd0100d.tiff"),
+    )
+    .unwrap();
+    let mine = simgrasp::predict::Predictor::predict(&predictor, &rgbd).unwrap();
+    assert_eq!(mine.len(), 1);
+    let g = mine[0];
+    let want = [
+        1.0,
+        g.x_px,
+        g.y_px,
+        g.angle_rad.to_degrees(),
+        g.opening_px,
+        g.plate_px,
+    ];
+    for (got, want) in rows[0].iter().zip(want) {
+        assert!((got - want).abs() <= 0.05 + 1e-4, "{stdout}: {want}");
+    }
     let picture = image::open(&overlay).unwrap();
     assert_eq!((picture.width(), picture.height()), (640, 480));
 
     // The closed loop and a batch take the checkpoint folder as --model.
+    let trial_json = dir.path().join("trial.json");
     let out = simgrasp(&[
         "trial",
         "--scene",
         path(&scenes_dir().join("box.ron")),
         "--model",
         path(&ckpt),
+        "--json",
+        path(&trial_json),
     ]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert!(
         text(&out.stdout).contains("multimodal-tiny"),
         "{}",
         text(&out.stdout)
+    );
+    let trial: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&trial_json).unwrap()).unwrap();
+    assert_eq!(trial["predictor"], "multimodal-tiny:ckpt");
+    assert_eq!(trial["rectangles_proposed"], 1);
+    // Its one rectangle, carried to the table by box.ron's top camera: straight down from
+    // (0, 0, 1.32), fx = fy = 525, principal point (319.5, 239.5), image right = +X and up = +Y.
+    // A pixel (u, v) on a surface Z below the camera is at X = (u - 319.5) Z / 525 and
+    // Y = (239.5 - v) Z / 525: Z = 0.60 m on the table, 0.50 m on the box's top, which covers
+    // the 52.5 px square about the principal point. The opening is the width so measured plus
+    // the projection's 1 cm margin each side.
+    let attempt = &trial["attempts"][0];
+    let r: simgrasp::Grasp5 = serde_json::from_value(attempt["rectangle"].clone()).unwrap();
+    let from_centre = (r.x_px - 319.5).abs().max((r.y_px - 239.5).abs());
+    let reach = r.opening_px.hypot(r.plate_px) / 2.0;
+    let z = if from_centre > 26.25 + reach + 1.0 {
+        0.60
+    } else if from_centre + reach + 1.0 < 26.25 {
+        0.50
+    } else {
+        panic!("the rectangle straddles the box's edge: {r:?}; choose another seed")
+    };
+    let pose = &attempt["projection"]["pose"];
+    let (x, y) = (
+        pose["position_m"][0].as_f64().unwrap(),
+        pose["position_m"][1].as_f64().unwrap(),
+    );
+    assert!((x - (r.x_px - 319.5) * z / 525.0).abs() < 1e-4, "{x} {r:?}");
+    assert!((y - (239.5 - r.y_px) * z / 525.0).abs() < 1e-4, "{y} {r:?}");
+    let opening = pose["opening_m"].as_f64().unwrap();
+    assert!(
+        (opening - (r.opening_px * z / 525.0 + 0.02)).abs() < 1e-4,
+        "{opening} {r:?}"
     );
     let results = dir.path().join("batch.jsonl");
     let out = simgrasp(&[
@@ -161,10 +233,38 @@ fn train_then_score_predict_and_grasp_with_the_checkpoint() {
         path(&results),
     ]);
     assert!(out.status.success(), "{}", text(&out.stderr));
+    // One trial of each of the twelve scenes in scenes/ (listed by hand), each by the checkpoint.
+    let records: Vec<serde_json::Value> = std::fs::read_to_string(&results)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let mut scenes: Vec<&str> = records
+        .iter()
+        .map(|r| r["scene"].as_str().unwrap())
+        .collect();
+    scenes.sort_unstable();
     assert_eq!(
-        std::fs::read_to_string(&results).unwrap().lines().count(),
-        10
+        scenes,
+        [
+            "ball",
+            "banana",
+            "block",
+            "bottle",
+            "bowl",
+            "box",
+            "carton",
+            "clutter",
+            "flat_card",
+            "mug",
+            "screwdriver",
+            "tape_roll"
+        ]
     );
+    for r in &records {
+        assert_eq!(r["index"], 0, "{r}");
+        assert_eq!(r["predictor"], "multimodal-tiny:ckpt", "{r}");
+    }
 }
 
 #[test]
@@ -194,13 +294,28 @@ fn cornell_eval_train_cross_validates_every_fold() {
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(report["images_scored"], 4);
     assert_eq!(report["folds"].as_array().unwrap().len(), 2);
-    // The mean of the folds' accuracies, recomputed from the folds listed.
+    // Each fold's accuracy counted again from the per-image verdicts (not from the fold list),
+    // and their mean. The image split deals 4 images into 2 folds of 2 (position x 2 / 4).
     let folds = report["folds"].as_array().unwrap();
-    let accuracies: Vec<f64> = folds
-        .iter()
-        .filter_map(|f| f["accuracy"].as_f64())
-        .collect();
-    let mean = accuracies.iter().sum::<f64>() / accuracies.len() as f64;
+    let images = report["images"].as_array().unwrap();
+    let mut accuracies = Vec::new();
+    for k in 0..2u64 {
+        let members: Vec<&serde_json::Value> = images.iter().filter(|i| i["fold"] == k).collect();
+        assert_eq!(members.len(), 2, "fold {k}");
+        let hits = members.iter().filter(|i| i["hit"] == true).count();
+        let fold = &folds[k as usize];
+        assert_eq!(
+            (fold["images"].as_u64(), fold["hits"].as_u64()),
+            (Some(2), Some(hits as u64))
+        );
+        assert_eq!(
+            fold["accuracy"].as_f64(),
+            Some(hits as f64 / 2.0),
+            "fold {k}"
+        );
+        accuracies.push(hits as f64 / 2.0);
+    }
+    let mean = (accuracies[0] + accuracies[1]) / 2.0;
     assert!((report["fold_accuracy_mean"].as_f64().unwrap() - mean).abs() < 1e-12);
     assert!(
         report["predictor"]

@@ -122,3 +122,96 @@ pub fn simgrasp(args: &[&str]) -> std::process::Output {
 pub fn path(p: &Path) -> &str {
     p.to_str().unwrap()
 }
+
+/// The four corners of a rectangle, computed here from its centre, closing angle (counter-
+/// clockwise on screen, image y down) and sizes, not with `Grasp5::vertices`.
+fn corners(g: &Grasp5) -> [(f64, f64); 4] {
+    let (s, c) = g.angle_rad.sin_cos();
+    let (u, v) = ((c, -s), (-s, -c));
+    let (a, b) = (g.opening_px / 2.0, g.plate_px / 2.0);
+    [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(|(i, j)| {
+        (
+            g.x_px + i * a * u.0 + j * b * v.0,
+            g.y_px + i * a * u.1 + j * b * v.1,
+        )
+    })
+}
+
+/// Whether `p` lies in `g` (its sides included), from `p`'s coordinates along `g`'s two axes.
+fn inside(g: &Grasp5, p: (f64, f64)) -> bool {
+    let (s, c) = g.angle_rad.sin_cos();
+    let (dx, dy) = (p.0 - g.x_px, p.1 - g.y_px);
+    let along = dx * c - dy * s;
+    let across = -dx * s - dy * c;
+    along.abs() <= g.opening_px / 2.0 + 1e-9 && across.abs() <= g.plate_px / 2.0 + 1e-9
+}
+
+/// The Jaccard index of two rectangles computed independently of `grasp::jaccard` (which clips
+/// one polygon against the other, Sutherland-Hodgman): the intersection of two convex polygons is
+/// the convex hull of the corners of each inside the other and the crossings of their edges;
+/// those points, sorted by angle about their mean, bound it, and the shoelace gives its area.
+pub fn independent_jaccard(a: &Grasp5, b: &Grasp5) -> f64 {
+    let (ca, cb) = (corners(a), corners(b));
+    let mut points: Vec<(f64, f64)> = ca.iter().copied().filter(|&p| inside(b, p)).collect();
+    points.extend(cb.iter().copied().filter(|&p| inside(a, p)));
+    for i in 0..4 {
+        let (p, r) = (
+            ca[i],
+            (ca[(i + 1) % 4].0 - ca[i].0, ca[(i + 1) % 4].1 - ca[i].1),
+        );
+        for j in 0..4 {
+            let (q, s) = (
+                cb[j],
+                (cb[(j + 1) % 4].0 - cb[j].0, cb[(j + 1) % 4].1 - cb[j].1),
+            );
+            let cross = r.0 * s.1 - r.1 * s.0;
+            if cross.abs() < 1e-12 {
+                continue;
+            }
+            let (qp0, qp1) = (q.0 - p.0, q.1 - p.1);
+            let t = (qp0 * s.1 - qp1 * s.0) / cross;
+            let u = (qp0 * r.1 - qp1 * r.0) / cross;
+            if (0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&u) {
+                points.push((p.0 + t * r.0, p.1 + t * r.1));
+            }
+        }
+    }
+    let area = |g: &Grasp5| g.opening_px * g.plate_px;
+    if points.len() < 3 {
+        return 0.0;
+    }
+    let n = points.len() as f64;
+    let (mx, my) = points
+        .iter()
+        .fold((0.0, 0.0), |(x, y), p| (x + p.0 / n, y + p.1 / n));
+    points.sort_by(|p, q| {
+        (p.1 - my)
+            .atan2(p.0 - mx)
+            .total_cmp(&(q.1 - my).atan2(q.0 - mx))
+    });
+    let twice: f64 = (0..points.len())
+        .map(|i| {
+            let (p, q) = (points[i], points[(i + 1) % points.len()]);
+            p.0 * q.1 - q.0 * p.1
+        })
+        .sum();
+    let inter = twice.abs() / 2.0;
+    inter / (area(a) + area(b) - inter)
+}
+
+/// The difference of two closing angles modulo a half turn (a parallel grasp turned by pi is the
+/// same grasp), degrees in [0, 90], computed here.
+pub fn independent_angle_diff_deg(a_rad: f64, b_rad: f64) -> f64 {
+    let d = (a_rad - b_rad).rem_euclid(std::f64::consts::PI);
+    d.min(std::f64::consts::PI - d).to_degrees()
+}
+
+/// The Cornell rectangle metric's hit (Jiang et al. 2011) computed here: some positive with a
+/// Jaccard index above 0.25 and a closing angle within 30 degrees.
+#[cfg(feature = "torch")] // Used by the learned predictors' tests only.
+pub fn independent_hit(prediction: &Grasp5, positives: &[Grasp5]) -> bool {
+    positives.iter().any(|p| {
+        independent_jaccard(prediction, p) > 0.25
+            && independent_angle_diff_deg(prediction.angle_rad, p.angle_rad) < 30.0
+    })
+}

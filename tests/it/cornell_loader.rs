@@ -36,11 +36,55 @@ fn reads_the_real_samples_with_their_quirks() {
         let rgbd = Dataset::load_rgbd(entry).unwrap();
         assert_eq!((rgbd.width(), rgbd.height()), (640, 480));
         assert_eq!(rgbd.depth_kind, DepthKind::RangeFromBase);
-        // The derived d.tiff is inpainted: every pixel has a reading, about a metre away.
+        // The derived d.tiff is inpainted: every pixel has a reading.
         assert_eq!(rgbd.depth.valid_count(), 640 * 480);
+        // The centre reading is the file's own float, read here from its bytes, and the value
+        // the files hold there (read by a separate script: the table about 1.14 m from the
+        // robot's base in these four scenes).
         let centre = rgbd.depth.get(320, 240);
-        assert!((0.5..2.0).contains(&centre), "{centre}");
+        let tiff = std::fs::read(
+            entry
+                .rgb_path
+                .with_file_name(format!("{}d.tiff", entry.name)),
+        )
+        .unwrap();
+        assert_eq!(centre, tiff_float_at(&tiff, 320, 240), "{}", entry.name);
+        let by_script = match entry.name.as_str() {
+            "pcd0100" | "pcd0154" => 1.139_619_1,
+            _ => 1.141_357_1,
+        };
+        assert!(
+            (f64::from(centre) - by_script).abs() < 1e-6,
+            "{}: {centre}",
+            entry.name
+        );
     }
+}
+
+/// Pixel (x, y) of a little-endian, uncompressed, one-strip float32 TIFF of width 640, read from
+/// its first directory's tags (the layout the bundled d.tiff files have; asserted here).
+fn tiff_float_at(bytes: &[u8], x: usize, y: usize) -> f32 {
+    let u16_at = |i: usize| u16::from_le_bytes([bytes[i], bytes[i + 1]]);
+    let u32_at = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().unwrap());
+    assert_eq!(&bytes[..4], b"II*\0");
+    let ifd = u32_at(4) as usize;
+    let tag = |wanted: u16| {
+        (0..usize::from(u16_at(ifd)))
+            .map(|k| ifd + 2 + 12 * k)
+            .find(|&e| u16_at(e) == wanted)
+            .map(|e| match u16_at(e + 2) {
+                3 => u32::from(u16_at(e + 8)),
+                _ => u32_at(e + 8),
+            })
+            .unwrap()
+    };
+    // Width 640, 480 rows in one strip, 32 bits, no compression, IEEE float samples.
+    assert_eq!(
+        [tag(256), tag(257), tag(278), tag(258), tag(259), tag(339)],
+        [640, 480, 480, 32, 1, 3]
+    );
+    let at = tag(273) as usize + 4 * (y * 640 + x);
+    f32::from_le_bytes(bytes[at..at + 4].try_into().unwrap())
 }
 
 #[test]

@@ -466,45 +466,76 @@ fn an_io_error_states_its_cause_once() {
     );
 }
 
+/// Three 200 x 160 images scored with the `center` predictor, whose hits are counted by hand: its
+/// rectangle is 200 x 50/640 = 15.625 by 200 x 25/640 = 7.8125 px at (99.5, 79.5), horizontal.
+/// On pcd0100 and pcd0102 the positive is 16 x 8 px at (100, 80), horizontal: they share
+/// [92, 107.3125] x [76, 83.40625] = 15.3125 x 7.40625 = 113.41 px^2 of 122.07 + 128 - 113.41 =
+/// 136.66, a Jaccard of 0.830 at 0 degrees: a hit. On pcd0101 it is at (40, 40), its x range
+/// [32, 48] far from [91.7, 107.3]: no overlap, a miss. Hits 2 of 3, accuracy 2/3.
 #[test]
 fn cornell_eval_checks_fail_with_exit_1_and_pass_on_the_measured_numbers() {
     let dir = tempfile::tempdir().unwrap();
+    let set = dir.path().join("set");
+    std::fs::create_dir(&set).unwrap();
+    let centred = simgrasp::Grasp5::new(100.0, 80.0, 0.0, 16.0, 8.0);
+    let aside = simgrasp::Grasp5::new(40.0, 40.0, 0.0, 16.0, 8.0);
+    for (id, truth) in [(100, centred), (101, aside), (102, centred)] {
+        crate::common::write_sample(&set, id, 200, 160, &[truth]);
+    }
     let json = dir.path().join("r.json");
-    let samples = crate::common::bundled_samples();
     let run = |extra: &[&str]| {
         let mut args = vec![
             "cornell-eval",
             "--dataset",
-            crate::common::path(&samples),
+            crate::common::path(&set),
             "--predictor",
-            "analytic",
+            "center",
             "--json",
             crate::common::path(&json),
         ];
         args.extend_from_slice(extra);
         crate::common::simgrasp(&args)
     };
-    assert_eq!(run(&[]).status.code(), Some(0));
+    let first = run(&[]);
+    assert_eq!(
+        first.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    let hits = report["hits"].as_u64().unwrap();
-    let accuracy = report["accuracy"].as_f64().unwrap();
+    assert_eq!(report["hits"], 2);
+    assert_eq!(report["accuracy"].as_f64().unwrap(), 2.0 / 3.0);
+    let hits: Vec<bool> = report["images"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i["hit"].as_bool().unwrap())
+        .collect();
+    assert_eq!(hits, [true, false, true]);
+    let iou = report["images"][0]["iou"].as_f64().unwrap();
+    let by_hand = (15.3125 * 7.40625) / (15.625 * 7.8125 + 128.0 - 15.3125 * 7.40625);
+    assert!((iou - by_hand).abs() < 1e-12, "{iou} vs {by_hand}");
+    // The checks against the hand count: exactly 2 passes, 1 and 3 fail naming the count.
+    assert_eq!(run(&["--expect-hits", "2"]).status.code(), Some(0));
+    for wrong in ["1", "3"] {
+        let out = run(&["--expect-hits", wrong]);
+        assert_eq!(out.status.code(), Some(1), "--expect-hits {wrong}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.contains(&format!("expected exactly {wrong}")),
+            "{stderr}"
+        );
+    }
+    // A floor of exactly 2/3 passes; 0.67, just above it, fails.
     assert_eq!(
-        run(&["--expect-hits", &hits.to_string()]).status.code(),
-        Some(0)
-    );
-    let wrong = run(&["--expect-hits", &(hits + 1).to_string()]);
-    assert_eq!(wrong.status.code(), Some(1));
-    assert!(
-        String::from_utf8_lossy(&wrong.stderr).contains(&format!("expected exactly {}", hits + 1))
-    );
-    assert_eq!(
-        run(&["--min-accuracy", &format!("{accuracy}")])
+        run(&["--min-accuracy", &format!("{}", 2.0 / 3.0)])
             .status
             .code(),
         Some(0)
     );
-    let above = run(&["--min-accuracy", &format!("{}", accuracy + 0.01)]);
+    let above = run(&["--min-accuracy", "0.67"]);
     assert_eq!(above.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&above.stderr).contains("is below the floor"));
 }

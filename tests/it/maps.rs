@@ -605,12 +605,18 @@ fn train_makes_map_checkpoints_that_predict() {
         assert_eq!(meta["training"]["optimizer"], "adam");
         assert_eq!(meta["state"]["history"].as_array().unwrap().len(), 3);
         assert_eq!(meta["model"]["width_loss"], width_loss);
-        let predictor = simgrasp::predict::learned::NetPredictor::load(
-            &out_dir,
-            simgrasp::util::torch::DeviceRequest::Cpu,
-            false,
-        )
-        .unwrap();
+        // (Loading builds a network from libtorch's global generator before restoring the
+        // weights: in turn with the tests that seed it, tests/it/model.rs.)
+        let load = |dir: &Path| {
+            let _turn = crate::model::rng_turn();
+            simgrasp::predict::learned::NetPredictor::load(
+                dir,
+                simgrasp::util::torch::DeviceRequest::Cpu,
+                false,
+            )
+            .unwrap()
+        };
+        let predictor = load(&out_dir);
         use simgrasp::predict::Predictor;
         assert!(
             predictor
@@ -621,7 +627,68 @@ fn train_makes_map_checkpoints_that_predict() {
         );
         let rgbd =
             Dataset::load_rgbd(&Dataset::open(&bundled_samples()).unwrap().entries()[0]).unwrap();
-        for g in predictor.predict(&rgbd).unwrap() {
+        // Three epochs on four images leave the quality map under the 0.2 a peak must exceed
+        // everywhere (read here from the network's own maps; the Gaussian a peak is found on is
+        // a weighted mean, never above the largest value): no rectangle.
+        let (maps, _) = predictor.maps(&rgbd).unwrap().unwrap();
+        let q_max = maps.quality.iter().fold(f32::MIN, |a, &b| a.max(b));
+        assert!(q_max <= 0.2, "{arch}: quality {q_max}");
+        let none = predictor.predict(&rgbd).unwrap();
+        assert!(none.is_empty(), "{arch}: {none:?}");
+        // The same checkpoint with its quality head set to 1 everywhere (weights 0, bias 1):
+        // every pixel is a peak of equal height, so the peaks are taken in raster order at
+        // least 21 px apart (more than the default 20) and 20 px from the border: (20, 20),
+        // (41, 20), ... across the first row while they fit, then (20, 41)..., the first 10
+        // (MAP_GRASPS). The maps cover the centre crop: GG-CNN 300 px of the 480 rows unresized
+        // (input pixel u is image column 170 + u), GR-ConvNet 320 px resized to 224 (image
+        // column 319.5 + (u - 111.5) x 320 / 224).
+        let flat = out_dir.with_extension("flat");
+        std::fs::create_dir(&flat).unwrap();
+        let tensors: Vec<(String, Tensor)> =
+            Tensor::read_safetensors(out_dir.join("checkpoint.safetensors"))
+                .unwrap()
+                .into_iter()
+                .map(|(name, t)| match name.as_str() {
+                    "model.pos_output.weight" => (name, t.zeros_like()),
+                    "model.pos_output.bias" => (name, t.ones_like()),
+                    _ => (name, t),
+                })
+                .collect();
+        Tensor::write_safetensors(&tensors, flat.join("checkpoint.safetensors")).unwrap();
+        std::fs::copy(
+            out_dir.join("checkpoint.json"),
+            flat.join("checkpoint.json"),
+        )
+        .unwrap();
+        let flat_predictor = load(&flat);
+        let (side, input, crop) = if arch == "ggcnn" {
+            (300usize, 300.0, 300.0)
+        } else {
+            (224, 224.0, 320.0)
+        };
+        let mut expected = Vec::new();
+        'rows: for v in (20..side - 20).step_by(21) {
+            for u in (20..side - 20).step_by(21) {
+                if expected.len() == simgrasp::predict::learned::MAP_GRASPS {
+                    break 'rows;
+                }
+                let image = |p: usize, centre: f64| {
+                    centre + (p as f64 - (input - 1.0) / 2.0) * crop / input
+                };
+                expected.push((image(u, 319.5), image(v, 239.5)));
+            }
+        }
+        assert_eq!(expected.len(), 10);
+        let got = flat_predictor.predict(&rgbd).unwrap();
+        let centres: Vec<(f64, f64)> = got.iter().map(|g| (g.x_px, g.y_px)).collect();
+        assert_eq!(centres.len(), 10, "{arch}: {centres:?}");
+        for (g, e) in centres.iter().zip(&expected) {
+            assert!(
+                (g.0 - e.0).abs() < 1e-9 && (g.1 - e.1).abs() < 1e-9,
+                "{arch}: {centres:?} vs {expected:?}"
+            );
+        }
+        for g in &got {
             assert!(g.is_valid(), "{g:?}");
         }
     }

@@ -19,7 +19,7 @@ use tch::{Device, Kind, Reduction, Tensor};
 /// (initialisation, dropout) take turns, or another test's draws would change theirs.
 static TORCH_RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-fn rng_turn() -> std::sync::MutexGuard<'static, ()> {
+pub(crate) fn rng_turn() -> std::sync::MutexGuard<'static, ()> {
     TORCH_RNG
         .lock()
         .unwrap_or_else(std::sync::PoisonError::into_inner)
@@ -401,7 +401,9 @@ fn graspability_and_unimodal_networks_train_and_validate() {
             .into_iter()
             .map(|i| &dataset.entries()[i])
             .collect();
-        assert!(!held_out.is_empty());
+        // Object-wise with no z.txt: contiguous blocks of the sorted ids, fold 0 the first two.
+        let names: Vec<&str> = held_out.iter().map(|e| e.name.as_str()).collect();
+        assert_eq!(names, ["pcd0100", "pcd0132"]);
         if arch == Arch::Graspability {
             // One case per labelled rectangle of the held-out images, classified by the saved
             // weights copied into a fresh network: right when the graspable logit wins on a
@@ -424,9 +426,13 @@ fn graspability_and_unimodal_networks_train_and_validate() {
                     }
                 }
             }
-            assert_eq!(accuracy, right as f64 / cases as f64);
+            // The cases counted by hand from the label files (4 lines a rectangle):
+            // pcd0100cpos 16 lines and cneg 12, pcd0132cpos 12 and cneg 12: 4 + 3 + 3 + 3 = 13.
+            assert_eq!(cases, 13);
+            assert_eq!(accuracy, right as f64 / 13.0);
         } else {
-            // The saved network, loaded as a predictor and scored with the rectangle metric.
+            // The saved network, loaded as a predictor and scored with the rectangle metric as
+            // tests/it/common.rs computes it, not with `grasp::is_hit`.
             let predictor =
                 NetPredictor::load(&dir.path().join(arch.as_str()), DeviceRequest::Cpu, false)
                     .unwrap();
@@ -438,10 +444,10 @@ fn graspability_and_unimodal_networks_train_and_validate() {
                         .predict(&rgbd)
                         .unwrap()
                         .first()
-                        .is_some_and(|g| simgrasp::grasp::is_hit(g, &e.positives))
+                        .is_some_and(|g| crate::common::independent_hit(g, &e.positives))
                 })
                 .count();
-            assert_eq!(accuracy, hits as f64 / held_out.len() as f64);
+            assert_eq!(accuracy, hits as f64 / 2.0);
         }
     }
     let err = NetPredictor::load(&dir.path().join("graspability"), DeviceRequest::Cpu, false)
@@ -550,7 +556,34 @@ fn seeded_checkpoints_and_probes_give_what_a_direct_forward_pass_gives() {
         (3, 3, 5)
     );
     assert_eq!(report.device, "Cpu");
-    assert!(report.train_step_s.is_some());
+    // The timed passes and then the step are disjoint parts of the call: together they cannot
+    // be longer than the call timed here around a second probe (the passes' time is the timed
+    // images, batch 3 x 2 repeats, over the images per second), and a step of a real network
+    // takes some time. Without the step asked for, none is reported.
+    let start = std::time::Instant::now();
+    let timed =
+        simgrasp::predict::learned::probe(dirs[0].path(), DeviceRequest::Cpu, false, 3, 1, 2, true)
+            .unwrap();
+    let call_s = start.elapsed().as_secs_f64();
+    let step_s = timed.train_step_s.unwrap();
+    let passes_s = 3.0 * 2.0 / timed.images_per_s;
+    assert!(step_s > 0.0, "{timed:?}");
+    assert!(
+        step_s + passes_s <= call_s,
+        "{step_s} + {passes_s} of {call_s}"
+    );
+    assert_eq!(timed.outputs, report.outputs, "seeded inputs, one network");
+    let untimed = simgrasp::predict::learned::probe(
+        dirs[0].path(),
+        DeviceRequest::Cpu,
+        false,
+        3,
+        1,
+        1,
+        false,
+    )
+    .unwrap();
+    assert_eq!(untimed.train_step_s, None);
     // Issue 49, case 12: --batch 100000 allocated 60 GB of inputs and aborted; 1,025 is refused
     // before the checkpoint is read (the limit is 1,024 images).
     let probe = |batch| {

@@ -108,21 +108,64 @@ fn a_library_is_the_same_bytes_for_its_seed_and_about_a_tenth_wide() {
     );
     // A wide cup or bowl cannot be closed on from any direction; a wide box not along either of
     // its sides (only diagonally, across a corner); a narrow block across its short side.
+    let mut arms = [0usize; 4];
+    let mut decided = 0;
     for o in &first.objects {
         let mesh = simgrasp::objects::mesh::load_mesh(&a.path().join(&o.mesh), [1.0; 3]).unwrap();
         let directions = simgrasp::objects::graspable_directions(&mesh, 0.10);
+        // The figure written is its mesh file's (the same measure, on the OBJ read back).
         let fraction = directions.iter().filter(|&&d| d).count() as f64 / 36.0;
         assert_eq!(fraction, o.graspable_fraction);
+        assert_eq!(o.difficulty, 1.0 - o.graspable_fraction, "{o:?}");
+        // A box's directions from its exact cross-section (the mesh's X x Y bounds) instead of
+        // sampled surface points: see `box_extent_m`. The samples lie on the box, so where the
+        // exact rectangle fits the 9 cm the samples do; they fall short of a strip's ends by at
+        // most one 2 mm spacing each, so beyond 9.4 cm they cannot fit. Between the two the
+        // sampled answer is left to the sampling.
+        if matches!(o.kind, Kind::Block | Kind::Bar | Kind::Plate) {
+            let extent = |axis: usize| {
+                let (lo, hi) = mesh
+                    .vertices
+                    .iter()
+                    .fold((f64::MAX, f64::MIN), |(lo, hi), v| {
+                        (lo.min(v[axis]), hi.max(v[axis]))
+                    });
+                hi - lo
+            };
+            for (k, &sampled) in directions.iter().enumerate() {
+                let exact = box_extent_m(extent(0), extent(1), k);
+                if exact <= 0.09 {
+                    assert!(sampled, "{}: direction {k}, {exact} m", o.name);
+                    decided += 1;
+                } else if exact > 0.094 {
+                    assert!(!sampled, "{}: direction {k}, {exact} m", o.name);
+                    decided += 1;
+                }
+            }
+        }
         match o.kind {
-            Kind::Cup | Kind::Bowl if o.wide => assert_eq!(o.difficulty, 1.0, "{o:?}"),
+            Kind::Cup | Kind::Bowl if o.wide => {
+                arms[0] += 1;
+                assert_eq!(o.difficulty, 1.0, "{o:?}")
+            }
             // Direction 0 closes along X (the box's long side), 18 along Y (across).
             Kind::Block | Kind::Plate if o.wide => {
+                arms[1] += 1;
                 assert!(!directions[0] && !directions[18], "{o:?}")
             }
-            Kind::Block | Kind::Plate => assert!(directions[18], "{o:?}"),
-            _ => {}
+            Kind::Block | Kind::Plate => {
+                arms[2] += 1;
+                assert!(directions[18], "{o:?}")
+            }
+            _ => arms[3] += 1,
         }
     }
+    // Every arm ran: seed 5's 120 objects (counted from their JSON files by a script) hold 1 wide
+    // cup and no wide bowl, 1 wide block and 6 wide plates, 10 narrow blocks and 5 narrow plates,
+    // and 97 others. Of the 29 boxes' 36 x 29 = 1044 directions, all but those whose exact
+    // extent lies between 9 and 9.4 cm are decided that way (988, by the same script).
+    assert_eq!(arms, [1, 7, 15, 97]);
+    assert_eq!(decided, 988);
     // Another seed is another library; a folder holding one is refused for other settings.
     let other = generate_object(&config(120, 6, &Kind::ALL), 0).unwrap();
     assert_ne!(
@@ -291,4 +334,50 @@ fn the_command_line_writes_the_library_and_caches_its_decompositions() {
     ]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("`teapot` is not a kind or family"));
+}
+
+/// The least extent along the closing direction of box `x` x `y`'s cross-section that the pads
+/// hold in direction `k` (of 36, every 5 degrees), exactly: the rectangle's corners in the
+/// closing frame (u along the closing, v across), clipped to each pad window v in [f, f + pad]
+/// that `graspable_directions` tries (from the lowest corner every 5 mm while the pad fits), its
+/// u extent the spread of the corners inside and of the edges' crossings of the window's two
+/// sides. Written from the documented rule, not the code.
+fn box_extent_m(x: f64, y: f64, k: usize) -> f64 {
+    // The default gripper's pads: 3 cm across (robots/parallel_gripper.urdf's finger boxes).
+    let pad = 0.03;
+    let a = std::f64::consts::PI * k as f64 / 36.0;
+    let (c, s) = (a.cos(), a.sin());
+    let corners = [(-x, -y), (x, -y), (x, y), (-x, y)]
+        .map(|(px, py)| (px / 2.0 * c + py / 2.0 * s, -px / 2.0 * s + py / 2.0 * c));
+    let (v_lo, v_hi) = corners.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+        (lo.min(p.1), hi.max(p.1))
+    });
+    let span = v_hi - v_lo;
+    let steps = ((span - pad).max(0.0) / 0.005).floor() as usize;
+    (0..=steps)
+        .map(|step| {
+            let from = if span <= pad {
+                v_lo
+            } else {
+                v_lo + 0.005 * step as f64
+            };
+            let mut us: Vec<f64> = corners
+                .iter()
+                .filter(|p| from <= p.1 && p.1 <= from + pad)
+                .map(|p| p.0)
+                .collect();
+            for i in 0..4 {
+                let ((u0, v0), (u1, v1)) = (corners[i], corners[(i + 1) % 4]);
+                for line in [from, from + pad] {
+                    if (v0 - line) * (v1 - line) < 0.0 {
+                        us.push(u0 + (line - v0) / (v1 - v0) * (u1 - u0));
+                    }
+                }
+            }
+            let (lo, hi) = us
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(lo, hi), &u| (lo.min(u), hi.max(u)));
+            hi - lo
+        })
+        .fold(f64::INFINITY, f64::min)
 }

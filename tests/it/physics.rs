@@ -341,13 +341,24 @@ fn outcomes_are_bit_identical_across_runs_and_thread_counts() {
 /// clutter's box, through the table under the bottle...), and the reason names it too.
 #[test]
 fn collision_reports_name_the_touched_body() {
+    // With the touched body's top under the fingers, from the scene files: the banana's capsule
+    // lies at 0.738 m with radius 0.018 (the fingers, 0.05 to 0.062 m from its centre, over the
+    // straight part of its 0.14 m), the table's top is at 0.72, the box's at 0.77 + 0.05, the can's at
+    // 0.78 + 0.06, the clutter block's at 0.735 + 0.015, block.ron's at 0.74 + 0.02, and the mug
+    // (at 0.72) meshes/mug.obj's rim at z 0.095.
     let expected_touch = [
-        ("banana.ron", "along_its_length", "banana"),
-        ("bottle.ron", "into_the_table", "table"),
-        ("box.ron", "fingers_on_top", "box"),
-        ("clutter.ron", "box_across_y_into_the_can", "can"),
-        ("clutter.ron", "on_the_block", "block"),
-        ("mug.ron", "narrower_than_the_body", "mug"),
+        ("banana.ron", "along_its_length", "banana", 0.738 + 0.018),
+        (
+            "block.ron",
+            "along_fingers_on_the_ends",
+            "block",
+            0.74 + 0.02,
+        ),
+        ("bottle.ron", "into_the_table", "table", 0.72),
+        ("box.ron", "fingers_on_top", "box", 0.82),
+        ("clutter.ron", "box_across_y_into_the_can", "can", 0.84),
+        ("clutter.ron", "on_the_block", "block", 0.75),
+        ("mug.ron", "narrower_than_the_body", "mug", 0.72 + 0.095),
     ];
     // The list covers every collision reference in the library.
     let mut listed = 0;
@@ -364,7 +375,7 @@ fn collision_reports_name_the_touched_body() {
         }
     }
     assert_eq!(listed, expected_touch.len());
-    for (file, name, body) in expected_touch {
+    for (file, name, body, top_m) in expected_touch {
         let scene_path = scenes_dir().join(file);
         let scene = load_scene(&scene_path).unwrap();
         let r = run(&scene_path, &reference_pose(scene.reference(name).unwrap()));
@@ -382,10 +393,24 @@ fn collision_reports_name_the_touched_body() {
             );
         }
         assert!(r.reason.contains(&format!("`{body}`")), "{}", r.reason);
-        // The fingertips were still short of their target.
+        // Every one of these grasps comes straight down, and the tool frame is the fingertips
+        // (the URDF's finger boxes end at its 0.075 m): the first touch comes when the fingertips
+        // reach the body's top, top - target short of the target. The tolerance is one approach
+        // step (0.15 m/s / 240 = 0.625 mm: the touch is seen after the step that makes it) plus
+        // the 0.5 mm a solver contact counts as touching at. The mug is measured against its
+        // mesh's rim, which its convex parts do not rise above (their highest point is the
+        // rim's 0.095 m, checked 2026-12-24); yet the touch is reported with the fingertips
+        // 3.2 mm above it, so the mug has 4 mm until that early touch is explained.
+        let target_m = scene.reference(name).unwrap().pose.position_m.2;
+        let tolerance_m = if body == "mug" {
+            4e-3
+        } else {
+            0.625e-3 + 0.5e-3
+        };
+        let before_m = contact.before_target_m.unwrap();
         assert!(
-            contact.before_target_m.is_some_and(|d| d >= 0.0),
-            "{contact:?}"
+            (before_m - (top_m - target_m)).abs() <= tolerance_m,
+            "{file} {name}: {before_m} m short, the top {top_m} - target {target_m}"
         );
     }
 }

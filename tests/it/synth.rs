@@ -431,7 +431,9 @@ fn the_command_line_makes_a_set_and_scores_it_both_ways() {
         "--out",
         set.to_str().unwrap(),
         "--seed",
-        "4",
+        // Seed 6 draws its two images from two scenes (block and box), so the object-wise split
+        // into 2 folds leaves neither empty (checked below from the set's manifest).
+        "6",
     ]);
     assert!(
         made.status.success(),
@@ -489,8 +491,70 @@ fn the_command_line_makes_a_set_and_scores_it_both_ways() {
         written == expected,
         "agreement.png is not the chart of the reported counts"
     );
-    for png in ["lift_by_scene.png", "folds.png"] {
-        assert!(image::open(out.join(png)).is_ok(), "{png}");
+    // The lift by scene: one row per scene the set's manifest says its images came from, with
+    // their count, and lifted counts that add up to the table's lifted ones.
+    let mut manifest: Vec<String> = std::fs::read_to_string(set.join("synth.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            v["scene"].as_str().unwrap().to_string()
+        })
+        .collect();
+    manifest.sort();
+    let by_scene: Vec<(String, usize, usize)> =
+        serde_json::from_value(report["physics"]["by_scene"].clone()).unwrap();
+    let mut from_manifest: Vec<(String, usize)> = Vec::new();
+    for scene in manifest {
+        match from_manifest.last_mut() {
+            Some((s, n)) if *s == scene => *n += 1,
+            _ => from_manifest.push((scene, 1)),
+        }
+    }
+    assert_eq!(from_manifest.len(), 2, "{from_manifest:?}");
+    let rows: Vec<(String, usize)> = by_scene.iter().map(|(s, n, _)| (s.clone(), *n)).collect();
+    assert_eq!(rows, from_manifest);
+    assert_eq!(
+        by_scene.iter().map(|r| r.2).sum::<usize>(),
+        counts.hit_lifted + counts.miss_lifted
+    );
+    // Both other charts are the charts of the reported numbers, drawn again here from the JSON
+    // with the titles and labels the report documents.
+    let predictor = report["predictor"].as_str().unwrap();
+    let lift_chart = simgrasp::util::draw::bar_chart(&simgrasp::util::draw::BarChart {
+        title: "Lift success by scene".into(),
+        value_label: "lift success (%), whiskers: 95% Wilson interval".into(),
+        series: vec![predictor.to_string()],
+        groups: by_scene
+            .iter()
+            .map(|(s, n, k)| {
+                (
+                    s.clone(),
+                    vec![Some(simgrasp::util::stats::proportion(*k, *n))],
+                )
+            })
+            .collect(),
+    })
+    .unwrap();
+    let folds: Vec<f64> = report["folds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|f| f["accuracy"].as_f64())
+        .collect();
+    assert_eq!(folds.len(), 2);
+    let fold_chart = simgrasp::util::draw::box_plot(
+        "Accuracy per fold (2 folds, object-wise)",
+        "rectangle-metric accuracy (%)",
+        &[(predictor.chars().take(24).collect(), folds)],
+    )
+    .unwrap();
+    for (png, expected) in [("lift_by_scene.png", lift_chart), ("folds.png", fold_chart)] {
+        let written = image::open(out.join(png)).unwrap().to_rgb8();
+        assert!(
+            written == expected,
+            "{png} is not the chart of the reported numbers"
+        );
     }
     // A set scored against the wrong library is refused with the scene names.
     let other = dir.path().join("lib");
