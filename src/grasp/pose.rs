@@ -33,12 +33,23 @@ struct Pose7Repr {
     opening_m: f64,
 }
 
+/// How far from 1 a written quaternion's norm may be and still be read as it is: a pose written
+/// by simgrasp reads back to the same bits (JSON keeps every f64), where normalising it again would
+/// move its last digits and a resumed run's report would differ from an unbroken one's.
+const UNIT_NORM_TOLERANCE: f64 = 1e-12;
+
 impl From<Pose7Repr> for Pose7 {
     fn from(r: Pose7Repr) -> Self {
         let [x, y, z, w] = r.orientation_xyzw;
+        let q = nalgebra::Quaternion::new(w, x, y, z);
+        let orientation = if (q.norm() - 1.0).abs() <= UNIT_NORM_TOLERANCE {
+            UnitQuaternion::new_unchecked(q)
+        } else {
+            UnitQuaternion::from_quaternion(q)
+        };
         Self {
             position_m: Vector3::from(r.position_m),
-            orientation: UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z)),
+            orientation,
             opening_m: r.opening_m,
         }
     }
@@ -173,6 +184,29 @@ impl Pose7 {
 mod tests {
     use super::*;
     use std::f64::consts::FRAC_PI_2;
+
+    /// A pose read back from its JSON is the same bits, even where normalising its quaternion
+    /// again would move the last digit; one written with a norm off 1 is normalised.
+    #[test]
+    fn a_written_pose_reads_back_to_the_same_bits() {
+        // From a bench baseline: renormalised, w and x each moved by one ulp.
+        let q = nalgebra::Quaternion::new(0.0, 0.7600058096194748, -0.6499162787195336, 0.0);
+        let renormalised = UnitQuaternion::from_quaternion(q);
+        assert_ne!(renormalised.quaternion().i, 0.7600058096194748);
+        let pose = Pose7::new(
+            Vector3::new(0.1, -0.2, 0.78),
+            UnitQuaternion::new_unchecked(q),
+            0.09,
+        );
+        let text = serde_json::to_string(&pose).unwrap();
+        let back: Pose7 = serde_json::from_str(&text).unwrap();
+        assert_eq!(back.orientation.quaternion().coords, q.coords);
+        let doubled: Pose7 = serde_json::from_str(
+            r#"{"position_m": [0, 0, 0], "orientation_xyzw": [0, 0, 0, 2], "opening_m": 0.05}"#,
+        )
+        .unwrap();
+        assert_eq!(doubled.orientation.quaternion().w, 1.0);
+    }
 
     #[test]
     fn parses_command_line_grasps() {
