@@ -26,12 +26,19 @@ pub fn compare(now: &BatchReport, baseline: &BatchReport, machine: Option<&Machi
             "the trials differ from the baseline's (another seed, count or perturbation)",
         );
     }
-    if let Some((k, _)) = ours
+    if let Some((k, t)) = ours
         .iter()
         .find(|(k, t)| t.settings_hash.is_none() || t.settings_hash != base[*k].settings_hash)
     {
+        let was = &base[k].predictor;
+        let predictor = match (was, &t.predictor) {
+            (Some(a), Some(b)) if a != b => {
+                format!(": the predictor is `{b}`, the baseline's `{a}`")
+            }
+            _ => String::new(),
+        };
         return Exact::not(format!(
-            "`{}` #{}: made with other settings than the baseline's (an edited scene or gripper, other weights, another projection), or without a settings hash",
+            "`{}` #{}: made with other settings than the baseline's (an edited scene or gripper, other weights, another projection), or without a settings hash{predictor}",
             k.0, k.1
         ));
     }
@@ -140,6 +147,16 @@ mod tests {
         edited.trials[0].settings_hash = Some("other".into());
         let e = compare(&edited, &baseline, Some(&machine(2)));
         assert!(!e.applies && e.why.contains("other settings"), "{e:?}");
+        // Other weights: the predictor's fingerprint says which.
+        let mut base_named = report(Some(machine(2)));
+        base_named.trials[0].predictor = Some("net@aaaa".into());
+        edited.trials[0].predictor = Some("net@bbbb".into());
+        let e = compare(&edited, &base_named, Some(&machine(2)));
+        assert!(
+            e.why
+                .ends_with(": the predictor is `net@bbbb`, the baseline's `net@aaaa`"),
+            "{e:?}"
+        );
         let mut fewer = report(None);
         fewer.trials.pop();
         assert!(!compare(&fewer, &baseline, Some(&machine(2))).applies);

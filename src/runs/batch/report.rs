@@ -97,6 +97,11 @@ pub struct TrialOutcome {
     /// seed: [`super::TrialSettings::hash`]; absent in reports before 2026-12-24).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settings_hash: Option<String>,
+    /// The predictor's fingerprint (its name; a network's weights hash after `@`, its device, its
+    /// decoding and precision), as the trial's settings hold it (absent in reports before
+    /// 2026-12-24, and for records without settings).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub predictor: Option<String>,
 }
 
 fn summarise(scene: &str, records: &[&TrialRecord]) -> Summary {
@@ -169,6 +174,7 @@ impl BatchReport {
                     slip_m: r.slip_m,
                     grasp: r.grasp,
                     settings_hash: r.settings_hash.clone(),
+                    predictor: r.settings.as_ref().map(|s| s.predictor.clone()),
                 })
                 .collect(),
             recorded: None,

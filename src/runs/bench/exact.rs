@@ -33,6 +33,10 @@ pub struct BenchAttempt {
     pub grasp: Option<Pose7>,
     /// The round's settings hash ([`super::ScenarioSettings::hash`]).
     pub settings_hash: String,
+    /// The predictor's fingerprint, as the round's settings hold it (its name; a network's weights
+    /// hash after `@`, device, decoding and precision; absent in reports before 2026-12-24).
+    #[serde(default)]
+    pub predictor: String,
 }
 
 /// What of an attempt is compared, for the report's line.
@@ -82,8 +86,17 @@ pub fn compare(
         .into_iter()
         .find(|(round, h)| base_hashes.get(round) != Some(h))
     {
+        let fingerprint = |attempts: &[BenchAttempt]| {
+            (attempts.iter().find(|a| a.round == round)).map(|a| a.predictor.clone())
+        };
+        let predictor = match (fingerprint(baseline.attempts), fingerprint(now)) {
+            (Some(a), Some(b)) if a != b => {
+                format!(": the predictor is `{b}`, the baseline's `{a}`")
+            }
+            _ => String::new(),
+        };
         return Exact::not(format!(
-            "round {round}: made with other settings than the baseline's (another library, gripper, predictor or its weights, view, projection or rules)"
+            "round {round}: made with other settings than the baseline's (another library, gripper, predictor or its weights, view, projection or rules){predictor}"
         ));
     }
     let mut changes = Vec::new();
@@ -161,6 +174,7 @@ mod tests {
             },
             grasp: None,
             settings_hash: "h".into(),
+            predictor: "analytic".into(),
         }
     }
 
@@ -219,8 +233,14 @@ mod tests {
         assert!(!e.applies && e.why.contains("rounds differ"), "{e:?}");
         let mut edited = attempts();
         edited[2].settings_hash = "other".into();
+        edited[2].predictor = "analytic2".into();
         let e = compare(&edited, base(&then, Some(&r)), Some(&machine()));
         assert!(!e.applies && e.why.starts_with("round 1: made with other settings"));
+        assert!(
+            e.why
+                .ends_with(": the predictor is `analytic2`, the baseline's `analytic`"),
+            "{e:?}"
+        );
         assert!(!compare(&attempts(), base(&then, None), Some(&machine())).applies);
         assert!(!compare(&attempts(), base(&then, Some(&r)), None).applies);
     }
