@@ -1,6 +1,7 @@
 //! The report files of a batch run (or of a `merge` of its shards): which ones to write, what they
-//! read besides the results (a baseline, a rival predictor's report, the scenes' ceilings), and writing them. One flag group
-//! ([`ReportFiles`], a `clap::Args`) that `batch` and `merge` both flatten into their flags.
+//! read besides the results (a baseline, a rival predictor's report, the scenes' ceilings), and
+//! writing them. One flag group ([`ReportFiles`], a `clap::Args`) that `batch` and `merge` both
+//! flatten into their flags.
 
 use super::batch::{
     BatchReport, Claim, Gate, TrialMedia, TrialRecord, claim, gate, html_report, success_chart,
@@ -88,8 +89,8 @@ pub struct WrittenReports {
 }
 
 impl WrittenReports {
-    /// Why the run fails its baseline, one line per failure (empty without a baseline, or when
-    /// it passes).
+    /// Why the run fails its baseline or its `--must-beat` claim, one line per failure (empty
+    /// without either, or when it passes both).
     pub fn failures(&self) -> Vec<String> {
         let mut failures = self.gate.as_ref().map_or_else(Vec::new, Gate::failures);
         failures.extend(

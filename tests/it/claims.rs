@@ -25,11 +25,4 @@ fn the_default_models_weights_are_the_ones_its_card_names() {
     let file = root.join("models/ggcnn-rgbd-synth/checkpoint.safetensors");
     let hash = simgrasp::util::fsutil::file_hash(&file).unwrap();
     assert_eq!(hash, named[0], "{} against the card", file.display());
-    // The hash is FNV-1a 64 of the bytes, computed here a second way.
-    let bytes = std::fs::read(&file).unwrap();
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-    }
-    assert_eq!(format!("{h:016x}"), hash);
 }

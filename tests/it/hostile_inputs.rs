@@ -224,13 +224,7 @@ fn one_image_without_finite_depth_is_a_counted_miss_not_the_end_of_the_run() {
     );
     assert_eq!(report["images_without_prediction"], 1);
     // The image without depth is a miss; the other two hit.
-    let hits: Vec<bool> = report["images"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|i| i["hit"].as_bool().unwrap())
-        .collect();
-    assert_eq!(hits, [true, false, true]);
+    assert_eq!(image_hits(&report), [true, false, true]);
 }
 
 #[test]
@@ -507,13 +501,7 @@ fn cornell_eval_checks_fail_with_exit_1_and_pass_on_the_measured_numbers() {
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(report["hits"], 2);
     assert_eq!(report["accuracy"].as_f64().unwrap(), 2.0 / 3.0);
-    let hits: Vec<bool> = report["images"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|i| i["hit"].as_bool().unwrap())
-        .collect();
-    assert_eq!(hits, [true, false, true]);
+    assert_eq!(image_hits(&report), [true, false, true]);
     let iou = report["images"][0]["iou"].as_f64().unwrap();
     let by_hand = (15.3125 * 7.40625) / (15.625 * 7.8125 + 128.0 - 15.3125 * 7.40625);
     assert!((iou - by_hand).abs() < 1e-12, "{iou} vs {by_hand}");
@@ -588,4 +576,14 @@ fn realism_settings_out_of_range_are_refused_by_name() {
         err.contains("objects[0].texture.contrast: must be a finite number in [0, 1]"),
         "{err}"
     );
+}
+
+/// Each image's `hit` in a `cornell-eval --json` report, in its order.
+fn image_hits(report: &serde_json::Value) -> Vec<bool> {
+    report["images"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i["hit"].as_bool().unwrap())
+        .collect()
 }

@@ -10,7 +10,7 @@ use crate::grasp::outcome::OutcomeKind;
 use crate::runs::exact::{Change, Exact, grasp_moved, same_machine};
 use crate::runs::machine::{Machine, Recorded};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 /// One attempt of a bench report: its key and what it did (what an exact rerun compares).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -100,11 +100,7 @@ pub fn compare(
         ));
     }
     let mut changes = Vec::new();
-    let both = base
-        .keys()
-        .chain(ours.keys().filter(|k| !base.contains_key(*k)));
-    let mut keys: Vec<_> = both.copied().collect();
-    keys.sort_unstable();
+    let keys: BTreeSet<_> = base.keys().chain(ours.keys()).copied().collect();
     for k in keys {
         let said = match (base.get(&k), ours.get(&k)) {
             (Some(was), Some(now)) => attempt_changes(was, now),
