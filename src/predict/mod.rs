@@ -59,6 +59,28 @@ pub trait Predictor: Send + Sync {
     }
 }
 
+/// `fingerprint` with each weights' content hash in it (`@` and the 16 hex digits of
+/// [`crate::util::fsutil::file_hash`], as the learned predictors write it) replaced by `@weights`:
+/// what two runs share when they differ only in the weights committed with the code (an exact
+/// rerun compares those trial by trial, `crate::runs::exact`).
+pub fn without_weights(fingerprint: &str) -> String {
+    let mut out = String::with_capacity(fingerprint.len());
+    let mut rest = fingerprint;
+    while let Some(at) = rest.find('@') {
+        out.push_str(&rest[..=at]);
+        let after = &rest[at + 1..];
+        let digits = after.bytes().take_while(u8::is_ascii_hexdigit).count();
+        if digits == 16 {
+            out.push_str("weights");
+            rest = &after[16..];
+        } else {
+            rest = after;
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
 /// For tests: proposes the same rectangles for any image.
 #[cfg(test)]
 pub(crate) struct Fixed(pub Vec<Grasp5>);
@@ -70,5 +92,34 @@ impl Predictor for Fixed {
     }
     fn predict(&self, _: &Rgbd) -> Result<Vec<Grasp5>> {
         Ok(self.0.clone())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::without_weights;
+
+    #[test]
+    fn only_a_weights_hash_is_masked() {
+        let fp =
+            "ggcnn-rgbd:ggcnn-rgbd-synth@50bfcb71380f0a79:Cpu:width-conditional:fp32:widest-too";
+        assert_eq!(
+            without_weights(fp),
+            "ggcnn-rgbd:ggcnn-rgbd-synth@weights:Cpu:width-conditional:fp32:widest-too"
+        );
+        // Not 16 hex digits after `@` (15; 17; a name): left as it is.
+        for kept in [
+            "m@50bfcb71380f0a7:Cpu",
+            "m@50bfcb71380f0a79a:Cpu",
+            "m@home:Cpu",
+            "analytic",
+            "a@",
+        ] {
+            assert_eq!(without_weights(kept), kept);
+        }
+        assert_eq!(
+            without_weights("a@0123456789abcdef+b@fedcba9876543210"),
+            "a@weights+b@weights"
+        );
     }
 }

@@ -8,8 +8,12 @@
 //! A rerun is exact when the machine's fingerprint ([`Machine`]: CPU model and features, the
 //! libtorch build and its threads, the physics threads) is the one recorded with the baseline
 //! (`--write-baseline`), and every trial's key and settings hash are the baseline's (each
-//! command's own comparison checks those: `runs::batch`'s and `runs::bench`'s `exact`). Otherwise
-//! the comparison says why it is not exact, and the statistical tests decide alone.
+//! command's own comparison checks those: `runs::batch`'s and `runs::bench`'s `exact`). Settings
+//! that differ only in the predictor's weights hash ([`SameSettings::ButWeights`]) are exact too:
+//! the weights are committed with the code (`models/`), and what they change is the code's change,
+//! the gate's to catch (other weights of a predictor are not another experiment, as another scene,
+//! gripper, library or seed is). Otherwise the comparison says why it is not exact, and the
+//! statistical tests decide alone.
 
 use super::machine::Machine;
 use crate::grasp::Pose7;
@@ -65,6 +69,19 @@ impl Exact {
         }
     }
 
+    /// The same, made with other weights of the same predictor: `why` says so, naming both
+    /// fingerprints (the weights are committed with the code, so their changes are compared as
+    /// the code's are).
+    pub fn with_other_weights(mut self, was: &str, now: &str) -> Self {
+        if self.applies {
+            self.why = format!(
+                "{}, the predictor's weights other than the baseline's (`{now}`, the baseline's `{was}`): committed with the code, they are compared as it is",
+                self.why
+            );
+        }
+        self
+    }
+
     /// `Exact rerun: yes (...; 0 trial(s) changed: ...).`, or `no` and why not; `trials` names
     /// what was compared (`trial(s)`, `attempt(s)`), `compared` what of them (`an outcome, or a
     /// lift, slip or grasp`), the tolerances following it.
@@ -109,6 +126,34 @@ pub fn same_machine<'a>(
             here.describe()
         ))),
         (Some(_), Some(here)) => Ok(here),
+    }
+}
+
+/// How one trial's settings stand to the baseline's trial of the same key.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SameSettings {
+    /// The same settings hash.
+    Yes,
+    /// Other settings hashes, but the same with the predictor's weights hash masked
+    /// ([`crate::predict::without_weights`]): the same trial with the code's other weights.
+    ButWeights,
+    /// Other settings (a scene, gripper, library, predictor, view, projection or rule), or a
+    /// side without a hash.
+    No,
+}
+
+impl SameSettings {
+    /// The comparison of `(settings hash, hash but weights)` of the baseline's trial and this
+    /// run's; a hash absent on either side is `No` unless the other hash decides.
+    pub fn of(was: (Option<&str>, Option<&str>), now: (Option<&str>, Option<&str>)) -> Self {
+        let equal = |a: Option<&str>, b: Option<&str>| a.is_some() && a == b;
+        if equal(was.0, now.0) {
+            Self::Yes
+        } else if equal(was.1, now.1) {
+            Self::ButWeights
+        } else {
+            Self::No
+        }
     }
 }
 

@@ -1,10 +1,11 @@
 //! A batch rerun compared exactly with its baseline ([`crate::runs::exact`] has the rule and the
 //! tolerances): the same trials (scene, index, seed) with the same settings hashes (scene and
-//! gripper content, the predictor's fingerprint with its weights' hash, the projection, the seed)
-//! on the machine the baseline was recorded on; every outcome, lift, slip and grasp compared.
+//! gripper content, the predictor's fingerprint, the projection, the seed; the weights' hash may
+//! differ) on the machine the baseline was recorded on; every outcome, lift, slip and grasp
+//! compared.
 
 use super::report::{BatchReport, TrialOutcome};
-use crate::runs::exact::{Change, Exact, figure_moved, grasp_moved, same_machine};
+use crate::runs::exact::{Change, Exact, SameSettings, figure_moved, grasp_moved, same_machine};
 use crate::runs::machine::Machine;
 use std::collections::BTreeMap;
 
@@ -26,22 +27,32 @@ pub fn compare(now: &BatchReport, baseline: &BatchReport, machine: Option<&Machi
             "the trials differ from the baseline's (another seed, count or perturbation)",
         );
     }
-    if let Some((k, t)) = ours
-        .iter()
-        .find(|(k, t)| t.settings_hash.is_none() || t.settings_hash != base[*k].settings_hash)
-    {
-        let was = &base[k].predictor;
-        let predictor = match (was, &t.predictor) {
+    let same = |k: &_, t: &TrialOutcome| {
+        let was = base[k];
+        SameSettings::of(
+            (
+                was.settings_hash.as_deref(),
+                was.hash_but_weights.as_deref(),
+            ),
+            (t.settings_hash.as_deref(), t.hash_but_weights.as_deref()),
+        )
+    };
+    let fingerprints = |k: &_, t: &TrialOutcome| (base[k].predictor.clone(), t.predictor.clone());
+    if let Some((k, t)) = ours.iter().find(|(k, t)| same(k, t) == SameSettings::No) {
+        let predictor = match fingerprints(k, t) {
             (Some(a), Some(b)) if a != b => {
                 format!(": the predictor is `{b}`, the baseline's `{a}`")
             }
             _ => String::new(),
         };
         return Exact::not(format!(
-            "`{}` #{}: made with other settings than the baseline's (an edited scene or gripper, other weights, another projection), or without a settings hash{predictor}",
+            "`{}` #{}: made with other settings than the baseline's (an edited scene or gripper, another predictor, another projection), or without a settings hash{predictor}",
             k.0, k.1
         ));
     }
+    let weights = (ours.iter())
+        .find(|(k, t)| same(k, t) == SameSettings::ButWeights)
+        .map(|(k, t)| fingerprints(k, t));
     let mut changes = Vec::new();
     for (k, t) in &ours {
         let was = base[k];
@@ -59,7 +70,11 @@ pub fn compare(now: &BatchReport, baseline: &BatchReport, machine: Option<&Machi
             });
         }
     }
-    Exact::of(here, changes)
+    let exact = Exact::of(here, changes);
+    match weights {
+        Some((Some(was), Some(now))) => exact.with_other_weights(&was, &now),
+        _ => exact,
+    }
 }
 
 #[cfg(test)]
@@ -161,5 +176,59 @@ mod tests {
         fewer.trials.pop();
         assert!(!compare(&fewer, &baseline, Some(&machine(2))).applies);
         assert!(!compare(&report(None), &baseline, None).applies);
+    }
+
+    /// Hashes of real settings whose predictor is `fingerprint`, set on every trial of `report`.
+    fn with_predictor(mut report: BatchReport, fingerprint: &str, scene_hash: &str) -> BatchReport {
+        let settings = super::super::TrialSettings {
+            batch_seed: 0,
+            policy: super::super::perturb::PerturbPolicy::Standard,
+            predictor: fingerprint.into(),
+            view: crate::scene::View::Top,
+            projection: crate::grasp::ProjectionConfig::default(),
+            screen: 5,
+            scene_hash: scene_hash.into(),
+            gripper_hash: "g".into(),
+        };
+        for t in &mut report.trials {
+            t.settings_hash = Some(settings.hash());
+            t.hash_but_weights = Some(settings.hash_but_weights());
+            t.predictor = Some(fingerprint.into());
+        }
+        report
+    }
+
+    #[test]
+    fn other_weights_of_the_same_predictor_are_compared_trial_by_trial() {
+        let (was, now) = ("net@00000000000000aa:Cpu", "net@00000000000000bb:Cpu");
+        let baseline = with_predictor(report(Some(machine(2))), was, "s");
+        let same = compare(
+            &with_predictor(report(None), now, "s"),
+            &baseline,
+            Some(&machine(2)),
+        );
+        assert!(same.applies && same.changes.is_empty(), "{same:?}");
+        assert!(
+            same.why.contains(&format!(
+                "weights other than the baseline's (`{now}`, the baseline's `{was}`)"
+            )),
+            "{same:?}"
+        );
+        // One trial the new weights drop: listed.
+        let mut dropped = with_predictor(report(None), now, "s");
+        dropped.trials[0].outcome = "dropped".into();
+        let c = compare(&dropped, &baseline, Some(&machine(2)));
+        assert_eq!(
+            c.changes
+                .iter()
+                .map(|c| c.what.as_str())
+                .collect::<Vec<_>>(),
+            ["outcome success -> dropped"]
+        );
+        // Other weights and an edited scene, or another predictor: not exact.
+        let edited = with_predictor(report(None), now, "edited");
+        assert!(!compare(&edited, &baseline, Some(&machine(2))).applies);
+        let other = with_predictor(report(None), "net@00000000000000aa:Cuda", "s");
+        assert!(!compare(&other, &baseline, Some(&machine(2))).applies);
     }
 }

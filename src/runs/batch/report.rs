@@ -97,6 +97,10 @@ pub struct TrialOutcome {
     /// seed: [`super::TrialSettings::hash`]; absent in reports before 2026-12-24).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settings_hash: Option<String>,
+    /// [`super::TrialSettings::hash_but_weights`]: the settings hash with the predictor's weights
+    /// hash masked (absent in reports before 2026-12-25, and for records without settings).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hash_but_weights: Option<String>,
     /// The predictor's fingerprint (its name; a network's weights hash after `@`, its device, its
     /// decoding and precision), as the trial's settings hold it (absent in reports before
     /// 2026-12-24, and for records without settings).
@@ -174,6 +178,7 @@ impl BatchReport {
                     slip_m: r.slip_m,
                     grasp: r.grasp,
                     settings_hash: r.settings_hash.clone(),
+                    hash_but_weights: r.settings.as_ref().map(|s| s.hash_but_weights()),
                     predictor: r.settings.as_ref().map(|s| s.predictor.clone()),
                 })
                 .collect(),

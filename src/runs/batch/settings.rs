@@ -50,6 +50,14 @@ impl TrialSettings {
         crate::util::jsonl::settings_hash(self)
     }
 
+    /// [`TrialSettings::hash`] of these settings with the predictor's weights hash masked
+    /// ([`crate::predict::without_weights`]): equal for two trials that differ only in the weights.
+    pub fn hash_but_weights(&self) -> String {
+        let mut masked = self.clone();
+        masked.predictor = crate::predict::without_weights(&self.predictor);
+        masked.hash()
+    }
+
     /// The first batch setting that differs from `other`'s, and, when `same_scene`, the first scene
     /// setting: `(name, this value, the other's)`.
     pub fn first_difference(

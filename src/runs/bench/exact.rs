@@ -1,13 +1,13 @@
 //! A bench rerun compared exactly with its baseline, attempt by attempt ([`crate::runs::exact`]
 //! has the rule and the tolerances): the same attempts (round, round seed, attempt) with the same
 //! settings hashes (the scenario's settings: the library's and the gripper's content, the
-//! predictor's fingerprint with its weights' hash, the view, the projection, the rules) on the
-//! machine the baseline was recorded on; every attempt's outcome, target, lifted objects and
+//! predictor's fingerprint, the view, the projection, the rules; the weights' hash may differ) on
+//! the machine the baseline was recorded on; every attempt's outcome, target, lifted objects and
 //! grasp compared.
 
 use crate::grasp::Pose7;
 use crate::grasp::outcome::OutcomeKind;
-use crate::runs::exact::{Change, Exact, grasp_moved, same_machine};
+use crate::runs::exact::{Change, Exact, SameSettings, grasp_moved, same_machine};
 use crate::runs::machine::{Machine, Recorded};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
@@ -33,6 +33,10 @@ pub struct BenchAttempt {
     pub grasp: Option<Pose7>,
     /// The round's settings hash ([`super::ScenarioSettings::hash`]).
     pub settings_hash: String,
+    /// [`super::ScenarioSettings::hash_but_weights`] of the round's settings (absent in reports
+    /// before 2026-12-25).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hash_but_weights: Option<String>,
     /// The predictor's fingerprint, as the round's settings hold it (its name; a network's weights
     /// hash after `@`, device, decoding and precision; absent in reports before 2026-12-24).
     #[serde(default)]
@@ -76,28 +80,38 @@ pub fn compare(
             "the rounds differ from the baseline's (another seed, round count or library), or the baseline holds no attempts (written before 2026-12-24)",
         );
     }
-    let hashes = |attempts: &[BenchAttempt]| -> BTreeMap<usize, String> {
-        (attempts.iter())
-            .map(|a| (a.round, a.settings_hash.clone()))
-            .collect()
-    };
-    let base_hashes = hashes(baseline.attempts);
-    if let Some((round, _)) = hashes(now)
-        .into_iter()
-        .find(|(round, h)| base_hashes.get(round) != Some(h))
-    {
-        let fingerprint = |attempts: &[BenchAttempt]| {
-            (attempts.iter().find(|a| a.round == round)).map(|a| a.predictor.clone())
+    // Every round's settings against the baseline's round of that index (the rounds are the
+    // baseline's, checked above).
+    fn first(attempts: &[BenchAttempt], round: usize) -> Option<&BenchAttempt> {
+        attempts.iter().find(|a| a.round == round)
+    }
+    let mut weights = None;
+    for (round, _) in rounds(now) {
+        let (Some(was), Some(ours)) = (first(baseline.attempts, round), first(now, round)) else {
+            continue;
         };
-        let predictor = match (fingerprint(baseline.attempts), fingerprint(now)) {
-            (Some(a), Some(b)) if a != b => {
-                format!(": the predictor is `{b}`, the baseline's `{a}`")
+        match SameSettings::of(
+            (Some(&was.settings_hash), was.hash_but_weights.as_deref()),
+            (Some(&ours.settings_hash), ours.hash_but_weights.as_deref()),
+        ) {
+            SameSettings::Yes => {}
+            SameSettings::ButWeights => {
+                weights.get_or_insert((was.predictor.clone(), ours.predictor.clone()));
             }
-            _ => String::new(),
-        };
-        return Exact::not(format!(
-            "round {round}: made with other settings than the baseline's (another library, gripper, predictor or its weights, view, projection or rules){predictor}"
-        ));
+            SameSettings::No => {
+                let predictor = if was.predictor != ours.predictor {
+                    format!(
+                        ": the predictor is `{}`, the baseline's `{}`",
+                        ours.predictor, was.predictor
+                    )
+                } else {
+                    String::new()
+                };
+                return Exact::not(format!(
+                    "round {round}: made with other settings than the baseline's (another library, gripper, predictor, view, projection or rules){predictor}"
+                ));
+            }
+        }
     }
     let mut changes = Vec::new();
     let keys: BTreeSet<_> = base.keys().chain(ours.keys()).copied().collect();
@@ -115,7 +129,11 @@ pub fn compare(
             });
         }
     }
-    Exact::of(here, changes)
+    let exact = Exact::of(here, changes);
+    match weights {
+        Some((was, now)) => exact.with_other_weights(&was, &now),
+        None => exact,
+    }
 }
 
 /// What changed between two runs of one attempt, in words.
@@ -170,6 +188,7 @@ mod tests {
             },
             grasp: None,
             settings_hash: "h".into(),
+            hash_but_weights: None,
             predictor: "analytic".into(),
         }
     }
@@ -239,5 +258,44 @@ mod tests {
         );
         assert!(!compare(&attempts(), base(&then, None), Some(&machine())).applies);
         assert!(!compare(&attempts(), base(&then, Some(&r)), None).applies);
+    }
+
+    #[test]
+    fn other_weights_of_the_same_predictor_are_compared_attempt_by_attempt() {
+        let settings = |fingerprint: &str, library: &str| {
+            let mut v = serde_json::json!({"scenario": "pile", "seed": 0, "objects_per_round": 5,
+                "attempts": 1, "max_consecutive_failures": 3, "predictor": fingerprint,
+                "view": "top", "library_hash": library, "gripper_hash": "g"});
+            v["projection"] =
+                serde_json::to_value(crate::grasp::ProjectionConfig::default()).unwrap();
+            serde_json::from_value::<super::super::ScenarioSettings>(v).unwrap()
+        };
+        let with = |fingerprint: &str, library: &str| {
+            let s = settings(fingerprint, library);
+            let mut all = attempts();
+            for a in &mut all {
+                a.settings_hash = s.hash();
+                a.hash_but_weights = Some(s.hash_but_weights());
+                a.predictor = fingerprint.into();
+            }
+            all
+        };
+        let (was, now) = ("net@00000000000000aa:Cpu", "net@00000000000000bb:Cpu");
+        let (then, r) = (with(was, "l"), recorded());
+        let same = compare(&with(now, "l"), base(&then, Some(&r)), Some(&machine()));
+        assert!(same.applies && same.changes.is_empty(), "{same:?}");
+        assert!(
+            same.why.contains("weights other than the baseline's"),
+            "{same:?}"
+        );
+        let mut missed = with(now, "l");
+        missed[2].outcome = OutcomeKind::Missed;
+        let c = compare(&missed, base(&then, Some(&r)), Some(&machine()));
+        assert_eq!(
+            (c.changes.len(), c.changes[0].trial.as_str()),
+            (1, "round 1, attempt 0 (seed 101)")
+        );
+        let other_library = compare(&with(now, "l2"), base(&then, Some(&r)), Some(&machine()));
+        assert!(!other_library.applies, "{other_library:?}");
     }
 }

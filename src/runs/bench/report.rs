@@ -421,6 +421,7 @@ fn attempt_keys(records: &[RoundRecord]) -> Vec<BenchAttempt> {
                 lifted: a.lifted.clone(),
                 grasp: a.grasp,
                 settings_hash: r.settings_hash.clone(),
+                hash_but_weights: Some(r.settings.hash_but_weights()),
                 predictor: r.settings.predictor.clone(),
             })
         })

@@ -80,6 +80,14 @@ impl ScenarioSettings {
         crate::util::jsonl::settings_hash(self)
     }
 
+    /// [`ScenarioSettings::hash`] of these settings with the predictor's weights hash masked
+    /// ([`crate::predict::without_weights`]): equal for two rounds that differ only in the weights.
+    pub fn hash_but_weights(&self) -> String {
+        let mut masked = self.clone();
+        masked.predictor = crate::predict::without_weights(&self.predictor);
+        masked.hash()
+    }
+
     /// The first setting (dotted path) whose value differs from `other`'s: (name, ours, theirs).
     pub fn first_difference(&self, other: &Self) -> Option<(String, String, String)> {
         crate::util::jsonl::first_difference(self, other, &[])
