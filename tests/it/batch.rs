@@ -1,5 +1,6 @@
-//! Batch runs: resume after an interruption, shards that add up to the whole, a regression check
-//! that fails on a real drop and not on the same numbers, and trials that rerun alone to the bits.
+//! Batch runs: resume after an interruption, a regression check that fails on a real drop and not
+//! on the same numbers, and trials that rerun alone to the bits (shards and their merge:
+//! tests/it/scale_out.rs).
 
 use crate::common::scenes_dir;
 use crate::common::simgrasp;
@@ -85,64 +86,6 @@ fn an_interrupted_batch_resumes_to_the_same_results() {
     let out = batch(&scenes, &partial, &["--jobs", "1"]);
     assert!(out.status.success());
     assert_eq!(lines(&partial), complete);
-}
-
-#[test]
-fn shards_add_up_to_the_whole_batch_and_merge() {
-    let dir = tempfile::tempdir().unwrap();
-    let scenes = two_scenes(dir.path());
-    let full = dir.path().join("full.jsonl");
-    assert!(batch(&scenes, &full, &["--jobs", "2"]).status.success());
-    let mut union = Vec::new();
-    let mut shard_files = Vec::new();
-    for i in 0..3 {
-        let path = dir.path().join(format!("shard{i}.jsonl"));
-        let out = batch(
-            &scenes,
-            &path,
-            &["--shard", &format!("{i}/3"), "--jobs", "1"],
-        );
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        union.extend(lines(&path));
-        shard_files.push(path);
-    }
-    union.sort();
-    assert_eq!(union, lines(&full), "trial for trial");
-    let (merged, whole) = (
-        dir.path().join("merged.json"),
-        dir.path().join("whole.json"),
-    );
-    let mut args = vec!["merge"];
-    let names: Vec<String> = shard_files
-        .iter()
-        .map(|p| p.display().to_string())
-        .collect();
-    args.extend(names.iter().map(String::as_str));
-    args.extend(["--json", merged.to_str().unwrap()]);
-    assert!(simgrasp(&args).status.success());
-    assert!(
-        batch(&scenes, &full, &["--json", whole.to_str().unwrap()])
-            .status
-            .success()
-    );
-    assert_eq!(
-        std::fs::read(&merged).unwrap(),
-        std::fs::read(&whole).unwrap()
-    );
-    let err = simgrasp(&[
-        "batch",
-        "--scenes",
-        scenes.to_str().unwrap(),
-        "--results",
-        full.to_str().unwrap(),
-        "--shard",
-        "3/3",
-    ]);
-    assert_eq!(err.status.code(), Some(2));
 }
 
 #[test]

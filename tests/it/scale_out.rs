@@ -1,6 +1,6 @@
 //! Shards from the command line: `--shard auto` takes the shard from a job engine's variables
-//! (Slurm here, with an array that starts at 1) and the merged shards give the whole batch's report
-//! byte for byte; bad engine settings and misplaced flags exit 2 naming what was expected. (The
+//! (Slurm here, with an array that starts at 1), `--shard I/N` is given by hand, the shards' records
+//! are the whole batch's and the merged shards give its report byte for byte; bad engine settings and misplaced flags exit 2 naming what was expected. (The
 //! real Slurm run is scripts/slurm/local-test; the synth merge, tests/it/synth.rs.)
 
 use crate::common::{path, scenes_dir};
@@ -71,24 +71,52 @@ fn slurm_array_shards_merge_to_the_whole_batch() {
     let out = simgrasp_with(&[], &args);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let trials = std::fs::read_to_string(&whole).unwrap().lines().count();
-    // `sbatch --array=1-2`: tasks 1 and 2 run shards 0/2 and 1/2.
+    // `sbatch --array=1-2`: task 1 runs shard 0/2 (`--shard auto`); shard 1/2 is given by hand.
     let mut shard_files = Vec::new();
     for task in 1..=2 {
         let results = dir.path().join(format!("batch_{task}.jsonl"));
-        let slurm = [
-            ("SLURM_ARRAY_TASK_ID", task.to_string()),
-            ("SLURM_ARRAY_TASK_MIN", "1".to_string()),
-            ("SLURM_ARRAY_TASK_MAX", "2".to_string()),
-            ("SLURM_ARRAY_TASK_COUNT", "2".to_string()),
-        ];
-        let out = sharded_batch(&slurm, &scenes, &results, "auto");
-        let said = format!("shard {}/2 (from the Slurm array job)", task - 1);
-        assert!(text(&out.stderr).contains(&said), "{}", text(&out.stderr));
+        if task == 1 {
+            let slurm = [
+                ("SLURM_ARRAY_TASK_ID", task.to_string()),
+                ("SLURM_ARRAY_TASK_MIN", "1".to_string()),
+                ("SLURM_ARRAY_TASK_MAX", "2".to_string()),
+                ("SLURM_ARRAY_TASK_COUNT", "2".to_string()),
+            ];
+            let out = sharded_batch(&slurm, &scenes, &results, "auto");
+            let said = "shard 0/2 (from the Slurm array job)";
+            assert!(text(&out.stderr).contains(said), "{}", text(&out.stderr));
+        } else {
+            sharded_batch(&[], &scenes, &results, "1/2");
+        }
         // Positions task - 1, task + 1, ...: half the trials, the first shard the odd one out.
         let lines = std::fs::read_to_string(&results).unwrap().lines().count();
         assert_eq!(lines, (trials + 2 - task) / 2);
         shard_files.push(results);
     }
+    // Together the shards' records are the whole batch's, record for record.
+    let sorted_lines = |paths: &[&Path]| {
+        let mut all: Vec<String> = (paths.iter())
+            .flat_map(|p| {
+                std::fs::read_to_string(p)
+                    .unwrap()
+                    .lines()
+                    .map(str::to_string)
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        all.sort();
+        all
+    };
+    assert_eq!(
+        sorted_lines(&[&shard_files[0], &shard_files[1]]),
+        sorted_lines(&[&whole]),
+        "the shards' records are not the whole batch's"
+    );
+    // A shard index past the count: exit 2.
+    let past_results = dir.path().join("past.jsonl");
+    let mut past = batch_args(&scenes, &past_results);
+    past.extend(["--shard", "2/2"]);
+    assert_eq!(simgrasp_with(&[], &past).status.code(), Some(2));
     let merged = dir.path().join("merged.json");
     let mut args = vec!["merge"];
     args.extend(shard_files.iter().map(|p| path(p)));
