@@ -197,6 +197,43 @@ fn cornell_eval_writes_predictions_overlays_and_json() {
         );
     }
 
+    // The analytic predictor's hits on the four, pinned by hand from their overlays (looked at on
+    // 2026-12-24): pcd0100's top rectangle lies across the remote at a positive's angle, a hit;
+    // pcd0132's and pcd0154's lie on the cardboard box off the table's far corner, nowhere near
+    // the object; pcd0165's lies on the brush's head, beside the handle's positives. The misses'
+    // reasons, measured here from the files: every positive's centre over 150 px from the first
+    // two's, and no positive reaching the third's columns (its plates span about 245-271 px across,
+    // the handle's positives start at 279 px).
+    let hits: Vec<bool> = images.iter().map(|i| i["hit"].as_bool().unwrap()).collect();
+    assert_eq!(hits, [true, false, false, false], "the hand count");
+    assert_eq!(report["hits"], 1);
+    let centre = |g: &simgrasp::Grasp5| (g.x_px, g.y_px);
+    let columns = |g: &simgrasp::Grasp5| {
+        let xs: Vec<f64> = crate::common::corners(g).iter().map(|c| c.0).collect();
+        (
+            xs.iter().copied().fold(f64::INFINITY, f64::min),
+            xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        )
+    };
+    for id in ["pcd0132", "pcd0154", "pcd0165"] {
+        let entry = dataset.entries().iter().find(|e| e.name == id).unwrap();
+        let top = simgrasp::cornell::read_rectangles(&out_dir.path().join(format!("{id}pred.txt")))
+            .unwrap()
+            .rectangles[0];
+        for p in &entry.positives {
+            if id == "pcd0165" {
+                let (ours, theirs) = (columns(&top), columns(p));
+                assert!(
+                    ours.1 < theirs.0 || theirs.1 < ours.0,
+                    "{id}: {ours:?} {theirs:?}"
+                );
+            } else {
+                let ((x, y), (px, py)) = (centre(&top), centre(p));
+                assert!(((x - px).powi(2) + (y - py).powi(2)).sqrt() > 150.0, "{id}");
+            }
+        }
+    }
+
     // The run's own predictions, scored back, give the same hits (the report goes outside the
     // folder --predictions reads: an output inside an input folder is refused).
     let rescored_dir = tempfile::tempdir().unwrap();

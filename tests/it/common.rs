@@ -125,7 +125,7 @@ pub fn path(p: &Path) -> &str {
 
 /// The four corners of a rectangle, computed here from its centre, closing angle (counter-
 /// clockwise on screen, image y down) and sizes, not with `Grasp5::vertices`.
-fn corners(g: &Grasp5) -> [(f64, f64); 4] {
+pub fn corners(g: &Grasp5) -> [(f64, f64); 4] {
     let (s, c) = g.angle_rad.sin_cos();
     let (u, v) = ((c, -s), (-s, -c));
     let (a, b) = (g.opening_px / 2.0, g.plate_px / 2.0);
