@@ -12,10 +12,18 @@
 //! each triangle's normal by the local thickness (a ray cast from the triangle inward to the
 //! opposite surface, at most `SHELL_DEPTH_M`, at least 0.5 mm). A thin wall (a mug's, a bowl's, a
 //! tape roll's) is covered exactly; a solid is covered to `SHELL_DEPTH_M` under its surface, deeper
-//! than any contact sinks. A part can bulge into empty space only by the sagitta of its patch
-//! (under a millimetre at 15 mm patches on a 38 mm hole), where VHACD's parts filled a mug's cavity
-//! and a bowl's interior by 1 to 5 cm and a tape roll's hole by 9 mm, so the fingers collided with
-//! surfaces the camera (which renders the mesh itself) never saw.
+//! than any contact sinks. A part bulges into empty space by the sagitta of its patch (measured,
+//! `examples/decomposition_figures.rs`: 0.65 mm on the tape roll, 4.1 mm on the mug), and where
+//! the inward ray finds no surface within `SHELL_DEPTH_M` across a thin feature it pokes out of
+//! the far side (about 10 mm on generated spray bottles, 14.7 mm on a hammer); VHACD's parts fill
+//! a mug's cavity and a bowl's interior by 1 to 5 cm, so the fingers collided with surfaces the
+//! camera (which renders the mesh itself) never saw.
+//!
+//! **The choice** is [`DECOMPOSITION`], in this one place; [`Decomposition`] names the others it
+//! was measured against (docs/results.md#mesh-decomposition-issue-46-2026-12-24): the shell's parts
+//! merged while their hulls keep within a millimetre of the solid (`super::merged_shell`: a
+//! quarter of the parts and a mug trial three times faster, but the library's synth labels moved
+//! by 2 %, the screwdriver's most, so it is not the default yet), and parry's VHACD.
 //!
 //! Each part is stored about its own centre (a pose in the compound): parry's f32 GJK misjudges
 //! a hull a few centimetres from its local origin, which once made a finger 18 mm away "touch" a
@@ -77,49 +85,157 @@ fn find(parent: &mut [usize], mut i: usize) -> usize {
     i
 }
 
-/// The shell decomposition of a mesh (see the module docs).
+/// How a mesh becomes convex parts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Decomposition {
+    /// One part per connected patch of each [`PATCH_CELL_M`] cube (see the module docs).
+    Shell,
+    /// The shell's parts merged while their hulls stay within
+    /// [`super::merged_shell::MERGE_BULGE_M`] of the solid ([`super::merged_shell`]).
+    MergedShell,
+    /// parry's VHACD at this voxel resolution and concavity, its hulls as the parts (for
+    /// comparison: it fills cavities, see the module docs).
+    Vhacd {
+        /// Voxels along the longest axis.
+        resolution: u32,
+        /// The concavity a part may keep, as a fraction of the mesh's size.
+        concavity: f64,
+    },
+}
+
+/// The decomposition every mesh object gets: the one place it is chosen
+/// (docs/results.md#decomposition has the figures that chose it).
+pub const DECOMPOSITION: Decomposition = Decomposition::Shell;
+
+impl Decomposition {
+    /// What the parts depend on besides the mesh, for the disk cache's key.
+    fn parameters(self) -> Vec<f64> {
+        let shell = vec![PATCH_CELL_M, SHELL_DEPTH_M, THINNEST_PART_M];
+        match self {
+            // The shell's key as it was before the other methods, so its cache files stay valid.
+            Self::Shell => shell,
+            Self::MergedShell => [
+                shell,
+                vec![
+                    1.0,
+                    super::merged_shell::MERGE_BULGE_M,
+                    super::merged_shell::SAMPLE_SPACING_M,
+                ],
+            ]
+            .concat(),
+            Self::Vhacd {
+                resolution,
+                concavity,
+            } => vec![2.0, f64::from(resolution), concavity],
+        }
+    }
+}
+
+/// The decomposition of a mesh by [`DECOMPOSITION`] (see the module docs).
 pub fn decompose(mesh: &TriangleMesh) -> ObjectShape {
-    assemble(mesh, &part_point_sets(mesh))
+    decompose_with(mesh, DECOMPOSITION)
+}
+
+/// The decomposition of a mesh by `method`.
+pub fn decompose_with(mesh: &TriangleMesh, method: Decomposition) -> ObjectShape {
+    assemble(mesh, &part_point_sets(mesh, method))
 }
 
 use super::decomposition_cache::PointSet;
 
-/// What the decomposition depends on besides the mesh, for the disk cache's key.
-const PARAMETERS: [f64; 3] = [PATCH_CELL_M, SHELL_DEPTH_M, THINNEST_PART_M];
+/// What [`DECOMPOSITION`] depends on besides the mesh, for the disk cache's key.
+fn parameters() -> Vec<f64> {
+    DECOMPOSITION.parameters()
+}
 
 /// The disk-cache file of the mesh at `path` scaled by `scale` (see
 /// [`super::decomposition_cache`]): where it is, or would be.
 pub fn decomposition_cache_file(path: &Path, scale: [f64; 3]) -> Result<PathBuf> {
-    super::decomposition_cache::cache_file(path, scale, &PARAMETERS)
+    super::decomposition_cache::cache_file(path, scale, &parameters())
 }
 
 /// The disk cache's point sets of the mesh at `path`, when it has a valid file.
 pub fn cached_decomposition(path: &Path, scale: [f64; 3]) -> Result<Option<Vec<PointSet>>> {
-    super::decomposition_cache::read(path, scale, &PARAMETERS)
+    super::decomposition_cache::read(path, scale, &parameters())
 }
 
-/// The point sets of the shell parts (see the module docs): the slow half of the decomposition,
-/// what the disk cache keeps.
-fn part_point_sets(mesh: &TriangleMesh) -> Vec<PointSet> {
-    let (vertices, triangles) = mesh_arrays(mesh);
+/// The point sets of the parts `method` makes (see the module docs): the slow half of the
+/// decomposition, what the disk cache keeps.
+fn part_point_sets(mesh: &TriangleMesh, method: Decomposition) -> Vec<PointSet> {
     // Outward normals need the winding: a negative signed volume means inward-wound faces.
     let outward = if signed_volume_m3(mesh) < 0.0 {
         -1.0
     } else {
         1.0
     };
+    let parts = match method {
+        Decomposition::Shell => shell_parts(mesh, outward),
+        Decomposition::MergedShell => super::merged_shell::merge(mesh, shell_parts(mesh, outward)),
+        Decomposition::Vhacd {
+            resolution,
+            concavity,
+        } => vhacd_parts(mesh, resolution, concavity),
+    };
+    parts
+        .into_iter()
+        .filter(|points| !points.is_empty())
+        .map(|points| {
+            let centre = points.iter().fold(Vector::ZERO, |a, p| a + *p) / points.len() as f32;
+            let local: Vec<Vector> = points.iter().map(|p| *p - centre).collect();
+            (centre, local)
+        })
+        .collect()
+}
+
+/// The shell's parts, each its points in the object frame.
+fn shell_parts(mesh: &TriangleMesh, outward: f64) -> Vec<Vec<Vector>> {
+    let (vertices, triangles) = mesh_arrays(mesh);
     let shells = shell_triangles(mesh, &vertices, &triangles, outward);
     let (vertex_id, vertex_count) = merged_vertex_ids(mesh);
     let mut parent: Vec<usize> = (0..vertex_count).collect();
-    let mut sets = Vec::new();
+    let mut parts = Vec::new();
     for members in cells(mesh, &shells) {
-        for points in cell_patches(mesh, &members, &shells, &vertex_id, &mut parent) {
-            let centre = points.iter().fold(Vector::ZERO, |a, p| a + *p) / points.len() as f32;
-            let local: Vec<Vector> = points.iter().map(|p| *p - centre).collect();
-            sets.push((centre, local));
-        }
+        parts.extend(cell_patches(
+            mesh,
+            &members,
+            &shells,
+            &vertex_id,
+            &mut parent,
+        ));
     }
-    sets
+    parts
+}
+
+/// The shell's parts of `mesh` (either winding), for the merge's tests.
+#[cfg(test)]
+pub(super) fn shell_parts_for_tests(mesh: &TriangleMesh) -> Vec<Vec<Vector>> {
+    let outward = if signed_volume_m3(mesh) < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
+    shell_parts(mesh, outward)
+}
+
+/// parry's VHACD hulls of the mesh, each its vertices.
+fn vhacd_parts(mesh: &TriangleMesh, resolution: u32, concavity: f64) -> Vec<Vec<Vector>> {
+    use rapier3d::parry::transformation::vhacd::{VHACD, VHACDParameters};
+    let (vertices, triangles) = mesh_arrays(mesh);
+    let params = VHACDParameters {
+        resolution,
+        concavity: concavity as f32,
+        ..VHACDParameters::default()
+    };
+    // parry's VHACD can panic in its hull code on some meshes (an `InternalError` unwrapped):
+    // such a mesh gets no parts here, so the whole mesh's hull stands in (`assemble`).
+    std::panic::catch_unwind(|| {
+        VHACD::decompose(&params, &vertices, &triangles, false)
+            .compute_convex_hulls(params.convex_hull_downsampling)
+            .into_iter()
+            .map(|(points, _)| points)
+            .collect()
+    })
+    .unwrap_or_default()
 }
 
 /// The parts' hulls (each stored about its own centre: parry's f32 GJK misjudges a hull a few
@@ -298,8 +414,8 @@ pub fn decomposed_mesh(path: &Path, scale: [f64; 3]) -> Result<ObjectShape> {
     let shape = match cached_decomposition(path, scale)? {
         Some(sets) => assemble(&mesh, &sets),
         None => {
-            let sets = part_point_sets(&mesh);
-            super::decomposition_cache::write(path, scale, &PARAMETERS, &sets);
+            let sets = part_point_sets(&mesh, DECOMPOSITION);
+            super::decomposition_cache::write(path, scale, &parameters(), &sets);
             assemble(&mesh, &sets)
         }
     };
