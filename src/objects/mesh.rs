@@ -13,6 +13,22 @@ pub struct TriangleMesh {
     pub triangles: Vec<[u32; 3]>,
 }
 
+impl TriangleMesh {
+    /// For each vertex, an id shared by every vertex at the same position (to 0.1 micrometre), so
+    /// that duplicated seam vertices count as one; and the number of ids.
+    pub fn position_ids(&self) -> (Vec<usize>, usize) {
+        let mut merged: std::collections::HashMap<[i64; 3], usize> = Default::default();
+        let ids = (self.vertices.iter())
+            .map(|v| {
+                let key = v.map(|c| (c * 1e7).round() as i64);
+                let next = merged.len();
+                *merged.entry(key).or_insert(next)
+            })
+            .collect();
+        (ids, merged.len())
+    }
+}
+
 /// Resolves a URDF mesh file name (`package://NAME/...`, `file://...` or relative) against the
 /// URDF's folder: the first candidate that is a file.
 pub fn resolve_mesh_path(urdf_dir: &Path, filename: &str) -> Option<PathBuf> {

@@ -5,7 +5,7 @@
 //! (the two one-sided Hausdorff distances, sampled); and the cavity test: a small ball dropped
 //! above the centre of mass comes to rest below the rim, on top, or falls through.
 
-use super::merged_shell::Solid;
+use super::merged_shell::{Solid, wide};
 use super::shapes::{Decomposition, ObjectShape, decompose_with};
 use crate::objects::mesh::TriangleMesh;
 use rapier3d::math::Vector;
@@ -63,8 +63,9 @@ pub fn decomposition_quality(mesh: &TriangleMesh, method: Decomposition) -> Deco
     let shape = decompose_with(mesh, method);
     let solid = Solid::new(mesh);
     let (low, high) = bounds(mesh);
+    let planes = part_planes(&shape);
     let (parts_volume_m3, outside_volume_m3, solid_grid_m3) =
-        volumes(&shape, solid.as_ref(), low, high);
+        volumes(&planes, solid.as_ref(), low, high);
     let reach_out_m = (shape.parts.iter())
         .filter_map(|(pose, part)| {
             let (local, faces) = part.as_convex_polyhedron()?.to_trimesh();
@@ -73,7 +74,7 @@ pub fn decomposition_quality(mesh: &TriangleMesh, method: Decomposition) -> Deco
             Some(solid.surface_outside_m(&vertices, &faces, f64::INFINITY))
         })
         .fold(0.0, f64::max);
-    let uncovered_m = uncovered(mesh, &shape);
+    let uncovered_m = uncovered(mesh, &planes);
     let (ball, ball_below_top_m) = cavity_test(&shape, low, high);
     DecompositionQuality {
         parts: shape.parts.len(),
@@ -108,48 +109,21 @@ fn bounds(mesh: &TriangleMesh) -> (nalgebra::Vector3<f64>, nalgebra::Vector3<f64
     (low, high)
 }
 
-/// A part's face planes in the object frame, each an outward unit normal and a point on it (f64:
-/// a hull of many points has sliver faces whose f32 normals were off by enough to put a point
-/// 40 mm "beyond" them).
-type Planes = Vec<(nalgebra::Vector3<f64>, nalgebra::Vector3<f64>)>;
+/// A part's face planes in the object frame, each an outward unit normal, a point on it and the
+/// face's area (f64, [`super::merged_shell::face_planes`]: a hull of many points has sliver faces
+/// whose f32 normals were off by enough to put a point 40 mm "beyond" them).
+type Planes = Vec<(nalgebra::Vector3<f64>, nalgebra::Vector3<f64>, f64)>;
 
-/// Every part's planes (computed here from its hull's faces, oriented away from its centroid;
-/// faces under a square micrometre are left out: parry's `contains_point` on a convex polyhedron
-/// said "inside" of points outside its faces).
+/// Every part's planes (parry's `contains_point` on a convex polyhedron said "inside" of points
+/// outside its faces).
 fn part_planes(shape: &ObjectShape) -> Vec<Planes> {
     (shape.parts.iter())
         .filter_map(|(pose, part)| {
             let (local, faces) = part.as_convex_polyhedron()?.to_trimesh();
-            let v: Vec<nalgebra::Vector3<f64>> = (local.iter())
-                .map(|p| {
-                    let w = *pose * *p;
-                    nalgebra::Vector3::new(f64::from(w.x), f64::from(w.y), f64::from(w.z))
-                })
-                .collect();
-            let centroid = v.iter().sum::<nalgebra::Vector3<f64>>() / v.len().max(1) as f64;
-            Some(
-                (faces.iter())
-                    .filter_map(|t| {
-                        let [a, b, c] = t.map(|i| v[i as usize]);
-                        let cross = (b - a).cross(&(c - a));
-                        (cross.norm() > 2e-12).then(|| {
-                            let n = cross.normalize();
-                            if n.dot(&(centroid - a)) > 0.0 {
-                                (-n, a)
-                            } else {
-                                (n, a)
-                            }
-                        })
-                    })
-                    .collect(),
-            )
+            let v: Vec<nalgebra::Vector3<f64>> = local.iter().map(|p| wide(*pose * *p)).collect();
+            Some(super::merged_shell::face_planes(&v, &faces))
         })
         .collect()
-}
-
-/// `p` in f64.
-fn wide(p: Vector) -> nalgebra::Vector3<f64> {
-    nalgebra::Vector3::new(f64::from(p.x), f64::from(p.y), f64::from(p.z))
 }
 
 /// Whether `p` is in any part of `planes`.
@@ -157,17 +131,17 @@ fn in_parts(planes: &[Planes], p: Vector) -> bool {
     let p = wide(p);
     planes
         .iter()
-        .any(|part| part.iter().all(|(n, a)| n.dot(&(p - a)) <= 0.0))
+        .any(|part| part.iter().all(|(n, a, _)| n.dot(&(p - a)) <= 0.0))
 }
 
-/// The parts' union, its part out of the solid, and the solid, m^3, on a grid over the box.
+/// The union of the parts of `planes`, its part out of the solid, and the solid, m^3, on a grid
+/// over the box.
 fn volumes(
-    shape: &ObjectShape,
+    planes: &[Planes],
     solid: Option<&Solid>,
     low: nalgebra::Vector3<f64>,
     high: nalgebra::Vector3<f64>,
 ) -> (f64, f64, f64) {
-    let planes = part_planes(shape);
     let size = high - low;
     let cell = size.max() / VOLUME_CELLS;
     let counts = size.map(|s| (s / cell).ceil().max(1.0) as usize);
@@ -180,7 +154,7 @@ fn volumes(
                 let p = Vector::new(p.x as f32, p.y as f32, p.z as f32);
                 let in_solid = solid.is_some_and(|s| s.contains(p));
                 inside += usize::from(in_solid);
-                if in_parts(&planes, p) {
+                if in_parts(planes, p) {
                     parts += 1;
                     outside += usize::from(!in_solid);
                 }
@@ -191,12 +165,11 @@ fn volumes(
     (parts as f64 * v, outside as f64 * v, inside as f64 * v)
 }
 
-/// The farthest a mesh vertex or triangle centroid lies from every part, m: per part, the
+/// The farthest a mesh vertex or triangle centroid lies from every part of `planes`, m: per part, the
 /// largest distance of the point beyond one of its face planes (0 inside; the distance itself when
 /// a face is nearest, a lower bound near an edge or corner: parry's distance to a large hull was
 /// off by up to a millimetre).
-fn uncovered(mesh: &TriangleMesh, shape: &ObjectShape) -> f64 {
-    let planes = part_planes(shape);
+fn uncovered(mesh: &TriangleMesh, planes: &[Planes]) -> f64 {
     let point = |v: [f64; 3]| Vector::new(v[0] as f32, v[1] as f32, v[2] as f32);
     let mut samples: Vec<Vector> = mesh.vertices.iter().map(|v| point(*v)).collect();
     samples.extend(mesh.triangles.iter().map(|t| {
@@ -209,7 +182,7 @@ fn uncovered(mesh: &TriangleMesh, shape: &ObjectShape) -> f64 {
             (planes.iter())
                 .map(|part| {
                     (part.iter())
-                        .map(|(n, a)| n.dot(&(wide(*p) - a)).max(0.0))
+                        .map(|(n, a, _)| n.dot(&(wide(*p) - a)).max(0.0))
                         .fold(0.0, f64::max)
                 })
                 .fold(f64::INFINITY, f64::min)

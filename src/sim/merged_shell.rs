@@ -24,10 +24,10 @@ use rapier3d::parry::query::PointQueryWithLocation;
 use rapier3d::parry::shape::{TriMesh, TriMeshFlags};
 use rapier3d::parry::transformation::try_convex_hull;
 use std::cmp::Ordering;
-use std::collections::{BTreeSet, BinaryHeap, HashMap};
+use std::collections::{BinaryHeap, HashMap};
 
-/// The farthest a merged part may reach out of the solid, m (the shell's own parts reach out by
-/// their patches' sagitta, under a millimetre).
+/// The farthest a merged pair's hull may reach out of the solid, m (the scale of the shell's own
+/// patches' sagitta; set before any figure was measured).
 pub const MERGE_BULGE_M: f64 = 0.001;
 /// How far a vertex of a sound hull may lie beyond one of its faces' planes, m (parry merges
 /// nearly coplanar faces into one polygon, whose fan triangles then tilt by a few micrometres).
@@ -50,21 +50,10 @@ impl Solid {
         let vertices: Vec<Vector> = (mesh.vertices.iter())
             .map(|v| Vector::new(v[0] as f32, v[1] as f32, v[2] as f32))
             .collect();
-        let signed_volume: f64 = (mesh.triangles.iter())
-            .map(|t| {
-                let [a, b, c] = t.map(|i| nalgebra::Vector3::from(mesh.vertices[i as usize]));
-                a.dot(&b.cross(&c)) / 6.0
-            })
-            .sum();
         // Pseudo-normals need outward winding.
+        let inward = crate::objects::volume_m3(mesh) < 0.0;
         let triangles: Vec<[u32; 3]> = (mesh.triangles.iter())
-            .map(|t| {
-                if signed_volume < 0.0 {
-                    [t[0], t[2], t[1]]
-                } else {
-                    *t
-                }
-            })
+            .map(|t| if inward { [t[0], t[2], t[1]] } else { *t })
             .collect();
         let closed = is_closed(mesh);
         let flags = if closed {
@@ -141,6 +130,32 @@ impl Solid {
     }
 }
 
+/// `p` in f64.
+pub(super) fn wide(p: Vector) -> nalgebra::Vector3<f64> {
+    nalgebra::Vector3::new(f64::from(p.x), f64::from(p.y), f64::from(p.z))
+}
+
+/// The face planes of the convex polyhedron `vertices`, `faces` (f64), each its unit normal
+/// turned away from the vertices' centroid, a point on it and the face's area; faces under a
+/// square micrometre (a cross product under 2e-12 m^2) are left out.
+pub(super) fn face_planes(
+    vertices: &[nalgebra::Vector3<f64>],
+    faces: &[[u32; 3]],
+) -> Vec<(nalgebra::Vector3<f64>, nalgebra::Vector3<f64>, f64)> {
+    let centroid = vertices.iter().sum::<nalgebra::Vector3<f64>>() / vertices.len().max(1) as f64;
+    (faces.iter())
+        .filter_map(|t| {
+            let [a, b, c] = t.map(|i| vertices[i as usize]);
+            let cross = (b - a).cross(&(c - a));
+            (cross.norm() > 2e-12).then(|| {
+                let n = cross.normalize();
+                let n = if n.dot(&(centroid - a)) > 0.0 { -n } else { n };
+                (n, a, cross.norm() / 2.0)
+            })
+        })
+        .collect()
+}
+
 /// Whether parry builds a sound convex polyhedron of `points` (about their mean, as the parts
 /// are stored): every face plane (f64) has every vertex behind it (within [`SOUND_SLACK_M`]) and the centroid strictly
 /// behind, and its volume is within 1 % of the volume of its faces' triangles. The hull of many
@@ -157,41 +172,25 @@ pub(super) fn sound_hull(points: &[Vector]) -> bool {
         return false;
     };
     let (v, faces) = poly.to_trimesh();
-    let v: Vec<nalgebra::Vector3<f64>> = (v.iter())
-        .map(|p| nalgebra::Vector3::new(f64::from(p.x), f64::from(p.y), f64::from(p.z)))
-        .collect();
+    let v: Vec<nalgebra::Vector3<f64>> = v.iter().map(|p| wide(*p)).collect();
     let centroid = v.iter().sum::<nalgebra::Vector3<f64>>() / v.len().max(1) as f64;
     let mut volume = 0.0;
-    for t in &faces {
-        let [a, b, c] = t.map(|i| v[i as usize]);
-        let cross = (b - a).cross(&(c - a));
-        if cross.norm() <= 2e-12 {
-            continue;
-        }
-        let n = cross.normalize();
-        let n = if n.dot(&(centroid - a)) > 0.0 { -n } else { n };
+    for (n, a, area) in face_planes(&v, &faces) {
         let depth = n.dot(&(a - centroid));
         if depth <= 0.0 || v.iter().any(|p| n.dot(&(p - a)) > SOUND_SLACK_M) {
             return false;
         }
-        volume += cross.norm() / 2.0 * depth / 3.0;
+        volume += area * depth / 3.0;
     }
     let parry = f64::from(shape.mass_properties(1.0).mass());
     volume > 0.0 && ((parry - volume) / volume).abs() < 0.01
 }
 
-/// Whether every edge of `mesh` (its vertices merged by position) is shared by exactly two
-/// triangles.
+/// Whether every edge of `mesh` (its vertices merged by position, as the shell's patches are)
+/// is shared by exactly two triangles.
 fn is_closed(mesh: &TriangleMesh) -> bool {
-    let mut ids: HashMap<[i64; 3], u32> = HashMap::new();
-    let id: Vec<u32> = (mesh.vertices.iter())
-        .map(|v| {
-            let next = ids.len() as u32;
-            *ids.entry(v.map(|c| (c * 1e7).round() as i64))
-                .or_insert(next)
-        })
-        .collect();
-    let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+    let (id, _) = mesh.position_ids();
+    let mut edges: HashMap<(usize, usize), u32> = HashMap::new();
     for t in &mesh.triangles {
         for k in 0..3 {
             let (a, b) = (id[t[k] as usize], id[t[(k + 1) % 3] as usize]);
@@ -298,10 +297,7 @@ pub fn merge(mesh: &TriangleMesh, parts: Vec<Vec<Vector>>) -> Vec<Vec<Vector>> {
         let version = c.versions.0.max(c.versions.1) + 1;
         live[j] = None;
         live[i] = Some(Part::new(c.hull, version));
-        let others: BTreeSet<usize> = (0..live.len())
-            .filter(|&k| k != i && live[k].is_some())
-            .collect();
-        for k in others {
+        for k in (0..live.len()).filter(|&k| k != i) {
             heap.extend(measure(&live, i.min(k), i.max(k)));
         }
     }
@@ -366,7 +362,7 @@ mod tests {
     }
 
     #[test]
-    fn the_mug_keeps_its_cavity_with_a_quarter_of_the_parts() {
+    fn the_mug_keeps_its_cavity_with_under_a_third_of_the_parts() {
         let mesh = mug();
         let shell = decomposition_quality(&mesh, Decomposition::Shell);
         let merged = decomposition_quality(&mesh, Decomposition::MergedShell);

@@ -21,9 +21,10 @@
 //!
 //! **The choice** is [`DECOMPOSITION`], in this one place; [`Decomposition`] names the others it
 //! was measured against (docs/results.md#mesh-decomposition-issue-46-2026-12-24): the shell's parts
-//! merged while their hulls keep within a millimetre of the solid (`super::merged_shell`: a
-//! quarter of the parts and a mug trial three times faster, but the library's synth labels moved
-//! by 2 %, the screwdriver's most, so it is not the default yet), and parry's VHACD.
+//! merged while their hulls keep within a millimetre of the solid (`super::merged_shell`: half the
+//! parts on generated objects, under a third on the mug, whose trial is 2.9 times faster; but the
+//! library's synth labels moved by 2 %, the screwdriver's most, so it is not the default yet), and
+//! parry's VHACD.
 //!
 //! Each part is stored about its own centre (a pose in the compound): parry's f32 GJK misjudges
 //! a hull a few centimetres from its local origin, which once made a finger 18 mm away "touch" a
@@ -191,7 +192,7 @@ fn part_point_sets(mesh: &TriangleMesh, method: Decomposition) -> Vec<PointSet> 
 fn shell_parts(mesh: &TriangleMesh, outward: f64) -> Vec<Vec<Vector>> {
     let (vertices, triangles) = mesh_arrays(mesh);
     let shells = shell_triangles(mesh, &vertices, &triangles, outward);
-    let (vertex_id, vertex_count) = merged_vertex_ids(mesh);
+    let (vertex_id, vertex_count) = mesh.position_ids();
     let mut parent: Vec<usize> = (0..vertex_count).collect();
     let mut parts = Vec::new();
     for members in cells(mesh, &shells) {
@@ -318,22 +319,6 @@ fn shell_triangles(
             Some((n, depth))
         })
         .collect()
-}
-
-/// For each vertex, an id shared by every vertex at the same position (to 0.1 micrometre), so
-/// patches connect across duplicated seam vertices; and the number of ids.
-fn merged_vertex_ids(mesh: &TriangleMesh) -> (Vec<usize>, usize) {
-    let mut merged: HashMap<[i64; 3], usize> = HashMap::new();
-    let ids = mesh
-        .vertices
-        .iter()
-        .map(|v| {
-            let key = v.map(|c| (c * 1e7).round() as i64);
-            let next = merged.len();
-            *merged.entry(key).or_insert(next)
-        })
-        .collect();
-    (ids, merged.len())
 }
 
 /// The non-degenerate triangles grouped by the [`PATCH_CELL_M`] cube their centroid is in, cubes

@@ -116,7 +116,17 @@ fn slurm_array_shards_merge_to_the_whole_batch() {
     let past_results = dir.path().join("past.jsonl");
     let mut past = batch_args(&scenes, &past_results);
     past.extend(["--shard", "2/2"]);
-    assert_eq!(simgrasp_with(&[], &past).status.code(), Some(2));
+    let out = simgrasp_with(&[], &past);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("`2/2` is not I/N with 0 <= I < N"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert!(
+        !past_results.exists(),
+        "a refused shard wrote its results file"
+    );
     let merged = dir.path().join("merged.json");
     let mut args = vec!["merge"];
     args.extend(shard_files.iter().map(|p| path(p)));
