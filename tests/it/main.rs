@@ -12,6 +12,7 @@ mod cli;
 mod cli_model;
 mod cornell_loader;
 mod docs;
+mod early_stop;
 mod exit_codes;
 mod fuzz;
 mod golden;

@@ -30,6 +30,7 @@ use nalgebra::{Isometry3, Translation3, Vector3};
 use rapier3d::prelude::ColliderHandle;
 use serde::Serialize;
 
+mod early_stop;
 mod measure;
 mod phases;
 
@@ -173,6 +174,8 @@ pub struct Trial<'a> {
     target: TargetRule,
     /// The scene built and settled once, for every grasp tried (each on its own copy).
     settled: std::sync::OnceLock<SimWorld>,
+    /// Stop when the outcome can no longer change (the default; see `early_stop`'s rule).
+    early_stop: bool,
 }
 
 /// Which object a trial is about.
@@ -235,6 +238,11 @@ struct Run<'a, 'r> {
     record: Option<&'r mut dyn FnMut(TrialSample)>,
     record_every: usize,
     peak_grip_n: f64,
+    /// Stop when the outcome can no longer change.
+    early_stop: bool,
+    /// The palm's pose at the protocol's end when the trial stopped before it (its last
+    /// commanded pose), for the slip.
+    end_palm: Option<Isometry3<f64>>,
 }
 
 /// A solver contact closer than this counts as touching, m. rapier also makes speculative
@@ -250,6 +258,7 @@ impl<'a> Trial<'a> {
             gripper,
             target: TargetRule::First,
             settled: std::sync::OnceLock::new(),
+            early_stop: true,
         }
     }
 
@@ -273,6 +282,16 @@ impl<'a> Trial<'a> {
     /// The same trial about another object (see [`TargetRule`]).
     pub fn with_target(self, target: TargetRule) -> Self {
         Self { target, ..self }
+    }
+
+    /// The same trial run to the protocol's end every time: no stop when the outcome can no
+    /// longer change (a closing on nothing at rest, an object lost and at rest below the risen
+    /// gripper). The outcomes are the same; this is what the early stop is tested against.
+    pub fn full_protocol(self) -> Self {
+        Self {
+            early_stop: false,
+            ..self
+        }
     }
 
     /// Runs the protocol for `grasp` (the tool frame's pose and opening, world). `record`, when
@@ -330,6 +349,8 @@ impl<'a> Trial<'a> {
             record,
             record_every: ((1.0 / 60.0) / config.dt_s).round().max(1.0) as usize,
             peak_grip_n: 0.0,
+            early_stop: self.early_stop,
+            end_palm: None,
         };
         let result = run
             .protocol(grasp, &pre_palm, &grasp_palm)

@@ -1,6 +1,7 @@
 //! The trial's phases in order (approach, close, lift and hold), each of which may end it, and
 //! the verdict by the scene's success rule.
 
+use super::early_stop::Quiet;
 use super::measure::Figures;
 use super::*;
 
@@ -115,6 +116,7 @@ impl Run<'_, '_> {
         let mut last_q = self.bodies.joint_positions(&self.world);
         let fingers: Vec<ColliderHandle> = self.bodies.finger_colliders.concat();
         let mut first_contact = None;
+        let mut quiet = Quiet::new(self.config.dt_s);
         for _ in 0..steps {
             self.bodies.set_finger_velocity(&mut self.world, closing);
             self.bodies.drive_palm(&mut self.world, grasp_palm);
@@ -133,6 +135,12 @@ impl Run<'_, '_> {
                 0
             };
             if still >= 12 {
+                break;
+            }
+            // Closed on nothing, and nothing moves: the rest of the closing time changes nothing.
+            if self.early_stop
+                && quiet.holds_long_enough(on_object == 0 && moved < 1e-5 && self.objects_at_rest())
+            {
                 break;
             }
         }
@@ -187,6 +195,7 @@ impl Run<'_, '_> {
         let hold_steps = (config.hold_s / config.dt_s).round() as usize;
         let closing = self.closing_velocity();
         let mut lost = None;
+        let mut quiet = Quiet::new(config.dt_s);
         for k in 1..=lift_steps + hold_steps {
             let t = (k as f64 / lift_steps.max(1) as f64).min(1.0);
             let target = grasp_palm.lerp_slerp(&top, t * t * (3.0 - 2.0 * t));
@@ -206,6 +215,11 @@ impl Run<'_, '_> {
                     t_s: self.world.time_s,
                     rise_m: self.rise(),
                 });
+            }
+            // Lost, at rest, and out of the risen gripper's way: it ends `dropped` as it is.
+            if self.early_stop && lost.is_some() && quiet.holds_long_enough(self.lost_for_good()) {
+                self.end_palm = Some(top);
+                break;
             }
         }
         Ok(lost)
@@ -295,7 +309,8 @@ impl Run<'_, '_> {
         let object = &self.world.objects[target].name;
         let end = self.world.object_pose(target);
         let rise = self.rise();
-        let palm_from_object_end = self.bodies.palm_pose(&self.world).inverse() * end;
+        let end_palm = (self.end_palm).unwrap_or_else(|| self.bodies.palm_pose(&self.world));
+        let palm_from_object_end = end_palm.inverse() * end;
         let slip = (palm_from_object_end.translation.vector
             - closed.palm_from_object.translation.vector)
             .norm();
