@@ -381,6 +381,12 @@ pub struct TrialConfig {
     pub dt_s: f64,
     /// Solver iterations per step (default 4).
     pub solver_iterations: usize,
+    /// How far apart two shapes may be for rapier to make a (speculative) contact between
+    /// them, m (default 0.002: the step's largest travel, the lift's 1 mm at its peak speed,
+    /// twice over; 1 and 0.5 mm measured in docs/results.md, "Contacts, solver settings and the
+    /// early stop").
+    #[serde(skip_serializing_if = "TrialConfig::is_default_prediction_distance")]
+    pub prediction_distance_m: f64,
     /// Fraction of the lift height the object must rise for success (default 0.75).
     pub success_lift_fraction: f64,
     /// In-hand movement above which a held object counts as slipped, m (default 0.02).
@@ -449,6 +455,15 @@ impl ApproachContact {
     }
 }
 
+impl TrialConfig {
+    /// The default [`TrialConfig::prediction_distance_m`], m.
+    pub const DEFAULT_PREDICTION_DISTANCE_M: f64 = 0.002;
+
+    fn is_default_prediction_distance(value: &f64) -> bool {
+        *value == Self::DEFAULT_PREDICTION_DISTANCE_M
+    }
+}
+
 impl Default for TrialConfig {
     fn default() -> Self {
         Self {
@@ -463,6 +478,7 @@ impl Default for TrialConfig {
             hold_s: 1.0,
             dt_s: 1.0 / 240.0,
             solver_iterations: 4,
+            prediction_distance_m: TrialConfig::DEFAULT_PREDICTION_DISTANCE_M,
             success_lift_fraction: 0.75,
             slip_threshold_m: 0.02,
             runaway_speed_m_s: 20.0,

@@ -1,8 +1,8 @@
 //! The physics world of a scene in rapier3d: the table (fixed), the objects (dynamic), and the
-//! integration settings that grasp stably (see docs/scenes.md): Z up, gravity -9.81, dt and solver
-//! iterations from the scene, one internal PGS iteration, `length_unit` 0.1 (the default 1.0 lets
-//! contacts sink millimetres), contact softness at 120 Hz with damping ratio 5, and no contact
-//! clustering (see `build`).
+//! integration settings that grasp stably (see docs/scenes.md): Z up, gravity -9.81, dt, solver
+//! iterations and the prediction distance from the scene, one internal PGS iteration,
+//! `length_unit` 0.1 (the default 1.0 lets contacts sink millimetres), contact softness at 120 Hz
+//! with damping ratio 5, and no contact clustering (see `build`).
 //!
 //! Friction combines by the smaller coefficient of the two colliders, so a scene's friction value
 //! is what its object actually has against the (high-friction) finger pads.
@@ -113,6 +113,10 @@ impl SimWorld {
         params.num_solver_iterations = trial.solver_iterations;
         params.num_internal_pgs_iterations = 1;
         params.length_unit = 0.1;
+        // rapier's prediction distance is normalised by the length unit (0.02 x 0.1 = 2 mm by
+        // default).
+        params.normalized_prediction_distance =
+            (trial.prediction_distance_m / f64::from(params.length_unit)) as f32;
         params.contact_softness.natural_frequency = 120.0;
         params.contact_softness.damping_ratio = 5.0;
         // Off: clustering merges the manifolds of a compound's parts that share a normal, and made
@@ -263,4 +267,31 @@ fn add_object(
         body,
         colliders,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::load_scene;
+
+    /// The scene's prediction distance reaches rapier: the default gives rapier's own default
+    /// (0.02 of the 0.1 length unit: the bits every baseline was recorded with), and a scene's
+    /// `trial: (prediction_distance_m: 0.0005)` gives 0.5 mm.
+    #[test]
+    fn the_prediction_distance_is_the_scenes() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/box.ron");
+        let mut scene = load_scene(&path).unwrap();
+        let world = SimWorld::build(&scene).unwrap();
+        let params = &world.physics.integration_parameters;
+        let rapier = IntegrationParameters::default().normalized_prediction_distance;
+        assert_eq!(params.normalized_prediction_distance, rapier);
+        assert_eq!(params.prediction_distance(), rapier * 0.1);
+        scene.scene.trial.prediction_distance_m = 0.0005;
+        let world = SimWorld::build(&scene).unwrap();
+        let distance_m = world.physics.integration_parameters.prediction_distance();
+        assert!(
+            (f64::from(distance_m) - 0.0005).abs() < 1e-9,
+            "{distance_m}"
+        );
+    }
 }
