@@ -14,9 +14,10 @@ use std::time::Duration;
 
 fn scenario(c: &mut Criterion) {
     let dir = tempfile::tempdir().unwrap();
+    // CI's own objects (seed 9000): the test library (seed 1000) is never run along the way.
     let config = LibraryConfig {
         count: 20,
-        seed: 1000,
+        seed: 9000,
         kinds: Kind::ALL.to_vec(),
         max_opening_m: 0.10,
     };
