@@ -17,6 +17,10 @@
 //! - `Slipped`: both fingers still touch it, but it moved in the hand by more than
 //!   `slip_threshold_m` (so it did not rise enough);
 //! - `Dropped`: anything else: the fingers closed on the object and lost it.
+//!
+//! A trial stops before the protocol's end when its outcome can no longer change (`early_stop`:
+//! a closing on nothing at rest, an object lost and at rest below the risen gripper);
+//! [`Trial::full_protocol`] runs every step.
 
 use super::convert::from_pose;
 use super::gripper::GripperBodies;
