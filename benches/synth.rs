@@ -47,7 +47,7 @@ fn synth(c: &mut Criterion) {
             run += 1;
             let dir = tempfile::tempdir().unwrap();
             let names = library.iter().map(|s| s.scene.name.clone()).collect();
-            let config = config(8, run, names);
+            let config = SynthConfig::new(8, 20, run, names);
             run_synth(
                 &library,
                 &grippers,
@@ -62,23 +62,6 @@ fn synth(c: &mut Criterion) {
     });
     pile_image(&mut group, &projection);
     group.finish();
-}
-
-/// `simgrasp synth`'s defaults (top view, 20 candidates, the Kinect v1 sensor, randomised) for
-/// `images` images of `seed` over the scenes `library` names.
-fn config(images: usize, seed: u64, library: Vec<String>) -> SynthConfig {
-    SynthConfig {
-        images,
-        candidates: 20,
-        seed,
-        library,
-        view: simgrasp::scene::View::Top,
-        content_hash: None,
-        shard: None,
-        objects: None,
-        sensor: simgrasp::perception::sensor::SensorModel::kinect_v1(),
-        randomisation: Some(simgrasp::runs::synth::Randomisation::default()),
-    }
 }
 
 /// One labelled pile image of 5 generated objects, on one thread.
@@ -111,7 +94,7 @@ fn pile_image(
             run += 1;
             let dir = tempfile::tempdir().unwrap();
             // The object names and settings are filled in by `run_synth_on_objects`.
-            let config = config(1, run, Vec::new());
+            let config = SynthConfig::new(1, 20, run, Vec::new());
             one_thread.install(|| {
                 simgrasp::runs::synth::run_synth_on_objects(
                     &settings,

@@ -20,19 +20,8 @@ fn library() -> (Vec<simgrasp::scene::LoadedScene>, Vec<GripperModel>) {
 }
 
 fn config(library: &[simgrasp::scene::LoadedScene], images: usize) -> SynthConfig {
-    SynthConfig {
-        images,
-        candidates: 8,
-        seed: 11,
-        library: library.iter().map(|s| s.scene.name.clone()).collect(),
-        view: simgrasp::scene::View::Top,
-        content_hash: None,
-        shard: None,
-        objects: None,
-        // What `simgrasp synth` uses unless told otherwise.
-        sensor: simgrasp::perception::sensor::SensorModel::kinect_v1(),
-        randomisation: Some(simgrasp::runs::synth::Randomisation::default()),
-    }
+    let names = library.iter().map(|s| s.scene.name.clone()).collect();
+    SynthConfig::new(images, 8, 11, names)
 }
 
 /// Every file of a set, by path (the manifest too: a finished set keeps it by id).

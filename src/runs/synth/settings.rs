@@ -137,6 +137,24 @@ pub fn objects_scene(
 }
 
 impl SynthConfig {
+    /// `images` images of `candidates` candidates each from `seed` over the scenes `library`
+    /// names, the rest as `simgrasp synth` has it unless told otherwise: the top view, the
+    /// Kinect v1 sensor models, randomised, the whole set (no shard), scenes from a library.
+    pub fn new(images: usize, candidates: usize, seed: u64, library: Vec<String>) -> Self {
+        Self {
+            images,
+            candidates,
+            seed,
+            library,
+            view: View::Top,
+            content_hash: None,
+            shard: None,
+            objects: None,
+            sensor: SensorModel::kinect_v1(),
+            randomisation: Some(Randomisation::default()),
+        }
+    }
+
     /// The ids this folder holds when complete, in order. `images` of 0, or more than the 4-digit
     /// Cornell ids hold ([`MAX_IMAGES`]), is refused before anything is allocated.
     pub fn ids(&self) -> Result<Vec<u32>> {
