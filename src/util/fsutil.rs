@@ -169,10 +169,16 @@ pub fn write_json<T: serde::Serialize + ?Sized>(path: &Path, value: &T) -> Resul
 }
 
 /// Where a file that ships with simgrasp (`relative` to the project root: a model, a gripper)
-/// may be, in order: the tree the running binary sits in (`ROOT/target/release/simgrasp`, as in a
-/// checkout and in deploy/Dockerfile's image), then the tree simgrasp was built from.
+/// may be, in order: under `SIMGRASP_HOME` when it is set (the Python package sets it to the
+/// data it carries, so an installed wheel never reads the checkout it was built from), the tree
+/// the running binary sits in (`ROOT/target/release/simgrasp`, as in a checkout and in
+/// deploy/Dockerfile's image), then the tree simgrasp was built from.
 pub fn shipped_candidates(relative: &str) -> Vec<std::path::PathBuf> {
     let mut candidates = Vec::new();
+    if let Some(home) = std::env::var_os("SIMGRASP_HOME") {
+        candidates.push(Path::new(&home).join(relative));
+        return candidates;
+    }
     if let Ok(exe) = std::env::current_exe()
         && let Some(root) = exe.parent().and_then(Path::parent).and_then(Path::parent)
     {

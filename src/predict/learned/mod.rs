@@ -57,6 +57,8 @@ pub use probe::{ProbeReport, import_state_dict, init_checkpoint, probe, seeded_i
 pub use recipe::Recipe;
 pub use resnet::ResNet;
 pub use sgd::Sgd;
-pub use torchscript::{ScriptInput, TorchScriptPredictor, input_tensor};
+pub use torchscript::{
+    ScriptInput, TorchScriptPredictor, input_tensor, map_rectangles, script_input,
+};
 pub use train::{TrainConfig, TrainEvent, train};
 pub use weights::{LoadedWeights, load_backbone_weights};

@@ -121,26 +121,8 @@ impl TorchScriptPredictor {
 
     /// The input tensor for an image and the crop it shows (`None`: the whole image).
     fn input_for(&self, rgbd: &Rgbd) -> (Tensor, Option<CropFrame>) {
-        match self.input.preset.crop_px() {
-            None => (input_tensor(rgbd), None),
-            Some(side) => {
-                let modality = self
-                    .input
-                    .modality
-                    .unwrap_or_else(|| self.input.preset.default_modality());
-                let frame = centre_crop(rgbd.width(), rgbd.height(), side);
-                let planes = reference_planes(
-                    &rgbd.rgb,
-                    &rgbd.depth,
-                    &frame,
-                    modality,
-                    DepthReference::Mean,
-                );
-                let s = i64::from(side);
-                let x = Tensor::from_slice(&planes).view([1, modality.channels() as i64, s, s]);
-                (x, Some(frame))
-            }
-        }
+        let (planes, shape, frame) = script_input(rgbd, &self.input);
+        (Tensor::from_slice(&planes).view(shape), frame)
     }
 
     /// Rectangles from an [N, 5] or [N, 6] output, best first.
@@ -246,6 +228,12 @@ fn floats(t: &Tensor) -> std::result::Result<Vec<f32>, tch::TchError> {
 
 /// The `simgrasp` preset's input tensor for an image.
 pub fn input_tensor(rgbd: &Rgbd) -> Tensor {
+    let (w, h) = (i64::from(rgbd.width()), i64::from(rgbd.height()));
+    Tensor::from_slice(&input_planes_whole(rgbd)).reshape([1, 4, h, w])
+}
+
+/// The `simgrasp` preset's planes: R, G, B in [0, 1], then depth in metres (no reading = 0).
+fn input_planes_whole(rgbd: &Rgbd) -> Vec<f32> {
     let (w, h) = (rgbd.width() as usize, rgbd.height() as usize);
     let mut data = vec![0f32; 4 * w * h];
     for (i, p) in rgbd.rgb.pixels().enumerate() {
@@ -255,7 +243,7 @@ pub fn input_tensor(rgbd: &Rgbd) -> Tensor {
         let d = rgbd.depth.as_slice()[i];
         data[3 * w * h + i] = if d.is_finite() { d } else { 0.0 };
     }
-    Tensor::from_slice(&data).reshape([1, 4, h as i64, w as i64])
+    data
 }
 
 impl TorchScriptPredictor {
@@ -302,10 +290,7 @@ impl Predictor for TorchScriptPredictor {
         let (output, frame) = self.run(rgbd)?;
         let local = match output {
             Output::Rectangles(t) => self.rectangles(&t)?,
-            Output::Maps(maps) => decode_maps(&maps, &self.decoding, MAP_GRASPS)
-                .into_iter()
-                .map(|m| m.grasp)
-                .collect(),
+            Output::Maps(maps) => return Ok(map_rectangles(&maps, &self.decoding, frame.as_ref())),
         };
         Ok(match frame {
             None => local,
@@ -315,6 +300,48 @@ impl Predictor for TorchScriptPredictor {
                 .filter(Grasp5::is_valid)
                 .collect(),
         })
+    }
+}
+
+/// The input `input` makes of an image: the floats, channel-major, their shape [1, C, H, W], and
+/// the crop they show (`None`: the whole image, the `simgrasp` preset). What a TorchScript module
+/// is fed, and what the Python bindings feed a network that runs in Python.
+pub fn script_input(rgbd: &Rgbd, input: &ScriptInput) -> (Vec<f32>, [i64; 4], Option<CropFrame>) {
+    let Some(side) = input.preset.crop_px() else {
+        let (w, h) = (i64::from(rgbd.width()), i64::from(rgbd.height()));
+        return (input_planes_whole(rgbd), [1, 4, h, w], None);
+    };
+    let modality = input
+        .modality
+        .unwrap_or_else(|| input.preset.default_modality());
+    let frame = centre_crop(rgbd.width(), rgbd.height(), side);
+    let planes = reference_planes(
+        &rgbd.rgb,
+        &rgbd.depth,
+        &frame,
+        modality,
+        DepthReference::Mean,
+    );
+    let s = i64::from(side);
+    (planes, [1, modality.channels() as i64, s, s], Some(frame))
+}
+
+/// A map module's best [`MAP_GRASPS`] rectangles, decoded as `decoding` says and mapped from
+/// the crop `frame` (`None`: the maps cover the whole image) to the image.
+pub fn map_rectangles(
+    maps: &GraspMaps,
+    decoding: &DecodeConfig,
+    frame: Option<&CropFrame>,
+) -> Vec<Grasp5> {
+    let local = decode_maps(maps, decoding, MAP_GRASPS)
+        .into_iter()
+        .map(|m| m.grasp);
+    match frame {
+        None => local.collect(),
+        Some(frame) => local
+            .map(|g| frame.grasp_to_image(&g))
+            .filter(Grasp5::is_valid)
+            .collect(),
     }
 }
 

@@ -31,8 +31,8 @@ pub use results::{
     settings,
 };
 pub use round::{
-    AttemptRecord, Pictures, RoundEnd, RoundOutcome, attempt, clear_table, round_members,
-    round_seed, run_round, table_state,
+    AttemptRecord, Pictures, RoundEnd, RoundOutcome, attempt, bench_scene, clear_table,
+    round_members, round_seed, run_round, table_state,
 };
 
 use crate::grasp::ProjectionConfig;
