@@ -1,6 +1,12 @@
 #!/usr/bin/env bash
 # Installs everything simgrasp needs on a fresh Debian 12 machine, idempotently.
 #
+#   scripts/setup.sh            what the command line needs (below)
+#   scripts/setup.sh --python   that, then the Python bindings: a virtual environment in
+#                               .deps/python (python/requirements.txt: PyTorch 2.11.0 and its CUDA
+#                               libraries, ~4.6 GB, numpy, gymnasium, pytest, maturin) with
+#                               simgrasp built from python/ and installed into it
+#
 #   - Debian packages: a C++ compiler for the libtorch wrapper, Mesa's Vulkan drivers (lavapipe)
 #     so that the renderer works headless on machines without a GPU, and Chromium, in which a test
 #     loads the batch report page headless (and `docs/` screenshots are taken);
@@ -15,6 +21,13 @@
 # against (~1.3 GB). SIMGRASP_TORCH=cuda takes the full wheel with all its nvidia-* packages (~4.7 GB) so
 # the same binary runs on a GPU. A second run finds the stamp file and returns at once.
 set -euo pipefail
+
+with_python=0
+case "${1:-}" in
+  "") ;;
+  --python) with_python=1 ;;
+  *) echo "setup: unknown argument '$1' (the only one is --python)" >&2; exit 2 ;;
+esac
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -31,7 +44,7 @@ stamp="$deps_dir/.installed"
 say() { echo "setup: $*" >&2; }
 
 # --- Debian packages -------------------------------------------------------------------------------
-apt_packages=(g++ python3 python3-pip ca-certificates mesa-vulkan-drivers chromium)
+apt_packages=(g++ python3 python3-pip python3-venv ca-certificates mesa-vulkan-drivers chromium)
 missing=()
 sudo_cmd=()
 [ "$(id -u)" -ne 0 ] && sudo_cmd=(sudo)
@@ -39,6 +52,7 @@ for pkg in "${apt_packages[@]}"; do
   # python3/pip may come from elsewhere (pyenv); only what cannot be found is installed.
   case "$pkg" in
     python3) command -v python3 >/dev/null 2>&1 && continue ;;
+    python3-venv) python3 -c "import ensurepip, venv" >/dev/null 2>&1 && continue ;;
     python3-pip) python3 -m pip --version >/dev/null 2>&1 && continue ;;
     g++) command -v g++ >/dev/null 2>&1 && continue ;;
   esac
@@ -98,4 +112,25 @@ fi
 target="$deps_dir/torch"
 if [ "$(readlink .libtorch 2>/dev/null || true)" != "$target" ]; then
   ln -sfn "$target" .libtorch
+fi
+
+# --- The Python bindings (--python) ----------------------------------------------------------------
+# Built from python/ with `pip install ./python` (maturin, in the environment, without build
+# isolation), which compiles into this checkout's target/ with the one release profile: cargo
+# finds rapier, wgpu and libtorch's wrapper already built and compiles the bindings crate.
+if [ "$with_python" = 1 ]; then
+  venv="$root/.deps/python"
+  pystamp="$venv/.installed"
+  wanted="$(sha256sum python/requirements.txt | cut -c1-16)"
+  if [ "$(cat "$pystamp" 2>/dev/null || true)" != "$wanted" ]; then
+    say "making the Python environment .deps/python (python/requirements.txt; PyTorch's wheel is ~4.6 GB)"
+    rm -rf "$venv"
+    python3 -m venv "$venv"
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-cache-dir -r python/requirements.txt
+    echo "$wanted" > "$pystamp"
+  fi
+  say "building the bindings into .deps/python (pip install ./python)"
+  # maturin's build hook runs `maturin` from PATH: the environment's.
+  PATH="$venv/bin:$PATH" "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
+    --no-build-isolation --no-deps --force-reinstall ./python
 fi
