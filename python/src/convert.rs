@@ -10,7 +10,7 @@ use simgrasp::perception::rgbd::{DepthImage, DepthKind, Rgbd};
 use simgrasp::{Camera, Grasp5, Intrinsics};
 
 /// `image` as numpy arrays: RGB `(H, W, 3)` uint8 and depth `(H, W)` float32 metres (NaN: no
-/// reading). Each is one copy of the buffer into a bytearray that numpy then views.
+/// reading). Each is one copy of the buffer, as bytes, into a bytearray that numpy then views.
 pub fn image_arrays<'py>(
     py: Python<'py>,
     image: &Rgbd,
@@ -21,13 +21,7 @@ pub fn image_arrays<'py>(
     let rgb = np
         .call_method1("frombuffer", (rgb, "uint8"))?
         .call_method1("reshape", ((h, w, 3),))?;
-    let depth_bytes: Vec<u8> = image
-        .depth
-        .as_slice()
-        .iter()
-        .flat_map(|v| v.to_ne_bytes())
-        .collect();
-    let depth = PyByteArray::new(py, &depth_bytes);
+    let depth = PyByteArray::new(py, bytemuck::cast_slice(image.depth.as_slice()));
     let depth = np
         .call_method1("frombuffer", (depth, "float32"))?
         .call_method1("reshape", ((h, w),))?;

@@ -33,13 +33,10 @@ impl MapNetwork {
     fn rectangles_py(&self, py: Python<'_>, image: &Rgbd) -> PyResult<Vec<Grasp5>> {
         let (planes, shape, frame) = script_input(image, &self.input);
         let np = py.import("numpy")?;
-        let bytes: Vec<u8> = planes.iter().flat_map(|v| v.to_ne_bytes()).collect();
+        let bytes = pyo3::types::PyByteArray::new(py, bytemuck::cast_slice(&planes));
         let shape: Vec<usize> = shape.iter().map(|&d| d as usize).collect();
         let x = np
-            .call_method1(
-                "frombuffer",
-                (pyo3::types::PyByteArray::new(py, &bytes), "float32"),
-            )?
+            .call_method1("frombuffer", (bytes, "float32"))?
             .call_method1("reshape", (shape.clone(),))?;
         let out = self.forward.bind(py).call1((x,))?;
         let maps = self.maps(py, &out, shape[2], shape[3])?;
