@@ -129,6 +129,7 @@ def bench(
     *,
     fingerprint: str = "",
     predict_batch: int | None = None,
+    screen: int = 5,
     view: str = "top",
     gripper: str | None = None,
     json: str | _os.PathLike | None = None,
@@ -138,7 +139,9 @@ def bench(
 
     ``scenario``: "isolated", "packed" or "pile"; ``objects``: a folder made by
     ``simgrasp objects``. Rounds are appended to ``results`` as they finish (an existing file
-    resumes); returns the report ``bench --json`` writes. Predictor arguments as ``batch``.
+    resumes); returns the report ``bench --json`` writes. ``screen`` (default 5): how many of
+    the predictor's rectangles an attempt may look at, as ``--screen``. Predictor arguments as
+    ``batch``.
     """
     return _native.bench(
         scenario,
@@ -149,6 +152,7 @@ def bench(
         None if results is None else _os.fspath(results),
         fingerprint=fingerprint,
         predict_batch=predict_batch,
+        screen=screen,
         view=view,
         gripper=gripper,
         json=None if json is None else _os.fspath(json),

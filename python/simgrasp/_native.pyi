@@ -172,6 +172,7 @@ def bench(
     *,
     fingerprint: str = "",
     predict_batch: int | None = None,
+    screen: int = 5,
     view: str = "top",
     gripper: str | None = None,
     json: str | PathLike[str] | None = None,

@@ -252,9 +252,10 @@ pub fn scenario_setup(
 
 /// Runs a benchmark scenario ("isolated", "packed", "pile") on the object library `objects` (a
 /// folder made by `simgrasp objects`) with `predict`, appending each round to `results` (an
-/// existing file resumes), and returns the report (`bench --json`).
+/// existing file resumes), and returns the report (`bench --json`). `screen`: how many of the
+/// predictor's rectangles an attempt may look at (`--screen`).
 #[pyfunction]
-#[pyo3(signature = (scenario, objects, predict, rounds=None, seed=0, results=None, *, fingerprint="", predict_batch=None, view="top", gripper=None, json=None, jobs=None))]
+#[pyo3(signature = (scenario, objects, predict, rounds=None, seed=0, results=None, *, fingerprint="", predict_batch=None, screen=5, view="top", gripper=None, json=None, jobs=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn bench<'py>(
     py: Python<'py>,
@@ -266,13 +267,18 @@ pub fn bench<'py>(
     results: Option<PathBuf>,
     fingerprint: &str,
     predict_batch: Option<usize>,
+    screen: usize,
     view: &str,
     gripper: Option<&str>,
     json: Option<PathBuf>,
     jobs: Option<u32>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (config, library, gripper_model) =
+    if screen == 0 {
+        return Err(bad("screen", "must be at least 1"));
+    }
+    let (mut config, library, gripper_model) =
         scenario_setup(py, scenario, seed, view, rounds, &objects, gripper)?;
+    config.screen = screen;
     let scenario = config.scenario;
     let raised = Arc::new(Raised::default());
     let margin = config.projection.opening_margin_m;

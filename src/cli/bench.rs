@@ -35,6 +35,7 @@ pub fn run(args: BenchFlags) -> Result<bool> {
         seed: args.seed,
         view: args.view,
         projection: args.projection.config(),
+        screen: args.screen as usize,
         ..ScenarioConfig::from_rules(scenario, protocol, overrides)
     };
     library.check_table_size(scenario, config.objects_per_round, "objects-per-round")?;

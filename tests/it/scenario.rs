@@ -650,3 +650,94 @@ fn an_attempt_tries_the_best_rectangle_the_projection_accepts() {
     assert_eq!((wide.outcome, wide.success), (plain.outcome, plain.success));
     assert!(wide.rejection.is_none());
 }
+
+/// The analytic baseline's best rectangle after `wide` copies of it opened five times wider (the
+/// exact opening rule refuses each).
+struct WidePrefix(AnalyticPredictor, usize);
+
+impl simgrasp::Predictor for WidePrefix {
+    fn name(&self) -> &str {
+        "wide-prefix"
+    }
+
+    fn predict(&self, rgbd: &simgrasp::Rgbd) -> simgrasp::Result<Vec<simgrasp::Grasp5>> {
+        self.0.predict(rgbd)
+    }
+
+    fn predict_for(
+        &self,
+        rgbd: &simgrasp::Rgbd,
+        limits: &simgrasp::grasp::GraspLimits,
+    ) -> simgrasp::Result<Vec<simgrasp::Grasp5>> {
+        let best = self.0.predict_for(rgbd, limits)?[0];
+        let wide = simgrasp::Grasp5 {
+            opening_px: best.opening_px * 5.0,
+            ..best
+        };
+        Ok(std::iter::repeat_n(wide, self.1)
+            .chain(std::iter::once(best))
+            .collect())
+    }
+}
+
+#[test]
+fn an_attempt_looks_at_no_more_than_its_screen_of_rectangles() {
+    let dir = tempfile::tempdir().unwrap();
+    let lib = library(dir.path(), 1, 5, &[Kind::Cup]);
+    let poses = [Isometry3::from_parts(
+        Translation3::new(0.0, 0.0, 0.721),
+        UnitQuaternion::identity(),
+    )];
+    let template = lib.scene("one", &[0], &poses, View::Top).unwrap();
+    let state = with_objects(
+        &template,
+        &[0],
+        &simgrasp::runs::bench::settle(&template).unwrap(),
+    );
+    let gripper = simgrasp::gripper::GripperModel::load(&lib.gripper_urdf).unwrap();
+    let exact = simgrasp::grasp::ProjectionConfig {
+        opening: simgrasp::grasp::OpeningRule::Exact,
+        ..Default::default()
+    };
+    let with_screen = |screen: usize| ScenarioConfig {
+        projection: exact,
+        screen,
+        ..ScenarioConfig::default()
+    };
+    assert_eq!(ScenarioConfig::default().screen, 5);
+    // The screen is recorded with the results.
+    let recorded =
+        simgrasp::runs::bench::settings(&lib, &AnalyticPredictor::default(), &with_screen(3))
+            .unwrap();
+    assert_eq!(recorded.screen, Some(3));
+    let plain = attempt(
+        &state,
+        &gripper,
+        &AnalyticPredictor::default(),
+        &with_screen(1),
+        None,
+    )
+    .unwrap()
+    .0;
+    // Five refused rectangles, then the plain one sixth: a screen of 5 never reaches it.
+    let predictor = WidePrefix(AnalyticPredictor::default(), 5);
+    let five = attempt(&state, &gripper, &predictor, &with_screen(5), None)
+        .unwrap()
+        .0;
+    assert_eq!(five.refused, 5, "{}", five.reason);
+    assert!(five.grasp.is_none() && five.rejection.is_some());
+    assert!(!five.success);
+    assert!(
+        five.reason
+            .starts_with("the projection refused the best 5 of 6 rectangles"),
+        "{}",
+        five.reason
+    );
+    // A screen of 6 tries it, as the plain predictor does.
+    let six = attempt(&state, &gripper, &predictor, &with_screen(6), None)
+        .unwrap()
+        .0;
+    assert_eq!(six.refused, 5);
+    assert_eq!(six.rectangle, plain.rectangle);
+    assert_eq!((six.outcome, six.success), (plain.outcome, plain.success));
+}

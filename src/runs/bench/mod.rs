@@ -97,7 +97,14 @@ pub struct ScenarioConfig {
     pub object_scale: (f64, f64),
     /// Every object's friction coefficient instead of the library's (default none).
     pub friction: Option<f64>,
+    /// How many of the predictor's rectangles an attempt may look at, best first: the first of
+    /// them the projection accepts is tried (default [`DEFAULT_SCREEN`], the same for every
+    /// predictor, so none can hand the projection hundreds to choose among).
+    pub screen: usize,
 }
+
+/// How many rectangles a bench attempt screens by default: the closed loop's `--screen` default.
+pub const DEFAULT_SCREEN: usize = 5;
 
 impl Default for ScenarioConfig {
     fn default() -> Self {
@@ -115,6 +122,7 @@ impl Default for ScenarioConfig {
             camera: None,
             object_scale: (1.0, 1.0),
             friction: None,
+            screen: DEFAULT_SCREEN,
         }
     }
 }

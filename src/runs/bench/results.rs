@@ -56,6 +56,10 @@ pub struct ScenarioSettings {
     /// The objects' friction, when not the library's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub friction: Option<f64>,
+    /// How many of the predictor's rectangles an attempt screened (absent in records written
+    /// before 2026-12-24, whose attempts looked at every rectangle).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub screen: Option<usize>,
 }
 
 fn is_simgrasp(p: &super::Protocol) -> bool {
@@ -141,6 +145,7 @@ pub fn settings(
         camera: config.camera.clone(),
         object_scale: config.object_scale,
         friction: config.friction,
+        screen: Some(config.screen),
     })
 }
 

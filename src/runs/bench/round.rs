@@ -338,9 +338,10 @@ pub fn attempt(
     Ok((record, Some(next)))
 }
 
-/// The best rectangle the projection accepts, with its pose and opening: a refused one costs no
-/// motion (the landing check refuses fingers that would come down on something), so the attempt
-/// takes the next. The refusals are counted in `record`, the best of them kept as its reason.
+/// The best rectangle the projection accepts among the predictor's best `config.screen`, with its
+/// pose and opening: a refused one costs no motion (the landing check refuses fingers that would
+/// come down on something), so the attempt takes the next. The refusals are counted in `record`,
+/// the best of them kept as its reason.
 fn first_accepted(
     rectangles: &[Grasp5],
     rgbd: &crate::perception::rgbd::Rgbd,
@@ -348,7 +349,8 @@ fn first_accepted(
     config: &ScenarioConfig,
     record: &mut AttemptRecord,
 ) -> Result<Option<(Grasp5, crate::grasp::Pose7, crate::grasp::OpeningFigures)>> {
-    for rectangle in rectangles {
+    let screened = &rectangles[..rectangles.len().min(config.screen.max(1))];
+    for rectangle in screened {
         match project(rectangle, rgbd, geometry, &config.projection)? {
             Projection::Grasp(g) => return Ok(Some((*rectangle, g.pose, g.opening))),
             Projection::Rejected(r) => {
@@ -357,7 +359,8 @@ fn first_accepted(
                     record.rectangle = Some(*rectangle);
                     record.outcome = r.kind.into();
                     record.reason = format!(
-                        "the projection refused all {} rectangles; the best: {}",
+                        "the projection refused the best {} of {} rectangles; the best: {}",
+                        screened.len(),
                         rectangles.len(),
                         r.reason
                     );

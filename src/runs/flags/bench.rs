@@ -46,6 +46,11 @@ pub struct BenchFlags {
     /// The view the predictor looks from.
     #[arg(long, value_enum, default_value = "top")]
     pub view: View,
+    /// How many of the predictor's rectangles an attempt may look at, best first: the first the
+    /// projection accepts is tried, none accepted is a failed attempt (docs/bench.md#screening).
+    /// The same for every predictor; recorded in the results.
+    #[arg(long, value_name = "K", default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    pub screen: u32,
     /// How rectangles become gripper poses.
     #[command(flatten)]
     pub projection: ProjectionFlags,
