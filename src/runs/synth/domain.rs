@@ -80,7 +80,7 @@ pub struct Randomisation {
     pub cameras: Vec<CameraModel>,
     /// The camera's height above the table top, m.
     pub camera_height_m: (f64, f64),
-    /// Its tilt from straight down, degrees.
+    /// Its tilt from straight down, degrees (default up to [`tilted_view_deg`]).
     pub camera_tilt_deg: (f64, f64),
     /// How far from the first object's foot the camera's axis meets the table top, m (absent from
     /// a file: none, as sets were made before it existed).
@@ -128,7 +128,10 @@ impl Default for Randomisation {
                 camera("realsense_d435", 615.0, 320.0, 240.0),
             ],
             camera_height_m: (0.5, 0.9),
-            camera_tilt_deg: (0.0, 30.0),
+            // From straight down to the tilted view's angle, so a network trained on the set
+            // has seen both benchmark views (30 degrees before 2026-12-24; a set records its
+            // ranges in synth.json and rebuilds with them).
+            camera_tilt_deg: (0.0, tilted_view_deg()),
             // Up to 8 cm: about 60-80 px at 0.6-0.7 m, the spread of real Cornell grasps about
             // their images' centre.
             aim_offset_m: (0.0, 0.08),
@@ -301,6 +304,13 @@ pub fn randomise_scene(
     Ok((scene.restyled(s)?, drawn))
 }
 
+/// The `tilted` view's angle from straight down, degrees (35.5): every tilted camera simgrasp
+/// writes (the library's scenes, `scene new`, `objects --scenes`) stands 0.45 in front of its
+/// target for 0.63 above it.
+pub fn tilted_view_deg() -> f64 {
+    0.45_f64.atan2(0.63).to_degrees()
+}
+
 /// `sensor` with its noise levels drawn from `r` with `seed` (the streams it does not model stay
 /// off).
 pub fn randomise_sensor(sensor: &SensorModel, r: &Randomisation, seed: u64) -> SensorModel {
@@ -379,6 +389,19 @@ mod tests {
             a.scene.objects[0].pose.position_m,
             base.scene.objects[0].pose.position_m
         );
+    }
+
+    #[test]
+    fn the_tilt_reaches_the_tilted_view_of_the_library() {
+        // The mug's tilted camera, measured from the camera built from its scene file.
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mug = crate::scene::load_scene(&root.join("scenes/mug.ron")).unwrap();
+        let tilted = mug.with_view(crate::scene::View::Tilted).unwrap();
+        let axis = tilted.camera.world_from_camera.rotation * nalgebra::Vector3::z();
+        let measured = (-axis.z).acos().to_degrees();
+        let r = Randomisation::default();
+        assert!((r.camera_tilt_deg.1 - measured).abs() < 1e-9, "{measured}");
+        assert_eq!(r.camera_tilt_deg.0, 0.0);
     }
 
     #[test]
