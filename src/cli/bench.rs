@@ -14,6 +14,7 @@ use std::path::PathBuf;
 /// `simgrasp bench`; true when the run regressed against the baseline.
 pub fn run(args: BenchFlags) -> Result<bool> {
     args.paths().check()?;
+    (args.predictor).refuse_with("--ceiling", args.ceiling.is_some())?;
     let baseline = args.report.read_baseline()?;
     let (scenario, protocol) = (args.scenario, args.protocol);
     BenchReportFiles::check_scenario(baseline.as_ref(), scenario)?;
@@ -36,6 +37,7 @@ pub fn run(args: BenchFlags) -> Result<bool> {
         view: args.view,
         projection: args.projection.config(),
         screen: args.screen as usize,
+        ceiling: args.ceiling.map(|n| n as usize),
         ..ScenarioConfig::from_rules(scenario, protocol, overrides)
     };
     library.check_table_size(scenario, config.objects_per_round, "objects-per-round")?;
@@ -44,7 +46,10 @@ pub fn run(args: BenchFlags) -> Result<bool> {
         eprintln!("protocol {}: {source}; gripper {name}", protocol.as_str());
     }
     let shard = super::resolve_shard(args.shard)?;
-    let predictor = args.predictor.load(PredictorKind::Analytic)?;
+    let predictor: Box<dyn simgrasp::Predictor> = match config.ceiling {
+        Some(n) => Box::new(simgrasp::runs::bench::CeilingSearch::new(n)),
+        None => args.predictor.load(PredictorKind::Analytic)?,
+    };
     let predictor = predictor.as_ref();
     let bar = progress_bar(plan(&library, &config, shard)?.len(), scenario.as_str());
     let outputs = simgrasp::runs::bench::Outputs {

@@ -1084,3 +1084,38 @@ fn trial_without_a_grasp_runs_the_whole_loop() {
         &["cannot be used with"],
     );
 }
+
+#[test]
+fn a_bench_ceiling_refuses_a_predictor_and_a_zero_count() {
+    for flag in [
+        ["--predictor", "analytic"],
+        ["--model", "models/ggcnn-synth"],
+    ] {
+        assert_bad_input(
+            &[
+                "bench",
+                "--scenario",
+                "isolated",
+                "--objects",
+                "/nonexistent/objects",
+                "--ceiling",
+                "5",
+                flag[0],
+                flag[1],
+            ],
+            &["cannot be used with --ceiling", flag[0]],
+        );
+    }
+    assert_bad_input(
+        &[
+            "bench",
+            "--scenario",
+            "isolated",
+            "--objects",
+            "/nonexistent/objects",
+            "--ceiling",
+            "0",
+        ],
+        &["--ceiling"],
+    );
+}

@@ -741,3 +741,70 @@ fn an_attempt_looks_at_no_more_than_its_screen_of_rectangles() {
     assert_eq!(six.rectangle, plain.rectangle);
     assert_eq!((six.outcome, six.success), (plain.outcome, plain.success));
 }
+
+/// Proposes one given rectangle.
+struct Given(simgrasp::Grasp5);
+
+impl simgrasp::Predictor for Given {
+    fn name(&self) -> &str {
+        "given"
+    }
+
+    fn predict(&self, _: &simgrasp::Rgbd) -> simgrasp::Result<Vec<simgrasp::Grasp5>> {
+        Ok(vec![self.0])
+    }
+}
+
+#[test]
+fn a_ceiling_attempt_is_the_attempt_of_the_candidate_that_lifted() {
+    use simgrasp::runs::bench::ceiling_attempt;
+    let dir = tempfile::tempdir().unwrap();
+    let lib = library(dir.path(), 2, 5, &[Kind::Cup, Kind::Block]);
+    let poses = [
+        Isometry3::from_parts(
+            Translation3::new(-0.06, 0.0, 0.721),
+            UnitQuaternion::identity(),
+        ),
+        Isometry3::from_parts(
+            Translation3::new(0.06, 0.0, 0.721),
+            UnitQuaternion::identity(),
+        ),
+    ];
+    let template = lib.scene("two", &[0, 1], &poses, View::Top).unwrap();
+    let state = with_objects(
+        &template,
+        &[0, 1],
+        &simgrasp::runs::bench::settle(&template).unwrap(),
+    );
+    let gripper = simgrasp::gripper::GripperModel::load(&lib.gripper_urdf).unwrap();
+    let config = ScenarioConfig::default();
+    let (found, next) = ceiling_attempt(&state, &gripper, &config, 40, 3).unwrap();
+    assert!(found.success, "{}", found.reason);
+    // The lifting candidate, proposed by a predictor, makes the same attempt: the same object
+    // lifted, the same table left behind.
+    let rect = found.rectangle.unwrap();
+    let (again, after) = attempt(&state, &gripper, &Given(rect), &config, None).unwrap();
+    assert_eq!(
+        (again.outcome, again.success),
+        (found.outcome, found.success)
+    );
+    assert_eq!(
+        (&again.target, &again.lifted),
+        (&found.target, &found.lifted)
+    );
+    assert_eq!(again.grasp, found.grasp);
+    let (next, after) = (next.unwrap(), after.unwrap());
+    assert_eq!(next.scene.objects.len(), 1);
+    assert_eq!(
+        next.scene.objects[0].pose.position_m,
+        after.scene.objects[0].pose.position_m
+    );
+    // No candidate at all: a failed attempt that leaves the table as it was.
+    let (none, unchanged) = ceiling_attempt(&state, &gripper, &config, 0, 3).unwrap();
+    assert!(!none.success && unchanged.is_none());
+    assert!(
+        none.reason.starts_with("none of 0 candidates"),
+        "{}",
+        none.reason
+    );
+}

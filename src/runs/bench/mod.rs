@@ -11,6 +11,7 @@
 
 mod exact;
 mod files;
+pub mod oracle;
 mod place;
 mod protocol;
 mod report;
@@ -19,6 +20,7 @@ mod round;
 
 pub use exact::BenchAttempt;
 pub use files::{Baseline, BenchReportFiles, is_bench_results};
+pub use oracle::CeilingSearch;
 pub use place::{
     ISOLATED_RADIUS_M, LibraryObject, ObjectLibrary, PACKED_GAP_M, PILE_DROP_M, PILE_REGION_M,
     STATE_SETTLE_S, isolated_poses, packed_poses, pile_poses, pose_spec, random_rotation, settle,
@@ -31,8 +33,8 @@ pub use results::{
     settings,
 };
 pub use round::{
-    AttemptRecord, Pictures, RoundEnd, RoundOutcome, attempt, bench_scene, clear_table,
-    round_members, round_seed, run_round, table_state,
+    AttemptRecord, Pictures, RoundEnd, RoundOutcome, attempt, bench_scene, ceiling_attempt,
+    clear_table, round_members, round_seed, run_round, table_state,
 };
 
 use crate::grasp::ProjectionConfig;
@@ -101,6 +103,9 @@ pub struct ScenarioConfig {
     /// them the projection accepts is tried (default [`DEFAULT_SCREEN`], the same for every
     /// predictor, so none can hand the projection hundreds to choose among).
     pub screen: usize,
+    /// Instead of the predictor, each attempt searches up to this many candidate rectangles in
+    /// physics for one that lifts (`--ceiling N`, [`oracle`]; default none).
+    pub ceiling: Option<usize>,
 }
 
 /// How many rectangles a bench attempt screens by default: the closed loop's `--screen` default.
@@ -123,6 +128,7 @@ impl Default for ScenarioConfig {
             object_scale: (1.0, 1.0),
             friction: None,
             screen: DEFAULT_SCREEN,
+            ceiling: None,
         }
     }
 }

@@ -60,6 +60,9 @@ pub struct ScenarioSettings {
     /// before 2026-12-24, whose attempts looked at every rectangle).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub screen: Option<usize>,
+    /// The ceiling search's candidates per attempt, in a `--ceiling` run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ceiling: Option<usize>,
 }
 
 fn is_simgrasp(p: &super::Protocol) -> bool {
@@ -146,6 +149,7 @@ pub fn settings(
         object_scale: config.object_scale,
         friction: config.friction,
         screen: Some(config.screen),
+        ceiling: config.ceiling,
     })
 }
 

@@ -57,6 +57,26 @@ pub struct AttemptRecord {
     pub opening: Option<OpeningFigures>,
 }
 
+impl AttemptRecord {
+    /// An attempt on a table of `objects_on_table` objects before anything is chosen: no grasp.
+    fn before(objects_on_table: usize) -> Self {
+        Self {
+            objects_on_table,
+            outcome: OutcomeKind::NoGrasp,
+            success: false,
+            target: None,
+            lifted: Vec::new(),
+            fell_off: Vec::new(),
+            reason: "the predictor proposed no grasp".into(),
+            rectangle: None,
+            grasp: None,
+            refused: 0,
+            rejection: None,
+            opening: None,
+        }
+    }
+}
+
 /// How a round ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -148,6 +168,20 @@ pub fn run_round(
     let template = bench_scene(library, config, &name, &members)?;
     let mut attempts = Vec::new();
     let mut fell_off_placing = Vec::new();
+    // Attempt `k` (0-based) on a settled table: the predictor's, or the ceiling's search.
+    let try_once = |state: &LoadedScene, k: usize| match config.ceiling {
+        Some(n) => ceiling_attempt(
+            state,
+            gripper,
+            config,
+            n,
+            derive_seed(seed, &[5, k as u64 + 1]),
+        ),
+        None => {
+            let picture = pictures.map(|p| p.dir.join(format!("{name}_attempt_{k}.png")));
+            attempt(state, gripper, predictor, config, picture.as_deref())
+        }
+    };
     let ended = match config.scenario {
         Scenario::Isolated => {
             for k in 0..config.attempts {
@@ -158,8 +192,7 @@ pub fn run_round(
                 if state.scene.objects.is_empty() {
                     continue;
                 }
-                let picture = pictures.map(|p| p.dir.join(format!("{name}_attempt_{k}.png")));
-                attempts.push(attempt(&state, gripper, predictor, config, picture.as_deref())?.0);
+                attempts.push(try_once(&state, k)?.0);
             }
             RoundEnd::AttemptsDone
         }
@@ -173,10 +206,7 @@ pub fn run_round(
                 |s: &LoadedScene| s.scene.objects.len(),
                 config.max_consecutive_failures,
                 &mut attempts,
-                |state, k| {
-                    let picture = pictures.map(|p| p.dir.join(format!("{name}_attempt_{k}.png")));
-                    attempt(state, gripper, predictor, config, picture.as_deref())
-                },
+                try_once,
             )?
         }
     };
@@ -292,21 +322,7 @@ pub fn attempt(
     config: &ScenarioConfig,
     picture: Option<&std::path::Path>,
 ) -> Result<(AttemptRecord, Option<LoadedScene>)> {
-    let names: Vec<String> = state.scene.objects.iter().map(|o| o.name.clone()).collect();
-    let mut record = AttemptRecord {
-        objects_on_table: names.len(),
-        outcome: OutcomeKind::NoGrasp,
-        success: false,
-        target: None,
-        lifted: Vec::new(),
-        fell_off: Vec::new(),
-        reason: "the predictor proposed no grasp".into(),
-        rectangle: None,
-        grasp: None,
-        refused: 0,
-        rejection: None,
-        opening: None,
-    };
+    let mut record = AttemptRecord::before(state.scene.objects.len());
     let rgbd = crate::sim::capture::render_settled(state)?;
     let geometry = gripper.geometry();
     let limits = GraspLimits::new(&geometry, config.projection.opening_margin_m);
@@ -327,15 +343,61 @@ pub fn attempt(
     let trial = Trial::new(state, gripper)
         .with_target(TargetRule::Grasped)
         .run_in_clutter(&grasp, None)?;
+    let next = after_trial(state, &trial, &mut record)?;
+    Ok((record, Some(next)))
+}
+
+/// One attempt of the bench's ceiling on the settled `state` ([`super::oracle`]): the candidate
+/// search from `seed`, up to `count`, recorded as an attempt; and the table the lifting candidate
+/// left (None: none lifted, nothing executed).
+pub fn ceiling_attempt(
+    state: &LoadedScene,
+    gripper: &GripperModel,
+    config: &ScenarioConfig,
+    count: usize,
+    seed: u64,
+) -> Result<(AttemptRecord, Option<LoadedScene>)> {
+    let mut record = AttemptRecord::before(state.scene.objects.len());
+    let search = super::oracle::search(state, gripper, config, count, seed)?;
+    record.refused = search.refused;
+    let Some(found) = search.found else {
+        record.reason = format!(
+            "none of {} candidates lifted exactly one object ({} tried in physics, {} refused by the projection)",
+            search.drawn, search.tried, search.refused
+        );
+        return Ok((record, None));
+    };
+    record.rectangle = Some(found.rectangle);
+    record.grasp = Some(found.projected.pose);
+    record.opening = Some(found.projected.opening);
+    let next = after_trial(state, &found.trial, &mut record)?;
+    record.reason = format!(
+        "candidate {} tried ({}) of {}: {}",
+        search.tried,
+        found.kind.as_str(),
+        search.drawn,
+        record.reason
+    );
+    Ok((record, Some(next)))
+}
+
+/// What `trial` (of the grasp in `record`) did, written into `record`, and the table it left: the
+/// lifted and fallen objects removed, the rest settled where they came to rest.
+fn after_trial(
+    state: &LoadedScene,
+    trial: &crate::sim::ClutterTrial,
+    record: &mut AttemptRecord,
+) -> Result<LoadedScene> {
+    let names: Vec<String> = state.scene.objects.iter().map(|o| o.name.clone()).collect();
     record.outcome = trial.result.outcome;
     record.success = trial.result.success;
     record.reason = trial.result.reason.clone();
     record.target = trial.target.map(|i| names[i].clone());
     record.lifted = trial.lifted.iter().map(|&i| names[i].clone()).collect();
-    let (keep, poses) = left_on_table(state, &trial, &names, &mut record);
+    let (keep, poses) = left_on_table(state, trial, &names, record);
     let (next, fell) = settled(&with_objects(state, &keep, &poses))?;
     record.fell_off.extend(fell);
-    Ok((record, Some(next)))
+    Ok(next)
 }
 
 /// The best rectangle the projection accepts among the predictor's best `config.screen`, with its

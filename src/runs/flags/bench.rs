@@ -51,6 +51,11 @@ pub struct BenchFlags {
     /// The same for every predictor; recorded in the results.
     #[arg(long, value_name = "K", default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
     pub screen: u32,
+    /// The ceiling on the bench's own placements instead of a predictor: each attempt's table
+    /// searched with up to N candidate rectangles tried in physics until one lifts
+    /// (docs/bench.md#the-ceiling); refuses --predictor and --model.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub ceiling: Option<u32>,
     /// How rectangles become gripper poses.
     #[command(flatten)]
     pub projection: ProjectionFlags,
