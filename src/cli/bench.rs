@@ -47,7 +47,7 @@ pub fn run(args: BenchFlags) -> Result<bool> {
     }
     let shard = super::resolve_shard(args.shard)?;
     let predictor: Box<dyn simgrasp::Predictor> = match config.ceiling {
-        Some(n) => Box::new(simgrasp::runs::bench::CeilingSearch::new(n)),
+        Some(n) => Box::new(simgrasp::runs::bench::CeilingSearch(n)),
         None => args.predictor.load(PredictorKind::Analytic)?,
     };
     let predictor = predictor.as_ref();

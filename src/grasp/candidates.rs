@@ -378,6 +378,19 @@ fn random_rectangles(pixels: &[usize], grid: Grid, n: usize, rng: &mut SplitMix6
         .collect()
 }
 
+/// The list a search that stops at the first lift tries (`ceiling`, `bench --ceiling`, `scene
+/// ceiling-refs`): `count` candidates drawn from `seed`, their kinds [`interleaved`].
+pub fn search_order(
+    rgbd: &Rgbd,
+    table_top_m: f64,
+    count: usize,
+    config: &CandidateConfig,
+    seed: u64,
+) -> Vec<Candidate> {
+    let mut rng = SplitMix64::new(seed ^ crate::util::rng::tags::CEILING_CANDIDATES);
+    interleaved(candidates(rgbd, table_top_m, count, config, &mut rng))
+}
+
 /// The candidates reordered so that the kinds alternate in proportion to their counts (for
 /// searches that stop at the first success, so no kind waits behind another).
 pub fn interleaved(candidates: Vec<Candidate>) -> Vec<Candidate> {

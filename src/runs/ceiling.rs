@@ -9,7 +9,7 @@
 //! that lifts (or all `candidates` have been tried). A scene's best rectangle is, among the
 //! lifting ones found, the one that slipped least in the hand (ties: the earliest trial).
 
-use crate::grasp::candidates::{CandidateConfig, CandidateKind, candidates, interleaved};
+use crate::grasp::candidates::{CandidateConfig, CandidateKind, search_order};
 use crate::grasp::{Grasp5, Pose7, Projection, ProjectionConfig, project};
 use crate::gripper::GripperModel;
 use crate::runs::batch::{PerturbPolicy, perturb, trial_seed};
@@ -17,7 +17,6 @@ use crate::scene::{LoadedScene, View};
 use crate::sim::Trial;
 use crate::sim::capture::render_settled;
 use crate::util::error::{Error, Result};
-use crate::util::rng::SplitMix64;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -143,14 +142,13 @@ fn search(
         pad_width_m: geometry.pad_width_m(),
         ..config.generator
     };
-    let mut rng = SplitMix64::new(seed ^ crate::util::rng::tags::CEILING_CANDIDATES);
-    let list = interleaved(candidates(
+    let list = search_order(
         &rgbd,
         varied.scene.table.height_m,
         config.candidates,
         &generator,
-        &mut rng,
-    ));
+        seed,
+    );
     let trial = Trial::new(&varied, gripper);
     let mut out = CeilingTrial {
         index,

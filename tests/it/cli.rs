@@ -1087,35 +1087,26 @@ fn trial_without_a_grasp_runs_the_whole_loop() {
 
 #[test]
 fn a_bench_ceiling_refuses_a_predictor_and_a_zero_count() {
-    for flag in [
-        ["--predictor", "analytic"],
-        ["--model", "models/ggcnn-synth"],
-    ] {
-        assert_bad_input(
-            &[
-                "bench",
-                "--scenario",
-                "isolated",
-                "--objects",
-                "/nonexistent/objects",
-                "--ceiling",
-                "5",
-                flag[0],
-                flag[1],
-            ],
-            &["cannot be used with --ceiling", flag[0]],
-        );
-    }
-    assert_bad_input(
-        &[
+    let refused: [(&[&str], &[&str]); 3] = [
+        (
+            &["--ceiling", "5", "--predictor", "analytic"],
+            &["cannot be used with --ceiling", "--predictor"],
+        ),
+        (
+            &["--ceiling", "5", "--model", "models/ggcnn-synth"],
+            &["cannot be used with --ceiling", "--model"],
+        ),
+        (&["--ceiling", "0"], &["--ceiling"]),
+    ];
+    for (flags, needles) in refused {
+        let mut args = vec![
             "bench",
             "--scenario",
             "isolated",
             "--objects",
             "/nonexistent/objects",
-            "--ceiling",
-            "0",
-        ],
-        &["--ceiling"],
-    );
+        ];
+        args.extend_from_slice(flags);
+        assert_bad_input(&args, needles);
+    }
 }

@@ -602,10 +602,16 @@ impl simgrasp::Predictor for WideFirst {
     }
 }
 
-#[test]
-fn an_attempt_tries_the_best_rectangle_the_projection_accepts() {
-    let dir = tempfile::tempdir().unwrap();
-    let lib = library(dir.path(), 1, 5, &[Kind::Cup]);
+/// A generated cup upright at the table's centre, settled: its library, the table state and the
+/// library's gripper.
+fn one_settled_cup(
+    dir: &Path,
+) -> (
+    ObjectLibrary,
+    simgrasp::scene::LoadedScene,
+    simgrasp::gripper::GripperModel,
+) {
+    let lib = library(dir, 1, 5, &[Kind::Cup]);
     let poses = [Isometry3::from_parts(
         Translation3::new(0.0, 0.0, 0.721),
         UnitQuaternion::identity(),
@@ -617,6 +623,13 @@ fn an_attempt_tries_the_best_rectangle_the_projection_accepts() {
         &simgrasp::runs::bench::settle(&template).unwrap(),
     );
     let gripper = simgrasp::gripper::GripperModel::load(&lib.gripper_urdf).unwrap();
+    (lib, state, gripper)
+}
+
+#[test]
+fn an_attempt_tries_the_best_rectangle_the_projection_accepts() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, state, gripper) = one_settled_cup(dir.path());
     // The exact opening rule refuses the widened rectangle (the default would clamp it to the
     // widest opening and try it).
     let config = ScenarioConfig {
@@ -683,18 +696,7 @@ impl simgrasp::Predictor for WidePrefix {
 #[test]
 fn an_attempt_looks_at_no_more_than_its_screen_of_rectangles() {
     let dir = tempfile::tempdir().unwrap();
-    let lib = library(dir.path(), 1, 5, &[Kind::Cup]);
-    let poses = [Isometry3::from_parts(
-        Translation3::new(0.0, 0.0, 0.721),
-        UnitQuaternion::identity(),
-    )];
-    let template = lib.scene("one", &[0], &poses, View::Top).unwrap();
-    let state = with_objects(
-        &template,
-        &[0],
-        &simgrasp::runs::bench::settle(&template).unwrap(),
-    );
-    let gripper = simgrasp::gripper::GripperModel::load(&lib.gripper_urdf).unwrap();
+    let (lib, state, gripper) = one_settled_cup(dir.path());
     let exact = simgrasp::grasp::ProjectionConfig {
         opening: simgrasp::grasp::OpeningRule::Exact,
         ..Default::default()

@@ -8,7 +8,7 @@
 //! they are said to do, so the scene's regression suite passes as written.
 
 use super::text::{ReferenceText, insert_field, references_field};
-use crate::grasp::candidates::{CandidateConfig, candidates, interleaved};
+use crate::grasp::candidates::{CandidateConfig, search_order};
 use crate::grasp::outcome::OutcomeKind;
 use crate::grasp::{Pose7, Projection, ProjectionConfig, project};
 use crate::gripper::GripperModel;
@@ -16,7 +16,6 @@ use crate::scene::LoadedScene;
 use crate::sim::Trial;
 use crate::sim::capture::render_settled;
 use crate::util::error::{Error, Result};
-use crate::util::rng::SplitMix64;
 use nalgebra::Vector3;
 
 /// A grasp as a scene file writes it, read back (micrometre, microradian rounding).
@@ -60,14 +59,13 @@ pub fn ceiling_references(
         pinch_share: 0.4,
         ..CandidateConfig::default()
     };
-    let mut rng = SplitMix64::new(seed ^ crate::util::rng::tags::CEILING_CANDIDATES);
-    let list = interleaved(candidates(
+    let list = search_order(
         &rgbd,
         scene.scene.table.height_m,
         candidates_max,
         &generator,
-        &mut rng,
-    ));
+        seed,
+    );
     let trial = Trial::new(scene, gripper);
     let outcome =
         |r: &ReferenceText| -> Result<OutcomeKind> { Ok(trial.run(&pose_of(r), None)?.outcome) };

@@ -7,7 +7,7 @@
 //! it was, and the round ends at its failure limit. Every predictor's rate is read beside it.
 
 use super::ScenarioConfig;
-use crate::grasp::candidates::{CandidateConfig, candidates, interleaved};
+use crate::grasp::candidates::{CandidateConfig, search_order};
 use crate::grasp::{Grasp5, Projection, project};
 use crate::gripper::GripperModel;
 use crate::perception::rgbd::Rgbd;
@@ -15,25 +15,10 @@ use crate::predict::Predictor;
 use crate::scene::LoadedScene;
 use crate::sim::{TargetRule, Trial};
 use crate::util::error::{Error, Result};
-use crate::util::rng::{SplitMix64, tags};
 
 /// The search as the predictor a ceiling run records: it names the run (`ceiling`) and its
-/// candidate count; it proposes nothing itself (the round searches instead).
-pub struct CeilingSearch {
-    /// Candidates per attempt.
-    pub candidates: usize,
-    fingerprint: String,
-}
-
-impl CeilingSearch {
-    /// The search with `candidates` per attempt.
-    pub fn new(candidates: usize) -> Self {
-        Self {
-            candidates,
-            fingerprint: format!("ceiling:candidates-{candidates}"),
-        }
-    }
-}
+/// candidates per attempt; it proposes nothing itself (the round searches instead).
+pub struct CeilingSearch(pub usize);
 
 impl Predictor for CeilingSearch {
     fn name(&self) -> &str {
@@ -41,7 +26,7 @@ impl Predictor for CeilingSearch {
     }
 
     fn fingerprint(&self) -> String {
-        self.fingerprint.clone()
+        format!("ceiling:candidates-{}", self.0)
     }
 
     fn predict(&self, _: &Rgbd) -> Result<Vec<Grasp5>> {
@@ -92,14 +77,7 @@ pub fn search(
         pad_width_m: geometry.pad_width_m(),
         ..CandidateConfig::default()
     };
-    let mut rng = SplitMix64::new(seed ^ tags::CEILING_CANDIDATES);
-    let list = interleaved(candidates(
-        &rgbd,
-        state.scene.table.height_m,
-        count,
-        &generator,
-        &mut rng,
-    ));
+    let list = search_order(&rgbd, state.scene.table.height_m, count, &generator, seed);
     let trial = Trial::new(state, gripper).with_target(TargetRule::Grasped);
     let mut out = Search {
         found: None,

@@ -49,7 +49,7 @@ pub struct BenchFlags {
     /// How many of the predictor's rectangles an attempt may look at, best first: the first the
     /// projection accepts is tried, none accepted is a failed attempt (docs/bench.md#screening).
     /// The same for every predictor; recorded in the results.
-    #[arg(long, value_name = "K", default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(long, value_name = "K", default_value_t = crate::runs::bench::DEFAULT_SCREEN as u32, value_parser = clap::value_parser!(u32).range(1..))]
     pub screen: u32,
     /// The ceiling on the bench's own placements instead of a predictor: each attempt's table
     /// searched with up to N candidate rectangles tried in physics until one lifts
