@@ -126,10 +126,7 @@ pub fn image_from_arrays(
     let (h, w) = (shape[0] as u32, shape[1] as u32);
     let rgb_bytes: Vec<u8> = rgb.call_method0("tobytes")?.extract()?;
     let depth_bytes: Vec<u8> = depth.call_method0("tobytes")?.extract()?;
-    let metres: Vec<f32> = depth_bytes
-        .chunks_exact(4)
-        .map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]]))
-        .collect();
+    let metres: Vec<f32> = bytemuck::pod_collect_to_vec(&depth_bytes);
     let rgb = image::RgbImage::from_raw(w, h, rgb_bytes)
         .ok_or_else(|| crate::errors::bad("rgb", "its buffer does not fill (H, W, 3)"))?;
     let depth = DepthImage::from_vec(w, h, metres)
@@ -218,10 +215,7 @@ pub fn rectangles(value: &Bound<'_, PyAny>, who: &str) -> PyResult<Vec<Grasp5>> 
     }
     let array = np.call_method1("ascontiguousarray", (array,))?;
     let bytes: Vec<u8> = array.call_method0("tobytes")?.extract()?;
-    let values: Vec<f64> = bytes
-        .chunks_exact(8)
-        .map(|c| f64::from_ne_bytes(c.try_into().expect("8 bytes")))
-        .collect();
+    let values: Vec<f64> = bytemuck::pod_collect_to_vec(&bytes);
     values
         .chunks_exact(5)
         .enumerate()

@@ -74,11 +74,7 @@ impl MapNetwork {
         let mut planes: Vec<f32> = Vec::with_capacity(4 * h * w);
         for p in &parts {
             let bytes: Vec<u8> = p.call_method0("tobytes")?.extract()?;
-            planes.extend(
-                bytes
-                    .chunks_exact(4)
-                    .map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]])),
-            );
+            planes.extend(bytemuck::pod_collect_to_vec::<u8, f32>(&bytes));
         }
         let shapes: Vec<Vec<usize>> = parts
             .iter()

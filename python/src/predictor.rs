@@ -230,17 +230,15 @@ impl Predictor for PyPredictor {
         self.fingerprint.clone()
     }
 
+    /// For a caller that names no gripper: the run's first (a run always has one).
     fn predict(&self, rgbd: &Rgbd) -> simgrasp::Result<Vec<Grasp5>> {
-        let limits = match self.grippers.first() {
-            Some(g) => g.limits,
-            None => GraspLimits {
-                widest_m: f64::INFINITY,
-                pad_width_m: 0.0,
-                finger_thickness_m: 0.0,
-                clearance_per_side_m: 0.0,
-            },
+        let Some(first) = self.grippers.first() else {
+            return Err(simgrasp::Error::invalid(
+                "predict",
+                "a Python predictor needs the run's gripper, and this run has none",
+            ));
         };
-        self.predict_for(rgbd, &limits)
+        self.predict_for(rgbd, &first.limits)
     }
 
     fn predict_for(&self, rgbd: &Rgbd, limits: &GraspLimits) -> simgrasp::Result<Vec<Grasp5>> {

@@ -70,10 +70,16 @@ fn choose<'a>(
         return Ok(Chosen::Builtin(builtin.predictor()));
     }
     if let Ok(net) = predict.cast::<crate::maps::MapNetwork>() {
-        if !fingerprint.is_empty() || predict_batch.is_some() {
+        if !fingerprint.is_empty() {
             return Err(bad(
                 "fingerprint",
-                "fingerprint= and predict_batch= are not for a MapNetwork (give its fingerprint when making it)",
+                "is not for a MapNetwork: give its fingerprint when making it",
+            ));
+        }
+        if predict_batch.is_some() {
+            return Err(bad(
+                "predict_batch",
+                "is not for a MapNetwork: it runs one image a call",
             ));
         }
         return Ok(Chosen::Maps(crate::maps::MapRun {
@@ -143,11 +149,11 @@ pub fn batch<'py>(
     let Some(results) = results else {
         return Err(bad("results", "a batch needs a results file (JSON Lines)"));
     };
-    if trials_per_scene == 0 || screen == 0 {
-        return Err(bad(
-            "trials_per_scene",
-            "trials_per_scene and screen must be at least 1",
-        ));
+    if trials_per_scene == 0 {
+        return Err(bad("trials_per_scene", "must be at least 1"));
+    }
+    if screen == 0 {
+        return Err(bad("screen", "must be at least 1"));
     }
     let config = simgrasp::runs::batch::BatchConfig {
         trials_per_scene: trials_per_scene as usize,
@@ -255,7 +261,7 @@ pub fn scenario_setup(
 /// existing file resumes), and returns the report (`bench --json`). `screen`: how many of the
 /// predictor's rectangles an attempt may look at (`--screen`).
 #[pyfunction]
-#[pyo3(signature = (scenario, objects, predict, rounds=None, seed=0, results=None, *, fingerprint="", predict_batch=None, screen=5, view="top", gripper=None, json=None, jobs=None))]
+#[pyo3(signature = (scenario, objects, predict, rounds=None, seed=0, results=None, *, fingerprint="", predict_batch=None, screen=simgrasp::runs::bench::DEFAULT_SCREEN, view="top", gripper=None, json=None, jobs=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn bench<'py>(
     py: Python<'py>,

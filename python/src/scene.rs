@@ -129,17 +129,28 @@ impl Scene {
         simgrasp::runs::batch::perturb(&viewed, origin.policy, origin.seed)
     }
 
-    fn origin(view_name: &str, seed: u64, perturb: Option<&str>, seeded: bool) -> PyResult<Origin> {
+    /// The origin of a render (`sensor`: whether its sensor models are on) or of a plan made from
+    /// a pose (`sensor` None: no sensor models to seed). A non-zero seed that seeds nothing is
+    /// refused.
+    fn origin(
+        view_name: &str,
+        seed: u64,
+        perturb: Option<&str>,
+        sensor: Option<bool>,
+    ) -> PyResult<Origin> {
         let origin = Origin {
             view: view(view_name)?,
             policy: policy(perturb)?,
             seed,
         };
-        if seed != 0 && !seeded && origin.policy == PerturbPolicy::None {
-            return Err(bad(
-                "seed",
-                "seeds the sensor models and the perturbation: give sensor= or perturb= with it",
-            ));
+        if seed != 0 && sensor != Some(true) && origin.policy == PerturbPolicy::None {
+            let message = match sensor {
+                Some(_) => {
+                    "seeds the sensor models and the perturbation: give sensor= or perturb= with it"
+                }
+                None => "seeds the perturbation: give perturb= with it",
+            };
+            return Err(bad("seed", message));
         }
         Ok(origin)
     }
@@ -192,7 +203,7 @@ impl Scene {
         perturb: Option<&str>,
     ) -> PyResult<Observation> {
         let model = self::sensor(sensor)?;
-        let origin = Self::origin(view, seed, perturb, model.is_active())?;
+        let origin = Self::origin(view, seed, perturb, Some(model.is_active()))?;
         let image = py
             .detach(|| -> simgrasp::Result<Rgbd> {
                 let state = self.state(origin)?;
@@ -412,7 +423,7 @@ impl Plan {
             }),
             projected: None,
             rejection: None,
-            origin: Scene::origin(view, seed, perturb, true)?,
+            origin: Scene::origin(view, seed, perturb, None)?,
         })
     }
 

@@ -113,6 +113,8 @@ def test_a_plan_from_a_pose_runs_the_reference_grasp(root, cli, tmp_path):
 def test_a_seed_without_sensor_or_perturbation_is_refused(mug):
     with pytest.raises(simgrasp.BadInput, match="seed"):
         mug.render(seed=3)
+    with pytest.raises(simgrasp.BadInput, match="perturb="):
+        simgrasp.Plan.from_pose((0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0), 0.05, seed=3)
     noisy = mug.render(seed=3, sensor="depth")
     other = mug.render(seed=4, sensor="depth")
     assert not np.array_equal(noisy.depth, other.depth, equal_nan=True)
