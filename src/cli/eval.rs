@@ -43,7 +43,7 @@ pub fn run(args: CornellEvalFlags) -> Result<bool> {
         &args.predictor,
         &dataset,
         &mut config,
-        &mut |fold, label| super::train::train_one(&dataset, fold, label),
+        &mut |fold, label| super::train::train_one(&dataset, None, fold, label),
     )?;
     let fallback;
     let source = match &args.predictions {

@@ -5,15 +5,17 @@ use indicatif::{ProgressBar, ProgressStyle};
 use simgrasp::cornell::Dataset;
 use simgrasp::runs::flags::TrainFlags;
 
-/// Trains one checkpoint with a progress bar; returns its record.
+/// Trains one checkpoint with a progress bar, validating on a fold of `dataset` or on all of
+/// `validation`; returns its record.
 pub fn train_one(
     dataset: &Dataset,
+    validation: Option<&Dataset>,
     config: &simgrasp::predict::learned::TrainConfig,
     label: &str,
 ) -> simgrasp::Result<simgrasp::predict::learned::CheckpointMeta> {
     use simgrasp::predict::learned::TrainEvent;
     let bar = ProgressBar::hidden();
-    let meta = simgrasp::predict::learned::train(dataset, config, &mut |event| match event {
+    let mut on_event = |event: TrainEvent<'_>| match event {
         TrainEvent::Warning(text) => tracing::warn!("{text}"),
         TrainEvent::Note(text) => tracing::info!("{text}"),
         TrainEvent::Started {
@@ -45,14 +47,30 @@ pub fn train_one(
             bar.inc(1);
         }
         TrainEvent::Epoch(e) => bar.suspend(|| println!("{label} {}", e.line())),
-    })?;
+    };
+    let meta = match validation {
+        Some(val) => {
+            simgrasp::predict::learned::train_validated(dataset, val, config, &mut on_event)
+        }
+        None => simgrasp::predict::learned::train(dataset, config, &mut on_event),
+    }?;
     bar.finish_and_clear();
     Ok(meta)
 }
 
 pub fn train_command(args: TrainFlags) -> Result<()> {
     args.paths().check()?;
-    let dataset = Dataset::open(&args.dataset)?;
+    let open_all = |dirs: &[std::path::PathBuf]| -> Result<Dataset> {
+        let parts = dirs
+            .iter()
+            .map(|d| Dataset::open(d))
+            .collect::<Result<_, _>>()?;
+        Ok(Dataset::joined(parts)?)
+    };
+    let dataset = open_all(&args.dataset)?;
+    let validation = (!args.val_dataset.is_empty())
+        .then(|| open_all(&args.val_dataset))
+        .transpose()?;
     let mut config = args.recipe.config(
         args.split,
         args.folds as usize,
@@ -62,14 +80,22 @@ pub fn train_command(args: TrainFlags) -> Result<()> {
     );
     config.slim = args.slim;
     config.init_from = args.init_from.clone();
-    let meta = train_one(&dataset, &config, &format!("fold {}", args.fold))?;
+    let (meta, validated_on) = match &validation {
+        Some(val) => (
+            train_one(&dataset, Some(val), &config, "train")?,
+            val.describe(),
+        ),
+        None => (
+            train_one(&dataset, None, &config, &format!("fold {}", args.fold))?,
+            format!("fold {}", args.fold),
+        ),
+    };
     let last = meta.state.history.last();
     println!(
-        "checkpoint {} ({} after {} epochs): validation accuracy on fold {}: {}",
+        "checkpoint {} ({} after {} epochs): validation accuracy on {validated_on}: {}",
         args.out.display(),
         meta.model.label(),
         meta.state.epochs_done,
-        meta.training.fold,
         last.and_then(|e| e.val_accuracy)
             .map_or_else(|| "-".into(), |a| format!("{:.2}%", 100.0 * a))
     );

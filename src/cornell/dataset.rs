@@ -71,9 +71,11 @@ pub struct LabelCounts {
 /// A Cornell-layout dataset, opened and checked.
 #[derive(Debug, Clone)]
 pub struct Dataset {
-    root: PathBuf,
-    entries: Vec<Entry>,
-    objects: ObjectIds,
+    pub(super) root: PathBuf,
+    /// The folders it was read from: the root alone, or each dataset of [`Dataset::joined`].
+    pub(super) parts: Vec<PathBuf>,
+    pub(super) entries: Vec<Entry>,
+    pub(super) objects: ObjectIds,
 }
 
 /// The files found for one id while scanning.
@@ -177,6 +179,7 @@ impl Dataset {
         let objects = read_object_files(&object_files)?;
         Ok(Self {
             root: root.to_path_buf(),
+            parts: vec![root.to_path_buf()],
             entries,
             objects,
         })
@@ -252,6 +255,13 @@ impl Dataset {
     /// The folder the dataset was opened from.
     pub fn root(&self) -> &Path {
         &self.root
+    }
+
+    /// The folders it was read from, as given, joined by ` + ` (one folder unless
+    /// [`Dataset::joined`]).
+    pub fn describe(&self) -> String {
+        let parts: Vec<String> = self.parts.iter().map(|p| p.display().to_string()).collect();
+        parts.join(" + ")
     }
 
     /// The images, in id order.

@@ -3,6 +3,7 @@
 
 mod dataset;
 mod image_files;
+mod joined;
 mod labels;
 mod objects;
 mod pcd;

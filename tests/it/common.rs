@@ -215,3 +215,18 @@ pub fn independent_hit(prediction: &Grasp5, positives: &[Grasp5]) -> bool {
             && independent_angle_diff_deg(prediction.angle_rad, p.angle_rad) < 30.0
     })
 }
+
+/// A folder of symbolic links to the bundled images `ids`, with `z.txt` lines if given.
+pub fn linked_subset(dir: &std::path::Path, ids: &[u32], z: Option<&str>) {
+    std::fs::create_dir_all(dir).unwrap();
+    for id in ids {
+        for suffix in ["r.png", "cpos.txt", "cneg.txt", "d.tiff"] {
+            let name = format!("pcd{id:04}{suffix}");
+            std::os::unix::fs::symlink(bundled_samples().join("01").join(&name), dir.join(&name))
+                .unwrap();
+        }
+    }
+    if let Some(z) = z {
+        std::fs::write(dir.join("z.txt"), z).unwrap();
+    }
+}

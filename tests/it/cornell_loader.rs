@@ -1,7 +1,7 @@
 //! The Cornell loader on real files (tests/data/cornell, copied from the shared samples) and on
 //! synthetic layouts: quirks, point clouds, symbolic links, and errors that name the file.
 
-use crate::common::{bundled_samples, write_png, write_sample};
+use crate::common::{bundled_samples, linked_subset, write_png, write_sample};
 use simgrasp::cornell::{Dataset, DepthSource};
 use simgrasp::{DepthKind, Grasp5};
 
@@ -227,4 +227,59 @@ fn errors_name_the_file_and_what_was_expected() {
     std::fs::write(dir.path().join("pcd0100cpos.txt"), "").unwrap();
     let err = Dataset::open(dir.path()).unwrap_err().to_string();
     assert!(err.contains("pcd0100r.png"), "{err}");
+}
+
+#[test]
+fn joined_datasets_are_numbered_again_and_keep_each_ones_objects() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    linked_subset(&a, &[100, 132], Some("0100 0\n0132 1\n"));
+    linked_subset(&b, &[132, 154, 165], Some("0132 0\n0154 0\n0165 1\n"));
+    let (da, db) = (Dataset::open(&a).unwrap(), Dataset::open(&b).unwrap());
+    let joined = Dataset::joined(vec![da.clone(), db.clone()]).unwrap();
+    let names: Vec<&str> = joined.entries().iter().map(|e| e.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "0.pcd0100",
+            "0.pcd0132",
+            "1.pcd0132",
+            "1.pcd0154",
+            "1.pcd0165"
+        ]
+    );
+    let ids: Vec<u32> = joined.entries().iter().map(|e| e.id).collect();
+    assert_eq!(ids, [0, 1, 2, 3, 4]);
+    // Each image keeps its own files and labels.
+    let originals = da.entries().iter().chain(db.entries());
+    for (mine, theirs) in joined.entries().iter().zip(originals) {
+        assert_eq!(mine.rgb_path, theirs.rgb_path);
+        assert_eq!(mine.positives, theirs.positives);
+    }
+    // Object 0 of `a` and object 0 of `b` are different objects.
+    let simgrasp::cornell::ObjectIds::Mapped { by_image, .. } = joined.objects() else {
+        panic!("both parts have z.txt: {:?}", joined.objects());
+    };
+    let objects: Vec<(u32, &str)> = by_image.iter().map(|(i, o)| (*i, o.as_str())).collect();
+    assert_eq!(
+        objects,
+        [(0, "0.0"), (1, "0.1"), (2, "1.0"), (3, "1.0"), (4, "1.1")]
+    );
+    assert_eq!(
+        joined.describe(),
+        format!("{} + {}", a.display(), b.display())
+    );
+    // Object-wise folds keep b's object 0 (two images) together.
+    let folds = joined
+        .folds(simgrasp::cornell::SplitKind::Object, 2, 3)
+        .unwrap();
+    assert_eq!(folds.fold_of[2], folds.fold_of[3]);
+    // Without a mapping in one part, the joined set has none; one part comes back as it is.
+    let c = dir.path().join("c");
+    linked_subset(&c, &[154], None);
+    let unmapped = Dataset::joined(vec![da.clone(), Dataset::open(&c).unwrap()]).unwrap();
+    assert_eq!(*unmapped.objects(), simgrasp::cornell::ObjectIds::Unknown);
+    let alone = Dataset::joined(vec![db.clone()]).unwrap();
+    assert_eq!(alone.entries()[0].name, "pcd0132");
+    assert!(Dataset::joined(Vec::new()).is_err());
 }

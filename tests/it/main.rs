@@ -40,3 +40,5 @@ mod sensitive;
 mod synth;
 #[cfg(feature = "torch")]
 mod torchscript;
+#[cfg(feature = "torch")]
+mod validation;

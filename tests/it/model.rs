@@ -54,7 +54,7 @@ fn saved_net(dir: &Path, model: ModelConfig) -> (VarStore, GraspNet) {
 }
 
 /// A small, quick training run on the four bundled images (two folds).
-fn quick_config(out: &Path, epochs: usize, finetune: usize) -> TrainConfig {
+pub(crate) fn quick_config(out: &Path, epochs: usize, finetune: usize) -> TrainConfig {
     let mut config = TrainConfig::paper(tiny(Arch::Multimodal), out.to_path_buf());
     config.folds = 2;
     config.epochs = epochs;

@@ -67,6 +67,22 @@ pub struct TrainingRecord {
     /// The checkpoint whose weights started the run (`--init-from`), if one did.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub init_from: Option<InitRecord>,
+    /// The dataset the epochs validated on, when it was not a fold of `dataset`
+    /// (`train --val-dataset`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation: Option<ValidationRecord>,
+}
+
+/// A validation dataset apart from the training one (`train --val-dataset`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ValidationRecord {
+    /// Its folder(s), as given.
+    pub dataset: String,
+    /// Its images.
+    pub images: usize,
+    /// FNV-1a hash of its image names, hex, as `dataset_hash`.
+    pub hash: String,
 }
 
 /// Where a run's first weights came from (`train --init-from`, see `init_from.rs`).

@@ -34,7 +34,7 @@ mod weights;
 pub use adam::Adam;
 pub use checkpoint::{
     Checkpoint, CheckpointMeta, EpochRecord, InitRecord, META_FILE, TrainState, TrainingRecord,
-    WEIGHTS_FILE, dataset_hash, load_checkpoint, parse_meta,
+    ValidationRecord, WEIGHTS_FILE, dataset_hash, load_checkpoint, parse_meta,
 };
 pub use config::{
     Arch, Augment, Backbone, DepthReference, Encoding, Modality, ModelConfig, PositiveRule,
@@ -60,5 +60,5 @@ pub use sgd::Sgd;
 pub use torchscript::{
     ScriptInput, TorchScriptPredictor, input_tensor, map_rectangles, script_input,
 };
-pub use train::{TrainConfig, TrainEvent, train};
+pub use train::{TrainConfig, TrainEvent, train, train_validated};
 pub use weights::{LoadedWeights, load_backbone_weights};

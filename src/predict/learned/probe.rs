@@ -50,6 +50,7 @@ fn untrained_meta(model: ModelConfig, seed: u64, dataset: String) -> CheckpointM
             backbone_weights: None,
             init_from: None,
             frozen_stage1: false,
+            validation: None,
         },
         state: TrainState {
             epochs_done: 0,

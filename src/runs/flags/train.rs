@@ -7,9 +7,13 @@ use std::path::PathBuf;
 /// The flags of `train`.
 #[derive(clap::Args)]
 pub struct TrainFlags {
-    /// The Cornell-layout dataset folder.
-    #[arg(long, value_name = "DIR")]
-    pub dataset: PathBuf,
+    /// The Cornell-layout dataset folder; several (`--dataset A B`) are trained on as one.
+    #[arg(long, value_name = "DIR", required = true, num_args = 1..)]
+    pub dataset: Vec<PathBuf>,
+    /// Validate on these datasets (held-out objects, say) instead of a fold of --dataset: all
+    /// of --dataset trains, and --split, --folds and --fold do not apply.
+    #[arg(long, value_name = "DIR", num_args = 1.., conflicts_with_all = ["split", "folds", "fold"])]
+    pub val_dataset: Vec<PathBuf>,
     /// The checkpoint folder: written after every epoch; an existing one resumes.
     #[arg(long, value_name = "CKPT_DIR")]
     pub out: PathBuf,
@@ -44,8 +48,13 @@ impl TrainFlags {
     /// again when it resumes) and may not hold an input.
     pub fn paths(&self) -> PathPlan {
         let mut plan = PathPlan::default();
-        plan.reads("--dataset", Some(&self.dataset))
-            .reads("--init-from", self.init_from.as_deref())
+        for dir in &self.dataset {
+            plan.reads("--dataset", Some(dir));
+        }
+        for dir in &self.val_dataset {
+            plan.reads("--val-dataset", Some(dir));
+        }
+        plan.reads("--init-from", self.init_from.as_deref())
             .fills("--out", Some(&self.out));
         plan
     }

@@ -19,8 +19,8 @@
 //!   seed, per epoch and per image, so the data a step sees does not depend on the thread count.
 
 use super::checkpoint::{
-    CheckpointMeta, EpochRecord, TrainState, TrainingRecord, WEIGHTS_FILE, dataset_hash,
-    load_checkpoint, restore_variables, save_checkpoint,
+    CheckpointMeta, EpochRecord, TrainState, TrainingRecord, ValidationRecord, WEIGHTS_FILE,
+    dataset_hash, load_checkpoint, restore_variables, save_checkpoint,
 };
 use super::config::WidthLoss;
 use super::config::{Arch, Augment, ModelConfig, PositiveRule};
@@ -51,7 +51,9 @@ mod setup;
 mod validate_maps;
 
 use items::map_targets;
-use setup::{check_config, plateau_step, split_items, start_state, training_record};
+use setup::{
+    check_config, plateau_step, split_items, start_state, training_record, validation_record,
+};
 
 /// Settings of a training run.
 #[derive(Debug, Clone)]
@@ -197,10 +199,47 @@ pub fn train(
     on_event: &mut dyn FnMut(TrainEvent<'_>),
 ) -> Result<CheckpointMeta> {
     check_config(config)?;
-    let entries = dataset.entries();
     let folds = dataset.folds(config.split, config.folds, config.seed)?;
+    let record = training_record(dataset, config);
+    train_on(dataset, &folds.fold_of, config, record, on_event)
+}
+
+/// Trains on all of `dataset` and validates on all of `validation` (held-out objects, say),
+/// instead of holding a fold out: the epochs' validation figures are `validation`'s. The config's
+/// `split`, `folds` and `fold` are not used; the record keeps image-wise, 2 and 1 (fold 1 being
+/// the validation dataset) and names the validation dataset, so a resumed run must give the same.
+pub fn train_validated(
+    dataset: &Dataset,
+    validation: &Dataset,
+    config: &TrainConfig,
+    on_event: &mut dyn FnMut(TrainEvent<'_>),
+) -> Result<CheckpointMeta> {
+    let config = TrainConfig {
+        split: SplitKind::Image,
+        folds: 2,
+        fold: 1,
+        ..config.clone()
+    };
+    check_config(&config)?;
+    let mut record = training_record(dataset, &config);
+    record.validation = Some(validation_record(validation));
+    let both = Dataset::joined(vec![dataset.clone(), validation.clone()])?;
+    let fold_of: Vec<usize> = (0..both.entries().len())
+        .map(|i| usize::from(i >= dataset.entries().len()))
+        .collect();
+    train_on(&both, &fold_of, &config, record, on_event)
+}
+
+/// Trains with `fold_of[i] == config.fold` marking the validation images.
+fn train_on(
+    dataset: &Dataset,
+    fold_of: &[usize],
+    config: &TrainConfig,
+    mut record: TrainingRecord,
+    on_event: &mut dyn FnMut(TrainEvent<'_>),
+) -> Result<CheckpointMeta> {
+    let entries = dataset.entries();
     let device = device(config.device)?;
-    let mut record = training_record(dataset, config);
 
     tch::manual_seed(config.seed as i64);
     let vs = VarStore::new(device);
@@ -232,7 +271,7 @@ pub fn train(
             })
         })
         .collect::<Result<_>>()?;
-    let (train_items, val) = split_items(&samples, &folds.fold_of, config);
+    let (train_items, val) = split_items(&samples, fold_of, config);
     if train_items.len() < 2 {
         return Err(Error::dataset(
             dataset.root(),

@@ -73,7 +73,7 @@ pub(super) fn training_record(dataset: &Dataset, config: &TrainConfig) -> Traini
     let entries = dataset.entries();
     let names: Vec<String> = entries.iter().map(|e| e.name.clone()).collect();
     TrainingRecord {
-        dataset: dataset.root().display().to_string(),
+        dataset: dataset.describe(),
         dataset_images: entries.len(),
         dataset_hash: dataset_hash(&names),
         split: config.split,
@@ -104,6 +104,21 @@ pub(super) fn training_record(dataset: &Dataset, config: &TrainConfig) -> Traini
             .map(|p| p.display().to_string()),
         frozen_stage1: config.backbone_weights.is_some(),
         init_from: None,
+        validation: None,
+    }
+}
+
+/// What the record says of a validation dataset ([`super::train_validated`]).
+pub(super) fn validation_record(validation: &Dataset) -> ValidationRecord {
+    let names: Vec<String> = validation
+        .entries()
+        .iter()
+        .map(|e| e.name.clone())
+        .collect();
+    ValidationRecord {
+        dataset: validation.describe(),
+        images: names.len(),
+        hash: dataset_hash(&names),
     }
 }
 
@@ -268,6 +283,13 @@ pub(super) fn check_same_run(
                         .map_or_else(|| "absent".into(), ToString::to_string),
                 ));
             }
+        }
+        // A field the saved record leaves out (a validation dataset, say) may not appear now.
+        if let Some((key, value)) = b
+            .iter()
+            .find(|(key, _)| !a.contains_key(*key) && *key != "init_from")
+        {
+            return Err(differ(key, "absent".into(), value.to_string()));
         }
     }
     Ok(())
