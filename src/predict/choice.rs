@@ -106,10 +106,15 @@ impl PredictorFlags {
             let flags = &self.model_flags;
             if let Some(path) = &self.model {
                 let spec = flags.spec(path, crate::util::torch::DeviceRequest::Auto, false);
-                return Ok(LoadedModel::load(&spec)?.into_predictor());
+                let network = LoadedModel::load(&spec)?.into_predictor();
+                return Ok(if flags.widest_too {
+                    Box::new(super::WidestToo::new(network))
+                } else {
+                    network
+                });
             }
             let kind = self.kind(default);
-            if kind == PredictorKind::Learned {
+            if kind == PredictorKind::Learned && !flags.widest_too {
                 return learned_default(flags.script_input(), flags.reading());
             }
             if let Some((flag, applies)) = flags.model_only_flag() {

@@ -485,3 +485,78 @@ fn model_init_over_a_checkpoint_is_refused_and_the_weights_survive() {
         weights
     );
 }
+
+/// `--model CKPT --peak-distance 5 --widest-too` is the learned default with another checkpoint:
+/// given the default's own, the same rectangles in the same order. Beside any other predictor
+/// the flag is refused.
+#[test]
+fn a_model_read_as_the_learned_default_reads_gives_the_defaults_rectangles() {
+    let dir = tempfile::tempdir().unwrap();
+    let mug = scenes_dir().join("mug.ron");
+    let attempts = |name: &str, predictor: &[&str]| {
+        let json = dir.path().join(format!("{name}.json"));
+        let mut args = vec![
+            "trial",
+            "--scene",
+            path(&mug),
+            "--top",
+            "6",
+            "--screen",
+            "1",
+        ];
+        args.extend_from_slice(predictor);
+        args.extend_from_slice(&["--json", path(&json)]);
+        let out = simgrasp(&args);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        let report: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        report["attempts"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| a["rectangle"].clone())
+            .collect::<Vec<_>>()
+    };
+    let default = attempts("default", &["--predictor", "learned"]);
+    let model = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/ggcnn-rgbd-synth");
+    let read_alike = attempts(
+        "model",
+        &[
+            "--model",
+            path(&model),
+            "--peak-distance",
+            "5",
+            "--widest-too",
+        ],
+    );
+    assert!(default.len() >= 2, "{default:?}");
+    assert_eq!(default, read_alike);
+    // Without --widest-too the widened ones are missing: those at the centre and angle of the
+    // rectangle before them, wider.
+    let plain = attempts("plain", &["--model", path(&model), "--peak-distance", "5"]);
+    let widened = |i: usize| {
+        let (a, b) = (&default[i - 1], &default[i]);
+        ["x_px", "y_px", "angle_rad"].iter().all(|k| a[k] == b[k])
+            && b["opening_px"].as_f64() > a["opening_px"].as_f64()
+    };
+    let unwidened: Vec<_> = (0..default.len())
+        .filter(|&i| i == 0 || !widened(i))
+        .map(|i| default[i].clone())
+        .collect();
+    assert!(unwidened.len() < default.len(), "{default:?}");
+    assert_eq!(unwidened[..], plain[..unwidened.len()]);
+    let refused = simgrasp(&[
+        "trial",
+        "--scene",
+        path(&mug),
+        "--predictor",
+        "analytic",
+        "--widest-too",
+    ]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(
+        text(&refused.stderr).contains("--widest-too"),
+        "{}",
+        text(&refused.stderr)
+    );
+}

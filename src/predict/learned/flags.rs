@@ -32,6 +32,11 @@ pub struct ModelFlags {
     /// `--screen` to choose among.
     #[arg(long, value_name = "PX", value_parser = clap::value_parser!(u32).range(1..=100))]
     pub peak_distance: Option<u32>,
+    /// For a --model: each rectangle followed by itself opened to the widest the gripper
+    /// executes (src/predict/widest.rs), as `--predictor learned` does with its own checkpoint;
+    /// so another checkpoint is judged as the default would be with it.
+    #[arg(long)]
+    pub widest_too: bool,
 }
 
 impl ModelFlags {
@@ -67,6 +72,11 @@ impl ModelFlags {
     pub fn model_only_flag(&self) -> Option<(&'static str, &'static str)> {
         if self.input_preset.is_some() || self.input_modality.is_some() {
             Some(("--input-preset", "a TorchScript --model"))
+        } else if self.widest_too {
+            Some((
+                "--widest-too",
+                "a --model (--predictor learned widens its own already)",
+            ))
         } else {
             None
         }
