@@ -171,8 +171,15 @@ pub struct DrawnDomain {
     /// Where its axis meets the table top, world x and y, m (absent: the first object's foot).
     #[serde(default)]
     pub aim_m: Option<(f64, f64)>,
+    /// Cameras drawn and refused by the scene's check before this one (absent: none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub camera_redraws: u64,
     /// The sensor model the image passed through.
     pub sensor: SensorModel,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 const PATTERNS: [Pattern; 5] = [
@@ -255,6 +262,63 @@ pub fn randomise_scene(
         0 => None,
         n => Some(&r.cameras[d.0.below(n as u64) as usize]),
     };
+    // The camera: drawn again (from streams of its own, so the first draw is what it always
+    // was) while the scene's check refuses it, e.g. a packed table's corner object aimed at so
+    // steeply that the table's centre leaves the image.
+    let mut camera = draw_camera(&mut d, r, &s);
+    let mut redraws = 0;
+    let restyled = loop {
+        let mut candidate = s.clone();
+        let spec = candidate
+            .view_spec_mut(scene.view)
+            .expect("a loaded scene has its selected view");
+        spec.pose = camera.pose.clone();
+        if let Some(m) = model {
+            (spec.fx, spec.fy, spec.cx, spec.cy) = (m.fx, m.fy, m.cx, m.cy);
+            (spec.width, spec.height) = (640, 480);
+        }
+        match scene.restyled(candidate) {
+            Ok(done) => break done,
+            Err(e) if redraws >= MAX_CAMERA_REDRAWS => return Err(e),
+            Err(_) => {
+                redraws += 1;
+                let mut again = Draws(crate::util::rng::substream(seed, &[3, redraws]));
+                camera = draw_camera(&mut again, r, &s);
+            }
+        }
+    };
+    let s = &restyled.scene;
+    let drawn = DrawnDomain {
+        lighting: s.lighting,
+        table_colour: s.table.colour,
+        table_texture: s.table.texture,
+        object_textures: s.objects.iter().map(|o| o.texture).collect(),
+        floor_colour: s.room.floor_colour,
+        wall_colour: s.room.wall_colour,
+        camera: model.map_or_else(|| "the scene's".to_string(), |m| m.name.clone()),
+        camera_height_m: camera.height_m,
+        camera_tilt_deg: camera.tilt_deg,
+        eye_m: camera.eye_m,
+        aim_m: Some(camera.aim),
+        camera_redraws: redraws,
+        sensor: SensorModel::default(),
+    };
+    Ok((restyled, drawn))
+}
+
+/// Times a camera the scene's check refuses is drawn again before the image fails.
+const MAX_CAMERA_REDRAWS: u64 = 20;
+
+/// One camera draw (see the module docs).
+struct DrawnCamera {
+    height_m: f64,
+    tilt_deg: f64,
+    eye_m: (f64, f64, f64),
+    aim: (f64, f64),
+    pose: CameraPose,
+}
+
+fn draw_camera(d: &mut Draws, r: &Randomisation, s: &crate::scene::Scene) -> DrawnCamera {
     let height_m = d.range(r.camera_height_m);
     let tilt_deg = d.range(r.camera_tilt_deg);
     let side = d.range((0.0, std::f64::consts::TAU));
@@ -275,33 +339,17 @@ pub fn randomise_scene(
         aim.1 + reach * side.sin(),
         table_top + height_m,
     );
-    let spec = s
-        .view_spec_mut(scene.view)
-        .expect("a loaded scene has its selected view");
-    spec.pose = CameraPose::LookAt {
+    DrawnCamera {
+        height_m,
+        tilt_deg,
         eye_m,
-        target_m: (aim.0, aim.1, table_top),
-        up: (-side.cos(), -side.sin(), 0.0),
-    };
-    if let Some(m) = model {
-        (spec.fx, spec.fy, spec.cx, spec.cy) = (m.fx, m.fy, m.cx, m.cy);
-        (spec.width, spec.height) = (640, 480);
+        aim,
+        pose: CameraPose::LookAt {
+            eye_m,
+            target_m: (aim.0, aim.1, table_top),
+            up: (-side.cos(), -side.sin(), 0.0),
+        },
     }
-    let drawn = DrawnDomain {
-        lighting: s.lighting,
-        table_colour: s.table.colour,
-        table_texture: s.table.texture,
-        object_textures: s.objects.iter().map(|o| o.texture).collect(),
-        floor_colour: s.room.floor_colour,
-        wall_colour: s.room.wall_colour,
-        camera: model.map_or_else(|| "the scene's".to_string(), |m| m.name.clone()),
-        camera_height_m: height_m,
-        camera_tilt_deg: tilt_deg,
-        eye_m,
-        aim_m: Some(aim),
-        sensor: SensorModel::default(),
-    };
-    Ok((scene.restyled(s)?, drawn))
 }
 
 /// The `tilted` view's angle from straight down, degrees (35.5): every tilted camera simgrasp
@@ -389,6 +437,43 @@ mod tests {
             a.scene.objects[0].pose.position_m,
             base.scene.objects[0].pose.position_m
         );
+    }
+
+    #[test]
+    fn a_camera_that_loses_the_table_is_drawn_again_and_one_that_never_finds_it_fails() {
+        let base = scene();
+        // Aimed 25-45 cm from the first object: some draws lose the table's centre.
+        let far = Randomisation {
+            aim_offset_m: (0.25, 0.45),
+            ..Randomisation::default()
+        };
+        let mut redrawn = 0;
+        for seed in 0..40 {
+            let (s, d) = randomise_scene(&base, &far, seed).unwrap();
+            redrawn += usize::from(d.camera_redraws > 0);
+            // The table's centre in the image, by the pinhole model from the camera's pose.
+            let t = s.camera.world_from_camera;
+            let centre = nalgebra::Point3::new(0.0, 0.0, s.scene.table.height_m);
+            let p = t.inverse_transform_point(&centre);
+            let k = &s.camera.intrinsics;
+            let (u, v) = (k.fx * p.x / p.z + k.cx, k.fy * p.y / p.z + k.cy);
+            assert!(p.z > 0.0, "seed {seed}: behind the camera");
+            assert!(
+                (0.0..f64::from(k.width)).contains(&u) && (0.0..f64::from(k.height)).contains(&v),
+                "seed {seed}: the centre at ({u}, {v})"
+            );
+        }
+        assert!(
+            redrawn > 0,
+            "no draw lost the table: the test shows nothing"
+        );
+        // Two metres away the table is never in view: the scene's own error, after the redraws.
+        let never = Randomisation {
+            aim_offset_m: (2.0, 2.0),
+            ..Randomisation::default()
+        };
+        let error = randomise_scene(&base, &never, 1).unwrap_err().to_string();
+        assert!(error.contains("does not see the table"), "{error}");
     }
 
     #[test]
