@@ -279,7 +279,8 @@ pub fn randomise_scene(
         }
         match scene.restyled(candidate) {
             Ok(done) => break done,
-            Err(e) if redraws >= MAX_CAMERA_REDRAWS => return Err(e),
+            // Only the camera's pose is drawn again; any other refusal stands at once.
+            Err(e) if redraws >= MAX_CAMERA_REDRAWS || !refuses_the_pose(&e) => return Err(e),
             Err(_) => {
                 redraws += 1;
                 let mut again = Draws(crate::util::rng::substream(seed, &[3, redraws]));
@@ -308,6 +309,11 @@ pub fn randomise_scene(
 
 /// Times a camera the scene's check refuses is drawn again before the image fails.
 const MAX_CAMERA_REDRAWS: u64 = 20;
+
+/// Whether the scene's check refused a camera's pose (`camera.pose`, `cameras.NAME.pose`).
+fn refuses_the_pose(error: &crate::util::error::Error) -> bool {
+    matches!(error, crate::util::error::Error::Field { field, .. } if field.ends_with(".pose"))
+}
 
 /// One camera draw (see the module docs).
 struct DrawnCamera {
