@@ -60,16 +60,21 @@ pub fn train_one(
 
 pub fn train_command(args: TrainFlags) -> Result<()> {
     args.paths().check()?;
-    let open_all = |dirs: &[std::path::PathBuf]| -> Result<Dataset> {
+    let open_all = |dirs: &[std::path::PathBuf], first: Option<u64>| -> Result<Dataset> {
         let parts = dirs
             .iter()
-            .map(|d| Dataset::open(d))
+            .map(|d| {
+                Dataset::open(d).map(|set| match first {
+                    Some(n) => set.first_images(usize::try_from(n).unwrap_or(usize::MAX)),
+                    None => set,
+                })
+            })
             .collect::<Result<_, _>>()?;
         Ok(Dataset::joined(parts)?)
     };
-    let dataset = open_all(&args.dataset)?;
+    let dataset = open_all(&args.dataset, args.first_images)?;
     let validation = (!args.val_dataset.is_empty())
-        .then(|| open_all(&args.val_dataset))
+        .then(|| open_all(&args.val_dataset, None))
         .transpose()?;
     let mut config = args.recipe.config(
         args.split,

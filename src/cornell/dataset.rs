@@ -72,8 +72,10 @@ pub struct LabelCounts {
 #[derive(Debug, Clone)]
 pub struct Dataset {
     pub(super) root: PathBuf,
-    /// The folders it was read from: the root alone, or each dataset of [`Dataset::joined`].
-    pub(super) parts: Vec<PathBuf>,
+    /// The folders it was read from, as described: the root alone, or each dataset of
+    /// [`Dataset::joined`], each followed by ` (first N images)` when [`Dataset::first_images`]
+    /// cut it.
+    pub(super) parts: Vec<String>,
     pub(super) entries: Vec<Entry>,
     pub(super) objects: ObjectIds,
 }
@@ -179,7 +181,7 @@ impl Dataset {
         let objects = read_object_files(&object_files)?;
         Ok(Self {
             root: root.to_path_buf(),
-            parts: vec![root.to_path_buf()],
+            parts: vec![root.display().to_string()],
             entries,
             objects,
         })
@@ -260,8 +262,7 @@ impl Dataset {
     /// The folders it was read from, as given, joined by ` + ` (one folder unless
     /// [`Dataset::joined`]).
     pub fn describe(&self) -> String {
-        let parts: Vec<String> = self.parts.iter().map(|p| p.display().to_string()).collect();
-        parts.join(" + ")
+        self.parts.join(" + ")
     }
 
     /// The images, in id order.

@@ -2,6 +2,7 @@
 //! cross-validation splits.
 
 mod dataset;
+mod first;
 mod image_files;
 mod joined;
 mod labels;

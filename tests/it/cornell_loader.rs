@@ -283,3 +283,44 @@ fn joined_datasets_are_numbered_again_and_keep_each_ones_objects() {
     assert_eq!(alone.entries()[0].name, "pcd0132");
     assert!(Dataset::joined(Vec::new()).is_err());
 }
+
+#[test]
+fn the_first_images_of_a_dataset_are_the_dataset_of_those_images_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let (all, first) = (dir.path().join("all"), dir.path().join("first"));
+    linked_subset(
+        &all,
+        &[100, 132, 154, 165],
+        Some("0100 0\n0132 1\n0154 1\n0165 2\n"),
+    );
+    linked_subset(&first, &[100, 132], Some("0100 0\n0132 1\n"));
+    let cut = Dataset::open(&all).unwrap().first_images(2);
+    let alone = Dataset::open(&first).unwrap();
+    assert_eq!(cut.entries().len(), 2);
+    for (mine, theirs) in cut.entries().iter().zip(alone.entries()) {
+        assert_eq!((mine.id, &mine.name), (theirs.id, &theirs.name));
+        assert_eq!(mine.positives, theirs.positives);
+        assert_eq!(mine.negatives, theirs.negatives);
+    }
+    let objects = |d: &Dataset| match d.objects() {
+        simgrasp::cornell::ObjectIds::Mapped { by_image, .. } => by_image.clone(),
+        other => panic!("z.txt was written: {other:?}"),
+    };
+    assert_eq!(objects(&cut), objects(&alone));
+    assert_eq!(
+        cut.describe(),
+        format!("{} (first 2 images)", all.display())
+    );
+    // Cut parts joined: each part cut on its own, then numbered again.
+    let joined = Dataset::joined(vec![
+        Dataset::open(&all).unwrap().first_images(1),
+        Dataset::open(&first).unwrap().first_images(5),
+    ])
+    .unwrap();
+    let names: Vec<&str> = joined.entries().iter().map(|e| e.name.as_str()).collect();
+    assert_eq!(names, ["0.pcd0100", "1.pcd0100", "1.pcd0132"]);
+    assert_eq!(
+        joined.describe(),
+        format!("{} (first 1 image) + {}", all.display(), first.display())
+    );
+}

@@ -14,6 +14,11 @@ pub struct TrainFlags {
     /// of --dataset trains, and --split, --folds and --fold do not apply.
     #[arg(long, value_name = "DIR", num_args = 1.., conflicts_with_all = ["split", "folds", "fold"])]
     pub val_dataset: Vec<PathBuf>,
+    /// Train on only the first N images (in id order) of each --dataset folder: the smaller sets
+    /// of a learning curve (a synth set's first N images are the set `synth --images N` makes).
+    /// The --val-dataset folders stay whole.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub first_images: Option<u64>,
     /// The checkpoint folder: written after every epoch; an existing one resumes.
     #[arg(long, value_name = "CKPT_DIR")]
     pub out: PathBuf,
