@@ -324,3 +324,51 @@ fn the_first_images_of_a_dataset_are_the_dataset_of_those_images_alone() {
         format!("{} (first 1 image) + {}", all.display(), first.display())
     );
 }
+
+#[test]
+fn the_kinds_subset_keeps_the_images_that_show_none_of_the_kinds_dropped() {
+    let dir = tempfile::tempdir().unwrap();
+    let (src, dst) = (dir.path().join("src"), dir.path().join("dst"));
+    // Four tables by hand: a bowl alone, a cup with an egg, a cup beside a bowl, a library scene.
+    linked_subset(
+        &src,
+        &[100, 132, 154, 165],
+        Some(
+            "0100 0 0007_bowl\n0132 1 0002_cup+0003_egg\n0154 2 0004_cup+0005_bowl\n0165 3 banana\n",
+        ),
+    );
+    let script =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/measure/kinds-subset");
+    let run = std::process::Command::new("python3")
+        .arg(&script)
+        .args([src.as_os_str(), dst.as_os_str()])
+        .arg("bowl,spray-bottle")
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let kept = Dataset::open(&dst).unwrap();
+    let names: Vec<&str> = kept.entries().iter().map(|e| e.name.as_str()).collect();
+    assert_eq!(names, ["pcd0132", "pcd0165"]);
+    let simgrasp::cornell::ObjectIds::Mapped { by_image, .. } = kept.objects() else {
+        panic!("the subset has a z.txt: {:?}", kept.objects());
+    };
+    let objects: Vec<(u32, &str)> = by_image.iter().map(|(i, o)| (*i, o.as_str())).collect();
+    assert_eq!(objects, [(132, "1"), (165, "3")]);
+    // Each kept image is the original's, labels and all.
+    let whole = Dataset::open(&src).unwrap();
+    assert_eq!(kept.entries()[1].positives, whole.entries()[3].positives);
+    // A library scene named after a dropped kind goes too.
+    let again = dir.path().join("again");
+    let run = std::process::Command::new("python3")
+        .arg(&script)
+        .args([src.as_os_str(), again.as_os_str()])
+        .arg("banana")
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    assert_eq!(Dataset::open(&again).unwrap().entries().len(), 3);
+}
