@@ -9,7 +9,8 @@ use super::objects::ObjectIds;
 
 impl Dataset {
     /// The first `n` images of this dataset, in id order (all of them when it has no more), with
-    /// their object ids; its description says ` (first N images)` after each folder when images were left out.
+    /// their object ids; when images were left out, its description says ` (first N images)`
+    /// after each folder.
     pub fn first_images(mut self, n: usize) -> Dataset {
         if self.entries.len() <= n {
             return self;
