@@ -10,7 +10,8 @@ use super::objects::ObjectIds;
 impl Dataset {
     /// The first `n` images of this dataset, in id order (all of them when it has no more), with
     /// their object ids; when images were left out, its description says ` (first N images)`
-    /// after each folder.
+    /// after its folder. Cut each folder's set before [`Dataset::joined`] (as `train` does): on a
+    /// joined set the cut is of the whole, and each folder would be said to be cut.
     pub fn first_images(mut self, n: usize) -> Dataset {
         if self.entries.len() <= n {
             return self;

@@ -339,17 +339,20 @@ fn the_kinds_subset_keeps_the_images_that_show_none_of_the_kinds_dropped() {
     );
     let script =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/measure/kinds-subset");
-    let run = std::process::Command::new("python3")
-        .arg(&script)
-        .args([src.as_os_str(), dst.as_os_str()])
-        .arg("bowl,spray-bottle")
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let subset = |dst: &std::path::Path, kinds: &str| {
+        let run = std::process::Command::new("python3")
+            .arg(&script)
+            .args([src.as_os_str(), dst.as_os_str()])
+            .arg(kinds)
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    };
+    subset(&dst, "bowl,spray-bottle");
     let kept = Dataset::open(&dst).unwrap();
     let names: Vec<&str> = kept.entries().iter().map(|e| e.name.as_str()).collect();
     assert_eq!(names, ["pcd0132", "pcd0165"]);
@@ -363,12 +366,6 @@ fn the_kinds_subset_keeps_the_images_that_show_none_of_the_kinds_dropped() {
     assert_eq!(kept.entries()[1].positives, whole.entries()[3].positives);
     // A library scene named after a dropped kind goes too.
     let again = dir.path().join("again");
-    let run = std::process::Command::new("python3")
-        .arg(&script)
-        .args([src.as_os_str(), again.as_os_str()])
-        .arg("banana")
-        .output()
-        .unwrap();
-    assert!(run.status.success());
+    subset(&again, "banana");
     assert_eq!(Dataset::open(&again).unwrap().entries().len(), 3);
 }
