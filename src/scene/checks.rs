@@ -389,6 +389,8 @@ pub(super) fn check_trial(
         (trial.dt_s, "trial.dt_s"),
         (trial.solver_iterations as f64, "trial.solver_iterations"),
         (trial.prediction_distance_m, "trial.prediction_distance_m"),
+        (trial.contact_frequency_hz, "trial.contact_frequency_hz"),
+        (trial.contact_damping_ratio, "trial.contact_damping_ratio"),
         (trial.success_lift_fraction, "trial.success_lift_fraction"),
         (trial.slip_threshold_m, "trial.slip_threshold_m"),
         (trial.runaway_speed_m_s, "trial.runaway_speed_m_s"),

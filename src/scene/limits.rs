@@ -117,6 +117,8 @@ pub const LIMITS: &[Limit] = &[
     closed("trial.dt_s", 0.00001, 0.05),
     closed("trial.solver_iterations", 1.0, 1000.0),
     above("trial.prediction_distance_m", 0.0, 0.1),
+    closed("trial.contact_frequency_hz", 1.0, 100_000.0),
+    above("trial.contact_damping_ratio", 0.0, 1000.0),
     above("trial.success_lift_fraction", 0.0, 1.0),
     closed("trial.slip_threshold_m", 0.0, 1.0),
     above("trial.runaway_speed_m_s", 0.0, 10_000.0),

@@ -387,6 +387,15 @@ pub struct TrialConfig {
     /// early stop").
     #[serde(skip_serializing_if = "TrialConfig::is_default_prediction_distance")]
     pub prediction_distance_m: f64,
+    /// The natural frequency of rapier's soft contacts, Hz (default 120). rapier scales a
+    /// contact's stiffness by the effective mass at its point, so a light or far-off feature
+    /// touched at few points (a screwdriver's shaft) yields under a finger's squeeze: measured
+    /// in docs/results.md, "Soft contacts on thin parts".
+    #[serde(skip_serializing_if = "TrialConfig::is_default_contact_frequency")]
+    pub contact_frequency_hz: f64,
+    /// The damping ratio of rapier's soft contacts (default 5).
+    #[serde(skip_serializing_if = "TrialConfig::is_default_contact_damping")]
+    pub contact_damping_ratio: f64,
     /// Fraction of the lift height the object must rise for success (default 0.75).
     pub success_lift_fraction: f64,
     /// In-hand movement above which a held object counts as slipped, m (default 0.02).
@@ -462,6 +471,19 @@ impl TrialConfig {
     fn is_default_prediction_distance(value: &f64) -> bool {
         *value == Self::DEFAULT_PREDICTION_DISTANCE_M
     }
+
+    /// The default [`TrialConfig::contact_frequency_hz`], Hz.
+    pub const DEFAULT_CONTACT_FREQUENCY_HZ: f64 = 120.0;
+    /// The default [`TrialConfig::contact_damping_ratio`].
+    pub const DEFAULT_CONTACT_DAMPING_RATIO: f64 = 5.0;
+
+    fn is_default_contact_frequency(value: &f64) -> bool {
+        *value == Self::DEFAULT_CONTACT_FREQUENCY_HZ
+    }
+
+    fn is_default_contact_damping(value: &f64) -> bool {
+        *value == Self::DEFAULT_CONTACT_DAMPING_RATIO
+    }
 }
 
 impl Default for TrialConfig {
@@ -479,6 +501,8 @@ impl Default for TrialConfig {
             dt_s: 1.0 / 240.0,
             solver_iterations: 4,
             prediction_distance_m: TrialConfig::DEFAULT_PREDICTION_DISTANCE_M,
+            contact_frequency_hz: TrialConfig::DEFAULT_CONTACT_FREQUENCY_HZ,
+            contact_damping_ratio: TrialConfig::DEFAULT_CONTACT_DAMPING_RATIO,
             success_lift_fraction: 0.75,
             slip_threshold_m: 0.02,
             runaway_speed_m_s: 20.0,

@@ -1,8 +1,8 @@
 //! The physics world of a scene in rapier3d: the table (fixed), the objects (dynamic), and the
 //! integration settings that grasp stably (see docs/scenes.md): Z up, gravity -9.81, dt, solver
 //! iterations and the prediction distance from the scene, one internal PGS iteration,
-//! `length_unit` 0.1 (the default 1.0 lets contacts sink millimetres), contact softness at 120 Hz
-//! with damping ratio 5, and no contact clustering (see `build`).
+//! `length_unit` 0.1 (the default 1.0 lets contacts sink millimetres), contact softness from the
+//! scene (120 Hz with damping ratio 5 by default), and no contact clustering (see `build`).
 //!
 //! Friction combines by the smaller coefficient of the two colliders, so a scene's friction value
 //! is what its object actually has against the (high-friction) finger pads.
@@ -117,8 +117,8 @@ impl SimWorld {
         // default).
         params.normalized_prediction_distance =
             (trial.prediction_distance_m / f64::from(params.length_unit)) as f32;
-        params.contact_softness.natural_frequency = 120.0;
-        params.contact_softness.damping_ratio = 5.0;
+        params.contact_softness.natural_frequency = trial.contact_frequency_hz as f32;
+        params.contact_softness.damping_ratio = trial.contact_damping_ratio as f32;
         // Off: clustering merges the manifolds of a compound's parts that share a normal, and made
         // a finger 11 mm from a tape roll's wall "touch" its top (a spurious contact with a push).
         params.contact_clustering = false;
@@ -292,6 +292,37 @@ mod tests {
         assert!(
             (f64::from(distance_m) - 0.0005).abs() < 1e-9,
             "{distance_m}"
+        );
+    }
+
+    /// The scene's contact softness reaches rapier: 120 Hz and a damping ratio of 5 unless the
+    /// scene says otherwise, and `trial: (contact_frequency_hz: 960, contact_damping_ratio: 1)`
+    /// gives those; a scene file without the fields writes none of them back.
+    #[test]
+    fn the_contact_softness_is_the_scenes() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/box.ron");
+        let mut scene = load_scene(&path).unwrap();
+        let world = SimWorld::build(&scene).unwrap();
+        let softness = world.physics.integration_parameters.contact_softness;
+        assert_eq!(
+            (softness.natural_frequency, softness.damping_ratio),
+            (120.0, 5.0)
+        );
+        let written = ron::to_string(&scene.scene.trial).unwrap();
+        assert!(!written.contains("contact_"), "{written}");
+        scene.scene.trial.contact_frequency_hz = 960.0;
+        scene.scene.trial.contact_damping_ratio = 1.0;
+        let world = SimWorld::build(&scene).unwrap();
+        let softness = world.physics.integration_parameters.contact_softness;
+        assert_eq!(
+            (softness.natural_frequency, softness.damping_ratio),
+            (960.0, 1.0)
+        );
+        let written = ron::to_string(&scene.scene.trial).unwrap();
+        assert!(
+            written.contains("contact_frequency_hz:960.0")
+                && written.contains("contact_damping_ratio:1.0"),
+            "{written}"
         );
     }
 }
