@@ -2,7 +2,7 @@
 //! (with the field named), the objects and their mesh files, the table, room, lighting, views,
 //! trial settings and reference grasps.
 
-use super::schema::{CameraPose, CameraSpec, Object, Scene, Shape, View, is_unset};
+use super::schema::{CameraPose, CameraSpec, Object, Scene, Shape, TrialConfig, View, is_unset};
 use crate::perception::camera::Camera;
 use crate::util::error::{Error, Result};
 use crate::util::frames::look_at;
@@ -372,11 +372,7 @@ pub(super) fn check_views(c: &Checks, scene: &Scene) -> Result<Vec<View>> {
     Ok(views)
 }
 
-pub(super) fn check_trial(
-    c: &Checks,
-    trial: &super::schema::TrialConfig,
-    objects: usize,
-) -> Result<()> {
+pub(super) fn check_trial(c: &Checks, trial: &TrialConfig, objects: usize) -> Result<()> {
     for (value, name) in [
         (trial.settle_s, "trial.settle_s"),
         (trial.approach_distance_m, "trial.approach_distance_m"),
