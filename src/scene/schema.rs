@@ -387,11 +387,11 @@ pub struct TrialConfig {
     /// early stop").
     #[serde(skip_serializing_if = "TrialConfig::is_default_prediction_distance")]
     pub prediction_distance_m: f64,
-    /// The natural frequency of rapier's soft contacts, Hz (default 120). rapier scales a
-    /// contact's stiffness by the effective mass at its point, so a light or far-off feature
-    /// touched at few points (a screwdriver's shaft) yields under a finger's squeeze: measured
-    /// in docs/results.md, "Soft contacts on thin parts".
-    #[serde(skip_serializing_if = "TrialConfig::is_default_contact_frequency")]
+    /// The natural frequency of rapier's soft contacts, Hz (default 960; 120 before 2026-12-25).
+    /// rapier scales a contact's stiffness by the effective mass at its point, so a light or
+    /// far-off feature touched at few points (a screwdriver's shaft) yields under a finger's
+    /// squeeze: measured in docs/results.md, "Soft contacts on thin parts". Always written, so a
+    /// results file of the softer physics (which has no such field) is not taken for this one.
     pub contact_frequency_hz: f64,
     /// The damping ratio of rapier's soft contacts (default 5).
     #[serde(skip_serializing_if = "TrialConfig::is_default_contact_damping")]
@@ -473,13 +473,9 @@ impl TrialConfig {
     }
 
     /// The default [`TrialConfig::contact_frequency_hz`], Hz.
-    pub const DEFAULT_CONTACT_FREQUENCY_HZ: f64 = 120.0;
+    pub const DEFAULT_CONTACT_FREQUENCY_HZ: f64 = 960.0;
     /// The default [`TrialConfig::contact_damping_ratio`].
     pub const DEFAULT_CONTACT_DAMPING_RATIO: f64 = 5.0;
-
-    fn is_default_contact_frequency(value: &f64) -> bool {
-        *value == Self::DEFAULT_CONTACT_FREQUENCY_HZ
-    }
 
     fn is_default_contact_damping(value: &f64) -> bool {
         *value == Self::DEFAULT_CONTACT_DAMPING_RATIO

@@ -19,12 +19,13 @@
 //! a mug's cavity and a bowl's interior by 1 to 5 cm, so the fingers collided with surfaces the
 //! camera (which renders the mesh itself) never saw.
 //!
-//! **The choice** is [`DECOMPOSITION`], in this one place; [`Decomposition`] names the others it
-//! was measured against (docs/results.md#mesh-decomposition-issue-46-2026-12-24): the shell's parts
-//! merged while their hulls keep within a millimetre of the solid (`super::merged_shell`: half the
-//! parts on generated objects, under a third on the mug, whose trial is 2.9 times faster; but the
-//! library's synth labels moved by 2 %, the screwdriver's most, so it is not the default yet), and
-//! parry's VHACD.
+//! **The choice** is [`DECOMPOSITION`], in this one place: the shell's parts merged while their
+//! hulls keep within a millimetre of the solid (`super::merged_shell`: half the parts on generated
+//! objects, under a third on the mug, every cavity the shell keeps), with the stiffer contacts it
+//! needs (`TrialConfig::contact_frequency_hz`, 960 Hz: rapier's contact stiffness grows with the
+//! contact points under a pad, so at 120 Hz the pads passed through a one-part shaft). The shell
+//! itself and parry's VHACD ([`Decomposition`]) were measured against it
+//! (docs/results.md#mesh-decomposition-issue-46-2026-12-24 and "Soft contacts on thin parts").
 //!
 //! Each part is stored about its own centre (a pose in the compound): parry's f32 GJK misjudges
 //! a hull a few centimetres from its local origin, which once made a finger 18 mm away "touch" a
@@ -106,7 +107,7 @@ pub enum Decomposition {
 
 /// The decomposition every mesh object gets: the one place it is chosen
 /// (docs/results.md#decomposition has the figures that chose it).
-pub const DECOMPOSITION: Decomposition = Decomposition::Shell;
+pub const DECOMPOSITION: Decomposition = Decomposition::MergedShell;
 
 impl Decomposition {
     /// What the parts depend on besides the mesh, for the disk cache's key.

@@ -2,7 +2,7 @@
 //! integration settings that grasp stably (see docs/scenes.md): Z up, gravity -9.81, dt, solver
 //! iterations and the prediction distance from the scene, one internal PGS iteration,
 //! `length_unit` 0.1 (the default 1.0 lets contacts sink millimetres), contact softness from the
-//! scene (120 Hz with damping ratio 5 by default), and no contact clustering (see `build`).
+//! scene (960 Hz with damping ratio 5 by default), and no contact clustering (see `build`).
 //!
 //! Friction combines by the smaller coefficient of the two colliders, so a scene's friction value
 //! is what its object actually has against the (high-friction) finger pads.
@@ -295,9 +295,10 @@ mod tests {
         );
     }
 
-    /// The scene's contact softness reaches rapier: 120 Hz and a damping ratio of 5 unless the
-    /// scene says otherwise, and `trial: (contact_frequency_hz: 960, contact_damping_ratio: 1)`
-    /// gives those; a scene file without the fields writes none of them back.
+    /// The scene's contact softness reaches rapier: 960 Hz and a damping ratio of 5 unless the
+    /// scene says otherwise, and `trial: (contact_frequency_hz: 120, contact_damping_ratio: 1)`
+    /// gives those; the frequency is always written back (a results file of the softer physics
+    /// before it has none), the damping ratio only when it is not the default.
     #[test]
     fn the_contact_softness_is_the_scenes() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/box.ron");
@@ -306,21 +307,24 @@ mod tests {
         let softness = world.physics.integration_parameters.contact_softness;
         assert_eq!(
             (softness.natural_frequency, softness.damping_ratio),
-            (120.0, 5.0)
+            (960.0, 5.0)
         );
         let written = ron::to_string(&scene.scene.trial).unwrap();
-        assert!(!written.contains("contact_"), "{written}");
-        scene.scene.trial.contact_frequency_hz = 960.0;
+        assert!(
+            written.contains("contact_frequency_hz:960.0") && !written.contains("damping"),
+            "{written}"
+        );
+        scene.scene.trial.contact_frequency_hz = 120.0;
         scene.scene.trial.contact_damping_ratio = 1.0;
         let world = SimWorld::build(&scene).unwrap();
         let softness = world.physics.integration_parameters.contact_softness;
         assert_eq!(
             (softness.natural_frequency, softness.damping_ratio),
-            (960.0, 1.0)
+            (120.0, 1.0)
         );
         let written = ron::to_string(&scene.scene.trial).unwrap();
         assert!(
-            written.contains("contact_frequency_hz:960.0")
+            written.contains("contact_frequency_hz:120.0")
                 && written.contains("contact_damping_ratio:1.0"),
             "{written}"
         );

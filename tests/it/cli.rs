@@ -512,10 +512,11 @@ fn trial_runs_a_reference_and_writes_identical_json_twice() {
     // (0.25 / 240) = 288 and the hold's 240: 744, plus closing. Closing takes at least the 7.5 mm
     // each finger travels (0.095 m open to the 0.080 m body) at 0.08 / 240 m a step (23 steps)
     // and the 12 still steps that end it, and at most close_time_s 0.5 s (120 steps). The run
-    // took 781 (37 closing), the same in both runs above.
+    // took 782 (38 closing; 781 at the softer contacts before 2026-12-25), the same in both runs
+    // above.
     let steps = json["steps"].as_u64().unwrap();
     assert!((744 + 35..=744 + 120).contains(&steps), "{steps}");
-    assert_eq!(steps, 781);
+    assert_eq!(steps, 782);
     let lines: Vec<serde_json::Value> = std::fs::read_to_string(&record)
         .unwrap()
         .lines()

@@ -81,11 +81,14 @@ fn a_small_batch_and_a_tiny_synth_set_are_pinned() {
         .collect();
     // Re-pinned 2026-12-23: the gripper's frame-only `tool` link no longer adds a 10 g default
     // mass to the palm (0.41 -> 0.40 kg); the lifts moved by under 0.1 mm, no outcome changed.
+    // Re-pinned 2026-12-25: contacts at 960 Hz, not 120, and the mug as the merged shell
+    // (docs/results.md, "Soft contacts on thin parts"); the lifts moved by 0.005-0.2 mm, no
+    // outcome changed.
     let pinned: Vec<(String, u64, String, u64)> = [
-        ("box", 570895745553282006, "success", 4596359090476679168),
-        ("box", 2580434805419840294, "success", 4596363016076787712),
-        ("mug", 7369049547683810087, "success", 4596367600954376192),
-        ("mug", 15835709438871500317, "success", 4596371679025823744),
+        ("box", 570895745553282006, "success", 4596366132075560960),
+        ("box", 2580434805419840294, "success", 4596363196465414144),
+        ("mug", 7369049547683810087, "success", 4596368852937342976),
+        ("mug", 15835709438871500317, "success", 4596367338961371136),
     ]
     .iter()
     .map(|&(s, seed, o, bits)| (s.to_string(), seed, o.to_string(), bits))
@@ -130,16 +133,18 @@ fn a_small_batch_and_a_tiny_synth_set_are_pinned() {
         .map(|f| std::fs::read_to_string(set.join(f)).unwrap())
         .collect()
     };
+    // Re-pinned 2026-12-25 (the contacts and the mug's decomposition, as above): the settled poses
+    // moved, so 1 to 3 rectangles of each file are others; the counts stay (4 and 3 lifted of 6).
     let exact = labels_with(simgrasp::grasp::OpeningRule::Exact, "exact");
     assert_eq!(
         fnv(&exact),
-        17053831979546060675,
+        11766868696596887794,
         "synth labels, exact rule:\n{exact}"
     );
     let clamp = labels_with(simgrasp::grasp::OpeningRule::Clamp, "clamp");
     assert_eq!(
         fnv(&clamp),
-        10708327227949283843,
+        3214046102466757430,
         "synth labels, clamp rule:\n{clamp}"
     );
 }
