@@ -301,28 +301,28 @@ mod tests {
     /// before it has none), the damping ratio only when it is not the default.
     #[test]
     fn the_contact_softness_is_the_scenes() {
+        // rapier's (frequency, damping ratio) for the scene, and its trial settings as written.
+        let softness_and_written = |scene: &LoadedScene| {
+            let world = SimWorld::build(scene).unwrap();
+            let softness = world.physics.integration_parameters.contact_softness;
+            let written = ron::to_string(&scene.scene.trial).unwrap();
+            (
+                (softness.natural_frequency, softness.damping_ratio),
+                written,
+            )
+        };
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/box.ron");
         let mut scene = load_scene(&path).unwrap();
-        let world = SimWorld::build(&scene).unwrap();
-        let softness = world.physics.integration_parameters.contact_softness;
-        assert_eq!(
-            (softness.natural_frequency, softness.damping_ratio),
-            (960.0, 5.0)
-        );
-        let written = ron::to_string(&scene.scene.trial).unwrap();
+        let (softness, written) = softness_and_written(&scene);
+        assert_eq!(softness, (960.0, 5.0));
         assert!(
             written.contains("contact_frequency_hz:960.0") && !written.contains("damping"),
             "{written}"
         );
         scene.scene.trial.contact_frequency_hz = 120.0;
         scene.scene.trial.contact_damping_ratio = 1.0;
-        let world = SimWorld::build(&scene).unwrap();
-        let softness = world.physics.integration_parameters.contact_softness;
-        assert_eq!(
-            (softness.natural_frequency, softness.damping_ratio),
-            (120.0, 1.0)
-        );
-        let written = ron::to_string(&scene.scene.trial).unwrap();
+        let (softness, written) = softness_and_written(&scene);
+        assert_eq!(softness, (120.0, 1.0));
         assert!(
             written.contains("contact_frequency_hz:120.0")
                 && written.contains("contact_damping_ratio:1.0"),
