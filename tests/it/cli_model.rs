@@ -402,6 +402,24 @@ fn bad_training_and_model_input_exits_2() {
         &args,
         &["rotate-deg: must be a number of degrees in [0, 180], not NaN"],
     );
+    // The tried quality counts the width where grasps lifted: the reference's width is refused.
+    let mut args = vec![
+        "train",
+        "--dataset",
+        path(&samples),
+        "--out",
+        path(&ckpt),
+        "--folds",
+        "2",
+        "--arch",
+        "ggcnn",
+        "--quality-loss",
+        "tried",
+        "--width-loss",
+        "everywhere",
+    ];
+    args.extend_from_slice(QUICK);
+    assert_bad_input(&args, &["width-loss: `--quality-loss tried`"]);
     let weights = dir.path().join("weights.safetensors");
     std::fs::write(&weights, b"not a safetensors file").unwrap();
     let mut args = vec![

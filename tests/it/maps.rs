@@ -561,6 +561,45 @@ fn a_map_module_of_the_wrong_shape_is_refused_with_exit_2() {
 }
 
 #[test]
+fn a_map_network_trained_where_candidates_were_tried_keeps_the_rule_and_reads_its_width_as_is() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("tried");
+    let out = simgrasp_cmd()
+        .args(["train", "--dataset"])
+        .arg(bundled_samples())
+        .args(["--arch", "ggcnn", "--quality-loss", "tried", "--folds", "2"])
+        .args(["--epochs", "1", "--finetune-epochs", "1", "--batch", "2"])
+        .args(["--device", "cpu", "--out"])
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("checkpoint.json")).unwrap())
+            .unwrap();
+    assert_eq!(meta["model"]["quality_loss"], "tried");
+    // The width counts where grasps lifted, so the map is the opening and is read as it is.
+    assert_eq!(meta["model"]["width_loss"], "grasps");
+    let _turn = crate::model::rng_turn();
+    let predictor = simgrasp::predict::learned::NetPredictor::load(
+        &out_dir,
+        simgrasp::util::torch::DeviceRequest::Cpu,
+        false,
+    )
+    .unwrap();
+    use simgrasp::predict::Predictor;
+    assert!(
+        predictor.fingerprint().ends_with(":width-reference:fp32"),
+        "{}",
+        predictor.fingerprint()
+    );
+}
+
+#[test]
 fn train_makes_map_checkpoints_that_predict() {
     let dir = tempfile::tempdir().unwrap();
     // GR-ConvNet also trains its width where grasps are only, so it is read as it is.

@@ -71,6 +71,35 @@ pub enum WidthLoss {
     Grasps,
 }
 
+/// Where a map network's quality error counts in training (`train --quality-loss`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum QualityLoss {
+    /// At every pixel, as the reference code's `compute_loss`: 1 inside a positive's centre
+    /// third, 0 everywhere else, so the map learns P(a labelled grasp is centred here). Right for
+    /// dense human labels; with 20 candidates tried an image, every untried place that would
+    /// have lifted is taught as a failure.
+    #[default]
+    Everywhere,
+    /// Only inside the centre thirds of the candidates tried (positives 1, negatives 0), so the
+    /// map learns P(lift | a grasp centred here is tried) and an untried place teaches nothing;
+    /// the angle and the width count only where a grasp lifted (the width as
+    /// [`WidthLoss::Grasps`], whatever the width loss says). Each map's error is still averaged
+    /// over every pixel.
+    Tried,
+}
+
+impl QualityLoss {
+    /// Planes of a map network's training target: the four maps, and the tried mask with
+    /// [`QualityLoss::Tried`].
+    pub fn target_planes(self) -> usize {
+        match self {
+            QualityLoss::Everywhere => 4,
+            QualityLoss::Tried => 5,
+        }
+    }
+}
+
 /// The kind of network (`--arch`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
@@ -212,6 +241,10 @@ pub struct ModelConfig {
     /// (see [`WidthLoss`]; the others ignore it).
     #[serde(default)]
     pub width_loss: WidthLoss,
+    /// Where a map network's quality error counts in training (see [`QualityLoss`]; the others
+    /// ignore it).
+    #[serde(default)]
+    pub quality_loss: QualityLoss,
 }
 
 fn default_channel_width() -> i64 {
@@ -241,6 +274,7 @@ impl ModelConfig {
             channel_width: 32,
             depth_reference: DepthReference::Mean,
             width_loss: WidthLoss::Everywhere,
+            quality_loss: QualityLoss::Everywhere,
         }
     }
 

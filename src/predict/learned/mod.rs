@@ -38,7 +38,7 @@ pub use checkpoint::{
 };
 pub use config::{
     Arch, Augment, Backbone, DepthReference, Encoding, Modality, ModelConfig, PositiveRule,
-    WidthLoss,
+    QualityLoss, WidthLoss,
 };
 pub use crop::{CropFrame, choose_positive, decode, encode, input_planes, input_planes_from};
 pub use flags::ModelFlags;

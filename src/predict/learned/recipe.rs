@@ -5,7 +5,7 @@
 
 use super::config::{
     Arch, Augment, Backbone, DepthReference, Encoding, Modality, ModelConfig, PositiveRule,
-    WidthLoss,
+    QualityLoss, WidthLoss,
 };
 use super::optimizer::OptimizerKind;
 use super::train::TrainConfig;
@@ -38,8 +38,15 @@ pub struct Recipe {
     /// Where a map network's width error counts: at every pixel (the reference code's; the map
     /// is then read as the width over the quality) or only where a grasp is centred (the map is
     /// then the opening itself). The rectangle regressors ignore it. docs/grasp-maps.md.
+    /// Default: everywhere, grasps with `--quality-loss tried` (which needs it).
+    #[arg(long, value_enum)]
+    pub width_loss: Option<WidthLoss>,
+    /// Where a map network's quality error counts: at every pixel, 0 wherever no positive is
+    /// centred (the reference code's), or only where a candidate was tried, positives 1 and
+    /// negatives 0 (the map is then the chance a grasp centred there lifts; the angle and the
+    /// width count where one lifted). The rectangle regressors ignore it. docs/grasp-maps.md.
     #[arg(long, value_enum, default_value = "everywhere")]
-    pub width_loss: WidthLoss,
+    pub quality_loss: QualityLoss,
     /// The optimiser. Default: sgd for the paper's networks, adam for ggcnn and grconvnet.
     #[arg(long, value_enum)]
     pub optimizer: Option<OptimizerKind>,
@@ -98,7 +105,11 @@ impl Recipe {
         }
         model.channel_width = self.channel_width;
         model.depth_reference = self.depth_reference;
-        model.width_loss = self.width_loss;
+        model.quality_loss = self.quality_loss;
+        model.width_loss = self.width_loss.unwrap_or(match self.quality_loss {
+            QualityLoss::Everywhere => WidthLoss::Everywhere,
+            QualityLoss::Tried => WidthLoss::Grasps,
+        });
         let mut config = TrainConfig::paper(model, out_dir);
         if let Some(o) = self.optimizer {
             config.optimizer = o;

@@ -4,23 +4,34 @@
 
 use super::*;
 
-/// A map network's loss over `[N, 4, H, W]` outputs and targets (quality, cos, sin, width): the
-/// sum over the four maps of each one's mean error per pixel, squared (GG-CNN) or smooth L1
+/// A map network's loss over `[N, 4, H, W]` outputs (quality, cos, sin, width) and their targets:
+/// the sum over the four maps of each one's mean error per pixel, squared (GG-CNN) or smooth L1
 /// (GR-ConvNet). With [`WidthLoss::Grasps`] the width's error is zeroed where the quality target
-/// is not 1 and still divided by every pixel.
-pub(super) fn map_loss(output: &Tensor, y: &Tensor, arch: Arch, width_loss: WidthLoss) -> Tensor {
-    let error = if arch == Arch::Grconvnet {
-        output.smooth_l1_loss(y, Reduction::None, 1.0)
+/// is not 1 and still divided by every pixel. With [`QualityLoss::Tried`] the targets carry a
+/// fifth plane, the tried mask ([`super::super::maps::targets::tried_mask`]): the quality's error
+/// counts only there, the angle's and the width's only where the quality target is 1, each still
+/// divided by every pixel.
+pub(super) fn map_loss(output: &Tensor, y: &Tensor, model: &ModelConfig) -> Tensor {
+    let maps = y.narrow(1, 0, 4);
+    let error = if model.arch == Arch::Grconvnet {
+        output.smooth_l1_loss(&maps, Reduction::None, 1.0)
     } else {
-        (output - y).square()
+        (output - &maps).square()
     };
-    let error = match width_loss {
-        WidthLoss::Everywhere => error,
-        WidthLoss::Grasps => {
+    let grasp = || maps.narrow(1, 0, 1).ge(0.5).to_kind(error.kind());
+    let error = match (model.quality_loss, model.width_loss) {
+        (QualityLoss::Everywhere, WidthLoss::Everywhere) => error,
+        (QualityLoss::Everywhere, WidthLoss::Grasps) => {
             // Weights per map: 1 for quality, cos and sin; the grasp mask for the width.
-            let grasp = y.narrow(1, 0, 1).ge(0.5).to_kind(error.kind());
+            let grasp = grasp();
             let ones = grasp.ones_like().expand([-1, 3, -1, -1], false);
             error * Tensor::cat(&[ones, grasp], 1)
+        }
+        (QualityLoss::Tried, _) => {
+            // Weights per map: the tried mask for quality, the grasp mask for the other three.
+            let tried = y.narrow(1, 4, 1).to_kind(error.kind());
+            let grasp = grasp().expand([-1, 3, -1, -1], false);
+            error * Tensor::cat(&[tried, grasp], 1)
         }
     };
     // Four equal-sized maps: the sum of their means is four times the overall mean.
@@ -40,10 +51,12 @@ impl Run<'_> {
         let model = self.model();
         if model.arch.is_map() {
             let flat: Vec<f32> = targets.iter().flatten().copied().collect();
+            let size = output.size();
+            let planes = model.quality_loss.target_planes() as i64;
             let y = Tensor::from_slice(&flat)
-                .view(output.size().as_slice())
+                .view([size[0], planes, size[2], size[3]])
                 .to_device(self.device);
-            return map_loss(output, &y, model.arch, model.width_loss);
+            return map_loss(output, &y, model);
         }
         let arch = model.arch;
         if arch == Arch::Graspability {
@@ -293,14 +306,36 @@ mod tests {
         let (q, cos, sin) = (4.0 * 0.25, 4.0 * 0.25, 4.0 * 0.25);
         let everywhere = (q + cos + sin + 0.01 + 3.0 * 0.25) / 16.0 * 4.0;
         let grasps = (q + cos + sin + 0.01) / 16.0 * 4.0;
-        let loss = |w| map_loss(&output, &y, Arch::Ggcnn, w).double_value(&[]);
+        let model = |arch, width_loss| ModelConfig {
+            width_loss,
+            ..ModelConfig::new(arch, crate::predict::learned::Backbone::Tiny)
+        };
+        let loss = |w| map_loss(&output, &y, &model(Arch::Ggcnn, w)).double_value(&[]);
         assert!((loss(WidthLoss::Everywhere) - everywhere).abs() < 1e-6);
         assert!((loss(WidthLoss::Grasps) - grasps).abs() < 1e-6);
         // Smooth L1 (beta 1): 0.5 x^2 for |x| < 1, so every term is half the squared one.
-        let smooth = map_loss(&output, &y, Arch::Grconvnet, WidthLoss::Grasps).double_value(&[]);
+        let smooth =
+            map_loss(&output, &y, &model(Arch::Grconvnet, WidthLoss::Grasps)).double_value(&[]);
         assert!((smooth - grasps / 2.0).abs() < 1e-6);
         // Everywhere is the reference's own mean loss, summed over the four maps.
         let reference = output.mse_loss(&y, Reduction::Mean).double_value(&[]) * 4.0;
         assert!((loss(WidthLoss::Everywhere) - reference).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_tried_quality_counts_only_where_a_candidate_was_tried() {
+        let (output, maps) = one_grasp_pixel();
+        // Candidates tried at (0, 0), the positive, and (1, 1), a negative.
+        let tried = Tensor::from_slice(&[1.0f32, 0.0, 0.0, 1.0]).view([1, 1, 2, 2]);
+        let y = Tensor::cat(&[maps, tried], 1);
+        let model = ModelConfig {
+            quality_loss: QualityLoss::Tried,
+            width_loss: WidthLoss::Grasps,
+            ..ModelConfig::new(Arch::Ggcnn, crate::predict::learned::Backbone::Tiny)
+        };
+        // Quality: 0.25 at the two tried pixels; cos, sin 0.25 and width 0.01 at the grasp only.
+        let by_hand = (2.0 * 0.25 + 0.25 + 0.25 + 0.01) / 16.0 * 4.0;
+        let loss = map_loss(&output, &y, &model).double_value(&[]);
+        assert!((loss - by_hand).abs() < 1e-6, "{loss} against {by_hand}");
     }
 }

@@ -33,7 +33,7 @@ impl Data<'_> {
                     model.modality,
                     model.depth_reference,
                 ),
-                vec![map_targets(&sample.positives, &frame)],
+                vec![map_targets(sample, &frame, model.quality_loss)],
             );
         }
         let encode_local =
@@ -65,11 +65,20 @@ impl Data<'_> {
     }
 }
 
-/// The target maps of `positives` (image frame) in `frame`'s input, as one [4, S, S] block.
-pub(super) fn map_targets(positives: &[Grasp5], frame: &CropFrame) -> Vec<f32> {
-    let local: Vec<Grasp5> = positives.iter().map(|g| frame.grasp_to_input(g)).collect();
+/// The training target of `sample` in `frame`'s input, as one [P, S, S] block: the four maps of
+/// its positives, then with [`QualityLoss::Tried`] the mask of every candidate tried (positives
+/// and negatives).
+pub(super) fn map_targets(sample: &Sample, frame: &CropFrame, quality: QualityLoss) -> Vec<f32> {
+    let local = |rects: &[Grasp5]| -> Vec<Grasp5> {
+        rects.iter().map(|g| frame.grasp_to_input(g)).collect()
+    };
     let s = frame.input_px as usize;
-    target_maps(&local, s, s).to_planes()
+    let mut planes = target_maps(&local(&sample.positives), s, s).to_planes();
+    if quality == QualityLoss::Tried {
+        let tried = [local(&sample.positives), local(&sample.negatives)].concat();
+        planes.extend(tried_mask(&tried, s, s));
+    }
+    planes
 }
 
 /// A graspability item: a crop around one positive (`good`) or negative rectangle of `sample`,

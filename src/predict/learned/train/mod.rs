@@ -22,12 +22,12 @@ use super::checkpoint::{
     CheckpointMeta, EpochRecord, TrainState, TrainingRecord, ValidationRecord, WEIGHTS_FILE,
     dataset_hash, load_checkpoint, restore_variables, save_checkpoint,
 };
-use super::config::WidthLoss;
 use super::config::{Arch, Augment, ModelConfig, PositiveRule};
+use super::config::{QualityLoss, WidthLoss};
 use super::crop::{CropFrame, choose_positive, decode, encode, input_planes_from};
 use super::maps::decode::{DecodeConfig, decode_maps};
 use super::maps::input::reference_planes;
-use super::maps::targets::target_maps;
+use super::maps::targets::{target_maps, tried_mask};
 use super::network::Network;
 use super::optimizer::{Optimizer, OptimizerKind};
 use super::tensors::{map_rows, rows, stack_planes};

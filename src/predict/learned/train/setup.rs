@@ -19,6 +19,14 @@ pub(super) fn check_config(config: &TrainConfig) -> Result<()> {
                 "the map networks (ggcnn, grconvnet) have no ResNet backbone to load: leave it out",
             ));
         }
+        if config.model.quality_loss == QualityLoss::Tried
+            && config.model.width_loss == WidthLoss::Everywhere
+        {
+            return Err(Error::invalid(
+                "width-loss",
+                "`--quality-loss tried` counts the width where a grasp lifted: use `--width-loss grasps` or leave it out",
+            ));
+        }
         if config.positive == PositiveRule::Nearest {
             return Err(Error::invalid(
                 "positive",

@@ -25,7 +25,7 @@ impl Run<'_> {
                         model.modality,
                         model.depth_reference,
                     );
-                    (frame, planes, map_targets(&s.positives, &frame))
+                    (frame, planes, map_targets(s, &frame, model.quality_loss))
                 })
                 .collect();
             let mut frames = Vec::with_capacity(items.len());
