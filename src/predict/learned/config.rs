@@ -83,9 +83,9 @@ pub enum QualityLoss {
     Everywhere,
     /// Only inside the centre thirds of the candidates tried (positives 1, negatives 0), so the
     /// map learns P(lift | a grasp centred here is tried) and an untried place teaches nothing;
-    /// the angle and the width count only where a grasp lifted (the width as
-    /// [`WidthLoss::Grasps`], whatever the width loss says). Each map's error is still averaged
-    /// over every pixel.
+    /// the angle and the width count only where a grasp lifted (so it needs
+    /// [`WidthLoss::Grasps`]: training refuses it with [`WidthLoss::Everywhere`]). Each map's
+    /// error is still averaged over every pixel.
     Tried,
 }
 

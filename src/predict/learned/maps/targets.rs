@@ -135,7 +135,10 @@ mod tests {
         let b = Grasp5::new(20.0, 20.0, std::f64::consts::FRAC_PI_2, 60.0, 10.0);
         let mask = tried_mask(&[a, b, a], 100, 80);
         assert_eq!(mask.iter().filter(|m| **m == 1.0).count(), 2 * 21 * 11);
-        assert_eq!(mask.iter().filter(|m| **m != 0.0 && **m != 1.0).count(), 0);
+        // Inside a's third (|dx| <= 10), just outside it (dx = 11), inside b's (|dy| <= 10).
+        assert_eq!(mask[40 * 100 + 60], 1.0);
+        assert_eq!(mask[40 * 100 + 61], 0.0);
+        assert_eq!(mask[30 * 100 + 20], 1.0);
         // The mask is where the quality targets of the same rectangles are marked.
         let maps = target_maps(&[a, b], 100, 80);
         assert_eq!(mask, maps.quality);

@@ -73,9 +73,10 @@ pub(super) fn map_targets(sample: &Sample, frame: &CropFrame, quality: QualityLo
         rects.iter().map(|g| frame.grasp_to_input(g)).collect()
     };
     let s = frame.input_px as usize;
-    let mut planes = target_maps(&local(&sample.positives), s, s).to_planes();
+    let positives = local(&sample.positives);
+    let mut planes = target_maps(&positives, s, s).to_planes();
     if quality == QualityLoss::Tried {
-        let tried = [local(&sample.positives), local(&sample.negatives)].concat();
+        let tried = [positives, local(&sample.negatives)].concat();
         planes.extend(tried_mask(&tried, s, s));
     }
     planes
