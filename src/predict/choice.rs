@@ -162,19 +162,29 @@ mod tests {
     #[cfg(feature = "torch")]
     #[test]
     fn map_flags_without_a_map_network_are_refused() {
-        let flags = PredictorFlags {
-            predictor: Some(PredictorKind::Analytic),
-            model_flags: crate::predict::learned::ModelFlags {
-                peak_distance: Some(3),
-                ..Default::default()
-            },
+        let distance = crate::predict::learned::ModelFlags {
+            peak_distance: Some(3),
             ..Default::default()
         };
-        let error = flags
-            .load(PredictorKind::Analytic)
-            .err()
-            .unwrap()
-            .to_string();
-        assert!(error.contains("--peak-distance"), "{error}");
+        let threshold = crate::predict::learned::ModelFlags {
+            peak_threshold: Some(0.05),
+            ..Default::default()
+        };
+        for (model_flags, name) in [
+            (distance, "--peak-distance"),
+            (threshold, "--peak-threshold"),
+        ] {
+            let flags = PredictorFlags {
+                predictor: Some(PredictorKind::Analytic),
+                model_flags,
+                ..Default::default()
+            };
+            let error = flags
+                .load(PredictorKind::Analytic)
+                .err()
+                .unwrap()
+                .to_string();
+            assert!(error.contains(name), "{error}");
+        }
     }
 }

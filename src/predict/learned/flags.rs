@@ -32,6 +32,11 @@ pub struct ModelFlags {
     /// `--screen` to choose among.
     #[arg(long, value_name = "PX", value_parser = clap::value_parser!(u32).range(1..=100))]
     pub peak_distance: Option<u32>,
+    /// For a map network: the filtered quality a peak must exceed to be proposed, 0 to 1.
+    /// Default 0.2, the reference post-processing's `threshold_abs`; a lower one proposes the
+    /// network's best places on objects it rates low instead of no grasp.
+    #[arg(long, value_name = "Q", value_parser = parse_peak_threshold)]
+    pub peak_threshold: Option<f32>,
     /// For a --model: each rectangle followed by itself opened to the widest the gripper
     /// executes (src/predict/widest.rs), as `--predictor learned` does with its own checkpoint;
     /// so another checkpoint is judged as the default would be with it.
@@ -53,6 +58,7 @@ impl ModelFlags {
         MapReading {
             width: self.map_width,
             peak_distance_px: self.peak_distance,
+            peak_threshold: self.peak_threshold,
         }
     }
 
@@ -86,10 +92,44 @@ impl ModelFlags {
     pub fn map_flag(&self) -> Option<&'static str> {
         if self.peak_distance.is_some() {
             Some("--peak-distance")
+        } else if self.peak_threshold.is_some() {
+            Some("--peak-threshold")
         } else if self.map_width.is_some() {
             Some("--map-width")
         } else {
             None
+        }
+    }
+}
+
+/// `--peak-threshold`: a quality in [0, 1).
+fn parse_peak_threshold(text: &str) -> std::result::Result<f32, String> {
+    let q: f32 = text
+        .parse()
+        .map_err(|_| format!("expected a number from 0 to 1, got `{text}`"))?;
+    if (0.0..1.0).contains(&q) {
+        Ok(q)
+    } else {
+        Err(format!(
+            "expected a quality from 0 (any peak) up to but not including 1, got {q}"
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_peak_threshold_is_a_quality_below_one() {
+        assert_eq!(parse_peak_threshold("0.05"), Ok(0.05));
+        assert_eq!(parse_peak_threshold("0"), Ok(0.0));
+        for bad in ["1", "1.5", "-0.1", "NaN", "high"] {
+            let error = parse_peak_threshold(bad).unwrap_err();
+            assert!(
+                error.contains(bad) || error.contains("NaN"),
+                "{bad}: {error}"
+            );
         }
     }
 }

@@ -23,12 +23,14 @@ pub const LEARNED_MODEL: &str = "models/ggcnn-rgbd-synth";
 pub const LEARNED_PEAK_DISTANCE_PX: u32 = 5;
 
 /// How a map network's grasp maps are read; `None` keeps the network's own default.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct MapReading {
     /// How the opening is read from the width map (`--map-width`).
     pub width: Option<WidthReading>,
     /// The least distance between two quality peaks, map pixels (`--peak-distance`).
     pub peak_distance_px: Option<u32>,
+    /// The quality a peak must exceed (`--peak-threshold`).
+    pub peak_threshold: Option<f32>,
 }
 
 /// What to load (`--model` and the flags that go with it).
@@ -82,8 +84,12 @@ pub fn with_reading(network: NetPredictor, reading: MapReading) -> NetPredictor 
         Some(width) => network.with_width_reading(width),
         None => network,
     };
-    match reading.peak_distance_px {
+    let network = match reading.peak_distance_px {
         Some(px) => network.with_peak_distance(px as usize),
+        None => network,
+    };
+    match reading.peak_threshold {
+        Some(q) => network.with_peak_threshold(q),
         None => network,
     }
 }
@@ -116,8 +122,12 @@ impl LoadedModel {
             Some(width) => module.with_width_reading(width),
             None => module,
         };
-        Ok(LoadedModel::Script(match spec.reading.peak_distance_px {
+        let module = match spec.reading.peak_distance_px {
             Some(px) => module.with_peak_distance(px as usize),
+            None => module,
+        };
+        Ok(LoadedModel::Script(match spec.reading.peak_threshold {
+            Some(q) => module.with_peak_threshold(q),
             None => module,
         }))
     }

@@ -125,6 +125,13 @@ impl NetPredictor {
         self
     }
 
+    /// The same network with a map network's peaks proposed only where the filtered quality exceeds
+    /// `q` (the reference's 0.2 by default; see [`DecodeConfig::threshold`]).
+    pub fn with_peak_threshold(mut self, q: f32) -> Self {
+        self.decoding.threshold = q;
+        self
+    }
+
     /// The checkpoint's record (model, training settings, history).
     pub fn meta(&self) -> &CheckpointMeta {
         &self.meta
@@ -198,14 +205,19 @@ impl NetPredictor {
     }
 }
 
-/// What a map predictor's fingerprint adds for a peak distance other than the reference's
-/// (nothing for it, so fingerprints made before the setting existed stay what they were).
-pub(crate) fn peaks_suffix(px: usize) -> String {
-    if px == DecodeConfig::default().min_distance_px {
-        String::new()
-    } else {
-        format!(":peaks-{px}px")
+/// What a map predictor's fingerprint adds for a peak distance or threshold other than the
+/// reference's (nothing for them, so fingerprints made before the settings existed stay what
+/// they were).
+pub(crate) fn peaks_suffix(decoding: &DecodeConfig) -> String {
+    let reference = DecodeConfig::default();
+    let mut suffix = String::new();
+    if decoding.min_distance_px != reference.min_distance_px {
+        suffix += &format!(":peaks-{}px", decoding.min_distance_px);
     }
+    if decoding.threshold != reference.threshold {
+        suffix += &format!(":above-{}", decoding.threshold);
+    }
+    suffix
 }
 
 impl Predictor for NetPredictor {
@@ -220,7 +232,7 @@ impl Predictor for NetPredictor {
                 "{}:width-{}{}:{precision}",
                 self.fingerprint,
                 self.decoding.width_reading.as_str(),
-                peaks_suffix(self.decoding.min_distance_px)
+                peaks_suffix(&self.decoding)
             )
         } else {
             format!("{}:{precision}", self.fingerprint)
@@ -286,5 +298,26 @@ impl Predictor for NetPredictor {
                     .collect()
             })
             .collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fingerprint_names_only_the_peak_settings_that_differ_from_the_reference() {
+        let reference = DecodeConfig::default();
+        assert_eq!(peaks_suffix(&reference), "");
+        let closer = DecodeConfig {
+            min_distance_px: 5,
+            ..reference
+        };
+        assert_eq!(peaks_suffix(&closer), ":peaks-5px");
+        let lower = DecodeConfig {
+            threshold: 0.05,
+            ..closer
+        };
+        assert_eq!(peaks_suffix(&lower), ":peaks-5px:above-0.05");
     }
 }

@@ -111,6 +111,13 @@ impl TorchScriptPredictor {
         self
     }
 
+    /// The same module with a map module's peaks proposed only where the filtered quality exceeds
+    /// `q` (the reference's 0.2 by default; see [`DecodeConfig::threshold`]).
+    pub fn with_peak_threshold(mut self, q: f32) -> Self {
+        self.decoding.threshold = q;
+        self
+    }
+
     fn error(&self, message: impl Into<String>) -> Error {
         Error::Predictor {
             predictor: self.name.clone(),
@@ -279,7 +286,7 @@ impl Predictor for TorchScriptPredictor {
     }
 
     fn fingerprint(&self) -> String {
-        let peaks = super::predictor::peaks_suffix(self.decoding.min_distance_px);
+        let peaks = super::predictor::peaks_suffix(&self.decoding);
         match self.decoding.width_reading {
             WidthReading::Reference => format!("{}{peaks}", self.fingerprint),
             reading => format!("{}:width-{}{peaks}", self.fingerprint, reading.as_str()),

@@ -36,7 +36,7 @@ pub enum WidthReading {
     #[default]
     Reference,
     /// The filtered width map divided by the quality map filtered the same way (at least the
-    /// peak threshold), at most 1, x [`WIDTH_SCALE_PX`].
+    /// peak threshold, and at least 0.001), at most 1, x [`WIDTH_SCALE_PX`].
     Conditional,
 }
 
@@ -319,8 +319,10 @@ pub fn decode_maps(maps: &GraspMaps, config: &DecodeConfig, top_k: usize) -> Vec
             let width = match config.width_reading {
                 WidthReading::Reference => width,
                 WidthReading::Conditional => {
-                    let quality =
-                        at(&maps.quality, config.width_sigma_px).max(f64::from(config.threshold));
+                    // At least the threshold (a peak exceeds it), and never 0 when it is 0.
+                    let quality = at(&maps.quality, config.width_sigma_px)
+                        .max(f64::from(config.threshold))
+                        .max(1e-3);
                     (width / quality).min(1.0)
                 }
             };
@@ -450,5 +452,40 @@ mod tests {
         let peaks = local_maxima(&v, w, h, 20, 0.2, 10);
         assert_eq!(peaks, vec![(50, 40), (90, 40), (40, 90)]);
         assert_eq!(local_maxima(&v, w, h, 20, 0.2, 1), vec![(50, 40)]);
+    }
+
+    #[test]
+    fn a_lower_threshold_proposes_a_low_plateau_read_as_its_conditional_width() {
+        // A 30 x 30 plateau of quality 0.15 (under the reference's 0.2) with width 0.06
+        // everywhere: its inside, 8 px (the quality filter's reach) from its edge, filters to
+        // 0.15 again, so the only peak is there and its conditional width is 0.06 / 0.15.
+        let (w, h) = (100, 100);
+        let mut maps = GraspMaps::zeros(w, h);
+        for y in 35..65 {
+            for x in 35..65 {
+                maps.quality[y * w + x] = 0.15;
+            }
+        }
+        maps.width.iter_mut().for_each(|v| *v = 0.06);
+        maps.cos2.iter_mut().for_each(|v| *v = 1.0);
+        let reference = DecodeConfig::reading(WidthReading::Conditional);
+        assert!(decode_maps(&maps, &reference, 5).is_empty());
+        let lower = DecodeConfig {
+            threshold: 0.1,
+            ..reference
+        };
+        let found = decode_maps(&maps, &lower, 5);
+        assert_eq!(found.len(), 1, "{found:?}");
+        let g = found[0].grasp;
+        assert!(
+            (43.0..57.0).contains(&g.x_px) && (43.0..57.0).contains(&g.y_px),
+            "{g:?}"
+        );
+        assert!((found[0].quality - 0.15).abs() < 1e-5);
+        let expected_px = 0.06 / 0.15 * WIDTH_SCALE_PX;
+        assert!(
+            (g.opening_px - expected_px).abs() < 1e-3 * expected_px,
+            "{g:?}"
+        );
     }
 }
