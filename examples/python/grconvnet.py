@@ -111,16 +111,20 @@ def load(weights: str | os.PathLike | None = None, seed: int = 0) -> GenerativeR
     return net.eval()
 
 
-def predictor(net: GenerativeResnet, fingerprint: str = "") -> simgrasp.predictors.MapNetwork:
+def predictor(
+    net: GenerativeResnet, fingerprint: str = "", peak_threshold: float = 0.2
+) -> simgrasp.predictors.MapNetwork:
     """The network as a simgrasp predictor: simgrasp feeds it GR-ConvNet's input (the 224 px
     centre crop, depth then RGB, normalised as the reference does) and reads its maps as it reads
-    a TorchScript GR-ConvNet's; only the forward pass runs in Python."""
+    a TorchScript GR-ConvNet's, peaks above `peak_threshold`; only the forward pass runs in Python."""
 
     @torch.no_grad()
     def forward(x):
         return net(torch.from_numpy(x))
 
-    return simgrasp.predictors.MapNetwork(forward, preset="grconvnet", fingerprint=fingerprint)
+    return simgrasp.predictors.MapNetwork(
+        forward, preset="grconvnet", peak_threshold=peak_threshold, fingerprint=fingerprint
+    )
 
 
 def export(net: GenerativeResnet, path: str | os.PathLike) -> None:

@@ -111,6 +111,7 @@ class MapNetwork:
         modality: str | None = None,
         width_reading: str = "reference",
         peak_distance: int = 20,
+        peak_threshold: float = 0.2,
         fingerprint: str = "",
     ) -> None: ...
     @property

@@ -103,16 +103,19 @@ impl MapNetwork {
 impl MapNetwork {
     /// `forward` fed as `preset` says ("grconvnet": the 224 px centre crop, depth then RGB;
     /// "ggcnn": 300 px, depth alone by default; "simgrasp": the whole image), its maps read with
-    /// `width_reading` ("reference" or "conditional") and peaks `peak_distance` px apart;
-    /// `fingerprint` goes into the records' settings beside the callable's name.
+    /// `width_reading` ("reference" or "conditional") and peaks `peak_distance` px apart whose
+    /// quality is above `peak_threshold` (0 up to but not including 1; the reference's 0.2 by
+    /// default, `--peak-threshold`); `fingerprint` goes into the records' settings beside the
+    /// callable's name.
     #[new]
-    #[pyo3(signature = (forward, preset="grconvnet", modality=None, width_reading="reference", peak_distance=20, fingerprint=""))]
+    #[pyo3(signature = (forward, preset="grconvnet", modality=None, width_reading="reference", peak_distance=20, peak_threshold=0.2, fingerprint=""))]
     fn new(
         forward: Py<PyAny>,
         preset: &str,
         modality: Option<&str>,
         width_reading: &str,
         peak_distance: usize,
+        peak_threshold: f32,
         fingerprint: &str,
     ) -> PyResult<Self> {
         let preset = match preset {
@@ -156,13 +159,26 @@ impl MapNetwork {
         if peak_distance == 0 {
             return Err(bad("peak_distance", "must be at least 1 px"));
         }
+        if !(0.0..1.0).contains(&peak_threshold) {
+            return Err(bad(
+                "peak_threshold",
+                format!(
+                    "expected a quality from 0 (any peak) up to but not including 1, got {peak_threshold}"
+                ),
+            ));
+        }
         let decoding = DecodeConfig {
             min_distance_px: peak_distance,
+            threshold: peak_threshold,
             ..DecodeConfig::reading(reading)
         };
         let qualname = Python::attach(|py| crate::runs::qualified_name(forward.bind(py)))?;
         let name = format!("python-maps[{}]:{qualname}", preset.as_str());
         let mut fp = format!("{name}:width-{}:peaks-{peak_distance}", reading.as_str());
+        // As the command line's fingerprints: the threshold named only where it is not the reference's.
+        if peak_threshold != DecodeConfig::default().threshold {
+            fp = format!("{fp}:above-{peak_threshold}");
+        }
         if !fingerprint.is_empty() {
             fp = format!("{fp}:{fingerprint}");
         }

@@ -69,24 +69,65 @@ def example():
     return grconvnet
 
 
-def test_the_grconvnet_example_gives_the_same_records_both_routes(example, cli, few_scenes, tmp_path):
+def reloaded(example, net, tmp_path):
+    """`net` saved and loaded again, as a user's trained weights are."""
+    weights = tmp_path / "grconvnet.pt"
+    torch.save(net.state_dict(), weights)
+    return example.load(weights)
+
+
+def both_routes(example, net, predictor, cli, few_scenes, tmp_path, *flags):
+    """The results of a batch over `few_scenes` through `predictor` in Python and through `net`'s
+    TorchScript export on the command line with `flags`: the two files, and whether they agree."""
     torch.set_num_threads(1)  # as the command line's OMP_NUM_THREADS=1
+    results = tmp_path / "python.jsonl"
+    simgrasp.batch(few_scenes, predictor, trials_per_scene=2, seed=3, results=results, jobs=1)
+    module = tmp_path / "grconvnet_ts.pt"
+    example.export(net, module)
+    run_cli(cli, "batch", "--scenes", few_scenes, "--trials-per-scene", 2, "--seed", 3, "--model", module,
+            "--input-preset", "grconvnet", *flags, "--results", tmp_path / "ts.jsonl", "--jobs", 1)
+    tried = [r for r in read_jsonl(results) if r.get("rectangle")]
+    assert len(tried) >= 3, "the maps gave too few rectangles for the comparison to mean anything"
+    return results, example.same_records(results, tmp_path / "ts.jsonl")
+
+
+def test_the_grconvnet_example_gives_the_same_records_both_routes(example, cli, few_scenes, tmp_path):
+    torch.set_num_threads(1)
     net = example.load(seed=0)
     # A seeded network's quality rarely clears the 0.2 peak threshold: raise it and the width, so
     # the maps have peaks and the trials run.
     with torch.no_grad():
         net.pos_output.bias.fill_(0.3)
         net.width_output.bias.fill_(0.4)
-    weights = tmp_path / "grconvnet.pt"
-    torch.save(net.state_dict(), weights)
-    net = example.load(weights)
-    results = tmp_path / "python.jsonl"
-    simgrasp.batch(few_scenes, example.predictor(net, "test"), trials_per_scene=2, seed=3, results=results, jobs=1)
-    module = tmp_path / "grconvnet_ts.pt"
-    example.export(net, module)
-    run_cli(cli, "batch", "--scenes", few_scenes, "--trials-per-scene", 2, "--seed", 3, "--model", module,
-            "--input-preset", "grconvnet", "--results", tmp_path / "ts.jsonl", "--jobs", 1)
-    assert example.same_records(results, tmp_path / "ts.jsonl")
-    tried = [r for r in read_jsonl(results) if r.get("rectangle")]
-    assert len(tried) >= 3, "the maps gave too few rectangles for the comparison to mean anything"
+    net = reloaded(example, net, tmp_path)
+    results, same = both_routes(example, net, example.predictor(net, "test"), cli, few_scenes, tmp_path)
+    assert same
     assert {r["predictor"] for r in read_jsonl(results)} == {"python-maps[grconvnet]:grconvnet.predictor.<locals>.forward"}
+
+
+def test_a_peak_threshold_reads_the_maps_as_the_command_line_does(root, example, cli, few_scenes, tmp_path):
+    torch.set_num_threads(1)
+    net = example.load(seed=0)
+    # The seeded quality, -0.14 to -0.01 on the box, raised by 0.1: some of it above 0, none above
+    # the reference's 0.2. The width is raised so that the rectangles are wide enough to be tried.
+    with torch.no_grad():
+        net.pos_output.bias.add_(0.1)
+        net.width_output.bias.fill_(0.4)
+    net = reloaded(example, net, tmp_path)
+    reference, low = example.predictor(net, "test"), example.predictor(net, "test", peak_threshold=0.0)
+    assert ":above-" not in reference.fingerprint
+    assert ":peaks-20:above-0:test" in low.fingerprint
+    # Its quality never clears 0.2, so the reference's threshold proposes nothing; 0 proposes its
+    # best places (the order above a threshold is checked in decode.rs's tests).
+    scene = simgrasp.load_scene(root / "scenes" / "box.ron")
+    obs = scene.render()
+    assert reference(obs.rgb, obs.depth, obs.camera, scene.gripper) == []
+    assert len(low(obs.rgb, obs.depth, obs.camera, scene.gripper)) > 0
+    _, same = both_routes(example, net, low, cli, few_scenes, tmp_path, "--peak-threshold", 0)
+    assert same
+
+
+@pytest.mark.parametrize("threshold", [1.0, -0.1, float("nan")])
+def test_a_peak_threshold_outside_zero_to_one_is_refused(threshold):
+    with pytest.raises(simgrasp.BadInput, match="peak_threshold"):
+        simgrasp.predictors.MapNetwork(lambda x: x, peak_threshold=threshold)
