@@ -11,7 +11,7 @@ use pyo3::types::PyList;
 use simgrasp::grasp::GraspLimits;
 use simgrasp::perception::rgbd::Rgbd;
 use simgrasp::predict::learned::maps::GraspMaps;
-use simgrasp::predict::learned::maps::decode::{DecodeConfig, WidthReading};
+use simgrasp::predict::learned::maps::decode::{DecodeConfig, WidthReading, checked_threshold};
 use simgrasp::predict::learned::maps::input::InputPreset;
 use simgrasp::predict::learned::{Modality, ScriptInput, map_rectangles, script_input};
 use simgrasp::{Grasp5, Predictor};
@@ -159,14 +159,8 @@ impl MapNetwork {
         if peak_distance == 0 {
             return Err(bad("peak_distance", "must be at least 1 px"));
         }
-        if !(0.0..1.0).contains(&peak_threshold) {
-            return Err(bad(
-                "peak_threshold",
-                format!(
-                    "expected a quality from 0 (any peak) up to but not including 1, got {peak_threshold}"
-                ),
-            ));
-        }
+        let peak_threshold =
+            checked_threshold(peak_threshold).map_err(|e| bad("peak_threshold", e))?;
         let decoding = DecodeConfig {
             min_distance_px: peak_distance,
             threshold: peak_threshold,

@@ -69,8 +69,15 @@ def example():
     return grconvnet
 
 
-def reloaded(example, net, tmp_path):
-    """`net` saved and loaded again, as a user's trained weights are."""
+def seeded(example, tmp_path, set_quality_bias):
+    """The example's network at seed 0, its quality bias set by `set_quality_bias` and its width
+    bias raised (so the rectangles are wide enough to be tried), saved and loaded again as a
+    user's trained weights are."""
+    torch.set_num_threads(1)  # as the command line's OMP_NUM_THREADS=1
+    net = example.load(seed=0)
+    with torch.no_grad():
+        set_quality_bias(net.pos_output.bias)
+        net.width_output.bias.fill_(0.4)
     weights = tmp_path / "grconvnet.pt"
     torch.save(net.state_dict(), weights)
     return example.load(weights)
@@ -79,7 +86,6 @@ def reloaded(example, net, tmp_path):
 def both_routes(example, net, predictor, cli, few_scenes, tmp_path, *flags):
     """The results of a batch over `few_scenes` through `predictor` in Python and through `net`'s
     TorchScript export on the command line with `flags`: the two files, and whether they agree."""
-    torch.set_num_threads(1)  # as the command line's OMP_NUM_THREADS=1
     results = tmp_path / "python.jsonl"
     simgrasp.batch(few_scenes, predictor, trials_per_scene=2, seed=3, results=results, jobs=1)
     module = tmp_path / "grconvnet_ts.pt"
@@ -92,28 +98,18 @@ def both_routes(example, net, predictor, cli, few_scenes, tmp_path, *flags):
 
 
 def test_the_grconvnet_example_gives_the_same_records_both_routes(example, cli, few_scenes, tmp_path):
-    torch.set_num_threads(1)
-    net = example.load(seed=0)
-    # A seeded network's quality rarely clears the 0.2 peak threshold: raise it and the width, so
-    # the maps have peaks and the trials run.
-    with torch.no_grad():
-        net.pos_output.bias.fill_(0.3)
-        net.width_output.bias.fill_(0.4)
-    net = reloaded(example, net, tmp_path)
+    # A seeded network's quality rarely clears the 0.2 peak threshold: raise it, so the maps have
+    # peaks and the trials run.
+    net = seeded(example, tmp_path, lambda bias: bias.fill_(0.3))
     results, same = both_routes(example, net, example.predictor(net, "test"), cli, few_scenes, tmp_path)
     assert same
     assert {r["predictor"] for r in read_jsonl(results)} == {"python-maps[grconvnet]:grconvnet.predictor.<locals>.forward"}
 
 
 def test_a_peak_threshold_reads_the_maps_as_the_command_line_does(root, example, cli, few_scenes, tmp_path):
-    torch.set_num_threads(1)
-    net = example.load(seed=0)
     # The seeded quality, -0.14 to -0.01 on the box, raised by 0.1: some of it above 0, none above
-    # the reference's 0.2. The width is raised so that the rectangles are wide enough to be tried.
-    with torch.no_grad():
-        net.pos_output.bias.add_(0.1)
-        net.width_output.bias.fill_(0.4)
-    net = reloaded(example, net, tmp_path)
+    # the reference's 0.2.
+    net = seeded(example, tmp_path, lambda bias: bias.add_(0.1))
     reference, low = example.predictor(net, "test"), example.predictor(net, "test", peak_threshold=0.0)
     assert ":above-" not in reference.fingerprint
     assert ":peaks-20:above-0:test" in low.fingerprint

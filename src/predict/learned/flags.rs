@@ -107,13 +107,7 @@ fn parse_peak_threshold(text: &str) -> std::result::Result<f32, String> {
     let q: f32 = text
         .parse()
         .map_err(|_| format!("expected a number from 0 to 1, got `{text}`"))?;
-    if (0.0..1.0).contains(&q) {
-        Ok(q)
-    } else {
-        Err(format!(
-            "expected a quality from 0 (any peak) up to but not including 1, got {q}"
-        ))
-    }
+    super::maps::decode::checked_threshold(q)
 }
 
 #[cfg(test)]

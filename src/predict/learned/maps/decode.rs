@@ -90,6 +90,19 @@ impl Default for DecodeConfig {
     }
 }
 
+/// A peak threshold as [`DecodeConfig::threshold`] takes it: a quality from 0 (any peak) up to
+/// but not including 1 (`--peak-threshold`, Python's `peak_threshold`); the error says what was
+/// expected.
+pub fn checked_threshold(q: f32) -> Result<f32, String> {
+    if (0.0..1.0).contains(&q) {
+        Ok(q)
+    } else {
+        Err(format!(
+            "expected a quality from 0 (any peak) up to but not including 1, got {q}"
+        ))
+    }
+}
+
 /// One decoded grasp: the rectangle in the maps' pixel frame and its filtered quality.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MapGrasp {
